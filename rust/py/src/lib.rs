@@ -1,0 +1,17 @@
+//! `wheelleg._native`: Python bindings of wheelleg-core.
+//!
+//! Thin by design: every computation lives in the core; this crate converts
+//! arguments, maps core errors to `ValueError`, and vectorises over numpy arrays.
+
+use pyo3::prelude::*;
+
+mod errors;
+mod fivebar;
+
+/// The compiled core of wheelleg.
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    fivebar::register(m)?;
+    Ok(())
+}

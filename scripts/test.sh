@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# Every test of wheelleg, in the order that fails fastest. Expects
+# scripts/setup.sh to have run. Exits non-zero on the first failing step.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PY=.venv/bin/python
+[ -x "$PY" ] || { echo "test: .venv missing — run scripts/setup.sh first" >&2; exit 2; }
+
+step() { printf '\n== test: %s\n' "$*"; }
+
+step "cargo fmt --check"
+cargo fmt --all --check
+
+step "cargo clippy (workspace, all targets, -D warnings)"
+cargo clippy --workspace --all-targets --quiet -- -D warnings
+
+step "cargo test (workspace)"
+cargo test --workspace
+
+step "core builds for the MCU (thumbv7em-none-eabihf, release)"
+cargo build -p wheelleg-core --target thumbv7em-none-eabihf --release --quiet
+
+step "type stubs match the extension (mypy.stubtest)"
+"$PY" -m mypy.stubtest wheelleg._native
+
+if [ -f lqr_design/__main__.py ]; then
+  step "committed gains are the ones the model gives (python -m lqr_design --check)"
+  "$PY" -m lqr_design --check
+fi
+
+step "pytest"
+set +e
+"$PY" -m pytest "$@"
+rc=$?
+set -e
+case $rc in
+  0) ;;
+  5) echo "test: pytest collected no tests — that is a failure here" >&2; exit 1 ;;
+  *) echo "test: pytest failed with exit code $rc" >&2; exit "$rc" ;;
+esac
+echo
+echo "== test: all steps passed"
