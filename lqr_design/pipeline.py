@@ -1,0 +1,55 @@
+"""The whole design: MJCF -> model -> sweep -> fits -> Rust source."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from .config import DesignConfig, load_config
+from .errors import DesignError
+from .export import format_rust, inputs_digest, render
+from .fit import FitResult, fit_and_check
+from .model import linearize_many
+from .params import MjcfRobot
+from .sweep import Sweep, lqr_sweep
+
+REPO = Path(__file__).resolve().parent.parent
+DEFAULT_MODEL = REPO / "models" / "wheelleg.xml"
+DEFAULT_CONFIG = REPO / "lqr_design" / "config.toml"
+DEFAULT_OUT = REPO / "rust" / "core" / "src" / "gains.rs"
+
+
+@dataclass(frozen=True)
+class Design:
+    robot: MjcfRobot
+    config: DesignConfig
+    sweep: Sweep
+    fit: FitResult
+    rust: str  # rustfmt-formatted gains.rs
+    seconds: float  # wall time, MJCF load -> formatted source
+
+
+def check_range(robot: MjcfRobot, cfg: DesignConfig) -> None:
+    lo, hi = robot.constants.l0_reach_m
+    if cfg.l0_min_m < lo or cfg.l0_max_m > hi:
+        raise DesignError(
+            f"L0 range [{cfg.l0_min_m}, {cfg.l0_max_m}] m is outside the reachable workspace "
+            f"[{lo:.4f}, {hi:.4f}] m (symmetric leg between the thigh stop and the hip joint limit)"
+        )
+
+
+def run_design(model_path: Path = DEFAULT_MODEL, config_path: Path = DEFAULT_CONFIG) -> Design:
+    t0 = time.perf_counter()
+    cfg = load_config(config_path)
+    robot = MjcfRobot(model_path)
+    check_range(robot, cfg)
+    grid, check = cfg.l0_grid_m, cfg.l0_check_m
+    hip = cfg.hip_rotor_inertia
+    a, b = linearize_many([robot.plant(l0, hip) for l0 in grid])
+    sweep = lqr_sweep(grid, a, b, cfg.q, cfg.r)
+    ca_, cb_ = linearize_many([robot.plant(l0, hip) for l0 in check])
+    fit = fit_and_check(grid, sweep.k, check, ca_, cb_)
+    digest = inputs_digest(robot.xml_bytes, cfg.raw)
+    text = format_rust(render(fit.coeffs32, cfg.l0_min_m, cfg.l0_max_m, robot.constants, digest), cwd=REPO)
+    return Design(robot, cfg, sweep, fit, text, time.perf_counter() - t0)

@@ -1,0 +1,29 @@
+//! Physical constants of the robot the controller runs on.
+//!
+//! The values for the seed robot are generated from the MJCF model into
+//! [`crate::gains::ROBOT`] by `python -m lqr_design`, so the controller and the
+//! plant cannot drift apart.
+
+use crate::fivebar::FiveBar;
+
+/// Geometry and masses the controller needs (gravity feed-forward, wheel
+/// odometry, yaw lever arm, turning compensation).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RobotParams {
+    /// Leg linkage (m).
+    pub five_bar: FiveBar,
+    /// Wheel radius (m).
+    pub wheel_radius_m: f32,
+    /// Half the distance between the wheels' contact points (m).
+    pub half_track_m: f32,
+    /// Body (chassis) mass, both halves (kg).
+    pub body_mass_kg: f32,
+    /// One leg's four links (kg).
+    pub leg_mass_kg: f32,
+    /// One wheel (kg).
+    pub wheel_mass_kg: f32,
+    /// Whole robot (kg).
+    pub total_mass_kg: f32,
+    /// Gravitational acceleration (m/s²).
+    pub gravity_m_s2: f32,
+}
