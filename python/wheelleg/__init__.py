@@ -5,10 +5,34 @@ The controller is the Rust crate ``wheelleg-core``, compiled into
 MuJoCo harness around it. All quantities are SI (m, rad, s, kg, N, N·m).
 """
 
-from wheelleg._native import FiveBar, LegPose, __version__
+from wheelleg._native import (
+    GAIN_COEFFS,
+    L0_MAX_M,
+    L0_MIN_M,
+    ROBOT,
+    SENSOR_LAYOUT,
+    TELEMETRY_NAMES,
+    Command,
+    Controller,
+    FiveBar,
+    LegPose,
+    SensorFrame,
+    __version__,
+    lqr_gain,
+)
 
 __all__ = [
+    "GAIN_COEFFS",
+    "L0_MAX_M",
+    "L0_MIN_M",
+    "ROBOT",
+    "SENSOR_LAYOUT",
+    "TELEMETRY_NAMES",
+    "Command",
+    "Controller",
     "FiveBar",
     "LegPose",
+    "SensorFrame",
     "__version__",
+    "lqr_gain",
 ]

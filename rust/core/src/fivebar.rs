@@ -294,6 +294,25 @@ impl FiveBar {
         Ok((finite_output("force_n", f)?, finite_output("torque_nm", tp)?))
     }
 
+    /// Joint rates (φ̇1, φ̇4) (rad/s) to shank rates (φ̇2, φ̇3) (rad/s). The
+    /// wheel motor rides on the rear shank, so φ̇2 enters wheel odometry.
+    pub fn shank_rates(&self, pose: &LegPose, dphi1_rad_s: f32, dphi4_rad_s: f32) -> Result<(f32, f32), Error> {
+        let w1 = finite("dphi1_rad_s", dphi1_rad_s)?;
+        let w4 = finite("dphi4_rad_s", dphi4_rad_s)?;
+        let s32 = sinf(pose.phi3_rad - pose.phi2_rad);
+        if !(s32.abs() >= SHANK_SINGULAR_TOL) {
+            return Err(Error::Singular { what: "sin(phi3 - phi2)", value: s32 });
+        }
+        // Loop closure dotted with u3 (for φ̇2) and with u2 (for φ̇3).
+        let w2 = (self.l4_m * sinf(pose.phi3_rad - pose.phi4_rad) * w4
+            - self.l1_m * sinf(pose.phi3_rad - pose.phi1_rad) * w1)
+            / (self.l2_m * s32);
+        let w3 = (self.l4_m * sinf(pose.phi2_rad - pose.phi4_rad) * w4
+            - self.l1_m * sinf(pose.phi2_rad - pose.phi1_rad) * w1)
+            / (self.l3_m * s32);
+        Ok((finite_output("dphi2_rad_s", w2)?, finite_output("dphi3_rad_s", w3)?))
+    }
+
     /// Joint rates (φ̇1, φ̇4) (rad/s) to leg rates (L̇0 (m/s), φ̇0 (rad/s)) = J q̇.
     pub fn leg_velocity(&self, pose: &LegPose, dphi1_rad_s: f32, dphi4_rad_s: f32) -> Result<(f32, f32), Error> {
         let w1 = finite("dphi1_rad_s", dphi1_rad_s)?;

@@ -5,13 +5,17 @@
 
 use pyo3::prelude::*;
 
+mod controller;
 mod errors;
 mod fivebar;
+mod gains;
 
 /// The compiled core of wheelleg.
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     fivebar::register(m)?;
+    controller::register(m)?;
+    gains::register(m)?;
     Ok(())
 }

@@ -158,6 +158,21 @@ proptest! {
         prop_assert!((tp2 - tp).abs() <= 1e-3 * (1.0 + tp.abs() + 0.2 * f.abs()), "{tp2} vs {tp}");
     }
 
+    /// Shank rates against differences of the forward kinematics.
+    #[test]
+    fn shank_rates_match_finite_differences((phi1, phi4) in pose_strategy(), w1 in -5f32..5.0, w4 in -5f32..5.0) {
+        let Ok(pose) = SEED.forward(phi1, phi4) else { return Ok(()) };
+        prop_assume!(well_conditioned(&pose));
+        let h = 1e-3f32;
+        let (Ok(a), Ok(b)) = (SEED.forward(phi1 + w1 * h, phi4 + w4 * h), SEED.forward(phi1 - w1 * h, phi4 - w4 * h))
+        else { return Ok(()) };
+        let (w2, w3) = SEED.shank_rates(&pose, w1, w4).unwrap();
+        let fd2 = (a.phi2_rad - b.phi2_rad) / (2.0 * h);
+        let fd3 = (a.phi3_rad - b.phi3_rad) / (2.0 * h);
+        prop_assert!((w2 - fd2).abs() <= 2e-2 * (1.0 + fd2.abs()), "{w2} vs {fd2}");
+        prop_assert!((w3 - fd3).abs() <= 2e-2 * (1.0 + fd3.abs()), "{w3} vs {fd3}");
+    }
+
     /// inverse ∘ forward returns the hip angles within 1e-5 rad.
     #[test]
     fn inverse_of_forward_is_identity(

@@ -1,0 +1,113 @@
+//! Every tunable of the chassis controller, with the seed robot's defaults.
+
+use super::estimator::VelocityEstimatorConfig;
+use super::filters::Pid;
+use super::io::{MotorMap, DEVICES};
+use crate::gains::{GAINS, ROBOT};
+use crate::robot::RobotParams;
+use crate::schedule::GainTable;
+
+/// Motor torque limits (N·m), what the drivers accept.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Limits {
+    /// CyberGear hip motors: ±12 N·m peak.
+    pub hip_torque_nm: f32,
+    /// M3508 + C620 wheel motors: ±20 A × 0.3 N·m/A.
+    pub wheel_torque_nm: f32,
+    /// Largest leg force the length loop may ask for (N).
+    pub leg_force_n: f32,
+    /// Largest virtual hip torque (N·m).
+    pub leg_torque_nm: f32,
+}
+
+/// Stand-up from lying: balance with a pitch reference that walks from the
+/// lying pitch to the set point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StandUpConfig {
+    /// Rate at which the pitch reference moves from the lying pitch to the set point (rad/s).
+    pub rise_pitch_rate_rad_s: f32,
+    /// The stand-up is done when |φ − φ_ref| and |θ| are below this (rad)…
+    pub done_angle_rad: f32,
+    /// …and |φ̇| is below this (rad/s).
+    pub done_rate_rad_s: f32,
+    /// Give up (Fallen) after this long (s).
+    pub timeout_s: f32,
+}
+
+/// Protection: when to stop trying.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ProtectConfig {
+    /// |φ| beyond this is beyond recovery (rad).
+    pub max_pitch_rad: f32,
+    /// |θ| beyond this is beyond recovery (rad).
+    pub max_theta_rad: f32,
+    /// …for at least this long (s).
+    pub debounce_s: f32,
+    /// A device that has not been fresh for this long is offline (s), per device
+    /// (motors in [`super::io::MOTORS`] order, then the IMU).
+    pub device_timeout_s: [f32; DEVICES],
+}
+
+/// The whole configuration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControllerConfig {
+    /// Geometry and masses.
+    pub robot: RobotParams,
+    /// LQR gain schedule.
+    pub gains: GainTable,
+    /// Motor calibration.
+    pub motors: MotorMap,
+    /// Torque limits.
+    pub limits: Limits,
+    /// Leg length: error (m) → force (N).
+    pub leg_pid: Pid,
+    /// Roll: error (rad) → leg-length differential (m).
+    pub roll_pid: Pid,
+    /// Yaw: angle error (rad) → wheel-torque differential (N·m).
+    pub yaw_pid: Pid,
+    /// Anti-split: θ_L − θ_R (rad) → hip torque (N·m).
+    pub split_pid: Pid,
+    /// Pitch set-point integrator: error (rad) → pitch reference offset (rad).
+    pub pitch_trim_pid: Pid,
+    /// Speed ramp (m/s²).
+    pub accel_limit_m_s2: f32,
+    /// Friction-circle bound on |v·ω| (m/s²).
+    pub lateral_accel_limit_m_s2: f32,
+    /// Body velocity estimator.
+    pub estimator: VelocityEstimatorConfig,
+    /// Stand-up sequence.
+    pub standup: StandUpConfig,
+    /// Protection thresholds.
+    pub protect: ProtectConfig,
+}
+
+impl Default for ControllerConfig {
+    fn default() -> Self {
+        ControllerConfig {
+            robot: ROBOT,
+            gains: GAINS,
+            motors: MotorMap::default(),
+            limits: Limits { hip_torque_nm: 12.0, wheel_torque_nm: 6.0, leg_force_n: 150.0, leg_torque_nm: 8.0 },
+            leg_pid: Pid { kp: 600.0, ki: 300.0, kd: 40.0, i_limit: 20.0, out_limit: 120.0 },
+            roll_pid: Pid { kp: 0.5, ki: 2.0, kd: 0.03, i_limit: 0.06, out_limit: 0.08 },
+            yaw_pid: Pid { kp: 3.0, ki: 0.0, kd: 0.4, i_limit: 0.0, out_limit: 3.0 },
+            split_pid: Pid { kp: 40.0, ki: 0.0, kd: 3.0, i_limit: 0.0, out_limit: 6.0 },
+            pitch_trim_pid: Pid { kp: 0.0, ki: 0.5, kd: 0.0, i_limit: 0.2, out_limit: 0.2 },
+            accel_limit_m_s2: 2.5,
+            lateral_accel_limit_m_s2: 4.0,
+            estimator: VelocityEstimatorConfig::default(),
+            standup: StandUpConfig {
+                rise_pitch_rate_rad_s: 1.5,
+                done_angle_rad: 0.05,
+                done_rate_rad_s: 0.3,
+                timeout_s: 4.0,
+            },
+            protect: ProtectConfig {
+                max_pitch_rad: 0.7,
+                max_theta_rad: 1.1,
+                debounce_s: 0.1,
+                device_timeout_s: [0.02, 0.02, 0.02, 0.02, 0.03, 0.03, 0.02],
+            },
+        }
+    }
+}

@@ -1,0 +1,195 @@
+//! State estimation: attitude from the IMU, and the body's forward velocity
+//! from wheel odometry fused with the accelerometer by a Kalman filter.
+
+use libm::{asinf, atan2f, cosf, sinf};
+
+/// Body attitude, Z-Y-X Euler angles of the IMU quaternion, and their rates.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Attitude {
+    /// Yaw ψ about world z (rad).
+    pub yaw_rad: f32,
+    /// Seed pitch φ, nose up positive (= −rotation about body y) (rad).
+    pub pitch_rad: f32,
+    /// Roll about body x, left side up positive (rad).
+    pub roll_rad: f32,
+    /// ψ̇ (rad/s).
+    pub yaw_rate_rad_s: f32,
+    /// φ̇ (rad/s).
+    pub pitch_rate_rad_s: f32,
+    /// Roll rate (rad/s).
+    pub roll_rate_rad_s: f32,
+    /// Forward acceleration along the heading, gravity removed (m/s²).
+    pub accel_forward_m_s2: f32,
+    /// Vertical acceleration, gravity removed (m/s²).
+    pub accel_up_m_s2: f32,
+}
+
+/// Attitude and gravity-free acceleration from one IMU reading.
+pub fn attitude(quat_wxyz: [f32; 4], gyro_rad_s: [f32; 3], accel_m_s2: [f32; 3], gravity_m_s2: f32) -> Attitude {
+    let [qw, qx, qy, qz] = normalise(quat_wxyz);
+    let roll = atan2f(2.0 * (qw * qx + qy * qz), 1.0 - 2.0 * (qx * qx + qy * qy));
+    let pitch_y = asinf((2.0 * (qw * qy - qz * qx)).clamp(-1.0, 1.0));
+    let yaw = atan2f(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz));
+    let [wx, wy, wz] = gyro_rad_s;
+    let (sr, cr) = (sinf(roll), cosf(roll));
+    let cp = cosf(pitch_y).max(1e-3);
+    let tp = sinf(pitch_y) / cp;
+    // Euler-angle rates from body rates (Z-Y-X).
+    let pitch_y_rate = wy * cr - wz * sr;
+    let roll_rate = wx + (wy * sr + wz * cr) * tp;
+    let yaw_rate = (wy * sr + wz * cr) / cp;
+    // Specific force to world: a_w = R a_b; remove gravity.
+    let [ax, ay, az] = accel_m_s2;
+    let r = rotation(qw, qx, qy, qz);
+    let aw = [
+        r[0][0] * ax + r[0][1] * ay + r[0][2] * az,
+        r[1][0] * ax + r[1][1] * ay + r[1][2] * az,
+        r[2][0] * ax + r[2][1] * ay + r[2][2] * az - gravity_m_s2,
+    ];
+    let (sy, cy) = (sinf(yaw), cosf(yaw));
+    Attitude {
+        yaw_rad: yaw,
+        pitch_rad: -pitch_y,
+        roll_rad: roll,
+        yaw_rate_rad_s: yaw_rate,
+        pitch_rate_rad_s: -pitch_y_rate,
+        roll_rate_rad_s: roll_rate,
+        accel_forward_m_s2: cy * aw[0] + sy * aw[1],
+        accel_up_m_s2: aw[2],
+    }
+}
+
+fn normalise(q: [f32; 4]) -> [f32; 4] {
+    let n = libm::sqrtf(q.iter().map(|v| v * v).sum::<f32>());
+    if n > 1e-6 && n.is_finite() {
+        q.map(|v| v / n)
+    } else {
+        [1.0, 0.0, 0.0, 0.0]
+    }
+}
+
+fn rotation(w: f32, x: f32, y: f32, z: f32) -> [[f32; 3]; 3] {
+    [
+        [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)],
+        [2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x)],
+        [2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)],
+    ]
+}
+
+/// Tuning of [`VelocityEstimator`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VelocityEstimatorConfig {
+    /// Accelerometer noise as velocity random walk ((m/s)²/s).
+    pub process_var: f32,
+    /// Wheel-odometry velocity noise ((m/s)²).
+    pub measurement_var: f32,
+    /// |wheel − prediction| above this means the wheels slip (m/s).
+    pub slip_threshold_m_s: f32,
+    /// How long the disagreement must last to flag slip (s).
+    pub slip_debounce_s: f32,
+    /// After rejecting odometry this long, accept it again (re-sync) (s).
+    pub max_reject_s: f32,
+}
+
+impl Default for VelocityEstimatorConfig {
+    fn default() -> Self {
+        VelocityEstimatorConfig {
+            process_var: 0.5,
+            measurement_var: 0.01,
+            slip_threshold_m_s: 0.25,
+            slip_debounce_s: 0.03,
+            max_reject_s: 0.5,
+        }
+    }
+}
+
+/// A scalar Kalman filter on the body's forward velocity: predicts with the
+/// accelerometer, corrects with wheel odometry (already corrected for leg
+/// swing). Odometry that disagrees with the prediction by more than the slip
+/// threshold is gated out (the wheels slip: the accelerometer carries the
+/// estimate), and slip is flagged once that has lasted the debounce time.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct VelocityEstimator {
+    /// Estimated forward velocity of the hips (m/s).
+    pub v_m_s: f32,
+    /// Its variance ((m/s)²).
+    pub var: f32,
+    /// Wheels slipping (debounced).
+    pub slip: bool,
+    /// Last innovation, odometry − prediction (m/s).
+    pub innovation_m_s: f32,
+    disagree_s: f32,
+    primed: bool,
+}
+
+impl VelocityEstimator {
+    /// One predict/correct step.
+    pub fn update(&mut self, cfg: &VelocityEstimatorConfig, accel_m_s2: f32, odometry_m_s: f32, dt_s: f32) -> f32 {
+        if !self.primed {
+            *self = VelocityEstimator { v_m_s: odometry_m_s, var: cfg.measurement_var, primed: true, ..*self };
+            return self.v_m_s;
+        }
+        self.v_m_s += accel_m_s2 * dt_s;
+        self.var += cfg.process_var * dt_s;
+        let innovation = odometry_m_s - self.v_m_s;
+        self.innovation_m_s = innovation;
+        let outlier = !(innovation.abs() <= cfg.slip_threshold_m_s);
+        if outlier {
+            self.disagree_s += dt_s;
+        } else {
+            self.disagree_s = 0.0;
+        }
+        self.slip = self.disagree_s >= cfg.slip_debounce_s;
+        // Gate: a slipping wheel says nothing about the body, unless the
+        // disagreement has lasted so long that the prediction is the suspect.
+        if !outlier {
+            let gain = self.var / (self.var + cfg.measurement_var);
+            self.v_m_s += gain * innovation;
+            self.var *= 1.0 - gain;
+        } else if self.disagree_s >= cfg.max_reject_s {
+            self.v_m_s = odometry_m_s;
+            self.var = cfg.measurement_var;
+            self.disagree_s = 0.0;
+        }
+        self.v_m_s
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::float_cmp)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn level_and_still_reads_zero() {
+        let a = attitude([1.0, 0.0, 0.0, 0.0], [0.0; 3], [0.0, 0.0, 9.81], 9.81);
+        assert_eq!((a.pitch_rad, a.roll_rad, a.yaw_rad), (0.0, 0.0, 0.0));
+        assert!(a.accel_forward_m_s2.abs() < 1e-6 && a.accel_up_m_s2.abs() < 1e-6);
+    }
+
+    #[test]
+    fn nose_up_is_positive_seed_pitch() {
+        // Rotation of −0.3 rad about +y (nose up by 0.3 rad).
+        let h = -0.15f32;
+        let q = [libm::cosf(h), 0.0, libm::sinf(h), 0.0];
+        let a = attitude(q, [0.0, -0.5, 0.0], [0.0; 3], 0.0);
+        assert!((a.pitch_rad - 0.3).abs() < 1e-5, "{}", a.pitch_rad);
+        assert!((a.pitch_rate_rad_s - 0.5).abs() < 1e-5);
+    }
+
+    #[test]
+    fn kalman_tracks_odometry_and_flags_slip() {
+        let cfg = VelocityEstimatorConfig::default();
+        let mut kf = VelocityEstimator::default();
+        for _ in 0..500 {
+            kf.update(&cfg, 0.0, 1.0, 0.002);
+        }
+        assert!((kf.v_m_s - 1.0).abs() < 1e-3 && !kf.slip);
+        // Wheels spin up to 3 m/s while the accelerometer says the body does not accelerate.
+        for _ in 0..50 {
+            kf.update(&cfg, 0.0, 3.0, 0.002);
+        }
+        assert!(kf.slip);
+        assert!((kf.v_m_s - 1.0).abs() < 0.3, "estimate followed the slipping wheels: {}", kf.v_m_s);
+    }
+}

@@ -1,0 +1,537 @@
+//! The chassis controller (the seed's chassis task): one [`Controller::step`]
+//! per control period turns a [`SensorFrame`] and a [`Command`] into motor
+//! torques and a [`Telemetry`] record.
+//!
+//! Per period: sanitise the inputs and track device freshness → attitude and
+//! leg state (five-bar forward kinematics, Jacobian rates) → velocity estimate
+//! → mode events → the law of the current mode (stand-up or balance: LQR with
+//! the scheduled K, leg-length PID with gravity feed-forward, roll, yaw,
+//! anti-split and turning terms, VMC) → limits → motor frames.
+
+pub mod config;
+pub mod estimator;
+pub mod filters;
+pub mod io;
+pub mod mode;
+pub mod telemetry;
+
+pub use config::ControllerConfig;
+pub use io::{ActuatorCommand, Command, ImuReading, MotorFeedback, MotorMap, SensorFrame, DEVICES, MOTORS};
+pub use mode::{Event, Mode};
+pub use telemetry::{ChassisTelemetry, LegTelemetry, Telemetry};
+
+use crate::fivebar::LegPose;
+use core::f32::consts::FRAC_PI_2;
+use estimator::{attitude, Attitude, VelocityEstimator};
+use filters::{clamp, ramp, wrap_pi, PidState};
+use libm::{cosf, sinf, sqrtf};
+
+/// Largest accepted control period (s); anything longer is a stalled loop.
+pub const MAX_DT_S: f32 = 0.1;
+/// Largest position error the LQR sees (m): a long push must not saturate the wheels.
+const MAX_X_ERROR_M: f32 = 0.4;
+/// Rate at which the leg-length reference follows the command (m/s).
+const LEG_LENGTH_RATE_M_S: f32 = 0.4;
+
+/// Leg state derived from one leg's joints.
+#[derive(Clone, Copy, Debug, Default)]
+struct LegState {
+    pose: LegPose,
+    theta_rad: f32,
+    dtheta_rad_s: f32,
+    dl0_m_s: f32,
+    /// Hip velocity relative to the wheel axle, forward (m/s).
+    hip_rel_m_s: f32,
+    /// Wheel-axle velocity from odometry, forward (m/s).
+    wheel_m_s: f32,
+}
+
+/// References shared by both legs in one balance step.
+#[derive(Clone, Copy, Debug, Default)]
+struct Refs {
+    x_err_m: f32,
+    v_ref_m_s: f32,
+    v_est_m_s: f32,
+    pitch_ref_rad: f32,
+}
+
+/// The chassis controller. Fixed size, no allocation, deterministic.
+#[derive(Clone, Debug)]
+pub struct Controller {
+    cfg: ControllerConfig,
+    mode: Mode,
+    standup_time_s: f32,
+    prev_enable: bool,
+    tip_time_s: f32,
+    stale_s: [f32; DEVICES],
+    last_good: SensorFrame,
+    has_good: [bool; DEVICES],
+    velocity: VelocityEstimator,
+    x_m: f32,
+    x_ref_m: f32,
+    v_ref_m_s: f32,
+    yaw_ref_rad: f32,
+    pitch_ref_rad: f32,
+    l0_ref_m: f32,
+    leg_pid: [PidState; 2],
+    roll_pid: PidState,
+    yaw_pid: PidState,
+    split_pid: PidState,
+    pitch_trim: PidState,
+}
+
+impl Default for Controller {
+    fn default() -> Self {
+        Self::new(ControllerConfig::default())
+    }
+}
+
+impl Controller {
+    /// A controller in `Disabled` with the given configuration.
+    pub fn new(cfg: ControllerConfig) -> Self {
+        Controller {
+            cfg,
+            mode: Mode::Disabled,
+            standup_time_s: 0.0,
+            prev_enable: false,
+            tip_time_s: 0.0,
+            stale_s: [0.0; DEVICES],
+            last_good: SensorFrame::default(),
+            has_good: [false; DEVICES],
+            velocity: VelocityEstimator::default(),
+            x_m: 0.0,
+            x_ref_m: 0.0,
+            v_ref_m_s: 0.0,
+            yaw_ref_rad: 0.0,
+            pitch_ref_rad: 0.0,
+            l0_ref_m: cfg.gains.l0_min_m,
+            leg_pid: [PidState::default(); 2],
+            roll_pid: PidState::default(),
+            yaw_pid: PidState::default(),
+            split_pid: PidState::default(),
+            pitch_trim: PidState::default(),
+        }
+    }
+
+    /// Back to the state of [`Controller::new`], keeping the configuration.
+    pub fn reset(&mut self) {
+        *self = Self::new(self.cfg);
+    }
+
+    /// The configuration in use.
+    pub fn config(&self) -> &ControllerConfig {
+        &self.cfg
+    }
+
+    /// The current mode.
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    /// One control period of `dt_s` seconds (0 < dt ≤ [`MAX_DT_S`]).
+    ///
+    /// Never panics; every output torque is finite and within its motor's
+    /// limit. A bad `dt_s` or non-finite input values are reported in the
+    /// telemetry (`bad_input`); non-finite device data are replaced by the
+    /// device's last good data and the device counts as not fresh.
+    pub fn step(&mut self, frame: &SensorFrame, command: &Command, dt_s: f32) -> (ActuatorCommand, Telemetry) {
+        let mut tel = Telemetry::default();
+        if !(dt_s > 0.0 && dt_s <= MAX_DT_S) {
+            tel.chassis.bad_input = 1.0;
+            tel.chassis.mode = f32::from(self.mode.code());
+            return (ActuatorCommand::default(), tel);
+        }
+        let (frame, mut bad) = self.sanitise(frame, dt_s);
+        let (cmd, bad_cmd) = sanitise_command(command);
+        bad |= bad_cmd;
+        let stale = self.stale_devices();
+
+        let att =
+            attitude(frame.imu.quat_wxyz, frame.imu.gyro_rad_s, frame.imu.accel_m_s2, self.cfg.robot.gravity_m_s2);
+        let legs = [self.leg_state(&frame, 0, &att), self.leg_state(&frame, 1, &att)];
+
+        // Velocity: hip velocity from each wheel, fused with the accelerometer.
+        let mut odometry = 0.0;
+        let mut hip_rel = 0.0;
+        let mut legs_ok = true;
+        for l in &legs {
+            match l {
+                Some(s) => {
+                    odometry += 0.5 * (s.wheel_m_s + s.hip_rel_m_s);
+                    hip_rel += 0.5 * s.hip_rel_m_s;
+                }
+                None => legs_ok = false,
+            }
+        }
+        let v_est = self.velocity.update(&self.cfg.estimator, att.accel_forward_m_s2, odometry, dt_s);
+        self.x_m += (v_est - hip_rel) * dt_s;
+
+        // Mode events, most severe last so it wins.
+        let enable_edge = cmd.enable && !self.prev_enable;
+        self.prev_enable = cmd.enable;
+        let before = self.mode;
+        if !cmd.enable {
+            self.mode = self.mode.on(Event::EnableReleased);
+        } else if enable_edge {
+            self.mode = self.mode.on(Event::EnableRequested);
+        }
+        if stale > 0 || !legs_ok {
+            self.mode = self.mode.on(Event::DeviceLost);
+        }
+        if self.mode == Mode::StandUp && before != Mode::StandUp {
+            let l0 = legs.iter().flatten().map(|l| 0.5 * l.pose.l0_m).sum::<f32>();
+            self.enter_standup(&att, l0);
+        }
+        let tipped = self.update_tip(&att, &legs, dt_s);
+        if tipped {
+            self.mode = self.mode.on(Event::Tipped);
+        }
+
+        let mut hip = [[0.0f32; 2]; 2];
+        let mut wheel = [0.0f32; 2];
+        if let (true, [Some(left), Some(right)]) = (self.mode.drives_motors(), legs) {
+            let legs = [left, right];
+            match self.mode {
+                Mode::StandUp => self.standup(&cmd, &att, &legs, v_est, dt_s, &mut hip, &mut wheel, &mut tel),
+                _ => self.balance(&cmd, &att, &legs, v_est, dt_s, &mut hip, &mut wheel, &mut tel),
+            }
+        }
+        let lim = self.cfg.limits;
+        let hip = hip.map(|h| h.map(|t| clamp(t, lim.hip_torque_nm)));
+        let wheel = wheel.map(|t| clamp(t, lim.wheel_torque_nm));
+        let torque_nm =
+            self.cfg.motors.to_motors(hip, wheel).map(|t| clamp(t, lim.hip_torque_nm.max(lim.wheel_torque_nm)));
+
+        let c = &mut tel.chassis;
+        c.mode = f32::from(self.mode.code());
+        c.standup_time_s = if self.mode == Mode::StandUp { self.standup_time_s } else { 0.0 };
+        c.dt_s = dt_s;
+        c.pitch_rad = att.pitch_rad;
+        c.pitch_rate_rad_s = att.pitch_rate_rad_s;
+        c.roll_rad = att.roll_rad;
+        c.roll_rate_rad_s = att.roll_rate_rad_s;
+        c.yaw_rad = att.yaw_rad;
+        c.yaw_rate_rad_s = att.yaw_rate_rad_s;
+        c.accel_forward_m_s2 = att.accel_forward_m_s2;
+        c.v_odometry_m_s = odometry;
+        c.v_est_m_s = v_est;
+        c.v_innovation_m_s = self.velocity.innovation_m_s;
+        c.slip = f32::from(u8::from(self.velocity.slip));
+        c.x_m = self.x_m;
+        c.x_ref_m = self.x_ref_m;
+        c.v_ref_m_s = self.v_ref_m_s;
+        c.yaw_ref_rad = self.yaw_ref_rad;
+        c.bad_input = f32::from(u8::from(bad));
+        c.stale_devices = f32::from(stale);
+        for ((t, l), h) in tel.legs.iter_mut().zip(&legs).zip(&hip) {
+            if let Some(l) = l {
+                t.l0_m = l.pose.l0_m;
+                t.phi0_rad = l.pose.phi0_rad;
+                t.theta_rad = l.theta_rad;
+                t.dtheta_rad_s = l.dtheta_rad_s;
+                t.dl0_m_s = l.dl0_m_s;
+            }
+            t.t1_nm = h[0];
+            t.t4_nm = h[1];
+        }
+        (ActuatorCommand { torque_nm }, tel)
+    }
+
+    /// Replaces non-finite device data by the last good data and advances the
+    /// staleness timers. Returns the frame to use and whether anything was bad.
+    fn sanitise(&mut self, frame: &SensorFrame, dt_s: f32) -> (SensorFrame, bool) {
+        let mut out = *frame;
+        let mut bad = false;
+        for (m, ((o, good), (has, last))) in
+            out.motors.iter_mut().zip(frame.fresh).zip(self.has_good.iter_mut().zip(self.last_good.motors)).enumerate()
+        {
+            let finite = o.angle_rad.is_finite() && o.velocity_rad_s.is_finite() && o.torque_nm.is_finite();
+            let fresh = good && finite;
+            bad |= !finite;
+            if fresh {
+                *has = true;
+            } else {
+                *o = last;
+            }
+            if let (Some(s), Some(f)) = (self.stale_s.get_mut(m), out.fresh.get_mut(m)) {
+                *s = if fresh { 0.0 } else { *s + dt_s };
+                *f = fresh;
+            }
+        }
+        let imu = &frame.imu;
+        let imu_finite = imu.quat_wxyz.iter().chain(&imu.gyro_rad_s).chain(&imu.accel_m_s2).all(|v| v.is_finite());
+        bad |= !imu_finite;
+        let imu_fresh = frame.fresh.get(io::IMU_DEVICE).copied().unwrap_or(false) && imu_finite;
+        if imu_fresh {
+            if let Some(h) = self.has_good.get_mut(io::IMU_DEVICE) {
+                *h = true;
+            }
+        } else {
+            out.imu = self.last_good.imu;
+        }
+        if let (Some(s), Some(f)) = (self.stale_s.get_mut(io::IMU_DEVICE), out.fresh.get_mut(io::IMU_DEVICE)) {
+            *s = if imu_fresh { 0.0 } else { *s + dt_s };
+            *f = imu_fresh;
+        }
+        self.last_good = out;
+        (out, bad)
+    }
+
+    /// Number of devices past their timeout.
+    fn stale_devices(&self) -> u8 {
+        let mut n = 0u8;
+        for (s, t) in self.stale_s.iter().zip(self.cfg.protect.device_timeout_s) {
+            if *s > t {
+                n += 1;
+            }
+        }
+        n
+    }
+
+    /// Leg `leg`'s state, or `None` when its encoders describe an impossible pose.
+    fn leg_state(&self, frame: &SensorFrame, leg: usize, att: &Attitude) -> Option<LegState> {
+        let fb = &self.cfg.robot.five_bar;
+        let j = self.cfg.motors.leg_joints(frame, leg);
+        let pose = fb.forward(j.phi1_rad, j.phi4_rad).ok()?;
+        let (dl0, dphi0) = fb.leg_velocity(&pose, j.dphi1_rad_s, j.dphi4_rad_s).ok()?;
+        let (dphi2, _) = fb.shank_rates(&pose, j.dphi1_rad_s, j.dphi4_rad_s).ok()?;
+        // θ from the body-frame leg angle and the seed pitch (the seed's cal_leg_theta).
+        let theta = pose.phi0_rad - att.pitch_rad - FRAC_PI_2;
+        let dtheta = dphi0 - att.pitch_rate_rad_s;
+        // The wheel turns relative to the rear shank, which turns at φ̇2 in the
+        // body and the body at −φ̇ about +y: rolling speed = R·(q̇_w + φ̇2 − φ̇).
+        let w_rel = self.cfg.motors.wheel_rate_rad_s(frame, leg);
+        let wheel = self.cfg.robot.wheel_radius_m * (w_rel + dphi2 - att.pitch_rate_rad_s);
+        let (s, c) = (sinf(theta), cosf(theta));
+        Some(LegState {
+            pose,
+            theta_rad: theta,
+            dtheta_rad_s: dtheta,
+            dl0_m_s: dl0,
+            hip_rel_m_s: dl0 * s + pose.l0_m * dtheta * c,
+            wheel_m_s: wheel,
+        })
+    }
+
+    /// Debounced "beyond recovery" detector; true when the robot has tipped.
+    fn update_tip(&mut self, att: &Attitude, legs: &[Option<LegState>; 2], dt_s: f32) -> bool {
+        let p = self.cfg.protect;
+        let beyond = !(att.pitch_rad.abs() <= p.max_pitch_rad)
+            || legs.iter().flatten().any(|l| !(l.theta_rad.abs() <= p.max_theta_rad));
+        // Lying down is where the stand-up starts: there only the time limit counts.
+        let standing_up = self.mode == Mode::StandUp;
+        self.tip_time_s = if beyond && !standing_up { self.tip_time_s + dt_s } else { 0.0 };
+        let timed_out = standing_up && self.standup_time_s > self.cfg.standup.timeout_s;
+        self.tip_time_s >= p.debounce_s || timed_out
+    }
+
+    /// Resets the references to where the robot is (`l0_m`: mean leg length).
+    fn enter_standup(&mut self, att: &Attitude, l0_m: f32) {
+        self.standup_time_s = 0.0;
+        self.tip_time_s = 0.0;
+        self.x_ref_m = self.x_m;
+        self.v_ref_m_s = 0.0;
+        self.yaw_ref_rad = att.yaw_rad;
+        self.pitch_ref_rad = att.pitch_rad;
+        self.l0_ref_m = l0_m.clamp(self.cfg.gains.l0_min_m, self.cfg.gains.l0_max_m);
+        self.leg_pid = [PidState::default(); 2];
+        self.roll_pid = PidState::default();
+        self.yaw_pid = PidState::default();
+        self.split_pid = PidState::default();
+        self.pitch_trim = PidState::default();
+    }
+
+    /// Stand-up from any pose (lying: legs folded, body on its bumper): the
+    /// balance law with the pitch reference walking from the pitch the robot
+    /// starts at to the set point, and the leg length from where it is to the
+    /// command. Saturated wheel torque rolls the wheels under the body while
+    /// the hips push it up; done when pitch, θ and pitch rate are small.
+    #[allow(clippy::too_many_arguments)]
+    fn standup(
+        &mut self,
+        cmd: &Command,
+        att: &Attitude,
+        legs: &[LegState; 2],
+        v_est: f32,
+        dt_s: f32,
+        hip: &mut [[f32; 2]; 2],
+        wheel: &mut [f32; 2],
+        tel: &mut Telemetry,
+    ) {
+        let su = self.cfg.standup;
+        self.standup_time_s += dt_s;
+        self.balance(cmd, att, legs, v_est, dt_s, hip, wheel, tel);
+        let done = (att.pitch_rad - cmd.pitch_rad).abs() < su.done_angle_rad
+            && att.pitch_rate_rad_s.abs() < su.done_rate_rad_s
+            && legs.iter().all(|l| l.theta_rad.abs() < su.done_angle_rad);
+        if done {
+            self.mode = self.mode.on(Event::StoodUp);
+        }
+    }
+
+    /// The balance law: LQR per leg with the scheduled K, plus leg length,
+    /// roll, yaw, anti-split and turning terms, through VMC.
+    #[allow(clippy::too_many_arguments)]
+    fn balance(
+        &mut self,
+        cmd: &Command,
+        att: &Attitude,
+        legs: &[LegState; 2],
+        v_est: f32,
+        dt_s: f32,
+        hip: &mut [[f32; 2]; 2],
+        wheel: &mut [f32; 2],
+        tel: &mut Telemetry,
+    ) {
+        let cfg = self.cfg;
+        // Friction circle: scale speed and yaw rate together when |v·ω| is too large.
+        let (mut v_cmd, mut w_cmd) = (cmd.speed_m_s, cmd.yaw_rate_rad_s);
+        let lateral = (v_cmd * w_cmd).abs();
+        if lateral > cfg.lateral_accel_limit_m_s2 {
+            let s = sqrtf(cfg.lateral_accel_limit_m_s2 / lateral);
+            v_cmd *= s;
+            w_cmd *= s;
+        }
+        self.v_ref_m_s = ramp(self.v_ref_m_s, v_cmd, cfg.accel_limit_m_s2, dt_s);
+        if v_cmd.abs() > 1e-3 {
+            // Driving: no position error; the hold point is where the command ends.
+            self.x_ref_m = self.x_m;
+        }
+        // Pitch: during the rise the reference walks to the set point.
+        let pitch_target = clamp(cmd.pitch_rad, 0.35);
+        self.pitch_ref_rad = ramp(self.pitch_ref_rad, pitch_target, cfg.standup.rise_pitch_rate_rad_s, dt_s);
+        let trim = if self.mode == Mode::Balance {
+            cfg.pitch_trim_pid.update(&mut self.pitch_trim, pitch_target - att.pitch_rad, 0.0, dt_s).out
+        } else {
+            0.0
+        };
+        let refs = Refs {
+            x_err_m: clamp(self.x_m - self.x_ref_m, MAX_X_ERROR_M),
+            v_ref_m_s: self.v_ref_m_s,
+            v_est_m_s: v_est,
+            pitch_ref_rad: self.pitch_ref_rad + trim,
+        };
+        // Yaw: hold the integrated heading; differential wheel torque (right +).
+        self.yaw_ref_rad = wrap_pi(self.yaw_ref_rad + w_cmd * dt_s);
+        let yaw_err = wrap_pi(self.yaw_ref_rad - att.yaw_rad);
+        let t_yaw = cfg.yaw_pid.update(&mut self.yaw_pid, yaw_err, w_cmd - att.yaw_rate_rad_s, dt_s).out;
+        // Roll: leg-length differential (right +), from roll and roll rate.
+        let roll_ref = clamp(cmd.roll_rad, 0.2);
+        let roll_dl = cfg.roll_pid.update(&mut self.roll_pid, att.roll_rad - roll_ref, att.roll_rate_rad_s, dt_s).out;
+        // Turning: the outer leg carries M·v·ω·h / (2·b) more.
+        let h = 0.5 * (legs[0].pose.l0_m + legs[1].pose.l0_m) + cfg.robot.wheel_radius_m;
+        let turn_df = if cmd.turn_compensation {
+            cfg.robot.total_mass_kg * v_est * att.yaw_rate_rad_s * h / (2.0 * cfg.robot.half_track_m)
+        } else {
+            0.0
+        };
+        // Anti-split: PD on θ_L − θ_R into the hip torques.
+        let split = cfg
+            .split_pid
+            .update(
+                &mut self.split_pid,
+                legs[0].theta_rad - legs[1].theta_rad,
+                legs[0].dtheta_rad_s - legs[1].dtheta_rad_s,
+                dt_s,
+            )
+            .out;
+        self.l0_ref_m = ramp(
+            self.l0_ref_m,
+            cmd.leg_length_m.clamp(cfg.gains.l0_min_m, cfg.gains.l0_max_m),
+            LEG_LENGTH_RATE_M_S,
+            dt_s,
+        );
+
+        let sides = [-1.0f32, 1.0];
+        for (((l, side), (h_out, w_out)), (t, pid)) in legs
+            .iter()
+            .zip(sides)
+            .zip(hip.iter_mut().zip(wheel.iter_mut()))
+            .zip(tel.legs.iter_mut().zip(&mut self.leg_pid))
+        {
+            let g = cfg.gains.eval(l.pose.l0_m);
+            let e = [
+                l.theta_rad,
+                l.dtheta_rad_s,
+                refs.x_err_m,
+                (refs.v_est_m_s - l.hip_rel_m_s) - refs.v_ref_m_s,
+                att.pitch_rad - refs.pitch_ref_rad,
+                att.pitch_rate_rad_s,
+            ];
+            let mut terms = [[0.0f32; 6]; 2];
+            for (row, krow) in terms.iter_mut().zip(&g.k) {
+                for ((c, k), ej) in row.iter_mut().zip(krow).zip(e) {
+                    *c = -k * ej;
+                }
+            }
+            let t_lqr: f32 = terms[0].iter().sum();
+            let tp_split = -side * -split; // left: −split, right: +split
+            let tp = clamp(terms[1].iter().sum::<f32>() + tp_split, cfg.limits.leg_torque_nm);
+            let l0_ref = (self.l0_ref_m + side * roll_dl).clamp(cfg.gains.l0_min_m, cfg.gains.l0_max_m);
+            let f = leg_force(&cfg, pid, l0_ref, l, side * turn_df, dt_s, t);
+            *h_out = vmc(&cfg, &l.pose, f, tp);
+            *w_out = t_lqr + side * t_yaw;
+
+            t.l0_ref_m = l0_ref;
+            t.k_clamped = f32::from(u8::from(g.clamped));
+            t.t_wheel_nm = *w_out;
+            t.tp_nm = tp;
+            t.f_n = f;
+            t.tp_split_nm = tp_split;
+            [t.t_theta, t.t_dtheta, t.t_x, t.t_dx, t.t_phi, t.t_dphi] = terms[0];
+            [t.tp_theta, t.tp_dtheta, t.tp_x, t.tp_dx, t.tp_phi, t.tp_dphi] = terms[1];
+            [t.k_t_theta, t.k_t_dtheta, t.k_t_x, t.k_t_dx, t.k_t_phi, t.k_t_dphi] = g.k[0];
+            [t.k_tp_theta, t.k_tp_dtheta, t.k_tp_x, t.k_tp_dx, t.k_tp_phi, t.k_tp_dphi] = g.k[1];
+        }
+        let c = &mut tel.chassis;
+        c.yaw_rate_ref_rad_s = w_cmd;
+        c.pitch_ref_rad = refs.pitch_ref_rad;
+        c.roll_ref_rad = roll_ref;
+        c.t_yaw_nm = t_yaw;
+        c.roll_dl_m = roll_dl;
+        c.turn_df_n = turn_df;
+    }
+}
+
+/// Leg force: length PID (derivative on the measured L̇0) + gravity
+/// feed-forward of half the body + an extra term (turning).
+fn leg_force(
+    cfg: &ControllerConfig,
+    pid: &mut PidState,
+    l0_ref_m: f32,
+    leg: &LegState,
+    extra_n: f32,
+    dt_s: f32,
+    t: &mut LegTelemetry,
+) -> f32 {
+    let terms = cfg.leg_pid.update(pid, l0_ref_m - leg.pose.l0_m, -leg.dl0_m_s, dt_s);
+    let ff = 0.5 * cfg.robot.body_mass_kg * cfg.robot.gravity_m_s2;
+    t.f_p = terms.p;
+    t.f_i = terms.i;
+    t.f_d = terms.d;
+    t.f_ff = ff;
+    clamp(terms.out + ff + extra_n, cfg.limits.leg_force_n)
+}
+
+/// (T1, T4) = Jᵀ (F, Tp); zero at a singular pose rather than anything wild.
+fn vmc(cfg: &ControllerConfig, pose: &LegPose, force_n: f32, torque_nm: f32) -> [f32; 2] {
+    match cfg.robot.five_bar.joint_torques(pose, force_n, torque_nm) {
+        Ok((t1, t4)) => [t1, t4],
+        Err(_) => [0.0, 0.0],
+    }
+}
+
+/// Non-finite command fields become their safe defaults (and are reported).
+fn sanitise_command(c: &Command) -> (Command, bool) {
+    let d = Command::default();
+    let pick = |v: f32, safe: f32| if v.is_finite() { (v, false) } else { (safe, true) };
+    let (speed_m_s, b1) = pick(c.speed_m_s, 0.0);
+    let (yaw_rate_rad_s, b2) = pick(c.yaw_rate_rad_s, 0.0);
+    let (leg_length_m, b3) = pick(c.leg_length_m, d.leg_length_m);
+    let (pitch_rad, b4) = pick(c.pitch_rad, 0.0);
+    let (roll_rad, b5) = pick(c.roll_rad, 0.0);
+    (Command { speed_m_s, yaw_rate_rad_s, leg_length_m, pitch_rad, roll_rad, ..*c }, b1 || b2 || b3 || b4 || b5)
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,187 @@
+//! Controller tests: behaviour through `step` only, on synthetic sensor frames.
+#![allow(clippy::unwrap_used, clippy::indexing_slicing, clippy::float_cmp)]
+
+use super::*;
+use proptest::prelude::*;
+
+const DT: f32 = 0.002;
+
+/// A frame of the robot standing still, level, both legs at L0 ≈ 0.18 m.
+fn standing_frame() -> SensorFrame {
+    let map = MotorMap::default();
+    let q = 0.6 - io::HIP_STOP_RAD; // symmetric thigh angle 0.6 rad below AE
+    let mut f = SensorFrame { fresh: [true; DEVICES], ..SensorFrame::default() };
+    for m in 0..4 {
+        f.motors[m].angle_rad = map.sign[m] * q + map.zero_rad[m];
+    }
+    f
+}
+
+fn enabled() -> Command {
+    Command { enable: true, ..Command::default() }
+}
+
+fn run(c: &mut Controller, f: &SensorFrame, cmd: &Command, n: usize) -> (ActuatorCommand, Telemetry) {
+    let mut out = c.step(f, cmd, DT);
+    for _ in 1..n {
+        out = c.step(f, cmd, DT);
+    }
+    out
+}
+
+#[test]
+fn disabled_outputs_nothing() {
+    let mut c = Controller::default();
+    let (a, t) = run(&mut c, &standing_frame(), &Command::default(), 10);
+    assert_eq!(a.torque_nm, [0.0; MOTORS]);
+    assert_eq!(c.mode(), Mode::Disabled);
+    assert_eq!(t.chassis.mode, 0.0);
+}
+
+#[test]
+fn enable_from_standing_goes_through_standup_to_balance() {
+    let mut c = Controller::default();
+    let f = standing_frame();
+    // Already upright: the swing and the rise finish at once.
+    let (_, t0) = c.step(&f, &enabled(), DT);
+    assert_ne!(c.mode(), Mode::Disabled);
+    assert_ne!(t0.chassis.mode, 0.0);
+    let (a, t) = run(&mut c, &f, &enabled(), 50);
+    assert_eq!(c.mode(), Mode::Balance, "pitch {}", t.chassis.pitch_rad);
+    // Holding the body up: both legs push (F > 0) with about half the body's weight.
+    for leg in &t.legs {
+        assert!((leg.l0_m - 0.1803).abs() < 1e-3);
+        assert!(leg.f_n > 5.0 && leg.f_n < 60.0, "F = {}", leg.f_n);
+    }
+    assert!(a.torque_nm.iter().any(|v| *v != 0.0));
+}
+
+#[test]
+fn forward_lean_drives_the_wheels_forward() {
+    let mut c = Controller::default();
+    let f = standing_frame();
+    run(&mut c, &f, &enabled(), 50);
+    // Body pitched nose down by 0.05 rad with the legs fixed to it: θ = +0.05
+    // (wheel behind the hips): the wheels must drive forward to catch it.
+    let mut g = f;
+    let h = 0.5 * 0.05f32;
+    g.imu.quat_wxyz = [libm::cosf(h), 0.0, libm::sinf(h), 0.0];
+    g.imu.accel_m_s2 = [-9.81 * libm::sinf(0.05), 0.0, 9.81 * libm::cosf(0.05)];
+    let (a, t) = c.step(&g, &enabled(), DT);
+    assert!(t.legs[0].theta_rad > 0.04);
+    assert!(
+        t.legs[0].t_wheel_nm > 0.0 && t.legs[1].t_wheel_nm > 0.0,
+        "{:?}",
+        (t.legs[0].t_wheel_nm, t.legs[1].t_wheel_nm)
+    );
+    // Motor frames: left wheel +, right wheel mirrored.
+    assert!(a.torque_nm[4] > 0.0 && a.torque_nm[5] < 0.0);
+}
+
+#[test]
+fn tipping_over_turns_torques_off_until_enable_is_cycled() {
+    let mut c = Controller::default();
+    let f = standing_frame();
+    run(&mut c, &f, &enabled(), 50);
+    let mut g = f;
+    let h = -0.5 * 1.0f32; // nose up 1 rad
+    g.imu.quat_wxyz = [libm::cosf(h), 0.0, libm::sinf(h), 0.0];
+    let (a, _) = run(&mut c, &g, &enabled(), 100);
+    assert_eq!(c.mode(), Mode::Fallen);
+    assert_eq!(a.torque_nm, [0.0; MOTORS]);
+    // Still enabled, upright again: stays Fallen (no thrashing).
+    run(&mut c, &f, &enabled(), 10);
+    assert_eq!(c.mode(), Mode::Fallen);
+    run(&mut c, &f, &Command::default(), 1);
+    assert_eq!(c.mode(), Mode::Disabled);
+    run(&mut c, &f, &enabled(), 1);
+    assert!(matches!(c.mode(), Mode::StandUp | Mode::Balance), "{:?}", c.mode());
+}
+
+#[test]
+fn a_silent_device_is_a_fault() {
+    let mut c = Controller::default();
+    let mut f = standing_frame();
+    run(&mut c, &f, &enabled(), 50);
+    f.fresh[2] = false; // right hip A stops reporting
+    run(&mut c, &f, &enabled(), 5);
+    assert_eq!(c.mode(), Mode::Balance, "within the 20 ms timeout");
+    let (a, t) = run(&mut c, &f, &enabled(), 10);
+    assert_eq!(c.mode(), Mode::Fault);
+    assert_eq!(t.chassis.stale_devices, 1.0);
+    assert_eq!(a.torque_nm, [0.0; MOTORS]);
+}
+
+#[test]
+fn bad_dt_and_non_finite_inputs_are_rejected_and_reported() {
+    let mut c = Controller::default();
+    let f = standing_frame();
+    run(&mut c, &f, &enabled(), 50);
+    for dt in [0.0, -0.002, f32::NAN, f32::INFINITY, 1.0] {
+        let (a, t) = c.step(&f, &enabled(), dt);
+        assert_eq!(a.torque_nm, [0.0; MOTORS]);
+        assert_eq!(t.chassis.bad_input, 1.0);
+    }
+    let mut g = f;
+    g.motors[0].angle_rad = f32::NAN;
+    let (a, t) = c.step(&g, &Command { speed_m_s: f32::NAN, ..enabled() }, DT);
+    assert_eq!(t.chassis.bad_input, 1.0);
+    assert!(a.torque_nm.iter().all(|v| v.is_finite()));
+    assert_eq!(c.mode(), Mode::Balance, "one bad sample is held over, not a fault");
+}
+
+#[test]
+fn telemetry_names_match_values() {
+    assert_eq!(ChassisTelemetry::NAMES.len(), ChassisTelemetry::LEN);
+    assert_eq!(Telemetry::LEN, ChassisTelemetry::LEN + 2 * LegTelemetry::LEN);
+    let mut t = Telemetry::default();
+    t.chassis.slip = 1.0;
+    t.legs[1].k_tp_dphi = 7.0;
+    let mut buf = [0.0; Telemetry::LEN];
+    assert_eq!(t.write_to(&mut buf), Telemetry::LEN);
+    let slip = ChassisTelemetry::NAMES.iter().position(|n| *n == "slip").unwrap();
+    assert_eq!(buf[slip], 1.0);
+    assert_eq!(buf[Telemetry::LEN - 1], 7.0);
+}
+
+fn any_f32() -> impl Strategy<Value = f32> {
+    prop_oneof![proptest::num::f32::ANY, -10.0f32..10.0]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 500, ..ProptestConfig::default() })]
+
+    /// Arbitrary sensor values, commands and dt: never a panic, every torque
+    /// finite and within its motor's limit.
+    #[test]
+    fn step_is_total(
+        vals in proptest::collection::vec(any_f32(), 28),
+        cmdv in proptest::collection::vec(any_f32(), 5),
+        fresh in proptest::collection::vec(any::<bool>(), 7),
+        dt in prop_oneof![Just(DT), any_f32()],
+        steps in 1usize..20,
+    ) {
+        let mut c = Controller::default();
+        let base = standing_frame();
+        run(&mut c, &base, &enabled(), 30);
+        let mut f = base;
+        for m in 0..MOTORS {
+            f.motors[m].angle_rad += vals[3 * m];
+            f.motors[m].velocity_rad_s = vals[3 * m + 1];
+            f.motors[m].torque_nm = vals[3 * m + 2];
+        }
+        f.imu.quat_wxyz = [vals[18], vals[19], vals[20], vals[21]];
+        f.imu.gyro_rad_s = [vals[22], vals[23], vals[24]];
+        f.imu.accel_m_s2 = [vals[25], vals[26], vals[27]];
+        for (d, b) in fresh.iter().enumerate() { f.fresh[d] = *b; }
+        let cmd = Command { speed_m_s: cmdv[0], yaw_rate_rad_s: cmdv[1], leg_length_m: cmdv[2], pitch_rad: cmdv[3], roll_rad: cmdv[4], ..enabled() };
+        let lim = c.config().limits;
+        for _ in 0..steps {
+            let (a, _) = c.step(&f, &cmd, dt);
+            for (m, t) in a.torque_nm.iter().enumerate() {
+                let limit = if m < 4 { lim.hip_torque_nm } else { lim.wheel_torque_nm };
+                prop_assert!(t.is_finite() && t.abs() <= limit, "motor {m}: {t}");
+            }
+        }
+    }
+}
