@@ -36,7 +36,9 @@ def f32_literal(v: float) -> str:
     return s
 
 
-def render(coeffs32: np.ndarray, l0_min_m: float, l0_max_m: float, robot, digest: str) -> str:
+def render(
+    coeffs32: np.ndarray, l0_min_m: float, l0_max_m: float, robot, leg_at_wheel_kg: float, digest: str
+) -> str:
     """Unformatted Rust text; `format_rust` makes it rustfmt-clean."""
     rows = []
     for i in range(2):
@@ -67,6 +69,7 @@ pub const ROBOT: RobotParams = RobotParams {{
     body_mass_kg: {f32_literal(robot.body_mass_kg)},
     leg_mass_kg: {f32_literal(robot.leg_mass_kg)},
     wheel_mass_kg: {f32_literal(robot.wheel_mass_kg)},
+    leg_mass_at_wheel_kg: {f32_literal(leg_at_wheel_kg)},
     total_mass_kg: {f32_literal(robot.total_mass_kg)},
     gravity_m_s2: {f32_literal(robot.gravity_m_s2)},
 }};

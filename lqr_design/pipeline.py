@@ -51,5 +51,11 @@ def run_design(model_path: Path = DEFAULT_MODEL, config_path: Path = DEFAULT_CON
     ca_, cb_ = linearize_many([robot.plant(l0, hip) for l0 in check])
     fit = fit_and_check(grid, sweep.k, check, ca_, cb_)
     digest = inputs_digest(robot.xml_bytes, cfg.raw)
-    text = format_rust(render(fit.coeffs32, cfg.l0_min_m, cfg.l0_max_m, robot.constants, digest), cwd=REPO)
+    # Share of the leg's weight the wheel carries (lever rule about the leg CoM),
+    # at the middle of the range: the support-force estimate needs it.
+    mid = robot.leg_at(0.5 * (cfg.l0_min_m + cfg.l0_max_m))
+    leg_at_wheel_kg = robot.constants.leg_mass_kg * mid.com_to_hip_m / mid.l0_m
+    text = format_rust(
+        render(fit.coeffs32, cfg.l0_min_m, cfg.l0_max_m, robot.constants, leg_at_wheel_kg, digest), cwd=REPO
+    )
     return Design(robot, cfg, sweep, fit, text, time.perf_counter() - t0)

@@ -147,7 +147,7 @@ GAIN_COEFFS: npt.NDArray[np.float64]
 """(2, 6, 4) cubic coefficients: K[i, j](L0) = sum_p GAIN_COEFFS[i, j, p] * L0**p, L0 in m."""
 ROBOT: dict[str, float]
 """Robot constants read from the MJCF: l1_m..l5_m, wheel_radius_m, half_track_m,
-body_mass_kg, leg_mass_kg, wheel_mass_kg, total_mass_kg, gravity_m_s2."""
+body_mass_kg, leg_mass_kg, wheel_mass_kg, leg_mass_at_wheel_kg, total_mass_kg, gravity_m_s2."""
 
 def lqr_gain(l0: float, strict: bool = False) -> npt.NDArray[np.float64]:
     """K(L0) as a 2x6 array: rows wheel torque T and hip torque Tp (N m), columns
@@ -209,6 +209,7 @@ class Command:
     leg_length_m: virtual leg length set point, clamped to [L0_MIN_M, L0_MAX_M].
     pitch_rad: body pitch set point, nose up positive. roll_rad: left side up positive.
     turn_compensation: centrifugal feed-forward on fast turns.
+    jump: a rising edge starts a jump while balancing with both wheels down.
     """
 
     enable: bool
@@ -218,6 +219,7 @@ class Command:
     pitch_rad: float
     roll_rad: float
     turn_compensation: bool
+    jump: bool
     def __new__(
         cls,
         enable: bool = False,
@@ -227,6 +229,7 @@ class Command:
         pitch_rad: float = 0.0,
         roll_rad: float = 0.0,
         turn_compensation: bool = True,
+        jump: bool = False,
     ) -> Command: ...
 
 @final
@@ -254,3 +257,6 @@ class Controller:
     @property
     def mode(self) -> str:
         """Disabled, StandUp, Balance, Fallen or Fault."""
+    @property
+    def jump_state(self) -> str:
+        """Idle, Crouch, Thrust, Retract, Land, Recover or Cooldown."""

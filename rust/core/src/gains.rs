@@ -39,6 +39,7 @@ pub const ROBOT: RobotParams = RobotParams {
     body_mass_kg: 2.839,
     leg_mass_kg: 0.715,
     wheel_mass_kg: 0.183,
+    leg_mass_at_wheel_kg: 0.5321545,
     total_mass_kg: 4.635,
     gravity_m_s2: 9.81,
 };

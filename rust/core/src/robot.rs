@@ -22,6 +22,10 @@ pub struct RobotParams {
     pub leg_mass_kg: f32,
     /// One wheel (kg).
     pub wheel_mass_kg: f32,
+    /// The part of one leg's mass the wheel carries (lever rule about the leg's
+    /// centre of mass, at the middle of the leg-length range) (kg). Together
+    /// with the wheel it is the mass below the virtual leg force.
+    pub leg_mass_at_wheel_kg: f32,
     /// Whole robot (kg).
     pub total_mass_kg: f32,
     /// Gravitational acceleration (m/s²).

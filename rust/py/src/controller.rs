@@ -158,6 +158,7 @@ pub struct PyCommand {
     pitch_rad: f32,
     roll_rad: f32,
     turn_compensation: bool,
+    jump: bool,
 }
 
 impl PyCommand {
@@ -170,6 +171,7 @@ impl PyCommand {
             pitch_rad: self.pitch_rad,
             roll_rad: self.roll_rad,
             turn_compensation: self.turn_compensation,
+            jump: self.jump,
         }
     }
 }
@@ -177,7 +179,8 @@ impl PyCommand {
 #[pymethods]
 impl PyCommand {
     #[new]
-    #[pyo3(signature = (enable=false, speed_m_s=0.0, yaw_rate_rad_s=0.0, leg_length_m=0.18, pitch_rad=0.0, roll_rad=0.0, turn_compensation=true))]
+    #[pyo3(signature = (enable=false, speed_m_s=0.0, yaw_rate_rad_s=0.0, leg_length_m=0.18, pitch_rad=0.0, roll_rad=0.0, turn_compensation=true, jump=false))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         enable: bool,
         speed_m_s: f32,
@@ -186,15 +189,16 @@ impl PyCommand {
         pitch_rad: f32,
         roll_rad: f32,
         turn_compensation: bool,
+        jump: bool,
     ) -> Self {
-        PyCommand { enable, speed_m_s, yaw_rate_rad_s, leg_length_m, pitch_rad, roll_rad, turn_compensation }
+        PyCommand { enable, speed_m_s, yaw_rate_rad_s, leg_length_m, pitch_rad, roll_rad, turn_compensation, jump }
     }
 
     fn __repr__(&self) -> String {
         format!(
-            "Command(enable={}, speed_m_s={}, yaw_rate_rad_s={}, leg_length_m={}, pitch_rad={}, roll_rad={}, turn_compensation={})",
+            "Command(enable={}, speed_m_s={}, yaw_rate_rad_s={}, leg_length_m={}, pitch_rad={}, roll_rad={}, turn_compensation={}, jump={})",
             self.enable, self.speed_m_s, self.yaw_rate_rad_s, self.leg_length_m, self.pitch_rad, self.roll_rad,
-            self.turn_compensation
+            self.turn_compensation, self.jump
         )
     }
 }
@@ -251,6 +255,12 @@ impl PyController {
     #[getter]
     fn mode(&self) -> &'static str {
         self.inner.mode().name()
+    }
+
+    /// Current jump phase: Idle, Crouch, Thrust, Retract, Land, Recover or Cooldown.
+    #[getter]
+    fn jump_state(&self) -> &'static str {
+        self.inner.jump_state().name()
     }
 }
 

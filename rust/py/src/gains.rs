@@ -45,6 +45,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
         ("body_mass_kg", ROBOT.body_mass_kg),
         ("leg_mass_kg", ROBOT.leg_mass_kg),
         ("wheel_mass_kg", ROBOT.wheel_mass_kg),
+        ("leg_mass_at_wheel_kg", ROBOT.leg_mass_at_wheel_kg),
         ("total_mass_kg", ROBOT.total_mass_kg),
         ("gravity_m_s2", ROBOT.gravity_m_s2),
     ] {

@@ -1,8 +1,10 @@
 //! Every tunable of the chassis controller, with the seed robot's defaults.
 
+use super::contact::ContactConfig;
 use super::estimator::VelocityEstimatorConfig;
 use super::filters::Pid;
 use super::io::{MotorMap, DEVICES};
+use super::jump::JumpConfig;
 use crate::gains::{GAINS, ROBOT};
 use crate::robot::RobotParams;
 use crate::schedule::GainTable;
@@ -79,6 +81,10 @@ pub struct ControllerConfig {
     pub standup: StandUpConfig,
     /// Protection thresholds.
     pub protect: ProtectConfig,
+    /// Support force and off-ground detection.
+    pub contact: ContactConfig,
+    /// Jumping.
+    pub jump: JumpConfig,
 }
 
 impl Default for ControllerConfig {
@@ -108,6 +114,8 @@ impl Default for ControllerConfig {
                 debounce_s: 0.1,
                 device_timeout_s: [0.02, 0.02, 0.02, 0.02, 0.03, 0.03, 0.02],
             },
+            contact: ContactConfig::default(),
+            jump: JumpConfig::default(),
         }
     }
 }

@@ -73,6 +73,8 @@ pub struct Command {
     pub roll_rad: f32,
     /// Centrifugal feed-forward on fast turns (leg-force differential ∝ M·v·ω).
     pub turn_compensation: bool,
+    /// Jump: a rising edge starts one while balancing on the ground.
+    pub jump: bool,
 }
 
 impl Default for Command {
@@ -85,6 +87,7 @@ impl Default for Command {
             pitch_rad: 0.0,
             roll_rad: 0.0,
             turn_compensation: true,
+            jump: false,
         }
     }
 }

@@ -9,18 +9,22 @@
 //! anti-split and turning terms, VMC) → limits → motor frames.
 
 pub mod config;
+pub mod contact;
 pub mod estimator;
 pub mod filters;
 pub mod io;
+pub mod jump;
 pub mod mode;
 pub mod telemetry;
 
 pub use config::ControllerConfig;
 pub use io::{ActuatorCommand, Command, ImuReading, MotorFeedback, MotorMap, SensorFrame, DEVICES, MOTORS};
+pub use jump::{JumpEvent, JumpState};
 pub use mode::{Event, Mode};
 pub use telemetry::{ChassisTelemetry, LegTelemetry, Telemetry};
 
 use crate::fivebar::LegPose;
+use contact::{ContactEstimate, ContactInput, LegContact};
 use core::f32::consts::FRAC_PI_2;
 use estimator::{attitude, Attitude, VelocityEstimator};
 use filters::{clamp, ramp, wrap_pi, PidState};
@@ -44,6 +48,9 @@ struct LegState {
     hip_rel_m_s: f32,
     /// Wheel-axle velocity from odometry, forward (m/s).
     wheel_m_s: f32,
+    /// Measured virtual force and torque from the hip torques (N, N·m).
+    force_meas_n: f32,
+    torque_meas_nm: f32,
 }
 
 /// References shared by both legs in one balance step.
@@ -78,6 +85,12 @@ pub struct Controller {
     yaw_pid: PidState,
     split_pid: PidState,
     pitch_trim: PidState,
+    contact: [LegContact; 2],
+    contact_est: [ContactEstimate; 2],
+    jump: JumpState,
+    jump_time_s: f32,
+    jump_left_ground: bool,
+    prev_jump: bool,
 }
 
 impl Default for Controller {
@@ -110,6 +123,12 @@ impl Controller {
             yaw_pid: PidState::default(),
             split_pid: PidState::default(),
             pitch_trim: PidState::default(),
+            contact: [LegContact::default(); 2],
+            contact_est: [ContactEstimate::default(); 2],
+            jump: JumpState::Idle,
+            jump_time_s: 0.0,
+            jump_left_ground: false,
+            prev_jump: false,
         }
     }
 
@@ -126,6 +145,11 @@ impl Controller {
     /// The current mode.
     pub fn mode(&self) -> Mode {
         self.mode
+    }
+
+    /// The current jump phase.
+    pub fn jump_state(&self) -> JumpState {
+        self.jump
     }
 
     /// One control period of `dt_s` seconds (0 < dt ≤ [`MAX_DT_S`]).
@@ -163,6 +187,25 @@ impl Controller {
                 None => legs_ok = false,
             }
         }
+        for ((c, est), l) in self.contact.iter_mut().zip(&mut self.contact_est).zip(&legs) {
+            if let Some(l) = l {
+                let input = ContactInput {
+                    force_n: l.force_meas_n,
+                    torque_nm: l.torque_meas_nm,
+                    theta_rad: l.theta_rad,
+                    dtheta_rad_s: l.dtheta_rad_s,
+                    l0_m: l.pose.l0_m,
+                    dl0_m_s: l.dl0_m_s,
+                    body_accel_up_m_s2: att.accel_up_m_s2,
+                    wheel_mass_kg: self.cfg.robot.wheel_mass_kg + self.cfg.robot.leg_mass_at_wheel_kg,
+                    gravity_m_s2: self.cfg.robot.gravity_m_s2,
+                };
+                *est = c.update(&self.cfg.contact, &input, dt_s);
+            }
+        }
+        let airborne = !self.contact_est.iter().any(|e| e.grounded);
+        // In the air the wheels say nothing about the body: the estimate coasts.
+        let odometry = if airborne { self.velocity.v_m_s } else { odometry };
         let v_est = self.velocity.update(&self.cfg.estimator, att.accel_forward_m_s2, odometry, dt_s);
         self.x_m += (v_est - hip_rel) * dt_s;
 
@@ -186,6 +229,7 @@ impl Controller {
         if tipped {
             self.mode = self.mode.on(Event::Tipped);
         }
+        self.update_jump(cmd.jump, &legs, dt_s);
 
         let mut hip = [[0.0f32; 2]; 2];
         let mut wheel = [0.0f32; 2];
@@ -223,7 +267,12 @@ impl Controller {
         c.yaw_ref_rad = self.yaw_ref_rad;
         c.bad_input = f32::from(u8::from(bad));
         c.stale_devices = f32::from(stale);
-        for ((t, l), h) in tel.legs.iter_mut().zip(&legs).zip(&hip) {
+        c.jump_state = f32::from(self.jump.code());
+        c.airborne = f32::from(u8::from(airborne));
+        for (((t, l), h), e) in tel.legs.iter_mut().zip(&legs).zip(&hip).zip(&self.contact_est) {
+            t.support_n = e.support_n;
+            t.wheel_accel_up_m_s2 = e.wheel_accel_up_m_s2;
+            t.grounded = f32::from(u8::from(e.grounded));
             if let Some(l) = l {
                 t.l0_m = l.pose.l0_m;
                 t.phi0_rad = l.pose.phi0_rad;
@@ -303,7 +352,11 @@ impl Controller {
         let w_rel = self.cfg.motors.wheel_rate_rad_s(frame, leg);
         let wheel = self.cfg.robot.wheel_radius_m * (w_rel + dphi2 - att.pitch_rate_rad_s);
         let (s, c) = (sinf(theta), cosf(theta));
+        // Inverse VMC of the measured hip torques; near a singular pose, nothing.
+        let (force_meas, torque_meas) = fb.virtual_forces(&pose, j.t1_nm, j.t4_nm).unwrap_or((0.0, 0.0));
         Some(LegState {
+            force_meas_n: force_meas,
+            torque_meas_nm: torque_meas,
             pose,
             theta_rad: theta,
             dtheta_rad_s: dtheta,
@@ -323,6 +376,59 @@ impl Controller {
         self.tip_time_s = if beyond && !standing_up { self.tip_time_s + dt_s } else { 0.0 };
         let timed_out = standing_up && self.standup_time_s > self.cfg.standup.timeout_s;
         self.tip_time_s >= p.debounce_s || timed_out
+    }
+
+    /// Advances the jump machine: a request is honoured only when balancing
+    /// with both wheels down; leaving balance aborts the jump.
+    fn update_jump(&mut self, request: bool, legs: &[Option<LegState>; 2], dt_s: f32) {
+        let edge = request && !self.prev_jump;
+        self.prev_jump = request;
+        let jc = self.cfg.jump;
+        self.jump_time_s += dt_s;
+        let grounded = self.contact_est.iter().all(|e| e.grounded);
+        let touched = self.contact_est.iter().any(|e| e.grounded);
+        let l0 = legs.iter().flatten().map(|l| 0.5 * l.pose.l0_m).sum::<f32>();
+        let t = self.jump_time_s;
+        // Only a lift-off after the thrust began counts (a fast crouch can
+        // unload the wheels for a moment too).
+        if !matches!(self.jump, JumpState::Thrust | JumpState::Retract | JumpState::Land) {
+            self.jump_left_ground = false;
+        } else if !touched {
+            self.jump_left_ground = true;
+        }
+        let event = if self.mode != Mode::Balance {
+            Some(JumpEvent::Abort)
+        } else {
+            match self.jump {
+                JumpState::Idle if edge && grounded => Some(JumpEvent::Requested),
+                // Thrust only from a settled crouch: with ~300 N through the legs,
+                // a leg angle of 0.03 rad is enough to tumble the robot in flight.
+                JumpState::Crouch
+                    if (l0 <= jc.crouch_l0_m + 0.005 && settled(legs, jc.settle_theta_rad))
+                        || t > jc.crouch_timeout_s =>
+                {
+                    Some(JumpEvent::Crouched)
+                }
+                JumpState::Thrust if l0 >= jc.thrust_end_l0_m || t > jc.thrust_timeout_s => Some(JumpEvent::Extended),
+                // Touchdown counts once the wheels were seen in the air; a jump
+                // that never left the ground ends after a while in Land.
+                // The retraction itself fools the support estimate for a moment
+                // (the wheel is yanked up): touchdown is looked for in Land only.
+                JumpState::Land if touched && self.jump_left_ground => Some(JumpEvent::TouchedDown),
+                JumpState::Land if t > 0.3 => Some(JumpEvent::TouchedDown),
+                JumpState::Retract if t > jc.retract_s => Some(JumpEvent::Retracted),
+                JumpState::Recover if t > jc.recover_s => Some(JumpEvent::Elapsed),
+                JumpState::Cooldown if t > jc.cooldown_s => Some(JumpEvent::Elapsed),
+                _ => None,
+            }
+        };
+        if let Some(e) = event {
+            let next = self.jump.on(e);
+            if next != self.jump {
+                self.jump = next;
+                self.jump_time_s = 0.0;
+            }
+        }
     }
 
     /// Resets the references to where the robot is (`l0_m`: mean leg length).
@@ -435,20 +541,33 @@ impl Controller {
                 dt_s,
             )
             .out;
-        self.l0_ref_m = ramp(
-            self.l0_ref_m,
-            cmd.leg_length_m.clamp(cfg.gains.l0_min_m, cfg.gains.l0_max_m),
-            LEG_LENGTH_RATE_M_S,
-            dt_s,
-        );
+        // Leg length: the command, or what the jump phase needs.
+        let jc = cfg.jump;
+        let (leg_target, leg_rate) = match self.jump {
+            JumpState::Crouch => (jc.crouch_l0_m, 2.0 * LEG_LENGTH_RATE_M_S),
+            JumpState::Retract => (jc.retract_l0_m, 25.0 * LEG_LENGTH_RATE_M_S),
+            JumpState::Land | JumpState::Recover => (jc.land_l0_m, 25.0 * LEG_LENGTH_RATE_M_S),
+            _ => (cmd.leg_length_m, LEG_LENGTH_RATE_M_S),
+        };
+        let leg_target = leg_target.clamp(cfg.gains.l0_min_m, cfg.gains.l0_max_m);
+        self.l0_ref_m = ramp(self.l0_ref_m, leg_target, leg_rate, dt_s);
+        let grounded = self.contact_est.map(|e| e.grounded);
+        if !grounded.iter().all(|g| *g) {
+            // A wheel in the air: travel is meaningless, hold where we land.
+            self.x_ref_m = self.x_m;
+        }
 
         let sides = [-1.0f32, 1.0];
-        for (((l, side), (h_out, w_out)), (t, pid)) in legs
+        for ((((l, side), (h_out, w_out)), (t, pid)), on_ground) in legs
             .iter()
             .zip(sides)
             .zip(hip.iter_mut().zip(wheel.iter_mut()))
             .zip(tel.legs.iter_mut().zip(&mut self.leg_pid))
+            .zip(grounded)
         {
+            // In the air only the leg-angle terms act (the leg is set for landing)
+            // and the wheel is off; the thrust replaces the length loop.
+            let air = !on_ground || self.jump.in_flight();
             let g = cfg.gains.eval(l.pose.l0_m);
             let e = [
                 l.theta_rad,
@@ -465,12 +584,26 @@ impl Controller {
                 }
             }
             let t_lqr: f32 = terms[0].iter().sum();
-            let tp_split = -side * -split; // left: −split, right: +split
-            let tp = clamp(terms[1].iter().sum::<f32>() + tp_split, cfg.limits.leg_torque_nm);
-            let l0_ref = (self.l0_ref_m + side * roll_dl).clamp(cfg.gains.l0_min_m, cfg.gains.l0_max_m);
-            let f = leg_force(&cfg, pid, l0_ref, l, side * turn_df, dt_s, t);
+            let tp_split = side * split; // left: −split, right: +split
+                                         // In the air only the leg-angle terms act (travel means nothing,
+                                         // and the pitch terms would swing the heavy legs wildly).
+            let tp_lqr = if air { terms[1][0] + terms[1][1] } else { terms[1].iter().sum::<f32>() };
+            let tp = clamp(tp_lqr + tp_split, cfg.limits.leg_torque_nm);
+            let l0_ref = if air {
+                self.l0_ref_m
+            } else {
+                (self.l0_ref_m + side * roll_dl).clamp(cfg.gains.l0_min_m, cfg.gains.l0_max_m)
+            };
+            let f = if self.jump == JumpState::Thrust {
+                thrust_force(&cfg, &l.pose)
+            } else if air {
+                *pid = PidState::default();
+                clamp(jc.flight_kp * (l0_ref - l.pose.l0_m) - jc.flight_kd * l.dl0_m_s, cfg.limits.leg_force_n)
+            } else {
+                leg_force(&cfg, pid, l0_ref, l, side * turn_df, dt_s, t)
+            };
             *h_out = vmc(&cfg, &l.pose, f, tp);
-            *w_out = t_lqr + side * t_yaw;
+            *w_out = if air { 0.0 } else { t_lqr + side * t_yaw };
 
             t.l0_ref_m = l0_ref;
             t.k_clamped = f32::from(u8::from(g.clamped));
@@ -511,6 +644,22 @@ fn leg_force(
     t.f_d = terms.d;
     t.f_ff = ff;
     clamp(terms.out + ff + extra_n, cfg.limits.leg_force_n)
+}
+
+/// Both legs near vertical and still (|θ| and |θ̇|·0.1 s below `tol_rad`).
+fn settled(legs: &[Option<LegState>; 2], tol_rad: f32) -> bool {
+    legs.iter().all(|l| l.is_some_and(|l| l.theta_rad.abs() < tol_rad && (0.1 * l.dtheta_rad_s).abs() < tol_rad))
+}
+
+/// The jump's leg force: as much as the hip motors give at this pose (the
+/// larger of |∂L0/∂φ1|, |∂L0/∂φ4| sets which hip saturates first).
+fn thrust_force(cfg: &ControllerConfig, pose: &LegPose) -> f32 {
+    let lever = match cfg.robot.five_bar.jacobian(pose) {
+        Ok(j) => j.dl0_dphi1.abs().max(j.dl0_dphi4.abs()),
+        Err(_) => return 0.0,
+    };
+    let by_motor = 0.95 * cfg.limits.hip_torque_nm / lever.max(1e-3);
+    by_motor.min(cfg.jump.thrust_force_n)
 }
 
 /// (T1, T4) = Jᵀ (F, Tp); zero at a singular pose rather than anything wild.

@@ -75,6 +75,10 @@ record! {
         bad_input,
         /// Number of devices not fresh beyond their timeout.
         stale_devices,
+        /// Jump phase code ([`crate::controller::JumpState::code`]).
+        jump_state,
+        /// 1 while both wheels are off the ground.
+        airborne,
     }
 }
 
@@ -83,6 +87,12 @@ record! {
     LegTelemetry {
         /// Virtual leg length (m).
         l0_m,
+        /// Estimated support (ground normal) force on the wheel (N).
+        support_n,
+        /// Wheel vertical acceleration from the leg kinematics (m/s²).
+        wheel_accel_up_m_s2,
+        /// 1 while this leg's wheel is on the ground.
+        grounded,
         /// Virtual leg angle in the body frame (rad).
         phi0_rad,
         /// Leg angle from vertical θ (rad).

@@ -1,0 +1,212 @@
+//! Ground contact per leg: the support force estimate (seed §支持力解算) and
+//! the off-ground detector built on it.
+//!
+//! F_N = F cos θ − Tp sin θ / L0 + m_w g + m_w z̈_w, with (F, Tp) from the
+//! measured hip torques through the inverse VMC and
+//! z̈_w = z̈_M − L̈0 cos θ + 2 L̇0 θ̇ sin θ + L0 θ̈ sin θ + L0 θ̇² cos θ.
+//! The sign of the Tp term differs from the seed's code: with θ > 0 (wheel
+//! behind the hip) a positive Tp swings the wheel back and up, so it lifts the
+//! wheel off the ground (checked against MuJoCo's contact force in the SIL).
+//! L̈0 and θ̈ are filtered derivatives of the kinematic rates, not double
+//! differences of angles.
+
+use super::filters::LowPass;
+use libm::{cosf, sinf};
+
+/// Tuning of the support-force estimate and the off-ground detector.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactConfig {
+    /// Below this support force a leg is off the ground (N) — the seed's 3 N.
+    pub liftoff_n: f32,
+    /// Above this support force an airborne leg is on the ground again (N);
+    /// the gap to `liftoff_n` is the hysteresis.
+    pub touchdown_n: f32,
+    /// F_N must stay below `liftoff_n` this long to declare lift-off (s).
+    pub liftoff_debounce_s: f32,
+    /// F_N must stay above `touchdown_n` this long to declare touchdown (s).
+    pub touchdown_debounce_s: f32,
+    /// Time constant of the derivative filters for L̈0 and θ̈ (s).
+    pub accel_tau_s: f32,
+    /// Time constant of the F_N low-pass (s).
+    pub force_tau_s: f32,
+}
+
+impl Default for ContactConfig {
+    fn default() -> Self {
+        ContactConfig {
+            liftoff_n: 3.0,
+            touchdown_n: 8.0,
+            liftoff_debounce_s: 0.006,
+            touchdown_debounce_s: 0.006,
+            accel_tau_s: 0.008,
+            force_tau_s: 0.004,
+        }
+    }
+}
+
+/// What the estimate needs from one leg in one period.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ContactInput {
+    /// Measured virtual leg force (N), from the hip torques.
+    pub force_n: f32,
+    /// Measured virtual hip torque (N·m).
+    pub torque_nm: f32,
+    /// Leg angle θ (rad).
+    pub theta_rad: f32,
+    /// θ̇ (rad/s).
+    pub dtheta_rad_s: f32,
+    /// L0 (m).
+    pub l0_m: f32,
+    /// L̇0 (m/s).
+    pub dl0_m_s: f32,
+    /// Body vertical acceleration, gravity removed (m/s²).
+    pub body_accel_up_m_s2: f32,
+    /// Mass below the virtual leg force: the wheel and the share of the leg
+    /// it carries (kg) (the seed's m_w, which has no leg mass at the wheel).
+    pub wheel_mass_kg: f32,
+    /// g (m/s²).
+    pub gravity_m_s2: f32,
+}
+
+/// One leg's contact estimate.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ContactEstimate {
+    /// Filtered support force (N).
+    pub support_n: f32,
+    /// Wheel vertical acceleration (m/s²).
+    pub wheel_accel_up_m_s2: f32,
+    /// True while the leg is on the ground (debounced, with hysteresis).
+    pub grounded: bool,
+    /// True in the one period where touchdown was declared.
+    pub touched_down: bool,
+}
+
+/// Support-force estimator and off-ground detector of one leg.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LegContact {
+    grounded: bool,
+    timer_s: f32,
+    prev_dl0: f32,
+    prev_dtheta: f32,
+    ddl0: LowPass,
+    ddtheta: LowPass,
+    support: LowPass,
+    primed: bool,
+}
+
+impl Default for LegContact {
+    fn default() -> Self {
+        LegContact {
+            grounded: true,
+            timer_s: 0.0,
+            prev_dl0: 0.0,
+            prev_dtheta: 0.0,
+            ddl0: LowPass::default(),
+            ddtheta: LowPass::default(),
+            support: LowPass::default(),
+            primed: false,
+        }
+    }
+}
+
+impl LegContact {
+    /// Whether the leg is on the ground.
+    pub fn grounded(&self) -> bool {
+        self.grounded
+    }
+
+    /// One period: estimate F_N and advance the detector.
+    pub fn update(&mut self, cfg: &ContactConfig, x: &ContactInput, dt_s: f32) -> ContactEstimate {
+        if !self.primed {
+            self.prev_dl0 = x.dl0_m_s;
+            self.prev_dtheta = x.dtheta_rad_s;
+            self.primed = true;
+        }
+        let ddl0 = self.ddl0.update((x.dl0_m_s - self.prev_dl0) / dt_s, cfg.accel_tau_s, dt_s);
+        let ddtheta = self.ddtheta.update((x.dtheta_rad_s - self.prev_dtheta) / dt_s, cfg.accel_tau_s, dt_s);
+        self.prev_dl0 = x.dl0_m_s;
+        self.prev_dtheta = x.dtheta_rad_s;
+
+        let (s, c) = (sinf(x.theta_rad), cosf(x.theta_rad));
+        let l0 = x.l0_m.max(1e-3);
+        let wheel_accel = x.body_accel_up_m_s2 - ddl0 * c
+            + 2.0 * x.dl0_m_s * x.dtheta_rad_s * s
+            + l0 * ddtheta * s
+            + l0 * x.dtheta_rad_s * x.dtheta_rad_s * c;
+        let raw = x.force_n * c - x.torque_nm * s / l0 + x.wheel_mass_kg * (x.gravity_m_s2 + wheel_accel);
+        let raw = if raw.is_finite() { raw } else { 0.0 };
+        let support = self.support.update(raw, cfg.force_tau_s, dt_s);
+
+        // Debounced, hysteretic state: the condition to leave the state must
+        // hold for its debounce time.
+        let leaving = if self.grounded { support < cfg.liftoff_n } else { support > cfg.touchdown_n };
+        self.timer_s = if leaving { self.timer_s + dt_s } else { 0.0 };
+        let debounce = if self.grounded { cfg.liftoff_debounce_s } else { cfg.touchdown_debounce_s };
+        let mut touched_down = false;
+        if self.timer_s >= debounce {
+            self.grounded = !self.grounded;
+            touched_down = self.grounded;
+            self.timer_s = 0.0;
+        }
+        ContactEstimate { support_n: support, wheel_accel_up_m_s2: wheel_accel, grounded: self.grounded, touched_down }
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::float_cmp)]
+mod tests {
+    use super::*;
+
+    fn standing(force_n: f32) -> ContactInput {
+        ContactInput {
+            force_n,
+            torque_nm: 0.0,
+            theta_rad: 0.0,
+            dtheta_rad_s: 0.0,
+            l0_m: 0.18,
+            dl0_m_s: 0.0,
+            body_accel_up_m_s2: 0.0,
+            wheel_mass_kg: 0.183,
+            gravity_m_s2: 9.81,
+        }
+    }
+
+    #[test]
+    fn standing_support_is_leg_force_plus_wheel_weight() {
+        let cfg = ContactConfig::default();
+        let mut c = LegContact::default();
+        let mut e = ContactEstimate::default();
+        for _ in 0..100 {
+            e = c.update(&cfg, &standing(20.0), 0.002);
+        }
+        assert!((e.support_n - (20.0 + 0.183 * 9.81)).abs() < 1e-3, "{}", e.support_n);
+        assert!(e.grounded);
+    }
+
+    #[test]
+    fn liftoff_needs_the_debounce_and_touchdown_the_hysteresis() {
+        let cfg = ContactConfig::default();
+        let mut c = LegContact::default();
+        for _ in 0..50 {
+            c.update(&cfg, &standing(20.0), 0.002);
+        }
+        // Free fall: the body accelerates at −g, the leg pushes nothing.
+        let air = ContactInput { body_accel_up_m_s2: -9.81, ..standing(0.0) };
+        let mut n = 0;
+        while c.update(&cfg, &air, 0.002).grounded {
+            n += 1;
+            assert!(n < 20, "lift-off not detected within 40 ms");
+        }
+        assert!(n >= 2, "declared after {n} samples: no debounce");
+        // 5 N is inside the hysteresis band: still airborne.
+        for _ in 0..20 {
+            assert!(!c.update(&cfg, &standing(5.0 - 1.8), 0.002).grounded);
+        }
+        let mut touched = false;
+        for _ in 0..20 {
+            let e = c.update(&cfg, &standing(30.0), 0.002);
+            touched |= e.touched_down;
+        }
+        assert!(c.grounded() && touched);
+    }
+}
