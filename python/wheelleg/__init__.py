@@ -20,6 +20,7 @@ from wheelleg._native import (
     __version__,
     lqr_gain,
 )
+from wheelleg import sim
 
 __all__ = [
     "GAIN_COEFFS",
@@ -35,4 +36,5 @@ __all__ = [
     "SensorFrame",
     "__version__",
     "lqr_gain",
+    "sim",
 ]

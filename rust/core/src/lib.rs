@@ -18,6 +18,7 @@ pub mod fivebar;
 #[rustfmt::skip]
 pub mod gains;
 pub mod protocol;
+pub mod remote_map;
 pub mod robot;
 pub mod schedule;
 
@@ -26,5 +27,6 @@ pub use devices::{Device, DeviceMonitor, OfflineReport};
 pub use error::Error;
 pub use fivebar::{FiveBar, Jacobian, LegPose, Point};
 pub use protocol::{CanFrame, CanId, FrameError};
+pub use remote_map::{RemoteMapConfig, RemoteMapper};
 pub use robot::RobotParams;
 pub use schedule::{GainTable, Gains};

@@ -77,6 +77,8 @@ pub struct ControllerConfig {
     pub lateral_accel_limit_m_s2: f32,
     /// Body velocity estimator.
     pub estimator: VelocityEstimatorConfig,
+    /// Wheel torque is scaled by this while the wheels slip (traction control).
+    pub slip_torque_scale: f32,
     /// Stand-up sequence.
     pub standup: StandUpConfig,
     /// Protection thresholds.
@@ -102,6 +104,7 @@ impl Default for ControllerConfig {
             accel_limit_m_s2: 2.5,
             lateral_accel_limit_m_s2: 4.0,
             estimator: VelocityEstimatorConfig::default(),
+            slip_torque_scale: 0.6,
             standup: StandUpConfig {
                 rise_pitch_rate_rad_s: 1.5,
                 done_angle_rad: 0.05,

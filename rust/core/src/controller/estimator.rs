@@ -83,12 +83,18 @@ pub struct VelocityEstimatorConfig {
     pub process_var: f32,
     /// Wheel-odometry velocity noise ((m/s)²).
     pub measurement_var: f32,
-    /// |wheel − prediction| above this means the wheels slip (m/s).
-    pub slip_threshold_m_s: f32,
-    /// How long the disagreement must last to flag slip (s).
-    pub slip_debounce_s: f32,
-    /// After rejecting odometry this long, accept it again (re-sync) (s).
-    pub max_reject_s: f32,
+    /// Time constant of the two acceleration filters compared for slip (s).
+    pub accel_tau_s: f32,
+    /// |wheel acceleration − body acceleration| above this means the wheels slip (m/s²).
+    pub slip_accel_m_s2: f32,
+    /// The wheels grip again after agreeing with the accelerometer, and with
+    /// the estimate within `resync_m_s`, this long (s).
+    pub grip_s: f32,
+    /// Odometry within this of the estimate counts as agreeing (m/s).
+    pub resync_m_s: f32,
+    /// After agreeing in acceleration this long the wheels are believed even
+    /// if the estimate disagrees: it drifted during a long slip (s).
+    pub max_slip_s: f32,
 }
 
 impl Default for VelocityEstimatorConfig {
@@ -96,29 +102,39 @@ impl Default for VelocityEstimatorConfig {
         VelocityEstimatorConfig {
             process_var: 0.5,
             measurement_var: 0.01,
-            slip_threshold_m_s: 0.25,
-            slip_debounce_s: 0.03,
-            max_reject_s: 0.5,
+            accel_tau_s: 0.02,
+            slip_accel_m_s2: 4.0,
+            grip_s: 0.06,
+            resync_m_s: 0.3,
+            max_slip_s: 0.8,
         }
     }
 }
 
 /// A scalar Kalman filter on the body's forward velocity: predicts with the
 /// accelerometer, corrects with wheel odometry (already corrected for leg
-/// swing). Odometry that disagrees with the prediction by more than the slip
-/// threshold is gated out (the wheels slip: the accelerometer carries the
-/// estimate), and slip is flagged once that has lasted the debounce time.
+/// swing). Slip is told by acceleration, not velocity: a slipping wheel spins
+/// up or down much faster than the accelerometer says the body moves. While it
+/// slips odometry is ignored and the accelerometer carries the estimate; once
+/// the two accelerations agree again for `grip_s` the wheels are trusted again
+/// (so a velocity error built up during the slip is corrected, not locked in).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct VelocityEstimator {
     /// Estimated forward velocity of the hips (m/s).
     pub v_m_s: f32,
     /// Its variance ((m/s)²).
     pub var: f32,
-    /// Wheels slipping (debounced).
+    /// Wheels slipping.
     pub slip: bool,
     /// Last innovation, odometry − prediction (m/s).
     pub innovation_m_s: f32,
-    disagree_s: f32,
+    /// Filtered wheel (odometry) acceleration (m/s²).
+    pub wheel_accel_m_s2: f32,
+    /// Filtered accelerometer forward acceleration (m/s²).
+    pub body_accel_m_s2: f32,
+    grip_time_s: f32,
+    agree_time_s: f32,
+    prev_odometry_m_s: f32,
     primed: bool,
 }
 
@@ -126,30 +142,42 @@ impl VelocityEstimator {
     /// One predict/correct step.
     pub fn update(&mut self, cfg: &VelocityEstimatorConfig, accel_m_s2: f32, odometry_m_s: f32, dt_s: f32) -> f32 {
         if !self.primed {
-            *self = VelocityEstimator { v_m_s: odometry_m_s, var: cfg.measurement_var, primed: true, ..*self };
+            *self = VelocityEstimator {
+                v_m_s: odometry_m_s,
+                var: cfg.measurement_var,
+                prev_odometry_m_s: odometry_m_s,
+                primed: true,
+                ..*self
+            };
             return self.v_m_s;
         }
+        let alpha = dt_s / (cfg.accel_tau_s + dt_s);
+        let wheel_accel = (odometry_m_s - self.prev_odometry_m_s) / dt_s;
+        self.prev_odometry_m_s = odometry_m_s;
+        self.wheel_accel_m_s2 += alpha * (wheel_accel - self.wheel_accel_m_s2);
+        self.body_accel_m_s2 += alpha * (accel_m_s2 - self.body_accel_m_s2);
         self.v_m_s += accel_m_s2 * dt_s;
         self.var += cfg.process_var * dt_s;
         let innovation = odometry_m_s - self.v_m_s;
         self.innovation_m_s = innovation;
-        let outlier = !(innovation.abs() <= cfg.slip_threshold_m_s);
-        if outlier {
-            self.disagree_s += dt_s;
-        } else {
-            self.disagree_s = 0.0;
+
+        // Onset: the accelerations disagree. End: they agree and the wheel
+        // speed is back near the estimate (a wheel spinning at a steady
+        // overspeed agrees in acceleration only), or they have agreed so long
+        // that the estimate is the one that drifted.
+        if !((self.wheel_accel_m_s2 - self.body_accel_m_s2).abs() <= cfg.slip_accel_m_s2) {
+            self.slip = true;
+            self.grip_time_s = 0.0;
+            self.agree_time_s = 0.0;
+        } else if self.slip {
+            self.agree_time_s += dt_s;
+            self.grip_time_s = if innovation.abs() <= cfg.resync_m_s { self.grip_time_s + dt_s } else { 0.0 };
+            self.slip = self.grip_time_s < cfg.grip_s && self.agree_time_s < cfg.max_slip_s;
         }
-        self.slip = self.disagree_s >= cfg.slip_debounce_s;
-        // Gate: a slipping wheel says nothing about the body, unless the
-        // disagreement has lasted so long that the prediction is the suspect.
-        if !outlier {
+        if !self.slip {
             let gain = self.var / (self.var + cfg.measurement_var);
             self.v_m_s += gain * innovation;
             self.var *= 1.0 - gain;
-        } else if self.disagree_s >= cfg.max_reject_s {
-            self.v_m_s = odometry_m_s;
-            self.var = cfg.measurement_var;
-            self.disagree_s = 0.0;
         }
         self.v_m_s
     }
@@ -185,11 +213,25 @@ mod tests {
             kf.update(&cfg, 0.0, 1.0, 0.002);
         }
         assert!((kf.v_m_s - 1.0).abs() < 1e-3 && !kf.slip);
-        // Wheels spin up to 3 m/s while the accelerometer says the body does not accelerate.
-        for _ in 0..50 {
-            kf.update(&cfg, 0.0, 3.0, 0.002);
+        // Wheels spin up at 50 m/s² while the accelerometer says the body does not accelerate.
+        let mut odo = 1.0;
+        for _ in 0..40 {
+            odo += 50.0 * 0.002;
+            kf.update(&cfg, 0.0, odo, 0.002);
         }
         assert!(kf.slip);
         assert!((kf.v_m_s - 1.0).abs() < 0.3, "estimate followed the slipping wheels: {}", kf.v_m_s);
+        // Spinning at a steady overspeed: the accelerations agree, the speeds do not.
+        for _ in 0..100 {
+            kf.update(&cfg, 0.0, odo, 0.002);
+        }
+        assert!(kf.slip, "a steadily spinning wheel is still slipping");
+        // The wheels grip again at 1.2 m/s (the body did speed up a little, unseen):
+        // the estimate must come back to the wheels rather than stay off.
+        for _ in 0..500 {
+            kf.update(&cfg, 0.0, 1.2, 0.002);
+        }
+        assert!(!kf.slip);
+        assert!((kf.v_m_s - 1.2).abs() < 0.01, "{}", kf.v_m_s);
     }
 }

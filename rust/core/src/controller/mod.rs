@@ -498,7 +498,10 @@ impl Controller {
             v_cmd *= s;
             w_cmd *= s;
         }
-        self.v_ref_m_s = ramp(self.v_ref_m_s, v_cmd, cfg.accel_limit_m_s2, dt_s);
+        // Traction control: while the wheels slip, ask for no more speed change
+        // than the body is actually making.
+        self.v_ref_m_s =
+            if self.velocity.slip { v_est } else { ramp(self.v_ref_m_s, v_cmd, cfg.accel_limit_m_s2, dt_s) };
         if v_cmd.abs() > 1e-3 {
             // Driving: no position error; the hold point is where the command ends.
             self.x_ref_m = self.x_m;
@@ -551,7 +554,9 @@ impl Controller {
         };
         let leg_target = leg_target.clamp(cfg.gains.l0_min_m, cfg.gains.l0_max_m);
         self.l0_ref_m = ramp(self.l0_ref_m, leg_target, leg_rate, dt_s);
-        let grounded = self.contact_est.map(|e| e.grounded);
+        // Getting up is a hard push on the ground: the wheels may unload for a
+        // moment, but taking their torque away then drops the robot again.
+        let grounded = if self.mode == Mode::StandUp { [true; 2] } else { self.contact_est.map(|e| e.grounded) };
         if !grounded.iter().all(|g| *g) {
             // A wheel in the air: travel is meaningless, hold where we land.
             self.x_ref_m = self.x_m;
@@ -603,7 +608,13 @@ impl Controller {
                 leg_force(&cfg, pid, l0_ref, l, side * turn_df, dt_s, t)
             };
             *h_out = vmc(&cfg, &l.pose, f, tp);
-            *w_out = if air { 0.0 } else { t_lqr + side * t_yaw };
+            *w_out = if air {
+                0.0
+            } else if self.velocity.slip {
+                cfg.slip_torque_scale * (t_lqr + side * t_yaw)
+            } else {
+                t_lqr + side * t_yaw
+            };
 
             t.l0_ref_m = l0_ref;
             t.k_clamped = f32::from(u8::from(g.clamped));

@@ -1,0 +1,112 @@
+"""Cost of the SIL closed loop: µs of wall time per simulated millisecond, against bare mj_step.
+
+Usage:  python benchmarks/bench_sil.py [--seconds S]
+Same model, same run: bare `mj_step` on the standing robot (hips held by MuJoCo
+alone, the figure bench_mujoco.py measures), then `wheelleg.sim.Simulation`
+balancing with the Rust controller at 500 Hz and 1 kHz (noise, quantisation,
+latency, envelopes and truth logging on), then with the Python ZeroController
+(harness cost without the controller). Best of three runs each; the ratio is
+closed loop / bare physics.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import mujoco
+
+import wheelleg
+from wheelleg import model as wm
+from wheelleg.sim import Simulation, ZeroController
+
+
+def best_of(fn, runs: int = 3) -> float:
+    best = float("inf")
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def bare_us_per_ms(seconds: float) -> float:
+    m = wm.load("scene.xml")
+    d = mujoco.MjData(m)
+    r = wm.Robot(m)
+    steps = round(seconds / m.opt.timestep)
+
+    def run():
+        r.reset(d, "standing")
+        for _ in range(steps):
+            mujoco.mj_step(m, d)
+
+    return best_of(run) / (seconds * 1e3) * 1e6
+
+
+def sim_us_per_ms(seconds: float, control_hz: float, controller=None) -> float:
+    sim = Simulation("scene.xml", control_hz=control_hz, controller=controller)
+
+    def run():
+        sim.reset("standing")
+        sim.set_command(enable=True)
+        sim.run(seconds)
+
+    return best_of(run) / (seconds * 1e3) * 1e6
+
+
+def breakdown(n: int = 3000) -> list[tuple[str, float]]:
+    """µs per call of each part of one control period, on the balancing robot."""
+    import timeit
+
+    import numpy as np
+
+    sim = Simulation("scene.xml")
+    sim.reset("standing")
+    sim.set_command(enable=True)
+    sim.run(0.5)
+    m, d, plant = sim.model, sim.data, sim.plant
+    row = np.zeros(64)
+    mujoco.mj_step1(m, d)
+    torques = np.zeros(6)
+
+    def to_flat():
+        np.take(plant.readings.flat, sim._flat_order, out=sim._flat64)
+        sim._flat32[:] = sim._flat64
+
+    parts = [
+        ("mj_step1 + mj_step2 (physics, 1st substep)", lambda: (mujoco.mj_step1(m, d), mujoco.mj_step2(m, d))),
+        ("plant.read (codecs, IMU noise)", lambda: plant.read(d)),
+        ("sensor vector for step_flat", to_flat),
+        ("controller.step_flat (Rust + pyo3)", lambda: sim.controller.step_flat(sim._flat32, plant.readings.fresh, sim._command_obj, 0.002)),
+        ("plant.command (quantise, latency)", lambda: plant.command(torques)),
+        ("plant.actuate (envelope; per substep)", lambda: plant.actuate(d)),
+        ("truth: kinematics", lambda: sim._truth_kinematics(row)),
+        ("truth: contacts", lambda: sim._truth_contacts(row)),
+    ]
+    return [(name, timeit.timeit(fn, number=n) / n * 1e6) for name, fn in parts]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=3.0, help="simulated seconds per run")
+    args = ap.parse_args()
+    s = args.seconds
+    bare = bare_us_per_ms(s)
+    rows = [("bare mj_step (1 ms step)", bare)]
+    if hasattr(wheelleg, "Controller"):
+        rows.append(("closed loop, Rust controller, 500 Hz", sim_us_per_ms(s, 500.0)))
+        rows.append(("closed loop, Rust controller, 1 kHz", sim_us_per_ms(s, 1000.0)))
+    rows.append(("harness only (ZeroController), 500 Hz", sim_us_per_ms(s, 500.0, ZeroController())))
+    print(f"MuJoCo {mujoco.__version__}; {s:g} s simulated per run, best of 3")
+    print(f"{'':42s} {'us per sim ms':>14s} {'x bare':>7s} {'real-time factor':>17s}")
+    for name, us in rows:
+        print(f"{name:42s} {us:14.1f} {us / bare:7.2f} {1e3 / us:17.1f}")
+    if hasattr(wheelleg, "Controller"):
+        print("\none 500 Hz control period, by part (us per call):")
+        for name, us in breakdown():
+            print(f"  {name:44s} {us:6.2f}")
+
+
+if __name__ == "__main__":
+    main()

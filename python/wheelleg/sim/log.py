@@ -1,0 +1,128 @@
+"""The record of a simulation run: named numpy arrays, one row per control period."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+TELEMETRY_PREFIX = "tel_"
+COMMAND_PREFIX = "cmd_"
+META_PREFIX = "meta_"
+
+
+class Log:
+    """Named arrays of one run, sampled once per control period (row k at ``time_s[k]``).
+
+    Truth (from MuJoCo, never seen by the controller), sampled at the control instant:
+
+    - ``time_s`` (n,): simulation time, s
+    - ``truth_pos_m`` (n, 3): base origin in the world, m
+    - ``truth_quat_wxyz`` (n, 4): base attitude body → world
+    - ``truth_roll_rad``, ``truth_pitch_rad``, ``truth_yaw_rad`` (n,): Z-Y-X Euler angles
+      of the base (pitch about +y, positive nose **down**; roll positive left side up)
+    - ``truth_phi_rad`` (n,): seed body pitch φ = −pitch, positive nose up
+    - ``truth_vel_m_s`` (n, 3): base linear velocity, world frame, m/s
+    - ``truth_ang_vel_rad_s`` (n, 3): base angular velocity, body frame, rad/s
+    - ``truth_forward_vel_m_s`` (n,): base velocity along the heading (body x projected on the ground plane), m/s
+    - ``truth_wheel_forward_vel_m_s`` (n, 2): wheel-centre velocity along the heading, left, right, m/s
+    - ``truth_wheel_slip_m_s`` (n, 2): wheel-centre forward velocity minus radius × wheel spin (0 when rolling), m/s
+    - ``truth_normal_force_n`` (n, 2): contact normal force on each wheel, left, right, N
+    - ``truth_loop_gap_m`` (n, 2): five-bar loop opening at the axle, left, right, m
+    - ``truth_body_ground_contact`` (n,): 1.0 when a robot geom other than a wheel
+      touches an upward-facing surface (|normal z| > 0.5), else 0.0
+
+    What the controller saw and did:
+
+    - ``sensor_motor_angle_rad``, ``sensor_motor_velocity_rad_s``, ``sensor_motor_torque_nm`` (n, 6):
+      motor-frame readings, order hips L-A, L-E, R-A, R-E, wheels L, R
+    - ``sensor_imu_quat_wxyz`` (n, 4), ``sensor_imu_gyro_rad_s`` (n, 3), ``sensor_imu_accel_m_s2`` (n, 3)
+    - ``torque_cmd_nm`` (n, 6): the controller's motor-frame torques this period, N·m
+    - ``torque_applied_nm`` (n, 6): motor-frame torques acting after latency and the envelope, N·m
+    - ``tel_<name>`` (n,): controller telemetry, one array per `wheelleg.TELEMETRY_NAMES` entry
+    - ``cmd_<field>`` (n,): the command in force (booleans as 0.0/1.0), one per Command field
+
+    Run description: ``meta_<key>`` 0-d arrays in the npz (scene, seed, control_hz, ...),
+    available as `Log.meta`.
+    """
+
+    def __init__(self, arrays: Mapping[str, np.ndarray], meta: Mapping[str, object] | None = None):
+        if "time_s" not in arrays:
+            raise ValueError("a Log needs a 'time_s' array")
+        n = len(arrays["time_s"])
+        for name, a in arrays.items():
+            if len(a) != n:
+                raise ValueError(f"Log array {name!r} has {len(a)} rows, time_s has {n}")
+        self._arrays = dict(arrays)
+        self.meta = dict(meta or {})
+
+    # -- access ----------------------------------------------------------------------------
+    def __getitem__(self, name: str) -> np.ndarray:
+        try:
+            return self._arrays[name]
+        except KeyError:
+            raise KeyError(f"no array {name!r} in the log; have: {', '.join(sorted(self._arrays))}") from None
+
+    def __contains__(self, name: str) -> bool:
+        return name in self._arrays
+
+    def __len__(self) -> int:
+        return len(self._arrays["time_s"])
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(self._arrays)
+
+    @property
+    def time_s(self) -> np.ndarray:
+        return self._arrays["time_s"]
+
+    @property
+    def telemetry_names(self) -> tuple[str, ...]:
+        return tuple(n[len(TELEMETRY_PREFIX) :] for n in self._arrays if n.startswith(TELEMETRY_PREFIX))
+
+    def telemetry(self, name: str) -> np.ndarray:
+        """Controller telemetry entry `name` (as in wheelleg.TELEMETRY_NAMES)."""
+        key = TELEMETRY_PREFIX + name
+        if key not in self._arrays:
+            raise KeyError(f"no telemetry {name!r} in the log; have: {', '.join(self.telemetry_names) or 'none'}")
+        return self._arrays[key]
+
+    def command(self, field: str) -> np.ndarray:
+        return self[COMMAND_PREFIX + field]
+
+    def window(self, t0_s: float, t1_s: float) -> np.ndarray:
+        """Boolean mask of the rows with t0_s ≤ time_s ≤ t1_s (1 ns tolerance for float times)."""
+        t = self.time_s
+        return (t >= t0_s - 1e-9) & (t <= t1_s + 1e-9)
+
+    # -- files -----------------------------------------------------------------------------
+    def save(self, path: str | Path) -> Path:
+        """Write a compressed .npz (arrays by name, meta as ``meta_<key>`` 0-d arrays); returns the path."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        payload: dict[str, Any] = dict(self._arrays)
+        payload.update({META_PREFIX + k: np.asarray(v) for k, v in self.meta.items()})
+        np.savez_compressed(path, **payload)
+        return path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
+
+    @classmethod
+    def load(cls, path: str | Path) -> "Log":
+        with np.load(path, allow_pickle=False) as z:
+            arrays = {k: z[k] for k in z.files if not k.startswith(META_PREFIX)}
+            meta = {k[len(META_PREFIX) :]: z[k].item() for k in z.files if k.startswith(META_PREFIX)}
+        return cls(arrays, meta)
+
+    @classmethod
+    def concat(cls, logs: Iterable["Log"]) -> "Log":
+        """One Log from consecutive runs of the same simulation (same names); meta of the first."""
+        logs = [lg for lg in logs]
+        if not logs:
+            raise ValueError("Log.concat needs at least one log")
+        names = logs[0].names
+        for lg in logs[1:]:
+            if lg.names != names:
+                raise ValueError("Log.concat: logs have different arrays")
+        return cls({n: np.concatenate([lg[n] for lg in logs]) for n in names}, logs[0].meta)

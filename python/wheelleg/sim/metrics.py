@@ -1,0 +1,284 @@
+"""Figures of merit over a Log: the registry scenario criteria name.
+
+Every metric is `f(log, t0_s, t1_s, **params) -> float`, evaluated over the rows
+with t0_s ≤ time_s ≤ t1_s. Boolean metrics return 1.0 (true) or 0.0 and are
+judged with ``==``. Times that are never reached are ``inf``. Angles use the
+truth of the Log (conventions: φ nose up positive, roll left side up positive).
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from wheelleg.sim.log import Log
+
+#: |φ| or |roll| beyond this counts as a fall even without body contact, deg.
+FALL_ANGLE_DEG = 60.0
+
+
+class MetricError(ValueError):
+    """A metric cannot be evaluated on this Log (empty window, missing telemetry, zero command...)."""
+
+
+@dataclass(frozen=True)
+class Metric:
+    name: str
+    fn: Callable[..., float]
+    unit: str
+    boolean: bool
+    doc: str
+
+    @property
+    def params(self) -> dict[str, object]:
+        """Optional keyword parameters and their defaults."""
+        sig = inspect.signature(self.fn)
+        return {k: p.default for k, p in list(sig.parameters.items())[3:]}
+
+    def __call__(self, log: Log, t0_s: float, t1_s: float, **params) -> float:
+        unknown = set(params) - set(self.params)
+        if unknown:
+            raise MetricError(f"metric {self.name!r} has no parameter {sorted(unknown)[0]!r}; it takes {sorted(self.params)}")
+        return float(self.fn(log, t0_s, t1_s, **params))
+
+
+METRICS: dict[str, Metric] = {}
+
+
+def metric(unit: str, boolean: bool = False):
+    def register(fn):
+        METRICS[fn.__name__] = Metric(fn.__name__, fn, unit, boolean, (fn.__doc__ or "").strip())
+        return fn
+
+    return register
+
+
+# -- helpers ----------------------------------------------------------------------------------
+def _rows(log: Log, t0_s: float, t1_s: float) -> np.ndarray:
+    mask = log.window(t0_s, t1_s)
+    if not mask.any():
+        raise MetricError(f"no samples in the window [{t0_s}, {t1_s}] s (log covers {log.time_s[0]:.3f}..{log.time_s[-1]:.3f} s)")
+    return mask
+
+
+def _telemetry(log: Log, name: str) -> np.ndarray:
+    try:
+        return log.telemetry(name).astype(float)
+    except KeyError as e:
+        raise MetricError(str(e.args[0])) from None
+
+
+def _fall_flags(log: Log, w: np.ndarray) -> np.ndarray:
+    lim = math.radians(FALL_ANGLE_DEG)
+    return (
+        (log["truth_body_ground_contact"][w] > 0.5)
+        | (np.abs(log["truth_phi_rad"][w]) > lim)
+        | (np.abs(log["truth_roll_rad"][w]) > lim)
+    )
+
+
+def _settle_index(ok: np.ndarray) -> int | None:
+    """First index from which `ok` holds to the end, or None if the last sample is not ok."""
+    if not ok[-1]:
+        return None
+    bad = np.flatnonzero(~ok)
+    return 0 if bad.size == 0 else int(bad[-1]) + 1
+
+
+# -- attitude ---------------------------------------------------------------------------------
+@metric("deg")
+def max_abs_pitch_deg(log: Log, t0_s: float, t1_s: float) -> float:
+    """Largest |φ| (seed body pitch) in the window."""
+    w = _rows(log, t0_s, t1_s)
+    return math.degrees(float(np.max(np.abs(log["truth_phi_rad"][w]))))
+
+
+@metric("deg")
+def rms_pitch_deg(log: Log, t0_s: float, t1_s: float) -> float:
+    """Root mean square of φ in the window (about zero, not about the mean)."""
+    w = _rows(log, t0_s, t1_s)
+    return math.degrees(float(np.sqrt(np.mean(log["truth_phi_rad"][w] ** 2))))
+
+
+@metric("deg")
+def max_abs_roll_deg(log: Log, t0_s: float, t1_s: float) -> float:
+    """Largest |roll| of the body in the window."""
+    w = _rows(log, t0_s, t1_s)
+    return math.degrees(float(np.max(np.abs(log["truth_roll_rad"][w]))))
+
+
+@metric("deg")
+def pitch_overshoot_deg(log: Log, t0_s: float, t1_s: float) -> float:
+    """How far φ swings past zero to the side opposite its value at t0 (0 if it never crosses)."""
+    w = _rows(log, t0_s, t1_s)
+    phi = log["truth_phi_rad"][w]
+    side = 1.0 if phi[0] >= 0.0 else -1.0
+    return math.degrees(max(0.0, float(np.max(-side * phi))))
+
+
+@metric("deg")
+def pitch_tracking_err_deg(log: Log, t0_s: float, t1_s: float) -> float:
+    """Largest |φ − commanded pitch_rad| in the window."""
+    w = _rows(log, t0_s, t1_s)
+    return math.degrees(float(np.max(np.abs(log["truth_phi_rad"][w] - log.command("pitch_rad")[w]))))
+
+
+@metric("deg")
+def roll_tracking_err_deg(log: Log, t0_s: float, t1_s: float) -> float:
+    """Largest |roll − commanded roll_rad| in the window."""
+    w = _rows(log, t0_s, t1_s)
+    return math.degrees(float(np.max(np.abs(log["truth_roll_rad"][w] - log.command("roll_rad")[w]))))
+
+
+@metric("s")
+def settle_time_s(log: Log, t0_s: float, t1_s: float, band_deg: float = 2.0, rate_band_deg_s: float = 20.0) -> float:
+    """Time from t0 until the robot is balanced for the rest of the window: |φ| ≤ band_deg,
+    |φ̇| ≤ rate_band_deg_s, no body contact with the ground; inf if not balanced at t1."""
+    w = _rows(log, t0_s, t1_s)
+    t = log.time_s[w]
+    phi = log["truth_phi_rad"][w]
+    rate = np.gradient(phi, t) if len(t) > 1 else np.zeros(1)
+    ok = (np.abs(phi) <= math.radians(band_deg)) & (np.abs(rate) <= math.radians(rate_band_deg_s)) & ~_fall_flags(log, w)
+    i = _settle_index(ok)
+    return math.inf if i is None else float(t[i] - t0_s)
+
+
+@metric("bool", boolean=True)
+def fell(log: Log, t0_s: float, t1_s: float) -> float:
+    """True if at any sample a non-wheel robot geom touches the ground, or |φ| or |roll| > FALL_ANGLE_DEG."""
+    w = _rows(log, t0_s, t1_s)
+    return 1.0 if bool(np.any(_fall_flags(log, w))) else 0.0
+
+
+@metric("bool", boolean=True)
+def recovered(log: Log, t0_s: float, t1_s: float, band_deg: float = 2.0, rate_band_deg_s: float = 20.0) -> float:
+    """True if the robot never fell in the window and is balanced at its end (settle_time_s finite)."""
+    if fell(log, t0_s, t1_s):
+        return 0.0
+    return 1.0 if math.isfinite(settle_time_s(log, t0_s, t1_s, band_deg, rate_band_deg_s)) else 0.0
+
+
+# -- position and speed ------------------------------------------------------------------------
+def _xy_from_start(log: Log, w: np.ndarray) -> np.ndarray:
+    p = log["truth_pos_m"][w, :2]
+    return p - p[0]
+
+
+@metric("m")
+def drift_m(log: Log, t0_s: float, t1_s: float) -> float:
+    """Largest horizontal distance of the base from where it was at t0."""
+    w = _rows(log, t0_s, t1_s)
+    return float(np.max(np.linalg.norm(_xy_from_start(log, w), axis=1)))
+
+
+@metric("m")
+def displacement_m(log: Log, t0_s: float, t1_s: float) -> float:
+    """Horizontal distance between the base at t1 and at t0."""
+    w = _rows(log, t0_s, t1_s)
+    return float(np.linalg.norm(_xy_from_start(log, w)[-1]))
+
+
+@metric("m")
+def stop_distance_m(log: Log, t0_s: float, t1_s: float) -> float:
+    """How far the base rolls on past where it was at t0, along its direction of travel at t0 (largest excursion)."""
+    w = _rows(log, t0_s, t1_s)
+    yaw0 = float(log["truth_yaw_rad"][w][0])
+    v0 = float(log["truth_forward_vel_m_s"][w][0])
+    direction = np.array([math.cos(yaw0), math.sin(yaw0)]) * (1.0 if v0 >= 0.0 else -1.0)
+    return max(0.0, float(np.max(_xy_from_start(log, w) @ direction)))
+
+
+@metric("m/s")
+def mean_forward_speed_m_s(log: Log, t0_s: float, t1_s: float) -> float:
+    """Mean base velocity along the heading."""
+    w = _rows(log, t0_s, t1_s)
+    return float(np.mean(log["truth_forward_vel_m_s"][w]))
+
+
+@metric("1")
+def speed_error_frac(log: Log, t0_s: float, t1_s: float) -> float:
+    """|mean forward speed − mean commanded speed| / |mean commanded speed| in the window."""
+    w = _rows(log, t0_s, t1_s)
+    cmd = float(np.mean(log.command("speed_m_s")[w]))
+    if abs(cmd) < 1e-6:
+        raise MetricError(f"speed_error_frac: the commanded speed is zero in [{t0_s}, {t1_s}] s")
+    return abs(float(np.mean(log["truth_forward_vel_m_s"][w])) - cmd) / abs(cmd)
+
+
+# -- yaw --------------------------------------------------------------------------------------
+def _yaw_from_start(log: Log, w: np.ndarray) -> np.ndarray:
+    yaw = np.unwrap(log["truth_yaw_rad"][w])
+    return yaw - yaw[0]
+
+
+@metric("deg")
+def yaw_change_deg(log: Log, t0_s: float, t1_s: float) -> float:
+    """|yaw(t1) − yaw(t0)|, unwrapped (can exceed 360)."""
+    w = _rows(log, t0_s, t1_s)
+    return math.degrees(abs(float(_yaw_from_start(log, w)[-1])))
+
+
+@metric("s")
+def yaw_reach_time_s(log: Log, t0_s: float, t1_s: float, angle_deg: float = 90.0) -> float:
+    """Time from t0 until |yaw − yaw(t0)| first reaches angle_deg; inf if it never does."""
+    w = _rows(log, t0_s, t1_s)
+    hit = np.flatnonzero(np.abs(_yaw_from_start(log, w)) >= math.radians(angle_deg))
+    return math.inf if hit.size == 0 else float(log.time_s[w][hit[0]] - t0_s)
+
+
+# -- estimator checks -------------------------------------------------------------------------
+@metric("m/s")
+def vel_est_rms_err_m_s(
+    log: Log, t0_s: float, t1_s: float, telemetry: str = "v_est_m_s", truth: str = "truth_forward_vel_m_s"
+) -> float:
+    """RMS of (controller's velocity estimate − truth forward velocity) in the window."""
+    w = _rows(log, t0_s, t1_s)
+    err = _telemetry(log, telemetry)[w] - log[truth][w]
+    return float(np.sqrt(np.mean(err**2)))
+
+
+@metric("bool", boolean=True)
+def slip_flagged(log: Log, t0_s: float, t1_s: float, telemetry: str = "slip") -> float:
+    """True if the controller's slip flag (telemetry, nonzero = slipping) was raised in the window."""
+    w = _rows(log, t0_s, t1_s)
+    return 1.0 if bool(np.any(_telemetry(log, telemetry)[w] > 0.5)) else 0.0
+
+
+@metric("m/s")
+def max_abs_wheel_slip_m_s(log: Log, t0_s: float, t1_s: float) -> float:
+    """Largest truth slip speed of either wheel (wheel-centre speed − radius × spin)."""
+    w = _rows(log, t0_s, t1_s)
+    return float(np.max(np.abs(log["truth_wheel_slip_m_s"][w])))
+
+
+#: Controller mode codes in telemetry "mode" (rust/core/src/controller/mode.rs, Mode::code).
+MODE_CODES = {"Disabled": 0, "StandUp": 1, "Balance": 2, "Fallen": 3, "Fault": 4}
+
+
+@metric("s")
+def mode_reach_time_s(log: Log, t0_s: float, t1_s: float, mode: str = "Balance") -> float:
+    """Time from t0 until the controller's telemetry first reports `mode`; inf if it never does."""
+    if mode not in MODE_CODES:
+        raise MetricError(f"mode_reach_time_s: unknown mode {mode!r}; modes: {', '.join(MODE_CODES)}")
+    w = _rows(log, t0_s, t1_s)
+    hit = np.flatnonzero(np.round(_telemetry(log, "mode")[w]) == MODE_CODES[mode])
+    return math.inf if hit.size == 0 else float(log.time_s[w][hit[0]] - t0_s)
+
+
+# -- model health -----------------------------------------------------------------------------
+@metric("m")
+def max_loop_gap_m(log: Log, t0_s: float, t1_s: float) -> float:
+    """Largest five-bar loop opening of either leg."""
+    w = _rows(log, t0_s, t1_s)
+    return float(np.max(log["truth_loop_gap_m"][w]))
+
+
+@metric("N")
+def min_normal_force_n(log: Log, t0_s: float, t1_s: float) -> float:
+    """Smallest contact normal force of either wheel (0 when a wheel is off the ground)."""
+    w = _rows(log, t0_s, t1_s)
+    return float(np.min(log["truth_normal_force_n"][w]))

@@ -1,0 +1,479 @@
+"""Scenarios as data: one TOML file each (python/wheelleg/scenarios/), validated, run, judged.
+
+File format (SI units; every key not listed here is an error)::
+
+    description = "what the scenario shows"         # required
+    scene = "scene.xml"                              # required: a models/ scene or a path
+    keyframe = "standing"                            # start pose (default "standing")
+    duration_s = 10.0                                # required, > 0
+    control_hz = 500.0                               # default 500
+    noise = true                                     # IMU noise and bias (default true)
+    latency_periods = 1                              # command latency, control periods (default 1)
+
+    [[command]]                                      # at t_s, set these Command fields
+    t_s = 1.0
+    ramp_s = 0.5                                     # optional: float fields ramp linearly
+    speed_m_s = 1.5                                  # any of wheelleg.sim.COMMAND_FIELDS
+
+    [[disturbance]]
+    kind = "push"                                    # impulse_n_s (world 3-vector, N·s) over
+    t_s = 3.0                                        # duration_s (default 0.05) at body (default "base")
+    impulse_n_s = [4.0, 0.0, 0.0]
+    # kind = "force":          t_s, force_n (N, world), duration_s, body
+    # kind = "friction_patch": x_min_m, x_max_m, friction (sliding μ), t_s (default 0)
+
+    [[criterion]]                                    # judged: pass/fail
+    label = "|pitch| <= 0.5 deg"                     # optional, for the results table
+    metric = "max_abs_pitch_deg"                     # a name in wheelleg.sim.metrics.METRICS
+    window_s = [1.0, 11.0]                           # default: the whole run
+    op = "<="                                        # "<=" or ">="; "==" with a bool for boolean metrics
+    threshold = 0.5
+    params = { band_deg = 2.0 }                      # optional metric parameters
+
+    [[figure]]                                       # measured and reported, not judged
+    metric = "settle_time_s"                         # label, window_s, params as for criteria
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import operator
+import time
+import tomllib
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import mujoco
+
+from wheelleg import model as wm
+from wheelleg.sim.log import Log
+from wheelleg.sim.metrics import METRICS, MetricError
+from wheelleg.sim.simulation import BOOL_FIELDS, COMMAND_FIELDS, DEFAULT_CONTROL_HZ, FLOAT_FIELDS, Simulation
+
+SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
+OPS: dict[str, Callable[[Any, Any], bool]] = {"<=": operator.le, ">=": operator.ge, "==": operator.eq}
+DEFAULT_PUSH_DURATION_S = 0.05
+
+
+class ScenarioError(ValueError):
+    """A scenario file is invalid; the message names the file, the key and the bad value."""
+
+
+# -- the parsed form ------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class CommandEvent:
+    t_s: float
+    fields: dict[str, bool | float]
+    ramp_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class Disturbance:
+    kind: str  # "push", "force", "friction_patch"
+    t_s: float
+    vector: tuple[float, float, float] = (0.0, 0.0, 0.0)  # impulse_n_s (push) or force_n (force)
+    duration_s: float = 0.0
+    body: str = "base"
+    x_min_m: float = 0.0
+    x_max_m: float = 0.0
+    friction: float = 0.0
+
+
+@dataclass(frozen=True)
+class Check:
+    """A criterion (op and threshold set) or a recorded figure (op None)."""
+
+    metric: str
+    window_s: tuple[float, float]
+    params: dict[str, Any]
+    label: str
+    op: str | None = None
+    threshold: float | bool | None = None
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    path: Path
+    description: str
+    scene: str
+    keyframe: str
+    duration_s: float
+    control_hz: float
+    noise: bool
+    latency_periods: int
+    commands: tuple[CommandEvent, ...]
+    disturbances: tuple[Disturbance, ...]
+    criteria: tuple[Check, ...]
+    figures: tuple[Check, ...]
+
+
+# -- validation -----------------------------------------------------------------------------------
+class _Checker:
+    def __init__(self, path: Path):
+        self.path = path
+
+    def fail(self, key: str, msg: str, value: Any = None) -> ScenarioError:
+        got = "" if value is None else f" (got {value!r})"
+        return ScenarioError(f"{self.path}: {key}: {msg}{got}")
+
+    def keys(self, table: dict, where: str, required: set[str], optional: set[str]) -> None:
+        for k in table:
+            if k not in required | optional:
+                raise self.fail(f"{where}{k}" if where else k, f"unknown key; allowed: {', '.join(sorted(required | optional))}", table[k])
+        for k in sorted(required):
+            if k not in table:
+                raise self.fail(f"{where}{k}", "missing required key")
+
+    def number(self, value: Any, key: str, lo: float | None = None, hi: float | None = None, positive: bool = False) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise self.fail(key, "must be a finite number", value)
+        v = float(value)
+        if positive and not v > 0.0:
+            raise self.fail(key, "must be > 0", value)
+        if lo is not None and v < lo:
+            raise self.fail(key, f"must be >= {lo:g}", value)
+        if hi is not None and v > hi:
+            raise self.fail(key, f"must be <= {hi:g}", value)
+        return v
+
+    def string(self, value: Any, key: str) -> str:
+        if not isinstance(value, str) or not value:
+            raise self.fail(key, "must be a non-empty string", value)
+        return value
+
+    def boolean(self, value: Any, key: str) -> bool:
+        if not isinstance(value, bool):
+            raise self.fail(key, "must be true or false", value)
+        return value
+
+    def vector3(self, value: Any, key: str) -> tuple[float, float, float]:
+        if not isinstance(value, list) or len(value) != 3:
+            raise self.fail(key, "must be a list of 3 numbers", value)
+        x, y, z = (self.number(v, f"{key}[{i}]") for i, v in enumerate(value))
+        return (x, y, z)
+
+    def table_list(self, value: Any, key: str) -> list[dict]:
+        if not isinstance(value, list) or not all(isinstance(t, dict) for t in value):
+            raise self.fail(key, f"must be an array of tables ([[{key}]])", value)
+        return value
+
+
+def load_scenario(path_or_name: str | Path) -> Scenario:
+    """Read and validate a scenario: a .toml path, or the name of a shipped one (file stem).
+
+    Raises ScenarioError naming the file, the key and the bad value.
+    """
+    path = _resolve(path_or_name)
+    ck = _Checker(path)
+    try:
+        with open(path, "rb") as f:
+            doc = tomllib.load(f)
+    except tomllib.TOMLDecodeError as e:
+        raise ScenarioError(f"{path}: not valid TOML: {e}") from None
+
+    ck.keys(
+        doc,
+        "",
+        {"description", "scene", "duration_s", "criterion"},
+        {"keyframe", "control_hz", "noise", "latency_periods", "command", "disturbance", "figure"},
+    )
+    description = ck.string(doc["description"], "description")
+    scene = ck.string(doc["scene"], "scene")
+    try:
+        model = wm.load(scene)
+    except (FileNotFoundError, ValueError) as e:
+        raise ck.fail("scene", f"cannot load the scene: {e}", scene) from None
+    keyframe = ck.string(doc.get("keyframe", "standing"), "keyframe")
+    if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, keyframe) < 0:
+        keys = ", ".join(model.key(i).name for i in range(model.nkey))
+        raise ck.fail("keyframe", f"no such keyframe in {scene} (has {keys})", keyframe)
+    duration_s = ck.number(doc["duration_s"], "duration_s", positive=True)
+    control_hz = ck.number(doc.get("control_hz", DEFAULT_CONTROL_HZ), "control_hz", positive=True)
+    ratio = 1.0 / (control_hz * float(model.opt.timestep))
+    if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
+        raise ck.fail("control_hz", f"the control period must be a whole multiple of the {model.opt.timestep * 1e3:g} ms timestep", doc.get("control_hz"))
+    noise = ck.boolean(doc.get("noise", True), "noise")
+    latency = doc.get("latency_periods", 1)
+    if isinstance(latency, bool) or not isinstance(latency, int) or latency < 0:
+        raise ck.fail("latency_periods", "must be a whole number >= 0", latency)
+
+    commands = tuple(_command(ck, t, f"command[{i}].", duration_s) for i, t in enumerate(ck.table_list(doc.get("command", []), "command")))
+    bodies = {model.body(i).name for i in range(model.nbody)}
+    disturbances = tuple(
+        _disturbance(ck, t, f"disturbance[{i}].", duration_s, bodies)
+        for i, t in enumerate(ck.table_list(doc.get("disturbance", []), "disturbance"))
+    )
+    criteria = tuple(_check(ck, t, f"criterion[{i}].", duration_s, True) for i, t in enumerate(ck.table_list(doc["criterion"], "criterion")))
+    if not criteria:
+        raise ck.fail("criterion", "a scenario needs at least one criterion")
+    figures = tuple(_check(ck, t, f"figure[{i}].", duration_s, False) for i, t in enumerate(ck.table_list(doc.get("figure", []), "figure")))
+    return Scenario(
+        name=path.stem,
+        path=path,
+        description=description,
+        scene=scene,
+        keyframe=keyframe,
+        duration_s=duration_s,
+        control_hz=control_hz,
+        noise=noise,
+        latency_periods=latency,
+        commands=commands,
+        disturbances=disturbances,
+        criteria=criteria,
+        figures=figures,
+    )
+
+
+def _resolve(path_or_name: str | Path) -> Path:
+    p = Path(path_or_name)
+    if p.suffix == ".toml" or p.parent != Path("."):
+        if not p.is_file():
+            raise ScenarioError(f"{p}: scenario file does not exist")
+        return p
+    shipped = SCENARIO_DIR / f"{p.name}.toml"
+    if not shipped.is_file():
+        names = ", ".join(s.stem for s in scenario_paths())
+        raise ScenarioError(f"{path_or_name!r}: no such shipped scenario; shipped: {names}")
+    return shipped
+
+
+def _command(ck: _Checker, t: dict, where: str, duration_s: float) -> CommandEvent:
+    ck.keys(t, where, {"t_s"}, {"ramp_s"} | set(COMMAND_FIELDS))
+    t_s = ck.number(t["t_s"], f"{where}t_s", lo=0.0, hi=duration_s)
+    ramp_s = ck.number(t.get("ramp_s", 0.0), f"{where}ramp_s", lo=0.0)
+    fields: dict[str, bool | float] = {}
+    for k, v in t.items():
+        if k in BOOL_FIELDS:
+            fields[k] = ck.boolean(v, f"{where}{k}")
+        elif k in FLOAT_FIELDS:
+            fields[k] = ck.number(v, f"{where}{k}")
+    if not fields:
+        raise ck.fail(f"{where}t_s", "a command entry must set at least one field", t["t_s"])
+    if ramp_s > 0.0 and not any(k in FLOAT_FIELDS for k in fields):
+        raise ck.fail(f"{where}ramp_s", "a ramp needs a number field (booleans switch at once)", ramp_s)
+    return CommandEvent(t_s, fields, ramp_s)
+
+
+def _disturbance(ck: _Checker, t: dict, where: str, duration_s: float, bodies: set[str]) -> Disturbance:
+    kind = t.get("kind")
+    if kind == "push":
+        ck.keys(t, where, {"kind", "t_s", "impulse_n_s"}, {"duration_s", "body"})
+        d = Disturbance(
+            kind,
+            ck.number(t["t_s"], f"{where}t_s", lo=0.0, hi=duration_s),
+            ck.vector3(t["impulse_n_s"], f"{where}impulse_n_s"),
+            ck.number(t.get("duration_s", DEFAULT_PUSH_DURATION_S), f"{where}duration_s", positive=True),
+            ck.string(t.get("body", "base"), f"{where}body"),
+        )
+    elif kind == "force":
+        ck.keys(t, where, {"kind", "t_s", "force_n", "duration_s"}, {"body"})
+        d = Disturbance(
+            kind,
+            ck.number(t["t_s"], f"{where}t_s", lo=0.0, hi=duration_s),
+            ck.vector3(t["force_n"], f"{where}force_n"),
+            ck.number(t["duration_s"], f"{where}duration_s", positive=True),
+            ck.string(t.get("body", "base"), f"{where}body"),
+        )
+    elif kind == "friction_patch":
+        ck.keys(t, where, {"kind", "x_min_m", "x_max_m", "friction"}, {"t_s"})
+        x0 = ck.number(t["x_min_m"], f"{where}x_min_m")
+        x1 = ck.number(t["x_max_m"], f"{where}x_max_m")
+        if not x1 > x0:
+            raise ck.fail(f"{where}x_max_m", f"must be greater than x_min_m = {x0:g}", t["x_max_m"])
+        return Disturbance(
+            kind,
+            ck.number(t.get("t_s", 0.0), f"{where}t_s", lo=0.0, hi=duration_s),
+            x_min_m=x0,
+            x_max_m=x1,
+            friction=ck.number(t["friction"], f"{where}friction", positive=True),
+        )
+    else:
+        raise ck.fail(f"{where}kind", "must be one of push, force, friction_patch", kind)
+    if d.body not in bodies:
+        raise ck.fail(f"{where}body", "no such body in the scene", d.body)
+    return d
+
+
+def _check(ck: _Checker, t: dict, where: str, duration_s: float, judged: bool) -> Check:
+    required = {"metric", "op", "threshold"} if judged else {"metric"}
+    ck.keys(t, where, required, {"window_s", "params", "label"})
+    name = t["metric"]
+    if name not in METRICS:
+        raise ck.fail(f"{where}metric", f"unknown metric; known: {', '.join(sorted(METRICS))}", name)
+    met = METRICS[name]
+    window = t.get("window_s", [0.0, duration_s])
+    if not isinstance(window, list) or len(window) != 2:
+        raise ck.fail(f"{where}window_s", "must be [t0, t1] in seconds", window)
+    t0 = ck.number(window[0], f"{where}window_s[0]", lo=0.0, hi=duration_s)
+    t1 = ck.number(window[1], f"{where}window_s[1]", lo=0.0, hi=duration_s)
+    if not t1 > t0:
+        raise ck.fail(f"{where}window_s", "t1 must be greater than t0", window)
+    params = t.get("params", {})
+    if not isinstance(params, dict):
+        raise ck.fail(f"{where}params", "must be a table", params)
+    for k, v in params.items():
+        if k not in met.params:
+            raise ck.fail(f"{where}params.{k}", f"metric {name} has no such parameter (it takes: {', '.join(met.params) or 'none'})", v)
+        default = met.params[k]
+        if isinstance(default, str):
+            ck.string(v, f"{where}params.{k}")
+        else:
+            ck.number(v, f"{where}params.{k}")
+    op: str | None = None
+    threshold: float | bool | None = None
+    if judged:
+        op = t["op"]
+        if met.boolean:
+            if op != "==":
+                raise ck.fail(f"{where}op", f"{name} is a boolean metric: use op = \"==\"", op)
+            threshold = ck.boolean(t["threshold"], f"{where}threshold")
+        else:
+            if op not in ("<=", ">="):
+                raise ck.fail(f"{where}op", 'must be "<=" or ">="', op)
+            threshold = ck.number(t["threshold"], f"{where}threshold")
+    label = ck.string(t.get("label", name), f"{where}label")
+    return Check(name, (t0, t1), dict(params), label, op, threshold)
+
+
+def scenario_paths() -> list[Path]:
+    """The shipped scenario files, sorted by name."""
+    return sorted(SCENARIO_DIR.glob("*.toml"))
+
+
+# -- results --------------------------------------------------------------------------------------
+@dataclass
+class FigureResult:
+    """One measured figure; `passed` is None for a figure that is recorded but not judged."""
+
+    check: Check
+    value: float
+    unit: str
+    passed: bool | None
+    error: str | None = None
+
+    @property
+    def label(self) -> str:
+        return self.check.label
+
+    def value_text(self) -> str:
+        if self.error is not None:
+            return f"error: {self.error}"
+        if self.unit == "bool":
+            return "true" if self.value else "false"
+        if math.isinf(self.value):
+            return "never"
+        return f"{self.value:.4g}" if self.unit == "1" else f"{self.value:.4g} {self.unit}"
+
+    def criterion_text(self) -> str:
+        c = self.check
+        if c.op is None:
+            return "(recorded)"
+        if isinstance(c.threshold, bool):
+            return f"== {str(c.threshold).lower()}"
+        unit = "" if self.unit == "1" else f" {self.unit}"
+        return f"{c.op} {c.threshold:g}{unit}"
+
+    def window_text(self) -> str:
+        return f"[{self.check.window_s[0]:g}, {self.check.window_s[1]:g}] s"
+
+
+@dataclass
+class ScenarioResult:
+    scenario: Scenario
+    seed: int
+    log: Log
+    figures: list[FigureResult] = field(default_factory=list)
+    wall_time_s: float = 0.0
+
+    @property
+    def criteria(self) -> list[FigureResult]:
+        return [f for f in self.figures if f.passed is not None]
+
+    @property
+    def passed(self) -> bool:
+        return all(f.passed for f in self.criteria)
+
+    @property
+    def failures(self) -> list[FigureResult]:
+        return [f for f in self.criteria if not f.passed]
+
+    def report(self) -> str:
+        """Human-readable summary: one line per figure."""
+        s = self.scenario
+        lines = [f"{s.name}: {'PASS' if self.passed else 'FAIL'} ({s.description}; seed {self.seed}, {self.wall_time_s:.1f} s wall)"]
+        for f in self.figures:
+            verdict = "recorded" if f.passed is None else ("pass" if f.passed else "FAIL")
+            lines.append(f"  {f.label:44s} {f.value_text():>14s}  {f.criterion_text():>14s}  {f.window_text():>14s}  {verdict}")
+        return "\n".join(lines)
+
+
+def evaluate(scenario: Scenario, log: Log, seed: int = 0) -> ScenarioResult:
+    """Judge a Log against a scenario's criteria and compute its figures."""
+    result = ScenarioResult(scenario, seed, log)
+    for check in scenario.criteria + scenario.figures:
+        met = METRICS[check.metric]
+        try:
+            value = met(log, check.window_s[0], check.window_s[1], **check.params)
+        except MetricError as e:
+            result.figures.append(FigureResult(check, math.nan, met.unit, False if check.op else None, str(e)))
+            continue
+        passed = None
+        if check.op is not None:
+            measured: float | bool = bool(value) if met.boolean else value
+            passed = bool(OPS[check.op](measured, check.threshold))
+        result.figures.append(FigureResult(check, value, met.unit, passed))
+    return result
+
+
+# -- running --------------------------------------------------------------------------------------
+def run_scenario(path_or_name: str | Path | Scenario, seed: int = 0, controller: Any = None) -> ScenarioResult:
+    """Run a scenario (file, shipped name, or a loaded Scenario) and judge it.
+
+    controller: injected controller (default wheelleg.Controller()).
+    """
+    sc = path_or_name if isinstance(path_or_name, Scenario) else load_scenario(path_or_name)
+    wall0 = time.perf_counter()
+    sim = Simulation(
+        sc.scene, control_hz=sc.control_hz, seed=seed, noise=sc.noise, latency=sc.latency_periods, controller=controller
+    )
+    sim.reset(sc.keyframe)
+    hz = sc.control_hz
+    # every event lands on a control instant; stable sort keeps file order at equal times
+    events: list[tuple[int, Callable[[], None]]] = []
+    for c in sc.commands:
+        events.append((round(c.t_s * hz), functools.partial(_command_now, sim, c)))
+    for d in sc.disturbances:
+        events.append((round(d.t_s * hz), functools.partial(_disturb, sim, d)))
+    events.sort(key=lambda e: e[0])
+    end = round(sc.duration_s * hz)
+    logs: list[Log] = []
+    done = 0
+    for k, apply in events:
+        if k > done:
+            logs.append(sim.run((k - done) / hz))
+            done = k
+        apply()
+    if end > done:
+        logs.append(sim.run((end - done) / hz))
+    log = Log.concat(logs)
+    log.meta["scenario"] = sc.name
+    result = evaluate(sc, log, seed)
+    result.wall_time_s = time.perf_counter() - wall0
+    return result
+
+
+def _command_now(sim: Simulation, c: CommandEvent) -> None:
+    sim.set_command(ramp_s=c.ramp_s, **c.fields)
+
+
+def _disturb(sim: Simulation, d: Disturbance) -> None:
+    if d.kind == "push":
+        sim.apply_impulse(d.vector, d.duration_s, d.body)
+    elif d.kind == "force":
+        sim.apply_force(d.vector, d.duration_s, d.body)
+    else:
+        sim.set_friction_patch(d.x_min_m, d.x_max_m, d.friction)

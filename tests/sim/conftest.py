@@ -1,0 +1,50 @@
+"""Scenario results collector: tests/sim/test_scenarios.py adds results; the session end writes results/scenarios.md."""
+
+from __future__ import annotations
+
+import datetime
+from pathlib import Path
+
+import pytest
+
+_RESULTS_KEY = pytest.StashKey[list]()
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    config.stash[_RESULTS_KEY] = []
+
+
+@pytest.fixture
+def record_scenario(request: pytest.FixtureRequest):
+    """Call with a ScenarioResult to put it in the session's results table."""
+    return request.config.stash[_RESULTS_KEY].append
+
+
+def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
+    results = session.config.stash.get(_RESULTS_KEY, [])
+    if not results:
+        return  # no scenario ran: leave the last table alone
+    path = Path(session.config.rootpath) / "results" / "scenarios.md"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(results_markdown(results))
+
+
+def results_markdown(results) -> str:
+    now = datetime.datetime.now().isoformat(timespec="seconds")
+    lines = [
+        "# Scenario results",
+        "",
+        f"Written by `pytest tests/sim` at {now}. Truth figures from MuJoCo; "
+        "IMU noise and one period of command latency as each scenario file says.",
+        "",
+        "| scenario | figure | window | measured | criterion | result |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in sorted(results, key=lambda r: r.scenario.name):
+        for f in r.figures:
+            verdict = "recorded" if f.passed is None else ("pass" if f.passed else "**FAIL**")
+            cells = (r.scenario.name, f.label, f.window_text(), f.value_text(), f.criterion_text(), verdict)
+            lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
+    passed = sum(r.passed for r in results)
+    lines += ["", f"{passed} of {len(results)} scenarios pass (seed {results[0].seed})."]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,65 @@
+"""Shared helpers for the sim tests: a fixed-base model, scripted Python controllers, synthetic logs."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from wheelleg import model as wm
+from wheelleg.sim import Log
+
+
+def fixed_base_model() -> mujoco.MjModel:
+    """The robot on the flat scene with the base welded to the world at its `standing` pose (level, at rest)."""
+    spec = mujoco.MjSpec.from_file(str(wm.model_path("scene.xml")))
+    base = spec.body("base")
+    spec.delete(base.first_joint())
+    base.pos = [0.0, 0.0, 0.5]  # clear of the floor: no contacts
+    for k in list(spec.keys):
+        spec.delete(k)
+    return spec.compile()
+
+
+class ScriptedController:
+    """Python controller returning `torques_at(k)` at period k and the period index as telemetry."""
+
+    telemetry_names = ("period",)
+
+    def __init__(self, torques_at):
+        self.torques_at = torques_at
+        self.k = 0
+        self.frames = []
+
+    def step(self, frame, command, dt):
+        self.frames.append(frame)
+        out = np.asarray(self.torques_at(self.k), dtype=float)
+        tel = np.array([self.k], dtype=np.float32)
+        self.k += 1
+        return out, tel
+
+    def reset(self):
+        self.k = 0
+        self.frames = []
+
+
+def synthetic_log(t_s: np.ndarray, **arrays: np.ndarray) -> Log:
+    """A Log with every truth array a metric may read (zeros unless given)."""
+    n = len(t_s)
+    base = {
+        "time_s": t_s,
+        "truth_pos_m": np.zeros((n, 3)),
+        "truth_roll_rad": np.zeros(n),
+        "truth_pitch_rad": np.zeros(n),
+        "truth_yaw_rad": np.zeros(n),
+        "truth_phi_rad": np.zeros(n),
+        "truth_forward_vel_m_s": np.zeros(n),
+        "truth_wheel_slip_m_s": np.zeros((n, 2)),
+        "truth_normal_force_n": np.full((n, 2), 20.0),
+        "truth_loop_gap_m": np.zeros((n, 2)),
+        "truth_body_ground_contact": np.zeros(n),
+        "cmd_speed_m_s": np.zeros(n),
+        "cmd_pitch_rad": np.zeros(n),
+        "cmd_roll_rad": np.zeros(n),
+    }
+    base.update(arrays)
+    return Log(base)

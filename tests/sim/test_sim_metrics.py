@@ -1,0 +1,144 @@
+"""Metrics on synthetic Logs with known answers."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sim_helpers import synthetic_log
+from wheelleg.sim.metrics import METRICS, MetricError
+
+T = np.arange(0, 10.0 + 1e-9, 0.002)
+N = len(T)
+
+
+def m(name, log, t0=0.0, t1=10.0, **params):
+    return METRICS[name](log, t0, t1, **params)
+
+
+def test_pitch_figures_of_a_sine():
+    phi = np.radians(2.0) * np.sin(2 * np.pi * 1.0 * T)
+    log = synthetic_log(T, truth_phi_rad=phi)
+    assert m("max_abs_pitch_deg", log) == pytest.approx(2.0, abs=1e-3)
+    assert m("rms_pitch_deg", log) == pytest.approx(2.0 / math.sqrt(2), rel=1e-3)
+    # a window over the first quarter period only sees the rise
+    assert m("max_abs_pitch_deg", log, 0.0, 0.1) == pytest.approx(2.0 * math.sin(2 * np.pi * 0.1), abs=1e-3)
+
+
+def test_overshoot_and_settle_time_of_a_damped_response():
+    # φ from +30 deg, decaying oscillation; the first trough is where d/dt(e^(−σt) cos ωd t) = 0
+    wn, zeta = 8.0, 0.3
+    wd = wn * math.sqrt(1 - zeta**2)
+    phi = np.radians(30.0) * np.exp(-zeta * wn * T) * np.cos(wd * T)
+    log = synthetic_log(T, truth_phi_rad=phi)
+    sigma = zeta * wn
+    t_min = (math.pi - math.atan(sigma / wd)) / wd
+    trough = 30.0 * math.exp(-sigma * t_min) * math.cos(wd * t_min)
+    assert m("pitch_overshoot_deg", log) == pytest.approx(-trough, rel=1e-4)
+    settle = m("settle_time_s", log, band_deg=2.0, rate_band_deg_s=1e9)
+    # the envelope falls below 2 deg at ln(15)/(ζ ωn); the last band crossing is before that
+    assert 0.5 < settle <= math.log(15.0) / (zeta * wn) + 0.01
+    assert m("recovered", log) == 1.0
+    # a window ending while still out of the band: never settles
+    assert m("settle_time_s", log, 0.0, 0.05) == math.inf
+    assert m("recovered", log, 0.0, 0.05) == 0.0
+
+
+def test_fell_by_contact_or_angle():
+    contact = np.zeros(N)
+    contact[T > 5.0] = 1.0
+    log = synthetic_log(T, truth_body_ground_contact=contact)
+    assert m("fell", log) == 1.0 and m("fell", log, 0.0, 4.9) == 0.0
+    roll = np.where(T > 3.0, np.radians(70.0), 0.0)
+    assert m("fell", synthetic_log(T, truth_roll_rad=roll)) == 1.0
+    assert m("recovered", log) == 0.0
+
+
+def test_position_figures():
+    pos = np.zeros((N, 3))
+    # out 0.3 m along +x by t = 3, back to 0.1 m by t = 10
+    pos[:, 0] = np.interp(T, [0, 3, 10], [0.0, 0.3, 0.1])
+    pos[:, 1] = np.interp(T, [0, 3, 10], [0.0, 0.4, 0.0])
+    log = synthetic_log(T, truth_pos_m=pos, truth_forward_vel_m_s=np.full(N, 0.1))
+    assert m("drift_m", log) == pytest.approx(0.5)
+    assert m("displacement_m", log) == pytest.approx(0.1)
+    assert m("stop_distance_m", log) == pytest.approx(0.3)  # along the heading (yaw 0), moving forward
+    back = synthetic_log(T, truth_pos_m=-pos, truth_forward_vel_m_s=np.full(N, -0.1))
+    assert m("stop_distance_m", back) == pytest.approx(0.3)  # reversing: distance along −x
+
+
+def test_speed_error():
+    log = synthetic_log(T, truth_forward_vel_m_s=np.full(N, 1.35), cmd_speed_m_s=np.full(N, 1.5))
+    assert m("speed_error_frac", log) == pytest.approx(0.1)
+    assert m("mean_forward_speed_m_s", log) == pytest.approx(1.35)
+    with pytest.raises(MetricError, match="commanded speed is zero"):
+        m("speed_error_frac", synthetic_log(T))
+
+
+def test_yaw_figures_unwrap_across_pi():
+    yaw_true = np.clip(T - 1.0, 0.0, None) * 2.0  # 2 rad/s from t = 1 s
+    wrapped = (yaw_true + np.pi) % (2 * np.pi) - np.pi
+    log = synthetic_log(T, truth_yaw_rad=wrapped)
+    assert m("yaw_reach_time_s", log, 1.0, 10.0, angle_deg=90.0) == pytest.approx(math.pi / 4, abs=0.003)
+    assert m("yaw_change_deg", log, 1.0, 3.0) == pytest.approx(math.degrees(4.0), abs=0.3)
+    assert m("yaw_reach_time_s", log, 0.0, 1.0) == math.inf
+
+
+def test_tracking_errors():
+    cmd = np.where(T > 2.0, np.radians(10.0), 0.0)
+    log = synthetic_log(T, truth_phi_rad=cmd + np.radians(0.4), cmd_pitch_rad=cmd, cmd_roll_rad=cmd, truth_roll_rad=cmd * 0.9)
+    assert m("pitch_tracking_err_deg", log) == pytest.approx(0.4, abs=1e-9)
+    assert m("roll_tracking_err_deg", log) == pytest.approx(1.0, abs=1e-9)
+
+
+def test_estimator_figures():
+    truth = np.sin(T)
+    est = truth + np.where(np.arange(N) % 2 == 0, 0.05, -0.05)
+    slip = np.where((T > 4) & (T < 4.5), 1.0, 0.0)
+    log = synthetic_log(T, truth_forward_vel_m_s=truth, tel_v_est_m_s=est.astype(np.float32), tel_slip=slip)
+    assert m("vel_est_rms_err_m_s", log) == pytest.approx(0.05, rel=1e-4)
+    assert m("slip_flagged", log) == 1.0 and m("slip_flagged", log, 5.0, 10.0) == 0.0
+    with pytest.raises(MetricError, match="no telemetry 'v_hat'"):
+        m("vel_est_rms_err_m_s", log, telemetry="v_hat")
+
+
+def test_health_figures():
+    gap = np.zeros((N, 2))
+    gap[100, 1] = 3e-5
+    force = np.full((N, 2), 22.0)
+    force[200, 0] = 0.0
+    log = synthetic_log(T, truth_loop_gap_m=gap, truth_normal_force_n=force, truth_wheel_slip_m_s=np.full((N, 2), -0.2))
+    assert m("max_loop_gap_m", log) == 3e-5
+    assert m("min_normal_force_n", log) == 0.0
+    assert m("max_abs_wheel_slip_m_s", log) == pytest.approx(0.2)
+
+
+def test_empty_window_and_unknown_parameter_are_errors():
+    log = synthetic_log(T)
+    with pytest.raises(MetricError, match="no samples"):
+        m("max_abs_pitch_deg", log, 20.0, 30.0)
+    with pytest.raises(MetricError, match="no parameter 'band'"):
+        m("settle_time_s", log, band=1.0)
+
+
+def test_registry_units_and_kinds():
+    assert METRICS["fell"].boolean and METRICS["slip_flagged"].boolean and METRICS["recovered"].boolean
+    assert not METRICS["drift_m"].boolean
+    assert METRICS["settle_time_s"].params == {"band_deg": 2.0, "rate_band_deg_s": 20.0}
+    for name, met in METRICS.items():
+        assert met.doc, name
+        suffix_unit = {"_deg": "deg", "_m": "m", "_s": "s", "_m_s": "m/s", "_n": "N", "_frac": "1"}
+        for suffix, unit in suffix_unit.items():
+            if name.endswith(suffix) and not met.boolean and not (suffix == "_s" and name.endswith("_m_s")):
+                assert met.unit == unit, name
+
+
+def test_mode_reach_time():
+    mode = np.where(T < 0.8, 1.0, 2.0).astype(np.float32)
+    log = synthetic_log(T, tel_mode=mode)
+    assert m("mode_reach_time_s", log) == pytest.approx(0.8, abs=0.002)
+    assert m("mode_reach_time_s", log, mode="Fallen") == math.inf
+    with pytest.raises(MetricError, match="unknown mode"):
+        m("mode_reach_time_s", log, mode="Dancing")

@@ -1,0 +1,167 @@
+"""Scenario parsing and validation: shipped files load; bad files fail naming file, key and value."""
+
+from __future__ import annotations
+
+import math
+import re
+import textwrap
+
+import numpy as np
+import pytest
+
+from sim_helpers import synthetic_log
+from wheelleg.sim import ScenarioError, ZeroController, load_scenario, run_scenario, scenario_paths
+from wheelleg.sim.scenario import evaluate
+
+GOOD = """
+description = "test"
+scene = "scene.xml"
+duration_s = 4.0
+
+[[command]]
+t_s = 0.0
+enable = true
+
+[[command]]
+t_s = 1.0
+ramp_s = 0.5
+speed_m_s = 1.0
+
+[[disturbance]]
+kind = "push"
+t_s = 2.0
+impulse_n_s = [4.0, 0.0, 0.0]
+
+[[criterion]]
+metric = "max_abs_pitch_deg"
+window_s = [1.0, 4.0]
+op = "<="
+threshold = 5.0
+
+[[criterion]]
+metric = "fell"
+op = "=="
+threshold = false
+"""
+
+
+def write(tmp_path, text, name="case.toml"):
+    p = tmp_path / name
+    p.write_text(textwrap.dedent(text))
+    return p
+
+
+def test_shipped_scenarios_load_and_cover_the_issue():
+    paths = scenario_paths()
+    names = [p.stem for p in paths]
+    assert len(names) == 15
+    for p in paths:
+        sc = load_scenario(p)
+        assert sc.criteria and sc.noise and sc.latency_periods == 1, sc.name
+    # the figures the issue asks for, at exactly its thresholds (a file may add more)
+    want = {
+        "s01_stand_up": {("settle_time_s", "<=", 1.5), ("pitch_overshoot_deg", "<=", 10.0)},
+        "s02_balance_rest": {("max_abs_pitch_deg", "<=", 0.5), ("drift_m", "<=", 0.02), ("rms_pitch_deg", "<=", 0.2)},
+        "s03_drive": {("speed_error_frac", "<=", 0.1), ("max_abs_pitch_deg", "<=", 12.0), ("stop_distance_m", "<=", 0.5)},
+        "s04a_turn_90": {("yaw_reach_time_s", "<=", 1.0)},
+        "s04b_turn_drive_comp": {("fell", "==", False), ("max_abs_roll_deg", "<=", 3.0)},
+        "s04c_turn_drive_nocomp": {("fell", "==", False), ("max_abs_roll_deg", "<=", 3.0)},
+        "s05_leg_length": {("max_abs_pitch_deg", "<=", 3.0)},
+        "s07a_roll_slope": {("max_abs_roll_deg", "<=", 2.0)},
+        "s07b_roll_bumps": {("max_abs_roll_deg", "<=", 2.0)},
+        "s08b_sustained_push": {("fell", "==", False), ("displacement_m", "<=", 0.5)},
+        "s08c_wall": {("fell", "==", False)},
+        "s09_low_friction": {("vel_est_rms_err_m_s", "<=", 0.1), ("slip_flagged", "==", True)},
+        "s10_disabled": {("fell", "==", True)},
+    }
+    for name, checks in want.items():
+        sc = load_scenario(name)
+        assert checks <= {(c.metric, c.op, c.threshold) for c in sc.criteria}, name
+    s06 = load_scenario("s06_setpoints")
+    assert [(c.metric, c.threshold) for c in s06.criteria] == [("pitch_tracking_err_deg", 1.0)] * 2 + [("roll_tracking_err_deg", 1.0)] * 2
+    comp = {load_scenario(n).commands[0].fields["turn_compensation"] for n in ("s04b_turn_drive_comp", "s04c_turn_drive_nocomp")}
+    assert comp == {True, False}
+    assert load_scenario("s09_low_friction").disturbances[0].friction == 0.2
+
+
+def test_good_file_parses(tmp_path):
+    sc = load_scenario(write(tmp_path, GOOD))
+    assert sc.name == "case" and sc.keyframe == "standing" and sc.control_hz == 500.0
+    assert sc.commands[1].ramp_s == 0.5 and sc.commands[1].fields == {"speed_m_s": 1.0}
+    assert sc.disturbances[0].duration_s == 0.05 and sc.disturbances[0].body == "base"
+    assert sc.criteria[1].window_s == (0.0, 4.0) and sc.criteria[1].threshold is False
+
+
+BAD = [
+    # (replace this, with that, key in the message, value in the message)
+    ('duration_s = 4.0', 'duration_s = 4.0\nspeed = 3', "speed", "3"),
+    ('duration_s = 4.0', 'duration_s = -1.0', "duration_s", "-1.0"),
+    ('scene = "scene.xml"', 'scene = "scene_moon.xml"', "scene", "scene_moon.xml"),
+    ('scene = "scene.xml"', 'scene = "scene.xml"\nkeyframe = "sitting"', "keyframe", "sitting"),
+    ('duration_s = 4.0', 'duration_s = 4.0\ncontrol_hz = 400.0', "control_hz", "400.0"),
+    ('duration_s = 4.0', 'duration_s = 4.0\nlatency_periods = 0.5', "latency_periods", "0.5"),
+    ("enable = true", "enabled = true", "command[0].enabled", "True"),
+    ("enable = true", 'enable = "yes"', "command[0].enable", "yes"),
+    ("t_s = 1.0\nramp_s = 0.5", "t_s = 9.0\nramp_s = 0.5", "command[1].t_s", "9.0"),
+    ("t_s = 1.0\nramp_s = 0.5\nspeed_m_s = 1.0", "t_s = 1.0\nramp_s = 0.5\nenable = false", "command[1].ramp_s", "0.5"),
+    ('kind = "push"', 'kind = "shove"', "disturbance[0].kind", "shove"),
+    ("impulse_n_s = [4.0, 0.0, 0.0]", "impulse_n_s = [4.0, 0.0]", "disturbance[0].impulse_n_s", "[4.0, 0.0]"),
+    ("impulse_n_s = [4.0, 0.0, 0.0]", 'impulse_n_s = [4.0, 0.0, 0.0]\nbody = "head"', "disturbance[0].body", "head"),
+    ('metric = "max_abs_pitch_deg"', 'metric = "max_pitch"', "criterion[0].metric", "max_pitch"),
+    ("window_s = [1.0, 4.0]", "window_s = [1.0, 5.0]", "criterion[0].window_s[1]", "5.0"),
+    ("window_s = [1.0, 4.0]", "window_s = [3.0, 2.0]", "criterion[0].window_s", "[3.0, 2.0]"),
+    ('op = "<="', 'op = "<"', "criterion[0].op", "<"),
+    ("threshold = 5.0", 'threshold = "five"', "criterion[0].threshold", "five"),
+    ("threshold = 5.0", "threshold = 5.0\nparams = { band_deg = 1.0 }", "criterion[0].params.band_deg", "1.0"),
+    ("threshold = false", "threshold = 0.0", "criterion[1].threshold", "0.0"),
+    ('op = "=="', 'op = "<="', "criterion[1].op", "<="),
+]
+
+
+@pytest.mark.parametrize(("old", "new", "key", "value"), BAD, ids=[b[2] for b in BAD])
+def test_bad_files_name_file_key_and_value(tmp_path, old, new, key, value):
+    assert old in GOOD
+    p = write(tmp_path, GOOD.replace(old, new, 1))
+    with pytest.raises(ScenarioError) as e:
+        load_scenario(p)
+    msg = str(e.value)
+    assert msg.startswith(f"{p}: {key}:"), msg
+    assert value in msg, msg
+    assert isinstance(e.value, ValueError)
+
+
+def test_missing_required_keys_and_bad_toml(tmp_path):
+    with pytest.raises(ScenarioError, match=r"criterion: missing required key"):
+        load_scenario(write(tmp_path, GOOD.split("[[criterion]]")[0]))
+    with pytest.raises(ScenarioError, match=re.escape(f"{tmp_path / 'case.toml'}: not valid TOML")):
+        load_scenario(write(tmp_path, "scene = "))
+    with pytest.raises(ScenarioError, match="no such shipped scenario"):
+        load_scenario("s99_moon_landing")
+
+
+def test_evaluate_judges_against_thresholds(tmp_path):
+    sc = load_scenario(write(tmp_path, GOOD))
+    t = np.arange(0, 4.0 + 1e-9, 0.002)
+    ok = evaluate(sc, synthetic_log(t, truth_phi_rad=np.radians(4.0) * np.sin(t)))
+    assert ok.passed and [f.passed for f in ok.figures] == [True, True]
+    assert ok.figures[0].value == pytest.approx(4.0 * math.sin(1.0 + (math.pi / 2 - 1.0)), abs=1e-3)
+    bad = evaluate(sc, synthetic_log(t, truth_phi_rad=np.radians(6.0) * np.sin(t)))
+    assert not bad.passed and [f.label for f in bad.failures] == ["max_abs_pitch_deg"]
+    assert "FAIL" in bad.report() and "<= 5 deg" in bad.report()
+
+
+def test_metric_error_is_a_failed_criterion_not_a_crash(tmp_path):
+    text = GOOD.replace('metric = "max_abs_pitch_deg"', 'metric = "vel_est_rms_err_m_s"')
+    sc = load_scenario(write(tmp_path, text))
+    result = evaluate(sc, synthetic_log(np.arange(0, 4.0, 0.002)))
+    assert not result.passed and "no telemetry" in result.figures[0].value_text()
+
+
+def test_run_scenario_with_the_controller_off_falls():
+    """Scenario 10 semantics with the Python "controller off": the sanity scenario passes."""
+    result = run_scenario("s10_disabled", controller=ZeroController())
+    assert result.passed, result.report()
+    assert result.log.meta["scenario"] == "s10_disabled"
+    assert len(result.log) == 1500
+    # and the same controller cannot pass a balance scenario
+    assert not run_scenario("s08c_wall", controller=ZeroController()).passed
