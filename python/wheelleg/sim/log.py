@@ -31,6 +31,7 @@ class Log:
     - ``truth_wheel_slip_m_s`` (n, 2): wheel-centre forward velocity minus radius × wheel spin (0 when rolling), m/s
     - ``truth_normal_force_n`` (n, 2): contact normal force on each wheel, left, right, N
     - ``truth_loop_gap_m`` (n, 2): five-bar loop opening at the axle, left, right, m
+    - ``truth_wheel_z_m`` (n, 2): wheel-centre height in the world, left, right, m
     - ``truth_body_ground_contact`` (n,): 1.0 when a robot geom other than a wheel
       touches an upward-facing surface (|normal z| > 0.5), else 0.0
 

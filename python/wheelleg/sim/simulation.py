@@ -399,7 +399,7 @@ class Simulation:
         values = [px, py, pz, w, x, y, z, roll, pitch, yaw, -pitch, *vel, hx * vel[0] + hy * vel[1]]
         r_w = self._wheel_radius_m
         v6 = self._vel6
-        wheel_fwd, slip, gaps = [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]
+        wheel_fwd, slip, gaps, wheel_z = [0.0, 0.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]
         for side in (0, 1):
             b = self._wheel_body[side]
             mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, b, v6, 0)
@@ -409,7 +409,8 @@ class Simulation:
             wheel_fwd[side] = hx * vx + hy * vy
             slip[side] = wheel_fwd[side] - spin * r_w
             gaps[side] = mujoco.mju_dist3(d.site_xpos[self._gap_b[side]], d.site_xpos[self._gap_d[side]])
-        row[:_KINEMATIC_COLS] = values + wheel_fwd + slip + gaps
+            wheel_z[side] = float(d.xpos[b, 2])
+        row[:_KINEMATIC_COLS] = values + wheel_fwd + slip + gaps + wheel_z
 
     def _truth_contacts(self, row: np.ndarray) -> None:
         """Wheel normal forces and body-on-ground contact (after mj_step2: constraint forces are known)."""
@@ -502,6 +503,7 @@ _TRUTH_LAYOUT, _TRUTH_COLS = _layout(
         ("truth_wheel_forward_vel_m_s", 2),
         ("truth_wheel_slip_m_s", 2),
         ("truth_loop_gap_m", 2),
+        ("truth_wheel_z_m", 2),
         # written after mj_step2 (constraint forces)
         ("truth_normal_force_n", 2),
         ("truth_body_ground_contact", 1),

@@ -265,11 +265,7 @@ impl RemoteMapper {
             // Stick right = turn right = clockwise seen from above = negative.
             yaw_rate_rad_s: -turn * c.max_yaw_rate_rad_s,
             leg_length_m: clamp_to(leg, c.leg_min_m, c.leg_max_m),
-            pitch_rad: approach(
-                self.out.pitch_rad,
-                clamp_to(pitch_target, -c.max_pitch_rad, c.max_pitch_rad),
-                step,
-            ),
+            pitch_rad: approach(self.out.pitch_rad, clamp_to(pitch_target, -c.max_pitch_rad, c.max_pitch_rad), step),
             roll_rad: approach(self.out.roll_rad, roll_target, step),
             turn_compensation: c.turn_compensation,
             jump: switch_jump || key_jump,

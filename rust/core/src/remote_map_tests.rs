@@ -209,10 +209,10 @@ fn offline_ramps_to_zero_then_disables_after_2_s() {
     }
     assert!(m.command().speed_m_s == 0.0 && m.command().enable);
     // Just before 2 s: still enabled; at 2 s: released and disarmed.
-    for _ in 0..498 {
+    for _ in 0..499 {
         m.update(None, DT);
     }
-    assert!(m.command().enable);
+    assert!(m.command().enable, "1.998 s offline");
     let c = m.update(None, DT);
     assert!(!c.enable);
     assert_eq!(m.link(), Link::Released);

@@ -29,17 +29,21 @@ pub struct ContactConfig {
     pub accel_tau_s: f32,
     /// Time constant of the F_N low-pass (s).
     pub force_tau_s: f32,
+    /// Touchdown is not believed while the body falls faster than this
+    /// fraction of g (a body in free fall is not standing on anything).
+    pub free_fall_fraction: f32,
 }
 
 impl Default for ContactConfig {
     fn default() -> Self {
         ContactConfig {
             liftoff_n: 3.0,
-            touchdown_n: 8.0,
+            touchdown_n: 12.0,
             liftoff_debounce_s: 0.006,
-            touchdown_debounce_s: 0.006,
+            touchdown_debounce_s: 0.008,
             accel_tau_s: 0.008,
             force_tau_s: 0.004,
+            free_fall_fraction: 0.6,
         }
     }
 }
@@ -139,7 +143,8 @@ impl LegContact {
 
         // Debounced, hysteretic state: the condition to leave the state must
         // hold for its debounce time.
-        let leaving = if self.grounded { support < cfg.liftoff_n } else { support > cfg.touchdown_n };
+        let falling = x.body_accel_up_m_s2 < -cfg.free_fall_fraction * x.gravity_m_s2;
+        let leaving = if self.grounded { support < cfg.liftoff_n } else { support > cfg.touchdown_n && !falling };
         self.timer_s = if leaving { self.timer_s + dt_s } else { 0.0 };
         let debounce = if self.grounded { cfg.liftoff_debounce_s } else { cfg.touchdown_debounce_s };
         let mut touched_down = false;
@@ -201,6 +206,10 @@ mod tests {
         // 5 N is inside the hysteresis band: still airborne.
         for _ in 0..20 {
             assert!(!c.update(&cfg, &standing(5.0 - 1.8), 0.002).grounded);
+        }
+        // A large support estimate while the body is in free fall is not a touchdown.
+        for _ in 0..20 {
+            assert!(!c.update(&cfg, &ContactInput { body_accel_up_m_s2: -9.81, ..standing(50.0) }, 0.002).grounded);
         }
         let mut touched = false;
         for _ in 0..20 {

@@ -121,10 +121,18 @@ pub struct JumpConfig {
     pub retract_s: f32,
     /// Leg length at touchdown (m).
     pub land_l0_m: f32,
+    /// Longest wait for touchdown before recovering anyway (s): a 15 cm
+    /// clearance jump is in the air for about 0.45 s.
+    pub land_timeout_s: f32,
     /// Cushioning after touchdown (s).
     pub recover_s: f32,
     /// No new jump for this long after recovering (s).
     pub cooldown_s: f32,
+    /// Leg angle held while falling off an edge (rad, negative = wheels ahead):
+    /// swinging the legs forward pulls the rear knees clear of the edge.
+    pub fall_theta_rad: f32,
+    /// Leg length held while falling off an edge (m).
+    pub fall_l0_m: f32,
     /// Stiffness and damping of the leg during retract/land (N/m, N·s/m).
     pub flight_kp: f32,
     /// See `flight_kp`.
@@ -138,13 +146,16 @@ impl Default for JumpConfig {
             settle_theta_rad: 0.008,
             crouch_timeout_s: 0.8,
             thrust_end_l0_m: 0.265,
-            thrust_force_n: 250.0,
+            thrust_force_n: 120.0,
             thrust_timeout_s: 0.3,
-            retract_l0_m: 0.12,
+            retract_l0_m: 0.26,
             retract_s: 0.12,
-            land_l0_m: 0.17,
+            land_l0_m: 0.24,
+            land_timeout_s: 1.0,
             recover_s: 0.3,
             cooldown_s: 0.8,
+            fall_theta_rad: -0.6,
+            fall_l0_m: 0.26,
             flight_kp: 900.0,
             flight_kd: 30.0,
         }

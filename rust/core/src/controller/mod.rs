@@ -415,7 +415,9 @@ impl Controller {
                 // The retraction itself fools the support estimate for a moment
                 // (the wheel is yanked up): touchdown is looked for in Land only.
                 JumpState::Land if touched && self.jump_left_ground => Some(JumpEvent::TouchedDown),
-                JumpState::Land if t > 0.3 => Some(JumpEvent::TouchedDown),
+                JumpState::Land if (!self.jump_left_ground && t > 0.3) || t > jc.land_timeout_s => {
+                    Some(JumpEvent::TouchedDown)
+                }
                 JumpState::Retract if t > jc.retract_s => Some(JumpEvent::Retracted),
                 JumpState::Recover if t > jc.recover_s => Some(JumpEvent::Elapsed),
                 JumpState::Cooldown if t > jc.cooldown_s => Some(JumpEvent::Elapsed),
@@ -550,6 +552,9 @@ impl Controller {
             JumpState::Crouch => (jc.crouch_l0_m, 2.0 * LEG_LENGTH_RATE_M_S),
             JumpState::Retract => (jc.retract_l0_m, 25.0 * LEG_LENGTH_RATE_M_S),
             JumpState::Land | JumpState::Recover => (jc.land_l0_m, 25.0 * LEG_LENGTH_RATE_M_S),
+            // Falling off an edge: legs long, which steepens the rear shanks so
+            // they clear the edge, and gives the landing the most stroke.
+            _ if self.contact_est.iter().all(|e| !e.grounded) => (jc.fall_l0_m, 25.0 * LEG_LENGTH_RATE_M_S),
             _ => (cmd.leg_length_m, LEG_LENGTH_RATE_M_S),
         };
         let leg_target = leg_target.clamp(cfg.gains.l0_min_m, cfg.gains.l0_max_m);
@@ -592,7 +597,20 @@ impl Controller {
             let tp_split = side * split; // left: −split, right: +split
                                          // In the air only the leg-angle terms act (travel means nothing,
                                          // and the pitch terms would swing the heavy legs wildly).
-            let tp_lqr = if air { terms[1][0] + terms[1][1] } else { terms[1].iter().sum::<f32>() };
+            let tp_lqr = if air {
+                // Only the leg-angle terms. Falling off an edge, the leg is swung to
+                // vertical for the landing (θ → 0). In a jump's flight it is held
+                // square to the body instead (θ + φ = φ0 − π/2 → 0): the robot flies
+                // as one rigid body, so the spin the asymmetric linkage picks up while
+                // it moves is shared by the whole inertia instead of whipping the
+                // light body round (the jump's take-off is level, so this lands level).
+                let body = if self.jump.in_flight() { 1.0 } else { 0.0 };
+                let theta_air = if self.jump.in_flight() { 0.0 } else { cfg.jump.fall_theta_rad };
+                -g.k[1][0] * (l.theta_rad + body * att.pitch_rad - theta_air)
+                    - g.k[1][1] * (l.dtheta_rad_s + body * att.pitch_rate_rad_s)
+            } else {
+                terms[1].iter().sum::<f32>()
+            };
             let tp = clamp(tp_lqr + tp_split, cfg.limits.leg_torque_nm);
             let l0_ref = if air {
                 self.l0_ref_m
