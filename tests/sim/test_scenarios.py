@@ -21,6 +21,9 @@ def _params():
     for path in scenario_paths():
         sc = load_scenario(path)
         marks = [pytest.mark.slow] if sc.duration_s >= LONG_S else []
+        if sc.known_failure:
+            # strict: the day it passes, the suite says so and the note must go
+            marks.append(pytest.mark.xfail(strict=True, reason=sc.known_failure))
         yield pytest.param(path, id=sc.name, marks=marks)
 
 

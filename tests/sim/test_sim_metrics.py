@@ -142,3 +142,41 @@ def test_mode_reach_time():
     assert m("mode_reach_time_s", log, mode="Fallen") == math.inf
     with pytest.raises(MetricError, match="unknown mode"):
         m("mode_reach_time_s", log, mode="Dancing")
+
+
+def _contact_log(truth_left: np.ndarray, grounded_left: np.ndarray, support_left: np.ndarray | None = None):
+    """Left wheel as given, right wheel loaded and detected on the ground throughout."""
+    truth = np.stack([truth_left, np.full(N, 20.0)], axis=1)
+    support = np.stack([truth_left if support_left is None else support_left, np.full(N, 20.0)], axis=1)
+    return synthetic_log(
+        T,
+        truth_normal_force_n=truth,
+        tel_grounded_l=grounded_left.astype(float),
+        tel_grounded_r=np.ones(N),
+        tel_support_n_l=support[:, 0],
+        tel_support_n_r=support[:, 1],
+    )
+
+
+def test_liftoff_latency_and_false_positives():
+    truth = np.where((T >= 2.0) & (T < 2.5), 0.0, 20.0)  # the wheel is in the air 2.0..2.5 s
+    late = ~((T >= 2.012) & (T < 2.51))  # the detector says "air" 12 ms after the lift-off
+    log = _contact_log(truth, late)
+    assert m("liftoff_latency_s", log) == pytest.approx(0.012, abs=1e-9)
+    assert m("false_liftoffs", log) == 0.0
+    # a detector that never notices: inf; no lift-off in the window at all: inf too
+    assert m("liftoff_latency_s", _contact_log(truth, np.ones(N, bool))) == math.inf
+    assert m("liftoff_latency_s", log, 3.0, 10.0) == math.inf
+    # "air" declared at 5 s while MuJoCo has the wheel loaded with 20 N: one false positive
+    wrong = late & ~((T >= 5.0) & (T < 5.1))
+    assert m("false_liftoffs", _contact_log(truth, wrong)) == 1.0
+
+
+def test_support_error_is_relative_to_the_static_wheel_load():
+    import wheelleg
+
+    load = 0.5 * wheelleg.ROBOT["total_mass_kg"] * wheelleg.ROBOT["gravity_m_s2"]
+    truth = np.full(N, load)
+    log = _contact_log(truth, np.ones(N, bool), support_left=truth + 0.1 * load)
+    # left wheel 10 % off, right wheel exact: RMS over both legs is 10 %/sqrt(2)
+    assert m("support_rms_err_frac", log) == pytest.approx(0.1 / math.sqrt(2), rel=1e-6)

@@ -54,7 +54,15 @@ def write(tmp_path, text, name="case.toml"):
 def test_shipped_scenarios_load_and_cover_the_issue():
     paths = scenario_paths()
     names = [p.stem for p in paths]
-    assert len(names) == 15
+    # issue 5's fifteen files and the demo (issue 8); later issues add more
+    assert len([n for n in names if n.startswith("s") and n[1:3].isdigit() and int(n[1:3]) <= 10]) == 15
+    assert "demo" in names
+    balance = {"s01_stand_up", "s02_balance_rest", "s03_drive", "s04a_turn_90", "s04b_turn_drive_comp",
+               "s04c_turn_drive_nocomp", "s05_leg_length", "s06_setpoints", "s07a_roll_slope", "s07b_roll_bumps",
+               "s08a_push", "s08b_sustained_push", "s08c_wall", "s09_low_friction", "s10_disabled"}  # fmt: skip
+    contact = {"s11a_support_standing", "s11b_support_driving", "s11c_support_bumps", "s13_jump_in_place",
+               "s14_jump_onto_step", "s15_jump_turning"} | {f"s12_drop_{h}_v{v}" for h in ("030", "050", "100") for v in ("05", "10")}  # fmt: skip
+    assert balance | contact <= set(names), sorted((balance | contact) - set(names))
     for p in paths:
         sc = load_scenario(p)
         assert sc.criteria and sc.noise and sc.latency_periods == 1, sc.name
@@ -73,12 +81,25 @@ def test_shipped_scenarios_load_and_cover_the_issue():
         "s08c_wall": {("fell", "==", False)},
         "s09_low_friction": {("vel_est_rms_err_m_s", "<=", 0.1), ("slip_flagged", "==", True)},
         "s10_disabled": {("fell", "==", True)},
+        # ground contact and jumping
+        "s11a_support_standing": {("support_rms_err_frac", "<=", 0.15)},
+        "s11b_support_driving": {("support_rms_err_frac", "<=", 0.15)},
+        "s11c_support_bumps": {("support_rms_err_frac", "<=", 0.15)},
+        **{f"s12_drop_{h}_v{v}": {("liftoff_latency_s", "<=", 0.02), ("flight_detected", "==", True), ("fell", "==", False)}
+           for h in ("030", "050", "100") for v in ("05", "10")},  # fmt: skip
+        "s13_jump_in_place": {("max_wheel_clearance_m", ">=", 0.15), ("envelope_violations", "<=", 0), ("jumps_landed", ">=", 5), ("fell", "==", False)},
+        "s14_jump_onto_step": {("final_height_m", ">=", 0.3), ("fell", "==", False)},
+        "s15_jump_turning": {("jumps_landed", ">=", 1), ("fell", "==", False)},
     }
+    # zero off-ground false positives over every balance and motion scenario
+    for name in balance - {"s10_disabled"} | {"s11a_support_standing", "s11b_support_driving", "s11c_support_bumps"}:
+        assert ("false_liftoffs", "<=", 0) in {(c.metric, c.op, c.threshold) for c in load_scenario(name).criteria}, name
     for name, checks in want.items():
         sc = load_scenario(name)
         assert checks <= {(c.metric, c.op, c.threshold) for c in sc.criteria}, name
     s06 = load_scenario("s06_setpoints")
-    assert [(c.metric, c.threshold) for c in s06.criteria] == [("pitch_tracking_err_deg", 1.0)] * 2 + [("roll_tracking_err_deg", 1.0)] * 2
+    tracking = [(c.metric, c.threshold) for c in s06.criteria if c.metric.endswith("_tracking_err_deg")]
+    assert tracking == [("pitch_tracking_err_deg", 1.0)] * 2 + [("roll_tracking_err_deg", 1.0)] * 2
     comp = {load_scenario(n).commands[0].fields["turn_compensation"] for n in ("s04b_turn_drive_comp", "s04c_turn_drive_nocomp")}
     assert comp == {True, False}
     assert load_scenario("s09_low_friction").disturbances[0].friction == 0.2

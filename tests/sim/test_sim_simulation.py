@@ -258,3 +258,25 @@ def test_truth_row_matches_the_model_accessors():
         assert log["truth_loop_gap_m"][0, i] == pytest.approx(sim.robot.loop_gap_m(sim.data, side), abs=1e-12)
     yaw = log["truth_yaw_rad"][0]
     assert log["truth_forward_vel_m_s"][0] == pytest.approx(math.cos(yaw) * pose.lin_vel_m_s[0] + math.sin(yaw) * pose.lin_vel_m_s[1])
+
+
+def _jump_log(envelope: bool) -> Log:
+    sim = Simulation(seed=0, envelope=envelope)
+    sim.reset("standing")
+    sim.set_command(enable=True)
+    first = sim.run(1.0)
+    sim.set_command(jump=True)
+    return Log.concat([first, sim.run(0.8)])
+
+
+def test_envelope_check_catches_a_plant_without_envelopes():
+    """The scenario metric `envelope_violations` is not tautological: with the plant's
+    torque-speed envelopes switched off, a jump's thrust exceeds what the motors can give."""
+    from wheelleg.sim.metrics import METRICS
+
+    count = METRICS["envelope_violations"]
+    with_env, without_env = _jump_log(True), _jump_log(False)
+    assert count(with_env, 0.0, 1.8) == 0.0
+    assert count(without_env, 0.0, 1.8) > 10.0
+    # and the jump really left the ground both times
+    assert METRICS["flight_detected"](with_env, 1.0, 1.8) == 1.0

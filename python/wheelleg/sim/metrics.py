@@ -282,3 +282,137 @@ def min_normal_force_n(log: Log, t0_s: float, t1_s: float) -> float:
     """Smallest contact normal force of either wheel (0 when a wheel is off the ground)."""
     w = _rows(log, t0_s, t1_s)
     return float(np.min(log["truth_normal_force_n"][w]))
+
+
+# -- ground contact (issue: support force, off-ground detection, drops, jumps) --------------------
+def _static_wheel_load_n() -> float:
+    """Half the robot's weight: what each wheel carries standing still, N."""
+    from wheelleg import ROBOT  # the generated constants, read from the MJCF
+
+    return 0.5 * ROBOT["total_mass_kg"] * ROBOT["gravity_m_s2"]
+
+
+@metric("1")
+def support_rms_err_frac(log: Log, t0_s: float, t1_s: float) -> float:
+    """RMS of (estimated support force − MuJoCo's wheel contact normal force) over both legs,
+    as a fraction of the static wheel load (half the robot's weight)."""
+    w = _rows(log, t0_s, t1_s)
+    est = np.stack([_telemetry(log, "support_n_l")[w], _telemetry(log, "support_n_r")[w]], axis=1)
+    err = est - log["truth_normal_force_n"][w]
+    return float(np.sqrt(np.mean(err**2)) / _static_wheel_load_n())
+
+
+def _liftoffs(log: Log, w: np.ndarray, side: int, clear_s: float) -> list[int]:
+    """Row indices (into the window) where a wheel truly leaves the ground: the truth force goes
+    to zero and stays zero for at least clear_s."""
+    air = log["truth_normal_force_n"][w][:, side] <= 0.0
+    t = log.time_s[w]
+    out = []
+    starts = np.flatnonzero(air[1:] & ~air[:-1]) + 1
+    for i in starts:
+        end = i
+        while end < len(air) and air[end]:
+            end += 1
+        if t[end - 1] - t[i] >= clear_s:
+            out.append(int(i))
+    return out
+
+
+@metric("s")
+def liftoff_latency_s(log: Log, t0_s: float, t1_s: float, clear_s: float = 0.04) -> float:
+    """Worst delay, over every true lift-off of either wheel (off the ground for ≥ clear_s), from
+    the lift-off to the controller's leg detector saying off-ground; inf if one is never detected
+    while the wheel is in the air, or if no wheel leaves the ground in the window."""
+    w = _rows(log, t0_s, t1_s)
+    t = log.time_s[w]
+    worst, events = 0.0, 0
+    for side, name in ((0, "grounded_l"), (1, "grounded_r")):
+        grounded = _telemetry(log, name)[w] > 0.5
+        air = log["truth_normal_force_n"][w][:, side] <= 0.0
+        for i in _liftoffs(log, w, side, clear_s):
+            events += 1
+            j = i
+            while j < len(air) and air[j] and grounded[j]:
+                j += 1
+            if j >= len(air) or not air[j]:
+                return math.inf
+            worst = max(worst, float(t[j] - t[i]))
+    return worst if events else math.inf
+
+
+@metric("count")
+def false_liftoffs(log: Log, t0_s: float, t1_s: float, loaded_n: float = 3.0) -> float:
+    """Number of times a leg detector declared off-ground while MuJoCo had that wheel loaded
+    (contact force above loaded_n) — off-ground false positives."""
+    w = _rows(log, t0_s, t1_s)
+    count = 0
+    for side, name in ((0, "grounded_l"), (1, "grounded_r")):
+        grounded = _telemetry(log, name)[w] > 0.5
+        declared = np.flatnonzero(grounded[:-1] & ~grounded[1:]) + 1
+        count += int(np.sum(log["truth_normal_force_n"][w][declared, side] > loaded_n))
+    return float(count)
+
+
+@metric("bool", boolean=True)
+def flight_detected(log: Log, t0_s: float, t1_s: float) -> float:
+    """True if the controller reported both wheels off the ground at some sample in the window."""
+    w = _rows(log, t0_s, t1_s)
+    return 1.0 if bool(np.any(_telemetry(log, "airborne")[w] > 0.5)) else 0.0
+
+
+@metric("N")
+def peak_normal_force_n(log: Log, t0_s: float, t1_s: float) -> float:
+    """Largest MuJoCo contact normal force on either wheel (the landing impact)."""
+    w = _rows(log, t0_s, t1_s)
+    return float(np.max(log["truth_normal_force_n"][w]))
+
+
+@metric("N")
+def peak_support_estimate_n(log: Log, t0_s: float, t1_s: float) -> float:
+    """Largest support force the controller estimated for either wheel."""
+    w = _rows(log, t0_s, t1_s)
+    return float(max(np.max(_telemetry(log, "support_n_l")[w]), np.max(_telemetry(log, "support_n_r")[w])))
+
+
+@metric("m")
+def max_wheel_clearance_m(log: Log, t0_s: float, t1_s: float, floor_z_m: float = 0.0) -> float:
+    """Largest height of the lower wheel's bottom above the floor (floor_z_m) in the window."""
+    from wheelleg import ROBOT
+
+    w = _rows(log, t0_s, t1_s)
+    bottom = np.min(log["truth_wheel_z_m"][w], axis=1) - ROBOT["wheel_radius_m"]
+    return float(np.max(bottom) - floor_z_m)
+
+
+@metric("count")
+def jumps_landed(log: Log, t0_s: float, t1_s: float) -> float:
+    """Number of jumps that reached the Recover phase (jump_state 5) in the window."""
+    w = _rows(log, t0_s, t1_s)
+    js = np.round(_telemetry(log, "jump_state")[w])
+    return float(np.sum((js[1:] == 5) & (js[:-1] != 5)))
+
+
+@metric("m")
+def final_height_m(log: Log, t0_s: float, t1_s: float) -> float:
+    """Mean base height over the last 0.5 s of the window (e.g. on top of a step)."""
+    w = _rows(log, max(t0_s, t1_s - 0.5), t1_s)
+    return float(np.mean(log["truth_pos_m"][w][:, 2]))
+
+
+@metric("count")
+def envelope_violations(log: Log, t0_s: float, t1_s: float, tolerance_nm: float = 0.05) -> float:
+    """Samples where a motor's applied torque exceeds its torque–speed envelope at the measured
+    speed (wheelleg.motors; motoring quadrant), by more than tolerance_nm."""
+    from wheelleg import motors
+
+    w = _rows(log, t0_s, t1_s)
+    torque = log["torque_applied_nm"][w]
+    speed = log["sensor_motor_velocity_rad_s"][w]
+    specs = [motors.CYBERGEAR] * 4 + [motors.M3508] * 2
+    count = 0
+    for m, spec in enumerate(specs):
+        tq, sp = torque[:, m], speed[:, m]
+        motoring = tq * sp > 0.0
+        bound = np.where(motoring, spec.max_motoring_torque_nm(np.abs(sp)), spec.peak_torque_nm)
+        count += int(np.sum(np.abs(tq) > bound + tolerance_nm))
+    return float(count)

@@ -9,6 +9,8 @@ File format (SI units; every key not listed here is an error)::
     control_hz = 500.0                               # default 500
     noise = true                                     # IMU noise and bias (default true)
     latency_periods = 1                              # command latency, control periods (default 1)
+    known_failure = "why"                            # optional: the controller does not pass this yet;
+                                                     # the suite expects the failure (strict xfail)
 
     [[command]]                                      # at t_s, set these Command fields
     t_s = 1.0
@@ -109,6 +111,8 @@ class Scenario:
     disturbances: tuple[Disturbance, ...]
     criteria: tuple[Check, ...]
     figures: tuple[Check, ...]
+    #: Why the controller is known not to pass this scenario yet (None: it must pass).
+    known_failure: str | None = None
 
 
 # -- validation -----------------------------------------------------------------------------------
@@ -179,9 +183,10 @@ def load_scenario(path_or_name: str | Path) -> Scenario:
         doc,
         "",
         {"description", "scene", "duration_s", "criterion"},
-        {"keyframe", "control_hz", "noise", "latency_periods", "command", "disturbance", "figure"},
+        {"keyframe", "control_hz", "noise", "latency_periods", "command", "disturbance", "figure", "known_failure"},
     )
     description = ck.string(doc["description"], "description")
+    known_failure = ck.string(doc["known_failure"], "known_failure") if "known_failure" in doc else None
     scene = ck.string(doc["scene"], "scene")
     try:
         model = wm.load(scene)
@@ -215,6 +220,7 @@ def load_scenario(path_or_name: str | Path) -> Scenario:
         name=path.stem,
         path=path,
         description=description,
+        known_failure=known_failure,
         scene=scene,
         keyframe=keyframe,
         duration_s=duration_s,

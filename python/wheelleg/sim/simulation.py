@@ -17,7 +17,6 @@ from wheelleg.sim.plant import N_MOTORS, ImuNoise, MOTOR_SIGN, Plant, Readings
 #: Operator command fields and their defaults (the brief's `wheelleg.Command`), SI units.
 COMMAND_FIELDS: dict[str, bool | float] = {
     "enable": False,
-    "stand_up": False,
     "jump": False,
     "speed_m_s": 0.0,
     "yaw_rate_rad_s": 0.0,

@@ -41,7 +41,7 @@ impl Default for ContactConfig {
             touchdown_n: 12.0,
             liftoff_debounce_s: 0.006,
             touchdown_debounce_s: 0.008,
-            accel_tau_s: 0.008,
+            accel_tau_s: 0.002,
             force_tau_s: 0.004,
             free_fall_fraction: 0.6,
         }
