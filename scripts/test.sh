@@ -20,6 +20,19 @@ cargo test --workspace
 step "core builds for the MCU (thumbv7em-none-eabihf, release)"
 cargo build -p wheelleg-core --target thumbv7em-none-eabihf --release --quiet
 
+step "example firmware for the STM32F407 builds (rust/firmware, release)"
+(cd rust/firmware && cargo build --release --quiet)
+if command -v arm-none-eabi-size >/dev/null; then
+  arm-none-eabi-size rust/firmware/target/thumbv7em-none-eabihf/release/wheelleg-firmware || true
+fi
+
+step "processor-in-the-loop: Controller::step on an emulated Cortex-M4F vs the host"
+if [ -n "${CI:-}" ] && ! command -v qemu-system-arm >/dev/null; then
+  echo "test: qemu-system-arm is missing in CI (scripts/setup.sh installs it)" >&2
+  exit 1
+fi
+bash scripts/pil.sh
+
 step "type stubs match the extension (mypy.stubtest)"
 "$PY" -m mypy.stubtest wheelleg._native
 

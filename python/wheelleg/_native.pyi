@@ -19,11 +19,22 @@ __all__ = [
     "L0_MIN_M",
     "LegPose",
     "ROBOT",
+    "RemoteMapper",
     "SENSOR_LAYOUT",
     "SensorFrame",
     "TELEMETRY_NAMES",
     "__version__",
+    "decode_c620_currents",
+    "decode_c620_feedback",
+    "decode_cybergear_command",
+    "decode_cybergear_feedback",
+    "encode_c620_currents",
+    "encode_c620_feedback",
+    "encode_cybergear_feedback",
+    "encode_dbus",
+    "encode_motion",
     "lqr_gain",
+    "parse_dbus",
 ]
 
 __version__: str
@@ -260,3 +271,155 @@ class Controller:
     @property
     def jump_state(self) -> str:
         """Idle, Crouch, Thrust, Retract, Land, Recover or Cooldown."""
+
+# ---------------------------------------------------------------------------
+# Bus codecs and the remote mapper (wheelleg_core::protocol, ::remote_map).
+# CAN frames are ``(can_id, data)`` pairs: ``can_id`` the raw 29-bit (CyberGear)
+# or 11-bit (C620) identifier, ``data`` the payload bytes. Malformed frames and
+# values that the wire cannot carry raise ``ValueError`` naming the field and
+# the value; encoders never clamp.
+
+class _RemoteState(TypedDict):
+    right_x: float
+    right_y: float
+    left_x: float
+    left_y: float
+    switch_left: str
+    switch_right: str
+    mouse_x: int
+    mouse_y: int
+    mouse_z: int
+    mouse_left: bool
+    mouse_right: bool
+    keys: int
+    dial: float | None
+
+def encode_dbus(state: dict[str, object] | None = None, **fields: object) -> bytes:
+    """The 18-byte DJI DBUS frame of a remote state.
+
+    Fields (from ``state`` and/or keywords, keywords win): sticks ``right_x``,
+    ``right_y``, ``left_x``, ``left_y`` in [-1, 1] (x positive right, y positive
+    pushed away); ``switch_left`` (S1) / ``switch_right`` (S2) ``'up'``,
+    ``'middle'`` or ``'down'``; ``mouse_x``/``mouse_y``/``mouse_z`` int16;
+    ``mouse_left``/``mouse_right`` bool; ``keys`` the uint16 keyboard bit field
+    (bit 0 W, 1 S, 2 A, 3 D, 4 Shift, 5 Ctrl, 6 Q, 7 E, 8 R, 9 F, ...); ``dial``
+    in [-1, 1] or None. Missing fields: sticks centred, switches down, nothing
+    pressed, no dial. Sticks are rounded to the nearest of 660 counts.
+    """
+
+def parse_dbus(frame: bytes) -> _RemoteState:
+    """The remote state of one 18-byte DBUS frame (the fields of :func:`encode_dbus`).
+
+    Raises ``ValueError`` on a wrong length, a stick outside 364..1684, a switch
+    value 0, a mouse button other than 0/1 or a bad dial value.
+    """
+
+@final
+class RemoteMapper:
+    """One DT7 remote drives everything: DBUS frames -> :class:`Command`, per period.
+
+    Mapping (docs/remote.md): S2 middle/up enables (after S2 was seen down once),
+    down disables; right stick y speed (±1.5 m/s), x yaw rate (±3 rad/s, stick
+    right = negative); S1 down/up: left stick y moves the leg length at 0.2 m/s
+    within [L0_MIN_M, L0_MAX_M]; S1 middle: left stick y pitch (±0.25 rad), x roll
+    (±0.15 rad); S1 middle->up or key F jumps (``jump`` true for one period);
+    turn compensation on. Offline (``frame=None``): speed and yaw rate ramp to 0,
+    ``enable`` goes false after 2 s and the mapper disarms.
+    """
+
+    def __new__(cls) -> RemoteMapper: ...
+    def update(self, frame: bytes | None, dt: float) -> Command:
+        """One period of ``dt`` s. ``frame``: the latest DBUS frame while the remote
+        is online, ``None`` while offline. A malformed frame raises ``ValueError``
+        and leaves the mapper unchanged."""
+    def reset(self) -> None:
+        """Back to the power-up state: released and disarmed."""
+    @property
+    def link(self) -> str:
+        """online, holding (offline < 2 s) or released."""
+    @property
+    def armed(self) -> bool:
+        """True once the right switch was seen down."""
+
+class _CyberGearCommand(TypedDict, total=False):
+    type: str
+    motor_id: int
+    host_id: int
+    clear_fault: bool
+    torque_nm: float
+    angle_rad: float
+    speed_rad_s: float
+    kp_nm_per_rad: float
+    kd_nm_s_per_rad: float
+
+class _CyberGearFeedback(TypedDict):
+    motor_id: int
+    host_id: int
+    mode: str
+    faults: int
+    angle_rad: float
+    speed_rad_s: float
+    torque_nm: float
+    temperature_c: float
+
+def encode_motion(
+    motor_id: int,
+    torque_nm: float,
+    angle_rad: float = 0.0,
+    speed_rad_s: float = 0.0,
+    kp_nm_per_rad: float = 0.0,
+    kd_nm_s_per_rad: float = 0.0,
+) -> tuple[int, bytes]:
+    """CyberGear type-1 motion frame: torque ±12 N m in id bits 23..8, angle ±4π rad,
+    speed ±30 rad/s, kp 0..500, kd 0..5 in the data (16-bit, big-endian)."""
+
+def decode_cybergear_command(can_id: int, data: bytes) -> _CyberGearCommand:
+    """A host -> motor frame: ``type`` motion (with the five set-points), enable,
+    stop (``clear_fault``) or set_zero (with ``host_id``); always ``motor_id``."""
+
+def decode_cybergear_feedback(can_id: int, data: bytes) -> _CyberGearFeedback:
+    """A type-2 feedback frame: ids, ``mode`` (reset, calibration, run), ``faults``
+    (6 bits: under-voltage, over-current, over-temperature, magnetic encoder, HALL
+    encoder, not calibrated), shaft angle/speed/torque, winding temperature (°C)."""
+
+def encode_cybergear_feedback(
+    motor_id: int,
+    host_id: int,
+    angle_rad: float,
+    speed_rad_s: float,
+    torque_nm: float,
+    temperature_c: float = 25.0,
+    mode: str = "run",
+    faults: int = 0,
+) -> tuple[int, bytes]:
+    """The type-2 feedback frame a CyberGear sends (for the SIL plant)."""
+
+class _C620Currents(TypedDict):
+    group: int
+    currents_a: list[float]
+
+class _C620Feedback(TypedDict):
+    esc_id: int
+    rotor_angle_rad: float
+    rotor_speed_rad_s: float
+    current_a: float
+    temperature_c: int
+    output_speed_rad_s: float
+    output_torque_nm: float
+
+def encode_c620_currents(group: int, currents_a: list[float]) -> tuple[int, bytes]:
+    """C620 current command of four ESCs: group 1 = ESCs 1-4 (id 0x200), 2 = ESCs
+    5-8 (id 0x1FF); currents in A, ±20 (±16384 counts, big-endian int16)."""
+
+def decode_c620_currents(can_id: int, data: bytes) -> _C620Currents:
+    """A current command frame (what the SIL plant receives)."""
+
+def decode_c620_feedback(can_id: int, data: bytes) -> _C620Feedback:
+    """A C620 feedback frame (id 0x200 + ESC): rotor angle in one turn, rotor speed
+    (1 rpm resolution), torque current (A), temperature (°C), plus the M3508 output
+    shaft speed (rotor / (3591/187)) and torque (0.3 N m/A x current)."""
+
+def encode_c620_feedback(
+    esc_id: int, rotor_angle_rad: float, rotor_speed_rad_s: float, current_a: float, temperature_c: int = 25
+) -> tuple[int, bytes]:
+    """The feedback frame ESC ``esc_id`` (1..8) sends (for the SIL plant)."""

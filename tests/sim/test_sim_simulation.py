@@ -231,15 +231,15 @@ def test_wheel_sign_agreement_when_driving():
 
 
 @needs_controller
-def test_fields_the_rust_command_lacks_are_refused_unless_default():
+def test_harness_command_fields_are_the_rust_commands():
+    """Scenario files may set exactly the fields of wheelleg.Command, with its defaults."""
     probe = wheelleg.Command()
-    missing = [k for k, v in COMMAND_FIELDS.items() if isinstance(v, bool) and not hasattr(probe, k)]
-    if not missing:
-        pytest.skip("wheelleg.Command has every harness command field")
-    sim = Simulation()
-    sim.set_command(**{missing[0]: COMMAND_FIELDS[missing[0]]}, enable=True)  # default value: harmless
-    with pytest.raises(ValueError, match=f"has no field '{missing[0]}'"):
-        sim.set_command(**{missing[0]: not COMMAND_FIELDS[missing[0]]})
+    fields = {k for k in dir(probe) if not k.startswith("_")}
+    assert set(COMMAND_FIELDS) == fields
+    for k, v in COMMAND_FIELDS.items():
+        assert getattr(probe, k) == pytest.approx(v), k
+    with pytest.raises(ValueError):
+        Simulation().set_command(no_such_field=1.0)
 
 
 def test_truth_row_matches_the_model_accessors():

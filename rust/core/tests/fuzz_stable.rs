@@ -142,3 +142,59 @@ proptest! {
         c620_body(&bytes).map_err(TestCaseError::fail)?;
     }
 }
+
+// ---- controller_step: the chassis controller over arbitrary periods ----
+
+#[path = "common/controller_step.rs"]
+mod controller_step;
+
+use controller_step::{controller_step_body, PERIOD_BYTES};
+use wheelleg_core::controller::Mode;
+
+/// A clean period: enabled, everything fresh, no perturbation.
+fn clean_period() -> [u8; PERIOD_BYTES] {
+    let mut p = [0u8; PERIOD_BYTES];
+    p[0] = 0b0101; // enable, turn compensation, 2 ms
+    p[1] = 0x7F;
+    p
+}
+
+#[test]
+fn controller_step_body_reaches_balance_from_clean_periods() {
+    let bytes: Vec<u8> = (0..300).flat_map(|_| clean_period()).collect();
+    let (n, modes) = controller_step_body(&bytes).unwrap();
+    assert_eq!(n, 300);
+    assert!(modes & (1 << Mode::Balance.code()) != 0, "modes visited: {modes:#b}");
+}
+
+fn controller_cases() -> u32 {
+    (cases() / 200).max(16)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: controller_cases(),
+        failure_persistence: Some(Box::new(FileFailurePersistence::Direct("tests/fuzz_stable.proptest-regressions"))),
+        ..ProptestConfig::default()
+    })]
+
+    /// Arbitrary bytes, 0..200 periods.
+    #[test]
+    fn controller_step_arbitrary_bytes(bytes in proptest::collection::vec(any::<u8>(), 0..200 * PERIOD_BYTES)) {
+        controller_step_body(&bytes).map_err(TestCaseError::fail)?;
+    }
+
+    /// Clean periods with a few perturbed ones: reaches the balance law and
+    /// hits it with spikes, stale devices and raw f32 values.
+    #[test]
+    fn controller_step_perturbed_balance(
+        hits in proptest::collection::vec((0usize..300, any::<[u8; PERIOD_BYTES]>()), 0..30)
+    ) {
+        let mut periods = vec![clean_period(); 300];
+        for (k, p) in hits {
+            periods[k] = p;
+        }
+        let bytes: Vec<u8> = periods.concat();
+        controller_step_body(&bytes).map_err(TestCaseError::fail)?;
+    }
+}

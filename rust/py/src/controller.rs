@@ -162,6 +162,20 @@ pub struct PyCommand {
 }
 
 impl PyCommand {
+    /// The Python object of a core command (used by the remote mapper).
+    pub(crate) fn from_core(c: &Command) -> PyCommand {
+        PyCommand {
+            enable: c.enable,
+            speed_m_s: c.speed_m_s,
+            yaw_rate_rad_s: c.yaw_rate_rad_s,
+            leg_length_m: c.leg_length_m,
+            pitch_rad: c.pitch_rad,
+            roll_rad: c.roll_rad,
+            turn_compensation: c.turn_compensation,
+            jump: c.jump,
+        }
+    }
+
     fn core(&self) -> Command {
         Command {
             enable: self.enable,

@@ -9,6 +9,7 @@ mod controller;
 mod errors;
 mod fivebar;
 mod gains;
+mod protocol;
 
 /// The compiled core of wheelleg.
 #[pymodule]
@@ -17,5 +18,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     fivebar::register(m)?;
     controller::register(m)?;
     gains::register(m)?;
+    protocol::register(m)?;
     Ok(())
 }

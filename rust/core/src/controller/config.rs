@@ -3,8 +3,9 @@
 use super::contact::ContactConfig;
 use super::estimator::VelocityEstimatorConfig;
 use super::filters::Pid;
-use super::io::{MotorMap, DEVICES};
+use super::io::MotorMap;
 use super::jump::JumpConfig;
+use crate::devices::{Device, DeviceConfig, MonitorConfig, WarningLevel};
 use crate::gains::{GAINS, ROBOT};
 use crate::robot::RobotParams;
 use crate::schedule::GainTable;
@@ -45,9 +46,13 @@ pub struct ProtectConfig {
     pub max_theta_rad: f32,
     /// …for at least this long (s).
     pub debounce_s: f32,
-    /// A device that has not been fresh for this long is offline (s), per device
-    /// (motors in [`super::io::MOTORS`] order, then the IMU).
-    pub device_timeout_s: [f32; DEVICES],
+    /// Offline detection of the motors and the IMU (timeouts, warning levels).
+    /// A device offline at [`WarningLevel::Severe`] or above (a hip motor, a
+    /// wheel, the IMU) puts the chassis in `Fault`: torques off, re-armed by
+    /// cycling `enable` once it is back. The remote is the
+    /// [`crate::remote_map`]'s business (it ramps the command to a stop), so
+    /// it is disabled here.
+    pub devices: MonitorConfig,
 }
 
 /// The whole configuration.
@@ -115,7 +120,10 @@ impl Default for ControllerConfig {
                 max_pitch_rad: 0.7,
                 max_theta_rad: 1.1,
                 debounce_s: 0.1,
-                device_timeout_s: [0.02, 0.02, 0.02, 0.02, 0.03, 0.03, 0.02],
+                devices: MonitorConfig::DEFAULT.with(
+                    Device::Remote,
+                    DeviceConfig { timeout_us: 50_000, level: WarningLevel::Degraded, enabled: false },
+                ),
             },
             contact: ContactConfig::default(),
             jump: JumpConfig::default(),

@@ -23,6 +23,7 @@ pub use jump::{JumpEvent, JumpState};
 pub use mode::{Event, Mode};
 pub use telemetry::{ChassisTelemetry, LegTelemetry, Telemetry};
 
+use crate::devices::{Device, DeviceMonitor, OfflineReport, WarningLevel};
 use crate::fivebar::LegPose;
 use contact::{ContactEstimate, ContactInput, LegContact};
 use core::f32::consts::FRAC_PI_2;
@@ -70,9 +71,9 @@ pub struct Controller {
     standup_time_s: f32,
     prev_enable: bool,
     tip_time_s: f32,
-    stale_s: [f32; DEVICES],
+    clock_us: u32,
+    monitor: DeviceMonitor,
     last_good: SensorFrame,
-    has_good: [bool; DEVICES],
     velocity: VelocityEstimator,
     x_m: f32,
     x_ref_m: f32,
@@ -108,9 +109,9 @@ impl Controller {
             standup_time_s: 0.0,
             prev_enable: false,
             tip_time_s: 0.0,
-            stale_s: [0.0; DEVICES],
+            clock_us: 0,
+            monitor: DeviceMonitor::new(cfg.protect.devices),
             last_good: SensorFrame::default(),
-            has_good: [false; DEVICES],
             velocity: VelocityEstimator::default(),
             x_m: 0.0,
             x_ref_m: 0.0,
@@ -147,6 +148,11 @@ impl Controller {
         self.mode
     }
 
+    /// What the device monitor found this period (the firmware plays its reminder).
+    pub fn offline_report(&self) -> OfflineReport {
+        self.monitor.report()
+    }
+
     /// The current jump phase.
     pub fn jump_state(&self) -> JumpState {
         self.jump
@@ -165,10 +171,12 @@ impl Controller {
             tel.chassis.mode = f32::from(self.mode.code());
             return (ActuatorCommand::default(), tel);
         }
-        let (frame, mut bad) = self.sanitise(frame, dt_s);
+        // dt is in (0, 0.1] s here, so the cast cannot saturate.
+        self.clock_us = self.clock_us.wrapping_add((dt_s * 1.0e6) as u32);
+        let (frame, mut bad) = self.sanitise(frame);
         let (cmd, bad_cmd) = sanitise_command(command);
         bad |= bad_cmd;
-        let stale = self.stale_devices();
+        let offline = self.monitor.update(self.clock_us);
 
         let att =
             attitude(frame.imu.quat_wxyz, frame.imu.gyro_rad_s, frame.imu.accel_m_s2, self.cfg.robot.gravity_m_s2);
@@ -218,7 +226,7 @@ impl Controller {
         } else if enable_edge {
             self.mode = self.mode.on(Event::EnableRequested);
         }
-        if stale > 0 || !legs_ok {
+        if offline.highest_level >= WarningLevel::Severe || !legs_ok {
             self.mode = self.mode.on(Event::DeviceLost);
         }
         if self.mode == Mode::StandUp && before != Mode::StandUp {
@@ -266,7 +274,10 @@ impl Controller {
         c.v_ref_m_s = self.v_ref_m_s;
         c.yaw_ref_rad = self.yaw_ref_rad;
         c.bad_input = f32::from(u8::from(bad));
-        c.stale_devices = f32::from(stale);
+        c.offline_mask = f32::from(offline.offline_mask);
+        c.offline_count = f32::from(offline.offline_count);
+        c.warning_level = f32::from(offline.highest_level as u8);
+        c.beep_count = f32::from(offline.reminder.beep_count);
         c.jump_state = f32::from(self.jump.code());
         c.airborne = f32::from(u8::from(airborne));
         for (((t, l), h), e) in tel.legs.iter_mut().zip(&legs).zip(&hip).zip(&self.contact_est) {
@@ -286,55 +297,33 @@ impl Controller {
         (ActuatorCommand { torque_nm }, tel)
     }
 
-    /// Replaces non-finite device data by the last good data and advances the
-    /// staleness timers. Returns the frame to use and whether anything was bad.
-    fn sanitise(&mut self, frame: &SensorFrame, dt_s: f32) -> (SensorFrame, bool) {
+    /// Replaces non-finite device data by the last good data and tells the
+    /// device monitor which devices delivered good data. Returns the frame to
+    /// use and whether anything was bad.
+    fn sanitise(&mut self, frame: &SensorFrame) -> (SensorFrame, bool) {
         let mut out = *frame;
         let mut bad = false;
-        for (m, ((o, good), (has, last))) in
-            out.motors.iter_mut().zip(frame.fresh).zip(self.has_good.iter_mut().zip(self.last_good.motors)).enumerate()
+        for ((o, fresh), (device, last)) in
+            out.motors.iter_mut().zip(frame.fresh).zip(Device::ALL.iter().zip(self.last_good.motors))
         {
             let finite = o.angle_rad.is_finite() && o.velocity_rad_s.is_finite() && o.torque_nm.is_finite();
-            let fresh = good && finite;
             bad |= !finite;
-            if fresh {
-                *has = true;
+            if fresh && finite {
+                self.monitor.mark_seen(*device, self.clock_us);
             } else {
                 *o = last;
-            }
-            if let (Some(s), Some(f)) = (self.stale_s.get_mut(m), out.fresh.get_mut(m)) {
-                *s = if fresh { 0.0 } else { *s + dt_s };
-                *f = fresh;
             }
         }
         let imu = &frame.imu;
         let imu_finite = imu.quat_wxyz.iter().chain(&imu.gyro_rad_s).chain(&imu.accel_m_s2).all(|v| v.is_finite());
         bad |= !imu_finite;
-        let imu_fresh = frame.fresh.get(io::IMU_DEVICE).copied().unwrap_or(false) && imu_finite;
-        if imu_fresh {
-            if let Some(h) = self.has_good.get_mut(io::IMU_DEVICE) {
-                *h = true;
-            }
+        if frame.fresh.get(io::IMU_DEVICE).copied().unwrap_or(false) && imu_finite {
+            self.monitor.mark_seen(Device::Imu, self.clock_us);
         } else {
             out.imu = self.last_good.imu;
         }
-        if let (Some(s), Some(f)) = (self.stale_s.get_mut(io::IMU_DEVICE), out.fresh.get_mut(io::IMU_DEVICE)) {
-            *s = if imu_fresh { 0.0 } else { *s + dt_s };
-            *f = imu_fresh;
-        }
         self.last_good = out;
         (out, bad)
-    }
-
-    /// Number of devices past their timeout.
-    fn stale_devices(&self) -> u8 {
-        let mut n = 0u8;
-        for (s, t) in self.stale_s.iter().zip(self.cfg.protect.device_timeout_s) {
-            if *s > t {
-                n += 1;
-            }
-        }
-        n
     }
 
     /// Leg `leg`'s state, or `None` when its encoders describe an impossible pose.

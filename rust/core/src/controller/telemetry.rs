@@ -73,8 +73,14 @@ record! {
         turn_df_n,
         /// 1 when this step's input was rejected (bad dt or non-finite values).
         bad_input,
-        /// Number of devices not fresh beyond their timeout.
-        stale_devices,
+        /// Offline devices, bit i = device i (`crate::devices::Device::index`).
+        offline_mask,
+        /// Number of offline devices.
+        offline_count,
+        /// Highest warning level among them (`crate::devices::WarningLevel` as a number).
+        warning_level,
+        /// Buzzer beeps per group of the reminder (0 = silent).
+        beep_count,
         /// Jump phase code ([`crate::controller::JumpState::code`]).
         jump_state,
         /// 1 while both wheels are off the ground.

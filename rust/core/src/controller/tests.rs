@@ -108,7 +108,16 @@ fn a_silent_device_is_a_fault() {
     assert_eq!(c.mode(), Mode::Balance, "within the 20 ms timeout");
     let (a, t) = run(&mut c, &f, &enabled(), 10);
     assert_eq!(c.mode(), Mode::Fault);
-    assert_eq!(t.chassis.stale_devices, 1.0);
+    assert_eq!(t.chassis.offline_count, 1.0);
+    assert_eq!(t.chassis.offline_mask, 4.0, "bit 2: right hip A");
+    assert!(t.chassis.beep_count > 0.0, "the reminder beeps");
+    // It comes back: still Fault until enable is cycled, then it stands up again.
+    f.fresh[2] = true;
+    run(&mut c, &f, &enabled(), 10);
+    assert_eq!(c.mode(), Mode::Fault);
+    run(&mut c, &f, &Command::default(), 1);
+    run(&mut c, &f, &enabled(), 20);
+    assert_eq!(c.mode(), Mode::Balance);
     assert_eq!(a.torque_nm, [0.0; MOTORS]);
 }
 

@@ -1,0 +1,453 @@
+//! Example firmware for the RoboMaster development board C (STM32F407IG)
+//! around `wheelleg-core`: the same codecs, device monitor, remote mapping
+//! and chassis controller the SIL runs.
+//!
+//! - CAN1 (PD0 RX / PD1 TX, 1 Mbit/s): two C620 ESCs (ids 1 = left wheel,
+//!   2 = right wheel), command frame 0x200, feedback 0x201/0x202.
+//! - CAN2 (PB5 RX / PB6 TX, 1 Mbit/s): four CyberGear hip motors (motor ids
+//!   1..=4: left A, left E, right A, right E), host id [`HOST_ID`].
+//! - DBUS on USART3 RX (PC11, DMA1 stream 1), 100 kbit/s 8E1; the board
+//!   inverts the signal in hardware (the F407 USART cannot).
+//! - 500 Hz control loop (`Ticker`, docs/conventions.md "Control rate"): the
+//!   device monitor, [`RemoteMapper`], [`Controller::step`], the motor
+//!   frames; the buzzer (PD14, TIM4 CH3) and the RGB LED (PH10 B / PH11 G /
+//!   PH12 R, on/off here) play the monitor's reminder.
+//!
+//! The IMU (BMI088 on SPI1) has no driver yet: [`read_imu`] returns `None`,
+//! so the monitor reports it offline (critical), the controller goes to
+//! `Fault` and every motor stays limp — the designed behaviour with a dead
+//! IMU, and the honest one until the driver and attitude filter exist.
+#![no_std]
+#![no_main]
+
+use core::cell::RefCell;
+
+use embassy_executor::Spawner;
+use embassy_stm32::can::filter::Mask32;
+use embassy_stm32::can::{
+    self, Can, CanRx, Fifo, Rx0InterruptHandler, Rx1InterruptHandler, SceInterruptHandler, TxInterruptHandler,
+};
+use embassy_stm32::gpio::{Level, Output, OutputType, Speed};
+use embassy_stm32::time::Hertz;
+use embassy_stm32::timer::low_level::CountingMode;
+use embassy_stm32::timer::simple_pwm::{PwmPin, SimplePwm};
+use embassy_stm32::{bind_interrupts, dma, peripherals, usart};
+use embassy_sync::blocking_mutex::raw::CriticalSectionRawMutex;
+use embassy_sync::blocking_mutex::Mutex;
+use embassy_time::{Duration, Instant, Ticker};
+use panic_halt as _;
+use wheelleg_core::controller::io::IMU_DEVICE;
+use wheelleg_core::controller::{Controller, ImuReading, MotorFeedback, SensorFrame, MOTORS};
+use wheelleg_core::devices::{Device, DeviceMonitor, MonitorConfig, WarningLevel};
+use wheelleg_core::protocol::cybergear::{self, CyberGearCommand, CyberGearFeedback, MotionCommand, MotorMode};
+use wheelleg_core::protocol::{c620, dbus, CanFrame, CanId};
+use wheelleg_core::remote_map::RemoteMapper;
+
+bind_interrupts!(struct Irqs {
+    CAN1_TX => TxInterruptHandler<peripherals::CAN1>;
+    CAN1_RX0 => Rx0InterruptHandler<peripherals::CAN1>;
+    CAN1_RX1 => Rx1InterruptHandler<peripherals::CAN1>;
+    CAN1_SCE => SceInterruptHandler<peripherals::CAN1>;
+    CAN2_TX => TxInterruptHandler<peripherals::CAN2>;
+    CAN2_RX0 => Rx0InterruptHandler<peripherals::CAN2>;
+    CAN2_RX1 => Rx1InterruptHandler<peripherals::CAN2>;
+    CAN2_SCE => SceInterruptHandler<peripherals::CAN2>;
+    USART3 => usart::InterruptHandler<peripherals::USART3>;
+    DMA1_STREAM1 => dma::InterruptHandler<peripherals::DMA1_CH1>;
+});
+
+/// CAN id of this controller on CAN2 (CyberGear "host id").
+const HOST_ID: u8 = 0xFD;
+/// CyberGear motor ids, in [`Device`] order (left A, left E, right A, right E).
+const HIP_MOTOR_IDS: [u8; 4] = [1, 2, 3, 4];
+/// C620 ESC ids of the left and right wheel.
+const WHEEL_ESC_IDS: [u8; 2] = [1, 2];
+const HIP_DEVICES: [Device; 4] = [Device::LeftHipA, Device::LeftHipE, Device::RightHipA, Device::RightHipE];
+const WHEEL_DEVICES: [Device; 2] = [Device::LeftWheel, Device::RightWheel];
+/// Control rate (Hz): 500 Hz keeps CAN2 at ~52 % load (docs/conventions.md).
+const CONTROL_HZ: u64 = 500;
+/// Control period (s).
+const DT_S: f32 = 1.0 / CONTROL_HZ as f32;
+
+/// Latest sensor data, written by the receive tasks, read by the loop.
+#[derive(Clone, Copy)]
+struct Inputs {
+    hips: [Option<CyberGearFeedback>; 4],
+    wheels: [Option<c620::C620Feedback>; 2],
+    /// A motor delivered a frame since the loop last looked ([`MOTORS`] order).
+    fresh: [bool; MOTORS],
+    remote: Option<dbus::RemoteState>,
+    monitor: DeviceMonitor,
+    can_rejected: u32,
+}
+
+static SHARED: Mutex<CriticalSectionRawMutex, RefCell<Inputs>> = Mutex::new(RefCell::new(Inputs {
+    hips: [None; 4],
+    wheels: [None; 2],
+    fresh: [false; MOTORS],
+    remote: None,
+    monitor: DeviceMonitor::new(MonitorConfig::DEFAULT),
+    can_rejected: 0,
+}));
+
+fn now_us() -> u32 {
+    // A wrapping 32-bit µs clock, as the monitor expects.
+    Instant::now().as_micros() as u32
+}
+
+/// The IMU reading of this period in the body frame (x forward, y left, z
+/// up): attitude quaternion, gyro (rad/s), specific force (m/s²).
+///
+/// **Not implemented on this board yet**: the BMI088 (SPI1: PB3 SCK, PB4
+/// MISO, PA7 MOSI, PA4 accelerometer CS, PB0 gyro CS) needs a driver and an
+/// attitude filter. Returning `None` is the honest answer: the monitor marks
+/// the IMU offline, the controller sees it stale and goes to `Fault`.
+fn read_imu() -> Option<ImuReading> {
+    None
+}
+
+/// What the control step needs, gathered each period.
+pub struct ControlInputs<'a> {
+    /// Hip feedback in [`HIP_DEVICES`] order.
+    pub hips: &'a [Option<CyberGearFeedback>; 4],
+    /// Wheel feedback, left then right.
+    pub wheels: &'a [Option<c620::C620Feedback>; 2],
+    /// Motor `m` delivered a new frame this period ([`MOTORS`] order).
+    pub fresh: [bool; MOTORS],
+    /// Last good remote state, `None` while the monitor says it is offline.
+    pub remote: Option<dbus::RemoteState>,
+    /// IMU reading of this period.
+    pub imu: Option<ImuReading>,
+    /// Control period (s).
+    pub dt_s: f32,
+}
+
+/// Motor set-points of one period.
+#[derive(Clone, Copy, Default)]
+pub struct ControlOutputs {
+    /// Hip motor torques (N·m) in [`HIP_DEVICES`] order, motor frames.
+    pub hip_torque_nm: [f32; 4],
+    /// Wheel torque currents (A), left then right, ±[`c620::CURRENT_MAX_A`].
+    pub wheel_current_a: [f32; 2],
+}
+
+/// Multi-turn wheel output angle from the C620's single-turn rotor angle.
+/// Valid while the rotor turns less than half a turn between two frames
+/// read by the loop (at 500 Hz: < 15 000 rpm rotor; the M3508 tops out near
+/// 9 300 rpm).
+#[derive(Clone, Copy, Default)]
+struct WheelOdometer {
+    last_rotor_rad: Option<f32>,
+    output_rad: f32,
+}
+
+impl WheelOdometer {
+    /// Advances by the rotor angle of a new frame; returns the output angle (rad).
+    fn update(&mut self, rotor_angle_rad: f32) -> f32 {
+        use core::f32::consts::PI;
+        if let Some(last) = self.last_rotor_rad {
+            let mut d = rotor_angle_rad - last;
+            if d > PI {
+                d -= 2.0 * PI;
+            } else if d < -PI {
+                d += 2.0 * PI;
+            }
+            self.output_rad += d / c620::M3508_GEAR_RATIO;
+        }
+        self.last_rotor_rad = Some(rotor_angle_rad);
+        self.output_rad
+    }
+}
+
+/// The chassis: controller, remote mapping and wheel odometry state.
+struct Chassis {
+    controller: Controller,
+    remote: RemoteMapper,
+    wheels: [WheelOdometer; 2],
+}
+
+/// A CyberGear that reports a fault or is not running cannot deliver the
+/// commanded torque: its frame does not count as fresh, so the controller
+/// times it out.
+fn hip_usable(fb: &CyberGearFeedback) -> bool {
+    !fb.faults.any() && fb.mode == MotorMode::Run
+}
+
+/// The [`SensorFrame`] of this period, in the motors' own frames (the
+/// controller's `MotorMap` applies sign and zero offset): CyberGear shaft
+/// angle/speed/torque as reported; C620 rotor speed ÷ 3591/187 for the wheel
+/// shaft, torque current × 0.3 N·m/A for its torque.
+fn sensor_frame(inputs: &ControlInputs, wheels: &mut [WheelOdometer; 2]) -> SensorFrame {
+    let mut frame = SensorFrame::default();
+    for (k, fb) in inputs.hips.iter().enumerate() {
+        let (Some(fb), Some(slot), Some(fresh)) = (fb, frame.motors.get_mut(k), frame.fresh.get_mut(k)) else {
+            continue;
+        };
+        *slot = MotorFeedback { angle_rad: fb.angle_rad, velocity_rad_s: fb.speed_rad_s, torque_nm: fb.torque_nm };
+        *fresh = inputs.fresh.get(k).copied().unwrap_or(false) && hip_usable(fb);
+    }
+    for (w, (fb, odo)) in inputs.wheels.iter().zip(wheels.iter_mut()).enumerate() {
+        let m = 4 + w;
+        let (Some(fb), Some(slot), Some(fresh)) = (fb, frame.motors.get_mut(m), frame.fresh.get_mut(m)) else {
+            continue;
+        };
+        let new = inputs.fresh.get(m).copied().unwrap_or(false);
+        let angle_rad = if new { odo.update(fb.rotor_angle_rad) } else { odo.output_rad };
+        *slot = MotorFeedback {
+            angle_rad,
+            velocity_rad_s: fb.rotor_speed_rad_s / c620::M3508_GEAR_RATIO,
+            torque_nm: fb.current_a * c620::M3508_TORQUE_CONSTANT_NM_PER_A,
+        };
+        *fresh = new;
+    }
+    if let (Some(imu), Some(fresh)) = (inputs.imu, frame.fresh.get_mut(IMU_DEVICE)) {
+        frame.imu = imu;
+        *fresh = true;
+    }
+    frame
+}
+
+/// One control period: remote → command, sensors → frame, the controller,
+/// torques → motor set-points.
+fn control_step(chassis: &mut Chassis, inputs: &ControlInputs) -> ControlOutputs {
+    let command = chassis.remote.update(inputs.remote.as_ref(), inputs.dt_s);
+    let frame = sensor_frame(inputs, &mut chassis.wheels);
+    let (act, _telemetry) = chassis.controller.step(&frame, &command, inputs.dt_s);
+    let [h0, h1, h2, h3, wl, wr] = act.torque_nm;
+    let current = |t: f32| {
+        let a = t / c620::M3508_TORQUE_CONSTANT_NM_PER_A;
+        if a.is_nan() {
+            0.0
+        } else {
+            a.clamp(-c620::CURRENT_MAX_A, c620::CURRENT_MAX_A)
+        }
+    };
+    ControlOutputs { hip_torque_nm: [h0, h1, h2, h3], wheel_current_a: [current(wl), current(wr)] }
+}
+
+fn to_core_frame(frame: &can::Frame) -> Option<CanFrame> {
+    let id = match frame.id() {
+        can::Id::Standard(id) => CanId::Standard(id.as_raw()),
+        can::Id::Extended(id) => CanId::Extended(id.as_raw()),
+    };
+    CanFrame::new(id, frame.data()).ok()
+}
+
+fn to_hal_frame(frame: &CanFrame) -> Option<can::Frame> {
+    match frame.id {
+        CanId::Standard(id) => can::Frame::new_standard(id, frame.payload()).ok(),
+        CanId::Extended(id) => can::Frame::new_extended(id, frame.payload()).ok(),
+    }
+}
+
+#[embassy_executor::task]
+async fn can1_rx(mut rx: CanRx<'static>) {
+    loop {
+        let Ok(envelope) = rx.read().await else { continue };
+        let t = now_us();
+        let decoded = to_core_frame(&envelope.frame).map(|f| c620::decode_feedback(&f));
+        SHARED.lock(|s| {
+            let mut s = s.borrow_mut();
+            match decoded {
+                Some(Ok(fb)) => {
+                    if let Some(k) = WHEEL_ESC_IDS.iter().position(|&id| id == fb.esc_id) {
+                        if let (Some(slot), Some(&dev)) = (s.wheels.get_mut(k), WHEEL_DEVICES.get(k)) {
+                            *slot = Some(fb);
+                            s.monitor.mark_seen(dev, t);
+                            if let Some(f) = s.fresh.get_mut(4 + k) {
+                                *f = true;
+                            }
+                        }
+                    }
+                }
+                _ => s.can_rejected = s.can_rejected.wrapping_add(1),
+            }
+        });
+    }
+}
+
+#[embassy_executor::task]
+async fn can2_rx(mut rx: CanRx<'static>) {
+    loop {
+        let Ok(envelope) = rx.read().await else { continue };
+        let t = now_us();
+        let decoded = to_core_frame(&envelope.frame).map(|f| cybergear::decode_feedback(&f));
+        SHARED.lock(|s| {
+            let mut s = s.borrow_mut();
+            match decoded {
+                Some(Ok(fb)) if fb.host_id == HOST_ID => {
+                    if let Some(k) = HIP_MOTOR_IDS.iter().position(|&id| id == fb.motor_id) {
+                        if let (Some(slot), Some(&dev)) = (s.hips.get_mut(k), HIP_DEVICES.get(k)) {
+                            *slot = Some(fb);
+                            s.monitor.mark_seen(dev, t);
+                            if let Some(f) = s.fresh.get_mut(k) {
+                                *f = true;
+                            }
+                        }
+                    }
+                }
+                _ => s.can_rejected = s.can_rejected.wrapping_add(1),
+            }
+        });
+    }
+}
+
+#[embassy_executor::task]
+async fn dbus_rx(mut uart: usart::UartRx<'static, embassy_stm32::mode::Async>) {
+    let mut receiver = dbus::RemoteReceiver::new();
+    // Twice a frame, as DJI does, so a glued double frame is seen as bad.
+    let mut buf = [0u8; 2 * dbus::FRAME_LEN];
+    loop {
+        let n = match uart.read_until_idle(&mut buf).await {
+            Ok(n) => n,
+            Err(_) => continue, // framing/parity/overrun: the frame is lost
+        };
+        let Some(bytes) = buf.get(..n) else { continue };
+        if let Ok(state) = receiver.feed(bytes) {
+            let t = now_us();
+            SHARED.lock(|s| {
+                let mut s = s.borrow_mut();
+                s.remote = Some(state);
+                s.monitor.mark_seen(Device::Remote, t);
+            });
+        }
+    }
+}
+
+#[embassy_executor::main]
+async fn main(spawner: Spawner) {
+    let mut config = embassy_stm32::Config::default();
+    {
+        use embassy_stm32::rcc::*;
+        // 12 MHz HSE -> PLL 168 MHz; APB1 42 MHz (CAN), APB2 84 MHz.
+        config.rcc.hse = Some(Hse { freq: Hertz(12_000_000), mode: HseMode::Oscillator });
+        config.rcc.pll_src = PllSource::HSE;
+        config.rcc.pll = Some(Pll {
+            prediv: PllPreDiv::DIV6,
+            mul: PllMul::MUL168,
+            divp: Some(PllPDiv::DIV2),
+            divq: Some(PllQDiv::DIV7),
+            divr: None,
+        });
+        config.rcc.ahb_pre = AHBPrescaler::DIV1;
+        config.rcc.apb1_pre = APBPrescaler::DIV4;
+        config.rcc.apb2_pre = APBPrescaler::DIV2;
+        config.rcc.sys = Sysclk::PLL1_P;
+    }
+    let p = embassy_stm32::init(config);
+
+    // CAN1 is the filter master; banks 0..14 to CAN1, 14..28 to CAN2.
+    let mut can1 = Can::new(p.CAN1, p.PD0, p.PD1, Irqs);
+    can1.modify_filters().set_split(14).enable_bank(0, Fifo::Fifo0, Mask32::accept_all());
+    can1.modify_filters().slave_filters().enable_bank(14, Fifo::Fifo0, Mask32::accept_all());
+    can1.set_bitrate(1_000_000);
+    can1.enable().await;
+    let mut can2 = Can::new(p.CAN2, p.PB5, p.PB6, Irqs);
+    can2.set_bitrate(1_000_000);
+    can2.enable().await;
+    let (mut can1_tx, can1_rx_half) = can1.split();
+    let (mut can2_tx, can2_rx_half) = can2.split();
+
+    let mut uart_config = usart::Config::default();
+    uart_config.baudrate = 100_000;
+    uart_config.data_bits = usart::DataBits::DataBits8;
+    uart_config.parity = usart::Parity::ParityEven;
+    uart_config.stop_bits = usart::StopBits::STOP1;
+    let dbus_uart = match usart::UartRx::new(p.USART3, p.PC11, p.DMA1_CH1, Irqs, uart_config) {
+        Ok(u) => u,
+        Err(_) => loop {
+            cortex_m::asm::wfi();
+        },
+    };
+
+    let mut led_r = Output::new(p.PH12, Level::Low, Speed::Low);
+    let mut led_g = Output::new(p.PH11, Level::Low, Speed::Low);
+    let mut led_b = Output::new(p.PH10, Level::Low, Speed::Low);
+    let mut buzzer = SimplePwm::new(
+        p.TIM4,
+        None,
+        None,
+        Some(PwmPin::new(p.PD14, OutputType::PushPull)),
+        None,
+        Hertz(4_000),
+        CountingMode::EdgeAlignedUp,
+    );
+    buzzer.ch3().set_duty_cycle_percent(0);
+    buzzer.ch3().enable();
+
+    spawner.spawn(can1_rx(can1_rx_half).expect("can1 task"));
+    spawner.spawn(can2_rx(can2_rx_half).expect("can2 task"));
+    spawner.spawn(dbus_rx(dbus_uart).expect("dbus task"));
+
+    // Enable the hip motors once (they answer with feedback frames).
+    for &motor_id in HIP_MOTOR_IDS.iter() {
+        if let Ok(frame) = cybergear::encode_command(&CyberGearCommand::Enable { host_id: HOST_ID, motor_id }) {
+            if let Some(f) = to_hal_frame(&frame) {
+                can2_tx.write(&f).await;
+            }
+        }
+    }
+
+    let mut chassis =
+        Chassis { controller: Controller::default(), remote: RemoteMapper::default(), wheels: Default::default() };
+    let mut ticker = Ticker::every(Duration::from_hz(CONTROL_HZ));
+    loop {
+        ticker.next().await;
+        let t = now_us();
+        let imu = read_imu();
+        let (inputs, report) = SHARED.lock(|s| {
+            let mut s = s.borrow_mut();
+            if imu.is_some() {
+                s.monitor.mark_seen(Device::Imu, t);
+            }
+            let report = s.monitor.update(t);
+            let snapshot = *s;
+            s.fresh = [false; MOTORS];
+            (snapshot, report)
+        });
+        let remote = if report.is_offline(Device::Remote) { None } else { inputs.remote };
+        let mut out = control_step(
+            &mut chassis,
+            &ControlInputs { hips: &inputs.hips, wheels: &inputs.wheels, fresh: inputs.fresh, remote, imu, dt_s: DT_S },
+        );
+        // Last line of defence: anything critical offline -> limp (the
+        // controller is in Fault by then anyway).
+        if report.highest_level >= WarningLevel::Critical {
+            out = ControlOutputs::default();
+        }
+
+        // CAN1: one frame for both wheels (ESCs 1 and 2 of group 1-4).
+        let [left_a, right_a] = out.wheel_current_a;
+        let wheel_cmd = c620::C620Command {
+            group: c620::EscGroup::Esc1To4,
+            current_a: [left_a.clamp(-20.0, 20.0), right_a.clamp(-20.0, 20.0), 0.0, 0.0],
+        };
+        let wheel_frame = c620::encode_command(&wheel_cmd).unwrap_or_else(|_| {
+            c620::encode_command(&c620::C620Command::zero(c620::EscGroup::Esc1To4)).unwrap_or(CanFrame {
+                id: CanId::Standard(c620::COMMAND_ID_ESC_1_TO_4),
+                len: 8,
+                data: [0; 8],
+            })
+        });
+        if let Some(f) = to_hal_frame(&wheel_frame) {
+            let _ = can1_tx.try_write(&f);
+        }
+
+        // CAN2: four pure-torque motion commands, saturated explicitly.
+        for (&motor_id, &torque_nm) in HIP_MOTOR_IDS.iter().zip(out.hip_torque_nm.iter()) {
+            let (cmd, _clamped) = MotionCommand::torque(motor_id, torque_nm).clamped();
+            if let Ok(frame) = cybergear::encode_command(&CyberGearCommand::Motion(cmd)) {
+                if let Some(f) = to_hal_frame(&frame) {
+                    can2_tx.write(&f).await;
+                }
+            }
+        }
+
+        // Reminder: LED on/off per channel, buzzer at 4 kHz while on.
+        let r = report.reminder.output_at(t);
+        led_r.set_level(Level::from(r.led.r > 0));
+        led_g.set_level(Level::from(r.led.g > 0));
+        led_b.set_level(Level::from(r.led.b > 0));
+        buzzer.ch3().set_duty_cycle_percent(if r.buzzer_on { 50 } else { 0 });
+    }
+}
