@@ -1,0 +1,25 @@
+"""The CLI's sliced runner is the same run as wheelleg.sim.run_scenario, bit for bit."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import wheelleg
+from wheelleg import runner
+from wheelleg.sim import load_scenario, run_scenario
+
+pytestmark = pytest.mark.skipif(not hasattr(wheelleg, "Controller"), reason="wheelleg.Controller not built")
+
+
+def test_sliced_run_equals_run_scenario():
+    sc = load_scenario("s09_low_friction")  # commands with ramps and a friction patch
+    calls = []
+    a = run_scenario(sc, seed=4)
+    b = runner.run(sc, seed=4, progress=lambda done, total: calls.append((done, total)), slice_s=0.1)
+    assert a.log.names == b.log.names
+    for name in a.log.names:
+        np.testing.assert_array_equal(a.log[name], b.log[name], err_msg=name)
+    assert [f.value for f in a.figures] == [f.value for f in b.figures]
+    assert len(calls) >= 60 and calls[-1] == pytest.approx((sc.duration_s, sc.duration_s))
+    assert all(d2 > d1 for (d1, _), (d2, _) in zip(calls, calls[1:]))
