@@ -30,8 +30,11 @@ pub struct ContactConfig {
     /// Time constant of the F_N low-pass (s).
     pub force_tau_s: f32,
     /// Touchdown is not believed while the body falls faster than this
-    /// fraction of g (a body in free fall is not standing on anything).
+    /// fraction of g (a body in free fall is not standing on anything),
+    /// and an unloaded wheel lifts off without the debounce.
     pub free_fall_fraction: f32,
+    /// The fall must last this long to count (s).
+    pub free_fall_confirm_s: f32,
 }
 
 impl Default for ContactConfig {
@@ -44,6 +47,7 @@ impl Default for ContactConfig {
             accel_tau_s: 0.002,
             force_tau_s: 0.004,
             free_fall_fraction: 0.6,
+            free_fall_confirm_s: 0.004,
         }
     }
 }
@@ -90,6 +94,7 @@ pub struct ContactEstimate {
 pub struct LegContact {
     grounded: bool,
     timer_s: f32,
+    fall_time_s: f32,
     prev_dl0: f32,
     prev_dtheta: f32,
     ddl0: LowPass,
@@ -103,6 +108,7 @@ impl Default for LegContact {
         LegContact {
             grounded: true,
             timer_s: 0.0,
+            fall_time_s: 0.0,
             prev_dl0: 0.0,
             prev_dtheta: 0.0,
             ddl0: LowPass::default(),
@@ -117,6 +123,14 @@ impl LegContact {
     /// Whether the leg is on the ground.
     pub fn grounded(&self) -> bool {
         self.grounded
+    }
+
+    /// Declares the leg on the ground and restarts the debounce (used while the
+    /// motors are not balancing: without hip torque there is no support estimate).
+    pub fn hold_grounded(&mut self) {
+        self.grounded = true;
+        self.timer_s = 0.0;
+        self.fall_time_s = 0.0;
     }
 
     /// One period: estimate F_N and advance the detector.
@@ -143,12 +157,20 @@ impl LegContact {
 
         // Debounced, hysteretic state: the condition to leave the state must
         // hold for its debounce time.
-        let falling = x.body_accel_up_m_s2 < -cfg.free_fall_fraction * x.gravity_m_s2;
+        let falling_now = x.body_accel_up_m_s2 < -cfg.free_fall_fraction * x.gravity_m_s2;
+        self.fall_time_s = if falling_now { self.fall_time_s + dt_s } else { 0.0 };
+        // One odd accelerometer sample is not a fall.
+        let falling = self.fall_time_s >= cfg.free_fall_confirm_s;
         let leaving = if self.grounded { support < cfg.liftoff_n } else { support > cfg.touchdown_n && !falling };
         self.timer_s = if leaving { self.timer_s + dt_s } else { 0.0 };
-        let debounce = if self.grounded { cfg.liftoff_debounce_s } else { cfg.touchdown_debounce_s };
+        // An unloaded wheel under a body in free fall is off the ground: no need to wait.
+        let debounce = match (self.grounded, falling) {
+            (true, true) => 0.0,
+            (true, false) => cfg.liftoff_debounce_s,
+            (false, _) => cfg.touchdown_debounce_s,
+        };
         let mut touched_down = false;
-        if self.timer_s >= debounce {
+        if leaving && self.timer_s >= debounce {
             self.grounded = !self.grounded;
             touched_down = self.grounded;
             self.timer_s = 0.0;
@@ -202,7 +224,24 @@ mod tests {
             n += 1;
             assert!(n < 20, "lift-off not detected within 40 ms");
         }
-        assert!(n >= 2, "declared after {n} samples: no debounce");
+        assert!(n <= 4, "in free fall lift-off needs only the fall confirmation ({n} samples)");
+        // A body accelerating down hard on loaded wheels (settling, a dip) stays on the ground.
+        let mut e = LegContact::default();
+        for _ in 0..50 {
+            assert!(e.update(&cfg, &ContactInput { body_accel_up_m_s2: -7.0, ..standing(20.0) }, 0.002).grounded);
+        }
+        // Unloaded but not falling (a light step): the debounce applies.
+        let mut d = LegContact::default();
+        for _ in 0..50 {
+            d.update(&cfg, &standing(20.0), 0.002);
+        }
+        let light = standing(-1.8);
+        let mut k = 0;
+        while d.update(&cfg, &light, 0.002).grounded {
+            k += 1;
+            assert!(k < 20);
+        }
+        assert!(k >= 2, "declared after {k} samples: no debounce");
         // 5 N is inside the hysteresis band: still airborne.
         for _ in 0..20 {
             assert!(!c.update(&cfg, &standing(5.0 - 1.8), 0.002).grounded);

@@ -210,6 +210,13 @@ impl Controller {
                 };
                 *est = c.update(&self.cfg.contact, &input, dt_s);
             }
+            // The estimate rests on the hip torques: only while balancing does it
+            // mean anything (disabled, the motors give none; standing up, the
+            // wheels unload for a moment by design).
+            if self.mode != Mode::Balance {
+                c.hold_grounded();
+                est.grounded = true;
+            }
         }
         let airborne = !self.contact_est.iter().any(|e| e.grounded);
         // In the air the wheels say nothing about the body: the estimate coasts.
@@ -548,9 +555,7 @@ impl Controller {
         };
         let leg_target = leg_target.clamp(cfg.gains.l0_min_m, cfg.gains.l0_max_m);
         self.l0_ref_m = ramp(self.l0_ref_m, leg_target, leg_rate, dt_s);
-        // Getting up is a hard push on the ground: the wheels may unload for a
-        // moment, but taking their torque away then drops the robot again.
-        let grounded = if self.mode == Mode::StandUp { [true; 2] } else { self.contact_est.map(|e| e.grounded) };
+        let grounded = self.contact_est.map(|e| e.grounded);
         if !grounded.iter().all(|g| *g) {
             // A wheel in the air: travel is meaningless, hold where we land.
             self.x_ref_m = self.x_m;
