@@ -54,6 +54,24 @@ struct LegState {
     torque_meas_nm: f32,
 }
 
+/// What the laws of a mode read in one period.
+struct LawInput<'a> {
+    cmd: &'a Command,
+    att: &'a Attitude,
+    legs: &'a [LegState; 2],
+    v_est_m_s: f32,
+    dt_s: f32,
+}
+
+/// What the laws of a mode write in one period (leg-frame torques and telemetry).
+struct LawOutput<'a> {
+    /// Per leg (T1, T4) on (φ1, φ4) (N·m).
+    hip: &'a mut [[f32; 2]; 2],
+    /// Per leg wheel torque, forward positive (N·m).
+    wheel: &'a mut [f32; 2],
+    tel: &'a mut Telemetry,
+}
+
 /// References shared by both legs in one balance step.
 #[derive(Clone, Copy, Debug, Default)]
 struct Refs {
@@ -250,9 +268,11 @@ impl Controller {
         let mut wheel = [0.0f32; 2];
         if let (true, [Some(left), Some(right)]) = (self.mode.drives_motors(), legs) {
             let legs = [left, right];
+            let input = LawInput { cmd: &cmd, att: &att, legs: &legs, v_est_m_s: v_est, dt_s };
+            let out = LawOutput { hip: &mut hip, wheel: &mut wheel, tel: &mut tel };
             match self.mode {
-                Mode::StandUp => self.standup(&cmd, &att, &legs, v_est, dt_s, &mut hip, &mut wheel, &mut tel),
-                _ => self.balance(&cmd, &att, &legs, v_est, dt_s, &mut hip, &mut wheel, &mut tel),
+                Mode::StandUp => self.standup(&input, out),
+                _ => self.balance(&input, out),
             }
         }
         let lim = self.cfg.limits;
@@ -450,21 +470,11 @@ impl Controller {
     /// starts at to the set point, and the leg length from where it is to the
     /// command. Saturated wheel torque rolls the wheels under the body while
     /// the hips push it up; done when pitch, θ and pitch rate are small.
-    #[allow(clippy::too_many_arguments)]
-    fn standup(
-        &mut self,
-        cmd: &Command,
-        att: &Attitude,
-        legs: &[LegState; 2],
-        v_est: f32,
-        dt_s: f32,
-        hip: &mut [[f32; 2]; 2],
-        wheel: &mut [f32; 2],
-        tel: &mut Telemetry,
-    ) {
+    fn standup(&mut self, input: &LawInput<'_>, out: LawOutput<'_>) {
         let su = self.cfg.standup;
+        let LawInput { cmd, att, legs, dt_s, .. } = *input;
         self.standup_time_s += dt_s;
-        self.balance(cmd, att, legs, v_est, dt_s, hip, wheel, tel);
+        self.balance(input, out);
         let done = (att.pitch_rad - cmd.pitch_rad).abs() < su.done_angle_rad
             && att.pitch_rate_rad_s.abs() < su.done_rate_rad_s
             && legs.iter().all(|l| l.theta_rad.abs() < su.done_angle_rad);
@@ -475,19 +485,10 @@ impl Controller {
 
     /// The balance law: LQR per leg with the scheduled K, plus leg length,
     /// roll, yaw, anti-split and turning terms, through VMC.
-    #[allow(clippy::too_many_arguments)]
-    fn balance(
-        &mut self,
-        cmd: &Command,
-        att: &Attitude,
-        legs: &[LegState; 2],
-        v_est: f32,
-        dt_s: f32,
-        hip: &mut [[f32; 2]; 2],
-        wheel: &mut [f32; 2],
-        tel: &mut Telemetry,
-    ) {
+    fn balance(&mut self, input: &LawInput<'_>, out: LawOutput<'_>) {
         let cfg = self.cfg;
+        let LawInput { cmd, att, legs, v_est_m_s: v_est, dt_s } = *input;
+        let LawOutput { hip, wheel, tel } = out;
         // Friction circle: scale speed and yaw rate together when |v·ω| is too large.
         let (mut v_cmd, mut w_cmd) = (cmd.speed_m_s, cmd.yaw_rate_rad_s);
         let lateral = (v_cmd * w_cmd).abs();
