@@ -229,9 +229,12 @@ def cmd_design(argv: Sequence[str]) -> int:
     try:
         import lqr_design  # noqa: F401
     except ImportError:
-        # a checkout: lqr_design/ sits beside python/
-        root = Path(__file__).resolve().parents[2]
-        if not (root / "lqr_design" / "__main__.py").is_file():
+        # A checkout: lqr_design/ sits at the repository root — the directory we
+        # are run from (or one of its parents), or beside python/ in an editable install.
+        here = Path.cwd().resolve()
+        candidates = [here, *here.parents, Path(__file__).resolve().parents[2]]
+        root = next((c for c in candidates if (c / "lqr_design" / "__main__.py").is_file()), None)
+        if root is None:
             raise UsageError(
                 "wheelleg design runs the gain design pipeline (lqr_design/), which ships with a checkout of the "
                 "repository, not with the package: run it from a clone"

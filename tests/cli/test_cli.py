@@ -150,3 +150,17 @@ def test_python_dash_m_and_usage_errors():
     assert p.returncode == 0 and "s01_stand_up" in p.stdout
     p = subprocess.run([sys.executable, "-m", "wheelleg"], capture_output=True, text=True)
     assert p.returncode == 2 and "COMMAND" in p.stderr
+
+
+def test_design_check_from_the_checkout_root_with_the_console_script():
+    """`wheelleg design --check` works from a clone even when the package is installed
+    (not editable): lqr_design/ is found from the working directory."""
+    from pathlib import Path
+
+    script = Path(sys.executable).with_name("wheelleg")
+    if not script.exists():
+        pytest.skip(f"no console script next to {sys.executable}")
+    root = Path(__file__).resolve().parents[2]
+    done = subprocess.run([str(script), "design", "--check"], cwd=root, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "up to date" in done.stdout
