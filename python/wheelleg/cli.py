@@ -155,6 +155,7 @@ def _suite_worker(job: tuple[str, int]) -> dict:
     return {
         "name": r.scenario.name,
         "passed": r.passed,
+        "known_failure": r.scenario.known_failure,
         "wall_s": r.wall_time_s,
         "sim_s": r.scenario.duration_s,
         "failures": [f"{f.label}: {f.value_text()} (needs {f.criterion_text()})" for f in r.failures],
@@ -188,15 +189,30 @@ def run_suite(paths: Sequence[str], jobs: int, seed: int = 0) -> tuple[list[dict
     return results, time.perf_counter() - t0
 
 
+def _verdict(r: dict) -> str:
+    """PASS / FAIL; a scenario with a known_failure note is KNOWN when it fails as expected and
+    XPASS when it passes (the note must then go: it counts as a failure, like pytest's strict xfail)."""
+    if r.get("known_failure"):
+        return "XPASS" if r["passed"] else "KNOWN"
+    return "PASS" if r["passed"] else "FAIL"
+
+
+def suite_ok(results: Sequence[dict]) -> bool:
+    return all(_verdict(r) in ("PASS", "KNOWN") for r in results)
+
+
 def suite_table(results: Sequence[dict], wall_s: float, jobs: int) -> str:
     lines = [f"{'scenario':24s} {'result':6s} {'sim s':>6s} {'wall s':>7s}  failed criteria", "-" * 78]
     for r in results:
         lines.append(
-            f"{r['name']:24s} {'PASS' if r['passed'] else 'FAIL':6s} {r['sim_s']:6.1f} {r['wall_s']:7.2f}  {'; '.join(r['failures'])}"
+            f"{r['name']:24s} {_verdict(r):6s} {r['sim_s']:6.1f} {r['wall_s']:7.2f}  {'; '.join(r['failures'])}"
         )
-    passed = sum(r["passed"] for r in results)
+    verdicts = [_verdict(r) for r in results]
     lines.append("-" * 78)
-    lines.append(f"{passed} of {len(results)} scenarios pass; {wall_s:.1f} s wall with {jobs} job(s)")
+    lines.append(
+        f"{verdicts.count('PASS')} of {len(results)} scenarios pass, {verdicts.count('KNOWN')} known failures "
+        f"(see their known_failure notes); {wall_s:.1f} s wall with {jobs} job(s)"
+    )
     return "\n".join(lines)
 
 
@@ -207,7 +223,7 @@ def cmd_suite(args: argparse.Namespace) -> int:
     print(f"running {len(paths)} scenarios in {args.jobs} process(es)...", flush=True)
     results, wall = run_suite(paths, args.jobs, args.seed)
     print(suite_table(results, wall, args.jobs))
-    return 0 if all(r["passed"] for r in results) else 1
+    return 0 if suite_ok(results) else 1
 
 
 def cmd_view(args: argparse.Namespace) -> int:

@@ -164,3 +164,13 @@ def test_design_check_from_the_checkout_root_with_the_console_script():
     done = subprocess.run([str(script), "design", "--check"], cwd=root, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stdout + done.stderr
     assert "up to date" in done.stdout
+
+
+def test_suite_counts_known_failures_apart(tmp_path, capsys):
+    """A known_failure scenario that fails is KNOWN (exit 0); one that passes is XPASS (exit 1)."""
+    known = _write(tmp_path, "known.toml", 'known_failure = "cannot yet"\n' + SHORT.format(threshold=0.01))
+    fixed = _write(tmp_path, "fixed.toml", 'known_failure = "was broken"\n' + SHORT.format(threshold=1e9))
+    assert cli.main(["suite", "--jobs", "1", "--only", str(known)]) == 0
+    assert "KNOWN" in capsys.readouterr().out
+    assert cli.main(["suite", "--jobs", "1", "--only", str(fixed)]) == 1
+    assert "XPASS" in capsys.readouterr().out
