@@ -40,11 +40,18 @@ def results_markdown(results) -> str:
         "| scenario | figure | window | measured | criterion | result |",
         "|---|---|---|---|---|---|",
     ]
+    known = []
     for r in sorted(results, key=lambda r: r.scenario.name):
+        name = r.scenario.name + (" (known failure)" if r.scenario.known_failure else "")
+        if r.scenario.known_failure:
+            known.append(r)
         for f in r.figures:
             verdict = "recorded" if f.passed is None else ("pass" if f.passed else "**FAIL**")
-            cells = (r.scenario.name, f.label, f.window_text(), f.value_text(), f.criterion_text(), verdict)
+            cells = (name, f.label, f.window_text(), f.value_text(), f.criterion_text(), verdict)
             lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
     passed = sum(r.passed for r in results)
     lines += ["", f"{passed} of {len(results)} scenarios pass (seed {results[0].seed})."]
+    if known:
+        lines += ["", "Known failures (the suite expects them to fail; strict: a pass is reported):", ""]
+        lines += [f"- `{r.scenario.name}`: {r.scenario.known_failure}" for r in known]
     return "\n".join(lines) + "\n"
