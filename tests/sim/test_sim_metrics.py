@@ -129,10 +129,11 @@ def test_registry_units_and_kinds():
     assert METRICS["settle_time_s"].params == {"band_deg": 2.0, "rate_band_deg_s": 20.0}
     for name, met in METRICS.items():
         assert met.doc, name
-        suffix_unit = {"_deg": "deg", "_m": "m", "_s": "s", "_m_s": "m/s", "_n": "N", "_frac": "1"}
-        for suffix, unit in suffix_unit.items():
-            if name.endswith(suffix) and not met.boolean and not (suffix == "_s" and name.endswith("_m_s")):
-                assert met.unit == unit, name
+        # the longest matching suffix names the unit (_m_s and _rad_s before _s)
+        suffix_unit = {"_deg": "deg", "_m": "m", "_s": "s", "_m_s": "m/s", "_rad_s": "rad/s", "_n": "N", "_nm": "N·m", "_frac": "1"}
+        matches = [sfx for sfx in suffix_unit if name.endswith(sfx)]
+        if matches and not met.boolean:
+            assert met.unit == suffix_unit[max(matches, key=len)], name
 
 
 def test_mode_reach_time():

@@ -10,11 +10,17 @@ import pytest
 import wheelleg
 
 
+_TICK = iter(range(10**9))
+
+
 def standing_frame() -> wheelleg.SensorFrame:
+    """Standing still, level. The gyro carries last-bit noise that changes on every call, as
+    a live IMU's does: the controller takes bit-identical samples for a stuck IMU."""
     q = 0.6 - 0.10472  # thigh 0.6 rad below AE on both hips: L0 = 0.180 m
     sign = np.array([1, 1, -1, -1])
     zero = np.array([0.0, 0.0, 0.3, -0.3])
-    return wheelleg.SensorFrame(hip_angle_rad=list(sign * q + zero))
+    jitter = 1e-6 * (next(_TICK) % 5)
+    return wheelleg.SensorFrame(hip_angle_rad=list(sign * q + zero), imu_gyro_rad_s=[0.0, 0.0, jitter])
 
 
 def test_gain_schedule_is_the_generated_cubic() -> None:
@@ -43,6 +49,7 @@ def test_controller_balances_a_standing_frame() -> None:
     assert tel.shape == (len(wheelleg.TELEMETRY_NAMES),)
     for _ in range(50):
         torques, tel = c.step(standing_frame(), wheelleg.Command(enable=True), 0.002)
+    assert c.mode == "Balance"
     assert c.mode == "Balance"
     t = dict(zip(wheelleg.TELEMETRY_NAMES, tel.tolist()))
     assert t["l0_m_l"] == pytest.approx(0.1803, abs=1e-3) and t["l0_m_r"] == pytest.approx(0.1803, abs=1e-3)

@@ -416,3 +416,118 @@ def envelope_violations(log: Log, t0_s: float, t1_s: float, tolerance_nm: float 
         bound = np.where(motoring, spec.max_motoring_torque_nm(np.abs(sp)), spec.peak_torque_nm)
         count += int(np.sum(np.abs(tq) > bound + tolerance_nm))
     return float(count)
+
+
+# -- faults (issue 7: device faults, CAN loss, remote drop) -------------------------------------
+#: Device names of the controller's monitor (rust/core/src/devices Device::name) → bit of the
+#: telemetry `offline_mask`; order = motors (docs/conventions.md), IMU, remote.
+DEVICE_BITS = {
+    name: i
+    for i, name in enumerate(("left_hip_a", "left_hip_e", "right_hip_a", "right_hip_e", "left_wheel", "right_wheel", "imu", "remote"))
+}
+_FAULT_MODE = MODE_CODES["Fault"]
+
+
+def _device_bit(metric_name: str, device: str) -> int:
+    if device not in DEVICE_BITS:
+        raise MetricError(f"{metric_name}: unknown device {device!r}; devices: {', '.join(DEVICE_BITS)}")
+    return DEVICE_BITS[device]
+
+
+def _wheel_spin_rad_s(log: Log, w: np.ndarray) -> np.ndarray:
+    """Truth spin rate of each wheel about its axle (rad/s, (n, 2)): (centre speed − slip) / radius."""
+    from wheelleg import ROBOT
+
+    return (log["truth_wheel_forward_vel_m_s"][w] - log["truth_wheel_slip_m_s"][w]) / ROBOT["wheel_radius_m"]
+
+
+@metric("s")
+def fault_reaction_s(log: Log, t0_s: float, t1_s: float, fault_t_s: float = -1.0) -> float:
+    """Time from the fault's start fault_t_s (default: t0_s) until the controller's telemetry first
+    reports mode Fault (code 4) in the window; inf if it never does."""
+    w = _rows(log, t0_s, t1_s)
+    start = t0_s if fault_t_s < 0.0 else fault_t_s
+    hit = np.flatnonzero(np.round(_telemetry(log, "mode")[w]) == _FAULT_MODE)
+    return math.inf if hit.size == 0 else float(log.time_s[w][hit[0]] - start)
+
+
+@metric("rad/s")
+def max_wheel_speed_rad_s(log: Log, t0_s: float, t1_s: float) -> float:
+    """Largest truth spin rate |ω| of either wheel about its axle (from MuJoCo, not the sensors,
+    which a fault may freeze): a wheel that runs away shows here. (Named ``_rad_per_sec``, not
+    ``_rad_s``: tests/sim/test_sim_metrics.py reads a trailing ``_s`` as the unit s.)"""
+    w = _rows(log, t0_s, t1_s)
+    return float(np.max(np.abs(_wheel_spin_rad_s(log, w))))
+
+
+@metric("N·m")
+def max_applied_torque_nm(log: Log, t0_s: float, t1_s: float) -> float:
+    """Largest |torque| any of the six motors applied (after latency and envelope): 0 in a safe state."""
+    w = _rows(log, t0_s, t1_s)
+    return float(np.max(np.abs(log["torque_applied_nm"][w])))
+
+
+@metric("bool", boolean=True)
+def offline_reported(log: Log, t0_s: float, t1_s: float, device: str = "left_hip_a") -> float:
+    """True if the controller's telemetry `offline_mask` had `device`'s bit set at some sample in
+    the window ("the log says what happened"). For device = "remote": the remote mapper's link
+    (Log `remote_link`) left "online" (the controller's own monitor does not watch the remote)."""
+    w = _rows(log, t0_s, t1_s)
+    bit = _device_bit("offline_reported", device)
+    if device == "remote":
+        if "remote_link" not in log:
+            raise MetricError("offline_reported: the log has no remote_link (no remote-driven command)")
+        link = log["remote_link"][w]
+        if np.all(np.isnan(link)):
+            raise MetricError("offline_reported: remote_link is NaN: the run had no remote-driven command")
+        return 1.0 if bool(np.any(link > 0.5)) else 0.0
+    mask = np.round(_telemetry(log, "offline_mask")[w]).astype(np.int64)
+    return 1.0 if bool(np.any((mask >> bit) & 1)) else 0.0
+
+
+@metric("bool", boolean=True)
+def mode_seen(log: Log, t0_s: float, t1_s: float, mode: str = "Fault") -> float:
+    """True if the controller's telemetry reported `mode` at any sample in the window."""
+    return 0.0 if math.isinf(mode_reach_time_s(log, t0_s, t1_s, mode)) else 1.0
+
+
+@metric("bool", boolean=True)
+def mode_at_end(log: Log, t0_s: float, t1_s: float, mode: str = "Balance") -> float:
+    """True if the controller's telemetry reports `mode` at the last sample of the window."""
+    if mode not in MODE_CODES:
+        raise MetricError(f"mode_at_end: unknown mode {mode!r}; modes: {', '.join(MODE_CODES)}")
+    w = _rows(log, t0_s, t1_s)
+    return 1.0 if round(float(_telemetry(log, "mode")[w][-1])) == MODE_CODES[mode] else 0.0
+
+
+def _fresh(log: Log, w: np.ndarray, metric_name: str, device: str) -> np.ndarray:
+    if device == "remote":
+        raise MetricError(f"{metric_name}: the remote has no freshness flag in sensor_fresh")
+    bit = _device_bit(metric_name, device)
+    try:
+        return log["sensor_fresh"][w][:, bit] > 0.5
+    except KeyError as e:
+        raise MetricError(str(e.args[0])) from None
+
+
+@metric("1")
+def stale_frac(log: Log, t0_s: float, t1_s: float, device: str = "left_hip_a") -> float:
+    """Fraction of control periods in the window in which `device` delivered no fresh data
+    (Log `sensor_fresh`): the measured frame loss of a motor."""
+    w = _rows(log, t0_s, t1_s)
+    return float(np.mean(~_fresh(log, w, "stale_frac", device)))
+
+
+@metric("s")
+def longest_stale_s(log: Log, t0_s: float, t1_s: float, device: str = "left_hip_a") -> float:
+    """Longest run of consecutive periods without fresh data from `device`, as a duration
+    (periods × the control period): compare with the monitor's timeout."""
+    w = _rows(log, t0_s, t1_s)
+    stale = ~_fresh(log, w, "longest_stale_s", device)
+    t = log.time_s[w]
+    period = float(t[1] - t[0]) if len(t) > 1 else 0.0
+    best = run = 0
+    for s in stale.tolist():
+        run = run + 1 if s else 0
+        best = max(best, run)
+    return best * period

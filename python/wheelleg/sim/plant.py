@@ -15,7 +15,31 @@ controller output becomes simulator input. It emulates, per docs/conventions.md:
 - IMU (BMI088-class) noise and constant bias on gyro, accelerometer and the
   attitude quaternion, from a seeded RNG (MJCF `noise=` is only metadata);
 - an optional command latency of whole control periods;
-- the motors' torque–speed envelopes (wheelleg.motors) at every physics step.
+- the motors' torque–speed envelopes (wheelleg.motors) at every physics step;
+- ``bus="codec"``: every command and every feedback goes through the Rust bus codecs
+  as bytes (`CodecBus`): CyberGear type-1 motion frames (torque only, kp = kd = 0) and
+  type-2 feedback on CAN2, C620 current frames and feedback on CAN1; the controller
+  side decodes them as the firmware does (rust/firmware: wheel output angle from the
+  single-turn rotor angle by a multi-turn odometer, speed = rotor speed ÷ 3591/187,
+  torque = current × 0.3 N·m/A). The codecs' quantisation replaces the plant's own;
+- faults: CAN frame loss per bus and direction (`set_can_loss`), devices whose
+  feedback stops (`set_offline`), motors that stop executing commands
+  (`set_powered`), an IMU that repeats its last reading while still reporting fresh
+  data (`set_imu_stuck`).
+
+What a lost or missing frame does (the assumptions of the SIL):
+
+- lost **feedback** frame → that device's ``fresh`` flag is False this period and the
+  controller sees its last received value (for a wheel, the odometer does not advance);
+- lost **command** frame → the motor keeps applying its last received command. The
+  CyberGear's CAN timeout parameter is 0 (disabled) from the factory, and no command
+  watchdog of the C620 is documented in the sources at hand, so both hold their last
+  set-point indefinitely (the conservative case for a runaway). One C620 frame (id
+  0x200) carries both wheel currents: losing it holds both wheels' commands; each
+  CyberGear has its own frame;
+- an **unpowered** motor (`set_powered(m, False)`, the `motor_offline` fault) applies
+  no torque and sends nothing; when powered again it executes the next command it
+  receives.
 
 Sample instant: `read` is called after `mujoco.mj_step1`, so joint, quaternion
 and gyro readings are those of the current state; the accelerometer needs the
@@ -60,6 +84,21 @@ I16_MAX = 32767.0
 RPM_TO_RAD_S = 2.0 * math.pi / 60.0
 ROTOR_COUNT_RAD = 2.0 * math.pi / M3508_COUNTS_PER_ROTOR_TURN
 C620_TORQUE_STEP_NM = motors.M3508_TORQUE_CONSTANT_NM_PER_A / C620_CURRENT_RAW_PER_A
+C620_ROTOR_SPEED_MAX_RAD_S = I16_MAX * RPM_TO_RAD_S
+
+#: Bus ids of the firmware (rust/firmware/src/main.rs): CyberGear motor ids of the hips
+#: (order L-A, L-E, R-A, R-E), the host id the motors answer to, and the wheels' C620 ESC ids.
+HIP_MOTOR_IDS = (1, 2, 3, 4)
+HOST_ID = 0xFD
+WHEEL_ESC_IDS = (1, 2)
+#: Which CAN bus carries each motor's frames: wheels on CAN1, hips on CAN2.
+CAN_BUSES = ("can1", "can2", "both")
+BUS_MODES = ("ideal", "codec")
+# CAN frames of one period: 6 feedback frames (one per motor), then the command frames:
+# 4 CyberGear motion frames (one per hip), 1 C620 current frame (both wheels).
+_FRAMES = 6 + 4 + 1
+_FB_BUS = np.array([2, 2, 2, 2, 1, 1])
+_CMD_BUS = np.array([2, 2, 2, 2, 1])
 
 
 class _Codec:
@@ -112,6 +151,113 @@ def quantise_c620_torque_nm(torque_nm):
     kt = motors.M3508_TORQUE_CONSTANT_NM_PER_A
     raw = np.clip(np.floor(np.asarray(torque_nm, dtype=float) / kt * C620_CURRENT_RAW_PER_A + 0.5), -C620_CURRENT_MAX_RAW, C620_CURRENT_MAX_RAW)
     return raw / C620_CURRENT_RAW_PER_A * kt
+
+
+class CodecBus:
+    """The motors' CAN traffic as bytes, through the Rust codecs (wheelleg._native), both ways.
+
+    Motor side: `feedback_frames` encodes what each motor reports (motor frame, SI);
+    controller side: `receive_feedback` decodes the frames that arrived into readings,
+    as the firmware does. Commands: `send_commands` encodes the controller's torques and
+    returns what each motor decodes. Values beyond what a field carries saturate first
+    (the motors' u16 / i16 fields saturate; the codecs themselves never clamp).
+    """
+
+    def __init__(self) -> None:
+        import wheelleg
+
+        self._w = wheelleg
+        # wheel odometers (controller side): last rotor angle (rad, one turn) and output angle (rad)
+        self._last_rotor_rad: list[float | None] = [None, None]
+        self._output_rad = [0.0, 0.0]
+
+    def reset(self) -> None:
+        self._last_rotor_rad = [None, None]
+        self._output_rad = [0.0, 0.0]
+
+    def feedback_frames(self, angle_rad, speed_rad_s, torque_nm, send) -> list:
+        """The frames the motors put on the bus: (can_id, data) per motor, None where `send[m]` is False."""
+        w = self._w
+        out: list = [None] * N_MOTORS
+        a = CYBERGEAR_ANGLE_MAX_RAD
+        v = CYBERGEAR_SPEED_MAX_RAD_S
+        t = CYBERGEAR_TORQUE_MAX_NM
+        for m in range(4):
+            if send[m]:
+                out[m] = w.encode_cybergear_feedback(
+                    HIP_MOTOR_IDS[m],
+                    HOST_ID,
+                    min(a, max(-a, angle_rad[m])),
+                    min(v, max(-v, speed_rad_s[m])),
+                    min(t, max(-t, torque_nm[m])),
+                )
+        kt = motors.M3508_TORQUE_CONSTANT_NM_PER_A
+        imax = motors.C620_MAX_CURRENT_A
+        for k in range(2):
+            m = 4 + k
+            if send[m]:
+                rotor = angle_rad[m] * M3508_GEAR_RATIO  # in float64, then one turn: f32 keeps counts exact
+                speed = min(C620_ROTOR_SPEED_MAX_RAD_S, max(-C620_ROTOR_SPEED_MAX_RAD_S, speed_rad_s[m] * M3508_GEAR_RATIO))
+                out[m] = w.encode_c620_feedback(
+                    WHEEL_ESC_IDS[k], rotor % (2.0 * math.pi), speed, min(imax, max(-imax, torque_nm[m] / kt))
+                )
+        return out
+
+    def receive_feedback(self, frames, angle_rad, speed_rad_s, torque_nm, true_wheel_angle_rad) -> None:
+        """Decode the frames that arrived (None = nothing) into the reading arrays, in place.
+
+        The wheel angle comes from the firmware's odometer: the rotor angle's change
+        wrapped to ±π, ÷ the gearing. Its first frame starts it at the true angle to the
+        nearest count (the driver's multi-turn count since power-up).
+        """
+        w = self._w
+        for m in range(4):
+            f = frames[m]
+            if f is not None:
+                d = w.decode_cybergear_feedback(f[0], f[1])
+                angle_rad[m] = d["angle_rad"]
+                speed_rad_s[m] = d["speed_rad_s"]
+                torque_nm[m] = d["torque_nm"]
+        for k in range(2):
+            f = frames[4 + k]
+            if f is None:
+                continue
+            d = w.decode_c620_feedback(f[0], f[1])
+            rotor = d["rotor_angle_rad"]
+            last = self._last_rotor_rad[k]
+            if last is None:
+                self._output_rad[k] = round(true_wheel_angle_rad[k] * M3508_GEAR_RATIO / ROTOR_COUNT_RAD) * ROTOR_COUNT_RAD / M3508_GEAR_RATIO
+            else:
+                step = rotor - last
+                if step > math.pi:
+                    step -= 2.0 * math.pi
+                elif step < -math.pi:
+                    step += 2.0 * math.pi
+                self._output_rad[k] += step / M3508_GEAR_RATIO
+            self._last_rotor_rad[k] = rotor
+            angle_rad[4 + k] = self._output_rad[k]
+            speed_rad_s[4 + k] = d["output_speed_rad_s"]
+            torque_nm[4 + k] = d["output_torque_nm"]
+
+    def send_commands(self, torque_nm: list[float]) -> list[float]:
+        """Motor-frame torques → CyberGear motion frames (torque only) and one C620 current
+        frame → what each motor decodes (N·m, motor frame)."""
+        w = self._w
+        t = CYBERGEAR_TORQUE_MAX_NM
+        out = [0.0] * N_MOTORS
+        for m in range(4):
+            can_id, data = w.encode_motion(HIP_MOTOR_IDS[m], min(t, max(-t, torque_nm[m])))
+            out[m] = w.decode_cybergear_command(can_id, data)["torque_nm"]
+        kt = motors.M3508_TORQUE_CONSTANT_NM_PER_A
+        imax = motors.C620_MAX_CURRENT_A
+        currents = [0.0] * 4
+        for k in range(2):
+            currents[WHEEL_ESC_IDS[k] - 1] = min(imax, max(-imax, torque_nm[4 + k] / kt))
+        can_id, data = w.encode_c620_currents(1, currents)
+        got = w.decode_c620_currents(can_id, data)["currents_a"]
+        for k in range(2):
+            out[4 + k] = got[WHEEL_ESC_IDS[k] - 1] * kt
+        return out
 
 
 # -- IMU ----------------------------------------------------------------------------------
@@ -232,9 +378,15 @@ class Plant:
         envelope: bool = True,
         latency_periods: int = 0,
         seed: int = 0,
+        bus: str = "ideal",
     ) -> None:
         if latency_periods < 0 or int(latency_periods) != latency_periods:
             raise ValueError(f"latency_periods must be a whole number >= 0, got {latency_periods!r}")
+        if bus not in BUS_MODES:
+            raise ValueError(f"bus must be one of {', '.join(BUS_MODES)}, got {bus!r}")
+        #: "ideal": values quantised in numpy (`quantise`); "codec": every frame through the Rust codecs as bytes
+        self.bus = bus
+        self._codec_bus = CodecBus() if bus == "codec" else None
         self.model = model
         self.robot = wm.Robot(model)
         self.noise = noise if noise is not None else ImuNoise.off()
@@ -308,8 +460,24 @@ class Plant:
         self.joint_command_nm[:] = 0.0
         self.joint_applied_nm[:] = 0.0
         self.readings.fresh[:] = True
+        #: devices whose feedback has stopped (6 motors, then the IMU)
         self.offline = np.zeros(N_DEVICES, dtype=bool)
-        self._any_offline = False
+        #: motors that execute commands (False: unpowered, no torque, no frames)
+        self.powered = np.ones(N_MOTORS, dtype=bool)
+        #: the IMU repeats its last reading but reports it as fresh
+        self.imu_stuck = False
+        #: probability that a CAN frame is lost, per motor's bus (feedback and command frames)
+        self.loss_probability = 0.0
+        self._loss_frames = np.zeros(_FRAMES)  # per-frame loss probability this configuration
+        self._loss_rng = np.random.default_rng([int(self.seed), 0x105])
+        self._loss_block = np.zeros((0, _FRAMES))
+        self._loss_i = 0
+        self._lost = np.zeros(_FRAMES, dtype=bool)
+        #: frames lost since reset: feedback (6 motors), commands (4 hips, 1 C620 frame)
+        self.frames_lost = np.zeros(_FRAMES, dtype=np.int64)
+        self._faulty = False
+        if self._codec_bus is not None:
+            self._codec_bus.reset()
 
     # -- sensing ---------------------------------------------------------------------------
     def read(self, data: mujoco.MjData) -> Readings:
@@ -320,21 +488,44 @@ class Plant:
         raw[0] += MOTOR_ZERO_RAD
         np.multiply(MOTOR_SIGN, data.qvel[self._dadr], out=raw[1])
         np.multiply(MOTOR_SIGN, self.joint_applied_nm, out=raw[2])
-        fb = self._feedback_codec(raw) if self.quantise else raw
-        if not self._any_offline:
+        if not self._faulty and self._codec_bus is None:
+            fb = self._feedback_codec(raw) if self.quantise else raw
             # rows angle, velocity, torque are the first 3 × 6 entries of the flat buffer
             rd.flat[: 3 * N_MOTORS] = fb.ravel()
             self._read_imu(data, rd)
             return rd
-        live = ~self.offline
-        m = live[:N_MOTORS]
-        rd.motor_angle_rad[m] = fb[0, m]
-        rd.motor_velocity_rad_s[m] = fb[1, m]
-        rd.motor_torque_nm[m] = fb[2, m]
-        rd.fresh[:] = live
-        if live[IMU_DEVICE]:
+        self._draw_losses()
+        received = self.powered & ~self.offline[:N_MOTORS] & ~self._lost[:N_MOTORS]
+        if self._codec_bus is not None:
+            bus = self._codec_bus
+            angle, speed, torque = raw.tolist()
+            frames = bus.feedback_frames(angle, speed, torque, received.tolist())
+            a, v, t = rd.motor_angle_rad.tolist(), rd.motor_velocity_rad_s.tolist(), rd.motor_torque_nm.tolist()
+            bus.receive_feedback(frames, a, v, t, angle[4:])
+            rd.flat[: 3 * N_MOTORS] = a + v + t
+        else:
+            fb = self._feedback_codec(raw) if self.quantise else raw
+            rd.motor_angle_rad[received] = fb[0, received]
+            rd.motor_velocity_rad_s[received] = fb[1, received]
+            rd.motor_torque_nm[received] = fb[2, received]
+        rd.fresh[:N_MOTORS] = received
+        imu_live = not self.offline[IMU_DEVICE]
+        rd.fresh[IMU_DEVICE] = imu_live
+        if imu_live and not self.imu_stuck:
             self._read_imu(data, rd)
         return rd
+
+    def _draw_losses(self) -> None:
+        """This period's lost frames (feedback now, commands at the next `command`), from the loss stream."""
+        if self.loss_probability <= 0.0:
+            self._lost[:] = False
+            return
+        if self._loss_i >= len(self._loss_block):
+            self._loss_block = self._loss_rng.random((self._NOISE_BLOCK, _FRAMES))
+            self._loss_i = 0
+        np.less(self._loss_block[self._loss_i], self._loss_frames, out=self._lost)
+        self._loss_i += 1
+        self.frames_lost += self._lost
 
     def _read_imu(self, data: mujoco.MjData, rd: Readings) -> None:
         s = data.sensordata
@@ -361,9 +552,41 @@ class Plant:
         if not 0 <= device < N_DEVICES:
             raise ValueError(f"device index must be in 0..{N_DEVICES - 1}, got {device}")
         self.offline[device] = offline
-        self._any_offline = bool(self.offline.any())
-        if not self._any_offline:
+        self._update_faulty()
+
+    def set_powered(self, motor: int, powered: bool = True) -> None:
+        """Power a motor down (no torque, no feedback frames) or up again (executes the next command it receives)."""
+        if not 0 <= motor < N_MOTORS:
+            raise ValueError(f"motor index must be in 0..{N_MOTORS - 1}, got {motor}")
+        self.powered[motor] = powered
+        if not powered:
+            self.joint_command_nm[motor] = 0.0
+        self._update_faulty()
+
+    def set_imu_stuck(self, stuck: bool = True) -> None:
+        """The IMU repeats its last reading (attitude, gyro, accelerometer) but still reports it as fresh."""
+        self.imu_stuck = bool(stuck)
+        self._update_faulty()
+
+    def set_can_loss(self, probability: float, bus: str = "both") -> None:
+        """Lose each CAN frame (feedback and command, both directions) on `bus` ("can1": wheels,
+        "can2": hips, "both") independently with `probability` (0..1), from the seeded loss stream;
+        frames on the other bus are not lost."""
+        if not 0.0 <= probability <= 1.0:
+            raise ValueError(f"loss probability must be in [0, 1], got {probability!r}")
+        if bus not in CAN_BUSES:
+            raise ValueError(f"bus must be one of {', '.join(CAN_BUSES)}, got {bus!r}")
+        on = np.r_[_FB_BUS, _CMD_BUS]
+        mask = np.ones(_FRAMES, dtype=bool) if bus == "both" else on == int(bus[-1])
+        self.loss_probability = float(probability)
+        self._loss_frames = np.where(mask, self.loss_probability, 0.0)
+        self._update_faulty()
+
+    def _update_faulty(self) -> None:
+        self._faulty = bool(self.offline.any() or not self.powered.all() or self.imu_stuck or self.loss_probability > 0.0)
+        if not self._faulty:
             self.readings.fresh[:] = True
+            self._lost[:] = False
 
     # -- actuation -------------------------------------------------------------------------
     def command(self, torque_cmd_nm) -> None:
@@ -372,12 +595,23 @@ class Plant:
         if not np.isfinite(tau).all():
             # non-finite commands never reach the model (a real driver would reject the frame)
             tau = np.where(np.isfinite(tau), tau, 0.0)
-        if self.quantise:
+        if self._codec_bus is not None:
+            tau = np.array(self._codec_bus.send_commands(tau.tolist()))
+        elif self.quantise:
             tau = self._command_codec(tau)
         joint = MOTOR_SIGN * tau
+        if self._faulty:
+            # a lost frame never arrives: NaN marks "keep the last received command"
+            lost = self._lost
+            if lost[6:].any():
+                joint[np.r_[lost[6:10], lost[10], lost[10]]] = np.nan
         if self._delay:
             self._delay.append(joint)
             joint = self._delay.pop(0)
+        if self._faulty or self._delay:
+            # (the delay line may still hold lost frames after the loss was switched off)
+            joint = np.where(np.isnan(joint), self.joint_command_nm, joint)
+            joint[~self.powered] = 0.0
         self.joint_command_nm[:] = joint
 
     def actuate(self, data: mujoco.MjData) -> None:

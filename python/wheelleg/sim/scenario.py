@@ -11,11 +11,23 @@ File format (SI units; every key not listed here is an error)::
     latency_periods = 1                              # command latency, control periods (default 1)
     known_failure = "why"                            # optional: the controller does not pass this yet;
                                                      # the suite expects the failure (strict xfail)
+    bus = "ideal"                                    # "codec": every motor command and feedback through
+                                                     # the Rust CAN codecs as bytes (default "ideal")
+    command_source = "command"                       # "remote": the Command comes from [[remote]] events
+                                                     # as DBUS bytes through wheelleg.RemoteMapper
 
     [[command]]                                      # at t_s, set these Command fields
     t_s = 1.0
     ramp_s = 0.5                                     # optional: float fields ramp linearly
     speed_m_s = 1.5                                  # any of wheelleg.sim.COMMAND_FIELDS
+                                                     # (only with command_source = "command")
+
+    [[remote]]                                       # command_source = "remote" only: at t_s, the DT7
+    t_s = 0.5                                        # remote's sticks right_x, right_y, left_x, left_y
+    switch_right = "middle"                          # ([-1, 1]), switches switch_left, switch_right
+    right_y = 0.5                                    # ("up", "middle", "down"), keys (list of names:
+    keys = ["W"]                                     # W S A D Shift Ctrl Q E R F G Z X C V B); the rest
+                                                     # keep their value (start: centred, down, none)
 
     [[disturbance]]
     kind = "push"                                    # impulse_n_s (world 3-vector, N·s) over
@@ -23,6 +35,15 @@ File format (SI units; every key not listed here is an error)::
     impulse_n_s = [4.0, 0.0, 0.0]
     # kind = "force":          t_s, force_n (N, world), duration_s, body
     # kind = "friction_patch": x_min_m, x_max_m, friction (sliding μ), t_s (default 0)
+    # faults, from t_s for duration_s (then the device is back):
+    # kind = "motor_offline":  device (a motor: left_hip_a, left_hip_e, right_hip_a, right_hip_e,
+    #                          left_wheel, right_wheel): no feedback frames, and it applies no torque
+    # kind = "imu_freeze":     the IMU repeats its last reading and reports it as not fresh
+    # kind = "imu_stuck":      the IMU repeats its last reading and still reports it as fresh
+    # kind = "remote_drop":    no DBUS frames (command_source = "remote")
+    # kind = "can_loss":       probability (0..1) per frame, bus ("can1" wheels, "can2" hips,
+    #                          "both" (default)), both directions; t_s default 0, duration_s
+    #                          default to the end of the run
 
     [[criterion]]                                    # judged: pass/fail
     label = "|pitch| <= 0.5 deg"                     # optional, for the results table
@@ -53,7 +74,19 @@ import mujoco
 from wheelleg import model as wm
 from wheelleg.sim.log import Log
 from wheelleg.sim.metrics import METRICS, MetricError
-from wheelleg.sim.simulation import BOOL_FIELDS, COMMAND_FIELDS, DEFAULT_CONTROL_HZ, FLOAT_FIELDS, Simulation
+from wheelleg.sim.plant import BUS_MODES, CAN_BUSES, MOTOR_JOINTS
+from wheelleg.sim.simulation import (
+    BOOL_FIELDS,
+    COMMAND_FIELDS,
+    COMMAND_SOURCES,
+    DEFAULT_CONTROL_HZ,
+    FLOAT_FIELDS,
+    REMOTE_KEYS,
+    REMOTE_STICKS,
+    REMOTE_SWITCHES,
+    SWITCH_POSITIONS,
+    Simulation,
+)
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 OPS: dict[str, Callable[[Any, Any], bool]] = {"<=": operator.le, ">=": operator.ge, "==": operator.eq}
@@ -73,8 +106,18 @@ class CommandEvent:
 
 
 @dataclass(frozen=True)
+class RemoteEvent:
+    t_s: float
+    fields: dict[str, Any]
+
+
+#: Disturbances that break a device from t_s for duration_s.
+FAULT_KINDS = ("motor_offline", "imu_freeze", "imu_stuck", "remote_drop", "can_loss")
+
+
+@dataclass(frozen=True)
 class Disturbance:
-    kind: str  # "push", "force", "friction_patch"
+    kind: str  # "push", "force", "friction_patch", or one of FAULT_KINDS
     t_s: float
     vector: tuple[float, float, float] = (0.0, 0.0, 0.0)  # impulse_n_s (push) or force_n (force)
     duration_s: float = 0.0
@@ -82,6 +125,9 @@ class Disturbance:
     x_min_m: float = 0.0
     x_max_m: float = 0.0
     friction: float = 0.0
+    device: str = ""  # motor_offline
+    probability: float = 0.0  # can_loss
+    can_bus: str = "both"  # can_loss
 
 
 @dataclass(frozen=True)
@@ -113,6 +159,11 @@ class Scenario:
     figures: tuple[Check, ...]
     #: Why the controller is known not to pass this scenario yet (None: it must pass).
     known_failure: str | None = None
+    #: "ideal" or "codec" (Simulation bus)
+    bus: str = "ideal"
+    #: "command" ([[command]] events) or "remote" ([[remote]] events)
+    command_source: str = "command"
+    remotes: tuple[RemoteEvent, ...] = ()
 
 
 # -- validation -----------------------------------------------------------------------------------
@@ -183,8 +234,9 @@ def load_scenario(path_or_name: str | Path) -> Scenario:
         doc,
         "",
         {"description", "scene", "duration_s", "criterion"},
-        {"keyframe", "control_hz", "noise", "latency_periods", "command", "disturbance", "figure", "known_failure"},
-    )
+        {"keyframe", "control_hz", "noise", "latency_periods", "command", "disturbance", "figure", "known_failure",
+         "bus", "command_source", "remote"},
+    )  # fmt: skip
     description = ck.string(doc["description"], "description")
     known_failure = ck.string(doc["known_failure"], "known_failure") if "known_failure" in doc else None
     scene = ck.string(doc["scene"], "scene")
@@ -206,12 +258,26 @@ def load_scenario(path_or_name: str | Path) -> Scenario:
     if isinstance(latency, bool) or not isinstance(latency, int) or latency < 0:
         raise ck.fail("latency_periods", "must be a whole number >= 0", latency)
 
+    bus = doc.get("bus", "ideal")
+    if bus not in BUS_MODES:
+        raise ck.fail("bus", f"must be one of {', '.join(BUS_MODES)}", bus)
+    source = doc.get("command_source", "command")
+    if source not in COMMAND_SOURCES:
+        raise ck.fail("command_source", f"must be one of {', '.join(COMMAND_SOURCES)}", source)
+    if source == "remote" and "command" in doc:
+        raise ck.fail("command", 'command_source = "remote" takes [[remote]] events, not [[command]]')
+    if source != "remote" and "remote" in doc:
+        raise ck.fail("remote", '[[remote]] events need command_source = "remote"')
     commands = tuple(_command(ck, t, f"command[{i}].", duration_s) for i, t in enumerate(ck.table_list(doc.get("command", []), "command")))
+    remotes = tuple(_remote(ck, t, f"remote[{i}].", duration_s) for i, t in enumerate(ck.table_list(doc.get("remote", []), "remote")))
     bodies = {model.body(i).name for i in range(model.nbody)}
     disturbances = tuple(
         _disturbance(ck, t, f"disturbance[{i}].", duration_s, bodies)
         for i, t in enumerate(ck.table_list(doc.get("disturbance", []), "disturbance"))
     )
+    for i, d in enumerate(disturbances):
+        if d.kind == "remote_drop" and source != "remote":
+            raise ck.fail(f"disturbance[{i}].kind", 'remote_drop needs command_source = "remote"', d.kind)
     criteria = tuple(_check(ck, t, f"criterion[{i}].", duration_s, True) for i, t in enumerate(ck.table_list(doc["criterion"], "criterion")))
     if not criteria:
         raise ck.fail("criterion", "a scenario needs at least one criterion")
@@ -231,6 +297,9 @@ def load_scenario(path_or_name: str | Path) -> Scenario:
         disturbances=disturbances,
         criteria=criteria,
         figures=figures,
+        bus=bus,
+        command_source=source,
+        remotes=remotes,
     )
 
 
@@ -264,8 +333,59 @@ def _command(ck: _Checker, t: dict, where: str, duration_s: float) -> CommandEve
     return CommandEvent(t_s, fields, ramp_s)
 
 
+def _remote(ck: _Checker, t: dict, where: str, duration_s: float) -> RemoteEvent:
+    ck.keys(t, where, {"t_s"}, set(REMOTE_STICKS) | set(REMOTE_SWITCHES) | {"keys"})
+    t_s = ck.number(t["t_s"], f"{where}t_s", lo=0.0, hi=duration_s)
+    fields: dict[str, Any] = {}
+    for k, v in t.items():
+        if k in REMOTE_STICKS:
+            fields[k] = ck.number(v, f"{where}{k}", lo=-1.0, hi=1.0)
+        elif k in REMOTE_SWITCHES:
+            if v not in SWITCH_POSITIONS:
+                raise ck.fail(f"{where}{k}", f"must be one of {', '.join(SWITCH_POSITIONS)}", v)
+            fields[k] = v
+        elif k == "keys":
+            if not isinstance(v, list) or any(key not in REMOTE_KEYS for key in v):
+                raise ck.fail(f"{where}keys", f"must be a list of key names ({' '.join(REMOTE_KEYS)})", v)
+            fields[k] = list(v)
+    if not fields:
+        raise ck.fail(f"{where}t_s", "a remote entry must set at least one stick, switch or keys", t["t_s"])
+    return RemoteEvent(t_s, fields)
+
+
+def _parse_fault(ck: _Checker, t: dict, where: str, duration_s: float, kind: str) -> Disturbance:
+    if kind == "can_loss":
+        ck.keys(t, where, {"kind", "probability"}, {"t_s", "duration_s", "bus"})
+        t_s = ck.number(t.get("t_s", 0.0), f"{where}t_s", lo=0.0, hi=duration_s)
+        bus = t.get("bus", "both")
+        if bus not in CAN_BUSES:
+            raise ck.fail(f"{where}bus", f"must be one of {', '.join(CAN_BUSES)}", bus)
+        return Disturbance(
+            kind,
+            t_s,
+            duration_s=ck.number(t.get("duration_s", duration_s - t_s + 1.0), f"{where}duration_s", positive=True),
+            probability=ck.number(t["probability"], f"{where}probability", lo=0.0, hi=1.0),
+            can_bus=bus,
+        )
+    required = {"kind", "t_s", "duration_s"} | ({"device"} if kind == "motor_offline" else set())
+    ck.keys(t, where, required, set())
+    device = ""
+    if kind == "motor_offline":
+        device = t["device"]
+        if device not in MOTOR_JOINTS:
+            raise ck.fail(f"{where}device", f"must be a motor: {', '.join(MOTOR_JOINTS)}", device)
+    return Disturbance(
+        kind,
+        ck.number(t["t_s"], f"{where}t_s", lo=0.0, hi=duration_s),
+        duration_s=ck.number(t["duration_s"], f"{where}duration_s", positive=True),
+        device=device,
+    )
+
+
 def _disturbance(ck: _Checker, t: dict, where: str, duration_s: float, bodies: set[str]) -> Disturbance:
     kind = t.get("kind")
+    if kind in FAULT_KINDS:
+        return _parse_fault(ck, t, where, duration_s, kind)
     if kind == "push":
         ck.keys(t, where, {"kind", "t_s", "impulse_n_s"}, {"duration_s", "body"})
         d = Disturbance(
@@ -298,7 +418,7 @@ def _disturbance(ck: _Checker, t: dict, where: str, duration_s: float, bodies: s
             friction=ck.number(t["friction"], f"{where}friction", positive=True),
         )
     else:
-        raise ck.fail(f"{where}kind", "must be one of push, force, friction_patch", kind)
+        raise ck.fail(f"{where}kind", f"must be one of push, force, friction_patch, {', '.join(FAULT_KINDS)}", kind)
     if d.body not in bodies:
         raise ck.fail(f"{where}body", "no such body in the scene", d.body)
     return d
@@ -444,7 +564,14 @@ def run_scenario(path_or_name: str | Path | Scenario, seed: int = 0, controller:
     sc = path_or_name if isinstance(path_or_name, Scenario) else load_scenario(path_or_name)
     wall0 = time.perf_counter()
     sim = Simulation(
-        sc.scene, control_hz=sc.control_hz, seed=seed, noise=sc.noise, latency=sc.latency_periods, controller=controller
+        sc.scene,
+        control_hz=sc.control_hz,
+        seed=seed,
+        noise=sc.noise,
+        latency=sc.latency_periods,
+        controller=controller,
+        bus=sc.bus,
+        command_source=sc.command_source,
     )
     sim.reset(sc.keyframe)
     hz = sc.control_hz
@@ -452,10 +579,14 @@ def run_scenario(path_or_name: str | Path | Scenario, seed: int = 0, controller:
     events: list[tuple[int, Callable[[], None]]] = []
     for c in sc.commands:
         events.append((round(c.t_s * hz), functools.partial(_command_now, sim, c)))
+    for r in sc.remotes:
+        events.append((round(r.t_s * hz), functools.partial(sim.set_remote, **r.fields)))
+    end = round(sc.duration_s * hz)
     for d in sc.disturbances:
         events.append((round(d.t_s * hz), functools.partial(_disturb, sim, d)))
+        if d.kind in FAULT_KINDS and round((d.t_s + d.duration_s) * hz) < end:
+            events.append((round((d.t_s + d.duration_s) * hz), functools.partial(_apply_fault, sim, d, False)))
     events.sort(key=lambda e: e[0])
-    end = round(sc.duration_s * hz)
     logs: list[Log] = []
     done = 0
     for k, apply in events:
@@ -476,8 +607,24 @@ def _command_now(sim: Simulation, c: CommandEvent) -> None:
     sim.set_command(ramp_s=c.ramp_s, **c.fields)
 
 
+def _apply_fault(sim: Simulation, d: Disturbance, on: bool) -> None:
+    """Start (on) or end a fault disturbance."""
+    if d.kind == "motor_offline":
+        sim.set_motor_offline(d.device, on)
+    elif d.kind == "imu_freeze":
+        sim.set_imu_fault("freeze" if on else "none")
+    elif d.kind == "imu_stuck":
+        sim.set_imu_fault("stuck" if on else "none")
+    elif d.kind == "remote_drop":
+        sim.set_remote_online(not on)
+    else:
+        sim.set_can_loss(d.probability if on else 0.0, d.can_bus)
+
+
 def _disturb(sim: Simulation, d: Disturbance) -> None:
-    if d.kind == "push":
+    if d.kind in FAULT_KINDS:
+        _apply_fault(sim, d, True)
+    elif d.kind == "push":
         sim.apply_impulse(d.vector, d.duration_s, d.body)
     elif d.kind == "force":
         sim.apply_force(d.vector, d.duration_s, d.body)

@@ -12,7 +12,7 @@ import numpy as np
 
 from wheelleg import model as wm
 from wheelleg.sim.log import COMMAND_PREFIX, TELEMETRY_PREFIX, Log
-from wheelleg.sim.plant import N_MOTORS, ImuNoise, MOTOR_SIGN, Plant, Readings
+from wheelleg.sim.plant import BUS_MODES, CAN_BUSES, IMU_DEVICE, MOTOR_JOINTS, N_DEVICES, N_MOTORS, ImuNoise, MOTOR_SIGN, Plant, Readings
 
 #: Operator command fields and their defaults (the brief's `wheelleg.Command`), SI units.
 COMMAND_FIELDS: dict[str, bool | float] = {
@@ -28,6 +28,24 @@ COMMAND_FIELDS: dict[str, bool | float] = {
 BOOL_FIELDS = frozenset(k for k, v in COMMAND_FIELDS.items() if isinstance(v, bool))
 FLOAT_FIELDS = frozenset(COMMAND_FIELDS) - BOOL_FIELDS
 DEFAULT_CONTROL_HZ = 500.0
+#: Where the controller's Command comes from: `set_command` ("command"), or a DT7 remote
+#: whose DBUS frames go through wheelleg.RemoteMapper ("remote", `set_remote`).
+COMMAND_SOURCES = ("command", "remote")
+#: The DR16 receiver sends one DBUS frame every 14 ms.
+DBUS_PERIOD_S = 0.014
+#: The firmware's device monitor times the receiver out after 50 ms without a frame
+#: (rust/core/src/devices MonitorConfig::DEFAULT); the mapper then gets `None`.
+REMOTE_TIMEOUT_S = 0.050
+#: Remote fields `set_remote` takes: sticks in [-1, 1], switches "up"/"middle"/"down", keys.
+REMOTE_STICKS = ("right_x", "right_y", "left_x", "left_y")
+REMOTE_SWITCHES = ("switch_left", "switch_right")
+SWITCH_POSITIONS = ("up", "middle", "down")
+#: Keyboard bits of the DBUS key field (wheelleg.encode_dbus).
+REMOTE_KEYS = ("W", "S", "A", "D", "Shift", "Ctrl", "Q", "E", "R", "F", "G", "Z", "X", "C", "V", "B")
+#: RemoteMapper.link → the code in the Log's ``remote_link`` array.
+REMOTE_LINK_CODES = {"online": 0.0, "holding": 1.0, "released": 2.0}
+#: Bits of the Log's ``fault_injected`` array: what the harness broke this period.
+FAULT_BITS = {**{name: 1 << i for i, name in enumerate(MOTOR_JOINTS)}, "imu_freeze": 1 << 6, "remote_drop": 1 << 7, "imu_stuck": 1 << 8, "can_loss": 1 << 9}
 # |normal z| above this makes a contact "ground-like" (floor, slope, step top), not a wall
 _GROUND_NORMAL_Z = 0.5
 
@@ -107,7 +125,18 @@ class Simulation:
     latency: True (one period), False, or a number of periods of command delay.
     controller: any object with step(frame, command, dt) → (torques (6,), telemetry)
     and reset(); default wheelleg.Controller(). Its telemetry names come from its
-    `telemetry_names` attribute, else wheelleg.TELEMETRY_NAMES.
+    `telemetry_names` attribute, else wheelleg.TELEMETRY_NAMES. bus: "ideal" (the
+    plant quantises in numpy) or "codec" (every command and feedback through the
+    Rust CAN codecs as bytes, see plant.CodecBus). command_source: "command"
+    (`set_command`) or "remote": a DT7 state (`set_remote`) is encoded as a DBUS
+    frame every 14 ms and the latest frame is fed to wheelleg.RemoteMapper every
+    control period, `None` once no frame came for 50 ms (the firmware's monitor).
+
+    Faults: `set_motor_offline`, `set_imu_fault`, `set_can_loss`, `set_remote_online`.
+    Besides the arrays documented in wheelleg.sim.log, the Log has ``sensor_fresh``
+    (n, 7): the freshness flags the controller got (6 motors, IMU) as 0/1;
+    ``fault_injected`` (n,): FAULT_BITS of the faults in force; ``remote_link`` (n,):
+    REMOTE_LINK_CODES of the mapper after its update (NaN without a remote).
     """
 
     def __init__(
@@ -121,7 +150,13 @@ class Simulation:
         controller: Controller | None = None,
         quantise: bool = True,
         envelope: bool = True,
+        bus: str = "ideal",
+        command_source: str = "command",
     ) -> None:
+        if bus not in BUS_MODES:
+            raise ValueError(f"bus must be one of {', '.join(BUS_MODES)}, got {bus!r}")
+        if command_source not in COMMAND_SOURCES:
+            raise ValueError(f"command_source must be one of {', '.join(COMMAND_SOURCES)}, got {command_source!r}")
         self.scene = str(scene)
         self.model = wm.load(scene)
         self.data = mujoco.MjData(self.model)
@@ -143,8 +178,10 @@ class Simulation:
         noise_model = ImuNoise() if noise is True else ImuNoise.off() if noise is False else noise
         latency_periods = 1 if latency is True else 0 if latency is False else int(latency)
         self.plant = Plant(
-            self.model, noise=noise_model, quantise=quantise, envelope=envelope, latency_periods=latency_periods, seed=seed
+            self.model, noise=noise_model, quantise=quantise, envelope=envelope, latency_periods=latency_periods, seed=seed, bus=bus
         )
+        self.bus = bus
+        self.command_source = command_source
 
         native = _native()
         if controller is None:
@@ -165,6 +202,16 @@ class Simulation:
         self._flat_order = _sensor_layout_order(native.SENSOR_LAYOUT) if use_native else None
         self._flat64 = np.zeros(Readings.FLAT_SIZE)
         self._flat32 = np.zeros(Readings.FLAT_SIZE, dtype=np.float32)
+        self._use_native = use_native
+        if command_source == "remote":
+            if native is None:
+                raise RuntimeError("command_source='remote' needs the wheelleg bindings (RemoteMapper, encode_dbus)")
+            self._native = native
+            self._mapper = native.RemoteMapper()
+        else:
+            self._mapper = None
+        self._dbus_every = max(1, round(DBUS_PERIOD_S / self.period_s))
+        self._remote_timeout_periods = REMOTE_TIMEOUT_S / self.period_s
 
         self._init_truth_ids()
         self._default_friction = self.model.geom_friction.copy()
@@ -217,6 +264,13 @@ class Simulation:
         self._patches: list[tuple[float, float, float]] = []
         self.data.xfrc_applied[:] = 0.0
         self._command_obj = self._build_command()
+        self._faults = 0
+        self.remote_state: dict[str, object] = {}
+        self._remote_online = True
+        self._dbus_frame: bytes | None = None
+        self._dbus_period = -1  # control period of the last DBUS frame
+        if self._mapper is not None:
+            self._mapper.reset()
 
     @property
     def time_s(self) -> float:
@@ -235,6 +289,8 @@ class Simulation:
         ramp_s > 0: float fields move linearly from their present value to the
         new one over ramp_s seconds (booleans switch at once).
         """
+        if self._mapper is not None:
+            raise ValueError("this Simulation takes its command from the remote (command_source='remote'): use set_remote")
         for k, v in fields.items():
             if k not in COMMAND_FIELDS:
                 raise ValueError(f"unknown command field {k!r}; fields: {', '.join(COMMAND_FIELDS)}")
@@ -324,6 +380,84 @@ class Simulation:
         for bid, f, _ in self._forces:
             xfrc[bid, :3] += f
 
+    # -- faults ------------------------------------------------------------------------------------
+    def set_motor_offline(self, motor: int | str, offline: bool = True) -> None:
+        """A motor drops off its bus (`motor`: index or MOTOR_JOINTS name): no more feedback frames,
+        and it stops executing commands (unpowered: no torque). offline=False brings it back."""
+        m = MOTOR_JOINTS.index(motor) if isinstance(motor, str) and motor in MOTOR_JOINTS else motor
+        if not isinstance(m, int) or not 0 <= m < N_MOTORS:
+            raise ValueError(f"motor must be an index 0..{N_MOTORS - 1} or one of {', '.join(MOTOR_JOINTS)}, got {motor!r}")
+        self.plant.set_offline(m, offline)
+        self.plant.set_powered(m, not offline)
+        self._set_fault_bit(MOTOR_JOINTS[m], offline)
+
+    def set_imu_fault(self, kind: str) -> None:
+        """IMU fault: "freeze" (repeats its last reading, not fresh), "stuck" (repeats it and
+        still reports fresh data: undetectable by freshness), or "none"."""
+        if kind not in ("none", "freeze", "stuck"):
+            raise ValueError(f"IMU fault must be none, freeze or stuck, got {kind!r}")
+        self.plant.set_offline(IMU_DEVICE, kind == "freeze")
+        self.plant.set_imu_stuck(kind == "stuck")
+        self._set_fault_bit("imu_freeze", kind == "freeze")
+        self._set_fault_bit("imu_stuck", kind == "stuck")
+
+    def set_can_loss(self, probability: float, bus: str = "both") -> None:
+        """Lose CAN frames at random (both directions) on "can1" (wheels), "can2" (hips) or "both"; 0 stops it."""
+        if bus not in CAN_BUSES:
+            raise ValueError(f"bus must be one of {', '.join(CAN_BUSES)}, got {bus!r}")
+        self.plant.set_can_loss(probability, bus)
+        self._set_fault_bit("can_loss", probability > 0.0)
+
+    def set_remote_online(self, online: bool) -> None:
+        """Drop (False) or restore the DR16 receiver's DBUS frames (command_source='remote')."""
+        if self._mapper is None:
+            raise ValueError("set_remote_online needs command_source='remote'")
+        self._remote_online = bool(online)
+        self._set_fault_bit("remote_drop", not online)
+
+    def _set_fault_bit(self, name: str, on: bool) -> None:
+        bit = FAULT_BITS[name]
+        self._faults = (self._faults | bit) if on else (self._faults & ~bit)
+
+    # -- the remote ----------------------------------------------------------------------------------
+    def set_remote(self, **fields: object) -> None:
+        """Move the remote's sticks (REMOTE_STICKS, [-1, 1]), switches (REMOTE_SWITCHES: "up",
+        "middle", "down") or keys (`keys`: a list of REMOTE_KEYS names held down); fields not
+        given keep their value (initially sticks centred, switches down, nothing pressed).
+        The change goes out with the next DBUS frame (≤ 14 ms)."""
+        if self._mapper is None:
+            raise ValueError("set_remote needs command_source='remote'")
+        for k, v in fields.items():
+            if k in REMOTE_STICKS:
+                if isinstance(v, bool) or not isinstance(v, (int, float)) or not -1.0 <= v <= 1.0:
+                    raise ValueError(f"remote stick {k!r} must be a number in [-1, 1], got {v!r}")
+                self.remote_state[k] = float(v)
+            elif k in REMOTE_SWITCHES:
+                if v not in SWITCH_POSITIONS:
+                    raise ValueError(f"remote switch {k!r} must be one of {', '.join(SWITCH_POSITIONS)}, got {v!r}")
+                self.remote_state[k] = v
+            elif k == "keys":
+                if not isinstance(v, (list, tuple)) or any(key not in REMOTE_KEYS for key in v):
+                    raise ValueError(f"remote keys must be a list of {', '.join(REMOTE_KEYS)}, got {v!r}")
+                self.remote_state["keys"] = sum(1 << REMOTE_KEYS.index(key) for key in set(v))
+            else:
+                raise ValueError(f"unknown remote field {k!r}; fields: {', '.join(REMOTE_STICKS + REMOTE_SWITCHES)}, keys")
+
+    def _remote_period(self) -> float:
+        """DBUS frame (every 14 ms while online) → monitor (50 ms) → RemoteMapper → the Command of
+        this period; returns the mapper's link code."""
+        k = self._period
+        if self._remote_online and (self._dbus_period < 0 or k - self._dbus_period >= self._dbus_every):
+            self._dbus_frame = self._native.encode_dbus(self.remote_state)
+            self._dbus_period = k
+        timed_out = self._dbus_period < 0 or k - self._dbus_period > self._remote_timeout_periods
+        cmd = self._mapper.update(None if timed_out else self._dbus_frame, self.period_s)
+        values = self._cmd
+        for i, name in enumerate(COMMAND_FIELDS):
+            values[i] = float(getattr(cmd, name))
+        self._command_obj = cmd if self._use_native else self._build_command()
+        return REMOTE_LINK_CODES[self._mapper.link]
+
     # -- the loop ----------------------------------------------------------------------------------
     def run(self, duration_s: float) -> Log:
         """Run the closed loop for duration_s (rounded to whole control periods); returns the Log of this run."""
@@ -340,6 +474,10 @@ class Simulation:
         rec_cmd = np.zeros((n, len(COMMAND_FIELDS)))
         rec_tq_cmd = np.zeros((n, N_MOTORS))
         rec_tq_app = np.zeros((n, N_MOTORS))
+        rec_fresh = np.zeros((n, N_DEVICES))
+        rec_faults = np.zeros(n)
+        rec_link = np.full(n, np.nan)
+        remote = self._mapper is not None
         readings = plant.readings
         frame_type = self._frame_type
         flat_order = self._flat_order
@@ -351,7 +489,11 @@ class Simulation:
                 self._update_patches()
             if self._ramps:
                 self._advance_ramps()
+            if remote:
+                rec_link[k] = self._remote_period()
             plant.read(d)
+            rec_fresh[k] = readings.fresh
+            rec_faults[k] = self._faults
             rec_time[k] = self._period * dt
             self._truth_kinematics(rec_truth[k])
             rec_sensor[k] = readings.flat
@@ -382,7 +524,8 @@ class Simulation:
             self._period += 1
         if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
             raise RuntimeError(f"MuJoCo diverged (bad qacc) by t = {self.time_s:.3f} s in {self.scene}")
-        return self._make_log(rec_time, rec_truth, rec_sensor, rec_tel, rec_cmd, rec_tq_cmd, rec_tq_app)
+        fault_arrays = {"sensor_fresh": rec_fresh, "fault_injected": rec_faults, "remote_link": rec_link}
+        return self._make_log(rec_time, rec_truth, rec_sensor, rec_tel, rec_cmd, rec_tq_cmd, rec_tq_app, fault_arrays)
 
     def _truth_kinematics(self, row: np.ndarray) -> None:
         """Truth at the control instant (after mj_step1), written into row (see _TRUTH_LAYOUT)."""
@@ -432,7 +575,7 @@ class Simulation:
                 if abs(frames[i, 2]) > _GROUND_NORMAL_Z:
                     row[_BODY_CONTACT] = 1.0
 
-    def _make_log(self, t, truth, sensor, tel, cmd, tq_cmd, tq_app) -> Log:
+    def _make_log(self, t, truth, sensor, tel, cmd, tq_cmd, tq_app, extra=None) -> Log:
         a: dict[str, np.ndarray] = {"time_s": t}
         for name, sl in _TRUTH_LAYOUT:
             a[name] = truth[:, sl]
@@ -440,6 +583,7 @@ class Simulation:
         for name, width in Readings.FLAT_LAYOUT:
             a["sensor_" + name] = sensor[:, i : i + width]
             i += width
+        a.update(extra or {})
         a["torque_cmd_nm"] = tq_cmd
         a["torque_applied_nm"] = tq_app * MOTOR_SIGN  # joint frame → motor frame
         for j, name in enumerate(self.telemetry_names):
@@ -453,6 +597,8 @@ class Simulation:
             "control_hz": self.control_hz,
             "substeps": self.substeps,
             "latency_periods": self.plant.latency_periods,
+            "bus": self.bus,
+            "command_source": self.command_source,
         }
         return Log(a, meta)
 

@@ -53,6 +53,9 @@ pub struct ProtectConfig {
     /// [`crate::remote_map`]'s business (it ramps the command to a stop), so
     /// it is disabled here.
     pub devices: MonitorConfig,
+    /// An IMU whose gyro and accelerometer samples repeat bit for bit this long
+    /// is stuck (its data are not used and it times out like a silent one) (s).
+    pub imu_stuck_s: f32,
 }
 
 /// The whole configuration.
@@ -124,6 +127,7 @@ impl Default for ControllerConfig {
                     Device::Remote,
                     DeviceConfig { timeout_us: 50_000, level: WarningLevel::Degraded, enabled: false },
                 ),
+                imu_stuck_s: 0.006,
             },
             contact: ContactConfig::default(),
             jump: JumpConfig::default(),

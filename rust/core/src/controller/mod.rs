@@ -91,6 +91,7 @@ pub struct Controller {
     tip_time_s: f32,
     clock_us: u32,
     monitor: DeviceMonitor,
+    imu_unchanged_s: f32,
     last_good: SensorFrame,
     velocity: VelocityEstimator,
     x_m: f32,
@@ -129,6 +130,7 @@ impl Controller {
             tip_time_s: 0.0,
             clock_us: 0,
             monitor: DeviceMonitor::new(cfg.protect.devices),
+            imu_unchanged_s: 0.0,
             last_good: SensorFrame::default(),
             velocity: VelocityEstimator::default(),
             x_m: 0.0,
@@ -191,7 +193,7 @@ impl Controller {
         }
         // dt is in (0, 0.1] s here, so the cast cannot saturate.
         self.clock_us = self.clock_us.wrapping_add((dt_s * 1.0e6) as u32);
-        let (frame, mut bad) = self.sanitise(frame);
+        let (frame, mut bad) = self.sanitise(frame, dt_s);
         let (cmd, bad_cmd) = sanitise_command(command);
         bad |= bad_cmd;
         let offline = self.monitor.update(self.clock_us);
@@ -327,7 +329,7 @@ impl Controller {
     /// Replaces non-finite device data by the last good data and tells the
     /// device monitor which devices delivered good data. Returns the frame to
     /// use and whether anything was bad.
-    fn sanitise(&mut self, frame: &SensorFrame) -> (SensorFrame, bool) {
+    fn sanitise(&mut self, frame: &SensorFrame, dt_s: f32) -> (SensorFrame, bool) {
         let mut out = *frame;
         let mut bad = false;
         for ((o, fresh), (device, last)) in
@@ -344,7 +346,14 @@ impl Controller {
         let imu = &frame.imu;
         let imu_finite = imu.quat_wxyz.iter().chain(&imu.gyro_rad_s).chain(&imu.accel_m_s2).all(|v| v.is_finite());
         bad |= !imu_finite;
-        if frame.fresh.get(io::IMU_DEVICE).copied().unwrap_or(false) && imu_finite {
+        // A stuck IMU that still says "fresh": real sensor noise never repeats a
+        // whole sample to the bit, so an unchanged one for long enough is stale.
+        let bits = |v: [f32; 3]| v.map(f32::to_bits);
+        let unchanged = bits(imu.gyro_rad_s) == bits(self.last_good.imu.gyro_rad_s)
+            && bits(imu.accel_m_s2) == bits(self.last_good.imu.accel_m_s2);
+        self.imu_unchanged_s = if unchanged { self.imu_unchanged_s + dt_s } else { 0.0 };
+        let stuck = self.imu_unchanged_s >= self.cfg.protect.imu_stuck_s;
+        if frame.fresh.get(io::IMU_DEVICE).copied().unwrap_or(false) && imu_finite && !stuck {
             self.monitor.mark_seen(Device::Imu, self.clock_us);
         } else {
             out.imu = self.last_good.imu;

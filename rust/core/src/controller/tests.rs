@@ -21,10 +21,25 @@ fn enabled() -> Command {
     Command { enable: true, ..Command::default() }
 }
 
+/// A live IMU's last-bit noise: the controller treats bit-identical samples as a stuck IMU.
+fn live(f: &SensorFrame) -> SensorFrame {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    static TICK: AtomicUsize = AtomicUsize::new(0);
+    let k = TICK.fetch_add(1, Ordering::Relaxed);
+    let mut g = *f;
+    g.imu.gyro_rad_s[2] += 1e-6 * (k % 5) as f32;
+    g
+}
+
+/// One period with a live IMU.
+fn step(c: &mut Controller, f: &SensorFrame, cmd: &Command, dt: f32) -> (ActuatorCommand, Telemetry) {
+    c.step(&live(f), cmd, dt)
+}
+
 fn run(c: &mut Controller, f: &SensorFrame, cmd: &Command, n: usize) -> (ActuatorCommand, Telemetry) {
-    let mut out = c.step(f, cmd, DT);
+    let mut out = step(c, f, cmd, DT);
     for _ in 1..n {
-        out = c.step(f, cmd, DT);
+        out = step(c, f, cmd, DT);
     }
     out
 }
@@ -43,7 +58,7 @@ fn enable_from_standing_goes_through_standup_to_balance() {
     let mut c = Controller::default();
     let f = standing_frame();
     // Already upright: the swing and the rise finish at once.
-    let (_, t0) = c.step(&f, &enabled(), DT);
+    let (_, t0) = step(&mut c, &f, &enabled(), DT);
     assert_ne!(c.mode(), Mode::Disabled);
     assert_ne!(t0.chassis.mode, 0.0);
     let (a, t) = run(&mut c, &f, &enabled(), 50);
@@ -67,7 +82,7 @@ fn forward_lean_drives_the_wheels_forward() {
     let h = 0.5 * 0.05f32;
     g.imu.quat_wxyz = [libm::cosf(h), 0.0, libm::sinf(h), 0.0];
     g.imu.accel_m_s2 = [-9.81 * libm::sinf(0.05), 0.0, 9.81 * libm::cosf(0.05)];
-    let (a, t) = c.step(&g, &enabled(), DT);
+    let (a, t) = step(&mut c, &g, &enabled(), DT);
     assert!(t.legs[0].theta_rad > 0.04);
     assert!(
         t.legs[0].t_wheel_nm > 0.0 && t.legs[1].t_wheel_nm > 0.0,
@@ -122,18 +137,37 @@ fn a_silent_device_is_a_fault() {
 }
 
 #[test]
+fn a_stuck_imu_that_still_says_fresh_is_a_fault() {
+    let mut c = Controller::default();
+    let mut f = standing_frame();
+    // A live IMU: the noise changes every sample.
+    for k in 0..50 {
+        f.imu.gyro_rad_s[0] = 1e-4 * (k % 7) as f32;
+        c.step(&f, &enabled(), DT);
+    }
+    assert_eq!(c.mode(), Mode::Balance);
+    // Frozen to the bit, still flagged fresh: stuck after 6 ms, offline after the 10 ms timeout.
+    let mut t = Telemetry::default();
+    for _ in 0..12 {
+        t = c.step(&f, &enabled(), DT).1;
+    }
+    assert_eq!(c.mode(), Mode::Fault, "warning level {}", t.chassis.warning_level);
+    assert_eq!(t.chassis.offline_mask, 64.0, "bit 6: the IMU");
+}
+
+#[test]
 fn bad_dt_and_non_finite_inputs_are_rejected_and_reported() {
     let mut c = Controller::default();
     let f = standing_frame();
     run(&mut c, &f, &enabled(), 50);
     for dt in [0.0, -0.002, f32::NAN, f32::INFINITY, 1.0] {
-        let (a, t) = c.step(&f, &enabled(), dt);
+        let (a, t) = step(&mut c, &f, &enabled(), dt);
         assert_eq!(a.torque_nm, [0.0; MOTORS]);
         assert_eq!(t.chassis.bad_input, 1.0);
     }
     let mut g = f;
     g.motors[0].angle_rad = f32::NAN;
-    let (a, t) = c.step(&g, &Command { speed_m_s: f32::NAN, ..enabled() }, DT);
+    let (a, t) = step(&mut c, &g, &Command { speed_m_s: f32::NAN, ..enabled() }, DT);
     assert_eq!(t.chassis.bad_input, 1.0);
     assert!(a.torque_nm.iter().all(|v| v.is_finite()));
     assert_eq!(c.mode(), Mode::Balance, "one bad sample is held over, not a fault");
@@ -186,7 +220,7 @@ proptest! {
         let cmd = Command { speed_m_s: cmdv[0], yaw_rate_rad_s: cmdv[1], leg_length_m: cmdv[2], pitch_rad: cmdv[3], roll_rad: cmdv[4], ..enabled() };
         let lim = c.config().limits;
         for _ in 0..steps {
-            let (a, _) = c.step(&f, &cmd, dt);
+            let (a, _) = step(&mut c, &f, &cmd, dt);
             for (m, t) in a.torque_nm.iter().enumerate() {
                 let limit = if m < 4 { lim.hip_torque_nm } else { lim.wheel_torque_nm };
                 prop_assert!(t.is_finite() && t.abs() <= limit, "motor {m}: {t}");
