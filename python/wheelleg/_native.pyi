@@ -11,6 +11,7 @@ import numpy as np
 import numpy.typing as npt
 
 __all__ = [
+    "Ahrs",
     "Command",
     "Controller",
     "FiveBar",
@@ -423,3 +424,72 @@ def encode_c620_feedback(
     esc_id: int, rotor_angle_rad: float, rotor_speed_rad_s: float, current_a: float, temperature_c: int = 25
 ) -> tuple[int, bytes]:
     """The feedback frame ESC ``esc_id`` (1..8) sends (for the SIL plant)."""
+
+@final
+class Ahrs:
+    """Mahony attitude filter (``wheelleg_core::ahrs``): gyro + accelerometer -> attitude.
+
+    The quaternion (w, x, y, z) rotates body -> world, as MuJoCo's ``framequat``
+    (body x forward, y left, z up; the accelerometer reads specific force, +g on z
+    at rest). Gains: ``kp_per_s`` (accelerometer crossover, 1/s), ``ki_per_s2``
+    (gyro-bias learning, 1/s^2). The first sample with | |a|/g - 1 | <=
+    ``accel_norm_tolerance`` sets roll and pitch (yaw 0), then ``warmup_s`` of
+    gain ``warmup_kp_per_s``. The accelerometer is ignored (and the bias frozen)
+    when its norm is off by more than ``accel_norm_tolerance`` or its direction
+    is more than ``accel_rejection_rad`` from the estimated gravity; after
+    ``recovery_s`` of net rejection it is trusted again until the error is below
+    half that angle. Non-finite gyro samples or a ``dt`` outside (0, ``dt_max_s``]
+    skip the sample; a non-finite accelerometer sample means gyro only. Yaw drifts
+    with the gyro bias along gravity (no magnetometer). ``quat_wxyz`` given: start
+    from that guess (with the warm-up) instead of the first accelerometer sample.
+    Raises ``ValueError`` for a parameter that is not finite or out of range.
+    """
+
+    def __new__(
+        cls,
+        kp_per_s: float = 1.0,
+        ki_per_s2: float = 0.2,
+        warmup_kp_per_s: float = 10.0,
+        warmup_s: float = 1.0,
+        gravity_m_s2: float = 9.81,
+        accel_norm_tolerance: float = 0.1,
+        accel_rejection_rad: float = 0.034906585,
+        recovery_s: float = 10.0,
+        gyro_bias_max_rad_s: float = 0.05,
+        gyro_max_rad_s: float = 40.0,
+        dt_max_s: float = 0.05,
+        quat_wxyz: list[float] | None = None,
+    ) -> Ahrs: ...
+    def update(self, gyro_rad_s: list[float], accel_m_s2: list[float], dt: float) -> tuple[float, float, float, float]:
+        """One sample (body frame, rad/s and m/s^2) ``dt`` s after the previous one;
+        returns the quaternion (w, x, y, z), unit norm, never NaN."""
+    def update_many(
+        self, gyro_rad_s: npt.ArrayLike, accel_m_s2: npt.ArrayLike, dt: float
+    ) -> npt.NDArray[np.float64]:
+        """:meth:`update` over (n, 3) arrays of samples ``dt`` s apart; returns (n, 4) quaternions."""
+    def reset(self) -> None:
+        """Back to the power-up state: no attitude, no bias."""
+    @property
+    def quat_wxyz(self) -> tuple[float, float, float, float]:
+        """Current attitude body -> world (w, x, y, z)."""
+    @property
+    def gyro_bias_rad_s(self) -> tuple[float, float, float]:
+        """Estimated gyro bias (rad/s, body frame); the part along gravity is not observable."""
+    @property
+    def initialised(self) -> bool:
+        """An attitude exists (a plausible accelerometer sample was seen)."""
+    @property
+    def warming_up(self) -> bool:
+        """Within ``warmup_s`` of the initialisation."""
+    @property
+    def accel_used(self) -> bool:
+        """The last update used the accelerometer."""
+    @property
+    def recovering(self) -> bool:
+        """Trusting the accelerometer again after ``recovery_s`` of rejection."""
+    @property
+    def config(self) -> dict[str, float]:
+        """The configuration, keyed like the constructor's arguments."""
+    @staticmethod
+    def default_config() -> dict[str, float]:
+        """The core's ``AhrsConfig::DEFAULT`` (the constructor's defaults), same keys."""

@@ -10,6 +10,7 @@
 #![cfg_attr(not(test), no_std)]
 #![forbid(unsafe_code)]
 
+pub mod ahrs;
 pub mod controller;
 pub mod devices;
 pub mod error;
@@ -22,6 +23,7 @@ pub mod remote_map;
 pub mod robot;
 pub mod schedule;
 
+pub use ahrs::{Ahrs, AhrsConfig, AhrsStatus};
 pub use controller::{ActuatorCommand, Command, Controller, ControllerConfig, Mode, SensorFrame, Telemetry};
 pub use devices::{Device, DeviceMonitor, OfflineReport};
 pub use error::Error;

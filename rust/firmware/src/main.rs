@@ -13,10 +13,14 @@
 //!   frames; the buzzer (PD14, TIM4 CH3) and the RGB LED (PH10 B / PH11 G /
 //!   PH12 R, on/off here) play the monitor's reminder.
 //!
-//! The IMU (BMI088 on SPI1) has no driver yet: [`read_imu`] returns `None`,
-//! so the monitor reports it offline (critical), the controller goes to
-//! `Fault` and every motor stays limp — the designed behaviour with a dead
-//! IMU, and the honest one until the driver and attitude filter exist.
+//! - IMU: BMI088 on SPI1 (PB3 SCK, PB4 MISO, PA7 MOSI; CS PA4 accelerometer,
+//!   PB0 gyro), blocking transfers in the control loop. Registers, init
+//!   sequence, scaling and axis mapping are the core's
+//!   [`wheelleg_core::protocol::bmi088`]; every period both chip ids are
+//!   checked, both data blocks read, and the core's Mahony filter
+//!   ([`Ahrs`]) turns gyro + accelerometer into the attitude quaternion. A
+//!   chip-id or SPI error leaves the IMU stale for that period; the device
+//!   monitor times it out after 10 ms (controller `Fault`, motors limp).
 #![no_std]
 #![no_main]
 
@@ -28,17 +32,21 @@ use embassy_stm32::can::{
     self, Can, CanRx, Fifo, Rx0InterruptHandler, Rx1InterruptHandler, SceInterruptHandler, TxInterruptHandler,
 };
 use embassy_stm32::gpio::{Level, Output, OutputType, Speed};
+use embassy_stm32::mode::Blocking;
+use embassy_stm32::spi::{self, Spi};
 use embassy_stm32::time::Hertz;
 use embassy_stm32::timer::low_level::CountingMode;
 use embassy_stm32::timer::simple_pwm::{PwmPin, SimplePwm};
 use embassy_stm32::{bind_interrupts, dma, peripherals, usart};
 use embassy_sync::blocking_mutex::raw::CriticalSectionRawMutex;
 use embassy_sync::blocking_mutex::Mutex;
-use embassy_time::{Duration, Instant, Ticker};
+use embassy_time::{Duration, Instant, Ticker, Timer};
 use panic_halt as _;
+use wheelleg_core::ahrs::{Ahrs, AhrsConfig};
 use wheelleg_core::controller::io::IMU_DEVICE;
 use wheelleg_core::controller::{Controller, ImuReading, MotorFeedback, SensorFrame, MOTORS};
 use wheelleg_core::devices::{Device, DeviceMonitor, MonitorConfig, WarningLevel};
+use wheelleg_core::protocol::bmi088::{self, Bmi088Error, Chip, ImuSample, InitOp};
 use wheelleg_core::protocol::cybergear::{self, CyberGearCommand, CyberGearFeedback, MotionCommand, MotorMode};
 use wheelleg_core::protocol::{c620, dbus, CanFrame, CanId};
 use wheelleg_core::remote_map::RemoteMapper;
@@ -95,15 +103,166 @@ fn now_us() -> u32 {
     Instant::now().as_micros() as u32
 }
 
-/// The IMU reading of this period in the body frame (x forward, y left, z
-/// up): attitude quaternion, gyro (rad/s), specific force (m/s²).
-///
-/// **Not implemented on this board yet**: the BMI088 (SPI1: PB3 SCK, PB4
-/// MISO, PA7 MOSI, PA4 accelerometer CS, PB0 gyro CS) needs a driver and an
-/// attitude filter. Returning `None` is the honest answer: the monitor marks
-/// the IMU offline, the controller sees it stale and goes to `Fault`.
-fn read_imu() -> Option<ImuReading> {
-    None
+/// SPI clock during the init sequence (DJI's example stays below 2 MHz
+/// there); 84 MHz APB2 / 64 = 1.3 MHz.
+const IMU_SPI_INIT_HZ: u32 = 1_000_000;
+/// SPI clock for the data reads (BMI088 ≤ 10 MHz); 84 MHz / 16 = 5.25 MHz.
+const IMU_SPI_HZ: u32 = 5_000_000;
+/// Tries of the init sequence at boot before the IMU is left offline.
+const IMU_INIT_TRIES: u32 = 3;
+
+/// The BMI088's two dies on SPI1, each with its chip select.
+struct Bmi088 {
+    spi: Spi<'static, Blocking, spi::mode::Master>,
+    cs_accel: Output<'static>,
+    cs_gyro: Output<'static>,
+}
+
+impl Bmi088 {
+    /// One transfer in place with `chip` selected.
+    fn transfer(&mut self, chip: Chip, buf: &mut [u8]) -> Result<(), Bmi088Error> {
+        let cs = match chip {
+            Chip::Accel => &mut self.cs_accel,
+            Chip::Gyro => &mut self.cs_gyro,
+        };
+        cs.set_low();
+        let result = self.spi.blocking_transfer_in_place(buf);
+        cs.set_high();
+        result.map_err(|_| Bmi088Error::Bus { chip })
+    }
+
+    /// One register (the accelerometer's reply has a dummy byte first).
+    fn read_reg(&mut self, chip: Chip, reg: u8) -> Result<u8, Bmi088Error> {
+        let mut buf = [0u8; bmi088::transfer_len(Chip::Accel, 1)];
+        let n = bmi088::transfer_len(chip, 1);
+        let buf = buf.get_mut(..n).ok_or(Bmi088Error::Length { expected: n, got: 0 })?;
+        if let Some(first) = buf.first_mut() {
+            *first = bmi088::read_header(reg);
+        }
+        self.transfer(chip, buf)?;
+        bmi088::payload(chip, buf, 1)?.first().copied().ok_or(Bmi088Error::Length { expected: n, got: 0 })
+    }
+
+    fn write_reg(&mut self, chip: Chip, reg: u8, value: u8) -> Result<(), Bmi088Error> {
+        let mut frame = bmi088::write_frame(reg, value);
+        self.transfer(chip, &mut frame)
+    }
+
+    fn check_id(&mut self, chip: Chip) -> Result<(), Bmi088Error> {
+        let (reg, _) = bmi088::chip_id_register(chip);
+        bmi088::check_chip_id(chip, self.read_reg(chip, reg)?)
+    }
+
+    /// The core's [`bmi088::INIT_SEQUENCE`], step by step (117 ms of waits).
+    async fn init(&mut self) -> Result<(), Bmi088Error> {
+        for step in bmi088::INIT_SEQUENCE {
+            match step.op {
+                InitOp::DummyRead => {
+                    let (reg, _) = bmi088::chip_id_register(step.chip);
+                    let _ = self.read_reg(step.chip, reg)?;
+                }
+                InitOp::CheckChipId => self.check_id(step.chip)?,
+                InitOp::Write { reg, value, verify } => {
+                    self.write_reg(step.chip, reg, value)?;
+                    if verify {
+                        // ≥ 2 µs between accesses in normal mode, 450 µs suspended.
+                        Timer::after_micros(500).await;
+                        bmi088::check_written(step.chip, reg, value, self.read_reg(step.chip, reg)?)?;
+                    }
+                }
+            }
+            if step.wait_us > 0 {
+                Timer::after_micros(u64::from(step.wait_us)).await;
+            }
+        }
+        Ok(())
+    }
+
+    /// Both chip ids, then both data blocks: one body-frame sample.
+    fn read_sample(&mut self) -> Result<ImuSample, Bmi088Error> {
+        self.check_id(Chip::Accel)?;
+        self.check_id(Chip::Gyro)?;
+        let mut accel = [0u8; bmi088::transfer_len(Chip::Accel, bmi088::DATA_LEN)];
+        let mut gyro = [0u8; bmi088::transfer_len(Chip::Gyro, bmi088::DATA_LEN)];
+        if let (Some(a), Some(g)) = (accel.first_mut(), gyro.first_mut()) {
+            *a = bmi088::read_header(bmi088::ACC_X_LSB);
+            *g = bmi088::read_header(bmi088::GYRO_RATE_X_LSB);
+        }
+        self.transfer(Chip::Accel, &mut accel)?;
+        self.transfer(Chip::Gyro, &mut gyro)?;
+        bmi088::decode_sample(
+            bmi088::payload(Chip::Accel, &accel, bmi088::DATA_LEN)?,
+            bmi088::payload(Chip::Gyro, &gyro, bmi088::DATA_LEN)?,
+        )
+    }
+}
+
+/// The IMU: the BMI088 and the attitude filter fed by it.
+struct Imu {
+    dev: Bmi088,
+    ahrs: Ahrs,
+    /// The init sequence succeeded.
+    ready: bool,
+    /// Time of the previous good sample (µs, wrapping), for the filter's dt.
+    last_us: Option<u32>,
+    /// Failed reads since boot, and the latest failure.
+    errors: u32,
+    last_error: Option<Bmi088Error>,
+}
+
+impl Imu {
+    /// Runs the init sequence up to [`IMU_INIT_TRIES`] times, then switches
+    /// the SPI clock up for the data reads.
+    async fn init(&mut self) {
+        for _ in 0..IMU_INIT_TRIES {
+            match self.dev.init().await {
+                Ok(()) => {
+                    let mut fast = spi::Config::default();
+                    fast.mode = spi::MODE_3;
+                    fast.frequency = Hertz(IMU_SPI_HZ);
+                    self.ready = self.dev.spi.set_config(&fast).is_ok();
+                    return;
+                }
+                Err(e) => {
+                    self.errors = self.errors.wrapping_add(1);
+                    self.last_error = Some(e);
+                }
+            }
+        }
+    }
+
+    /// The IMU reading of this period in the body frame (x forward, y left,
+    /// z up): the filter's attitude quaternion, the gyro minus the filter's
+    /// bias estimate (rad/s), the specific force (m/s²). `None` (stale) on a
+    /// chip-id or SPI error, before a successful init, and until the filter
+    /// has its first plausible accelerometer sample.
+    fn read(&mut self, now_us: u32) -> Option<ImuReading> {
+        if !self.ready {
+            return None;
+        }
+        let sample = match self.dev.read_sample() {
+            Ok(s) => s,
+            Err(e) => {
+                self.errors = self.errors.wrapping_add(1);
+                self.last_error = Some(e);
+                return None;
+            }
+        };
+        // Measured dt (a late period is integrated as such); the filter
+        // ignores dt outside (0, 50 ms], e.g. the first sample.
+        let dt_s = self.last_us.map_or(0.0, |t| now_us.wrapping_sub(t) as f32 * 1e-6);
+        self.last_us = Some(now_us);
+        let quat_wxyz = self.ahrs.update(sample.gyro_rad_s, sample.accel_m_s2, dt_s);
+        if !self.ahrs.status().initialised {
+            return None;
+        }
+        let bias = self.ahrs.gyro_bias_rad_s();
+        let mut gyro_rad_s = sample.gyro_rad_s;
+        for (g, b) in gyro_rad_s.iter_mut().zip(bias) {
+            *g -= b;
+        }
+        Some(ImuReading { quat_wxyz, gyro_rad_s, accel_m_s2: sample.accel_m_s2 })
+    }
 }
 
 /// What the control step needs, gathered each period.
@@ -375,6 +534,24 @@ async fn main(spawner: Spawner) {
     buzzer.ch3().set_duty_cycle_percent(0);
     buzzer.ch3().enable();
 
+    // BMI088 on SPI1, mode 3 (DJI's choice; the chip takes 0 or 3).
+    let mut imu_spi_config = spi::Config::default();
+    imu_spi_config.mode = spi::MODE_3;
+    imu_spi_config.frequency = Hertz(IMU_SPI_INIT_HZ);
+    let mut imu = Imu {
+        dev: Bmi088 {
+            spi: Spi::new_blocking(p.SPI1, p.PB3, p.PA7, p.PB4, imu_spi_config),
+            cs_accel: Output::new(p.PA4, Level::High, Speed::VeryHigh),
+            cs_gyro: Output::new(p.PB0, Level::High, Speed::VeryHigh),
+        },
+        ahrs: Ahrs::new(AhrsConfig::DEFAULT),
+        ready: false,
+        last_us: None,
+        errors: 0,
+        last_error: None,
+    };
+    imu.init().await;
+
     spawner.spawn(can1_rx(can1_rx_half).expect("can1 task"));
     spawner.spawn(can2_rx(can2_rx_half).expect("can2 task"));
     spawner.spawn(dbus_rx(dbus_uart).expect("dbus task"));
@@ -394,7 +571,7 @@ async fn main(spawner: Spawner) {
     loop {
         ticker.next().await;
         let t = now_us();
-        let imu = read_imu();
+        let imu = imu.read(t);
         let (inputs, report) = SHARED.lock(|s| {
             let mut s = s.borrow_mut();
             if imu.is_some() {

@@ -5,6 +5,7 @@
 
 use pyo3::prelude::*;
 
+mod ahrs;
 mod controller;
 mod errors;
 mod fivebar;
@@ -15,6 +16,7 @@ mod protocol;
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    ahrs::register(m)?;
     fivebar::register(m)?;
     controller::register(m)?;
     gains::register(m)?;

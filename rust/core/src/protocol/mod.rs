@@ -1,7 +1,9 @@
 //! Wire protocols of the robot's buses: the CAN frame shared by the motor
 //! codecs ([`can`]), the Xiaomi CyberGear hip motors ([`cybergear`], CAN2,
-//! 29-bit ids), the DJI C620 wheel ESCs ([`c620`], CAN1, 11-bit ids) and the
-//! DJI DT7/DR16 remote's DBUS frame ([`dbus`], UART).
+//! 29-bit ids), the DJI C620 wheel ESCs ([`c620`], CAN1, 11-bit ids), the
+//! DJI DT7/DR16 remote's DBUS frame ([`dbus`], UART), and the BMI088 IMU's
+//! registers and data blocks ([`bmi088`], SPI; its errors are
+//! [`bmi088::Bmi088Error`], the policy below applies to the bus codecs).
 //!
 //! Every codec works both ways, so the SIL plant can speak the hardware's
 //! language: the controller encodes commands and decodes feedback, the plant
@@ -23,6 +25,7 @@
 //! [`fuzz_checks`] holds the bodies of the fuzz targets (rust/core/fuzz/),
 //! also run on stable by `tests/fuzz_stable.rs`.
 
+pub mod bmi088;
 pub mod c620;
 pub mod can;
 pub mod cybergear;
