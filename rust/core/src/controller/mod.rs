@@ -280,8 +280,8 @@ impl Controller {
         let lim = self.cfg.limits;
         let hip = hip.map(|h| h.map(|t| clamp(t, lim.hip_torque_nm)));
         let wheel = wheel.map(|t| clamp(t, lim.wheel_torque_nm));
-        let torque_nm =
-            self.cfg.motors.to_motors(hip, wheel).map(|t| clamp(t, lim.hip_torque_nm.max(lim.wheel_torque_nm)));
+        // MotorMap signs are ±1: the limits carry over to the motor frames.
+        let torque_nm = self.cfg.motors.to_motors(hip, wheel);
 
         let c = &mut tel.chassis;
         c.mode = f32::from(self.mode.code());
