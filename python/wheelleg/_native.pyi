@@ -441,7 +441,9 @@ class Ahrs:
     half that angle. Non-finite gyro samples or a ``dt`` outside (0, ``dt_max_s``]
     skip the sample; a non-finite accelerometer sample means gyro only. Yaw drifts
     with the gyro bias along gravity (no magnetometer). ``quat_wxyz`` given: start
-    from that guess (with the warm-up) instead of the first accelerometer sample.
+    from that guess (with the warm-up) instead of the first accelerometer sample;
+    with ``settled=True`` as an already converged filter (no warm-up now, but a
+    re-start after a gap of more than ``dt_max_s`` in the data warms up again).
     Raises ``ValueError`` for a parameter that is not finite or out of range.
     """
 
@@ -459,6 +461,7 @@ class Ahrs:
         gyro_max_rad_s: float = 40.0,
         dt_max_s: float = 0.05,
         quat_wxyz: list[float] | None = None,
+        settled: bool = False,
     ) -> Ahrs: ...
     def update(self, gyro_rad_s: list[float], accel_m_s2: list[float], dt: float) -> tuple[float, float, float, float]:
         """One sample (body frame, rad/s and m/s^2) ``dt`` s after the previous one;

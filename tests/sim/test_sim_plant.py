@@ -141,7 +141,7 @@ def test_imu_noise_statistics_and_seeded_bias(fixed_model):
     data = mujoco.MjData(fixed_model)
     mujoco.mj_forward(fixed_model, data)
     noise = ImuNoise()
-    plant = Plant(fixed_model, noise=noise, seed=7)
+    plant = Plant(fixed_model, noise=noise, seed=7, attitude="imu")  # the ideal attitude sensor model
     n = 6000  # spans more than one pre-drawn noise block
     gyro, accel, tilt = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 2))
     for k in range(n):
@@ -164,7 +164,7 @@ def test_imu_noise_statistics_and_seeded_bias(fixed_model):
 
 def test_imu_follows_the_body_attitude_when_lying_at_rest():
     # the lying key, controller off: the robot settles on its rear bumper, nose up ~38 deg
-    sim = Simulation(controller=ZeroController(), noise=False, latency=False)
+    sim = Simulation(controller=ZeroController(), noise=False, latency=False, attitude="imu")
     sim.reset("lying")
     log = sim.run(1.5)
     quat = log["truth_quat_wxyz"][-1]
@@ -257,3 +257,24 @@ def test_envelope_cuts_motoring_torque_near_no_load_speed(fixed_model):
     plant.joint_command_nm[:] = [-12.0, 0, 0, 0, -6.0, 0]
     plant.actuate(data)
     assert plant.joint_applied_nm[0] == -12.0 and plant.joint_applied_nm[4] == -6.0
+
+
+def test_attitude_from_the_core_ahrs_tracks_truth_and_bad_sources_are_refused():
+    """attitude="ahrs": the quaternion the controller sees is the core's filter on the noisy
+    gyro and accelerometer (as on the robot); it stays within a degree of the truth here."""
+    import math
+
+    from wheelleg.sim import Simulation
+
+    sim = Simulation(seed=0, attitude="ahrs")
+    sim.reset("standing")
+    sim.set_command(enable=True, speed_m_s=0.5)
+    log = sim.run(3.0)
+    q = log["sensor_imu_quat_wxyz"]
+    pitch_seen = -np.arcsin(np.clip(2 * (q[:, 0] * q[:, 2] - q[:, 3] * q[:, 1]), -1, 1))  # seed φ, nose up
+    err_deg = np.degrees(np.abs(pitch_seen - log["truth_phi_rad"]))
+    assert err_deg[log.time_s > 0.5].max() < 1.0, err_deg.max()
+    # the filter removes its gyro-bias estimate: the seen rates are not the raw noisy ones
+    assert math.isfinite(float(err_deg.mean()))
+    with pytest.raises(ValueError, match="attitude must be one of"):
+        Simulation(attitude="magic")

@@ -35,7 +35,7 @@ def _euler_zyx(q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def _scenario(seed: int) -> Log:
-    sim = Simulation(seed=seed)  # noise on
+    sim = Simulation(seed=seed, attitude="imu")  # noise on; the raw gyro and accelerometer (no in-loop filter)
     sim.reset("standing")
     logs = []
     sim.set_command(enable=True)
@@ -126,7 +126,7 @@ def test_yaw_drifts_with_the_gyro_bias(run: Log, estimate: np.ndarray) -> None:
 def test_constructor_defaults_are_the_core_defaults() -> None:
     params = inspect.signature(wheelleg.Ahrs).parameters
     core = wheelleg.Ahrs.default_config()
-    assert set(core) == set(params) - {"quat_wxyz"}
+    assert set(core) == set(params) - {"quat_wxyz", "settled"}
     for name, value in core.items():
         assert params[name].default == pytest.approx(value, rel=1e-6), name
     assert wheelleg.Ahrs().config == pytest.approx(core)

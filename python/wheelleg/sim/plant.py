@@ -93,6 +93,8 @@ HOST_ID = 0xFD
 WHEEL_ESC_IDS = (1, 2)
 #: Which CAN bus carries each motor's frames: wheels on CAN1, hips on CAN2.
 CAN_BUSES = ("can1", "can2", "both")
+#: Where the IMU quaternion comes from (see `Plant`).
+ATTITUDE_SOURCES = ("ahrs", "imu")
 BUS_MODES = ("ideal", "codec")
 # CAN frames of one period: 6 feedback frames (one per motor), then the command frames:
 # 4 CyberGear motion frames (one per hip), 1 C620 current frame (both wheels).
@@ -379,6 +381,8 @@ class Plant:
         latency_periods: int = 0,
         seed: int = 0,
         bus: str = "ideal",
+        attitude: str = "ahrs",
+        period_s: float = 0.002,
     ) -> None:
         if latency_periods < 0 or int(latency_periods) != latency_periods:
             raise ValueError(f"latency_periods must be a whole number >= 0, got {latency_periods!r}")
@@ -386,6 +390,18 @@ class Plant:
             raise ValueError(f"bus must be one of {', '.join(BUS_MODES)}, got {bus!r}")
         #: "ideal": values quantised in numpy (`quantise`); "codec": every frame through the Rust codecs as bytes
         self.bus = bus
+        if attitude not in ATTITUDE_SOURCES:
+            raise ValueError(f"attitude must be one of {', '.join(ATTITUDE_SOURCES)}, got {attitude!r}")
+        #: "ahrs": the quaternion comes from the core's Mahony filter run on the noisy gyro and
+        #: accelerometer at the control period, and the gyro has its estimated bias removed — what
+        #: the firmware gives the controller; "imu": an attitude sensor with small noise and bias
+        self.attitude = attitude
+        self.period_s = float(period_s)
+        self._ahrs = None
+        if attitude == "ahrs":
+            import wheelleg
+
+            self._ahrs = wheelleg.Ahrs()
         self._codec_bus = CodecBus() if bus == "codec" else None
         self.model = model
         self.robot = wm.Robot(model)
@@ -457,6 +473,9 @@ class Plant:
         self._noise_block = np.zeros((0, self._NOISE_COLS))
         self._noise_i = 0
         self._delay = [np.zeros(N_MOTORS) for _ in range(self.latency_periods)]
+        if self._ahrs is not None:
+            self._ahrs.reset()
+        self._ahrs_elapsed_s = 0.0
         self.joint_command_nm[:] = 0.0
         self.joint_applied_nm[:] = 0.0
         self.readings.fresh[:] = True
@@ -483,6 +502,7 @@ class Plant:
     def read(self, data: mujoco.MjData) -> Readings:
         """Fill and return `self.readings` from the current MuJoCo state (call after mj_step1 or mj_forward)."""
         rd = self.readings
+        self._ahrs_elapsed_s += self.period_s
         raw = self._raw
         np.multiply(MOTOR_SIGN, data.qpos[self._qadr], out=raw[0])
         raw[0] += MOTOR_ZERO_RAD
@@ -545,7 +565,26 @@ class Plant:
             q = _quat_mul(_quat_mul(q, self._quat_bias), _small_rotation(float(w[6]), float(w[7]), float(w[8])))
         elif self._quat_bias[0] != 1.0:
             q = _quat_mul(q, self._quat_bias)
+        if self._ahrs is not None:
+            gyro, accel = rd.imu_gyro_rad_s.tolist(), rd.imu_accel_m_s2.tolist()
+            # the time since the filter's last sample: a long IMU outage is a gap it restarts after
+            q = self._ahrs.update(gyro, accel, self._ahrs_elapsed_s)
+            self._ahrs_elapsed_s = 0.0
+            rd.imu_gyro_rad_s -= self._ahrs.gyro_bias_rad_s
         rd.imu_quat_wxyz[:] = q
+
+    def settle_attitude(self, data: mujoco.MjData) -> None:
+        """Start the attitude filter where a robot that has been powered and still for a
+        while would have it: at the true attitude, tilted by the IMU's mounting bias."""
+        if self._ahrs is None:
+            return
+        import wheelleg
+
+        s, qa = data.sensordata, self._quat_adr
+        q = (float(s[qa]), float(s[qa + 1]), float(s[qa + 2]), float(s[qa + 3]))
+        # already converged: no warm-up now (its high gain would chase the first accelerations)
+        self._ahrs = wheelleg.Ahrs(quat_wxyz=list(_quat_mul(q, self._quat_bias)), settled=True)
+        self._ahrs_elapsed_s = self.period_s
 
     def set_offline(self, device: int, offline: bool = True) -> None:
         """Stop (or resume) a device's feedback: its readings are held and `fresh[device]` is False."""

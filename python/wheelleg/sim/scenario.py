@@ -15,6 +15,9 @@ File format (SI units; every key not listed here is an error)::
                                                      # the Rust CAN codecs as bytes (default "ideal")
     command_source = "command"                       # "remote": the Command comes from [[remote]] events
                                                      # as DBUS bytes through wheelleg.RemoteMapper
+    attitude = "ahrs"                                # default: the IMU quaternion comes from the core's Mahony
+                                                     # filter on the noisy gyro/accel, as on the robot;
+                                                     # "imu": an ideal attitude sensor (small noise and bias)
 
     [[command]]                                      # at t_s, set these Command fields
     t_s = 1.0
@@ -74,7 +77,7 @@ import mujoco
 from wheelleg import model as wm
 from wheelleg.sim.log import Log
 from wheelleg.sim.metrics import METRICS, MetricError
-from wheelleg.sim.plant import BUS_MODES, CAN_BUSES, MOTOR_JOINTS
+from wheelleg.sim.plant import ATTITUDE_SOURCES, BUS_MODES, CAN_BUSES, MOTOR_JOINTS
 from wheelleg.sim.simulation import (
     BOOL_FIELDS,
     COMMAND_FIELDS,
@@ -164,6 +167,9 @@ class Scenario:
     #: "command" ([[command]] events) or "remote" ([[remote]] events)
     command_source: str = "command"
     remotes: tuple[RemoteEvent, ...] = ()
+    #: "ahrs" (the core's filter on the noisy gyro/accelerometer, as on the robot) or "imu"
+    #: (an ideal attitude sensor with small noise and bias)
+    attitude: str = "ahrs"
 
 
 # -- validation -----------------------------------------------------------------------------------
@@ -235,7 +241,7 @@ def load_scenario(path_or_name: str | Path) -> Scenario:
         "",
         {"description", "scene", "duration_s", "criterion"},
         {"keyframe", "control_hz", "noise", "latency_periods", "command", "disturbance", "figure", "known_failure",
-         "bus", "command_source", "remote"},
+         "bus", "command_source", "remote", "attitude"},
     )  # fmt: skip
     description = ck.string(doc["description"], "description")
     known_failure = ck.string(doc["known_failure"], "known_failure") if "known_failure" in doc else None
@@ -261,6 +267,9 @@ def load_scenario(path_or_name: str | Path) -> Scenario:
     bus = doc.get("bus", "ideal")
     if bus not in BUS_MODES:
         raise ck.fail("bus", f"must be one of {', '.join(BUS_MODES)}", bus)
+    attitude = doc.get("attitude", "ahrs")
+    if attitude not in ATTITUDE_SOURCES:
+        raise ck.fail("attitude", f"must be one of {', '.join(ATTITUDE_SOURCES)}", attitude)
     source = doc.get("command_source", "command")
     if source not in COMMAND_SOURCES:
         raise ck.fail("command_source", f"must be one of {', '.join(COMMAND_SOURCES)}", source)
@@ -300,6 +309,7 @@ def load_scenario(path_or_name: str | Path) -> Scenario:
         bus=bus,
         command_source=source,
         remotes=remotes,
+        attitude=attitude,
     )
 
 
@@ -572,6 +582,7 @@ def run_scenario(path_or_name: str | Path | Scenario, seed: int = 0, controller:
         controller=controller,
         bus=sc.bus,
         command_source=sc.command_source,
+        attitude=sc.attitude,
     )
     sim.reset(sc.keyframe)
     hz = sc.control_hz

@@ -152,6 +152,7 @@ class Simulation:
         envelope: bool = True,
         bus: str = "ideal",
         command_source: str = "command",
+        attitude: str = "ahrs",
     ) -> None:
         if bus not in BUS_MODES:
             raise ValueError(f"bus must be one of {', '.join(BUS_MODES)}, got {bus!r}")
@@ -178,7 +179,15 @@ class Simulation:
         noise_model = ImuNoise() if noise is True else ImuNoise.off() if noise is False else noise
         latency_periods = 1 if latency is True else 0 if latency is False else int(latency)
         self.plant = Plant(
-            self.model, noise=noise_model, quantise=quantise, envelope=envelope, latency_periods=latency_periods, seed=seed, bus=bus
+            self.model,
+            noise=noise_model,
+            quantise=quantise,
+            envelope=envelope,
+            latency_periods=latency_periods,
+            seed=seed,
+            bus=bus,
+            attitude=attitude,
+            period_s=self.period_s,
         )
         self.bus = bus
         self.command_source = command_source
@@ -251,6 +260,7 @@ class Simulation:
         self.model.geom_priority[:] = self._default_priority
         self.robot.reset(self.data, keyframe)
         self.plant.reset()
+        self.plant.settle_attitude(self.data)
         reset = getattr(self.controller, "reset", None)
         if reset is not None:
             reset()

@@ -67,7 +67,9 @@ pub struct AhrsConfig {
     pub gyro_bias_max_rad_s: f32,
     /// Gyro samples are clamped to ± this per axis (rad/s).
     pub gyro_max_rad_s: f32,
-    /// Updates with `dt_s` outside (0, dt_max_s] are ignored (s).
+    /// Updates with `dt_s` ≤ 0 or NaN are ignored; a `dt_s` above this is a
+    /// gap in the data (an IMU outage): the filter starts again from that
+    /// sample's gravity, with the warm-up (s).
     pub dt_max_s: f32,
 }
 
@@ -181,6 +183,16 @@ impl Ahrs {
         ahrs
     }
 
+    /// A filter that has already converged at `quat_wxyz` (a robot that was
+    /// powered and still for a while): no warm-up now; a later re-start after
+    /// a data gap still warms up.
+    pub fn settled(config: AhrsConfig, quat_wxyz: [f32; 4]) -> Self {
+        let mut ahrs = Ahrs::from_quat(config, quat_wxyz);
+        ahrs.warmup_left_s = 0.0;
+        ahrs.status.warming_up = false;
+        ahrs
+    }
+
     /// Back to the state of [`Ahrs::new`]: no attitude, no bias.
     pub fn reset(&mut self) {
         *self = Ahrs::new(self.config);
@@ -233,6 +245,12 @@ impl Ahrs {
     pub fn update(&mut self, gyro_rad_s: [f32; 3], accel_m_s2: [f32; 3], dt_s: f32) -> [f32; 4] {
         self.status.accel_used = false;
         let gravity = self.plausible_gravity(accel_m_s2);
+        // After a gap in the data (an IMU outage) the attitude is not known any
+        // more: start again from the next plausible gravity, as at power-up.
+        if dt_s > self.config.dt_max_s && dt_s.is_finite() {
+            self.status.initialised = false;
+            self.status.warming_up = false;
+        }
         if !self.status.initialised {
             if let Some(a) = gravity {
                 self.quat_wxyz = quat_from_gravity(a);
@@ -426,6 +444,26 @@ mod tests {
         assert!((att.roll_rad - 25.0 * DEG).abs() < 1e-4, "roll {}", att.roll_rad / DEG);
         assert!((att.pitch_rad - 15.0 * DEG).abs() < 1e-4, "seed pitch {}", att.pitch_rad / DEG); // nose up
         assert!(att.yaw_rad.abs() < 1e-5);
+    }
+
+    #[test]
+    fn after_a_gap_in_the_data_it_starts_again_from_gravity() {
+        // Level and settled, then the IMU is silent for 1 s while the robot falls
+        // on its side: the first sample after the gap sets the new attitude.
+        let mut ahrs = Ahrs::settled(AhrsConfig::DEFAULT, IDENTITY);
+        for _ in 0..100 {
+            ahrs.update([0.0; 3], [0.0, 0.0, 9.81], DT);
+        }
+        let fallen = axis_angle([1.0, 0.0, 0.0], 70.0 * DEG);
+        assert!(!ahrs.status().warming_up, "settled: no warm-up at the start");
+        // The first sample after the gap is a bounce (not gravity): the next plausible one counts.
+        ahrs.update([0.0; 3], [0.0, 30.0, 2.0], 1.0);
+        assert!(!ahrs.status().initialised);
+        let q = ahrs.update([0.0; 3], accel_at_rest(fallen), DT);
+        assert!(tilt_error(q, fallen) < 1e-3, "{} deg", tilt_error(q, fallen) / DEG);
+        assert!(ahrs.status().warming_up);
+        // A gap never yields NaN, whatever the sample.
+        assert!(unit_norm(ahrs.update([f32::NAN; 3], [f32::NAN; 3], 5.0)));
     }
 
     #[test]

@@ -36,6 +36,7 @@ impl PyAhrs {
         gyro_max_rad_s=40.0,
         dt_max_s=0.05,
         quat_wxyz=None,
+        settled=false,
     ))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -51,6 +52,7 @@ impl PyAhrs {
         gyro_max_rad_s: f32,
         dt_max_s: f32,
         quat_wxyz: Option<Vec<f32>>,
+        settled: bool,
     ) -> PyResult<Self> {
         let config = AhrsConfig {
             kp_per_s,
@@ -71,7 +73,11 @@ impl PyAhrs {
             Some(q) => {
                 let q = <[f32; 4]>::try_from(q.as_slice())
                     .map_err(|_| PyValueError::new_err(format!("quat_wxyz needs 4 values, got {}", q.len())))?;
-                Ahrs::from_quat(config, q)
+                if settled {
+                    Ahrs::settled(config, q)
+                } else {
+                    Ahrs::from_quat(config, q)
+                }
             }
         };
         Ok(PyAhrs { inner })
