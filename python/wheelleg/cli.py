@@ -60,7 +60,7 @@ def _writable(path: Path | None, what: str) -> None:
 
 
 def _run_and_report(sc: Scenario, seed: int, args: argparse.Namespace) -> int:
-    from wheelleg import runner
+    from wheelleg.sim import run_scenario
 
     plot, video, frames, log, rrd = args.plot, args.video, args.frames, args.log, args.rrd
     for p, what in ((plot, "plot"), (video, "video"), (frames, "frames"), (log, "log"), (rrd, "rerun recording")):
@@ -71,7 +71,7 @@ def _run_and_report(sc: Scenario, seed: int, args: argparse.Namespace) -> int:
         _need("rerun", "--rrd", "wheelleg[rerun]")
     update, close = _progress(sc.duration_s, sc.name, "sim s")
     try:
-        result = runner.run(sc, seed=seed, progress=update)
+        result = run_scenario(sc, seed=seed, progress=update)
     finally:
         close()
     print(result.report())

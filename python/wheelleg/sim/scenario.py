@@ -566,10 +566,19 @@ def evaluate(scenario: Scenario, log: Log, seed: int = 0) -> ScenarioResult:
 
 
 # -- running --------------------------------------------------------------------------------------
-def run_scenario(path_or_name: str | Path | Scenario, seed: int = 0, controller: Any = None) -> ScenarioResult:
+def run_scenario(
+    path_or_name: str | Path | Scenario,
+    seed: int = 0,
+    controller: Any = None,
+    progress: Callable[[float, float], None] | None = None,
+    slice_s: float = 0.25,
+) -> ScenarioResult:
     """Run a scenario (file, shipped name, or a loaded Scenario) and judge it.
 
     controller: injected controller (default wheelleg.Controller()).
+    progress: called as progress(simulated_s, duration_s) at least every `slice_s`
+    of simulated time (for progress bars); stopping between control periods
+    changes nothing in the run.
     """
     sc = path_or_name if isinstance(path_or_name, Scenario) else load_scenario(path_or_name)
     wall0 = time.perf_counter()
@@ -598,15 +607,23 @@ def run_scenario(path_or_name: str | Path | Scenario, seed: int = 0, controller:
         if d.kind in FAULT_KINDS and round((d.t_s + d.duration_s) * hz) < end:
             events.append((round((d.t_s + d.duration_s) * hz), functools.partial(_apply_fault, sim, d, False)))
     events.sort(key=lambda e: e[0])
+    step = max(1, round(slice_s * hz)) if progress is not None else end + 1
     logs: list[Log] = []
     done = 0
+
+    def advance_to(k: int) -> None:
+        nonlocal done
+        while done < k:
+            n = min(step - done % step, k - done)
+            logs.append(sim.run(n / hz))
+            done += n
+            if progress is not None:
+                progress(done / hz, sc.duration_s)
+
     for k, apply in events:
-        if k > done:
-            logs.append(sim.run((k - done) / hz))
-            done = k
+        advance_to(k)
         apply()
-    if end > done:
-        logs.append(sim.run((end - done) / hz))
+    advance_to(end)
     log = Log.concat(logs)
     log.meta["scenario"] = sc.name
     result = evaluate(sc, log, seed)
