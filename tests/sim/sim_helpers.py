@@ -7,6 +7,7 @@ import numpy as np
 
 from wheelleg import model as wm
 from wheelleg.sim import Log
+from wheelleg.sim.plant import MOTOR_JOINTS
 
 
 def fixed_base_model() -> mujoco.MjModel:
@@ -63,3 +64,19 @@ def synthetic_log(t_s: np.ndarray, **arrays: np.ndarray) -> Log:
     }
     base.update(arrays)
     return Log(base)
+
+
+def posed_data(model: mujoco.MjModel, seed: int = 1) -> mujoco.MjData:
+    """Legs at an asymmetric pose, wheels turned several revolutions, all motor joints moving."""
+    data = mujoco.MjData(model)
+    robot = wm.Robot(model)
+    mujoco.mj_forward(model, data)
+    robot.set_hips(data, "left", 0.7, 0.5)
+    robot.set_hips(data, "right", 0.45, 0.8)
+    rng = np.random.default_rng(seed)
+    for j in MOTOR_JOINTS:
+        data.qvel[robot.dof_adr(j)] = rng.uniform(-20.0, 20.0)
+    data.qpos[robot.qpos_adr("left_wheel")] = 37.123
+    data.qpos[robot.qpos_adr("right_wheel")] = -12.5
+    mujoco.mj_forward(model, data)
+    return data

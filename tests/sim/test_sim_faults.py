@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import wheelleg
-from sim_helpers import fixed_base_model, synthetic_log
+from sim_helpers import fixed_base_model, posed_data, synthetic_log
 from wheelleg import model as wm
 from wheelleg.sim import Simulation, ZeroController, load_scenario
 from wheelleg.sim import plant as pl
@@ -30,21 +30,6 @@ def fixed_model() -> mujoco.MjModel:
     return fixed_base_model()
 
 
-def _posed(model: mujoco.MjModel) -> mujoco.MjData:
-    data = mujoco.MjData(model)
-    robot = wm.Robot(model)
-    mujoco.mj_forward(model, data)
-    robot.set_hips(data, "left", 0.7, 0.5)
-    robot.set_hips(data, "right", 0.45, 0.8)
-    rng = np.random.default_rng(5)
-    for j in pl.MOTOR_JOINTS:
-        data.qvel[robot.dof_adr(j)] = rng.uniform(-20.0, 20.0)
-    data.qpos[robot.qpos_adr("left_wheel")] = 37.123
-    data.qpos[robot.qpos_adr("right_wheel")] = -12.5
-    mujoco.mj_forward(model, data)
-    return data
-
-
 def _readings(plant: Plant, data: mujoco.MjData) -> np.ndarray:
     rd = plant.read(data)
     return np.stack([rd.motor_angle_rad, rd.motor_velocity_rad_s, rd.motor_torque_nm]).copy()
@@ -52,7 +37,7 @@ def _readings(plant: Plant, data: mujoco.MjData) -> np.ndarray:
 
 # -- codec routing --------------------------------------------------------------------------------
 def test_codec_feedback_equals_the_ideal_path_within_the_codecs_quantisation(fixed_model):
-    data = _posed(fixed_model)
+    data = posed_data(fixed_model, seed=5)
     ideal = Plant(fixed_model, quantise=False)
     codec = Plant(fixed_model, bus="codec")
     applied = [1.5, -2.0, 3.0, -4.0, 2.5, -1.25]
@@ -68,7 +53,7 @@ def test_codec_feedback_equals_the_ideal_path_within_the_codecs_quantisation(fix
 
 
 def test_codec_wheel_odometer_tracks_many_turns_from_the_single_turn_rotor_angle(fixed_model):
-    data = _posed(fixed_model)
+    data = posed_data(fixed_model, seed=5)
     robot = wm.Robot(fixed_model)
     codec = Plant(fixed_model, bus="codec")
     adr = [robot.qpos_adr("left_wheel"), robot.qpos_adr("right_wheel")]
@@ -99,7 +84,7 @@ def test_codec_commands_apply_what_the_motor_decodes(fixed_model):
 
 # -- CAN frame loss -------------------------------------------------------------------------------
 def test_feedback_loss_rate_is_the_probability_within_3_sigma(fixed_model):
-    data = _posed(fixed_model)
+    data = posed_data(fixed_model, seed=5)
     plant = Plant(fixed_model, bus="codec", seed=4)
     plant.set_can_loss(0.2, "both")
     n = 10_000
@@ -116,7 +101,7 @@ def test_feedback_loss_rate_is_the_probability_within_3_sigma(fixed_model):
 
 
 def test_loss_on_one_bus_only_and_a_lost_frame_holds_the_last_value(fixed_model):
-    data = _posed(fixed_model)
+    data = posed_data(fixed_model, seed=5)
     robot = wm.Robot(fixed_model)
     plant = Plant(fixed_model, bus="codec")
     before = _readings(plant, data)
@@ -140,7 +125,7 @@ def test_loss_on_one_bus_only_and_a_lost_frame_holds_the_last_value(fixed_model)
 
 
 def test_lost_commands_survive_the_latency_line_without_nan(fixed_model):
-    data = _posed(fixed_model)
+    data = posed_data(fixed_model, seed=5)
     plant = Plant(fixed_model, latency_periods=1)
     plant.read(data)
     plant.command([1.0] * 6)

@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from sim_helpers import fixed_base_model
+from sim_helpers import fixed_base_model, posed_data
 from wheelleg import model as wm
 from wheelleg import motors
 from wheelleg.sim import plant as pl
@@ -26,22 +26,6 @@ WHEEL_TORQUE_LSB_NM = 20.0 / 16384 * motors.M3508_TORQUE_CONSTANT_NM_PER_A
 @pytest.fixture(scope="module")
 def fixed_model() -> mujoco.MjModel:
     return fixed_base_model()
-
-
-def _posed(model: mujoco.MjModel, seed: int = 1) -> mujoco.MjData:
-    """Legs at an asymmetric pose, wheels turned several revolutions, all motor joints moving."""
-    data = mujoco.MjData(model)
-    robot = wm.Robot(model)
-    mujoco.mj_forward(model, data)
-    robot.set_hips(data, "left", 0.7, 0.5)
-    robot.set_hips(data, "right", 0.45, 0.8)
-    rng = np.random.default_rng(seed)
-    for j in pl.MOTOR_JOINTS:
-        data.qvel[robot.dof_adr(j)] = rng.uniform(-20.0, 20.0)
-    data.qpos[robot.qpos_adr("left_wheel")] = 37.123
-    data.qpos[robot.qpos_adr("right_wheel")] = -12.5
-    mujoco.mj_forward(model, data)
-    return data
 
 
 # -- codecs -------------------------------------------------------------------------------------
@@ -82,7 +66,7 @@ def test_vectorised_codec_equals_the_scalar_codecs(fixed_model):
 
 # -- motor frames -------------------------------------------------------------------------------
 def test_motor_readings_decode_to_the_joint_state(fixed_model):
-    data = _posed(fixed_model)
+    data = posed_data(fixed_model)
     robot = wm.Robot(fixed_model)
     plant = Plant(fixed_model, quantise=True)
     plant.joint_applied_nm[:] = [1.5, -2.0, 3.0, -4.0, 2.5, -1.25]
@@ -106,7 +90,7 @@ def test_motor_readings_decode_to_the_joint_state(fixed_model):
 
 
 def test_unquantised_readings_are_exact(fixed_model):
-    data = _posed(fixed_model)
+    data = posed_data(fixed_model)
     robot = wm.Robot(fixed_model)
     rd = Plant(fixed_model, quantise=False).read(data)
     q = np.array([data.qpos[robot.qpos_adr(j)] for j in pl.MOTOR_JOINTS])
@@ -114,13 +98,13 @@ def test_unquantised_readings_are_exact(fixed_model):
 
 
 def test_hip_speed_saturates_at_the_cybergear_range(fixed_model):
-    data = _posed(fixed_model)
+    data = posed_data(fixed_model)
     data.qvel[wm.Robot(fixed_model).dof_adr("left_hip_a")] = 45.0
     assert Plant(fixed_model).read(data).motor_velocity_rad_s[0] == pytest.approx(30.0)
 
 
 def test_frame_kwargs_split_hips_and_wheels(fixed_model):
-    rd = Plant(fixed_model).read(_posed(fixed_model))
+    rd = Plant(fixed_model).read(posed_data(fixed_model))
     kw = rd.frame_kwargs()
     assert kw["hip_angle_rad"] == rd.motor_angle_rad[:4].tolist()
     assert kw["wheel_velocity_rad_s"] == rd.motor_velocity_rad_s[4:].tolist()
@@ -180,7 +164,7 @@ def test_imu_follows_the_body_attitude_when_lying_at_rest():
 
 
 def test_offline_device_holds_its_reading_and_clears_fresh(fixed_model):
-    data = _posed(fixed_model)
+    data = posed_data(fixed_model)
     plant = Plant(fixed_model)
     first = plant.read(data).motor_angle_rad.copy()
     plant.set_offline(pl.IMU_DEVICE)
