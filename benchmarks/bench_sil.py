@@ -4,9 +4,11 @@ Usage:  python benchmarks/bench_sil.py [--seconds S]
 Same model, same run: bare `mj_step` on the standing robot (hips held by MuJoCo
 alone, the figure bench_mujoco.py measures), then `wheelleg.sim.Simulation`
 balancing with the Rust controller at 500 Hz and 1 kHz (noise, quantisation,
-latency, envelopes and truth logging on), then with the Python ZeroController
-(harness cost without the controller). Best of three runs each; the ratio is
-closed loop / bare physics.
+latency, envelopes and truth logging on) in the Rust loop (wheelleg.sim.native_loop,
+what runs whenever no fault is injected) and in the Python loop (`native_loop=False`,
+what runs while faults, the codec bus or the remote are in force), then with the
+Python ZeroController (the Python harness without a controller). Best of three
+runs each; the ratio is closed loop / bare physics.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import argparse
 import time
 
 import mujoco
+import numpy as np
 
 import wheelleg
 from wheelleg import model as wm
@@ -44,8 +47,49 @@ def bare_us_per_ms(seconds: float) -> float:
     return best_of(run) / (seconds * 1e3) * 1e6
 
 
-def sim_us_per_ms(seconds: float, control_hz: float, controller=None) -> float:
-    sim = Simulation("scene.xml", control_hz=control_hz, controller=controller)
+def replay_us_per_ms(seconds: float, control_hz: float = 500.0) -> tuple[float, float]:
+    """Physics alone on the closed loop's own trajectory: the per-step ctrl of a balancing
+    run, replayed open loop from the same initial state by mujoco.rollout (a C loop).
+
+    Returns (µs per simulated ms, largest |qpos| difference at the end against the closed
+    loop: ~0 when the replay followed the same states).
+    """
+    from mujoco import rollout
+
+    sim = Simulation("scene.xml", control_hz=control_hz, native_loop=False)
+    sim.reset("standing")
+    sim.set_command(enable=True)
+    m, d = sim.model, sim.data
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state0 = np.zeros(mujoco.mj_stateSize(m, spec))
+    mujoco.mj_getState(m, d, state0, spec)
+    warm0 = d.qacc_warmstart.copy()
+    ctrl: list[np.ndarray] = []
+    actuate = sim.plant.actuate
+
+    def recording_actuate(data):
+        actuate(data)
+        ctrl.append(data.ctrl.copy())
+
+    sim.plant.actuate = recording_actuate
+    sim.run(seconds)
+    control = np.array(ctrl)[None]
+    states = None
+
+    def run():
+        nonlocal states
+        states, _ = rollout.rollout(m, mujoco.MjData(m), state0[None], control, control_spec=mujoco.mjtState.mjSTATE_CTRL,
+                                    initial_warmstart=warm0[None])  # fmt: skip
+
+    us = best_of(run) / (seconds * 1e3) * 1e6
+    qpos_end = states[0, -1, 1 : 1 + m.nq]  # FULLPHYSICS: time, qpos, qvel, ...
+    return us, float(np.max(np.abs(qpos_end - d.qpos)))
+
+
+def sim_us_per_ms(seconds: float, control_hz: float, controller=None, native_loop: bool = True) -> float:
+    sim = Simulation("scene.xml", control_hz=control_hz, controller=controller, native_loop=native_loop)
+    if native_loop and controller is None and sim.native_loop is None:
+        raise RuntimeError(f"the Rust loop is unavailable: {sim.native_loop_unavailable}")
 
     def run():
         sim.reset("standing")
@@ -61,7 +105,7 @@ def breakdown(n: int = 3000) -> list[tuple[str, float]]:
 
     import numpy as np
 
-    sim = Simulation("scene.xml")
+    sim = Simulation("scene.xml", native_loop=False)
     sim.reset("standing")
     sim.set_command(enable=True)
     sim.run(0.5)
@@ -92,18 +136,22 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=3.0, help="simulated seconds per run")
     args = ap.parse_args()
     s = args.seconds
-    bare = bare_us_per_ms(s)
-    rows = [("bare mj_step (1 ms step)", bare)]
+    python_steps = bare_us_per_ms(s)
+    bare, replay_err = replay_us_per_ms(s)
+    rows = [("bare physics: the loop's trajectory replayed (C)", bare), ("bare mj_step called from Python", python_steps)]
     if hasattr(wheelleg, "Controller"):
-        rows.append(("closed loop, Rust controller, 500 Hz", sim_us_per_ms(s, 500.0)))
-        rows.append(("closed loop, Rust controller, 1 kHz", sim_us_per_ms(s, 1000.0)))
+        rows.append(("Rust loop, Rust controller, 500 Hz", sim_us_per_ms(s, 500.0)))
+        rows.append(("Rust loop, Rust controller, 1 kHz", sim_us_per_ms(s, 1000.0)))
+        rows.append(("Python loop, Rust controller, 500 Hz", sim_us_per_ms(s, 500.0, native_loop=False)))
+        rows.append(("Python loop, Rust controller, 1 kHz", sim_us_per_ms(s, 1000.0, native_loop=False)))
     rows.append(("harness only (ZeroController), 500 Hz", sim_us_per_ms(s, 500.0, ZeroController())))
-    print(f"MuJoCo {mujoco.__version__}; {s:g} s simulated per run, best of 3")
-    print(f"{'':42s} {'us per sim ms':>14s} {'x bare':>7s} {'real-time factor':>17s}")
+    print(f"MuJoCo {mujoco.__version__}; {s:g} s simulated per run, best of 3; baseline: the first row")
+    print(f"(the replay ends {replay_err:.1e} m/rad from the closed loop's final qpos)")
+    print(f"{'':50s} {'us per sim ms':>14s} {'x bare':>7s} {'real-time factor':>17s}")
     for name, us in rows:
-        print(f"{name:42s} {us:14.1f} {us / bare:7.2f} {1e3 / us:17.1f}")
+        print(f"{name:50s} {us:14.1f} {us / bare:7.2f} {1e3 / us:17.1f}")
     if hasattr(wheelleg, "Controller"):
-        print("\none 500 Hz control period, by part (us per call):")
+        print("\none 500 Hz control period of the Python loop, by part (us per call):")
         for name, us in breakdown():
             print(f"  {name:44s} {us:6.2f}")
 

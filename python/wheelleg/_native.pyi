@@ -496,3 +496,49 @@ class Ahrs:
     @staticmethod
     def default_config() -> dict[str, float]:
         """The core's ``AhrsConfig::DEFAULT`` (the constructor's defaults), same keys."""
+
+# ---------------------------------------------------------------------------
+# The SIL closed loop in Rust (built and driven by wheelleg.sim.native_loop and
+# Simulation.run; not a user-facing API).
+
+class SilLoop:
+    """Whole runs of the closed loop: MuJoCo's step functions from ``library``, the
+    ideal-bus plant, the core controller. Arguments as wheelleg.sim.native_loop.build
+    makes them; bad ones raise ``ValueError`` naming the key or array."""
+
+    def __new__(
+        cls,
+        library: str,
+        model_address: int,
+        data_address: int,
+        arrays: dict[str, npt.NDArray[np.float64]],
+        layout: dict[str, object],
+    ) -> SilLoop: ...
+    def run(
+        self,
+        controller: Controller,
+        ahrs: Ahrs | None,
+        n: int,
+        period0: int,
+        step0: int,
+        cmd: npt.NDArray[np.float64],
+        ramps: list[tuple[int, float, float, int, int]],
+        forces: list[tuple[int, list[float], int]],
+        patches: list[tuple[float, float, float]],
+        noise: npt.NDArray[np.float64] | None,
+        biases: list[float],
+        ahrs_elapsed_s: float,
+        joint_command_nm: npt.NDArray[np.float64],
+        joint_applied_nm: npt.NDArray[np.float64],
+        delay: npt.NDArray[np.float64],
+        readings: npt.NDArray[np.float64],
+        time: npt.NDArray[np.float64],
+        truth: npt.NDArray[np.float64],
+        sensor: npt.NDArray[np.float64],
+        telemetry: npt.NDArray[np.float32],
+        cmd_log: npt.NDArray[np.float64],
+        torque_cmd: npt.NDArray[np.float64],
+        torque_applied: npt.NDArray[np.float64],
+    ) -> tuple[list[tuple[int, float, float, int, int]], list[tuple[int, list[float], int]], float]:
+        """``n`` control periods; state arrays are updated in place, log rows 0..n written.
+        Returns (ramps left, forces left, seconds since the attitude filter's last sample)."""

@@ -128,13 +128,19 @@ def _frame_fields(flat: np.ndarray) -> dict[str, list[float]]:
 
 def bench_sil(root: Path | None, quick: bool) -> list[Figure]:
     if root is None:
-        return [Figure("3. SIL closed loop", math.nan, "µs/sim ms", "bare mj_step", math.nan, "skipped: needs a checkout")]
+        return [Figure("3. SIL closed loop", math.nan, "µs/sim ms", "bare physics", math.nan, "skipped: needs a checkout")]
     mod = _script(root, "bench_sil")
     seconds = 1.0 if quick else 3.0
-    bare = mod.bare_us_per_ms(seconds)
+    bare, replay_err = mod.replay_us_per_ms(seconds)
     closed = mod.sim_us_per_ms(seconds, 500.0)
-    return [Figure("3. SIL closed loop, Rust controller at 500 Hz (per simulated ms)", closed, "µs", "bare mj_step", bare,
-                   "target: ≤ 1.30× (≤ 30 % overhead)")]  # fmt: skip
+    python_loop = mod.sim_us_per_ms(seconds, 500.0, native_loop=False)
+    base = "bare physics: the same trajectory replayed by mujoco.rollout"
+    return [
+        Figure("3. SIL closed loop (Rust loop), Rust controller at 500 Hz (per simulated ms)", closed, "µs", base, bare,
+               f"target: ≤ 1.30× (≤ 30 % overhead); replay ends {replay_err:.0e} from the loop's state"),
+        Figure("3b. SIL closed loop (Python loop: while faults, codec bus or remote are in force), 500 Hz", python_loop,
+               "µs", base, bare, "the reference loop the Rust one is tested against"),
+    ]  # fmt: skip
 
 
 def bench_design(root: Path | None, quick: bool) -> list[Figure]:

@@ -547,6 +547,20 @@ class Plant:
         self._loss_i += 1
         self.frames_lost += self._lost
 
+    def take_noise_rows(self, n: int) -> np.ndarray:
+        """The next n IMU noise rows (n, 9), scaled, taken from the stream as n reads would take them."""
+        out = np.empty((n, self._NOISE_COLS))
+        i = 0
+        while i < n:
+            if self._noise_i >= len(self._noise_block):
+                self._noise_block = self._rng.standard_normal((self._NOISE_BLOCK, self._NOISE_COLS)) * self._noise_scale
+                self._noise_i = 0
+            take = min(n - i, len(self._noise_block) - self._noise_i)
+            out[i : i + take] = self._noise_block[self._noise_i : self._noise_i + take]
+            self._noise_i += take
+            i += take
+        return out
+
     def _read_imu(self, data: mujoco.MjData, rd: Readings) -> None:
         s = data.sensordata
         qa, ga, aa = self._quat_adr, self._gyro_adr, self._acc_adr

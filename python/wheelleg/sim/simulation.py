@@ -12,6 +12,8 @@ import numpy as np
 
 from wheelleg import model as wm
 from wheelleg.sim.log import COMMAND_PREFIX, TELEMETRY_PREFIX, Log
+from wheelleg.sim.native_loop import NativeLoopUnavailable
+from wheelleg.sim.native_loop import build as build_native_loop
 from wheelleg.sim.plant import BUS_MODES, CAN_BUSES, IMU_DEVICE, MOTOR_JOINTS, N_DEVICES, N_MOTORS, ImuNoise, MOTOR_SIGN, Plant, Readings
 
 #: Operator command fields and their defaults (the brief's `wheelleg.Command`), SI units.
@@ -132,6 +134,11 @@ class Simulation:
     frame every 14 ms and the latest frame is fed to wheelleg.RemoteMapper every
     control period, `None` once no frame came for 50 ms (the firmware's monitor).
 
+    native_loop: run stretches that need no Python per period (the Rust controller,
+    bus="ideal", no fault in force, command_source="command") in Rust
+    (wheelleg.sim.native_loop; the same log as the Python loop, ~3× faster);
+    False keeps every period in Python.
+
     Faults: `set_motor_offline`, `set_imu_fault`, `set_can_loss`, `set_remote_online`.
     Besides the arrays documented in wheelleg.sim.log, the Log has ``sensor_fresh``
     (n, 7): the freshness flags the controller got (6 motors, IMU) as 0/1;
@@ -153,6 +160,7 @@ class Simulation:
         bus: str = "ideal",
         command_source: str = "command",
         attitude: str = "ahrs",
+        native_loop: bool = True,
     ) -> None:
         if bus not in BUS_MODES:
             raise ValueError(f"bus must be one of {', '.join(BUS_MODES)}, got {bus!r}")
@@ -226,6 +234,16 @@ class Simulation:
         self._default_friction = self.model.geom_friction.copy()
         self._default_priority = self.model.geom_priority.copy()
         self.reset()
+        #: the Rust loop (wheelleg.sim.native_loop) that runs whole stretches without faults; None: Python only
+        self.native_loop = None
+        #: why the Rust loop is not used ("" when it is)
+        self.native_loop_unavailable = "native_loop=False" if not native_loop else "not the Rust controller"
+        if native_loop and use_native:
+            self.native_loop_unavailable = ""
+            try:
+                self.native_loop = build_native_loop(self)
+            except NativeLoopUnavailable as e:
+                self.native_loop_unavailable = str(e)
 
     # -- ids resolved once -------------------------------------------------------------------
     def _init_truth_ids(self) -> None:
@@ -489,6 +507,11 @@ class Simulation:
         rec_link = np.full(n, np.nan)
         remote = self._mapper is not None
         readings = plant.readings
+        if self.native_loop is not None and not remote and not plant._faulty and plant._codec_bus is None:
+            self._run_native(n, rec_time, rec_truth, rec_sensor, rec_tel, rec_cmd, rec_tq_cmd, rec_tq_app)
+            rec_fresh[:] = readings.fresh
+            rec_faults[:] = self._faults
+            n = 0  # the Python loop below has nothing left to do
         frame_type = self._frame_type
         flat_order = self._flat_order
         dt = self.period_s
@@ -536,6 +559,26 @@ class Simulation:
             raise RuntimeError(f"MuJoCo diverged (bad qacc) by t = {self.time_s:.3f} s in {self.scene}")
         fault_arrays = {"sensor_fresh": rec_fresh, "fault_injected": rec_faults, "remote_link": rec_link}
         return self._make_log(rec_time, rec_truth, rec_sensor, rec_tel, rec_cmd, rec_tq_cmd, rec_tq_app, fault_arrays)
+
+    def _run_native(self, n: int, *rec: np.ndarray) -> None:
+        """n periods in the Rust loop, with the plant's and the harness's state handed over and back."""
+        plant = self.plant
+        noise = plant.take_noise_rows(n) if plant._noisy else None
+        biases = [*plant.gyro_bias_rad_s.tolist(), *plant.accel_bias_m_s2.tolist(), *plant._quat_bias]
+        delay = np.array(plant._delay, dtype=float).reshape(-1, N_MOTORS)
+        forces = [(bid, f.tolist(), end) for bid, f, end in self._forces]
+        ramps, forces, elapsed = self.native_loop.run(
+            self.controller, plant._ahrs, n, self._period, self._step, self._cmd, self._ramps, forces, self._patches,
+            noise, biases, plant._ahrs_elapsed_s, plant.joint_command_nm, plant.joint_applied_nm, delay,
+            plant.readings.flat, *rec,
+        )  # fmt: skip
+        plant._delay = [row.copy() for row in delay]
+        plant._ahrs_elapsed_s = elapsed
+        self._ramps = ramps
+        self._forces = [(bid, np.array(f), end) for bid, f, end in forces]
+        self._period += n
+        self._step += n * self.substeps
+        self._command_obj = self._build_command()
 
     def _truth_kinematics(self, row: np.ndarray) -> None:
         """Truth at the control instant (after mj_step1), written into row (see _TRUTH_LAYOUT)."""

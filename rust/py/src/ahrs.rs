@@ -15,7 +15,7 @@ fn vec3(name: &str, v: &[f32]) -> PyResult<[f32; 3]> {
 /// Mahony attitude filter: gyro (rad/s) + accelerometer (m/s²) → quaternion body → world.
 #[pyclass(name = "Ahrs", module = "wheelleg._native")]
 pub struct PyAhrs {
-    inner: Ahrs,
+    pub(crate) inner: Ahrs,
 }
 
 #[pymethods]

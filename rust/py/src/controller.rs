@@ -220,8 +220,9 @@ impl PyCommand {
 /// The chassis controller of wheelleg-core, with the generated gains.
 #[pyclass(name = "Controller", module = "wheelleg._native")]
 pub struct PyController {
-    inner: Controller,
-    telemetry: [f32; Telemetry::LEN],
+    pub(crate) inner: Controller,
+    /// the telemetry of the last step
+    pub(crate) telemetry: [f32; Telemetry::LEN],
 }
 
 type StepOut<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f32>>);

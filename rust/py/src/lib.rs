@@ -11,6 +11,7 @@ mod errors;
 mod fivebar;
 mod gains;
 mod protocol;
+mod sil_loop;
 
 /// The compiled core of wheelleg.
 #[pymodule]
@@ -21,5 +22,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     controller::register(m)?;
     gains::register(m)?;
     protocol::register(m)?;
+    sil_loop::register(m)?;
     Ok(())
 }
