@@ -123,12 +123,21 @@ def check_contact_layout(data: mujoco.MjData, layout: dict[str, int]) -> None:
         raise NativeLoopUnavailable("mjData.contact read through the found offsets disagrees with the bindings")
 
 
+#: contact_layout of this process's MuJoCo build (the offsets depend on the build, not the model)
+_found_layout: dict[str, int] | None = None
+
+
 def build(sim: "Simulation", layout: dict[str, int] | None = None):
     """The `wheelleg.SilLoop` of a Simulation (its model, data and plant configuration)."""
     import wheelleg
 
+    global _found_layout
     m, d, p = sim.model, sim.data, sim.plant
-    offsets = layout if layout is not None else contact_layout(m)
+    if layout is None:
+        if _found_layout is None:
+            _found_layout = contact_layout(m)
+        layout = _found_layout
+    offsets = layout
     check_contact_layout(d, offsets)
     arrays = {
         "qpos": d.qpos,
