@@ -23,7 +23,9 @@ __all__ = [
     "RemoteMapper",
     "SENSOR_LAYOUT",
     "SensorFrame",
+    "SilLoop",
     "TELEMETRY_NAMES",
+    "WheelOdometer",
     "__version__",
     "decode_c620_currents",
     "decode_c620_feedback",
@@ -426,6 +428,26 @@ def encode_c620_feedback(
     """The feedback frame ESC ``esc_id`` (1..8) sends (for the SIL plant)."""
 
 @final
+class WheelOdometer:
+    """Multi-turn M3508 output angle from C620 feedback frames: counts the rotor's
+    whole turns by the reported speed × the time since the last frame read, so lost
+    frames do not lose turns (the plain ±π unwrap does above 7 500 rpm with one lost
+    frame at 500 Hz). Starts at 0 with the first frame."""
+
+    def __new__(cls) -> WheelOdometer: ...
+    def update(self, frame: tuple[int, bytes] | None, dt_s: float) -> float:
+        """One period of ``dt_s`` s with this period's feedback frame (or None); returns
+        the output angle (rad). A malformed frame raises ``ValueError`` and changes nothing."""
+    @property
+    def output_rad(self) -> float:
+        """Output-shaft angle (rad) since the first frame."""
+    @property
+    def rotor_turns(self) -> int:
+        """Whole rotor turns counted since the first frame."""
+    def reset(self) -> None:
+        """Back to no frame seen."""
+
+@final
 class Ahrs:
     """Mahony attitude filter (``wheelleg_core::ahrs``): gyro + accelerometer -> attitude.
 
@@ -501,6 +523,7 @@ class Ahrs:
 # The SIL closed loop in Rust (built and driven by wheelleg.sim.native_loop and
 # Simulation.run; not a user-facing API).
 
+@final
 class SilLoop:
     """Whole runs of the closed loop: MuJoCo's step functions from ``library``, the
     ideal-bus plant, the core controller. Arguments as wheelleg.sim.native_loop.build

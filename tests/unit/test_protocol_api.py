@@ -269,3 +269,31 @@ def test_c620_errors_name_the_value() -> None:
         wheelleg.encode_c620_feedback(0, 0.0, 0.0, 0.0)
     with pytest.raises(ValueError, match="can_id = 2048 is outside"):
         wheelleg.decode_c620_feedback(0x800, bytes(8))
+
+
+def test_wheel_odometer_counts_turns_through_lost_frames():
+    """900 rad/s of rotor (47 rad/s at the wheel), every 3rd and 4th frame of 7 lost: the
+    speed-aided count stays within a count of the truth; the plain ±π unwrap would not."""
+    dt, speed = 0.002, 900.0
+    odo = wheelleg.WheelOdometer()
+    assert odo.update(None, dt) == 0.0
+    rotor0 = 1.0
+    odo.update(wheelleg.encode_c620_feedback(1, rotor0, speed, 0.0), dt)
+    zero = odo.output_rad
+    for k in range(1, 701):
+        frame = wheelleg.encode_c620_feedback(1, math.fmod(rotor0 + speed * dt * k, 2 * math.pi), speed, 0.0)
+        got = odo.update(None if k % 7 in (3, 4) else frame, dt)
+    truth = speed * dt * 700 / (3591 / 187)
+    assert got - zero == pytest.approx(truth, abs=2e-3)
+    assert odo.rotor_turns == round((rotor0 + speed * dt * 700) / (2 * math.pi) - 0.5)
+
+
+def test_wheel_odometer_rejects_a_bad_frame_and_keeps_its_count():
+    odo = wheelleg.WheelOdometer()
+    odo.update(wheelleg.encode_c620_feedback(1, 3.0, 0.0, 0.0), 0.002)
+    before = odo.output_rad
+    with pytest.raises(ValueError, match="angle"):
+        odo.update((0x201, bytes([0xFF, 0xFF, 0, 0, 0, 0, 25, 0])), 0.002)  # angle 65535 > 8191
+    assert odo.output_rad == before
+    odo.reset()
+    assert odo.output_rad == 0.0 and odo.rotor_turns == 0

@@ -165,17 +165,20 @@ class CodecBus:
     (the motors' u16 / i16 fields saturate; the codecs themselves never clamp).
     """
 
-    def __init__(self) -> None:
+    def __init__(self, period_s: float = 0.002) -> None:
         import wheelleg
 
         self._w = wheelleg
-        # wheel odometers (controller side): last rotor angle (rad, one turn) and output angle (rad)
-        self._last_rotor_rad: list[float | None] = [None, None]
-        self._output_rad = [0.0, 0.0]
+        self.period_s = float(period_s)
+        # wheel odometers (controller side, the firmware's c620::WheelOdometer), and the
+        # output angle each one's zero stands for (set by its first frame)
+        self._odometers = [wheelleg.WheelOdometer(), wheelleg.WheelOdometer()]
+        self._odometer_zero_rad: list[float | None] = [None, None]
 
     def reset(self) -> None:
-        self._last_rotor_rad = [None, None]
-        self._output_rad = [0.0, 0.0]
+        for odo in self._odometers:
+            odo.reset()
+        self._odometer_zero_rad = [None, None]
 
     def feedback_frames(self, angle_rad, speed_rad_s, torque_nm, send) -> list:
         """The frames the motors put on the bus: (can_id, data) per motor, None where `send[m]` is False."""
@@ -207,10 +210,12 @@ class CodecBus:
 
     def receive_feedback(self, frames, angle_rad, speed_rad_s, torque_nm, true_wheel_angle_rad) -> None:
         """Decode the frames that arrived (None = nothing) into the reading arrays, in place.
+        Called once per control period (the wheel odometers count the time between frames).
 
-        The wheel angle comes from the firmware's odometer: the rotor angle's change
-        wrapped to ±π, ÷ the gearing. Its first frame starts it at the true angle to the
-        nearest count (the driver's multi-turn count since power-up).
+        The wheel angle comes from the firmware's odometer (c620::WheelOdometer: rotor
+        turns counted with the reported speed, so lost frames lose no turns). Its first
+        frame starts it at the true angle to the nearest count (the driver's multi-turn
+        count since power-up).
         """
         w = self._w
         for m in range(4):
@@ -222,22 +227,14 @@ class CodecBus:
                 torque_nm[m] = d["torque_nm"]
         for k in range(2):
             f = frames[4 + k]
+            odo_rad = self._odometers[k].update(f, self.period_s)
             if f is None:
                 continue
+            if self._odometer_zero_rad[k] is None:
+                start = round(true_wheel_angle_rad[k] * M3508_GEAR_RATIO / ROTOR_COUNT_RAD) * ROTOR_COUNT_RAD / M3508_GEAR_RATIO
+                self._odometer_zero_rad[k] = start - odo_rad
             d = w.decode_c620_feedback(f[0], f[1])
-            rotor = d["rotor_angle_rad"]
-            last = self._last_rotor_rad[k]
-            if last is None:
-                self._output_rad[k] = round(true_wheel_angle_rad[k] * M3508_GEAR_RATIO / ROTOR_COUNT_RAD) * ROTOR_COUNT_RAD / M3508_GEAR_RATIO
-            else:
-                step = rotor - last
-                if step > math.pi:
-                    step -= 2.0 * math.pi
-                elif step < -math.pi:
-                    step += 2.0 * math.pi
-                self._output_rad[k] += step / M3508_GEAR_RATIO
-            self._last_rotor_rad[k] = rotor
-            angle_rad[4 + k] = self._output_rad[k]
+            angle_rad[4 + k] = self._odometer_zero_rad[k] + odo_rad
             speed_rad_s[4 + k] = d["output_speed_rad_s"]
             torque_nm[4 + k] = d["output_torque_nm"]
 
@@ -402,7 +399,7 @@ class Plant:
             import wheelleg
 
             self._ahrs = wheelleg.Ahrs()
-        self._codec_bus = CodecBus() if bus == "codec" else None
+        self._codec_bus = CodecBus(self.period_s) if bus == "codec" else None
         self.model = model
         self.robot = wm.Robot(model)
         self.noise = noise if noise is not None else ImuNoise.off()

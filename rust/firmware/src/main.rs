@@ -290,39 +290,11 @@ pub struct ControlOutputs {
     pub wheel_current_a: [f32; 2],
 }
 
-/// Multi-turn wheel output angle from the C620's single-turn rotor angle.
-/// Valid while the rotor turns less than half a turn between two frames
-/// read by the loop (at 500 Hz: < 15 000 rpm rotor; the M3508 tops out near
-/// 9 300 rpm).
-#[derive(Clone, Copy, Default)]
-struct WheelOdometer {
-    last_rotor_rad: Option<f32>,
-    output_rad: f32,
-}
-
-impl WheelOdometer {
-    /// Advances by the rotor angle of a new frame; returns the output angle (rad).
-    fn update(&mut self, rotor_angle_rad: f32) -> f32 {
-        use core::f32::consts::PI;
-        if let Some(last) = self.last_rotor_rad {
-            let mut d = rotor_angle_rad - last;
-            if d > PI {
-                d -= 2.0 * PI;
-            } else if d < -PI {
-                d += 2.0 * PI;
-            }
-            self.output_rad += d / c620::M3508_GEAR_RATIO;
-        }
-        self.last_rotor_rad = Some(rotor_angle_rad);
-        self.output_rad
-    }
-}
-
 /// The chassis: controller, remote mapping and wheel odometry state.
 struct Chassis {
     controller: Controller,
     remote: RemoteMapper,
-    wheels: [WheelOdometer; 2],
+    wheels: [c620::WheelOdometer; 2],
 }
 
 /// A CyberGear that reports a fault or is not running cannot deliver the
@@ -336,7 +308,7 @@ fn hip_usable(fb: &CyberGearFeedback) -> bool {
 /// controller's `MotorMap` applies sign and zero offset): CyberGear shaft
 /// angle/speed/torque as reported; C620 rotor speed ÷ 3591/187 for the wheel
 /// shaft, torque current × 0.3 N·m/A for its torque.
-fn sensor_frame(inputs: &ControlInputs, wheels: &mut [WheelOdometer; 2]) -> SensorFrame {
+fn sensor_frame(inputs: &ControlInputs, wheels: &mut [c620::WheelOdometer; 2]) -> SensorFrame {
     let mut frame = SensorFrame::default();
     for (k, fb) in inputs.hips.iter().enumerate() {
         let (Some(fb), Some(slot), Some(fresh)) = (fb, frame.motors.get_mut(k), frame.fresh.get_mut(k)) else {
@@ -351,7 +323,8 @@ fn sensor_frame(inputs: &ControlInputs, wheels: &mut [WheelOdometer; 2]) -> Sens
             continue;
         };
         let new = inputs.fresh.get(m).copied().unwrap_or(false);
-        let angle_rad = if new { odo.update(fb.rotor_angle_rad) } else { odo.output_rad };
+        // speed-aided turn count: stays right through lost frames (c620::WheelOdometer)
+        let angle_rad = odo.update(if new { Some(fb) } else { None }, inputs.dt_s);
         *slot = MotorFeedback {
             angle_rad,
             velocity_rad_s: fb.rotor_speed_rad_s / c620::M3508_GEAR_RATIO,

@@ -352,7 +352,53 @@ fn encode_c620_feedback(
     Ok(to_py_frame(py, &f))
 }
 
+/// Multi-turn M3508 output angle from C620 feedback (`c620::WheelOdometer`): a
+/// speed-aided turn count that stays right through lost frames.
+#[pyclass(name = "WheelOdometer", module = "wheelleg._native")]
+#[derive(Default)]
+pub struct PyWheelOdometer {
+    inner: c620::WheelOdometer,
+}
+
+#[pymethods]
+impl PyWheelOdometer {
+    #[new]
+    fn new() -> Self {
+        PyWheelOdometer::default()
+    }
+
+    /// One control period of `dt_s` s with this period's C620 feedback frame
+    /// (`(can_id, data)`), or None when none arrived; returns the output angle (rad)
+    /// since the first frame.
+    #[pyo3(signature = (frame, dt_s))]
+    fn update(&mut self, frame: Option<(i64, Vec<u8>)>, dt_s: f32) -> PyResult<f32> {
+        let fb = match frame {
+            Some((can_id, data)) => Some(c620::decode_feedback(&standard_frame(can_id, &data)?).map_err(frame_err)?),
+            None => None,
+        };
+        Ok(self.inner.update(fb.as_ref(), dt_s))
+    }
+
+    /// Output-shaft angle (rad) since the first frame.
+    #[getter]
+    fn output_rad(&self) -> f32 {
+        self.inner.output_rad()
+    }
+
+    /// Whole rotor turns counted since the first frame.
+    #[getter]
+    fn rotor_turns(&self) -> i32 {
+        self.inner.rotor_turns()
+    }
+
+    /// Back to no frame seen.
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyWheelOdometer>()?;
     m.add_function(wrap_pyfunction!(encode_dbus, m)?)?;
     m.add_function(wrap_pyfunction!(parse_dbus, m)?)?;
     m.add_class::<PyRemoteMapper>()?;

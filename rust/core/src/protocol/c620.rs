@@ -199,6 +199,78 @@ pub fn decode_feedback(frame: &CanFrame) -> Result<C620Feedback, FrameError> {
     })
 }
 
+/// Multi-turn output angle of an M3508 from the C620's single-turn rotor angle.
+///
+/// A feedback frame carries the rotor angle within one turn; the turns are
+/// counted here. The plain unwrap (the change wrapped to ±π) miscounts as soon
+/// as the rotor turns more than half a turn between two frames that are read:
+/// at 500 Hz with one frame lost that is 7 500 rpm of rotor, 41 rad/s at the
+/// wheel. This one picks the whole number of turns that brings the change
+/// closest to the reported speed (mean of the two frames) × the time since the
+/// last frame read, so it counts right while that prediction is off by less
+/// than half a turn: through runs of lost frames at any speed the feedback
+/// carries, as long as the speed does not change by more than
+/// π / elapsed rad/s (rotor) between the frames.
+///
+/// The angle is kept as whole turns plus the last rotor angle, so it does not
+/// accumulate rounding error, and starts at 0 with the first frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WheelOdometer {
+    turns: i32,
+    last_rotor_rad: f32,
+    last_speed_rad_s: f32,
+    since_last_s: f32,
+    started: bool,
+}
+
+impl WheelOdometer {
+    /// An odometer that has seen no frame (output 0 until the first).
+    pub const fn new() -> Self {
+        WheelOdometer { turns: 0, last_rotor_rad: 0.0, last_speed_rad_s: 0.0, since_last_s: 0.0, started: false }
+    }
+
+    /// One control period of `dt_s` s: `feedback` is this period's frame, or
+    /// `None` when none arrived (the angle is held). Returns the output-shaft
+    /// angle (rad) since the first frame. A non-finite or negative `dt_s`
+    /// counts as 0 (the plain unwrap).
+    pub fn update(&mut self, feedback: Option<&C620Feedback>, dt_s: f32) -> f32 {
+        if dt_s.is_finite() && dt_s > 0.0 {
+            self.since_last_s += dt_s;
+        }
+        let Some(fb) = feedback else {
+            return self.output_rad();
+        };
+        let speed = if fb.rotor_speed_rad_s.is_finite() { fb.rotor_speed_rad_s } else { 0.0 };
+        if self.started {
+            let predicted = 0.5 * (self.last_speed_rad_s + speed) * self.since_last_s;
+            let change = fb.rotor_angle_rad - self.last_rotor_rad; // (−2π, 2π)
+            let k = libm::roundf((predicted - change) / (2.0 * PI));
+            // `as` saturates; a count past ±2^31 turns (≈ 10^8 wheel turns) is out of reach
+            self.turns = self.turns.saturating_add(if k.is_finite() { k as i32 } else { 0 });
+        }
+        self.started = true;
+        self.last_rotor_rad = if fb.rotor_angle_rad.is_finite() { fb.rotor_angle_rad } else { 0.0 };
+        self.last_speed_rad_s = speed;
+        self.since_last_s = 0.0;
+        self.output_rad()
+    }
+
+    /// Output-shaft angle (rad) since the first frame.
+    pub fn output_rad(&self) -> f32 {
+        (self.turns as f32 * (2.0 * PI) + self.last_rotor_rad) / M3508_GEAR_RATIO
+    }
+
+    /// Whole rotor turns counted since the first frame.
+    pub fn rotor_turns(&self) -> i32 {
+        self.turns
+    }
+
+    /// Back to no frame seen.
+    pub fn reset(&mut self) {
+        *self = WheelOdometer::new();
+    }
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, clippy::panic, clippy::float_cmp)]
 mod tests {
@@ -290,8 +362,109 @@ mod tests {
         assert!(encode_feedback(&fb(f32::INFINITY)).is_err());
     }
 
+    fn fb_at(rotor_rad: f64, speed_rad_s: f32) -> C620Feedback {
+        // the rotor angle as the ESC reports it: whole counts within one turn
+        let turn = 2.0 * core::f64::consts::PI;
+        let frac = rotor_rad.rem_euclid(turn) / turn;
+        let counts = (frac * 8192.0).floor() as u32 % 8192;
+        C620Feedback {
+            esc_id: 1,
+            rotor_angle_rad: counts as f32 * COUNTS_TO_RAD,
+            rotor_speed_rad_s: speed_rad_s,
+            current_a: 0.0,
+            temperature_c: 25,
+        }
+    }
+
+    /// Drives a rotor at `speed` for `periods`, losing every frame for which `lost(k)`;
+    /// returns (true output angle, odometer output).
+    fn drive(speed_rad_s: f64, periods: usize, lost: impl Fn(usize) -> bool) -> (f64, f32) {
+        let dt = 0.002;
+        let mut odo = WheelOdometer::new();
+        let start = 1.234;
+        let first = fb_at(start, speed_rad_s as f32);
+        odo.update(Some(&first), dt as f32);
+        let offset = f64::from(odo.output_rad());
+        let mut out = 0.0;
+        for k in 1..=periods {
+            let rotor = start + speed_rad_s * dt * k as f64;
+            let fb = fb_at(rotor, speed_rad_s as f32);
+            out = odo.update(if lost(k) { None } else { Some(&fb) }, dt as f32);
+        }
+        let truth = speed_rad_s * dt * periods as f64 / f64::from(M3508_GEAR_RATIO);
+        (truth, out - offset as f32)
+    }
+
+    #[test]
+    fn odometer_counts_turns_without_loss() {
+        for speed in [0.0, 50.0, -300.0, 900.0] {
+            let (truth, got) = drive(speed, 1000, |_| false);
+            assert!((truth - f64::from(got)).abs() < 2e-3, "speed {speed}: {truth} vs {got}");
+        }
+    }
+
+    #[test]
+    fn odometer_survives_lost_frames_where_the_plain_unwrap_miscounts() {
+        // 900 rad/s rotor (47 rad/s wheel): 1.8 rad per period, so one lost frame
+        // makes a 3.6 rad step the plain ±π unwrap takes the wrong way
+        let lose_runs = |k: usize| k % 7 == 3 || k % 7 == 4 || k % 11 == 0;
+        let (truth, got) = drive(900.0, 1000, lose_runs);
+        assert!((truth - f64::from(got)).abs() < 2e-3, "{truth} vs {got}");
+        let (truth, got) = drive(-900.0, 1000, lose_runs);
+        assert!((truth - f64::from(got)).abs() < 2e-3, "{truth} vs {got}");
+        // the same frames through the plain unwrap lose whole turns
+        let (mut last, mut plain) = (fb_at(1.234, 0.0).rotor_angle_rad, 0.0f64);
+        for k in (1..=1000).filter(|&k| !lose_runs(k)) {
+            let now = fb_at(1.234 + 900.0 * 0.002 * k as f64, 0.0).rotor_angle_rad;
+            let d = now - last;
+            let d = if d > PI {
+                d - 2.0 * PI
+            } else if d < -PI {
+                d + 2.0 * PI
+            } else {
+                d
+            };
+            plain += f64::from(d) / f64::from(M3508_GEAR_RATIO);
+            last = now;
+        }
+        let (truth, _) = drive(900.0, 1000, lose_runs);
+        assert!((truth - plain).abs() > 1.0, "the plain unwrap should miscount here: {truth} vs {plain}");
+    }
+
+    #[test]
+    fn odometer_holds_without_frames_and_starts_at_zero() {
+        let mut odo = WheelOdometer::new();
+        assert_eq!(odo.update(None, 0.002), 0.0);
+        let a = odo.update(Some(&fb_at(1.0, 0.0)), 0.002);
+        assert!((a - fb_at(1.0, 0.0).rotor_angle_rad / M3508_GEAR_RATIO).abs() < 1e-6);
+        assert_eq!(odo.update(None, 0.002), a);
+        assert_eq!(odo.update(None, f32::NAN), a);
+        odo.reset();
+        assert_eq!(odo, WheelOdometer::new());
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(4096))]
+
+        #[test]
+        fn odometer_tracks_any_speed_through_two_lost_frames(
+            speed in -1500.0f64..1500.0, start in 0.0f64..6.3, pattern in any::<u16>(),
+        ) {
+            // every frame after a run of up to two lost ones is read; the speed is what the frame carries
+            let dt = 0.002;
+            let mut odo = WheelOdometer::new();
+            odo.update(Some(&fb_at(start, speed as f32)), dt as f32);
+            let offset = f64::from(odo.output_rad());
+            let mut got = 0.0f32;
+            for k in 1..=48usize {
+                let lost = (pattern >> (k % 16)) & 1 == 1 && k % 3 != 0;
+                let fb = fb_at(start + speed * dt * k as f64, speed as f32);
+                got = odo.update(if lost { None } else { Some(&fb) }, dt as f32);
+            }
+            // the last period (48) is never lost: k % 3 == 0
+            let truth = speed * dt * 48.0 / f64::from(M3508_GEAR_RATIO);
+            prop_assert!((truth - f64::from(got - offset as f32)).abs() < 2e-3, "{} vs {}", truth, got);
+        }
 
         #[test]
         fn command_round_trip(c in proptest::array::uniform4(-20.0f32..=20.0), hi in any::<bool>()) {
