@@ -262,3 +262,22 @@ def test_attitude_from_the_core_ahrs_tracks_truth_and_bad_sources_are_refused():
     assert math.isfinite(float(err_deg.mean()))
     with pytest.raises(ValueError, match="attitude must be one of"):
         Simulation(attitude="magic")
+
+
+def test_attitude_filter_samples_one_period_apart_from_the_first_read():
+    """After settle_attitude the filter gets dt = one control period from its first sample on."""
+    sim = Simulation(native_loop=False)
+    sim.reset("standing")
+    real, dts = sim.plant._ahrs, []
+
+    class Spy:
+        def __getattr__(self, name):
+            return getattr(real, name)
+
+        def update(self, gyro, accel, dt):
+            dts.append(dt)
+            return real.update(gyro, accel, dt)
+
+    sim.plant._ahrs = Spy()
+    sim.run(0.01)
+    assert dts == [pytest.approx(sim.period_s)] * 5

@@ -595,7 +595,8 @@ class Plant:
         q = (float(s[qa]), float(s[qa + 1]), float(s[qa + 2]), float(s[qa + 3]))
         # already converged: no warm-up now (its high gain would chase the first accelerations)
         self._ahrs = wheelleg.Ahrs(quat_wxyz=list(_quat_mul(q, self._quat_bias)), settled=True)
-        self._ahrs_elapsed_s = self.period_s
+        # as if its last sample were one period before the first read (`read` adds the period)
+        self._ahrs_elapsed_s = 0.0
 
     def set_offline(self, device: int, offline: bool = True) -> None:
         """Stop (or resume) a device's feedback: its readings are held and `fresh[device]` is False."""
