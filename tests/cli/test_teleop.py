@@ -55,3 +55,56 @@ def test_one_second_of_scripted_teleop():
     assert tele.last is not None and tele.last.mode == "Balance" and 20.0 < tele.last.support_n[0] < 27.0
     names, values = tele.last.text()
     assert "F_N" in names and "Balance" in values
+
+
+def test_view_loop_with_a_stand_in_viewer(monkeypatch):
+    """`wheelleg view`'s loop without a display: mujoco.viewer.launch_passive replaced by a
+    handle that presses keys through the key callback the viewer would call, runs 60
+    frames, and keeps the overlay texts."""
+    import mujoco.viewer
+
+    class Handle:
+        def __init__(self, model, data, key_callback):
+            self.model, self.data, self.key = model, data, key_callback
+            self.frames, self.texts = 0, []
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+        def is_running(self):
+            # arm (S2 down is the default), enable at frame 2, drive from frame 10
+            if self.frames == 2:
+                self.key(ord("8"))
+            if self.frames >= 10:
+                self.key(UP)
+            self.frames += 1
+            return self.frames <= 60
+
+        def lock(self):
+            import contextlib
+
+            return contextlib.nullcontext()
+
+        def set_texts(self, texts):
+            self.texts.append(texts)
+
+        def sync(self):
+            pass
+
+    handles = []
+
+    def launch_passive(model, data, *, key_callback=None, **kwargs):
+        handles.append(Handle(model, data, key_callback))
+        return handles[-1]
+
+    monkeypatch.setattr(mujoco.viewer, "launch_passive", launch_passive)
+    assert teleop.view(noise=False) == 0
+    (h,) = handles
+    assert len(h.texts) == 60
+    font, pos, names, values = h.texts[-1]
+    assert "F_N" in names and "Balance" in values
+    # it drove: the data the viewer shows is the simulation's, moved forward
+    assert h.data.qpos[0] > 0.1
