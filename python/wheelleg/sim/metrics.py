@@ -284,6 +284,18 @@ def min_normal_force_n(log: Log, t0_s: float, t1_s: float) -> float:
     return float(np.min(log["truth_normal_force_n"][w]))
 
 
+@metric("N·m")
+def hip_torque_chatter_nm(log: Log, t0_s: float, t1_s: float) -> float:
+    """RMS over the four hip motors of the commanded torque's change from one control period
+    to the next: a smooth loop stays near 0.01 N·m, a loop in a limit cycle at the control
+    rate's order shows its amplitude."""
+    w = _rows(log, t0_s, t1_s)
+    tau = log["torque_cmd_nm"][w][:, :4]
+    if len(tau) < 2:
+        raise MetricError(f"hip_torque_chatter_nm needs two samples in [{t0_s}, {t1_s}] s")
+    return float(np.sqrt(np.mean(np.diff(tau, axis=0) ** 2)))
+
+
 # -- ground contact (issue: support force, off-ground detection, drops, jumps) --------------------
 def _static_wheel_load_n() -> float:
     """Half the robot's weight: what each wheel carries standing still, N."""

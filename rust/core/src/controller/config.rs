@@ -75,8 +75,14 @@ pub struct ControllerConfig {
     pub roll_pid: Pid,
     /// Yaw: angle error (rad) → wheel-torque differential (N·m).
     pub yaw_pid: Pid,
-    /// Anti-split: θ_L − θ_R (rad) → hip torque (N·m).
+    /// Anti-split: θ_L − θ_R (rad) → hip torque (N·m), as tuned at
+    /// [`Self::split_ref_l0_m`]; scaled down with shorter legs (see there).
     pub split_pid: Pid,
+    /// Leg length (m) at which `split_pid` applies as given. Below it both gains
+    /// scale with (L0 / this)²: the legs' swing inertia about the hips falls with
+    /// L0², and with the same gains the split mode's bandwidth would climb into
+    /// the one-period command delay (an 83 Hz limit cycle of ±7 N·m at L0 ≤ 0.13 m).
+    pub split_ref_l0_m: f32,
     /// Pitch set-point integrator: error (rad) → pitch reference offset (rad).
     pub pitch_trim_pid: Pid,
     /// Speed ramp (m/s²).
@@ -108,6 +114,7 @@ impl Default for ControllerConfig {
             roll_pid: Pid { kp: 0.5, ki: 2.0, kd: 0.03, i_limit: 0.06, out_limit: 0.08 },
             yaw_pid: Pid { kp: 3.0, ki: 0.0, kd: 0.4, i_limit: 0.0, out_limit: 3.0 },
             split_pid: Pid { kp: 40.0, ki: 0.0, kd: 3.0, i_limit: 0.0, out_limit: 6.0 },
+            split_ref_l0_m: 0.18,
             pitch_trim_pid: Pid { kp: 0.0, ki: 0.5, kd: 0.0, i_limit: 0.2, out_limit: 0.2 },
             accel_limit_m_s2: 2.5,
             lateral_accel_limit_m_s2: 4.0,

@@ -28,7 +28,7 @@ use crate::fivebar::LegPose;
 use contact::{ContactEstimate, ContactInput, LegContact};
 use core::f32::consts::FRAC_PI_2;
 use estimator::{attitude, Attitude, VelocityEstimator};
-use filters::{clamp, ramp, wrap_pi, PidState};
+use filters::{clamp, ramp, wrap_pi, Pid, PidState};
 use libm::{cosf, sinf, sqrtf};
 
 /// Largest accepted control period (s); anything longer is a stalled loop.
@@ -542,9 +542,11 @@ impl Controller {
         } else {
             0.0
         };
-        // Anti-split: PD on θ_L − θ_R into the hip torques.
-        let split = cfg
-            .split_pid
+        // Anti-split: PD on θ_L − θ_R into the hip torques, its gains scaled with the
+        // legs' swing inertia (∝ L0²) below the length they were tuned at.
+        let split_scale = split_gain_scale(0.5 * (legs[0].pose.l0_m + legs[1].pose.l0_m), cfg.split_ref_l0_m);
+        let split_pid = Pid { kp: cfg.split_pid.kp * split_scale, kd: cfg.split_pid.kd * split_scale, ..cfg.split_pid };
+        let split = split_pid
             .update(
                 &mut self.split_pid,
                 legs[0].theta_rad - legs[1].theta_rad,
@@ -713,6 +715,18 @@ fn sanitise_command(c: &Command) -> (Command, bool) {
     let (pitch_rad, b4) = pick(c.pitch_rad, 0.0);
     let (roll_rad, b5) = pick(c.roll_rad, 0.0);
     (Command { speed_m_s, yaw_rate_rad_s, leg_length_m, pitch_rad, roll_rad, ..*c }, b1 || b2 || b3 || b4 || b5)
+}
+
+/// The anti-split gains' scale at mean leg length `l0_m` (m): (L0 / ref)², at most 1
+/// (the legs' swing inertia about the hips ∝ L0²); 1 when `ref_l0_m` is not positive
+/// or a length is not finite.
+fn split_gain_scale(l0_m: f32, ref_l0_m: f32) -> f32 {
+    let r = l0_m / ref_l0_m;
+    if ref_l0_m > 0.0 && r.is_finite() {
+        (r * r).clamp(0.0, 1.0)
+    } else {
+        1.0
+    }
 }
 
 #[cfg(test)]

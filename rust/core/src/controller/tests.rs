@@ -228,3 +228,14 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn split_gains_scale_with_the_legs_swing_inertia() {
+    use super::split_gain_scale;
+    assert!((split_gain_scale(0.09, 0.18) - 0.25).abs() < 1e-6);
+    assert!((split_gain_scale(0.11, 0.18) - (0.11f32 / 0.18).powi(2)).abs() < 1e-6);
+    assert_eq!(split_gain_scale(0.18, 0.18), 1.0);
+    assert_eq!(split_gain_scale(0.27, 0.18), 1.0, "never above the tuned gains");
+    assert_eq!(split_gain_scale(f32::NAN, 0.18), 1.0);
+    assert_eq!(split_gain_scale(0.11, 0.0), 1.0, "0 turns the scaling off");
+}
