@@ -87,7 +87,6 @@ pub struct Controller {
     cfg: ControllerConfig,
     mode: Mode,
     standup_time_s: f32,
-    prev_enable: bool,
     tip_time_s: f32,
     clock_us: u32,
     monitor: DeviceMonitor,
@@ -126,7 +125,6 @@ impl Controller {
             cfg,
             mode: Mode::Disabled,
             standup_time_s: 0.0,
-            prev_enable: false,
             tip_time_s: 0.0,
             clock_us: 0,
             monitor: DeviceMonitor::new(cfg.protect.devices),
@@ -244,16 +242,19 @@ impl Controller {
         let v_est = self.velocity.update(&self.cfg.estimator, att.accel_forward_m_s2, odometry, dt_s);
         self.x_m += (v_est - hip_rel) * dt_s;
 
-        // Mode events, most severe last so it wins.
-        let enable_edge = cmd.enable && !self.prev_enable;
-        self.prev_enable = cmd.enable;
+        // Mode events, most severe last so it wins. Enable held in Disabled starts the
+        // stand-up once every device reports: Disabled with enable held happens only
+        // when the devices were not all there yet (Fallen and Fault re-arm through
+        // enable released), so an enable at power-up waits for the motors instead of
+        // faulting on the first period.
+        let devices_ok = offline.highest_level < WarningLevel::Severe && legs_ok;
         let before = self.mode;
         if !cmd.enable {
             self.mode = self.mode.on(Event::EnableReleased);
-        } else if enable_edge {
+        } else if self.mode == Mode::Disabled && devices_ok {
             self.mode = self.mode.on(Event::EnableRequested);
         }
-        if offline.highest_level >= WarningLevel::Severe || !legs_ok {
+        if !devices_ok {
             self.mode = self.mode.on(Event::DeviceLost);
         }
         if self.mode == Mode::StandUp && before != Mode::StandUp {

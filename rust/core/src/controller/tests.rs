@@ -239,3 +239,25 @@ fn split_gains_scale_with_the_legs_swing_inertia() {
     assert_eq!(split_gain_scale(f32::NAN, 0.18), 1.0);
     assert_eq!(split_gain_scale(0.11, 0.0), 1.0, "0 turns the scaling off");
 }
+
+#[test]
+fn enable_before_every_device_reports_waits_instead_of_faulting() {
+    let mut c = Controller::default();
+    let mut f = standing_frame();
+    f.fresh[4] = false; // the left wheel's ESC has not sent a frame since power-up
+    f.fresh[1] = false; // nor the left hip E
+    let (a, _) = run(&mut c, &f, &enabled(), 40);
+    assert_eq!(c.mode(), Mode::Disabled, "enable held while devices are missing: wait");
+    assert_eq!(a.torque_nm, [0.0; MOTORS]);
+    // They report: the stand-up starts with enable still held, and it balances.
+    f.fresh = [true; DEVICES];
+    run(&mut c, &f, &enabled(), 50);
+    assert_eq!(c.mode(), Mode::Balance);
+    // A device lost while balancing is still a fault, and stays one while enable is held.
+    f.fresh[4] = false;
+    run(&mut c, &f, &enabled(), 20);
+    assert_eq!(c.mode(), Mode::Fault);
+    f.fresh[4] = true;
+    run(&mut c, &f, &enabled(), 20);
+    assert_eq!(c.mode(), Mode::Fault, "re-arms only through enable released");
+}
