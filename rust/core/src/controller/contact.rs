@@ -134,6 +134,13 @@ impl LegContact {
         self.fall_time_s = 0.0;
     }
 
+    /// Declares the leg off the ground and restarts the debounce (used while the
+    /// legs push off an edge: the wheels pressing on its corner are not a landing).
+    pub fn hold_airborne(&mut self) {
+        self.grounded = false;
+        self.timer_s = 0.0;
+    }
+
     /// One period: estimate F_N and advance the detector.
     pub fn update(&mut self, cfg: &ContactConfig, x: &ContactInput, dt_s: f32) -> ContactEstimate {
         if !self.primed {
@@ -184,6 +191,24 @@ impl LegContact {
 #[allow(clippy::float_cmp)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn held_airborne_needs_a_fresh_touchdown() {
+        let cfg = ContactConfig::default();
+        let mut c = LegContact::default();
+        for _ in 0..20 {
+            c.update(&cfg, &standing(30.0), 0.002);
+        }
+        assert!(c.grounded());
+        c.hold_airborne();
+        assert!(!c.grounded());
+        // Loaded again: touchdown only after its debounce, and reported once.
+        let e = c.update(&cfg, &standing(30.0), 0.002);
+        assert!(!e.grounded && !e.touched_down);
+        let events: usize = (0..20).map(|_| usize::from(c.update(&cfg, &standing(30.0), 0.002).touched_down)).sum();
+        assert_eq!(events, 1);
+        assert!(c.grounded());
+    }
 
     fn standing(force_n: f32) -> ContactInput {
         ContactInput {

@@ -133,6 +133,34 @@ pub struct JumpConfig {
     pub fall_theta_rad: f32,
     /// Leg length held while falling off an edge (m).
     pub fall_l0_m: f32,
+    /// Rolling off an edge at least this fast (m/s) the legs push off it (see
+    /// `push_s`); slower, nothing is rolling off anything (a robot lifted up).
+    pub push_min_speed_m_s: f32,
+    /// ... and slower than this (m/s): from 0.75 m/s the rear overhang (bumper
+    /// 0.17 m behind the hips) passes the edge before the body has fallen to it
+    /// without help. Measured off the 0.5 m platform (seed 0): the push lands
+    /// at 0.5-0.6 m/s; at 0.3-0.4 m/s the bumper still strikes the edge; at
+    /// 0.65-0.7 m/s it clears the edge but lands too far nose-up and falls
+    /// (without the push the bumper strikes the edge there).
+    pub push_max_speed_m_s: f32,
+    /// How long after an edge lift-off the legs are swung back (s): the wheels,
+    /// just past the edge, press on its corner, which throws the robot forward
+    /// (and nose-up): at 0.5 m/s the hips are 0.78 m out instead of 0.73 m when
+    /// the body reaches the edge's height, and the rear bumper clears it.
+    pub push_s: f32,
+    /// Hip angles (φ1, φ4) of the push (rad): rear thigh back at its stop, front
+    /// thigh down (legs 0.48 rad behind the body's vertical, L0 0.21 m).
+    pub push_phi_rad: [f32; 2],
+    /// Hip angles (φ1, φ4) after the push (rad): legs swung forward (0.31 rad,
+    /// L0 0.24 m), which turns the body, pitched nose-up by the push, back
+    /// toward level for the landing.
+    pub tuck_phi_rad: [f32; 2],
+    /// Time over which the hip targets walk from the push to the tuck (s).
+    pub tuck_ramp_s: f32,
+    /// Hip joint stiffness and damping of the push and tuck (N·m/rad, N·m·s/rad).
+    pub push_kp: f32,
+    /// See `push_kp`.
+    pub push_kd: f32,
     /// Stiffness and damping of the leg during retract/land (N/m, N·s/m).
     pub flight_kp: f32,
     /// See `flight_kp`.
@@ -156,9 +184,36 @@ impl Default for JumpConfig {
             cooldown_s: 0.8,
             fall_theta_rad: -0.6,
             fall_l0_m: 0.26,
+            push_min_speed_m_s: 0.2,
+            push_max_speed_m_s: 0.72,
+            push_s: 0.15,
+            push_phi_rad: [2.987, 1.405],
+            tuck_phi_rad: [1.737, 0.555],
+            tuck_ramp_s: 0.03,
+            push_kp: 40.0,
+            push_kd: 0.5,
             flight_kp: 900.0,
             flight_kd: 30.0,
         }
+    }
+}
+
+impl JumpConfig {
+    /// Whether an edge lift-off at `speed_m_s` (forward) calls for the push.
+    pub fn push_wanted(&self, speed_m_s: f32) -> bool {
+        speed_m_s >= self.push_min_speed_m_s && speed_m_s < self.push_max_speed_m_s
+    }
+
+    /// Hip angle targets (φ1, φ4) (rad) `t_s` seconds after an edge lift-off.
+    pub fn push_target(&self, t_s: f32) -> [f32; 2] {
+        // The tuck target walks over `tuck_ramp_s`: a step would slam the hips
+        // into their stops, a jolt the touchdown detector takes for a landing.
+        let k = ((t_s - self.push_s) / self.tuck_ramp_s.max(1e-3)).clamp(0.0, 1.0);
+        let mut out = self.push_phi_rad;
+        for (o, t) in out.iter_mut().zip(self.tuck_phi_rad) {
+            *o += k * (t - *o);
+        }
+        out
     }
 }
 
@@ -179,6 +234,28 @@ mod tests {
             })
         };
         assert_eq!(states, [Crouch, Thrust, Retract, Land, Recover, Cooldown, Idle]);
+    }
+
+    #[test]
+    #[allow(clippy::float_cmp)] // at the ends the targets are copies, not computed
+    fn edge_push_only_at_walking_speed_then_tuck() {
+        let c = JumpConfig::default();
+        assert!(c.push_wanted(0.5));
+        assert!(!c.push_wanted(1.0), "fast enough to clear the edge without it");
+        assert!(!c.push_wanted(0.0), "lifted up, not rolling off an edge");
+        assert!(!c.push_wanted(-0.5));
+        assert!(!c.push_wanted(f32::NAN));
+        assert_eq!(c.push_target(0.0), c.push_phi_rad);
+        assert_eq!(c.push_target(c.push_s), c.push_phi_rad);
+        // Then the targets walk to the tuck over tuck_ramp_s, and stay there.
+        let mid = c.push_target(c.push_s + 0.5 * c.tuck_ramp_s);
+        for ((m, p), t) in mid.iter().zip(c.push_phi_rad).zip(c.tuck_phi_rad) {
+            assert!((m - 0.5 * (p + t)).abs() < 1e-4, "{m} {p} {t}");
+        }
+        assert_eq!(c.push_target(c.push_s + c.tuck_ramp_s), c.tuck_phi_rad);
+        assert_eq!(c.push_target(10.0), c.tuck_phi_rad);
+        // Push: rear thigh back (φ1 large), front thigh down; tuck: legs forward.
+        assert!(c.push_phi_rad[0] > c.tuck_phi_rad[0] && c.push_phi_rad[1] > c.tuck_phi_rad[1]);
     }
 
     #[test]

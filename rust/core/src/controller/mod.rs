@@ -44,6 +44,8 @@ struct LegState {
     pose: LegPose,
     theta_rad: f32,
     dtheta_rad_s: f32,
+    /// Hip joint rates φ̇1, φ̇4 (rad/s).
+    dphi_rad_s: [f32; 2],
     dl0_m_s: f32,
     /// Hip velocity relative to the wheel axle, forward (m/s).
     hip_rel_m_s: f32,
@@ -111,6 +113,10 @@ pub struct Controller {
     jump_time_s: f32,
     jump_left_ground: bool,
     prev_jump: bool,
+    /// Time since an unplanned lift-off (rolling off an edge) (s); 0 on the ground.
+    fall_time_s: f32,
+    /// Whether this edge lift-off pushes off the edge (decided at lift-off).
+    fall_push: bool,
 }
 
 impl Default for Controller {
@@ -150,6 +156,8 @@ impl Controller {
             jump_time_s: 0.0,
             jump_left_ground: false,
             prev_jump: false,
+            fall_time_s: 0.0,
+            fall_push: false,
         }
     }
 
@@ -171,6 +179,12 @@ impl Controller {
     /// What the device monitor found this period (the firmware plays its reminder).
     pub fn offline_report(&self) -> OfflineReport {
         self.monitor.report()
+    }
+
+    /// True while the legs push off an edge after rolling off it (the first
+    /// `JumpConfig::push_s` of the fall).
+    pub fn fall_pushing(&self) -> bool {
+        self.fall_push && self.fall_time_s > 0.0 && self.fall_time_s < self.cfg.jump.push_s
     }
 
     /// The current jump phase.
@@ -215,6 +229,7 @@ impl Controller {
                 None => legs_ok = false,
             }
         }
+        let pushing = self.fall_pushing();
         for ((c, est), l) in self.contact.iter_mut().zip(&mut self.contact_est).zip(&legs) {
             if let Some(l) = l {
                 let input = ContactInput {
@@ -236,6 +251,10 @@ impl Controller {
             if self.mode != Mode::Balance {
                 c.hold_grounded();
                 est.grounded = true;
+            } else if pushing {
+                // Pushing off an edge: the wheels pressing on its corner are no landing.
+                c.hold_airborne();
+                est.grounded = false;
             }
         }
         let airborne = !self.contact_est.iter().any(|e| e.grounded);
@@ -243,6 +262,18 @@ impl Controller {
         let odometry = if airborne { self.velocity.v_m_s } else { odometry };
         let v_est = self.velocity.update(&self.cfg.estimator, att.accel_forward_m_s2, odometry, dt_s);
         self.x_m += (v_est - hip_rel) * dt_s;
+        // Unplanned flight (rolling off an edge): the speed at lift-off decides
+        // whether the legs push off the edge (see `JumpConfig::push_s`).
+        let falling = airborne && self.mode == Mode::Balance && self.jump == JumpState::Idle;
+        if falling {
+            if self.fall_time_s <= 0.0 {
+                self.fall_push = self.cfg.jump.push_wanted(v_est);
+            }
+            self.fall_time_s += dt_s;
+        } else {
+            self.fall_time_s = 0.0;
+            self.fall_push = false;
+        }
 
         // Mode events, most severe last so it wins.
         let enable_edge = cmd.enable && !self.prev_enable;
@@ -385,6 +416,7 @@ impl Controller {
             pose,
             theta_rad: theta,
             dtheta_rad_s: dtheta,
+            dphi_rad_s: [j.dphi1_rad_s, j.dphi4_rad_s],
             dl0_m_s: dl0,
             hip_rel_m_s: dl0 * s + pose.l0_m * dtheta * c,
             wheel_m_s: wheel,
@@ -629,7 +661,19 @@ impl Controller {
             } else {
                 leg_force(&cfg, pid, l0_ref, l, side * turn_df, dt_s, t)
             };
-            *h_out = vmc(&cfg, &l.pose, f, tp);
+            *h_out = if air && self.fall_push {
+                // Pushing off an edge, then tucking: hip-angle targets, as both
+                // poses are set by the joint stops (the VMC terms above go unused).
+                let target = jc.push_target(self.fall_time_s);
+                let q = [l.pose.phi1_rad, l.pose.phi4_rad];
+                let mut t_hip = [0.0f32; 2];
+                for (((th, tq), q), w) in t_hip.iter_mut().zip(target).zip(q).zip(l.dphi_rad_s) {
+                    *th = jc.push_kp * (tq - q) - jc.push_kd * w;
+                }
+                t_hip
+            } else {
+                vmc(&cfg, &l.pose, f, tp)
+            };
             *w_out = if air {
                 0.0
             } else if self.velocity.slip {

@@ -228,3 +228,40 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn rolling_off_an_edge_slowly_pushes_off_it_then_tucks() {
+    let jc = jump::JumpConfig::default();
+    for (speed_m_s, push) in [(0.5f32, true), (1.0, false)] {
+        let mut c = Controller::default();
+        let mut f = standing_frame();
+        let map = MotorMap::default();
+        for m in 4..6 {
+            f.motors[m].velocity_rad_s = map.sign[m] * speed_m_s / 0.05;
+        }
+        let (_, t) = run(&mut c, &f, &enabled(), 500);
+        assert_eq!(c.mode(), Mode::Balance);
+        assert!((t.chassis.v_est_m_s - speed_m_s).abs() < 0.05, "v_est {}", t.chassis.v_est_m_s);
+        // Free fall: the accelerometer reads nothing and the hips carry no load.
+        let mut g = f;
+        g.imu.accel_m_s2 = [0.0; 3];
+        let (_, t) = run(&mut c, &g, &enabled(), 10);
+        assert_eq!(t.chassis.airborne, 1.0);
+        assert_eq!(c.fall_pushing(), push, "{speed_m_s} m/s");
+        if push {
+            // From the standing pose (φ1 ≈ 2.54, φ4 ≈ 0.6 rad): rear thigh back, front thigh down.
+            for leg in &t.legs {
+                assert!(leg.t1_nm > 0.0 && leg.t4_nm > 0.0, "{:?}", (leg.t1_nm, leg.t4_nm));
+            }
+        }
+        // After the push and the walk of the targets: the tuck (rear thigh forward of where it is).
+        let n = ((jc.push_s + jc.tuck_ramp_s) / DT) as usize + 2;
+        let (_, t) = run(&mut c, &g, &enabled(), n);
+        assert!(!c.fall_pushing());
+        if push {
+            for leg in &t.legs {
+                assert!(leg.t1_nm < 0.0, "{}", leg.t1_nm);
+            }
+        }
+    }
+}
