@@ -1,7 +1,10 @@
 //! `wheelleg._native`: Python bindings of wheelleg-core.
 //!
-//! Thin by design: every computation lives in the core; this crate converts
-//! arguments, maps core errors to `ValueError`, and vectorises over numpy arrays.
+//! Thin by design: every computation of the robot lives in the core; this crate
+//! converts arguments, maps core errors to `ValueError`, and vectorises over numpy
+//! arrays. The one exception is `sil_loop`: the simulation's closed loop (plant
+//! emulation and truth logging around MuJoCo), host-only, so it lives here and not
+//! in the crate that is flashed.
 
 use pyo3::prelude::*;
 

@@ -47,9 +47,13 @@ const COMMAND_LEN: usize = 8;
 /// |contact normal z| above which a body contact is ground-like (as the Python truth).
 const GROUND_NORMAL_Z: f64 = 0.5;
 
-type Step = unsafe extern "C" fn(*const c_void, *mut c_void);
-type ObjectVelocity = unsafe extern "C" fn(*const c_void, *const c_void, c_int, c_int, *mut f64, c_int);
-type ContactForce = unsafe extern "C" fn(*const c_void, *const c_void, c_int, *mut f64);
+// "C-unwind": with the Python bindings loaded, a MuJoCo fatal error (mju_error, e.g. its
+// arena exhausted) throws a C++ exception; unwinding through these frames is then
+// defined behaviour (it still ends the process: nothing between here and Python
+// catches it, where the Python loop would raise mujoco.FatalError).
+type Step = unsafe extern "C-unwind" fn(*const c_void, *mut c_void);
+type ObjectVelocity = unsafe extern "C-unwind" fn(*const c_void, *const c_void, c_int, c_int, *mut f64, c_int);
+type ContactForce = unsafe extern "C-unwind" fn(*const c_void, *const c_void, c_int, *mut f64);
 
 /// The MuJoCo functions the loop calls, from the already-loaded libmujoco.
 struct MjApi {
