@@ -159,3 +159,19 @@ def test_bad_arguments_name_the_value():
         loop.run(sim.controller, None, 0, 0, 0, z(8), [], [], [(1.0, 0.5, 0.3)], None, [0.0] * 6 + [1.0, 0, 0, 0], 0.0,
                  z(6), z(6), z((0, 6)), z(28), z(0), z((0, 29)), z((0, 28)), z((0, len(wheelleg.TELEMETRY_NAMES)), dtype=np.float32),
                  z((0, 8)), z((0, 6)), z((0, 6)))  # fmt: skip
+
+
+def test_falls_back_to_the_python_loop_when_mujoco_is_not_understood(monkeypatch):
+    """A MuJoCo build whose mjData the offsets search cannot read: the Python loop runs, and says why."""
+
+    def unreadable(model):
+        raise nl.NativeLoopUnavailable("found 0 candidates for ncon in mjData (expected one)")
+
+    monkeypatch.setattr(nl, "_found_layout", None)
+    monkeypatch.setattr(nl, "contact_layout", unreadable)
+    sim = Simulation()
+    assert sim.native_loop is None and "ncon" in sim.native_loop_unavailable
+    sim.reset("standing")
+    sim.set_command(enable=True)
+    log = sim.run(0.2)
+    assert len(log) == 100 and sim.controller.mode in ("StandUp", "Balance")
