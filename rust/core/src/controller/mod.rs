@@ -679,6 +679,15 @@ impl Controller {
             };
             *w_out = if air {
                 0.0
+            } else if self.jump == JumpState::Thrust {
+                // Thrusting, the wheels only keep the robot from spinning (the
+                // leg-angle and pitch terms): the travel terms (x, v; the estimate
+                // 0.1-0.2 m/s off while the legs extend) gave 0.4-3 N·m, which as
+                // friction at the contact below the centre of mass set the robot
+                // spinning nose-down (25-35 deg/s: 13-22 deg at touchdown, then a
+                // run at up to 1.2 m/s to catch it). 60 ms of thrust is no time to
+                // correct travel anyway; the landing holds where it lands.
+                t_lqr - terms[0][2] - terms[0][3] + side * t_yaw
             } else if self.velocity.slip {
                 cfg.slip_torque_scale * (t_lqr + side * t_yaw)
             } else {

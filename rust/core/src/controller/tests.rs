@@ -298,3 +298,34 @@ fn rolling_off_an_edge_slowly_pushes_off_it_then_tucks() {
         }
     }
 }
+
+#[test]
+fn thrusting_the_wheels_ignore_travel_and_speed() {
+    // Rolling at 0.3 m/s, then a jump: during the thrust the wheel torque is the
+    // LQR's leg-angle and pitch terms only (the travel terms would spin the robot).
+    let mut c = Controller::default();
+    let mut f = standing_frame();
+    let map = MotorMap::default();
+    for m in 4..6 {
+        f.motors[m].velocity_rad_s = map.sign[m] * 0.3 / 0.05;
+    }
+    run(&mut c, &f, &enabled(), 500);
+    assert_eq!(c.mode(), Mode::Balance);
+    let jump = Command { jump: true, ..enabled() };
+    step(&mut c, &f, &jump, DT);
+    assert_eq!(c.jump_state(), JumpState::Crouch);
+    // The synthetic legs never shorten: the crouch times out into the thrust.
+    let mut t = Telemetry::default();
+    for _ in 0..1000 {
+        if c.jump_state() == JumpState::Thrust {
+            break;
+        }
+        t = step(&mut c, &f, &enabled(), DT).1;
+    }
+    assert_eq!(c.jump_state(), JumpState::Thrust);
+    for (leg, side) in t.legs.iter().zip([-1.0f32, 1.0]) {
+        assert!(leg.t_dx.abs() > 0.1, "the speed term would act: {}", leg.t_dx);
+        let attitude_only = leg.t_theta + leg.t_dtheta + leg.t_phi + leg.t_dphi + side * t.chassis.t_yaw_nm;
+        assert!((leg.t_wheel_nm - attitude_only).abs() < 1e-4, "{} vs {}", leg.t_wheel_nm, attitude_only);
+    }
+}
