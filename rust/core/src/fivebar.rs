@@ -92,6 +92,43 @@ pub struct Jacobian {
 }
 
 impl Jacobian {
+    /// VMC with this Jacobian: (T1, T4) = Jᵀ (F, Tp), N·m on φ1 and φ4, from the
+    /// virtual force F (N, extends the leg) and torque Tp (N·m, +φ0). The same as
+    /// [`FiveBar::joint_torques`] without recomputing J (a controller period uses
+    /// it three times per leg; each J costs seven sines and cosines).
+    pub fn joint_torques(&self, force_n: f32, torque_nm: f32) -> Result<(f32, f32), Error> {
+        let f = finite("force_n", force_n)?;
+        let tp = finite("torque_nm", torque_nm)?;
+        let t1 = finite_output("t1_nm", self.dl0_dphi1 * f + self.dphi0_dphi1 * tp)?;
+        let t4 = finite_output("t4_nm", self.dl0_dphi4 * f + self.dphi0_dphi4 * tp)?;
+        Ok((t1, t4))
+    }
+
+    /// Inverse VMC with this Jacobian: hip torques (T1, T4) (N·m) to (F (N),
+    /// Tp (N·m)) = J⁻ᵀ (T1, T4); see [`FiveBar::virtual_forces`].
+    pub fn virtual_forces(&self, t1_nm: f32, t4_nm: f32) -> Result<(f32, f32), Error> {
+        let t1 = finite("t1_nm", t1_nm)?;
+        let t4 = finite("t4_nm", t4_nm)?;
+        let det = self.det();
+        if !(det.abs() >= DET_SINGULAR_TOL_M) {
+            return Err(Error::Singular { what: "det J", value: det });
+        }
+        // Solve Jᵀ (F, Tp) = (T1, T4).
+        let f = (self.dphi0_dphi4 * t1 - self.dphi0_dphi1 * t4) / det;
+        let tp = (-self.dl0_dphi4 * t1 + self.dl0_dphi1 * t4) / det;
+        Ok((finite_output("force_n", f)?, finite_output("torque_nm", tp)?))
+    }
+
+    /// Joint rates (φ̇1, φ̇4) (rad/s) to leg rates (L̇0 (m/s), φ̇0 (rad/s)) = J q̇;
+    /// see [`FiveBar::leg_velocity`].
+    pub fn leg_velocity(&self, dphi1_rad_s: f32, dphi4_rad_s: f32) -> Result<(f32, f32), Error> {
+        let w1 = finite("dphi1_rad_s", dphi1_rad_s)?;
+        let w4 = finite("dphi4_rad_s", dphi4_rad_s)?;
+        let dl0 = finite_output("dl0_m_s", self.dl0_dphi1 * w1 + self.dl0_dphi4 * w4)?;
+        let dphi0 = finite_output("dphi0_rad_s", self.dphi0_dphi1 * w1 + self.dphi0_dphi4 * w4)?;
+        Ok((dl0, dphi0))
+    }
+
     /// Determinant (m).
     pub fn det(&self) -> f32 {
         self.dl0_dphi1 * self.dphi0_dphi4 - self.dl0_dphi4 * self.dphi0_dphi1
@@ -270,28 +307,17 @@ impl FiveBar {
     /// VMC: virtual force F (N, extends the leg) and torque Tp (N·m, +φ0) to
     /// hip torques (T1, T4) = Jᵀ (F, Tp), N·m on φ1 and φ4.
     pub fn joint_torques(&self, pose: &LegPose, force_n: f32, torque_nm: f32) -> Result<(f32, f32), Error> {
-        let f = finite("force_n", force_n)?;
-        let tp = finite("torque_nm", torque_nm)?;
-        let j = self.jacobian(pose)?;
-        let t1 = finite_output("t1_nm", j.dl0_dphi1 * f + j.dphi0_dphi1 * tp)?;
-        let t4 = finite_output("t4_nm", j.dl0_dphi4 * f + j.dphi0_dphi4 * tp)?;
-        Ok((t1, t4))
+        finite("force_n", force_n)?;
+        finite("torque_nm", torque_nm)?;
+        self.jacobian(pose)?.joint_torques(force_n, torque_nm)
     }
 
     /// Inverse VMC (the seed's `Vmc_Negative_Dynamics`): measured hip torques
     /// (T1, T4) (N·m) to the virtual (F (N), Tp (N·m)) = J⁻ᵀ (T1, T4).
     pub fn virtual_forces(&self, pose: &LegPose, t1_nm: f32, t4_nm: f32) -> Result<(f32, f32), Error> {
-        let t1 = finite("t1_nm", t1_nm)?;
-        let t4 = finite("t4_nm", t4_nm)?;
-        let j = self.jacobian(pose)?;
-        let det = j.det();
-        if !(det.abs() >= DET_SINGULAR_TOL_M) {
-            return Err(Error::Singular { what: "det J", value: det });
-        }
-        // Solve Jᵀ (F, Tp) = (T1, T4).
-        let f = (j.dphi0_dphi4 * t1 - j.dphi0_dphi1 * t4) / det;
-        let tp = (-j.dl0_dphi4 * t1 + j.dl0_dphi1 * t4) / det;
-        Ok((finite_output("force_n", f)?, finite_output("torque_nm", tp)?))
+        finite("t1_nm", t1_nm)?;
+        finite("t4_nm", t4_nm)?;
+        self.jacobian(pose)?.virtual_forces(t1_nm, t4_nm)
     }
 
     /// Joint rates (φ̇1, φ̇4) (rad/s) to shank rates (φ̇2, φ̇3) (rad/s). The
@@ -315,12 +341,9 @@ impl FiveBar {
 
     /// Joint rates (φ̇1, φ̇4) (rad/s) to leg rates (L̇0 (m/s), φ̇0 (rad/s)) = J q̇.
     pub fn leg_velocity(&self, pose: &LegPose, dphi1_rad_s: f32, dphi4_rad_s: f32) -> Result<(f32, f32), Error> {
-        let w1 = finite("dphi1_rad_s", dphi1_rad_s)?;
-        let w4 = finite("dphi4_rad_s", dphi4_rad_s)?;
-        let j = self.jacobian(pose)?;
-        let dl0 = finite_output("dl0_m_s", j.dl0_dphi1 * w1 + j.dl0_dphi4 * w4)?;
-        let dphi0 = finite_output("dphi0_rad_s", j.dphi0_dphi1 * w1 + j.dphi0_dphi4 * w4)?;
-        Ok((dl0, dphi0))
+        finite("dphi1_rad_s", dphi1_rad_s)?;
+        finite("dphi4_rad_s", dphi4_rad_s)?;
+        self.jacobian(pose)?.leg_velocity(dphi1_rad_s, dphi4_rad_s)
     }
 }
 

@@ -24,7 +24,7 @@ pub use mode::{Event, Mode};
 pub use telemetry::{ChassisTelemetry, LegTelemetry, Telemetry};
 
 use crate::devices::{Device, DeviceMonitor, OfflineReport, WarningLevel};
-use crate::fivebar::LegPose;
+use crate::fivebar::{Jacobian, LegPose};
 use contact::{ContactEstimate, ContactInput, LegContact};
 use core::f32::consts::FRAC_PI_2;
 use estimator::{attitude, Attitude, VelocityEstimator};
@@ -42,6 +42,8 @@ const LEG_LENGTH_RATE_M_S: f32 = 0.4;
 #[derive(Clone, Copy, Debug, Default)]
 struct LegState {
     pose: LegPose,
+    /// The five-bar Jacobian at `pose`, computed once a period (VMC, inverse VMC, rates).
+    jacobian: Jacobian,
     theta_rad: f32,
     dtheta_rad_s: f32,
     /// Hip joint rates φ̇1, φ̇4 (rad/s).
@@ -399,7 +401,8 @@ impl Controller {
         let fb = &self.cfg.robot.five_bar;
         let j = self.cfg.motors.leg_joints(frame, leg);
         let pose = fb.forward(j.phi1_rad, j.phi4_rad).ok()?;
-        let (dl0, dphi0) = fb.leg_velocity(&pose, j.dphi1_rad_s, j.dphi4_rad_s).ok()?;
+        let jacobian = fb.jacobian(&pose).ok()?;
+        let (dl0, dphi0) = jacobian.leg_velocity(j.dphi1_rad_s, j.dphi4_rad_s).ok()?;
         let (dphi2, _) = fb.shank_rates(&pose, j.dphi1_rad_s, j.dphi4_rad_s).ok()?;
         // θ from the body-frame leg angle and the seed pitch (the seed's cal_leg_theta).
         let theta = pose.phi0_rad - att.pitch_rad - FRAC_PI_2;
@@ -410,11 +413,12 @@ impl Controller {
         let wheel = self.cfg.robot.wheel_radius_m * (w_rel + dphi2 - att.pitch_rate_rad_s);
         let (s, c) = (sinf(theta), cosf(theta));
         // Inverse VMC of the measured hip torques; near a singular pose, nothing.
-        let (force_meas, torque_meas) = fb.virtual_forces(&pose, j.t1_nm, j.t4_nm).unwrap_or((0.0, 0.0));
+        let (force_meas, torque_meas) = jacobian.virtual_forces(j.t1_nm, j.t4_nm).unwrap_or((0.0, 0.0));
         Some(LegState {
             force_meas_n: force_meas,
             torque_meas_nm: torque_meas,
             pose,
+            jacobian,
             theta_rad: theta,
             dtheta_rad_s: dtheta,
             dphi_rad_s: [j.dphi1_rad_s, j.dphi4_rad_s],
@@ -657,7 +661,7 @@ impl Controller {
                 (self.l0_ref_m + side * roll_dl).clamp(cfg.gains.l0_min_m, cfg.gains.l0_max_m)
             };
             let f = if self.jump == JumpState::Thrust {
-                thrust_force(&cfg, &l.pose)
+                thrust_force(&cfg, &l.jacobian)
             } else if air {
                 *pid = PidState::default();
                 clamp(jc.flight_kp * (l0_ref - l.pose.l0_m) - jc.flight_kd * l.dl0_m_s, cfg.limits.leg_force_n)
@@ -675,7 +679,7 @@ impl Controller {
                 }
                 t_hip
             } else {
-                vmc(&cfg, &l.pose, f, tp)
+                vmc(&l.jacobian, f, tp)
             };
             *w_out = if air {
                 0.0
@@ -742,18 +746,15 @@ fn settled(legs: &[Option<LegState>; 2], tol_rad: f32) -> bool {
 
 /// The jump's leg force: as much as the hip motors give at this pose (the
 /// larger of |∂L0/∂φ1|, |∂L0/∂φ4| sets which hip saturates first).
-fn thrust_force(cfg: &ControllerConfig, pose: &LegPose) -> f32 {
-    let lever = match cfg.robot.five_bar.jacobian(pose) {
-        Ok(j) => j.dl0_dphi1.abs().max(j.dl0_dphi4.abs()),
-        Err(_) => return 0.0,
-    };
+fn thrust_force(cfg: &ControllerConfig, j: &Jacobian) -> f32 {
+    let lever = j.dl0_dphi1.abs().max(j.dl0_dphi4.abs());
     let by_motor = 0.95 * cfg.limits.hip_torque_nm / lever.max(1e-3);
     by_motor.min(cfg.jump.thrust_force_n)
 }
 
-/// (T1, T4) = Jᵀ (F, Tp); zero at a singular pose rather than anything wild.
-fn vmc(cfg: &ControllerConfig, pose: &LegPose, force_n: f32, torque_nm: f32) -> [f32; 2] {
-    match cfg.robot.five_bar.joint_torques(pose, force_n, torque_nm) {
+/// (T1, T4) = Jᵀ (F, Tp); zero for a non-finite force or torque rather than anything wild.
+fn vmc(j: &Jacobian, force_n: f32, torque_nm: f32) -> [f32; 2] {
+    match j.joint_torques(force_n, torque_nm) {
         Ok((t1, t4)) => [t1, t4],
         Err(_) => [0.0, 0.0],
     }
