@@ -12,7 +12,7 @@
 
 use crate::error::{finite, finite_output, Error};
 use core::f32::consts::PI;
-use libm::{atan2f, cosf, hypotf, sinf, sqrtf};
+use libm::{atan2f, hypotf, sincosf, sinf, sqrtf};
 
 /// |sin(φ3 − φ2)| below this is a singular pose (the shanks are collinear).
 const SHANK_SINGULAR_TOL: f32 = 1e-3;
@@ -214,8 +214,10 @@ impl FiveBar {
     pub fn forward(&self, phi1_rad: f32, phi4_rad: f32) -> Result<LegPose, Error> {
         let phi1 = finite("phi1_rad", phi1_rad)?;
         let phi4 = finite("phi4_rad", phi4_rad)?;
-        let b = Point::new(self.l1_m * cosf(phi1), self.l1_m * sinf(phi1));
-        let d = Point::new(self.l5_m + self.l4_m * cosf(phi4), self.l4_m * sinf(phi4));
+        // sincosf: one argument reduction for both, bit-identical to sinf and cosf
+        let ((s1, c1), (s4, c4)) = (sincosf(phi1), sincosf(phi4));
+        let b = Point::new(self.l1_m * c1, self.l1_m * s1);
+        let d = Point::new(self.l5_m + self.l4_m * c4, self.l4_m * s4);
         // Working branch: C on the +normal side of B→D, i.e. below the hips when
         // B is behind D. This is the seed's branch of eq. 2.2.
         let c = circle_intersection(b, self.l2_m, d, self.l3_m, 1.0)?;
@@ -254,7 +256,8 @@ impl FiveBar {
             return Err(out);
         }
         let o = self.leg_origin();
-        let c = Point::new(o.x_m + l0 * cosf(phi0), o.y_m + l0 * sinf(phi0));
+        let (s0, c0) = sincosf(phi0);
+        let c = Point::new(o.x_m + l0 * c0, o.y_m + l0 * s0);
         let a = Point::new(0.0, 0.0);
         let e = Point::new(self.l5_m, 0.0);
         let b = circle_intersection(a, self.l1_m, c, self.l2_m, 1.0).map_err(|_| out)?;
@@ -284,8 +287,8 @@ impl FiveBar {
             return Err(Error::Singular { what: "l0_m", value: pose.l0_m });
         }
         // Normals n = (−sin, cos) of the thighs and of the rear shank.
-        let (s1, c1) = (sinf(pose.phi1_rad), cosf(pose.phi1_rad));
-        let (s2, c2) = (sinf(pose.phi2_rad), cosf(pose.phi2_rad));
+        let (s1, c1) = sincosf(pose.phi1_rad);
+        let (s2, c2) = sincosf(pose.phi2_rad);
         // dφ2 = (L4 sin(φ3−φ4) dφ4 − L1 sin(φ3−φ1) dφ1) / (L2 sin(φ3−φ2))
         let k1 = -self.l1_m * sinf(pose.phi3_rad - pose.phi1_rad) / s32;
         let k4 = self.l4_m * sinf(pose.phi3_rad - pose.phi4_rad) / s32;
@@ -294,7 +297,7 @@ impl FiveBar {
         let dc1y = self.l1_m * c1 + k1 * c2;
         let dc4x = -k4 * s2;
         let dc4y = k4 * c2;
-        let (s0, c0) = (sinf(pose.phi0_rad), cosf(pose.phi0_rad));
+        let (s0, c0) = sincosf(pose.phi0_rad);
         let inv_l0 = 1.0 / pose.l0_m;
         Ok(Jacobian {
             dl0_dphi1: c0 * dc1x + s0 * dc1y,

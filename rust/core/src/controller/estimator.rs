@@ -1,7 +1,7 @@
 //! State estimation: attitude from the IMU, and the body's forward velocity
 //! from wheel odometry fused with the accelerometer by a Kalman filter.
 
-use libm::{asinf, atan2f, cosf, sinf};
+use libm::{asinf, atan2f, sincosf};
 
 /// Body attitude, Z-Y-X Euler angles of the IMU quaternion, and their rates.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -31,9 +31,11 @@ pub fn attitude(quat_wxyz: [f32; 4], gyro_rad_s: [f32; 3], accel_m_s2: [f32; 3],
     let pitch_y = asinf((2.0 * (qw * qy - qz * qx)).clamp(-1.0, 1.0));
     let yaw = atan2f(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz));
     let [wx, wy, wz] = gyro_rad_s;
-    let (sr, cr) = (sinf(roll), cosf(roll));
-    let cp = cosf(pitch_y).max(1e-3);
-    let tp = sinf(pitch_y) / cp;
+    // sincosf: one argument reduction for both, bit-identical to sinf and cosf
+    let (sr, cr) = sincosf(roll);
+    let (sp, cp) = sincosf(pitch_y);
+    let cp = cp.max(1e-3);
+    let tp = sp / cp;
     // Euler-angle rates from body rates (Z-Y-X).
     let pitch_y_rate = wy * cr - wz * sr;
     let roll_rate = wx + (wy * sr + wz * cr) * tp;
@@ -46,7 +48,7 @@ pub fn attitude(quat_wxyz: [f32; 4], gyro_rad_s: [f32; 3], accel_m_s2: [f32; 3],
         r[1][0] * ax + r[1][1] * ay + r[1][2] * az,
         r[2][0] * ax + r[2][1] * ay + r[2][2] * az - gravity_m_s2,
     ];
-    let (sy, cy) = (sinf(yaw), cosf(yaw));
+    let (sy, cy) = sincosf(yaw);
     Attitude {
         yaw_rad: yaw,
         pitch_rad: -pitch_y,

@@ -29,7 +29,7 @@ use contact::{ContactEstimate, ContactInput, LegContact};
 use core::f32::consts::FRAC_PI_2;
 use estimator::{attitude, Attitude, VelocityEstimator};
 use filters::{clamp, ramp, wrap_pi, Pid, PidState};
-use libm::{cosf, sinf, sqrtf};
+use libm::{sincosf, sqrtf};
 
 /// Largest accepted control period (s); anything longer is a stalled loop.
 pub const MAX_DT_S: f32 = 0.1;
@@ -411,7 +411,7 @@ impl Controller {
         // body and the body at −φ̇ about +y: rolling speed = R·(q̇_w + φ̇2 − φ̇).
         let w_rel = self.cfg.motors.wheel_rate_rad_s(frame, leg);
         let wheel = self.cfg.robot.wheel_radius_m * (w_rel + dphi2 - att.pitch_rate_rad_s);
-        let (s, c) = (sinf(theta), cosf(theta));
+        let (s, c) = sincosf(theta);
         // Inverse VMC of the measured hip torques; near a singular pose, nothing.
         let (force_meas, torque_meas) = jacobian.virtual_forces(j.t1_nm, j.t4_nm).unwrap_or((0.0, 0.0));
         Some(LegState {
