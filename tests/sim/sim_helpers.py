@@ -58,6 +58,7 @@ def synthetic_log(t_s: np.ndarray, **arrays: np.ndarray) -> Log:
         "truth_normal_force_n": np.full((n, 2), 20.0),
         "truth_loop_gap_m": np.zeros((n, 2)),
         "truth_body_ground_contact": np.zeros(n),
+        "truth_body_any_contact": np.zeros(n),
         "cmd_speed_m_s": np.zeros(n),
         "cmd_pitch_rad": np.zeros(n),
         "cmd_roll_rad": np.zeros(n),

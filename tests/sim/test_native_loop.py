@@ -157,7 +157,7 @@ def test_bad_arguments_name_the_value():
                  z((10, 8)), z((10, 6)), z((10, 6)))  # fmt: skip
     with pytest.raises(ValueError, match="friction patch"):
         loop.run(sim.controller, None, 0, 0, 0, z(8), [], [], [(1.0, 0.5, 0.3)], None, [0.0] * 6 + [1.0, 0, 0, 0], 0.0,
-                 z(6), z(6), z((0, 6)), z(28), z(0), z((0, 29)), z((0, 28)), z((0, len(wheelleg.TELEMETRY_NAMES)), dtype=np.float32),
+                 z(6), z(6), z((0, 6)), z(28), z(0), z((0, 30)), z((0, 28)), z((0, len(wheelleg.TELEMETRY_NAMES)), dtype=np.float32),
                  z((0, 8)), z((0, 6)), z((0, 6)))  # fmt: skip
 
 
@@ -175,3 +175,13 @@ def test_falls_back_to_the_python_loop_when_mujoco_is_not_understood(monkeypatch
     sim.set_command(enable=True)
     log = sim.run(0.2)
     assert len(log) == 100 and sim.controller.mode in ("StandUp", "Balance")
+
+
+@pytest.mark.parametrize("name", ["s12_drop_050_v05", "s08c_wall", "s14_jump_onto_step"])
+def test_contact_scenarios_same_log(name):
+    """Scenarios where the body meets the world (an edge's face, a wall, a step): the
+    contact truth of the Rust loop is the Python loop's."""
+    from wheelleg.sim.scenario import run_scenario
+
+    fast, slow = run_scenario(name, native_loop=True).log, run_scenario(name, native_loop=False).log
+    assert_same_log(fast, slow)

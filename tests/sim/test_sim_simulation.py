@@ -169,7 +169,20 @@ def test_zero_controller_falls():
     sim = Simulation(controller=ZeroController(), noise=False)
     log = sim.run(2.0)
     assert log["truth_body_ground_contact"].max() == 1.0
+    # any contact includes the ground-like ones
+    assert np.all(log["truth_body_any_contact"] >= log["truth_body_ground_contact"])
     assert abs(math.degrees(log["truth_phi_rad"][-1])) > 20.0
+
+
+def test_body_any_contact_sees_the_edge_face_that_fell_ignores():
+    """Rolling off the 0.5 m platform at 0.5 m/s the rear bumper grazes the platform's
+    vertical face (normal horizontal): body_any_contact, not body_ground_contact."""
+    from wheelleg.sim.scenario import run_scenario
+
+    log = run_scenario("s12_drop_050_v05").log
+    face = (log["truth_body_any_contact"] > 0.5) & (log["truth_body_ground_contact"] < 0.5)
+    assert 0.01 < face.sum() * 0.002 < 0.1
+    assert log["truth_body_ground_contact"].max() == 0.0
 
 
 def test_bad_keyframe_is_named():

@@ -34,6 +34,8 @@ class Log:
     - ``truth_wheel_z_m`` (n, 2): wheel-centre height in the world, left, right, m
     - ``truth_body_ground_contact`` (n,): 1.0 when a robot geom other than a wheel
       touches an upward-facing surface (|normal z| > 0.5), else 0.0
+    - ``truth_body_any_contact`` (n,): 1.0 when a robot geom other than a wheel
+      touches anything outside the robot, any surface (a wall, an edge's face), else 0.0
 
     What the controller saw and did:
 

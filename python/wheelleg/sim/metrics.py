@@ -65,6 +65,14 @@ def _rows(log: Log, t0_s: float, t1_s: float) -> np.ndarray:
     return mask
 
 
+def _period_s(log: Log) -> float:
+    """The control period of the log (s), from its time stamps."""
+    t = log.time_s
+    if len(t) < 2:
+        raise MetricError("a duration needs two samples in the log")
+    return float(t[1] - t[0])
+
+
 def _telemetry(log: Log, name: str) -> np.ndarray:
     try:
         return log.telemetry(name).astype(float)
@@ -282,6 +290,14 @@ def min_normal_force_n(log: Log, t0_s: float, t1_s: float) -> float:
     """Smallest contact normal force of either wheel (0 when a wheel is off the ground)."""
     w = _rows(log, t0_s, t1_s)
     return float(np.min(log["truth_normal_force_n"][w]))
+
+
+@metric("s")
+def body_contact_s(log: Log, t0_s: float, t1_s: float) -> float:
+    """How long a robot geom other than a wheel touches anything outside the robot, any
+    surface (an edge's vertical face too; `fell` counts only upward-facing ones)."""
+    w = _rows(log, t0_s, t1_s)
+    return float(np.count_nonzero(log["truth_body_any_contact"][w] > 0.5)) * _period_s(log)
 
 
 @metric("N·m")

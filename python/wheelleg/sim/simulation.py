@@ -608,10 +608,11 @@ class Simulation:
         row[:_KINEMATIC_COLS] = values + wheel_fwd + slip + gaps + wheel_z
 
     def _truth_contacts(self, row: np.ndarray) -> None:
-        """Wheel normal forces and body-on-ground contact (after mj_step2: constraint forces are known)."""
+        """Wheel normal forces and body contact with the world (after mj_step2: constraint forces are known)."""
         d, m = self.data, self.model
         row[_NORMAL] = 0.0
         row[_BODY_CONTACT] = 0.0
+        row[_BODY_ANY] = 0.0
         if d.ncon == 0:
             return
         # a handful of contacts: plain Python over lists beats numpy fancy indexing here
@@ -623,6 +624,7 @@ class Simulation:
                 mujoco.mj_contactForce(m, d, i, self._force6)
                 row[_NORMAL_LEFT + side] += self._force6[0]
             elif robot[g1] != robot[g2]:
+                row[_BODY_ANY] = 1.0
                 if frames is None:
                     frames = d.contact.frame
                 if abs(frames[i, 2]) > _GROUND_NORMAL_Z:
@@ -705,10 +707,12 @@ _TRUTH_LAYOUT, _TRUTH_COLS = _layout(
         # written after mj_step2 (constraint forces)
         ("truth_normal_force_n", 2),
         ("truth_body_ground_contact", 1),
+        ("truth_body_any_contact", 1),
     ]
 )
 _T = dict(_TRUTH_LAYOUT)
 _BODY_CONTACT = _T["truth_body_ground_contact"]
+_BODY_ANY = _T["truth_body_any_contact"]
 _NORMAL = _T["truth_normal_force_n"]
 _NORMAL_LEFT = _NORMAL.start
 #: columns written by _truth_kinematics: everything before the contact columns

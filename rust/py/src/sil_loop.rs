@@ -40,8 +40,9 @@ const READINGS: usize = 3 * MOTORS + 10;
 const NOISE_COLS: usize = 9;
 /// Truth columns written before mj_step2 (see `_TRUTH_LAYOUT` in wheelleg.sim.simulation).
 const KINEMATIC_COLS: usize = 26;
-/// Truth columns in all: the kinematic ones, two wheel normal forces, body contact.
-const TRUTH_COLS: usize = KINEMATIC_COLS + 3;
+/// Truth columns in all: the kinematic ones, two wheel normal forces, body contact
+/// with ground-like surfaces, body contact with anything.
+const TRUTH_COLS: usize = KINEMATIC_COLS + 4;
 /// Command fields, in `COMMAND_FIELDS` order of wheelleg.sim.simulation.
 const COMMAND_LEN: usize = 8;
 /// |contact normal z| above which a body contact is ground-like (as the Python truth).
@@ -375,7 +376,7 @@ impl PySilLoop {
     /// In/out state (updated in place): cmd (8,) command values; joint_command_nm,
     /// joint_applied_nm (6,); delay (L, 6) latency line, oldest first; readings (28,)
     /// the last sensor frame. noise: (n, 9) IMU noise rows already scaled, or None.
-    /// Outputs (rows 0..n written): time (n,), truth (n, 29), sensor (n, 28),
+    /// Outputs (rows 0..n written): time (n,), truth (n, 30), sensor (n, 28),
     /// telemetry (n, Telemetry::LEN) float32, cmd_log (n, 8), torque_cmd (n, 6),
     /// torque_applied (n, 6, joint frame). Returns (ramps left, forces left,
     /// ahrs_elapsed_s).
@@ -692,6 +693,7 @@ impl PySilLoop {
         row[KINEMATIC_COLS] = 0.0;
         row[KINEMATIC_COLS + 1] = 0.0;
         row[KINEMATIC_COLS + 2] = 0.0;
+        row[KINEMATIC_COLS + 3] = 0.0;
         let base = self.data as *const u8;
         // SAFETY: the offsets were found and checked on this MuJoCo build by
         // native_loop.contact_layout; the contact array holds ncon entries.
@@ -720,8 +722,11 @@ impl PySilLoop {
                 // SAFETY: i < ncon, force6 holds the 6 values MuJoCo writes.
                 unsafe { (self.mj.contact_force)(self.model, self.data, i, force6.as_mut_ptr()) };
                 row[KINEMATIC_COLS + side as usize] += force6[0];
-            } else if robot(g1) != robot(g2) && normal_z.abs() > GROUND_NORMAL_Z {
-                row[KINEMATIC_COLS + 2] = 1.0;
+            } else if robot(g1) != robot(g2) {
+                row[KINEMATIC_COLS + 3] = 1.0;
+                if normal_z.abs() > GROUND_NORMAL_Z {
+                    row[KINEMATIC_COLS + 2] = 1.0;
+                }
             }
         }
     }
