@@ -1,14 +1,16 @@
 """Cost of the SIL closed loop: µs of wall time per simulated millisecond, against bare mj_step.
 
 Usage:  python benchmarks/bench_sil.py [--seconds S]
-Same model, same run: bare `mj_step` on the standing robot (hips held by MuJoCo
-alone, the figure bench_mujoco.py measures), then `wheelleg.sim.Simulation`
+Same model, same run: the baseline is the physics alone on the closed loop's own
+trajectory (its per-step ctrl replayed by mujoco.rollout, a C loop); bare `mj_step`
+called from Python on the standing robot (hips held by MuJoCo alone, the figure
+bench_mujoco.py measures) is shown too; then `wheelleg.sim.Simulation`
 balancing with the Rust controller at 500 Hz and 1 kHz (noise, quantisation,
 latency, envelopes and truth logging on) in the Rust loop (wheelleg.sim.native_loop,
 what runs whenever no fault is injected) and in the Python loop (`native_loop=False`,
 what runs while faults, the codec bus or the remote are in force), then with the
-Python ZeroController (the Python harness without a controller). Best of three
-runs each; the ratio is closed loop / bare physics.
+Python ZeroController (the Python harness without a controller). Best of seven
+runs each, taken in turn; the ratio is closed loop / bare physics.
 """
 
 from __future__ import annotations
@@ -47,12 +49,12 @@ def bare_us_per_ms(seconds: float) -> float:
     return best_of(run) / (seconds * 1e3) * 1e6
 
 
-def replay_us_per_ms(seconds: float, control_hz: float = 500.0) -> tuple[float, float]:
+def replay(seconds: float, control_hz: float = 500.0):
     """Physics alone on the closed loop's own trajectory: the per-step ctrl of a balancing
     run, replayed open loop from the same initial state by mujoco.rollout (a C loop).
 
-    Returns (µs per simulated ms, largest |qpos| difference at the end against the closed
-    loop: ~0 when the replay followed the same states).
+    Returns (run, error): run() replays once; error() is the largest |qpos| difference
+    between the replay's end and the closed loop's (~0 when it followed the same states).
     """
     from mujoco import rollout
 
@@ -74,19 +76,24 @@ def replay_us_per_ms(seconds: float, control_hz: float = 500.0) -> tuple[float, 
     sim.plant.actuate = recording_actuate
     sim.run(seconds)
     control = np.array(ctrl)[None]
-    states = None
+    scratch = mujoco.MjData(m)
+    out: dict[str, np.ndarray] = {}
 
     def run():
-        nonlocal states
-        states, _ = rollout.rollout(m, mujoco.MjData(m), state0[None], control, control_spec=mujoco.mjtState.mjSTATE_CTRL,
-                                    initial_warmstart=warm0[None])  # fmt: skip
+        out["states"], _ = rollout.rollout(m, scratch, state0[None], control, control_spec=mujoco.mjtState.mjSTATE_CTRL,
+                                           initial_warmstart=warm0[None])  # fmt: skip
 
-    us = best_of(run) / (seconds * 1e3) * 1e6
-    qpos_end = states[0, -1, 1 : 1 + m.nq]  # FULLPHYSICS: time, qpos, qvel, ...
-    return us, float(np.max(np.abs(qpos_end - d.qpos)))
+    def error() -> float:
+        if "states" not in out:
+            run()
+        qpos_end = out["states"][0, -1, 1 : 1 + m.nq]  # FULLPHYSICS: time, qpos, qvel, ...
+        return float(np.max(np.abs(qpos_end - d.qpos)))
+
+    return run, error
 
 
-def sim_us_per_ms(seconds: float, control_hz: float, controller=None, native_loop: bool = True) -> float:
+def closed_loop(seconds: float, control_hz: float, controller=None, native_loop: bool = True):
+    """run() balances the robot for `seconds` from the standing keyframe (noise, latency on)."""
     sim = Simulation("scene.xml", control_hz=control_hz, controller=controller, native_loop=native_loop)
     if native_loop and controller is None and sim.native_loop is None:
         raise RuntimeError(f"the Rust loop is unavailable: {sim.native_loop_unavailable}")
@@ -96,7 +103,29 @@ def sim_us_per_ms(seconds: float, control_hz: float, controller=None, native_loo
         sim.set_command(enable=True)
         sim.run(seconds)
 
-    return best_of(run) / (seconds * 1e3) * 1e6
+    return run
+
+
+def interleaved(runs: dict[str, object], seconds: float, repeats: int = 7) -> dict[str, float]:
+    """µs per simulated ms of each run, best of `repeats`, the runs taken in turn so a
+    burst of load on this shared machine hits all of them alike."""
+    best = {name: float("inf") for name in runs}
+    for _ in range(repeats):
+        for name, fn in runs.items():
+            t0 = time.perf_counter()
+            fn()
+            best[name] = min(best[name], time.perf_counter() - t0)
+    return {name: t / (seconds * 1e3) * 1e6 for name, t in best.items()}
+
+
+def replay_us_per_ms(seconds: float, control_hz: float = 500.0) -> tuple[float, float]:
+    """(µs per simulated ms of the replay, its end error); see `replay`."""
+    run, error = replay(seconds, control_hz)
+    return interleaved({"replay": run}, seconds)["replay"], error()
+
+
+def sim_us_per_ms(seconds: float, control_hz: float, controller=None, native_loop: bool = True) -> float:
+    return interleaved({"loop": closed_loop(seconds, control_hz, controller, native_loop)}, seconds)["loop"]
 
 
 def breakdown(n: int = 3000) -> list[tuple[str, float]]:
@@ -137,15 +166,20 @@ def main() -> None:
     args = ap.parse_args()
     s = args.seconds
     python_steps = bare_us_per_ms(s)
-    bare, replay_err = replay_us_per_ms(s)
-    rows = [("bare physics: the loop's trajectory replayed (C)", bare), ("bare mj_step called from Python", python_steps)]
+    bare_run, replay_err = replay(s)
+    runs = {"bare physics: the loop's trajectory replayed (C)": bare_run}
     if hasattr(wheelleg, "Controller"):
-        rows.append(("Rust loop, Rust controller, 500 Hz", sim_us_per_ms(s, 500.0)))
-        rows.append(("Rust loop, Rust controller, 1 kHz", sim_us_per_ms(s, 1000.0)))
-        rows.append(("Python loop, Rust controller, 500 Hz", sim_us_per_ms(s, 500.0, native_loop=False)))
-        rows.append(("Python loop, Rust controller, 1 kHz", sim_us_per_ms(s, 1000.0, native_loop=False)))
-    rows.append(("harness only (ZeroController), 500 Hz", sim_us_per_ms(s, 500.0, ZeroController())))
-    print(f"MuJoCo {mujoco.__version__}; {s:g} s simulated per run, best of 3; baseline: the first row")
+        runs["Rust loop, Rust controller, 500 Hz"] = closed_loop(s, 500.0)
+        runs["Rust loop, Rust controller, 1 kHz"] = closed_loop(s, 1000.0)
+        runs["Python loop, Rust controller, 500 Hz"] = closed_loop(s, 500.0, native_loop=False)
+        runs["Python loop, Rust controller, 1 kHz"] = closed_loop(s, 1000.0, native_loop=False)
+    runs["harness only (ZeroController), 500 Hz"] = closed_loop(s, 500.0, ZeroController())
+    us = interleaved(runs, s)
+    bare = us[next(iter(runs))]
+    rows = list(us.items())
+    rows.insert(1, ("bare mj_step called from Python", python_steps))
+    replay_err = replay_err()
+    print(f"MuJoCo {mujoco.__version__}; {s:g} s simulated per run, best of 7 taken in turn; baseline: the first row")
     print(f"(the replay ends {replay_err:.1e} m/rad from the closed loop's final qpos)")
     print(f"{'':50s} {'us per sim ms':>14s} {'x bare':>7s} {'real-time factor':>17s}")
     for name, us in rows:

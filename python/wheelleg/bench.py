@@ -131,9 +131,13 @@ def bench_sil(root: Path | None, quick: bool) -> list[Figure]:
         return [Figure("3. SIL closed loop", math.nan, "µs/sim ms", "bare physics", math.nan, "skipped: needs a checkout")]
     mod = _script(root, "bench_sil")
     seconds = 1.0 if quick else 3.0
-    bare, replay_err = mod.replay_us_per_ms(seconds)
-    closed = mod.sim_us_per_ms(seconds, 500.0)
-    python_loop = mod.sim_us_per_ms(seconds, 500.0, native_loop=False)
+    replay_run, replay_err = mod.replay(seconds)
+    us = mod.interleaved(
+        {"bare": replay_run, "rust": mod.closed_loop(seconds, 500.0), "python": mod.closed_loop(seconds, 500.0, native_loop=False)},
+        seconds,
+        repeats=3 if quick else 7,
+    )
+    bare, closed, python_loop, replay_err = us["bare"], us["rust"], us["python"], replay_err()
     base = "bare physics: the same trajectory replayed by mujoco.rollout"
     return [
         Figure("3. SIL closed loop (Rust loop), Rust controller at 500 Hz (per simulated ms)", closed, "µs", base, bare,

@@ -578,7 +578,7 @@ def run_scenario(
 
     controller: injected controller (default wheelleg.Controller()).
     native_loop: False runs every period in the Python loop (the reference; the
-    result is the same, ~2.7x slower), see Simulation.
+    result is the same, ~3.8x slower), see Simulation.
     progress: called as progress(simulated_s, duration_s) at least every `slice_s`
     of simulated time (for progress bars); stopping between control periods
     changes nothing in the run.

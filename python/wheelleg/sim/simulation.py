@@ -136,7 +136,7 @@ class Simulation:
 
     native_loop: run stretches that need no Python per period (the Rust controller,
     bus="ideal", no fault in force, command_source="command") in Rust
-    (wheelleg.sim.native_loop; the same log as the Python loop, ~2.7× faster);
+    (wheelleg.sim.native_loop; the same log as the Python loop, ~3.8× faster);
     False keeps every period in Python.
 
     Faults: `set_motor_offline`, `set_imu_fault`, `set_can_loss`, `set_remote_online`.
