@@ -6,7 +6,8 @@ calls MuJoCo's `mj_step1`/`mj_step2`/`mj_step` from the library the `mujoco` pac
 loaded, and works on numpy views of mjData's arrays. Two things it reads are not
 arrays: `mjData.ncon` and the `mjData.contact` pointer. Their byte offsets are
 found here on the MuJoCo build at hand (`contact_layout`), by matching known values
-in a scratch mjData, and checked to be unique, so no struct layout is assumed; when
+in a scratch mjData, and checked to be unique and read back, so no struct layout is
+assumed (mujoco.introspect's field list only bounds the search to the struct); when
 that fails the Simulation keeps the Python loop (`NativeLoopUnavailable`).
 """
 
@@ -26,8 +27,8 @@ from wheelleg.sim import plant as pl
 if TYPE_CHECKING:
     from wheelleg.sim.simulation import Simulation
 
-#: bytes of mjData after `energy` searched for the pointer fields (mjData has ~400 pointers)
-_POINTER_SEARCH_BYTES = 16384
+#: sizes of the scalar types that follow `energy` in mjData (the rest are pointers)
+_SCALAR_BYTES = {"int": 4, "mjtBool": 1, "mjtByte": 1, "float": 4, "mjtNum": 8, "uint64_t": 8, "size_t": 8, "uintptr_t": 8, "mjtSize": 8}
 #: physics steps a scratch copy of the model is run for to find contacts
 _CONTACT_SEARCH_STEPS = 400
 
@@ -60,6 +61,29 @@ def _unique(matches: np.ndarray, what: str) -> int:
     return int(matches[0])
 
 
+def _bytes_after_energy() -> int:
+    """How many bytes of mjData follow the start of `energy` (its 2 doubles, then the
+    pointer block), from mujoco.introspect: the search below stays inside the struct."""
+    try:
+        from mujoco.introspect import structs
+    except ImportError as e:
+        raise NativeLoopUnavailable(f"mujoco.introspect is missing ({e}): cannot bound the mjData search") from e
+    fields = structs.STRUCTS["mjData"].fields
+    names = [f.name for f in fields]
+    if "energy" not in names:
+        raise NativeLoopUnavailable("mjData has no field 'energy' in this MuJoCo")
+    n = 16  # energy[2]
+    for f in fields[names.index("energy") + 1 :]:
+        if type(f.type).__name__ == "PointerType":
+            n += 8
+        else:
+            size = _SCALAR_BYTES.get(str(f.type))
+            if size is None:
+                raise NativeLoopUnavailable(f"mjData field {f.name} of type {f.type}: unknown size")
+            n += size
+    return n
+
+
 def contact_layout(model: mujoco.MjModel) -> dict[str, int]:
     """Byte offsets of `ncon` and of the `contact` pointer in mjData, and of `geom` and
     `frame` in mjContact with its size, found on a scratch mjData of `model` that has contacts."""
@@ -86,7 +110,8 @@ def contact_layout(model: mujoco.MjModel) -> dict[str, int]:
     hits = np.flatnonzero(np.all([ints[i : len(ints) - 4 + i] == pattern[i] for i in range(5)], axis=0))
     ncon_off = _unique(hits * 4, "ncon")
     # the pointer block after `energy`: qpos's field, then contact's field after it
-    ptrs = _words(base + energy_off, _POINTER_SEARCH_BYTES, np.uint64)
+    tail = _bytes_after_energy() // 8 * 8
+    ptrs = _words(base + energy_off, tail, np.uint64)
     # (`buffer` may hold the same address as `qpos`, its first array: qpos is the one followed by qvel)
     qpos_hits = np.flatnonzero((ptrs[:-1] == _address(d.qpos)) & (ptrs[1:] == _address(d.qvel)))
     qpos_word = _unique(qpos_hits, "the qpos pointer")
