@@ -4,7 +4,7 @@ six IMU-noise seeds each, judged by the s12 criteria. Writes results/drop_sweep.
 The scenario suite runs seed 0 at 0.5 and 1.0 m/s; this shows how far that holds. The
 floor asserted is what the controller is claimed to do (README, "Limits"): at the
 scenario speeds at least 5 of 6 seeds land at every height; the table records the rest,
-gaps included (0.3-0.4 m/s and ~0.7 m/s).
+gaps included (0.3-0.4 m/s, and 0.7 m/s off the 1.0 m platform).
 """
 
 from __future__ import annotations

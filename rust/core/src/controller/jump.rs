@@ -136,6 +136,10 @@ pub struct JumpConfig {
     /// Rolling off an edge at least this fast (m/s) the legs push off it (see
     /// `push_s`); slower, nothing is rolling off anything (a robot lifted up).
     pub push_min_speed_m_s: f32,
+    /// ... and only after this long on the ground (s): a landing's bounce (the
+    /// legs' rebound, 0.1-0.15 s after a 1 m drop's touchdown) is no edge, and
+    /// pushing then swung the legs back and whipped the body ~800 deg/s nose-up.
+    pub push_min_ground_s: f32,
     /// ... and slower than this (m/s): from 0.75 m/s the rear overhang (bumper
     /// 0.17 m behind the hips) passes the edge before the body has fallen to it
     /// without help. Measured off the 0.5 m platform (seed 0): the push lands
@@ -161,6 +165,30 @@ pub struct JumpConfig {
     pub push_kp: f32,
     /// See `push_kp`.
     pub push_kd: f32,
+    /// After an edge push, this long after lift-off (s) the hips leave the tuck's
+    /// angle targets for `push_land_theta` and the wheels start to act as reaction
+    /// wheels on the body's pitch (see `air_pitch_kd_nm_s_rad`): after the push
+    /// and the tuck, whose leg swings shake the pitch rate.
+    pub air_pitch_start_s: f32,
+    /// Wheel torque per wheel (N·m) per rad of nose-up pitch in such a fall
+    /// (the torque spins the wheels backward, which turns the body nose-down).
+    pub air_pitch_kp_nm_rad: f32,
+    /// ... and per rad/s of nose-up pitch rate. The push leaves the body turning
+    /// nose-up at ~95 deg/s at 0.7 m/s (it landed 22-26 deg nose-up and fell
+    /// back); at 0.5-0.6 m/s the rear bumper grazing the edge's face takes most
+    /// of that spin out, at 0.7 m/s the bumper clears the edge and only this
+    /// (and the legs, `push_land_theta_rad`) is left to do it.
+    pub air_pitch_kd_nm_s_rad: f32,
+    /// From `air_pitch_start_s` until touchdown after an edge push the legs hold
+    /// the tuck's angle to the body, but the wheels no further ahead than this
+    /// (rad, from the world vertical, negative = ahead; see `push_land_theta`).
+    pub push_land_theta_rad: f32,
+    /// The tuck's leg angle relative to the body's vertical (rad, negative =
+    /// wheels ahead): what `tuck_phi_rad` gives.
+    pub tuck_theta_rad: f32,
+    /// No reaction torque that would spin a wheel further past this (rad/s,
+    /// relative to its leg): near the motor's no-load speed it gives nothing.
+    pub air_wheel_max_rad_s: f32,
     /// Stiffness and damping of the leg during retract/land (N/m, N·s/m).
     pub flight_kp: f32,
     /// See `flight_kp`.
@@ -185,6 +213,7 @@ impl Default for JumpConfig {
             fall_theta_rad: -0.6,
             fall_l0_m: 0.26,
             push_min_speed_m_s: 0.2,
+            push_min_ground_s: 0.3,
             push_max_speed_m_s: 0.72,
             push_s: 0.15,
             push_phi_rad: [2.987, 1.405],
@@ -192,6 +221,12 @@ impl Default for JumpConfig {
             tuck_ramp_s: 0.03,
             push_kp: 40.0,
             push_kd: 0.5,
+            air_pitch_start_s: 0.2,
+            air_pitch_kp_nm_rad: 3.0,
+            air_pitch_kd_nm_s_rad: 0.6,
+            air_wheel_max_rad_s: 45.0,
+            push_land_theta_rad: -0.45,
+            tuck_theta_rad: -0.31,
             flight_kp: 900.0,
             flight_kd: 30.0,
         }
@@ -199,9 +234,41 @@ impl Default for JumpConfig {
 }
 
 impl JumpConfig {
-    /// Whether an edge lift-off at `speed_m_s` (forward) calls for the push.
-    pub fn push_wanted(&self, speed_m_s: f32) -> bool {
-        speed_m_s >= self.push_min_speed_m_s && speed_m_s < self.push_max_speed_m_s
+    /// Whether an edge lift-off at `speed_m_s` (forward), `ground_s` after the
+    /// wheels were last airborne, calls for the push.
+    pub fn push_wanted(&self, speed_m_s: f32, ground_s: f32) -> bool {
+        speed_m_s >= self.push_min_speed_m_s
+            && speed_m_s < self.push_max_speed_m_s
+            && ground_s >= self.push_min_ground_s
+    }
+
+    /// Reaction-wheel torque per wheel (N·m) `t_s` after an edge lift-off, from
+    /// the body's pitch and pitch rate (nose up +) and the wheel's rate relative
+    /// to its leg (forward +): none before `air_pitch_start_s`, none that spins
+    /// the wheel further past `air_wheel_max_rad_s`, 0 for non-finite input.
+    pub fn air_pitch_torque(&self, t_s: f32, pitch_rad: f32, pitch_rate_rad_s: f32, wheel_rad_s: f32) -> f32 {
+        if !(t_s >= self.air_pitch_start_s) {
+            return 0.0;
+        }
+        // Backward wheel torque turns the body nose-down (reaction).
+        let t = -(self.air_pitch_kp_nm_rad * pitch_rad + self.air_pitch_kd_nm_s_rad * pitch_rate_rad_s);
+        let spinning_up = t * wheel_rad_s > 0.0;
+        if !t.is_finite() || !wheel_rad_s.is_finite() || (spinning_up && wheel_rad_s.abs() > self.air_wheel_max_rad_s) {
+            return 0.0;
+        }
+        t
+    }
+
+    /// Leg angle target and its rate (rad, rad/s; from the world vertical) after
+    /// an edge push's tuck at body pitch `pitch_rad` (nose up +): square to the
+    /// body at `tuck_theta_rad`, or `push_land_theta_rad` if that is further back.
+    pub fn push_land_theta(&self, pitch_rad: f32, pitch_rate_rad_s: f32) -> (f32, f32) {
+        let square = self.tuck_theta_rad - pitch_rad;
+        if square > self.push_land_theta_rad {
+            (square, -pitch_rate_rad_s)
+        } else {
+            (self.push_land_theta_rad, 0.0)
+        }
     }
 
     /// Hip angle targets (φ1, φ4) (rad) `t_s` seconds after an edge lift-off.
@@ -240,11 +307,14 @@ mod tests {
     #[allow(clippy::float_cmp)] // at the ends the targets are copies, not computed
     fn edge_push_only_at_walking_speed_then_tuck() {
         let c = JumpConfig::default();
-        assert!(c.push_wanted(0.5));
-        assert!(!c.push_wanted(1.0), "fast enough to clear the edge without it");
-        assert!(!c.push_wanted(0.0), "lifted up, not rolling off an edge");
-        assert!(!c.push_wanted(-0.5));
-        assert!(!c.push_wanted(f32::NAN));
+        let settled_s = 10.0;
+        assert!(c.push_wanted(0.5, settled_s));
+        assert!(!c.push_wanted(0.5, 0.1), "a landing's bounce, not an edge");
+        assert!(!c.push_wanted(0.5, f32::NAN));
+        assert!(!c.push_wanted(1.0, settled_s), "fast enough to clear the edge without it");
+        assert!(!c.push_wanted(0.0, settled_s), "lifted up, not rolling off an edge");
+        assert!(!c.push_wanted(-0.5, settled_s));
+        assert!(!c.push_wanted(f32::NAN, settled_s));
         assert_eq!(c.push_target(0.0), c.push_phi_rad);
         assert_eq!(c.push_target(c.push_s), c.push_phi_rad);
         // Then the targets walk to the tuck over tuck_ramp_s, and stay there.
@@ -256,6 +326,43 @@ mod tests {
         assert_eq!(c.push_target(10.0), c.tuck_phi_rad);
         // Push: rear thigh back (φ1 large), front thigh down; tuck: legs forward.
         assert!(c.push_phi_rad[0] > c.tuck_phi_rad[0] && c.push_phi_rad[1] > c.tuck_phi_rad[1]);
+    }
+
+    #[test]
+    #[allow(clippy::float_cmp)] // the zeros and the bound are returned, not computed
+    fn reaction_wheels_only_after_the_tuck_and_below_their_speed_bound() {
+        let c = JumpConfig::default();
+        let late_s = c.air_pitch_start_s + 0.01;
+        assert_eq!(
+            c.air_pitch_torque(c.air_pitch_start_s - 0.01, 0.3, 1.0, 0.0),
+            0.0,
+            "the push and tuck own the legs"
+        );
+        // Nose-up pitch and rate: backward torque (it turns the body nose-down).
+        let t = c.air_pitch_torque(late_s, 0.3, 1.0, 0.0);
+        assert!((t + (c.air_pitch_kp_nm_rad * 0.3 + c.air_pitch_kd_nm_s_rad)).abs() < 1e-5, "{t}");
+        // A wheel already spinning backward past the bound gets no more of it ...
+        assert_eq!(c.air_pitch_torque(late_s, 0.3, 1.0, -(c.air_wheel_max_rad_s + 1.0)), 0.0);
+        // ... but torque that slows it is still given.
+        assert!(c.air_pitch_torque(late_s, -0.3, -1.0, -(c.air_wheel_max_rad_s + 1.0)) > 0.0);
+        for bad in [f32::NAN, f32::INFINITY] {
+            assert_eq!(c.air_pitch_torque(late_s, bad, 0.0, 0.0), 0.0);
+            assert_eq!(c.air_pitch_torque(late_s, 0.0, 0.0, bad), 0.0);
+        }
+        assert_eq!(c.air_pitch_torque(f32::NAN, 0.3, 0.0, 0.0), 0.0);
+    }
+
+    #[test]
+    #[allow(clippy::float_cmp)] // the zeros and the bound are returned, not computed
+    fn after_the_tuck_the_legs_are_square_to_the_body_but_not_too_far_ahead() {
+        let c = JumpConfig::default();
+        // Level body: the tuck's angle, following the body's rate.
+        let (theta, rate) = c.push_land_theta(0.0, 0.5);
+        assert!((theta - c.tuck_theta_rad).abs() < 1e-6 && (rate + 0.5).abs() < 1e-6);
+        // Far nose-up: held in the world at the bound, the wheels under the hips.
+        let (theta, rate) = c.push_land_theta(0.6, 1.0);
+        assert_eq!((theta, rate), (c.push_land_theta_rad, 0.0));
+        assert!(c.push_land_theta_rad < c.tuck_theta_rad);
     }
 
     #[test]

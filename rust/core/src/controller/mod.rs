@@ -37,6 +37,8 @@ pub const MAX_DT_S: f32 = 0.1;
 const MAX_X_ERROR_M: f32 = 0.4;
 /// Rate at which the leg-length reference follows the command (m/s).
 const LEG_LENGTH_RATE_M_S: f32 = 0.4;
+/// Cap on `Controller::ground_time_s` (s): it only needs to reach `push_min_ground_s`.
+const GROUND_TIME_CAP_S: f32 = 10.0;
 
 /// Leg state derived from one leg's joints.
 #[derive(Clone, Copy, Debug, Default)]
@@ -53,6 +55,8 @@ struct LegState {
     hip_rel_m_s: f32,
     /// Wheel-axle velocity from odometry, forward (m/s).
     wheel_m_s: f32,
+    /// Wheel rate relative to its leg, forward (rad/s).
+    wheel_rel_rad_s: f32,
     /// Measured virtual force and torque from the hip torques (N, N·m).
     force_meas_n: f32,
     torque_meas_nm: f32,
@@ -118,6 +122,9 @@ pub struct Controller {
     fall_time_s: f32,
     /// Whether this edge lift-off pushes off the edge (decided at lift-off).
     fall_push: bool,
+    /// Time since a wheel was last on the ground after being airborne (s),
+    /// capped at `GROUND_TIME_CAP_S`: a lift-off soon after a landing is its bounce.
+    ground_time_s: f32,
 }
 
 impl Default for Controller {
@@ -158,6 +165,7 @@ impl Controller {
             prev_jump: false,
             fall_time_s: 0.0,
             fall_push: false,
+            ground_time_s: GROUND_TIME_CAP_S,
         }
     }
 
@@ -267,13 +275,14 @@ impl Controller {
         let falling = airborne && self.mode == Mode::Balance && self.jump == JumpState::Idle;
         if falling {
             if self.fall_time_s <= 0.0 {
-                self.fall_push = self.cfg.jump.push_wanted(v_est);
+                self.fall_push = self.cfg.jump.push_wanted(v_est, self.ground_time_s);
             }
             self.fall_time_s += dt_s;
         } else {
             self.fall_time_s = 0.0;
             self.fall_push = false;
         }
+        self.ground_time_s = if airborne { 0.0 } else { (self.ground_time_s + dt_s).min(GROUND_TIME_CAP_S) };
 
         // Mode events, most severe last so it wins. Enable held in Disabled starts the
         // stand-up once every device reports: Disabled with enable held happens only
@@ -425,6 +434,7 @@ impl Controller {
             dl0_m_s: dl0,
             hip_rel_m_s: dl0 * s + pose.l0_m * dtheta * c,
             wheel_m_s: wheel,
+            wheel_rel_rad_s: w_rel,
         })
     }
 
@@ -554,8 +564,14 @@ impl Controller {
         // Pitch: during the rise the reference walks to the set point.
         let pitch_target = clamp(cmd.pitch_rad, 0.35);
         self.pitch_ref_rad = ramp(self.pitch_ref_rad, pitch_target, cfg.standup.rise_pitch_rate_rad_s, dt_s);
-        let trim = if self.mode == Mode::Balance {
+        // The trim learns the pitch the body balances at; in the air the pitch is
+        // whatever the flight made it (a drop's ~0.5 s nose-up spin wound it to
+        // several degrees nose-down, which took 2 s to leak out after landing).
+        let on_ground = self.contact_est.iter().all(|e| e.grounded) && !self.jump.in_flight();
+        let trim = if self.mode == Mode::Balance && on_ground {
             cfg.pitch_trim_pid.update(&mut self.pitch_trim, pitch_target - att.pitch_rad, 0.0, dt_s).out
+        } else if self.mode == Mode::Balance {
+            cfg.pitch_trim_pid.update(&mut self.pitch_trim, 0.0, 0.0, dt_s).out
         } else {
             0.0
         };
@@ -647,10 +663,22 @@ impl Controller {
                 // as one rigid body, so the spin the asymmetric linkage picks up while
                 // it moves is shared by the whole inertia instead of whipping the
                 // light body round (the jump's take-off is level, so this lands level).
-                let body = if self.jump.in_flight() { 1.0 } else { 0.0 };
-                let theta_air = if self.jump.in_flight() { 0.0 } else { cfg.jump.fall_theta_rad };
-                -g.k[1][0] * (l.theta_rad + body * att.pitch_rad - theta_air)
-                    - g.k[1][1] * (l.dtheta_rad_s + body * att.pitch_rate_rad_s)
+                if self.fall_push {
+                    // After an edge push: the legs stay square to the body (the tuck,
+                    // φ0 fixed: the robot turns as one body, slowly) unless the body
+                    // pitches so far nose-up that this would put the wheels more
+                    // than `push_land_theta_rad` ahead of the hips: from there on
+                    // they are held in the world, so the wheels land under the
+                    // centre of mass rather than ahead of it (a touchdown ahead of
+                    // it whips the body over backward).
+                    let (target, rate) = cfg.jump.push_land_theta(att.pitch_rad, att.pitch_rate_rad_s);
+                    -g.k[1][0] * (l.theta_rad - target) - g.k[1][1] * (l.dtheta_rad_s - rate)
+                } else {
+                    let body = if self.jump.in_flight() { 1.0 } else { 0.0 };
+                    let theta_air = if self.jump.in_flight() { 0.0 } else { cfg.jump.fall_theta_rad };
+                    -g.k[1][0] * (l.theta_rad + body * att.pitch_rad - theta_air)
+                        - g.k[1][1] * (l.dtheta_rad_s + body * att.pitch_rate_rad_s)
+                }
             } else {
                 terms[1].iter().sum::<f32>()
             };
@@ -668,7 +696,7 @@ impl Controller {
             } else {
                 leg_force(&cfg, pid, l0_ref, l, side * turn_df, dt_s, t)
             };
-            *h_out = if air && self.fall_push {
+            *h_out = if air && self.fall_push && self.fall_time_s < jc.air_pitch_start_s {
                 // Pushing off an edge, then tucking: hip-angle targets, as both
                 // poses are set by the joint stops (the VMC terms above go unused).
                 let target = jc.push_target(self.fall_time_s);
@@ -681,7 +709,10 @@ impl Controller {
             } else {
                 vmc(&l.jacobian, f, tp)
             };
-            *w_out = if air {
+            *w_out = if air && self.fall_push {
+                // Falling off an edge: the wheels as reaction wheels on pitch.
+                jc.air_pitch_torque(self.fall_time_s, att.pitch_rad, att.pitch_rate_rad_s, l.wheel_rel_rad_s)
+            } else if air {
                 0.0
             } else if self.jump == JumpState::Thrust {
                 // Thrusting, the wheels only keep the robot from spinning (the

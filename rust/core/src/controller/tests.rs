@@ -299,6 +299,64 @@ fn rolling_off_an_edge_slowly_pushes_off_it_then_tucks() {
     }
 }
 
+/// Balancing, rolling at `speed_m_s` for 1 s; returns the frame (on the ground).
+fn rolling(c: &mut Controller, speed_m_s: f32) -> SensorFrame {
+    let mut f = standing_frame();
+    let map = MotorMap::default();
+    for m in 4..6 {
+        f.motors[m].velocity_rad_s = map.sign[m] * speed_m_s / 0.05;
+    }
+    run(c, &f, &enabled(), 500);
+    assert_eq!(c.mode(), Mode::Balance);
+    f
+}
+
+#[test]
+fn a_bounce_soon_after_a_landing_is_no_edge_to_push_off() {
+    let jc = jump::JumpConfig::default();
+    let mut c = Controller::default();
+    let mut f = rolling(&mut c, 0.5);
+    // On the ground the hips carry the body: their torques as measured.
+    let (a, _) = run(&mut c, &f, &enabled(), 1);
+    for m in 0..4 {
+        f.motors[m].torque_nm = a.torque_nm[m];
+    }
+    let mut air = f;
+    air.imu.accel_m_s2 = [0.0; 3];
+    for m in 0..4 {
+        air.motors[m].torque_nm = 0.0;
+    }
+    run(&mut c, &air, &enabled(), 10);
+    assert!(c.fall_pushing(), "the first lift-off is an edge");
+    // Past the push, back on the ground, briefly: the landing.
+    run(&mut c, &air, &enabled(), (jc.push_s / DT) as usize + 5);
+    let (_, t) = run(&mut c, &f, &enabled(), 50);
+    assert_eq!(t.chassis.airborne, 0.0);
+    // The rebound lifts it off again: no push this time.
+    run(&mut c, &air, &enabled(), 10);
+    assert!(!c.fall_pushing(), "a bounce");
+    // Settled on the ground long enough, the next lift-off is an edge again.
+    run(&mut c, &f, &enabled(), (jc.push_min_ground_s / DT) as usize + 50);
+    run(&mut c, &air, &enabled(), 10);
+    assert!(c.fall_pushing());
+}
+
+#[test]
+fn the_pitch_trim_learns_nothing_in_the_air() {
+    let mut c = Controller::default();
+    let f = rolling(&mut c, 0.0);
+    let (_, before) = run(&mut c, &f, &enabled(), 1);
+    // Falling 0.5 s, the body turned 0.3 rad nose-up (the IMU's pitch about +y is nose-down).
+    let mut air = f;
+    air.imu.accel_m_s2 = [0.0; 3];
+    air.imu.quat_wxyz = [libm::cosf(-0.15), 0.0, libm::sinf(-0.15), 0.0];
+    let (_, t) = run(&mut c, &air, &enabled(), 250);
+    assert_eq!(t.chassis.airborne, 1.0);
+    assert_eq!(c.mode(), Mode::Balance);
+    let moved = (t.chassis.pitch_ref_rad - before.chassis.pitch_ref_rad).abs();
+    assert!(moved < 1e-3, "the trim wound up by {moved} rad in the air");
+}
+
 #[test]
 fn thrusting_the_wheels_ignore_travel_and_speed() {
     // Rolling at 0.3 m/s, then a jump: during the thrust the wheel torque is the
