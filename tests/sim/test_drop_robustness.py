@@ -20,7 +20,7 @@ from wheelleg.sim.scenario import CommandEvent, load_scenario, run_scenario
 pytestmark = pytest.mark.skipif(not hasattr(wheelleg, "Controller"), reason="wheelleg.Controller not built")
 
 HEIGHTS = ("030", "050", "100")
-SPEEDS_M_S = (0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
+SPEEDS_M_S = (0.3, 0.4, 0.5, 0.6, 0.65, 0.7, 0.75, 0.8, 0.9, 1.0)
 SEEDS = range(6)
 #: (speed, least seeds of 6 that must land at every height)
 FLOOR = {0.5: 5, 1.0: 5}
