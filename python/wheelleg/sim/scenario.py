@@ -19,6 +19,18 @@ File format (SI units; every key not listed here is an error)::
                                                      # filter on the noisy gyro/accel, as on the robot;
                                                      # "imu": an ideal attitude sensor (small noise and bias)
 
+    [plant]                                          # the plant's models (PLANT_KEYS); the five keys above
+    latency_periods = 2                              # may stand here instead (not in both places). Keys today:
+                                                     # control_hz, noise, latency_periods, bus, attitude,
+                                                     # quantise (bus quantisation, default true), envelope
+                                                     # (motor torque-speed envelopes, default true). Latency as
+                                                     # a time, actuator, sensor and bus models: issue #15
+
+    [robot]                                          # a robot variant (wheelleg.sim.variant: keys, units and
+    body_mass_scale = 1.1                            # defaults there); the controller keeps its nominal
+    payload_kg = 0.5                                 # parameters
+    hip_friction_nm = 0.1
+
     [[command]]                                      # at t_s, set these Command fields
     t_s = 1.0
     ramp_s = 0.5                                     # optional: float fields ramp linearly
@@ -78,6 +90,7 @@ from wheelleg import model as wm
 from wheelleg.sim.log import Log
 from wheelleg.sim.metrics import METRICS, MetricError
 from wheelleg.sim.plant import ATTITUDE_SOURCES, BUS_MODES, CAN_BUSES, MOTOR_JOINTS
+from wheelleg.sim.variant import RobotVariant, VariantError
 from wheelleg.sim.simulation import (
     BOOL_FIELDS,
     COMMAND_FIELDS,
@@ -170,6 +183,91 @@ class Scenario:
     #: "ahrs" (the core's filter on the noisy gyro/accelerometer, as on the robot) or "imu"
     #: (an ideal attitude sensor with small noise and bias)
     attitude: str = "ahrs"
+    #: plant knobs of the [plant] table beyond the five above (Simulation keywords)
+    quantise: bool = True
+    envelope: bool = True
+    #: the [robot] table (None: the nominal robot)
+    robot: RobotVariant | None = None
+
+
+# -- the [plant] table ----------------------------------------------------------------------------
+@dataclass(frozen=True)
+class PlantKey:
+    """One key of the [plant] table: its type, default and allowed values (the Scenario field of that name)."""
+
+    kind: type
+    default: Any
+    doc: str
+    choices: tuple = ()
+
+
+#: The [plant] keys that exist today (issue #15 adds latency as a time, actuator, sensor and bus models
+#: here: one entry, one Scenario field, one Simulation keyword each).
+PLANT_KEYS: dict[str, PlantKey] = {
+    "control_hz": PlantKey(float, DEFAULT_CONTROL_HZ, "control rate, Hz (the period: a whole number of physics steps)"),
+    "noise": PlantKey(bool, True, "IMU noise and bias"),
+    "latency_periods": PlantKey(int, 1, "command latency, whole control periods (>= 0)"),
+    "bus": PlantKey(str, "ideal", "motor frames through the Rust codecs as bytes", BUS_MODES),
+    "attitude": PlantKey(str, "ahrs", "the IMU quaternion's source", ATTITUDE_SOURCES),
+    "quantise": PlantKey(bool, True, "bus quantisation of feedback and commands"),
+    "envelope": PlantKey(bool, True, "the motors' torque-speed envelopes"),
+}
+#: [plant] keys that may also stand at the top level of a scenario file (the older form)
+TOP_LEVEL_PLANT_KEYS = ("control_hz", "noise", "latency_periods", "bus", "attitude")
+
+
+def check_plant_value(ck: _Checker, key: str, value: Any, timestep_s: float) -> Any:
+    """A [plant] value, checked against PLANT_KEYS (ScenarioError names ck's file, `key` and the value)."""
+    name = key.rsplit(".", 1)[-1]
+    spec = PLANT_KEYS.get(name)
+    if spec is None:
+        raise ck.fail(key, f"unknown plant key; allowed: {', '.join(PLANT_KEYS)}", value)
+    if spec.kind is bool:
+        return ck.boolean(value, key)
+    if spec.kind is int:
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise ck.fail(key, "must be a whole number >= 0", value)
+        return value
+    if spec.kind is str:
+        if value not in spec.choices:
+            raise ck.fail(key, f"must be one of {', '.join(spec.choices)}", value)
+        return value
+    v = ck.number(value, key, positive=True)
+    if name == "control_hz":
+        ratio = 1.0 / (v * timestep_s)
+        if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
+            raise ck.fail(key, f"the control period must be a whole multiple of the {timestep_s * 1e3:g} ms timestep", value)
+    return v
+
+
+def _plant_table(ck: _Checker, doc: dict, timestep_s: float) -> dict[str, Any]:
+    table = doc.get("plant", {})
+    if not isinstance(table, dict):
+        raise ck.fail("plant", "must be a table ([plant])", table)
+    out = {}
+    for k, spec in PLANT_KEYS.items():
+        if k in table and k in doc:
+            raise ck.fail(f"plant.{k}", f"set both at the top level and in [plant]; keep one", table[k])
+        if k in table:
+            out[k] = check_plant_value(ck, f"plant.{k}", table[k], timestep_s)
+        elif k in doc:
+            out[k] = check_plant_value(ck, k, doc[k], timestep_s)
+        else:
+            out[k] = spec.default
+    for k in table:
+        if k not in PLANT_KEYS:
+            check_plant_value(ck, f"plant.{k}", table[k], timestep_s)  # raises: unknown key
+    return out
+
+
+def robot_table(ck: _Checker, table: Any, where: str = "robot") -> RobotVariant:
+    """A [robot] table as a RobotVariant (ScenarioError names the file, the key and the value)."""
+    if not isinstance(table, dict):
+        raise ck.fail(where, "must be a table ([robot])", table)
+    try:
+        return RobotVariant.from_dict(table)
+    except VariantError as e:
+        raise ck.fail(f"{where}.{e.key}", e.msg, e.value) from None
 
 
 # -- validation -----------------------------------------------------------------------------------
@@ -241,7 +339,7 @@ def load_scenario(path_or_name: str | Path) -> Scenario:
         "",
         {"description", "scene", "duration_s", "criterion"},
         {"keyframe", "control_hz", "noise", "latency_periods", "command", "disturbance", "figure", "known_failure",
-         "bus", "command_source", "remote", "attitude"},
+         "bus", "command_source", "remote", "attitude", "plant", "robot"},
     )  # fmt: skip
     description = ck.string(doc["description"], "description")
     known_failure = ck.string(doc["known_failure"], "known_failure") if "known_failure" in doc else None
@@ -255,21 +353,8 @@ def load_scenario(path_or_name: str | Path) -> Scenario:
         keys = ", ".join(model.key(i).name for i in range(model.nkey))
         raise ck.fail("keyframe", f"no such keyframe in {scene} (has {keys})", keyframe)
     duration_s = ck.number(doc["duration_s"], "duration_s", positive=True)
-    control_hz = ck.number(doc.get("control_hz", DEFAULT_CONTROL_HZ), "control_hz", positive=True)
-    ratio = 1.0 / (control_hz * float(model.opt.timestep))
-    if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
-        raise ck.fail("control_hz", f"the control period must be a whole multiple of the {model.opt.timestep * 1e3:g} ms timestep", doc.get("control_hz"))
-    noise = ck.boolean(doc.get("noise", True), "noise")
-    latency = doc.get("latency_periods", 1)
-    if isinstance(latency, bool) or not isinstance(latency, int) or latency < 0:
-        raise ck.fail("latency_periods", "must be a whole number >= 0", latency)
-
-    bus = doc.get("bus", "ideal")
-    if bus not in BUS_MODES:
-        raise ck.fail("bus", f"must be one of {', '.join(BUS_MODES)}", bus)
-    attitude = doc.get("attitude", "ahrs")
-    if attitude not in ATTITUDE_SOURCES:
-        raise ck.fail("attitude", f"must be one of {', '.join(ATTITUDE_SOURCES)}", attitude)
+    plant = _plant_table(ck, doc, float(model.opt.timestep))
+    robot = robot_table(ck, doc["robot"]) if "robot" in doc else None
     source = doc.get("command_source", "command")
     if source not in COMMAND_SOURCES:
         raise ck.fail("command_source", f"must be one of {', '.join(COMMAND_SOURCES)}", source)
@@ -299,17 +384,20 @@ def load_scenario(path_or_name: str | Path) -> Scenario:
         scene=scene,
         keyframe=keyframe,
         duration_s=duration_s,
-        control_hz=control_hz,
-        noise=noise,
-        latency_periods=latency,
+        control_hz=plant["control_hz"],
+        noise=plant["noise"],
+        latency_periods=plant["latency_periods"],
         commands=commands,
         disturbances=disturbances,
         criteria=criteria,
         figures=figures,
-        bus=bus,
+        bus=plant["bus"],
         command_source=source,
         remotes=remotes,
-        attitude=attitude,
+        attitude=plant["attitude"],
+        quantise=plant["quantise"],
+        envelope=plant["envelope"],
+        robot=robot,
     )
 
 
@@ -596,6 +684,9 @@ def run_scenario(
         command_source=sc.command_source,
         attitude=sc.attitude,
         native_loop=native_loop,
+        quantise=sc.quantise,
+        envelope=sc.envelope,
+        robot=sc.robot,
     )
     sim.reset(sc.keyframe)
     hz = sc.control_hz

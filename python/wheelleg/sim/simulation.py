@@ -15,6 +15,7 @@ from wheelleg.sim.log import COMMAND_PREFIX, TELEMETRY_PREFIX, Log
 from wheelleg.sim.native_loop import NativeLoopUnavailable
 from wheelleg.sim.native_loop import build as build_native_loop
 from wheelleg.sim.plant import BUS_MODES, CAN_BUSES, IMU_DEVICE, MOTOR_JOINTS, N_DEVICES, N_MOTORS, ImuNoise, MOTOR_SIGN, Plant, Readings
+from wheelleg.sim.variant import RobotVariant, as_variant, load_variant
 
 #: Operator command fields and their defaults (the brief's `wheelleg.Command`), SI units.
 COMMAND_FIELDS: dict[str, bool | float] = {
@@ -144,6 +145,9 @@ class Simulation:
     (n, 7): the freshness flags the controller got (6 motors, IMU) as 0/1;
     ``fault_injected`` (n,): FAULT_BITS of the faults in force; ``remote_link`` (n,):
     REMOTE_LINK_CODES of the mapper after its update (NaN without a remote).
+
+    robot: a RobotVariant (or a dict of its keys, wheelleg.sim.variant) applied to the
+    model at load; the controller keeps its nominal parameters. None: the nominal robot.
     """
 
     def __init__(
@@ -161,13 +165,15 @@ class Simulation:
         command_source: str = "command",
         attitude: str = "ahrs",
         native_loop: bool = True,
+        robot: RobotVariant | dict[str, Any] | None = None,
     ) -> None:
         if bus not in BUS_MODES:
             raise ValueError(f"bus must be one of {', '.join(BUS_MODES)}, got {bus!r}")
         if command_source not in COMMAND_SOURCES:
             raise ValueError(f"command_source must be one of {', '.join(COMMAND_SOURCES)}, got {command_source!r}")
         self.scene = str(scene)
-        self.model = wm.load(scene)
+        self.variant = as_variant(robot)
+        self.model = load_variant(scene, self.variant)
         self.data = mujoco.MjData(self.model)
         self.robot = wm.Robot(self.model)
         timestep_s = float(self.model.opt.timestep)
