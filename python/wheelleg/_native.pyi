@@ -335,6 +335,10 @@ class RemoteMapper:
         """One period of ``dt`` s. ``frame``: the latest DBUS frame while the remote
         is online, ``None`` while offline. A malformed frame raises ``ValueError``
         and leaves the mapper unchanged."""
+    @staticmethod
+    def config_dict() -> dict[str, float]:
+        """The mapper's settings (SI units): deadband, max_speed_m_s, max_yaw_rate_rad_s,
+        leg_rate_m_s, leg_min_m, leg_max_m, leg_start_m, max_pitch_rad, max_roll_rad."""
     def reset(self) -> None:
         """Back to the power-up state: released and disarmed."""
     @property

@@ -139,7 +139,63 @@ def cmd_list(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    if args.campaign is not None or args.sample is not None:
+        return _run_campaign_sample(args)
     return _run_and_report(_load(args.scenario, args.no_noise), args.seed, args)
+
+
+def _run_campaign_sample(args: argparse.Namespace) -> int:
+    """`wheelleg run SCENARIO --campaign FILE --sample K`: one run of a campaign, alone, as the campaign ran it."""
+    from wheelleg.campaign import load_campaign, make_run
+
+    if args.campaign is None or args.sample is None:
+        raise UsageError("--campaign FILE and --sample K go together")
+    if args.sample < 0:
+        raise UsageError(f"--sample must be >= 0, got {args.sample}")
+    campaign = load_campaign(args.campaign)
+    name = Path(args.scenario).stem
+    run = make_run(campaign, args.sample, name)
+    sc = dataclasses.replace(run.scenario, noise=False) if args.no_noise else run.scenario
+    drawn = ", ".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}" for k, v in run.params.items())
+    print(f"campaign {campaign.name}, sample {args.sample}: {drawn}; {len(run.pushes)} pushes, {len(run.commands)} random commands")
+    return _run_and_report(sc, run.imu_seed, args)
+
+
+def cmd_campaign(args: argparse.Namespace) -> int:
+    if args.target == "report":
+        return _campaign_report(args)
+    if args.dir is not None:
+        raise UsageError(f"unexpected argument {args.dir!r} (wheelleg campaign FILE [options], or wheelleg campaign report DIR)")
+    from wheelleg.campaign import BackendUnavailable, run_campaign
+
+    out = args.out or Path(f"campaign-{Path(args.target).stem}")
+    command = " ".join(["wheelleg campaign", *sys.argv[2:]]) if sys.argv[1:2] == ["campaign"] else f"wheelleg campaign {args.target}"
+    t0 = time.perf_counter()
+    try:
+        tally = run_campaign(
+            args.target, out, samples=args.samples, backend=args.backend, jobs=args.jobs, address=args.address,
+            resume=args.resume, command=command,
+        )  # fmt: skip
+    except BackendUnavailable as e:
+        raise UsageError(str(e)) from None
+    except ValueError as e:
+        raise UsageError(str(e)) from None
+    print(f"{tally.text()}; {time.perf_counter() - t0:.1f} s wall")
+    print(f"results: {out}  (report: wheelleg campaign report {out})")
+    return 0
+
+
+def _campaign_report(args: argparse.Namespace) -> int:
+    from wheelleg.campaign.report import write_report
+
+    if args.dir is None:
+        raise UsageError("wheelleg campaign report DIR: name the results folder")
+    try:
+        path = write_report(Path(args.dir))
+    except FileNotFoundError as e:
+        raise UsageError(str(e)) from None
+    print(f"report: {path}")
+    return 0
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -290,6 +346,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", metavar="SCENARIO|FILE", help="a built-in name (wheelleg list) or a .toml file")
     _outputs(p)
     p.add_argument("--no-noise", action="store_true", help="IMU noise and bias off")
+    p.add_argument("--campaign", metavar="FILE", help="run the scenario as this campaign's run --sample K (robot, plant, pushes, seed)")
+    p.add_argument("--sample", type=int, metavar="K", help="the campaign sample to re-run (with --campaign)")
     p = sub.add_parser("demo", help="the main job: stand up, drive, turn, stop, judged")
     _outputs(p)
     p = sub.add_parser("suite", help="every scenario in parallel processes, a results table")
@@ -301,6 +359,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--keys", action="store_true", help="print the key map and exit")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--no-noise", action="store_true")
+    p = sub.add_parser(
+        "campaign",
+        help="robustness campaign: randomized robots and pushes over scenarios (or: campaign report DIR)",
+        description="wheelleg campaign FILE [options] runs a campaign file (format: wheelleg.campaign.spec); "
+        "wheelleg campaign report DIR writes DIR/report.md with its plots.",
+    )
+    p.add_argument("target", metavar="FILE|report", help="a campaign .toml file, or `report`")
+    p.add_argument("dir", nargs="?", metavar="DIR", help="with `report`: the results folder")
+    p.add_argument("--samples", type=int, metavar="N", help="robots to draw (default: the file's `samples`)")
+    p.add_argument("--backend", choices=("local", "ray"), default="local", help="local process pool (default) or Ray")
+    p.add_argument("--address", metavar="ADDR", help="Ray cluster address (default: start a local Ray instance)")
+    p.add_argument("--jobs", "-j", type=int, default=os.cpu_count() or 1, help="processes / Ray CPUs (default: all cores)")
+    p.add_argument("--out", type=Path, metavar="DIR", help="results folder (default ./campaign-NAME)")
+    p.add_argument("--resume", action="store_true", help="continue the campaign in --out: skip the runs already written")
     sub.add_parser("design", help="the LQR gain design (python -m lqr_design; arguments are forwarded)", add_help=False)
     p = sub.add_parser("bench", help="benchmarks, each as a ratio to a baseline of the same run")
     p.add_argument("--quick", action="store_true", help="fewer repetitions (the figures get noisier)")
@@ -310,7 +382,8 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-COMMANDS = {"list": cmd_list, "run": cmd_run, "demo": cmd_demo, "suite": cmd_suite, "view": cmd_view, "bench": cmd_bench}
+COMMANDS = {"list": cmd_list, "run": cmd_run, "demo": cmd_demo, "suite": cmd_suite, "view": cmd_view, "bench": cmd_bench,
+            "campaign": cmd_campaign}  # fmt: skip
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -162,6 +162,24 @@ impl PyRemoteMapper {
         Ok(PyCommand::from_core(&c))
     }
 
+    /// The mapper's settings (`RemoteMapConfig::DEFAULT`, SI units) as a dict: the set-point
+    /// ranges a campaign's random commands must stay within.
+    #[staticmethod]
+    fn config_dict(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+        let c = RemoteMapConfig::DEFAULT;
+        let d = PyDict::new(py);
+        d.set_item("deadband", c.deadband)?;
+        d.set_item("max_speed_m_s", c.max_speed_m_s)?;
+        d.set_item("max_yaw_rate_rad_s", c.max_yaw_rate_rad_s)?;
+        d.set_item("leg_rate_m_s", c.leg_rate_m_s)?;
+        d.set_item("leg_min_m", c.leg_min_m)?;
+        d.set_item("leg_max_m", c.leg_max_m)?;
+        d.set_item("leg_start_m", c.leg_start_m)?;
+        d.set_item("max_pitch_rad", c.max_pitch_rad)?;
+        d.set_item("max_roll_rad", c.max_roll_rad)?;
+        Ok(d)
+    }
+
     /// Back to the power-up state: released and disarmed.
     fn reset(&mut self) {
         self.inner = RemoteMapper::new(*self.inner.config());
