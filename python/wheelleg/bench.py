@@ -47,6 +47,10 @@ class Figure:
         return self.value / self.baseline if self.baseline > 0 else math.nan
 
 
+#: BENCHMARKS.md from this marker on is written by other scripts and kept when `--markdown` rewrites the file.
+APPENDED = "<!-- appended: "
+
+
 def checkout_root() -> Path | None:
     """The repository root (holds benchmarks/ and lqr_design/), if this runs from or inside a checkout."""
     candidates = [Path(__file__).resolve().parents[2], *[Path.cwd(), *Path.cwd().parents]]
@@ -270,6 +274,9 @@ def main(quick: bool = False, markdown: Path | None = None, cargo: bool = False,
             f"{text}\n\n"
             "Ratios are what to compare across machines; absolute times on a shared machine move with its load.\n"
         )
-        markdown.write_text(body)
+        # sections other scripts append (benchmarks/bench_campaign.py) stay
+        old = markdown.read_text() if markdown.is_file() else ""
+        appended = old[old.index(APPENDED) :] if APPENDED in old else ""
+        markdown.write_text(body + ("\n" + appended if appended else ""))
         print(f"written: {markdown}")
     return 0

@@ -180,6 +180,10 @@ def cmd_campaign(args: argparse.Namespace) -> int:
         raise UsageError(str(e)) from None
     except ValueError as e:
         raise UsageError(str(e)) from None
+    except KeyboardInterrupt:
+        print(f"wheelleg: interrupted; the finished runs are in {out}; continue with: "
+              f"wheelleg campaign {args.target} --out {out} --resume", file=sys.stderr)  # fmt: skip
+        return 130
     print(f"{tally.text()}; {time.perf_counter() - t0:.1f} s wall")
     print(f"results: {out}  (report: wheelleg campaign report {out})")
     return 0

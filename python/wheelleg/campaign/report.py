@@ -151,7 +151,8 @@ def _separation(rows: list[dict], params: list[str]) -> list[str]:
         "Rank AUC of each parameter between failing and passing runs of the same scenario (0.5: no separation; "
         "1 or 0: a threshold on it alone sorts every run), pooled over the scenarios as ΣU / Σ n_fail·n_pass; "
         "p: two-sided, from 2000 permutations of the verdicts within each scenario, Bonferroni-corrected for "
-        f"{m} parameters. `imu_seed` is a negative control (it only reseeds the sensor noise): it must not separate.",
+        f"{m} parameters (the smallest p 2000 permutations can show is 1/2001, here {m / 2001:.3f} corrected). "
+        "`imu_seed` is a negative control (it only reseeds the sensor noise): it must not separate.",
         "",
         "| parameter | AUC | strength | failures at | p (corrected) |",
         "|---|---:|---:|---|---:|",
@@ -177,7 +178,8 @@ def _p(p: float) -> str:
 def _parameter_plots(rows: list[dict], params: list[str], folder: Path) -> list[str]:
     out = ["## Where failures cluster", "",
            "Per parameter: left, every run (green pass, red fail) by scenario; right, the failure rate in "
-           f"{BINS} equal-width bins of the parameter with its 95 % Wilson interval, all scenarios pooled.", ""]  # fmt: skip
+           f"{BINS} equal-width bins of the parameter (per value for a parameter of ≤ 10 values) with its 95 % "
+           "Wilson interval, all scenarios pooled.", ""]  # fmt: skip
     for p in params:
         name = f"param_{p.replace('.', '_')}.png"
         _plot_parameter(rows, p, folder / name)
@@ -256,8 +258,8 @@ def _plot_rates(by: dict[str, list[dict]], path: Path) -> None:
         k, total = sum(r["status"] == "pass" for r in by[n]), len(by[n])
         lo, hi = wilson_interval(k, total)
         rates.append(k / total)
-        los.append(k / total - lo)
-        his.append(hi - k / total)
+        los.append(max(0.0, k / total - lo))  # rounding can put a bound a hair inside the rate
+        his.append(max(0.0, hi - k / total))
     fig, ax = plt.subplots(figsize=(8, 0.45 * len(names) + 1.2))
     y = np.arange(len(names))
     ax.barh(y, rates, xerr=[los, his], color="#4c78a8", capsize=3)
@@ -277,28 +279,34 @@ def _plot_parameter(rows: list[dict], p: str, path: Path) -> None:
     failed = np.array([r["status"] != "pass" for r in rows])
     names = sorted({r["scenario"] for r in rows})
     idx = np.array([names.index(r["scenario"]) for r in rows])
-    jitter = np.random.default_rng(0).uniform(-0.25, 0.25, len(rows))  # fixed: the plot is reproducible
+    g = np.random.default_rng(0)  # fixed: the plot is reproducible
+    jitter = g.uniform(-0.25, 0.25, len(rows))
+    ok = np.isfinite(values)
+    levels = np.unique(values[ok])
+    discrete = len(levels) <= 10  # a choice: one point per value, spread sideways so both colours show
+    x = values + (g.uniform(-0.2, 0.2, len(rows)) * (np.min(np.diff(levels)) if len(levels) > 1 else 1.0) if discrete else 0.0)
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 0.3 * len(names) + 1.6), gridspec_kw={"width_ratios": [3, 2]})
     for mask, colour, label in ((~failed, _PASS, "pass"), (failed, _FAIL, "fail")):
-        a.scatter(values[mask], idx[mask] + jitter[mask], s=8, c=colour, alpha=0.6, label=label, linewidths=0)
+        a.scatter(x[mask], idx[mask] + jitter[mask], s=8, c=colour, alpha=0.6, label=label, linewidths=0)
     a.set_yticks(range(len(names)), names, fontsize=7)
     a.invert_yaxis()
     a.set_xlabel(p)
     a.legend(loc="upper right", fontsize=7)
-    ok = np.isfinite(values)
     edges = np.linspace(np.nanmin(values), np.nanmax(values), BINS + 1) if ok.any() else np.zeros(BINS + 1)
-    centres, rate, err = [], [], [[], []]
-    for i in range(BINS):
+    groups = [(v, ok & (values == v)) for v in levels] if discrete else []
+    for i in range(0 if discrete else BINS):
         last = i == BINS - 1
-        m = ok & (values >= edges[i]) & ((values <= edges[i + 1]) if last else (values < edges[i + 1]))
+        groups.append((0.5 * (edges[i] + edges[i + 1]), ok & (values >= edges[i]) & ((values <= edges[i + 1]) if last else (values < edges[i + 1]))))
+    centres, rate, err = [], [], [[], []]
+    for centre, m in groups:
         if m.sum() == 0:
             continue
         k = int(failed[m].sum())
         lo, hi = wilson_interval(k, int(m.sum()))
-        centres.append(0.5 * (edges[i] + edges[i + 1]))
+        centres.append(centre)
         rate.append(k / m.sum())
-        err[0].append(k / m.sum() - lo)
-        err[1].append(hi - k / m.sum())
+        err[0].append(max(0.0, k / m.sum() - lo))
+        err[1].append(max(0.0, hi - k / m.sum()))
     b.errorbar(centres, rate, yerr=err, fmt="o-", color=_FAIL, capsize=3)
     b.set_ylim(0, 1)
     b.set_xlabel(p)
