@@ -217,3 +217,38 @@ def test_samples_override_and_scenario_dataclass_untouched():
     run = make_run(dataclasses.replace(c, samples=1), 50, "s02_balance_rest")  # beyond the file's count: still defined
     assert run.sample == 50
     assert c.scenario("s02_balance_rest").disturbances == ()
+
+
+def test_ray_retries_a_task_whose_worker_died_and_records_one_that_keeps_dying(tmp_path):
+    """Real worker deaths (the process exits mid-task): a task that dies once is retried and its row is the
+    normal one; a task that dies every time ends, after RAY_MAX_RETRIES retries, as an error row."""
+    pytest.importorskip("ray")
+    from wheelleg.campaign import runner
+
+    marks = tmp_path / "marks"
+    marks.mkdir()
+
+    def flaky(campaign, sample, scenario):
+        import os as _os
+        from pathlib import Path as _Path
+
+        from wheelleg.campaign.runner import execute as _execute
+
+        mark = _Path(marks) / f"{scenario}-{sample}"
+        first = not mark.exists()
+        with open(mark, "a") as f:
+            f.write("attempt\n")
+        if scenario == "s02_balance_rest" or first:
+            _os._exit(1)  # the worker process dies
+        return _execute(campaign, sample, scenario)
+
+    c = load_campaign(SMOKE)
+    todo = [(0, "s01_stand_up"), (0, "s02_balance_rest")]
+    rows = {r["run_id"]: r for r in runner._ray(c, todo, 2, None, fn=flaky)}
+    assert rows["s01_stand_up/0"]["status"] in ("pass", "fail")
+    assert rows["s01_stand_up/0"]["criteria"] == runner.execute(c, 0, "s01_stand_up")["criteria"]
+    attempts = {p.name: len(p.read_text().splitlines()) for p in marks.iterdir()}
+    assert attempts == {"s01_stand_up-0": 2, "s02_balance_rest-0": 1 + runner.RAY_MAX_RETRIES}
+    dead = rows["s02_balance_rest/0"]
+    assert dead["status"] == "error" and dead["passed"] is False
+    assert "Traceback" in dead["error"] and ("died" in dead["error"].lower() or "crash" in dead["error"].lower() or "exit" in dead["error"].lower())

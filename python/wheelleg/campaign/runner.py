@@ -14,7 +14,7 @@ import socket
 import sys
 import time
 import traceback
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -224,8 +224,11 @@ def _ray_execute(campaign: Campaign, sample: int, scenario: str) -> dict[str, An
     return execute(campaign, sample, scenario)
 
 
-def _ray(campaign: Campaign, todo: list[tuple[int, str]], jobs: int, address: str | None) -> Iterator[dict[str, Any]]:
-    """One Ray task per run; a local Ray instance with `jobs` CPUs when no address is given."""
+def _ray(
+    campaign: Campaign, todo: list[tuple[int, str]], jobs: int, address: str | None, fn: Callable[[Campaign, int, str], dict] = _ray_execute
+) -> Iterator[dict[str, Any]]:
+    """One Ray task per run (`fn`, default `execute`); a local Ray instance with `jobs` CPUs when no address
+    is given, shut down at the end."""
     ray = _import_ray()
     started = not ray.is_initialized()
     if started:
@@ -233,7 +236,7 @@ def _ray(campaign: Campaign, todo: list[tuple[int, str]], jobs: int, address: st
             ray.init(address=address, log_to_driver=False, include_dashboard=False)
         else:
             ray.init(num_cpus=jobs, log_to_driver=False, include_dashboard=False)
-    task = ray.remote(num_cpus=1, max_retries=RAY_MAX_RETRIES)(_ray_execute)
+    task = ray.remote(num_cpus=1, max_retries=RAY_MAX_RETRIES)(fn)
     ref_campaign = ray.put(campaign)
     refs = {task.remote(ref_campaign, k, s): (k, s) for k, s in todo}
     pending = list(refs)
