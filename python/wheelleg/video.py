@@ -11,6 +11,7 @@ egl or osmesa, else EGL, then OSMesa (Debian: libosmesa6), then GLFW.
 from __future__ import annotations
 
 import importlib
+import json
 import math
 import os
 from pathlib import Path
@@ -22,6 +23,7 @@ from wheelleg import model as wm
 from wheelleg.replay import Replayer
 from wheelleg.sim.log import Log
 from wheelleg.sim.metrics import MODE_CODES
+from wheelleg.sim.variant import load_variant
 
 DEFAULT_FPS = 30.0
 _MODE_NAMES = {v: k for k, v in MODE_CODES.items()}
@@ -115,6 +117,12 @@ def overlay_text(log: Log, row: int) -> str:
     return "\n".join(lines)
 
 
+def _model(log: Log, scene: str | Path | None) -> mujoco.MjModel:
+    """The model the run used: its scene, as the robot variant it names (wheelleg.sim.variant) if any."""
+    robot = json.loads(str(log.meta["robot"])) if "robot" in log.meta else None
+    return load_variant(scene if scene is not None else str(log.meta.get("scene", "scene.xml")), robot)
+
+
 def write_video(
     log: Log,
     path: str | Path,
@@ -135,7 +143,7 @@ def write_video(
         raise ValueError(f"video size must be a multiple of 16 pixels (H.264 macroblocks), got {width}×{height}")
     if not (math.isfinite(fps) and fps > 0):
         raise ValueError(f"fps must be positive, got {fps!r}")
-    model = wm.load(scene if scene is not None else str(log.meta.get("scene", "scene.xml")))
+    model = _model(log, scene)
     data = mujoco.MjData(model)
     replay = Replayer(model)
     qpos = replay.qpos(log)
@@ -165,7 +173,7 @@ def write_strip(
     """A PNG of `frames` renderings side by side at evenly spaced times of the run; returns the path."""
     from matplotlib.image import imsave
 
-    model = wm.load(scene if scene is not None else str(log.meta.get("scene", "scene.xml")))
+    model = _model(log, scene)
     data = mujoco.MjData(model)
     replay = Replayer(model)
     qpos = replay.qpos(log)

@@ -218,3 +218,19 @@ def test_simulation_applies_the_variant_and_the_robot_feels_it():
         hip_nm.append(float(np.mean(np.abs(log["torque_cmd_nm"][-500:, :4]))))
     # weight 4.6 -> 5.4 kg: the hip torque grows with it
     assert hip_nm[1] > 1.1 * hip_nm[0], hip_nm
+
+
+def test_the_log_names_the_variant_and_pictures_use_it(tmp_path):
+    from wheelleg import video
+    from wheelleg.sim import run_scenario
+
+    path = tmp_path / "v.toml"
+    path.write_text(
+        'description = "x"\nscene = "scene.xml"\nduration_s = 0.2\n[robot]\npayload_kg = 0.4\npayload_size_m = [0.05, 0.05, 0.05]\n'
+        '[[criterion]]\nmetric = "fell"\nop = "=="\nthreshold = false\n'
+    )
+    log = run_scenario(path).log
+    saved = type(log).load(log.save(tmp_path / "run.npz"))
+    model = video._model(saved, None)
+    assert model.body("payload").mass[0] == pytest.approx(0.4)
+    assert model.geom("payload").size[0] == pytest.approx(0.025)

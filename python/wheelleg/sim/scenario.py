@@ -75,6 +75,7 @@ File format (SI units; every key not listed here is an error)::
 from __future__ import annotations
 
 import functools
+import json
 import math
 import operator
 import time
@@ -721,6 +722,8 @@ def run_scenario(
     advance_to(end)
     log = Log.concat(logs)
     log.meta["scenario"] = sc.name
+    if sc.robot is not None:
+        log.meta["robot"] = json.dumps(sc.robot.to_dict())  # the variant, so a video shows the robot that ran
     result = evaluate(sc, log, seed)
     result.wall_time_s = time.perf_counter() - wall0
     return result
