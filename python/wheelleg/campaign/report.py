@@ -112,8 +112,8 @@ def _rates(rows: list[dict], folder: Path) -> list[str]:
 def _criteria(rows: list[dict]) -> list[str]:
     out = ["## Failed criteria", "", "How often each criterion fails, per scenario (a run can fail several).", "",
            "| scenario | criterion | failed | of runs |", "|---|---|---:|---:|"]  # fmt: skip
-    by = defaultdict(Counter)
-    runs = Counter()
+    by: dict[str, Counter] = defaultdict(Counter)
+    runs: Counter = Counter()
     for r in rows:
         runs[r["scenario"]] += 1
         for c in r["criteria"] or []:
@@ -136,13 +136,18 @@ def _numeric(rows: list[dict], key: str) -> np.ndarray | None:
     vals = [r.get(key) for r in rows]
     if any(isinstance(v, str) for v in vals):
         return None
-    return np.array([np.nan if v is None else float(v) for v in vals])
+    return _values(rows, key)
+
+
+def _values(rows: list[dict], key: str) -> np.ndarray:
+    """A numeric column (NaN where missing); `_parameters` keeps only the keys this works for."""
+    return np.array([np.nan if r.get(key) is None else float(r[key]) for r in rows])
 
 
 def _separation(rows: list[dict], params: list[str]) -> list[str]:
     failed = np.array([r["status"] != "pass" for r in rows])
     strata = np.array([r["scenario"] for r in rows])
-    seps = [s for p in params if (s := stratified_separation(p, _numeric(rows, p), failed, strata)) is not None]
+    seps = [s for p in params if (s := stratified_separation(p, _values(rows, p), failed, strata)) is not None]
     seps.sort(key=lambda s: -s.strength)
     m = max(1, len(seps))
     out = [
@@ -165,7 +170,7 @@ def _separation(rows: list[dict], params: list[str]) -> list[str]:
         by[r["scenario"]].append(r)
     for name, rs in sorted(by.items()):
         f = np.array([r["status"] != "pass" for r in rs])
-        ss = sorted((s for p in params if (s := separation(p, _numeric(rs, p), f)) is not None), key=lambda s: -s.strength)
+        ss = sorted((s for p in params if (s := separation(p, _values(rs, p), f)) is not None), key=lambda s: -s.strength)
         cells = ", ".join(f"{s.parameter} {s.auc:.2f} ({_p(min(1.0, s.p_value * m))})" for s in ss[:3]) or "– (all pass or all fail)"
         out.append(f"| {name} | {int(f.sum())} / {len(rs)} | {cells} |")
     return out + [""]
@@ -275,7 +280,7 @@ def _plot_rates(by: dict[str, list[dict]], path: Path) -> None:
 
 def _plot_parameter(rows: list[dict], p: str, path: Path) -> None:
     plt = _pyplot()
-    values = _numeric(rows, p)
+    values = _values(rows, p)
     failed = np.array([r["status"] != "pass" for r in rows])
     names = sorted({r["scenario"] for r in rows})
     idx = np.array([names.index(r["scenario"]) for r in rows])
@@ -297,7 +302,9 @@ def _plot_parameter(rows: list[dict], p: str, path: Path) -> None:
     for i in range(0 if discrete else BINS):
         last = i == BINS - 1
         groups.append((0.5 * (edges[i] + edges[i + 1]), ok & (values >= edges[i]) & ((values <= edges[i + 1]) if last else (values < edges[i + 1]))))
-    centres, rate, err = [], [], [[], []]
+    centres: list[float] = []
+    rate: list[float] = []
+    err: list[list[float]] = [[], []]
     for centre, m in groups:
         if m.sum() == 0:
             continue

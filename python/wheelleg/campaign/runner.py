@@ -14,7 +14,7 @@ import socket
 import sys
 import time
 import traceback
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Generator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -186,7 +186,7 @@ def _pool_execute(job: tuple[int, str]) -> dict[str, Any]:
     return execute(_WORKER_CAMPAIGN, *job)
 
 
-def _local(campaign: Campaign, todo: list[tuple[int, str]], jobs: int) -> Iterator[dict[str, Any]]:
+def _local(campaign: Campaign, todo: list[tuple[int, str]], jobs: int) -> Generator[dict[str, Any], None, None]:
     """Runs in `jobs` processes (spawned: MuJoCo and tqdm's thread make fork unsafe); jobs = 1 runs here."""
     if jobs == 1:
         for k, s in todo:
@@ -226,7 +226,7 @@ def _ray_execute(campaign: Campaign, sample: int, scenario: str) -> dict[str, An
 
 def _ray(
     campaign: Campaign, todo: list[tuple[int, str]], jobs: int, address: str | None, fn: Callable[[Campaign, int, str], dict] = _ray_execute
-) -> Iterator[dict[str, Any]]:
+) -> Generator[dict[str, Any], None, None]:
     """One Ray task per run (`fn`, default `execute`); a local Ray instance with `jobs` CPUs when no address
     is given, shut down at the end."""
     ray = _import_ray()
