@@ -164,8 +164,10 @@ def _run_campaign_sample(args: argparse.Namespace) -> int:
 def cmd_campaign(args: argparse.Namespace) -> int:
     if args.target == "report":
         return _campaign_report(args)
-    if args.dir is not None:
-        raise UsageError(f"unexpected argument {args.dir!r} (wheelleg campaign FILE [options], or wheelleg campaign report DIR)")
+    if args.target == "compare":
+        return _campaign_compare(args)
+    if args.dir is not None or args.other is not None:
+        raise UsageError(f"unexpected argument {args.dir!r} (wheelleg campaign FILE [options], wheelleg campaign report DIR, or compare A B)")
     from wheelleg.campaign import BackendUnavailable, run_campaign
 
     out = args.out or Path(f"campaign-{Path(args.target).stem}")
@@ -187,6 +189,23 @@ def cmd_campaign(args: argparse.Namespace) -> int:
     print(f"{tally.text()}; {time.perf_counter() - t0:.1f} s wall")
     print(f"results: {out}  (report: wheelleg campaign report {out})")
     return 0
+
+
+def _campaign_compare(args: argparse.Namespace) -> int:
+    """`wheelleg campaign compare A B`: exit 0 when two results folders hold the same runs (e.g. pool vs Ray)."""
+    from wheelleg.campaign.results import ResultsDir, compare
+
+    if args.dir is None or args.other is None:
+        raise UsageError("wheelleg campaign compare DIR_A DIR_B: name two results folders")
+    try:
+        diffs = compare(ResultsDir(args.dir), ResultsDir(args.other))
+    except FileNotFoundError as e:
+        raise UsageError(str(e)) from None
+    for line in diffs:
+        print(line)
+    n = len(ResultsDir(args.dir).done())
+    print(f"{n} runs in {args.dir}: " + ("identical in" if not diffs else f"{len(diffs)} differences with") + f" {args.other}")
+    return 0 if not diffs else 1
 
 
 def _campaign_report(args: argparse.Namespace) -> int:
@@ -367,10 +386,12 @@ def build_parser() -> argparse.ArgumentParser:
         "campaign",
         help="robustness campaign: randomized robots and pushes over scenarios (or: campaign report DIR)",
         description="wheelleg campaign FILE [options] runs a campaign file (format: wheelleg.campaign.spec); "
-        "wheelleg campaign report DIR writes DIR/report.md with its plots.",
+        "wheelleg campaign report DIR writes DIR/report.md with its plots; wheelleg campaign compare A B "
+        "checks that two results folders hold the same runs (exit 0) — e.g. the local pool's and Ray's.",
     )
-    p.add_argument("target", metavar="FILE|report", help="a campaign .toml file, or `report`")
-    p.add_argument("dir", nargs="?", metavar="DIR", help="with `report`: the results folder")
+    p.add_argument("target", metavar="FILE|report|compare", help="a campaign .toml file, `report` or `compare`")
+    p.add_argument("dir", nargs="?", metavar="DIR", help="with `report`: the results folder; with `compare`: the first")
+    p.add_argument("other", nargs="?", metavar="DIR_B", help="with `compare`: the second results folder")
     p.add_argument("--samples", type=int, metavar="N", help="robots to draw (default: the file's `samples`)")
     p.add_argument("--backend", choices=("local", "ray"), default="local", help="local process pool (default) or Ray")
     p.add_argument("--address", metavar="ADDR", help="Ray cluster address (default: start a local Ray instance)")

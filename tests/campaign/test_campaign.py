@@ -13,7 +13,7 @@ import pytest
 
 from wheelleg import cli
 from wheelleg.campaign import CampaignError, ResultsDir, load_campaign, make_run, run_campaign, wilson_interval
-from wheelleg.campaign.results import VOLATILE_COLUMNS
+from wheelleg.campaign.results import VOLATILE_COLUMNS, compare
 from wheelleg.campaign.stats import separation, stratified_separation
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -134,6 +134,7 @@ def test_smoke_on_ray_gives_the_same_rows(smoke_local, tmp_path):
 
     assert not ray.is_initialized()  # the campaign started its local Ray and shut it down
     assert _rows(out) == _rows(smoke_local)
+    assert compare(ResultsDir(out), ResultsDir(smoke_local)) == []
     workers = {r["worker"] for r in ResultsDir(out).read().to_pylist()}
     assert len(workers) >= 2  # the runs were spread over Ray worker processes
 

@@ -131,6 +131,23 @@ class ResultsDir:
         return table.sort_by([("scenario", "ascending"), ("sample", "ascending")])
 
 
+def compare(a: ResultsDir, b: ResultsDir) -> list[str]:
+    """The differences between two executions of a campaign, one line each (empty: the same runs, row for
+    row, except VOLATILE_COLUMNS)."""
+
+    def rows(d: ResultsDir) -> dict[str, dict[str, Any]]:
+        return {r["run_id"]: {k: v for k, v in r.items() if k not in VOLATILE_COLUMNS} for r in d.read().to_pylist()}
+
+    ra, rb = rows(a), rows(b)
+    out = [f"{k}: only in {a.path}" for k in sorted(set(ra) - set(rb))]
+    out += [f"{k}: only in {b.path}" for k in sorted(set(rb) - set(ra))]
+    for k in sorted(set(ra) & set(rb)):
+        cols = [c for c in ra[k] if ra[k][c] != rb[k].get(c)]
+        if cols:
+            out.append(f"{k}: {', '.join(cols)} differ")
+    return out
+
+
 def _atomic_write(path: Path, data: bytes) -> None:
     tmp = path.with_suffix(path.suffix + ".tmp")
     tmp.write_bytes(data)
