@@ -3,72 +3,83 @@ local pool, on the same campaign (the same runs: each is a pure function of camp
 
 Usage:  python benchmarks/bench_campaign.py [--campaign FILE] [--samples N] [--rounds R] [--markdown BENCHMARKS.md]
 
-Each configuration runs the whole campaign into a fresh temporary folder, in turn, R rounds; the best
-wall time of each counts (a load burst on a shared machine hits one round, not all). Timed: everything
-`run_campaign` does — worker start-up (spawned processes import MuJoCo and wheelleg; Ray starts a local
-instance with num_cpus=2 and shuts it down), the runs, and the Parquet parts. Ray's start-up and shutdown
-alone are timed too, so the per-run overhead can be given without them.
+Each configuration runs every (sample, scenario) of the campaign through the backend's stream of rows
+(wheelleg.campaign.runner: `_local`, `_ray`, what `run_campaign` iterates), in turn, R rounds; the best
+round of each counts (a load burst on a shared machine hits one round, not all). Two figures per
+configuration: the wall time of the whole stream (worker start-up included: spawned processes import
+MuJoCo and wheelleg; Ray starts a local instance with num_cpus=2 and shuts it down), and the steady
+state — the time per run between the first and the last row to arrive, which leaves the start-up out.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
-import tempfile
+import resource
 import time
 from pathlib import Path
 
 from wheelleg.bench import machine
-from wheelleg.campaign import ResultsDir, load_campaign, run_campaign
+from wheelleg.campaign import load_campaign
+from wheelleg.campaign import runner
+from wheelleg.campaign.runner import run_ids
 
 ROOT = Path(__file__).resolve().parents[1]
 SECTION = "<!-- appended: benchmarks/bench_campaign.py -->"
 
 
-def timed_campaign(campaign: Path, samples: int, backend: str, jobs: int) -> tuple[float, int]:
-    with tempfile.TemporaryDirectory() as tmp:
-        t0 = time.perf_counter()
-        tally = run_campaign(campaign, Path(tmp) / "out", samples=samples, backend=backend, jobs=jobs, progress=False)
-        wall = time.perf_counter() - t0
-        assert len(ResultsDir(Path(tmp) / "out").read()) == tally.done
-    return wall, tally.done
+def _cpu_s() -> float:
+    """CPU time of this process and of its reaped children (the local pool's workers once shut down), s."""
+    me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
 
 
-def ray_start_stop_s() -> float:
-    import ray
-
+def timed_stream(campaign, todo, backend: str, jobs: int) -> tuple[float, float, float]:
+    """(wall s of the whole stream, steady-state s per run, CPU s of this process tree — local backend only)."""
+    cpu0 = _cpu_s()
     t0 = time.perf_counter()
-    ray.init(num_cpus=2, log_to_driver=False, include_dashboard=False)
-    ray.shutdown()
-    return time.perf_counter() - t0
+    stream = runner._local(campaign, todo, jobs) if backend == "local" else runner._ray(campaign, todo, jobs, None)
+    arrivals = []
+    for row in stream:
+        assert row["status"] != "error", row["error"]
+        arrivals.append(time.perf_counter())
+    wall = time.perf_counter() - t0
+    return wall, (arrivals[-1] - arrivals[0]) / (len(arrivals) - 1), _cpu_s() - cpu0
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--campaign", type=Path, default=ROOT / "campaigns" / "default.toml")
-    ap.add_argument("--samples", type=int, default=3)
+    ap.add_argument("--samples", type=int, default=10)
     ap.add_argument("--rounds", type=int, default=2)
     ap.add_argument("--markdown", type=Path, help="replace this file's campaign section (or append it)")
     args = ap.parse_args()
     c = load_campaign(args.campaign)
-    load0 = os.getloadavg()
-    configs = {"local, 1 job (in process)": ("local", 1), "local, 2 jobs (process pool)": ("local", 2), "ray, 2 CPUs (local instance)": ("ray", 2)}
-    best: dict[str, float] = {k: float("inf") for k in configs}
-    runs = 0
+    todo = run_ids(c, args.samples)
+    where = machine()
+    configs = {"1 local worker (in process)": ("local", 1), "2 local workers": ("local", 2), "Ray, local, 2 CPUs": ("ray", 2)}
+    wall = {k: float("inf") for k in configs}
+    per_run = {k: float("inf") for k in configs}
+    cpu = {k: float("inf") for k in configs}
     for r in range(args.rounds):
         for name, (backend, jobs) in configs.items():
-            wall, runs = timed_campaign(args.campaign, args.samples, backend, jobs)
-            best[name] = min(best[name], wall)
-            print(f"round {r + 1}: {name}: {wall:.2f} s for {runs} runs", flush=True)
-    ray_init = min(ray_start_stop_s() for _ in range(args.rounds))
-    one, two, ray = best.values()
-    overhead = (ray - two) / runs
-    overhead_no_start = (ray - ray_init - two) / runs
+            w, p, u = timed_stream(c, todo, backend, jobs)
+            wall[name], per_run[name], cpu[name] = min(wall[name], w), min(per_run[name], p), min(cpu[name], u)
+            print(f"round {r + 1}: {name}: {w:.2f} s wall, {p * 1e3:.0f} ms per run steady, {u:.2f} s CPU", flush=True)
+    one, two, ray = configs
+    n = len(todo)
     rows = [
-        ("campaign wall, 2 local workers", f"{two:.2f} s", "1 local worker", f"{one:.2f} s", f"{one / two:.2f}× speed-up",
-         f"{runs} runs ({args.samples} robots × {len(c.scenarios)} scenarios of {args.campaign.name}); worker start-up included"),
-        ("campaign wall, Ray (local, 2 CPUs)", f"{ray:.2f} s", "2 local workers", f"{two:.2f} s", f"{ray / two:.2f}×",
-         f"Ray overhead {overhead * 1e3:+.0f} ms per run, {overhead_no_start * 1e3:+.0f} ms without its start-up and shutdown ({ray_init:.2f} s)"),
+        ("campaign, 2 local workers: wall", f"{wall[two]:.2f} s", "1 local worker", f"{wall[one]:.2f} s", f"{wall[one] / wall[two]:.2f}× speed-up",
+         f"{n} runs ({args.samples} robots × {len(c.scenarios)} scenarios of {args.campaign.name}); worker start-up included"),
+        ("campaign, 2 local workers: per run, steady", f"{per_run[two] * 1e3:.0f} ms", "1 local worker", f"{per_run[one] * 1e3:.0f} ms",
+         f"{per_run[one] / per_run[two]:.2f}× speed-up", "between the first and the last run to finish"),
+        ("campaign, 2 local workers: CPU time", f"{cpu[two]:.2f} s", "1 local worker", f"{cpu[one]:.2f} s", f"{cpu[two] / cpu[one]:.2f}×",
+         f"what the pool adds (spawned interpreters, pickling): on two free cores the wall speed-up is at most "
+         f"2 × {cpu[one] / cpu[two]:.2f} = {2 * cpu[one] / cpu[two]:.2f}×"),
+        ("campaign, Ray (2 CPUs): wall", f"{wall[ray]:.2f} s", "2 local workers", f"{wall[two]:.2f} s", f"{wall[ray] / wall[two]:.2f}×",
+         f"Ray overhead {(wall[ray] - wall[two]) / n * 1e3:+.0f} ms per run, its start-up and shutdown included"),
+        ("campaign, Ray (2 CPUs): per run, steady", f"{per_run[ray] * 1e3:.0f} ms", "2 local workers", f"{per_run[two] * 1e3:.0f} ms",
+         f"{per_run[ray] / per_run[two]:.2f}×", f"Ray overhead {(per_run[ray] - per_run[two]) * 1e3:+.0f} ms per run"),
     ]  # fmt: skip
     table = ["| figure | value | baseline | baseline value | ratio | note |", "|---|---|---|---|---|---|"]
     table += ["| " + " | ".join(r) + " |" for r in rows]
@@ -77,8 +88,8 @@ def main() -> None:
             SECTION,
             "## Campaigns",
             "",
-            f"Measured {time.strftime('%Y-%m-%d')} on {machine()}, load average at start {load0[0]:.2f} {load0[1]:.2f} {load0[2]:.2f}, "
-            f"by `python benchmarks/bench_campaign.py --samples {args.samples} --rounds {args.rounds}` (best of {args.rounds} rounds, taken in turn).",
+            f"Measured {time.strftime('%Y-%m-%d')} on {where}; load average at the end {' '.join(f'{x:.2f}' for x in os.getloadavg())}; "
+            f"`python benchmarks/bench_campaign.py --samples {args.samples} --rounds {args.rounds}` (best of {args.rounds} rounds, taken in turn).",
             "",
             *table,
             "",

@@ -183,8 +183,10 @@ def cmd_campaign(args: argparse.Namespace) -> int:
     except ValueError as e:
         raise UsageError(str(e)) from None
     except KeyboardInterrupt:
-        print(f"wheelleg: interrupted; the finished runs are in {out}; continue with: "
-              f"wheelleg campaign {args.target} --out {out} --resume", file=sys.stderr)  # fmt: skip
+        again = command if args.resume else f"{command} --resume"
+        if args.out is None:
+            again += f" --out {out}"
+        print(f"wheelleg: interrupted; the finished runs are in {out}; continue with: {again}", file=sys.stderr)
         return 130
     print(f"{tally.text()}; {time.perf_counter() - t0:.1f} s wall")
     print(f"results: {out}  (report: wheelleg campaign report {out})")

@@ -137,7 +137,7 @@ def run_campaign(
     campaign = dataclasses.replace(campaign, samples=n)
     results = ResultsDir(out)
     if backend == "ray":
-        _import_ray()  # fail before touching the folder
+        _import_ray(local=address is None)  # fail before touching the folder
     results.start(campaign, n, command or f"wheelleg campaign {path} --samples {n}", resume)
     done = results.done() if resume else set()
     todo = [(k, s) for k, s in run_ids(campaign, n) if run_id(s, k) not in done]
@@ -212,7 +212,15 @@ def _local(campaign: Campaign, todo: list[tuple[int, str]], jobs: int) -> Genera
         pool.shutdown(wait=finished, cancel_futures=True)
 
 
-def _import_ray():
+#: Ray's switch for "local Ray only, no cluster" (ray._private.ray_constants.ENABLE_RAY_CLUSTER): a local
+#: instance then binds and talks on 127.0.0.1 only, not on the machine's network address. Read when ray is
+#: first imported, so it is set before that.
+RAY_LOCAL_ONLY_ENV = ("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
+
+
+def _import_ray(local: bool = False):
+    if local and "ray" not in sys.modules:
+        os.environ.setdefault(*RAY_LOCAL_ONLY_ENV)
     try:
         import ray
     except ImportError:
@@ -229,7 +237,7 @@ def _ray(
 ) -> Generator[dict[str, Any], None, None]:
     """One Ray task per run (`fn`, default `execute`); a local Ray instance with `jobs` CPUs when no address
     is given, shut down at the end."""
-    ray = _import_ray()
+    ray = _import_ray(local=address is None)
     started = not ray.is_initialized()
     if started:
         if address:
