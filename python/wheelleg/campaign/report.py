@@ -9,6 +9,7 @@ plots of where the failures sit; the worst runs; and for every failing run the c
 from __future__ import annotations
 
 import math
+import tomllib
 from collections import Counter, defaultdict
 from pathlib import Path
 from typing import Any
@@ -51,8 +52,7 @@ def _header(meta: dict, rows: list[dict], folder: Path) -> list[str]:
     scenarios = sorted({r["scenario"] for r in rows})
     samples = sorted({r["sample"] for r in rows})
     wall = sum(r["wall_time_s"] or 0.0 for r in rows)
-    first = (folder / CAMPAIGN_FILE).read_text().splitlines()
-    desc = next((ln.split("=", 1)[1].strip().strip('"') for ln in first if ln.startswith("description")), "")
+    desc = tomllib.loads((folder / CAMPAIGN_FILE).read_text()).get("description", "")
     out = [
         f"# Campaign report: {Path(meta['campaign']).stem}",
         "",

@@ -149,8 +149,7 @@ def load_campaign(path: str | Path) -> Campaign:
     if not path.is_file():
         raise CampaignError(f"{path}: campaign file does not exist")
     text = path.read_text()
-    ck = _Checker(path)
-    ck.fail = _campaign_fail(path)  # type: ignore[method-assign]
+    ck = _CampaignChecker(path)
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
@@ -173,12 +172,12 @@ def load_campaign(path: str | Path) -> Campaign:
     return Campaign(path, text, description, scenarios, samples, seed, robot, plant, imu_seed, pushes, commands)
 
 
-def _campaign_fail(path: Path):
-    def fail(key: str, msg: str, value: Any = None) -> CampaignError:
-        got = "" if value is None else f" (got {value!r})"
-        return CampaignError(f"{path}: {key}: {msg}{got}")
+class _CampaignChecker(_Checker):
+    """The scenario format's checks, failing with CampaignError."""
 
-    return fail
+    def fail(self, key: str, msg: str, value: Any = None) -> CampaignError:
+        got = "" if value is None else f" (got {value!r})"
+        return CampaignError(f"{self.path}: {key}: {msg}{got}")
 
 
 def _timestep_s(sc: Scenario) -> float:
