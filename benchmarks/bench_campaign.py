@@ -28,6 +28,14 @@ ROOT = Path(__file__).resolve().parents[1]
 SECTION = "<!-- appended: benchmarks/bench_campaign.py -->"
 
 
+NOTE = (
+    "On the shared development machine (2 cores for five sessions, CFS autogroup on) a figure moves up to 2× "
+    "from one round to the next — in a busy round a second local worker gets no more CPU than one — so the best "
+    "round of each configuration counts. The Ray wall time includes starting and stopping a local instance "
+    "(5–9 s here): that is Ray's cost for a small campaign; once it runs, a run costs what it costs in the pool."
+)
+
+
 def _cpu_s() -> float:
     """CPU time of this process and of its reaped children (the local pool's workers once shut down), s."""
     me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -92,6 +100,8 @@ def main() -> None:
             f"`python benchmarks/bench_campaign.py --samples {args.samples} --rounds {args.rounds}` (best of {args.rounds} rounds, taken in turn).",
             "",
             *table,
+            "",
+            NOTE,
             "",
         ]
     )
