@@ -25,6 +25,14 @@ cargo build --release --quiet
 cargo build --release --quiet --target "$host"
 elf=target/thumbv7em-none-eabihf/release/wheelleg-pil
 
+echo "== pil: no software f64 reachable from Controller::step in the M4F build"
+if command -v arm-none-eabi-objdump >/dev/null 2>&1; then
+  python3 ../../scripts/check_no_soft_f64.py "$elf"
+else
+  echo "FAIL: arm-none-eabi-objdump missing (scripts/setup.sh installs binutils-arm-none-eabi)" >&2
+  exit 1
+fi
+
 echo "== pil: run on qemu-system-arm -M mps2-an386 -cpu cortex-m4 (-icount shift=0)"
 start=$(date +%s.%N)
 set +e

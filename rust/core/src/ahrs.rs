@@ -42,6 +42,7 @@
 //!   step and never leaves the unit sphere, never becomes NaN.
 
 use crate::error::Error;
+use crate::math;
 
 /// Tuning of [`Ahrs`]. Gains are rates; see the module doc for their meaning.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -168,8 +169,8 @@ impl Ahrs {
             integral_rad_s: [0.0; 3],
             warmup_left_s: 0.0,
             rejected_s: 0.0,
-            sin_reject: if reject >= core::f32::consts::FRAC_PI_2 { 1.0 } else { libm::sinf(reject) },
-            sin_half_reject: libm::sinf(0.5 * reject),
+            sin_reject: if reject >= core::f32::consts::FRAC_PI_2 { 1.0 } else { math::sin(reject) },
+            sin_half_reject: math::sin(0.5 * reject),
             status: AhrsStatus::default(),
         }
     }
@@ -233,7 +234,7 @@ impl Ahrs {
         let n = norm3(accel_m_s2);
         let g = self.config.gravity_m_s2;
         // `!(x <= tol)` is true for NaN: rejected.
-        if !(libm::fabsf(n / g - 1.0) <= self.config.accel_norm_tolerance) || !n.is_finite() {
+        if !((n / g - 1.0).abs() <= self.config.accel_norm_tolerance) || !n.is_finite() {
             return None;
         }
         Some(accel_m_s2.map(|v| v / n))
@@ -341,12 +342,12 @@ fn cross(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
 }
 
 fn norm3(v: [f32; 3]) -> f32 {
-    libm::sqrtf(dot(v, v))
+    math::sqrt(dot(v, v))
 }
 
 /// `q / |q|` if that is a finite unit quaternion.
 fn normalised(q: [f32; 4]) -> Option<[f32; 4]> {
-    let n = libm::sqrtf(q.iter().map(|v| v * v).sum::<f32>());
+    let n = math::sqrt(q.iter().map(|v| v * v).sum::<f32>());
     if n.is_finite() && n > 1e-6 {
         let u = q.map(|v| v / n);
         u.iter().all(|v| v.is_finite()).then_some(u)
@@ -365,10 +366,10 @@ fn gravity_in_body(q: [f32; 4]) -> [f32; 3] {
 /// as gravity: q = q_y(pitch) ⊗ q_x(roll).
 fn quat_from_gravity(a: [f32; 3]) -> [f32; 4] {
     let [ax, ay, az] = a;
-    let roll = libm::atan2f(ay, az);
-    let pitch = libm::atan2f(-ax, libm::sqrtf(ay * ay + az * az));
-    let (sr, cr) = (libm::sinf(0.5 * roll), libm::cosf(0.5 * roll));
-    let (sp, cp) = (libm::sinf(0.5 * pitch), libm::cosf(0.5 * pitch));
+    let roll = math::atan2(ay, az);
+    let pitch = math::atan2(-ax, math::sqrt(ay * ay + az * az));
+    let (sr, cr) = (math::sin(0.5 * roll), math::cos(0.5 * roll));
+    let (sp, cp) = (math::sin(0.5 * pitch), math::cos(0.5 * pitch));
     normalised([cr * cp, sr * cp, cr * sp, -sr * sp]).unwrap_or(IDENTITY)
 }
 

@@ -7,12 +7,12 @@
 //! from (L5/2, 0) to C with length L0 and angle φ0 (π/2 = perpendicular to AE).
 //!
 //! Unlike the seed's firmware, an unreachable pose is an error (no
-//! `sqrtf(ABS(x))`), singular poses are reported, and non-finite inputs never
+//! `sqrt(ABS(x))`), singular poses are reported, and non-finite inputs never
 //! propagate.
 
 use crate::error::{finite, finite_output, Error};
+use crate::math::{atan2, hypot, sin, sincos, sqrt};
 use core::f32::consts::PI;
-use libm::{atan2f, hypotf, sincosf, sinf, sqrtf};
 
 /// |sin(φ3 − φ2)| below this is a singular pose (the shanks are collinear).
 const SHANK_SINGULAR_TOL: f32 = 1e-3;
@@ -158,7 +158,7 @@ fn wrap_from(angle_rad: f32, lo: f32) -> f32 {
 fn circle_intersection(p0: Point, r0: f32, p1: Point, r1: f32, side: f32) -> Result<Point, Error> {
     let dx = p1.x_m - p0.x_m;
     let dy = p1.y_m - p0.y_m;
-    let d = hypotf(dx, dy);
+    let d = hypot(dx, dy);
     let min_m = if r0 > r1 { r0 - r1 } else { r1 - r0 };
     let max_m = r0 + r1;
     // Strict bounds: touching circles are a singular pose, treated as unreachable.
@@ -172,7 +172,7 @@ fn circle_intersection(p0: Point, r0: f32, p1: Point, r1: f32, side: f32) -> Res
     if !(h2 > 0.0) {
         return Err(Error::Unreachable { bd_m: d, min_m, max_m });
     }
-    let h = sqrtf(h2);
+    let h = sqrt(h2);
     Ok(Point::new(p0.x_m + a * ex - side * h * ey, p0.y_m + a * ey + side * h * ex))
 }
 
@@ -214,19 +214,19 @@ impl FiveBar {
     pub fn forward(&self, phi1_rad: f32, phi4_rad: f32) -> Result<LegPose, Error> {
         let phi1 = finite("phi1_rad", phi1_rad)?;
         let phi4 = finite("phi4_rad", phi4_rad)?;
-        // sincosf: one argument reduction for both, bit-identical to sinf and cosf
-        let ((s1, c1), (s4, c4)) = (sincosf(phi1), sincosf(phi4));
+        // sincos: one argument reduction for both, bit-identical to sin and cos
+        let ((s1, c1), (s4, c4)) = (sincos(phi1), sincos(phi4));
         let b = Point::new(self.l1_m * c1, self.l1_m * s1);
         let d = Point::new(self.l5_m + self.l4_m * c4, self.l4_m * s4);
         // Working branch: C on the +normal side of B→D, i.e. below the hips when
         // B is behind D. This is the seed's branch of eq. 2.2.
         let c = circle_intersection(b, self.l2_m, d, self.l3_m, 1.0)?;
-        let phi2 = atan2f(c.y_m - b.y_m, c.x_m - b.x_m);
-        let phi3 = atan2f(c.y_m - d.y_m, c.x_m - d.x_m);
+        let phi2 = atan2(c.y_m - b.y_m, c.x_m - b.x_m);
+        let phi3 = atan2(c.y_m - d.y_m, c.x_m - d.x_m);
         let o = self.leg_origin();
         let rx = c.x_m - o.x_m;
         let ry = c.y_m - o.y_m;
-        let l0 = hypotf(rx, ry);
+        let l0 = hypot(rx, ry);
         if l0 < MIN_L0_M {
             return Err(Error::Singular { what: "l0_m", value: l0 });
         }
@@ -239,7 +239,7 @@ impl FiveBar {
             d,
             c,
             l0_m: l0,
-            phi0_rad: atan2f(ry, rx),
+            phi0_rad: atan2(ry, rx),
         })
     }
 
@@ -256,19 +256,19 @@ impl FiveBar {
             return Err(out);
         }
         let o = self.leg_origin();
-        let (s0, c0) = sincosf(phi0);
+        let (s0, c0) = sincos(phi0);
         let c = Point::new(o.x_m + l0 * c0, o.y_m + l0 * s0);
         let a = Point::new(0.0, 0.0);
         let e = Point::new(self.l5_m, 0.0);
         let b = circle_intersection(a, self.l1_m, c, self.l2_m, 1.0).map_err(|_| out)?;
         let d = circle_intersection(e, self.l4_m, c, self.l3_m, -1.0).map_err(|_| out)?;
-        let phi1 = wrap_from(atan2f(b.y_m, b.x_m), -0.5 * PI);
-        let phi4 = atan2f(d.y_m, d.x_m - self.l5_m);
+        let phi1 = wrap_from(atan2(b.y_m, b.x_m), -0.5 * PI);
+        let phi4 = atan2(d.y_m, d.x_m - self.l5_m);
         // The forward branch must give back the requested C; otherwise the
         // requested point is only reachable with the linkage flipped.
         let pose = self.forward(phi1, phi4).map_err(|_| out)?;
         let tol_m = 1e-4 * (self.l1_m + self.l2_m);
-        if hypotf(pose.c.x_m - c.x_m, pose.c.y_m - c.y_m) > tol_m {
+        if hypot(pose.c.x_m - c.x_m, pose.c.y_m - c.y_m) > tol_m {
             return Err(out);
         }
         Ok((phi1, phi4))
@@ -279,7 +279,7 @@ impl FiveBar {
     /// From the loop closure B + L2·u2 = D + L3·u3 (u = (cos, sin)), dotted
     /// with u3 to eliminate dφ3.
     pub fn jacobian(&self, pose: &LegPose) -> Result<Jacobian, Error> {
-        let s32 = sinf(pose.phi3_rad - pose.phi2_rad);
+        let s32 = sin(pose.phi3_rad - pose.phi2_rad);
         if !(s32.abs() >= SHANK_SINGULAR_TOL) {
             return Err(Error::Singular { what: "sin(phi3 - phi2)", value: s32 });
         }
@@ -287,17 +287,17 @@ impl FiveBar {
             return Err(Error::Singular { what: "l0_m", value: pose.l0_m });
         }
         // Normals n = (−sin, cos) of the thighs and of the rear shank.
-        let (s1, c1) = sincosf(pose.phi1_rad);
-        let (s2, c2) = sincosf(pose.phi2_rad);
+        let (s1, c1) = sincos(pose.phi1_rad);
+        let (s2, c2) = sincos(pose.phi2_rad);
         // dφ2 = (L4 sin(φ3−φ4) dφ4 − L1 sin(φ3−φ1) dφ1) / (L2 sin(φ3−φ2))
-        let k1 = -self.l1_m * sinf(pose.phi3_rad - pose.phi1_rad) / s32;
-        let k4 = self.l4_m * sinf(pose.phi3_rad - pose.phi4_rad) / s32;
+        let k1 = -self.l1_m * sin(pose.phi3_rad - pose.phi1_rad) / s32;
+        let k4 = self.l4_m * sin(pose.phi3_rad - pose.phi4_rad) / s32;
         // ∂C/∂φ1 = L1·n1 + k1·n2 ; ∂C/∂φ4 = k4·n2
         let dc1x = -self.l1_m * s1 - k1 * s2;
         let dc1y = self.l1_m * c1 + k1 * c2;
         let dc4x = -k4 * s2;
         let dc4y = k4 * c2;
-        let (s0, c0) = sincosf(pose.phi0_rad);
+        let (s0, c0) = sincos(pose.phi0_rad);
         let inv_l0 = 1.0 / pose.l0_m;
         Ok(Jacobian {
             dl0_dphi1: c0 * dc1x + s0 * dc1y,
@@ -328,16 +328,16 @@ impl FiveBar {
     pub fn shank_rates(&self, pose: &LegPose, dphi1_rad_s: f32, dphi4_rad_s: f32) -> Result<(f32, f32), Error> {
         let w1 = finite("dphi1_rad_s", dphi1_rad_s)?;
         let w4 = finite("dphi4_rad_s", dphi4_rad_s)?;
-        let s32 = sinf(pose.phi3_rad - pose.phi2_rad);
+        let s32 = sin(pose.phi3_rad - pose.phi2_rad);
         if !(s32.abs() >= SHANK_SINGULAR_TOL) {
             return Err(Error::Singular { what: "sin(phi3 - phi2)", value: s32 });
         }
         // Loop closure dotted with u3 (for φ̇2) and with u2 (for φ̇3).
-        let w2 = (self.l4_m * sinf(pose.phi3_rad - pose.phi4_rad) * w4
-            - self.l1_m * sinf(pose.phi3_rad - pose.phi1_rad) * w1)
+        let w2 = (self.l4_m * sin(pose.phi3_rad - pose.phi4_rad) * w4
+            - self.l1_m * sin(pose.phi3_rad - pose.phi1_rad) * w1)
             / (self.l2_m * s32);
-        let w3 = (self.l4_m * sinf(pose.phi2_rad - pose.phi4_rad) * w4
-            - self.l1_m * sinf(pose.phi2_rad - pose.phi1_rad) * w1)
+        let w3 = (self.l4_m * sin(pose.phi2_rad - pose.phi4_rad) * w4
+            - self.l1_m * sin(pose.phi2_rad - pose.phi1_rad) * w1)
             / (self.l3_m * s32);
         Ok((finite_output("dphi2_rad_s", w2)?, finite_output("dphi3_rad_s", w3)?))
     }

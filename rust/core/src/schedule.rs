@@ -4,8 +4,6 @@
 //! designed range the schedule clamps L0 and says so — it never extrapolates a
 //! cubic.
 
-use libm::fmaf;
-
 /// Number of LQR states: θ, θ̇, x, ẋ, φ, φ̇.
 pub const STATES: usize = 6;
 /// Number of LQR inputs: wheel torque T, hip torque Tp.
@@ -48,8 +46,9 @@ impl GainTable {
         let mut k = [[0.0; STATES]; INPUTS];
         for (row, coeff_row) in k.iter_mut().zip(&self.coeffs) {
             for (kij, c) in row.iter_mut().zip(coeff_row) {
-                // Horner: ((c3·L + c2)·L + c1)·L + c0
-                *kij = fmaf(fmaf(fmaf(c[3], l0, c[2]), l0, c[1]), l0, c[0]);
+                // Horner: ((c3·L + c2)·L + c1)·L + c0, unfused (libm's fmaf
+                // is software f64 on the M4F; Rust never contracts this)
+                *kij = ((c[3] * l0 + c[2]) * l0 + c[1]) * l0 + c[0];
             }
         }
         Gains { k, l0_used_m: l0, clamped }

@@ -12,7 +12,7 @@
 //! differences of angles.
 
 use super::filters::LowPass;
-use libm::{cosf, sinf};
+use crate::math::{cos, sin};
 
 /// Tuning of the support-force estimate and the off-ground detector.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -153,7 +153,7 @@ impl LegContact {
         self.prev_dl0 = x.dl0_m_s;
         self.prev_dtheta = x.dtheta_rad_s;
 
-        let (s, c) = (sinf(x.theta_rad), cosf(x.theta_rad));
+        let (s, c) = (sin(x.theta_rad), cos(x.theta_rad));
         let l0 = x.l0_m.max(1e-3);
         let wheel_accel = x.body_accel_up_m_s2 - ddl0 * c
             + 2.0 * x.dl0_m_s * x.dtheta_rad_s * s

@@ -1,7 +1,7 @@
 //! State estimation: attitude from the IMU, and the body's forward velocity
 //! from wheel odometry fused with the accelerometer by a Kalman filter.
 
-use libm::{asinf, atan2f, sincosf};
+use crate::math::{self, asin, atan2, sincos};
 
 /// Body attitude, Z-Y-X Euler angles of the IMU quaternion, and their rates.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -27,13 +27,13 @@ pub struct Attitude {
 /// Attitude and gravity-free acceleration from one IMU reading.
 pub fn attitude(quat_wxyz: [f32; 4], gyro_rad_s: [f32; 3], accel_m_s2: [f32; 3], gravity_m_s2: f32) -> Attitude {
     let [qw, qx, qy, qz] = normalise(quat_wxyz);
-    let roll = atan2f(2.0 * (qw * qx + qy * qz), 1.0 - 2.0 * (qx * qx + qy * qy));
-    let pitch_y = asinf((2.0 * (qw * qy - qz * qx)).clamp(-1.0, 1.0));
-    let yaw = atan2f(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz));
+    let roll = atan2(2.0 * (qw * qx + qy * qz), 1.0 - 2.0 * (qx * qx + qy * qy));
+    let pitch_y = asin((2.0 * (qw * qy - qz * qx)).clamp(-1.0, 1.0));
+    let yaw = atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz));
     let [wx, wy, wz] = gyro_rad_s;
-    // sincosf: one argument reduction for both, bit-identical to sinf and cosf
-    let (sr, cr) = sincosf(roll);
-    let (sp, cp) = sincosf(pitch_y);
+    // sincos: one argument reduction for both, bit-identical to sin and cos
+    let (sr, cr) = sincos(roll);
+    let (sp, cp) = sincos(pitch_y);
     let cp = cp.max(1e-3);
     let tp = sp / cp;
     // Euler-angle rates from body rates (Z-Y-X).
@@ -48,7 +48,7 @@ pub fn attitude(quat_wxyz: [f32; 4], gyro_rad_s: [f32; 3], accel_m_s2: [f32; 3],
         r[1][0] * ax + r[1][1] * ay + r[1][2] * az,
         r[2][0] * ax + r[2][1] * ay + r[2][2] * az - gravity_m_s2,
     ];
-    let (sy, cy) = sincosf(yaw);
+    let (sy, cy) = sincos(yaw);
     Attitude {
         yaw_rad: yaw,
         pitch_rad: -pitch_y,
@@ -62,7 +62,7 @@ pub fn attitude(quat_wxyz: [f32; 4], gyro_rad_s: [f32; 3], accel_m_s2: [f32; 3],
 }
 
 fn normalise(q: [f32; 4]) -> [f32; 4] {
-    let n = libm::sqrtf(q.iter().map(|v| v * v).sum::<f32>());
+    let n = math::sqrt(q.iter().map(|v| v * v).sum::<f32>());
     if n > 1e-6 && n.is_finite() {
         q.map(|v| v / n)
     } else {

@@ -25,11 +25,11 @@ pub use telemetry::{ChassisTelemetry, LegTelemetry, Telemetry};
 
 use crate::devices::{Device, DeviceMonitor, OfflineReport, WarningLevel};
 use crate::fivebar::{Jacobian, LegPose};
+use crate::math::{sincos, sqrt};
 use contact::{ContactEstimate, ContactInput, LegContact};
 use core::f32::consts::FRAC_PI_2;
 use estimator::{attitude, Attitude, VelocityEstimator};
 use filters::{clamp, ramp, wrap_pi, Pid, PidState};
-use libm::{sincosf, sqrtf};
 
 /// Largest accepted control period (s); anything longer is a stalled loop.
 pub const MAX_DT_S: f32 = 0.1;
@@ -420,7 +420,7 @@ impl Controller {
         // body and the body at −φ̇ about +y: rolling speed = R·(q̇_w + φ̇2 − φ̇).
         let w_rel = self.cfg.motors.wheel_rate_rad_s(frame, leg);
         let wheel = self.cfg.robot.wheel_radius_m * (w_rel + dphi2 - att.pitch_rate_rad_s);
-        let (s, c) = sincosf(theta);
+        let (s, c) = sincos(theta);
         // Inverse VMC of the measured hip torques; near a singular pose, nothing.
         let (force_meas, torque_meas) = jacobian.virtual_forces(j.t1_nm, j.t4_nm).unwrap_or((0.0, 0.0));
         Some(LegState {
@@ -549,7 +549,7 @@ impl Controller {
         let (mut v_cmd, mut w_cmd) = (cmd.speed_m_s, cmd.yaw_rate_rad_s);
         let lateral = (v_cmd * w_cmd).abs();
         if lateral > cfg.lateral_accel_limit_m_s2 {
-            let s = sqrtf(cfg.lateral_accel_limit_m_s2 / lateral);
+            let s = sqrt(cfg.lateral_accel_limit_m_s2 / lateral);
             v_cmd *= s;
             w_cmd *= s;
         }
