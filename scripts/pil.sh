@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Processor-in-the-loop: wheelleg-core's Controller::step on an emulated
 # Cortex-M4F (QEMU mps2-an386, thumbv7em-none-eabihf) over the recorded SIL
-# run rust/pil/frames/sil_1s_500hz.bin, compared value by value with the host
+# runs rust/pil/frames/sil_modes_500hz.bin (every mode, jump phase, flight,
+# faults, CAN loss), compared value by value with the host
 # build of the same source (relative difference <= 1e-5, see
 # rust/pil/src/compare.rs).
 #

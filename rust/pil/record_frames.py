@@ -1,108 +1,123 @@
-"""Record a closed-loop SIL run as the PIL input: rust/pil/frames/sil_1s_500hz.bin.
+"""Record SIL runs as the PIL input: rust/pil/frames/sil_modes_500hz.bin.
 
-The robot (models/scene.xml, keyframe "standing") is driven by ``wheelleg.Controller``
-at 500 Hz for 1 s with a command timeline (disabled -> enable/stand-up -> drive ->
-drive and turn). Each period records what the controller read and was asked:
-the 28 sensor values in ``wheelleg.SENSOR_LAYOUT`` order (motor frames, as the
-hardware reports them), the 7 fresh flags, the command and dt. The PIL binary
-replays the records open-loop on the emulated Cortex-M4F; the same controller
-code must reproduce the host outputs.
+Each segment in rust/pil/segments/*.toml is a scenario (the format of
+python/wheelleg/scenarios) run by the SIL (``wheelleg.sim.run_scenario``, the
+Python loop so that every period goes through ``Controller.step_flat``) with a
+recorder around the controller: what the controller read (the 28 sensor values
+in ``wheelleg.SENSOR_LAYOUT`` order, motor frames, 7 fresh flags) and was asked
+(command, dt), every period. Segments are concatenated; the first record of a
+segment carries the reset flag (the replay starts a fresh ``Controller``). The
+PIL binary replays the records open-loop on the emulated Cortex-M4F; the same
+controller code must reproduce the host outputs bit for bit.
 
 Format (little endian):
-  header  b"WLPIL\\x01\\x00\\x00", u32 steps, u32 record bytes (140)
+  header  b"WLPIL\\x02\\x00\\x00", u32 steps, u32 record bytes (140)
   record  28 x f32 sensors, u8 fresh bits (bit d = device d: 6 motors, IMU),
-          u8 flags (bit 0 enable, 1 turn_compensation, 2 jump), 2 x u8 zero,
+          u8 flags (bit 0 enable, 1 turn_compensation, 2 jump, 3 reset the
+          controller before this step), 2 x u8 zero,
           f32 speed_m_s, yaw_rate_rad_s, leg_length_m, pitch_rad, roll_rad, dt_s
 
-Run: /work/venv/bin/python rust/pil/record_frames.py  (needs mujoco and wheelleg)
+Re-record after changing the model, the plant or a segment, not after changing
+the controller: any controller version must give the same outputs on both sides.
+
+Run: .venv/bin/python rust/pil/record_frames.py
 """
 
 from __future__ import annotations
 
 import struct
 import sys
+from collections import Counter
 from pathlib import Path
+from typing import Any
 
-import mujoco
 import numpy as np
 
 import wheelleg
-from wheelleg import model as wm
-from wheelleg import motors as wmot
+from wheelleg.sim import simulation
+from wheelleg.sim.scenario import run_scenario
 
-HZ = 500
-DURATION_S = 1.0
-OUT = Path(__file__).resolve().parent / "frames" / "sil_1s_500hz.bin"
-MAGIC = b"WLPIL\x01\x00\x00"
+HERE = Path(__file__).resolve().parent
+SEGMENTS = sorted((HERE / "segments").glob("*.toml"))
+OUT = HERE / "frames" / "sil_modes_500hz.bin"
+MAGIC = b"WLPIL\x02\x00\x00"
 RECORD = struct.Struct("<28fBB2x6f")
-# Motor frames of docs/conventions.md (what the hardware reports).
-SIGN = np.array([1, 1, -1, -1, 1, -1.0])
-ZERO = np.array([0, 0, 0.3, -0.3, 0, 0.0])
-JOINTS = ["left_hip_a", "left_hip_e", "right_hip_a", "right_hip_e", "left_wheel", "right_wheel"]
+RESET = 8
+MODES = ["Disabled", "StandUp", "Balance", "Fallen", "Fault"]
+JUMPS = ["Idle", "Crouch", "Thrust", "Retract", "Land", "Recover", "Cooldown"]
 
 
-def command_at(t: float) -> wheelleg.Command:
-    """The timeline: disabled, enable (stand-up -> balance), drive, drive + turn."""
-    if t < 0.05:
-        return wheelleg.Command(enable=False)
-    if t < 0.4:
-        return wheelleg.Command(enable=True)
-    if t < 0.7:
-        return wheelleg.Command(enable=True, speed_m_s=0.5, leg_length_m=0.2)
-    return wheelleg.Command(enable=True, speed_m_s=0.5, yaw_rate_rad_s=1.0, leg_length_m=0.2, roll_rad=0.02)
+class Recorder:
+    """The SIL's controller with every step_flat call recorded."""
+
+    def __init__(self, inner: Any, records: list[bytes], seen: Counter) -> None:
+        self._inner, self._records, self._seen = inner, records, seen
+        self._first = True
+        names = list(wheelleg.TELEMETRY_NAMES)
+        self._mode, self._jump, self._air = (names.index(n) for n in ("mode", "jump_state", "airborne"))
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._inner, name)
+
+    def step(self, *args: Any) -> Any:
+        raise RuntimeError("record_frames: the SIL called Controller.step, not step_flat; nothing would be recorded")
+
+    def step_flat(self, flat: np.ndarray, fresh: np.ndarray, cmd: Any, dt: float) -> Any:
+        torques, tel = self._inner.step_flat(flat, fresh, cmd, dt)
+        bits = sum(1 << i for i, f in enumerate(fresh) if f)
+        flags = int(cmd.enable) | int(cmd.turn_compensation) << 1 | int(cmd.jump) << 2 | (RESET if self._first else 0)
+        self._first = False
+        self._records.append(
+            RECORD.pack(
+                *np.asarray(flat, np.float32).tolist(),
+                bits,
+                flags,
+                cmd.speed_m_s,
+                cmd.yaw_rate_rad_s,
+                cmd.leg_length_m,
+                cmd.pitch_rad,
+                cmd.roll_rad,
+                dt,
+            )
+        )
+        self._seen[MODES[int(tel[self._mode])]] += 1
+        self._seen["jump " + JUMPS[int(tel[self._jump])]] += 1
+        self._seen["airborne"] += int(tel[self._air] > 0.5)
+        self._seen["stale motor frames"] += int(not all(fresh[:6]))
+        return torques, tel
 
 
-def fresh_at(k: int) -> np.ndarray:
-    """All devices fresh, except a dropped hip frame every 37 periods and a
-    dropped IMU sample every 53 (exercises the last-good-data path)."""
-    fresh = np.ones(7, bool)
-    if k % 37 == 36:
-        fresh[1] = False
-    if k % 53 == 52:
-        fresh[6] = False
-    return fresh
+def record_segment(path: Path, records: list[bytes]) -> Counter:
+    """Runs one segment with the recorder in place of the SIL's controller."""
+    seen: Counter = Counter()
+    plain_init = simulation.Simulation.__init__
+
+    def init(self: Any, *args: Any, **kwargs: Any) -> None:
+        plain_init(self, *args, **kwargs)
+        self.controller = Recorder(self.controller, records, seen)
+
+    simulation.Simulation.__init__ = init  # type: ignore[method-assign]
+    try:
+        result = run_scenario(path, seed=0, native_loop=False)
+    finally:
+        simulation.Simulation.__init__ = plain_init  # type: ignore[method-assign]
+    verdict = "criteria pass" if result.passed else "criteria FAIL"
+    print(f"{path.name}: {sum(seen[m] for m in MODES)} periods ({verdict}), {dict(sorted(seen.items()))}")
+    return seen
 
 
 def main() -> int:
-    m = wm.load("scene.xml")
-    d = mujoco.MjData(m)
-    robot = wm.Robot(m)
-    robot.reset(d, "standing")
-    mujoco.mj_forward(m, d)
-    controller = wheelleg.Controller()
-    n_sub = int(round(1 / (HZ * m.opt.timestep)))
-    dt = n_sub * m.opt.timestep
-    specs = [wmot.ACTUATOR_MOTORS[j] for j in JOINTS]
-    tau = np.zeros(6)
-    records = []
-    modes = set()
-    for k in range(int(round(DURATION_S / dt))):
-        t = k * dt
-        q = np.array([robot.joint_pos_rad(d, j) for j in JOINTS])
-        qd = np.array([robot.joint_vel_rad_s(d, j) for j in JOINTS])
-        quat = robot.sensor(d, "imu_quat")
-        gyro = robot.sensor(d, "imu_gyro")
-        acc = robot.sensor(d, "imu_acc")
-        vals = np.concatenate(
-            [(SIGN * q + ZERO)[:4], (SIGN * qd)[:4], (SIGN * tau)[:4], (SIGN * q)[4:], (SIGN * qd)[4:], (SIGN * tau)[4:], quat, gyro, acc]
-        ).astype(np.float32)
-        fresh = fresh_at(k)
-        cmd = command_at(t)
-        torques, _ = controller.step_flat(vals, fresh, cmd, dt)
-        modes.add(controller.mode)
-        bits = sum(1 << i for i, f in enumerate(fresh) if f)
-        flags = int(cmd.enable) | int(cmd.turn_compensation) << 1 | int(cmd.jump) << 2
-        records.append(
-            RECORD.pack(*vals.tolist(), bits, flags, cmd.speed_m_s, cmd.yaw_rate_rad_s, cmd.leg_length_m, cmd.pitch_rad, cmd.roll_rad, dt)
-        )
-        tau = SIGN * torques  # joint frame
-        for _ in range(n_sub):
-            for i, j in enumerate(JOINTS):
-                robot.set_ctrl(d, j, float(specs[i].limit(tau[i], robot.joint_vel_rad_s(d, j))))
-            mujoco.mj_step(m, d)
+    records: list[bytes] = []
+    total: Counter = Counter()
+    for path in SEGMENTS:
+        total += record_segment(path, records)
+    missing = [m for m in MODES + ["jump " + j for j in JUMPS] + ["airborne", "stale motor frames"] if not total[m]]
+    if missing:
+        print(f"record_frames: the segments never reach {missing}", file=sys.stderr)
+        return 1
     OUT.parent.mkdir(parents=True, exist_ok=True)
     OUT.write_bytes(MAGIC + struct.pack("<II", len(records), RECORD.size) + b"".join(records))
-    print(f"{OUT}: {len(records)} records of {RECORD.size} bytes, dt {dt} s, modes seen {sorted(modes)}")
+    print(f"{OUT}: {len(records)} records of {RECORD.size} bytes from {len(SEGMENTS)} segments")
     return 0
 
 

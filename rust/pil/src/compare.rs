@@ -5,10 +5,71 @@
 //! `|target − host| ≤ 1e-5 · max(|target|, |host|)`, or both below 1e-6 in
 //! magnitude (relative error is meaningless at zero), or bit-identical
 //! (NaN included). Any missing step or a missing `DONE` line fails.
+//!
+//! Instructions per step (SysTick ticks × instructions per tick under
+//! `-icount`, deterministic) are reported per mode, per jump phase and in
+//! flight, from the host's telemetry of the same step. It fails when any step
+//! costs more than [`STEP_BUDGET_INSTRUCTIONS`] or when the recording never
+//! reaches one of those rows.
 
 use crate::frames::{self, OUTPUTS};
 use std::process::ExitCode;
-use wheelleg_core::controller::Controller;
+use wheelleg_core::controller::{ChassisTelemetry, Controller, JumpState, Mode};
+
+/// Worst case allowed for one `Controller::step` (instructions): a 1 kHz
+/// loop at 168 MHz leaves 168 000 cycles per period for CAN, DBUS and the IMU too.
+pub const STEP_BUDGET_INSTRUCTIONS: f64 = 25_000.0;
+
+/// Instruction counts of the steps in one row of the report.
+#[derive(Default)]
+struct Row {
+    n: u64,
+    sum: f64,
+    max: f64,
+    max_step: usize,
+}
+
+impl Row {
+    fn add(&mut self, step: usize, instructions: f64) {
+        self.n += 1;
+        self.sum += instructions;
+        if instructions > self.max {
+            self.max = instructions;
+            self.max_step = step;
+        }
+    }
+}
+
+/// Output index of a chassis telemetry field (after the six torques).
+fn chassis_index(name: &str) -> usize {
+    6 + ChassisTelemetry::NAMES.iter().position(|n| *n == name).unwrap_or(0)
+}
+
+/// The report's rows a step belongs to: its mode, its jump phase (not Idle),
+/// "airborne" while both wheels are off the ground.
+fn rows_of(outputs: &[f32; OUTPUTS]) -> Vec<String> {
+    let at = |name: &str| outputs.get(chassis_index(name)).copied().unwrap_or(f32::NAN);
+    let mut rows = Vec::new();
+    if let Some(m) = Mode::ALL.iter().find(|m| f32::from(m.code()) == at("mode")) {
+        rows.push(format!("mode {}", m.name()));
+    }
+    if let Some(j) = JumpState::ALL.iter().find(|j| f32::from(j.code()) == at("jump_state")) {
+        if *j != JumpState::Idle {
+            rows.push(format!("jump {}", j.name()));
+        }
+    }
+    if at("airborne") > 0.5 {
+        rows.push("airborne".to_string());
+    }
+    rows
+}
+
+/// Every row the recording must reach.
+fn required_rows() -> Vec<String> {
+    let modes = Mode::ALL.iter().map(|m| format!("mode {}", m.name()));
+    let jumps = JumpState::ALL.iter().filter(|j| **j != JumpState::Idle).map(|j| format!("jump {}", j.name()));
+    modes.chain(jumps).chain(["airborne".to_string()]).collect()
+}
 
 const REL_TOL: f32 = 1e-5;
 const ZERO_FLOOR: f32 = 1e-6;
@@ -93,8 +154,21 @@ pub fn main() -> ExitCode {
     let mut controller = Controller::default();
     let (mut max_rel, mut max_abs, mut exact, mut total) = (0.0f32, 0.0f32, 0usize, 0usize);
     let mut worst = (0usize, 0usize);
-    for (k, (r, (_, got))) in records.iter().zip(&target.steps).enumerate() {
+    let per_tick = match target.cal {
+        Some((instructions, ticks)) if ticks > 0 => instructions as f64 / ticks as f64,
+        _ => {
+            failures.push("target calibration line (CAL) missing".to_string());
+            0.0
+        }
+    };
+    let mut rows: Vec<(String, Row)> = required_rows().into_iter().map(|r| (r, Row::default())).collect();
+    for (k, (r, (ticks, got))) in records.iter().zip(&target.steps).enumerate() {
         let want = frames::step(&mut controller, r);
+        for name in rows_of(&want) {
+            if let Some((_, row)) = rows.iter_mut().find(|(n, _)| *n == name) {
+                row.add(k, *ticks as f64 * per_tick);
+            }
+        }
         for (j, (&w, &g)) in want.iter().zip(got).enumerate() {
             total += 1;
             let g = f32::from_bits(g);
@@ -130,16 +204,30 @@ pub fn main() -> ExitCode {
     );
     if let Some((instructions, ticks)) = target.cal {
         let ticks_all: u64 = target.steps.iter().map(|s| s.0).sum();
-        let ticks_max = target.steps.iter().map(|s| s.0).max().unwrap_or(0);
+        let (k_max, ticks_max) = target.steps.iter().map(|s| s.0).enumerate().max_by_key(|s| s.1).unwrap_or((0, 0));
         let n = target.steps.len().max(1) as u64;
-        if ticks > 0 {
-            let per_tick = instructions as f64 / ticks as f64;
-            println!(
-                "PIL: SysTick {ticks} ticks per {instructions} instructions (-icount): Controller::step ~{:.0} instructions mean, ~{:.0} max",
-                ticks_all as f64 / n as f64 * per_tick,
-                ticks_max as f64 * per_tick
-            );
+        let max = ticks_max as f64 * per_tick;
+        println!(
+            "PIL: SysTick {ticks} ticks per {instructions} instructions (-icount): Controller::step ~{:.0} instructions mean, ~{max:.0} max (step {k_max})",
+            ticks_all as f64 / n as f64 * per_tick,
+        );
+        if max > STEP_BUDGET_INSTRUCTIONS {
+            failures.push(format!("step {k_max}: ~{max:.0} instructions, budget {STEP_BUDGET_INSTRUCTIONS:.0}"));
         }
+    }
+    println!("PIL: instructions per Controller::step by mode, jump phase and flight (budget {STEP_BUDGET_INSTRUCTIONS:.0} max):");
+    for (name, row) in &rows {
+        if row.n == 0 {
+            failures.push(format!("the recording never reaches {name}"));
+            continue;
+        }
+        println!(
+            "PIL:   {name:<16} {:>5} steps  ~{:>6.0} mean  ~{:>6.0} max (step {})",
+            row.n,
+            row.sum / row.n as f64,
+            row.max,
+            row.max_step
+        );
     }
     if failures.is_empty() {
         println!("PIL: PASS");

@@ -1,21 +1,22 @@
 //! The recorded PIL input (rust/pil/record_frames.py writes it) and the
 //! replay shared by the emulated target and the host comparison.
 //!
-//! Format, little endian: header `b"WLPIL\x01\0\0"`, `u32` steps, `u32`
+//! Format, little endian: header `b"WLPIL\x02\0\0"`, `u32` steps, `u32`
 //! record bytes (140); each record 28 × `f32` sensors (`SENSOR_LAYOUT`
 //! order), `u8` fresh bits (bit d = device d), `u8` flags (bit 0 enable,
-//! 1 turn compensation, 2 jump), 2 zero bytes, 6 × `f32`: speed (m/s), yaw
-//! rate (rad/s), leg length (m), pitch (rad), roll (rad), dt (s).
+//! 1 turn compensation, 2 jump, 3 a new segment: reset the controller before
+//! this step), 2 zero bytes, 6 × `f32`: speed (m/s), yaw rate (rad/s), leg
+//! length (m), pitch (rad), roll (rad), dt (s).
 
 use wheelleg_core::controller::{
     ActuatorCommand, Command, Controller, ImuReading, MotorFeedback, SensorFrame, Telemetry,
 };
 
 /// The recording, embedded in the binary.
-pub static RECORDING: &[u8] = include_bytes!("../frames/sil_1s_500hz.bin");
+pub static RECORDING: &[u8] = include_bytes!("../frames/sil_modes_500hz.bin");
 
 /// Header magic.
-pub const MAGIC: [u8; 8] = *b"WLPIL\x01\0\0";
+pub const MAGIC: [u8; 8] = *b"WLPIL\x02\0\0";
 /// Bytes per record.
 pub const RECORD_LEN: usize = 140;
 /// Sensor values per record.
@@ -30,6 +31,8 @@ pub struct Record {
     pub command: Command,
     /// The period (s).
     pub dt_s: f32,
+    /// First record of a segment: the replay starts a fresh controller.
+    pub reset: bool,
 }
 
 /// Why the recording cannot be read.
@@ -105,14 +108,18 @@ fn parse(r: &[u8]) -> Record {
         pitch_rad: v(c + 3),
         roll_rad: v(c + 4),
     };
-    Record { frame, command, dt_s: v(c + 5) }
+    Record { frame, command, dt_s: v(c + 5), reset: flags & 8 != 0 }
 }
 
 /// Outputs of one step: six motor torques (N·m), then the telemetry vector.
 pub const OUTPUTS: usize = 6 + Telemetry::LEN;
 
-/// One controller step of a record, flattened into [`OUTPUTS`] values.
+/// One controller step of a record (after a reset if the record starts a
+/// segment), flattened into [`OUTPUTS`] values.
 pub fn step(controller: &mut Controller, r: &Record) -> [f32; OUTPUTS] {
+    if r.reset {
+        *controller = Controller::default();
+    }
     let (ActuatorCommand { torque_nm }, tel) = controller.step(&r.frame, &r.command, r.dt_s);
     let mut out = [0.0f32; OUTPUTS];
     for (o, t) in out.iter_mut().zip(torque_nm) {
