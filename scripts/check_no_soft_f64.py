@@ -7,9 +7,10 @@ This walks the static call graph of the disassembly (``arm-none-eabi-objdump
 function and fails when a soft-f64 routine is reachable, printing one call
 chain to it.
 
-Usage: python3 scripts/check_no_soft_f64.py ELF [ROOT_SUBSTRING]
+Usage: python3 scripts/check_no_soft_f64.py ELF [ROOT_SUBSTRING | --all]
   ROOT_SUBSTRING (default ``10Controller4step``) selects the root by its
-  mangled name; exactly one function must match.
+  mangled name; exactly one function must match. ``--all``: no soft-f64
+  routine anywhere in the ELF (the firmware, whose fat LTO inlines the step).
 Exit status: 0 clean, 1 soft f64 reachable, 2 bad usage / root not found.
 Indirect calls (``blx rN``) cannot be followed; their count is printed.
 """
@@ -60,6 +61,10 @@ def main(argv: list[str]) -> int:
     elf = argv[1]
     root_key = argv[2] if len(argv) == 3 else "10Controller4step"
     graph, indirect = call_graph(elf)
+    if root_key == "--all":
+        bad = sorted(f for f in graph if SOFT_F64.match(f))
+        print(f"check_no_soft_f64: {len(graph)} functions in {elf}, soft-f64 routines: {len(bad)} {bad[:8]}")
+        return 1 if bad else 0
     roots = [f for f in graph if root_key in f]
     if len(roots) != 1:
         print(f"check_no_soft_f64: {len(roots)} functions in {elf} match {root_key!r}: {roots[:5]}", file=sys.stderr)

@@ -22,9 +22,13 @@ cargo build -p wheelleg-core --target thumbv7em-none-eabihf --release --quiet
 
 step "example firmware for the STM32F407 builds (rust/firmware, release)"
 (cd rust/firmware && cargo build --release --quiet)
+fw=rust/firmware/target/thumbv7em-none-eabihf/release/wheelleg-firmware
 if command -v arm-none-eabi-size >/dev/null; then
-  arm-none-eabi-size rust/firmware/target/thumbv7em-none-eabihf/release/wheelleg-firmware || true
+  arm-none-eabi-size "$fw" || true
+  python3 scripts/check_no_soft_f64.py "$fw" --all
 fi
+step "example firmware at 1 kHz builds (feature control-1khz; CAN loads checked at compile time)"
+(cd rust/firmware && cargo build --release --quiet --features control-1khz)
 
 step "processor-in-the-loop: Controller::step on an emulated Cortex-M4F vs the host"
 if [ -n "${CI:-}" ] && ! command -v qemu-system-arm >/dev/null; then

@@ -8,7 +8,7 @@
 //!   1..=4: left A, left E, right A, right E), host id [`HOST_ID`].
 //! - DBUS on USART3 RX (PC11, DMA1 stream 1), 100 kbit/s 8E1; the board
 //!   inverts the signal in hardware (the F407 USART cannot).
-//! - 500 Hz control loop (`Ticker`, docs/conventions.md "Control rate"): the
+//! - 500 Hz (or 1 kHz, feature `control-1khz`) control loop (`Ticker`): the
 //!   device monitor, [`RemoteMapper`], [`Controller::step`], the motor
 //!   frames; the buzzer (PD14, TIM4 CH3) and the RGB LED (PH10 B / PH11 G /
 //!   PH12 R, on/off here) play the monitor's reminder.
@@ -48,6 +48,7 @@ use wheelleg_core::controller::{Controller, ImuReading, MotorFeedback, SensorFra
 use wheelleg_core::devices::{Device, DeviceMonitor, MonitorConfig, WarningLevel};
 use wheelleg_core::protocol::bmi088::{self, Bmi088Error, Chip, ImuSample, InitOp};
 use wheelleg_core::protocol::cybergear::{self, CyberGearCommand, CyberGearFeedback, MotionCommand, MotorMode};
+use wheelleg_core::protocol::bus_load::ChassisBuses;
 use wheelleg_core::protocol::{c620, dbus, CanFrame, CanId};
 use wheelleg_core::remote_map::RemoteMapper;
 
@@ -72,8 +73,21 @@ const HIP_MOTOR_IDS: [u8; 4] = [1, 2, 3, 4];
 const WHEEL_ESC_IDS: [u8; 2] = [1, 2];
 const HIP_DEVICES: [Device; 4] = [Device::LeftHipA, Device::LeftHipE, Device::RightHipA, Device::RightHipE];
 const WHEEL_DEVICES: [Device; 2] = [Device::LeftWheel, Device::RightWheel];
-/// Control rate (Hz): 500 Hz keeps CAN2 at ~52 % load (docs/conventions.md).
-const CONTROL_HZ: u64 = 500;
+/// Control rate (Hz): 500, or 1000 with the `control-1khz` feature.
+#[cfg(not(feature = "control-1khz"))]
+const CONTROL_HZ: u32 = 500;
+/// Control rate (Hz): 500, or 1000 with the `control-1khz` feature.
+#[cfg(feature = "control-1khz")]
+const CONTROL_HZ: u32 = 1000;
+/// Each hip motor is commanded every `HIP_DIVIDER` periods. Four CyberGears
+/// commanded (and answering) every period at 1 kHz would need 128 % of CAN2
+/// in the worst case (`bus_load`); at 1 kHz they take turns, each at 500 Hz.
+const HIP_DIVIDER: u32 = if CONTROL_HZ > 500 { 2 } else { 1 };
+/// The traffic of this configuration (worst-case stuffing).
+const BUSES: ChassisBuses =
+    ChassisBuses { control_hz: CONTROL_HZ, wheel_escs: 2, hip_motors: 4, hip_divider: HIP_DIVIDER };
+// 500 Hz: CAN1 33.7 %, CAN2 64.0 %; 1 kHz: CAN1 40.5 %, CAN2 64.0 %.
+const _: () = assert!(BUSES.fits(800), "a CAN bus above 80 % load at this control rate");
 /// Control period (s).
 const DT_S: f32 = 1.0 / CONTROL_HZ as f32;
 
@@ -540,9 +554,11 @@ async fn main(spawner: Spawner) {
 
     let mut chassis =
         Chassis { controller: Controller::default(), remote: RemoteMapper::default(), wheels: Default::default() };
-    let mut ticker = Ticker::every(Duration::from_hz(CONTROL_HZ));
+    let mut ticker = Ticker::every(Duration::from_hz(u64::from(CONTROL_HZ)));
+    let mut period: u32 = 0;
     loop {
         ticker.next().await;
+        period = period.wrapping_add(1);
         let t = now_us();
         let imu = imu.read(t);
         let (inputs, report) = SHARED.lock(|s| {
@@ -583,8 +599,12 @@ async fn main(spawner: Spawner) {
             let _ = can1_tx.try_write(&f);
         }
 
-        // CAN2: four pure-torque motion commands, saturated explicitly.
-        for (&motor_id, &torque_nm) in HIP_MOTOR_IDS.iter().zip(out.hip_torque_nm.iter()) {
+        // CAN2: pure-torque motion commands, saturated explicitly; motor k
+        // in the periods with k ≡ period (mod HIP_DIVIDER).
+        for (k, (&motor_id, &torque_nm)) in HIP_MOTOR_IDS.iter().zip(out.hip_torque_nm.iter()).enumerate() {
+            if k as u32 % HIP_DIVIDER != period % HIP_DIVIDER {
+                continue;
+            }
             let (cmd, _clamped) = MotionCommand::torque(motor_id, torque_nm).clamped();
             if let Ok(frame) = cybergear::encode_command(&CyberGearCommand::Motion(cmd)) {
                 if let Some(f) = to_hal_frame(&frame) {

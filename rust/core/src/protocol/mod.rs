@@ -26,6 +26,7 @@
 //! also run on stable by `tests/fuzz_stable.rs`.
 
 pub mod bmi088;
+pub mod bus_load;
 pub mod c620;
 pub mod can;
 pub mod cybergear;
