@@ -47,8 +47,8 @@ use wheelleg_core::controller::io::IMU_DEVICE;
 use wheelleg_core::controller::{Controller, ImuReading, MotorFeedback, SensorFrame, MOTORS};
 use wheelleg_core::devices::{Device, DeviceMonitor, MonitorConfig, WarningLevel};
 use wheelleg_core::protocol::bmi088::{self, Bmi088Error, Chip, ImuSample, InitOp};
-use wheelleg_core::protocol::cybergear::{self, CyberGearCommand, CyberGearFeedback, MotionCommand, MotorMode};
 use wheelleg_core::protocol::bus_load::ChassisBuses;
+use wheelleg_core::protocol::cybergear::{self, CyberGearCommand, CyberGearFeedback, MotionCommand, MotorMode};
 use wheelleg_core::protocol::{c620, dbus, CanFrame, CanId};
 use wheelleg_core::remote_map::RemoteMapper;
 
