@@ -3,7 +3,8 @@
    data RAM (CPU-only: no DMA, so DMA buffers must stay in RAM). */
 MEMORY
 {
-  FLASH : ORIGIN = 0x08000000, LENGTH = 1024K
+  /* the last 128 KiB sector (11, 0x080E_0000) holds the calibration record */
+  FLASH : ORIGIN = 0x08000000, LENGTH = 896K
   RAM   : ORIGIN = 0x20000000, LENGTH = 128K
   CCMRAM : ORIGIN = 0x10000000, LENGTH = 64K
 }

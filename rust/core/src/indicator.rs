@@ -24,6 +24,26 @@ pub struct BuzzerTone {
     pub pwm: u16,
 }
 
+impl BuzzerTone {
+    /// Tone frequency (Hz) on a timer clocked at `timer_clock_hz` with
+    /// `period_counts` counts per PWM period (ARR + 1).
+    pub const fn frequency_hz(&self, timer_clock_hz: u32, period_counts: u32) -> u32 {
+        let period = if period_counts == 0 { 1 } else { period_counts };
+        timer_clock_hz / (self.psc as u32 + 1) / period
+    }
+
+    /// Duty cycle (per mille) for `period_counts` counts per period.
+    pub const fn duty_permille(&self, period_counts: u32) -> u32 {
+        let period = if period_counts == 0 { 1 } else { period_counts };
+        let d = self.pwm as u32 * 1000 / period;
+        if d > 1000 {
+            1000
+        } else {
+            d
+        }
+    }
+}
+
 /// `buzzer_on(25, 10000)` while a leg is off the ground.
 pub const OFF_GROUND_TONE: BuzzerTone = BuzzerTone { psc: 25, pwm: 10_000 };
 
@@ -139,6 +159,10 @@ mod tests {
         let i = indicate(&air);
         assert_eq!((i.source, i.tone), (Source::OffGround, Some(OFF_GROUND_TONE)));
         assert_eq!(OFF_GROUND_TONE, BuzzerTone { psc: 25, pwm: 10_000 });
+        // On the C board's TIM4 (84 MHz, ARR 20 999): 153 Hz at 47.6 % duty.
+        assert_eq!(OFF_GROUND_TONE.frequency_hz(84_000_000, 21_000), 153);
+        assert_eq!(OFF_GROUND_TONE.duty_permille(21_000), 476);
+        assert_eq!(OFF_GROUND_TONE.duty_permille(5_000), 1000);
         // Below the offline reminders: a lost remote wins, with its beeps and no tone.
         let mut m = DeviceMonitor::new(MonitorConfig::DEFAULT);
         for d in Device::ALL.into_iter().filter(|d| *d != Device::Remote) {

@@ -31,6 +31,7 @@ use embassy_stm32::can::filter::Mask32;
 use embassy_stm32::can::{
     self, Can, CanRx, Fifo, Rx0InterruptHandler, Rx1InterruptHandler, SceInterruptHandler, TxInterruptHandler,
 };
+use embassy_stm32::flash::{Blocking as FlashBlocking, Flash};
 use embassy_stm32::gpio::{Level, Output, OutputType, Speed};
 use embassy_stm32::mode::Blocking;
 use embassy_stm32::spi::{self, Spi};
@@ -43,9 +44,12 @@ use embassy_sync::blocking_mutex::Mutex;
 use embassy_time::{Duration, Instant, Ticker, Timer};
 use panic_halt as _;
 use wheelleg_core::ahrs::{Ahrs, AhrsConfig};
+use wheelleg_core::calibration::{CalibrationConfig, HipCalibration, HipReading};
+use wheelleg_core::config_store::{self, StoreStatus, StoredConfig};
 use wheelleg_core::controller::io::IMU_DEVICE;
-use wheelleg_core::controller::{Controller, ImuReading, MotorFeedback, SensorFrame, MOTORS};
+use wheelleg_core::controller::{Controller, ControllerConfig, ImuReading, Mode, MotorFeedback, SensorFrame, MOTORS};
 use wheelleg_core::devices::{Device, DeviceMonitor, MonitorConfig, WarningLevel};
+use wheelleg_core::indicator::{self, BuzzerTone};
 use wheelleg_core::protocol::bmi088::{self, Bmi088Error, Chip, ImuSample, InitOp};
 use wheelleg_core::protocol::bus_load::ChassisBuses;
 use wheelleg_core::protocol::cybergear::{self, CyberGearCommand, CyberGearFeedback, MotionCommand, MotorMode};
@@ -90,6 +94,22 @@ const BUSES: ChassisBuses =
 const _: () = assert!(BUSES.fits(800), "a CAN bus above 80 % load at this control rate");
 /// Control period (s).
 const DT_S: f32 = 1.0 / CONTROL_HZ as f32;
+
+/// The calibration/configuration record: sector 11 of the F407's 1 MiB
+/// (128 KiB at 0x080E_0000, offset from the flash base), kept out of the
+/// program by memory.x.
+const CONFIG_OFFSET: u32 = 0x000E_0000;
+const CONFIG_SECTOR_LEN: u32 = 128 * 1024;
+/// Bytes read and written: the record padded with 0xFF to a multiple of the
+/// flash write size.
+const CONFIG_IO_LEN: usize = 64;
+const _: () = assert!(config_store::RECORD_LEN <= CONFIG_IO_LEN);
+/// The buzzer timer (TIM4 on APB1, 84 MHz) and the seed's PWM period for
+/// `buzzer_on(psc, pwm)` (ARR 20 999, DJI's C-board example).
+const BUZZER_TIMER_HZ: u32 = 84_000_000;
+const SEED_BUZZER_PERIOD_COUNTS: u32 = 21_000;
+/// Beeps of the reminders (Hz).
+const BEEP_HZ: u32 = 4_000;
 
 /// Latest sensor data, written by the receive tasks, read by the loop.
 #[derive(Clone, Copy)]
@@ -302,6 +322,8 @@ pub struct ControlOutputs {
     pub hip_torque_nm: [f32; 4],
     /// Wheel torque currents (A), left then right, ±[`c620::CURRENT_MAX_A`].
     pub wheel_current_a: [f32; 2],
+    /// The controller drives the motors and a leg is off the ground.
+    pub leg_off_ground: bool,
 }
 
 /// The chassis: controller, remote mapping and wheel odometry state.
@@ -358,7 +380,8 @@ fn sensor_frame(inputs: &ControlInputs, wheels: &mut [c620::WheelOdometer; 2]) -
 fn control_step(chassis: &mut Chassis, inputs: &ControlInputs) -> ControlOutputs {
     let command = chassis.remote.update(inputs.remote.as_ref(), inputs.dt_s);
     let frame = sensor_frame(inputs, &mut chassis.wheels);
-    let (act, _telemetry) = chassis.controller.step(&frame, &command, inputs.dt_s);
+    let (act, telemetry) = chassis.controller.step(&frame, &command, inputs.dt_s);
+    let leg_off_ground = chassis.controller.mode().drives_motors() && telemetry.legs.iter().any(|l| l.grounded < 0.5);
     let [h0, h1, h2, h3, wl, wr] = act.torque_nm;
     let current = |t: f32| {
         let a = t / c620::M3508_TORQUE_CONSTANT_NM_PER_A;
@@ -368,7 +391,50 @@ fn control_step(chassis: &mut Chassis, inputs: &ControlInputs) -> ControlOutputs
             a.clamp(-c620::CURRENT_MAX_A, c620::CURRENT_MAX_A)
         }
     };
-    ControlOutputs { hip_torque_nm: [h0, h1, h2, h3], wheel_current_a: [current(wl), current(wr)] }
+    ControlOutputs { hip_torque_nm: [h0, h1, h2, h3], wheel_current_a: [current(wl), current(wr)], leg_off_ground }
+}
+
+/// The hips' readings for the calibration, motor frames.
+fn hip_readings(hips: &[Option<CyberGearFeedback>; 4], fresh: &[bool; MOTORS]) -> [Option<HipReading>; 4] {
+    core::array::from_fn(|k| {
+        hips.get(k).copied().flatten().filter(hip_usable).map(|fb| HipReading {
+            angle_rad: fb.angle_rad,
+            speed_rad_s: fb.speed_rad_s,
+            fresh: fresh.get(k).copied().unwrap_or(false),
+        })
+    })
+}
+
+/// The controller configuration with the stored hip zero offsets.
+fn controller_config(stored: &StoredConfig) -> ControllerConfig {
+    let mut cfg = ControllerConfig::default();
+    cfg.motors = stored.apply(cfg.motors);
+    cfg
+}
+
+/// Erases the config sector and writes `stored` (blocking, ~1–2 s for the
+/// 128 KiB sector: only called with the chassis disabled).
+fn store_config(flash: &mut Flash<'static, FlashBlocking>, stored: &StoredConfig) -> bool {
+    let mut buf = [0xFFu8; CONFIG_IO_LEN];
+    for (b, r) in buf.iter_mut().zip(config_store::encode(stored)) {
+        *b = r;
+    }
+    flash.blocking_erase(CONFIG_OFFSET, CONFIG_OFFSET + CONFIG_SECTOR_LEN).is_ok()
+        && flash.blocking_write(CONFIG_OFFSET, &buf).is_ok()
+        && {
+            let mut back = [0u8; CONFIG_IO_LEN];
+            flash.blocking_read(CONFIG_OFFSET, &mut back).is_ok() && config_store::decode(&back) == Ok(*stored)
+        }
+}
+
+/// Buzzer frequency and duty (per mille) for a tone, or the beeps' 4 kHz at 50 %.
+fn buzzer_setting(tone: Option<BuzzerTone>) -> (u32, u32) {
+    match tone {
+        Some(t) => {
+            (t.frequency_hz(BUZZER_TIMER_HZ, SEED_BUZZER_PERIOD_COUNTS), t.duty_permille(SEED_BUZZER_PERIOD_COUNTS))
+        }
+        None => (BEEP_HZ, 500),
+    }
 }
 
 fn to_core_frame(frame: &can::Frame) -> Option<CanFrame> {
@@ -552,8 +618,22 @@ async fn main(spawner: Spawner) {
         }
     }
 
-    let mut chassis =
-        Chassis { controller: Controller::default(), remote: RemoteMapper::default(), wheels: Default::default() };
+    // Calibration and configuration from flash; a rejected record leaves the
+    // defaults and plays the corrupt-configuration reminder.
+    let mut flash = Flash::new_blocking(p.FLASH);
+    let mut record = [0xFFu8; CONFIG_IO_LEN];
+    let (stored, mut store_status) = match flash.blocking_read(CONFIG_OFFSET, &mut record) {
+        Ok(()) => config_store::load(&record),
+        Err(_) => (StoredConfig::default(), StoreStatus::Corrupt(config_store::StoreError::Short)),
+    };
+    let mut chassis = Chassis {
+        controller: Controller::new(controller_config(&stored)),
+        remote: RemoteMapper::default(),
+        wheels: Default::default(),
+    };
+    let sign = ControllerConfig::default().motors.sign;
+    let mut calibration = HipCalibration::new(CalibrationConfig::DEFAULT, [sign[0], sign[1], sign[2], sign[3]]);
+    let mut buzzer_hz = BEEP_HZ;
     let mut ticker = Ticker::every(Duration::from_hz(u64::from(CONTROL_HZ)));
     let mut period: u32 = 0;
     loop {
@@ -576,6 +656,31 @@ async fn main(spawner: Spawner) {
             &mut chassis,
             &ControlInputs { hips: &inputs.hips, wheels: &inputs.wheels, fresh: inputs.fresh, remote, imu, dt_s: DT_S },
         );
+        // Hip zero calibration (chassis disabled only): it drives the hips,
+        // sends the set-zero frames, and stores the verified offsets.
+        let idle = chassis.controller.mode() == Mode::Disabled;
+        let cal = calibration.update(remote.as_ref(), &hip_readings(&inputs.hips, &inputs.fresh), idle, DT_S);
+        if let Some(t) = cal.hip_torque_nm {
+            out.hip_torque_nm = t;
+        }
+        if cal.set_zero {
+            for &motor_id in HIP_MOTOR_IDS.iter() {
+                let zero = CyberGearCommand::SetMechanicalZero { host_id: HOST_ID, motor_id };
+                if let Some(f) = cybergear::encode_command(&zero).ok().as_ref().and_then(to_hal_frame) {
+                    can2_tx.write(&f).await;
+                }
+            }
+        }
+        if let Some(zero_rad) = cal.finished {
+            let stored = config_store::calibrated(zero_rad, CONTROL_HZ as u16);
+            store_status = if store_config(&mut flash, &stored) {
+                chassis.controller = Controller::new(controller_config(&stored));
+                StoreStatus::Loaded
+            } else {
+                StoreStatus::Corrupt(config_store::StoreError::Crc { stored: 0, computed: 0 })
+            };
+        }
+
         // Last line of defence: anything critical offline -> limp (the
         // controller is in Fault by then anyway).
         if report.highest_level >= WarningLevel::Critical {
@@ -613,11 +718,24 @@ async fn main(spawner: Spawner) {
             }
         }
 
-        // Reminder: LED on/off per channel, buzzer at 4 kHz while on.
-        let r = report.reminder.output_at(t);
+        // Indication (core::indicator priority): LED on/off per channel;
+        // the reminders' beeps at 4 kHz, or the seed's continuous off-ground tone.
+        let ind = indicator::indicate(&indicator::Inputs {
+            offline: report,
+            store: store_status,
+            calibration: calibration.state(),
+            leg_off_ground: out.leg_off_ground,
+        });
+        let r = ind.output_at(t);
         led_r.set_level(Level::from(r.led.r > 0));
         led_g.set_level(Level::from(r.led.g > 0));
         led_b.set_level(Level::from(r.led.b > 0));
-        buzzer.ch3().set_duty_cycle_percent(if r.buzzer_on { 50 } else { 0 });
+        let (hz, duty_permille) = buzzer_setting(ind.tone);
+        if hz != buzzer_hz {
+            buzzer.set_frequency(Hertz(hz));
+            buzzer_hz = hz;
+        }
+        let sounding = ind.tone.is_some() || r.buzzer_on;
+        buzzer.ch3().set_duty_cycle_fraction(if sounding { duty_permille } else { 0 }, 1000);
     }
 }
