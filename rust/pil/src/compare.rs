@@ -76,13 +76,15 @@ const ZERO_FLOOR: f32 = 1e-6;
 
 struct Target {
     codec_ok: bool,
+    /// (name, ticks, calls) of the math benchmarks.
+    benches: Vec<(String, u64, u64)>,
     cal: Option<(u64, u64)>,
     steps: Vec<(u64, Vec<u32>)>,
     done: Option<usize>,
 }
 
 fn parse(text: &str) -> Result<Target, String> {
-    let mut t = Target { codec_ok: false, cal: None, steps: Vec::new(), done: None };
+    let mut t = Target { codec_ok: false, benches: Vec::new(), cal: None, steps: Vec::new(), done: None };
     for (i, line) in text.lines().enumerate() {
         let mut w = line.split_whitespace();
         let num = |s: Option<&str>| -> Result<u64, String> {
@@ -106,6 +108,10 @@ fn parse(text: &str) -> Result<Target, String> {
                 t.steps.push((ticks, vals));
             }
             Some("DONE") => t.done = Some(num(w.next())? as usize),
+            Some("BENCH") => {
+                let name = w.next().unwrap_or("?").to_string();
+                t.benches.push((name, num(w.next())?, num(w.next())?));
+            }
             _ => {} // QEMU / other chatter
         }
     }
@@ -214,6 +220,12 @@ pub fn main() -> ExitCode {
         if max > STEP_BUDGET_INSTRUCTIONS {
             failures.push(format!("step {k_max}: ~{max:.0} instructions, budget {STEP_BUDGET_INSTRUCTIONS:.0}"));
         }
+    }
+    if let Some(&(_, loop_ticks, _)) = target.benches.first() {
+        let per_call = |ticks: u64, calls: u64| (ticks as f64 - loop_ticks as f64) * per_tick / calls.max(1) as f64;
+        let cost: Vec<String> =
+            target.benches.iter().skip(1).map(|(n, t, c)| format!("{n} ~{:.0}", per_call(*t, *c))).collect();
+        println!("PIL: instructions per call on the M4F (loop subtracted): {}", cost.join(", "));
     }
     println!("PIL: instructions per Controller::step by mode, jump phase and flight (budget {STEP_BUDGET_INSTRUCTIONS:.0} max):");
     for (name, row) in &rows {

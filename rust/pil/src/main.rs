@@ -24,6 +24,7 @@ mod target {
     use cortex_m_rt::entry;
     use cortex_m_semihosting::{debug, hio};
     use wheelleg_core::controller::Controller;
+    use wheelleg_core::math;
     use wheelleg_core::protocol::{cybergear, dbus};
 
     #[panic_handler]
@@ -103,6 +104,22 @@ mod target {
         }
     }
 
+    /// Calls per math benchmark, arguments evenly over [−3, 3).
+    const BENCH_CALLS: u32 = 1000;
+
+    /// SysTick ticks for [`BENCH_CALLS`] calls of `f`.
+    #[inline(never)]
+    fn bench(f: fn(f32) -> f32) -> u32 {
+        let t0 = SYST::get_current();
+        let mut acc = 0.0f32;
+        for i in 0..BENCH_CALLS {
+            let x = core::hint::black_box(-3.0 + 6.0 * i as f32 / BENCH_CALLS as f32);
+            acc += core::hint::black_box(f)(x);
+        }
+        core::hint::black_box(acc);
+        ticks_since(t0)
+    }
+
     #[entry]
     fn main() -> ! {
         let ok = run();
@@ -141,6 +158,37 @@ mod target {
         line.dec(cal);
         if !line.send(&mut out) {
             return false;
+        }
+
+        // Per-call cost of the math functions, the libm ones they replace
+        // beside them: `BENCH <name> <ticks> <calls>`, the empty loop first.
+        let benches: [(&[u8], fn(f32) -> f32); 14] = [
+            (b"loop", |x| x),
+            (b"math::sin", math::sin),
+            (b"math::cos", math::cos),
+            (b"math::sincos", |x| {
+                let (s, c) = math::sincos(x);
+                s + c
+            }),
+            (b"math::atan2", |x| math::atan2(x, 0.7)),
+            (b"math::asin", |x| math::asin(x * 0.3)),
+            (b"math::acos", |x| math::acos(x * 0.3)),
+            (b"math::sqrt", |x| math::sqrt(x + 3.0)),
+            (b"math::hypot", |x| math::hypot(x, 0.3)),
+            (b"libm::sinf", libm::sinf),
+            (b"libm::cosf", libm::cosf),
+            (b"libm::asinf", |x| libm::asinf(x * 0.3)),
+            (b"libm::hypotf", |x| libm::hypotf(x, 0.3)),
+            (b"libm::fmaf", |x| libm::fmaf(x, 0.3, 0.7)),
+        ];
+        for (name, f) in benches {
+            line.push(b"BENCH ");
+            line.push(name);
+            line.dec(bench(f));
+            line.dec(BENCH_CALLS);
+            if !line.send(&mut out) {
+                return false;
+            }
         }
 
         let Ok(records) = frames::records(frames::RECORDING) else { return false };
