@@ -104,6 +104,9 @@ mod target {
         }
     }
 
+    /// A named function of one argument to time.
+    type Bench = (&'static [u8], fn(f32) -> f32);
+
     /// Calls per math benchmark, arguments evenly over [−3, 3).
     const BENCH_CALLS: u32 = 1000;
 
@@ -162,7 +165,7 @@ mod target {
 
         // Per-call cost of the math functions, the libm ones they replace
         // beside them: `BENCH <name> <ticks> <calls>`, the empty loop first.
-        let benches: [(&[u8], fn(f32) -> f32); 14] = [
+        let benches: [Bench; 14] = [
             (b"loop", |x| x),
             (b"math::sin", math::sin),
             (b"math::cos", math::cos),
