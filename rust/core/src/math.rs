@@ -7,7 +7,8 @@
 //! arithmetic (plus integer bit operations), so:
 //!
 //! - the M4F build has no soft-`f64` call on the controller's path (checked
-//!   on the symbol table and disassembly by `scripts/check_no_f64.sh`);
+//!   on the disassembly's call graph by `scripts/check_no_soft_f64.py`, run
+//!   by `scripts/pil.sh`);
 //! - host and target produce the same bits: IEEE-754 `f32` add, sub, mul,
 //!   div and sqrt are correctly rounded on both, Rust never contracts
 //!   `a * b + c` into a fused multiply-add, and no function here uses one.
@@ -17,8 +18,8 @@
 //! for |x| ≤ [`TRIG_2ULP_RANGE_RAD`] (measured 1.55 ulp for |x| ≤ 100, 1.60
 //! up to 1000; the controller's angles stay within a few turns), ≤ 3 ulp up
 //! to [`TRIG_REDUCTION_RANGE_RAD`] (measured 2.5); `asin`, `acos` ≤ 2 ulp on
-//! [−1, 1] (measured 0.92); `atan2` ≤ 2 ulp; `sqrt` correctly rounded;
-//! `hypot` ≤ 2 ulp. Beyond the reduction range the result stays within
+//! [−1, 1] (measured 0.92); `atan2` ≤ 2 ulp (measured 1.44); `sqrt` correctly rounded;
+//! `hypot` ≤ 2 ulp (measured 0.98). Beyond the reduction range the result stays within
 //! [−1, 1] but is not accurate; NaN and ±∞ give NaN.
 
 // The polynomial and split constants are written as published (more digits

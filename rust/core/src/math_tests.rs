@@ -160,4 +160,14 @@ fn math_error_table() {
     let xs = || grid(-1.0, 1.0, 4_000_000);
     println!("asin {:?}", worst(xs(), asin, f64::asin));
     println!("acos {:?}", worst(xs(), acos, f64::acos));
+    let (mut a, mut h) = (0.0f64, 0.0f64);
+    for i in 0..=200_000 {
+        let t = i as f64 / 200_000.0 * 2.0 * PI - PI;
+        for r in [1e-3f64, 0.05, 0.3, 1.0, 9.81, 300.0] {
+            let (y, x) = ((t.sin() * r) as f32, (t.cos() * r) as f32);
+            a = a.max(ulps(atan2(y, x), f64::from(y).atan2(f64::from(x))));
+            h = h.max(ulps(hypot(x, y), f64::from(x).hypot(f64::from(y))));
+        }
+    }
+    println!("atan2 {a:.3} ulp, hypot {h:.3} ulp");
 }
