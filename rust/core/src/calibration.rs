@@ -19,8 +19,8 @@
 //!
 //! Releasing the right switch from down, losing the remote or a hip, or a
 //! timeout aborts with [`CalibrationError`]; the torques stop at once.
-//! `Done` and `Failed` are held (for the indicator) until the gesture is
-//! released.
+//! `Done` and `Failed` are held (for the indicator) for 3 s and then until
+//! the gesture is released.
 
 use crate::protocol::dbus::{RemoteState, Switch};
 
@@ -45,11 +45,13 @@ pub struct CalibrationConfig {
     pub verify_skip_periods: u32,
     /// Longest wait for the read-back (s).
     pub verify_timeout_s: f32,
+    /// `Done` / `Failed` are shown at least this long (s), then until the gesture is released.
+    pub show_result_s: f32,
 }
 
 impl CalibrationConfig {
     /// Defaults: 2 s gesture, 0.5 N·m push, still for 0.5 s within 3 s,
-    /// read-back within 0.01 rad in 0.2 s.
+    /// read-back within 0.01 rad in 0.2 s, result shown for 3 s.
     pub const DEFAULT: CalibrationConfig = CalibrationConfig {
         hold_s: 2.0,
         corner: 0.9,
@@ -60,6 +62,7 @@ impl CalibrationConfig {
         verify_tol_rad: 0.01,
         verify_skip_periods: 2,
         verify_timeout_s: 0.2,
+        show_result_s: 3.0,
     };
 }
 
@@ -170,12 +173,14 @@ pub struct HipCalibration {
     /// Motor sign per hip (`MotorMap::sign`): reading = sign · q + zero.
     sign: [f32; 4],
     state: CalibrationState,
+    /// Time `Done` / `Failed` has been shown (s).
+    shown_s: f32,
 }
 
 impl HipCalibration {
     /// Idle, for hips with motor signs `sign`.
     pub fn new(cfg: CalibrationConfig, sign: [f32; 4]) -> Self {
-        HipCalibration { cfg, sign, state: CalibrationState::Idle }
+        HipCalibration { cfg, sign, state: CalibrationState::Idle, shown_s: 0.0 }
     }
 
     /// Where the routine is.
@@ -198,6 +203,7 @@ impl HipCalibration {
         let offline = hips.iter().position(Option::is_none);
         let mut out = CalibrationOutput::default();
         let was_done = matches!(self.state, Done { .. });
+        let was_result = matches!(self.state, Done { .. } | Failed(_));
         self.state = match self.state {
             Idle | Armed { .. } if !(gesture && chassis_idle && offline.is_none()) => Idle,
             Idle => Armed { held_s: 0.0 },
@@ -215,9 +221,11 @@ impl HipCalibration {
             Verifying { elapsed_s, periods, verified, angle_rad } => {
                 self.verify(elapsed_s + dt, periods + 1, verified, angle_rad, hips)
             }
-            Done { .. } | Failed(_) if gesture => self.state,
+            Done { .. } | Failed(_) if gesture || self.shown_s < self.cfg.show_result_s => self.state,
             Done { .. } | Failed(_) => Idle,
         };
+        self.shown_s =
+            if was_result && matches!(self.state, Done { .. } | Failed(_)) { self.shown_s + dt } else { 0.0 };
         if let (Done { zero_rad }, false) = (self.state, was_done) {
             out.finished = Some(zero_rad);
         }

@@ -94,8 +94,10 @@ fn held_gesture_calibrates_on_the_stops_and_reads_back_zero() {
     assert_eq!(finished.len(), 1);
     assert!(finished[0].iter().all(|z| z.abs() <= 0.01));
     assert!(bench.q.iter().all(|&q| q == 0.0), "on the stops: {:?}", bench.q);
-    // Held Done while the gesture stays, Idle once released.
-    run(&mut cal, &mut bench, Some(&RemoteState::NEUTRAL), 1);
+    // Done (reached ~1.2 s ago) is shown for 3 s even when the gesture is released, then Idle.
+    run(&mut cal, &mut bench, Some(&RemoteState::NEUTRAL), 800);
+    assert!(matches!(cal.state(), CalibrationState::Done { .. }));
+    run(&mut cal, &mut bench, Some(&RemoteState::NEUTRAL), 200);
     assert_eq!(cal.state(), CalibrationState::Idle);
 }
 
@@ -136,6 +138,12 @@ fn switch_up_or_a_lost_hip_aborts_at_once() {
     let out = cal.update(Some(&up), &bench.readings(), true, DT);
     assert_eq!(cal.state(), CalibrationState::Failed(CalibrationError::Aborted));
     assert!(out.hip_torque_nm.is_none());
+    // The failure stays visible for 3 s, without torque, then Idle.
+    let outs = run(&mut cal, &mut bench, Some(&up), 1490);
+    assert_eq!(cal.state(), CalibrationState::Failed(CalibrationError::Aborted));
+    assert!(outs.iter().all(|o| o.hip_torque_nm.is_none()));
+    run(&mut cal, &mut bench, Some(&up), 20);
+    assert_eq!(cal.state(), CalibrationState::Idle);
 
     let (mut cal, mut bench) = (HipCalibration::new(CalibrationConfig::DEFAULT, sign()), Bench::new());
     run(&mut cal, &mut bench, Some(&gesture()), 1010);
