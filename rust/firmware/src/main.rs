@@ -704,10 +704,10 @@ async fn main(spawner: Spawner) {
             let _ = can1_tx.try_write(&f);
         }
 
-        // CAN2: pure-torque motion commands, saturated explicitly; motor k
-        // in the periods with k ≡ period (mod HIP_DIVIDER).
+        // CAN2: pure-torque motion commands, saturated explicitly; at 1 kHz
+        // the hips take turns (`ChassisBuses::hip_due`).
         for (k, (&motor_id, &torque_nm)) in HIP_MOTOR_IDS.iter().zip(out.hip_torque_nm.iter()).enumerate() {
-            if k as u32 % HIP_DIVIDER != period % HIP_DIVIDER {
+            if !BUSES.hip_due(k as u32, period) {
                 continue;
             }
             let (cmd, _clamped) = MotionCommand::torque(motor_id, torque_nm).clamped();

@@ -77,6 +77,13 @@ impl ChassisBuses {
         self.can2_bit_s() / (BITRATE_BIT_S / 1000)
     }
 
+    /// Whether hip `motor` (0..) is commanded in control period `period`:
+    /// the hips take turns, motor k in the periods with k ≡ period (mod divider).
+    pub const fn hip_due(&self, motor: u32, period: u32) -> bool {
+        let divider = if self.hip_divider == 0 { 1 } else { self.hip_divider };
+        motor % divider == period % divider
+    }
+
     /// Both buses below `max_permille`.
     pub const fn fits(&self, max_permille: u32) -> bool {
         self.can1_load_permille() <= max_permille && self.can2_load_permille() <= max_permille
@@ -158,6 +165,21 @@ mod tests {
         assert!(robot(1000, 2).fits(800));
         // Even without stuffing, four hips at 1 kHz need 131 × 8 × 1000 = 1.048 Mbit/s.
         assert!(frame_bits_nominal(true, 8) * 2 * 4 * 1000 > BITRATE_BIT_S);
+    }
+
+    #[test]
+    fn hips_take_turns_as_counted() {
+        for divider in [1, 2] {
+            let b = robot(1000, divider);
+            // Over `divider` periods every hip is commanded exactly once.
+            for motor in 0..4 {
+                assert_eq!((0..divider).filter(|&p| b.hip_due(motor, p)).count(), 1);
+            }
+            // Per period 4 / divider hips, as can2_bit_s assumes.
+            for p in 0..10 {
+                assert_eq!((0..4).filter(|&m| b.hip_due(m, p)).count() as u32, 4 / divider);
+            }
+        }
     }
 
     #[test]
