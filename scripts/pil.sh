@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Processor-in-the-loop: wheelleg-core's Controller::step on an emulated
 # Cortex-M4F (QEMU mps2-an386, thumbv7em-none-eabihf) over the recorded SIL
-# run rust/pil/frames/sil_1s_500hz.bin, compared value by value with the host
+# runs rust/pil/frames/sil_modes_500hz.bin (every mode, jump phase, flight,
+# faults, CAN loss), compared value by value with the host
 # build of the same source (relative difference <= 1e-5, see
 # rust/pil/src/compare.rs).
 #
@@ -24,6 +25,14 @@ echo "== pil: build target (thumbv7em-none-eabihf) and host ($host)"
 cargo build --release --quiet
 cargo build --release --quiet --target "$host"
 elf=target/thumbv7em-none-eabihf/release/wheelleg-pil
+
+echo "== pil: no software f64 reachable from Controller::step in the M4F build"
+if command -v arm-none-eabi-objdump >/dev/null 2>&1; then
+  python3 ../../scripts/check_no_soft_f64.py "$elf"
+else
+  echo "FAIL: arm-none-eabi-objdump missing (scripts/setup.sh installs binutils-arm-none-eabi)" >&2
+  exit 1
+fi
 
 echo "== pil: run on qemu-system-arm -M mps2-an386 -cpu cortex-m4 (-icount shift=0)"
 start=$(date +%s.%N)
