@@ -33,6 +33,15 @@ if [ -n "${CI:-}" ] && ! command -v qemu-system-arm >/dev/null; then
 fi
 bash scripts/pil.sh
 
+step "ruff check (python, lqr_design, tests)"
+"$PY" -m ruff check python lqr_design tests benchmarks
+
+step "ruff format --check"
+"$PY" -m ruff format --check python lqr_design tests benchmarks
+
+step "mypy (python/wheelleg, lqr_design; pyproject.toml [tool.mypy])"
+"$PY" -m mypy
+
 step "type stubs match the extension (mypy.stubtest)"
 "$PY" -m mypy.stubtest wheelleg._native
 

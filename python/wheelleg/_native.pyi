@@ -251,7 +251,32 @@ class Controller:
     """The chassis controller of wheelleg-core, with the generated gains and the
     seed robot's motor calibration. Starts in ``Disabled``."""
 
-    def __new__(cls) -> Controller: ...
+    def __new__(
+        cls,
+        *,
+        gain_scale: float = 1.0,
+        roll_gain_scale: float = 1.0,
+        split_gain_scale: float = 1.0,
+        turn_compensation_scale: float = 1.0,
+        gravity_feedforward_scale: float = 1.0,
+        support_mass_scale: float = 1.0,
+        liftoff_n: float | None = None,
+        velocity_process_var_scale: float = 1.0,
+    ) -> Controller:
+        """The default configuration, changed by knobs for robustness studies and
+        the scenario suite's mutants (tests/sim/test_mutants.py); all default to
+        the controller as designed.
+
+        ``gain_scale`` multiplies every LQR gain; ``roll_gain_scale`` and
+        ``split_gain_scale`` the roll and anti-split PIDs' kp, ki, kd (negative:
+        the sign flipped, 0: off); ``turn_compensation_scale`` the turning
+        feed-forward M v w h / (2 b) (N); ``gravity_feedforward_scale`` the leg
+        force's share of the body weight (N); ``support_mass_scale`` the wheel
+        mass in the support-force estimate; ``liftoff_n`` the off-ground
+        threshold (N, below the 12 N touchdown threshold; None: 3 N);
+        ``velocity_process_var_scale`` the velocity estimator's process noise
+        (> 0). Non-finite or out-of-range values raise ``ValueError``.
+        """
     def step(
         self, sensors: SensorFrame, command: Command, dt: float
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float32]]:

@@ -16,6 +16,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from wheelleg.sim import Scenario, ScenarioError, ScenarioResult, load_scenario, scenario_paths
+from wheelleg.sim.results import RunSummary, replace_readme_figures, results_markdown, summarize
 
 #: Environment variable: comma-separated scenario names `wheelleg suite` runs instead of all of them.
 SUITE_ENV = "WHEELLEG_SUITE"
@@ -147,19 +148,11 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return _run_and_report(_load("demo"), args.seed, args)
 
 
-def _suite_worker(job: tuple[str, int]) -> dict:
+def _suite_worker(job: tuple[str, int]) -> RunSummary:
     from wheelleg.sim import run_scenario
 
     path, seed = job
-    r = run_scenario(path, seed=seed)
-    return {
-        "name": r.scenario.name,
-        "passed": r.passed,
-        "known_failure": r.scenario.known_failure,
-        "wall_s": r.wall_time_s,
-        "sim_s": r.scenario.duration_s,
-        "failures": [f"{f.label}: {f.value_text()} (needs {f.criterion_text()})" for f in r.failures],
-    }
+    return summarize(run_scenario(path, seed=seed))
 
 
 def suite_paths(only: Sequence[str] | None) -> list[str]:
@@ -172,13 +165,13 @@ def suite_paths(only: Sequence[str] | None) -> list[str]:
     return [str(load_scenario(n).path) for n in names]  # validates each, names the bad one
 
 
-def run_suite(paths: Sequence[str], jobs: int, seed: int = 0) -> tuple[list[dict], float]:
-    """Run the files in `jobs` processes; (results in file order, wall time s)."""
+def run_suite(paths: Sequence[str], jobs: int, seeds: Sequence[int] = (0,)) -> tuple[list[RunSummary], float]:
+    """Run every file at every seed in `jobs` processes; (results in file then seed order, wall time s)."""
     import concurrent.futures
     import multiprocessing
 
     t0 = time.perf_counter()
-    work = [(p, seed) for p in paths]
+    work = [(p, seed) for p in paths for seed in seeds]
     if jobs <= 1:
         results = [_suite_worker(w) for w in work]
     else:
@@ -189,28 +182,28 @@ def run_suite(paths: Sequence[str], jobs: int, seed: int = 0) -> tuple[list[dict
     return results, time.perf_counter() - t0
 
 
-def _verdict(r: dict) -> str:
+def _verdict(r: RunSummary) -> str:
     """PASS / FAIL; a scenario with a known_failure note is KNOWN when it fails as expected and
     XPASS when it passes (the note must then go: it counts as a failure, like pytest's strict xfail)."""
-    if r.get("known_failure"):
-        return "XPASS" if r["passed"] else "KNOWN"
-    return "PASS" if r["passed"] else "FAIL"
+    if r.known_failure:
+        return "XPASS" if r.passed else "KNOWN"
+    return "PASS" if r.passed else "FAIL"
 
 
-def suite_ok(results: Sequence[dict]) -> bool:
+def suite_ok(results: Sequence[RunSummary]) -> bool:
     return all(_verdict(r) in ("PASS", "KNOWN") for r in results)
 
 
-def suite_table(results: Sequence[dict], wall_s: float, jobs: int) -> str:
-    lines = [f"{'scenario':24s} {'result':6s} {'sim s':>6s} {'wall s':>7s}  failed criteria", "-" * 78]
+def suite_table(results: Sequence[RunSummary], wall_s: float, jobs: int) -> str:
+    lines = [f"{'scenario':24s} {'seed':>4s} {'result':6s} {'sim s':>6s} {'wall s':>7s}  failed criteria", "-" * 83]
     for r in results:
         lines.append(
-            f"{r['name']:24s} {_verdict(r):6s} {r['sim_s']:6.1f} {r['wall_s']:7.2f}  {'; '.join(r['failures'])}"
+            f"{r.name:24s} {r.seed:4d} {_verdict(r):6s} {r.sim_s:6.1f} {r.wall_s:7.2f}  {'; '.join(r.failures)}"
         )
     verdicts = [_verdict(r) for r in results]
-    lines.append("-" * 78)
+    lines.append("-" * 83)
     lines.append(
-        f"{verdicts.count('PASS')} of {len(results)} scenarios pass, {verdicts.count('KNOWN')} known failures "
+        f"{verdicts.count('PASS')} of {len(results)} runs pass, {verdicts.count('KNOWN')} known failures "
         f"(see their known_failure notes); {wall_s:.1f} s wall with {jobs} job(s)"
     )
     return "\n".join(lines)
@@ -219,11 +212,41 @@ def suite_table(results: Sequence[dict], wall_s: float, jobs: int) -> str:
 def cmd_suite(args: argparse.Namespace) -> int:
     if args.jobs < 1:
         raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
+    if args.seeds < 1:
+        raise UsageError(f"--seeds must be >= 1, got {args.seeds}")
+    _writable(args.markdown, "results table")
+    if args.readme is not None and args.markdown is None:
+        raise UsageError("--readme quotes the results table: give --markdown too")
     paths = suite_paths(args.only)
-    print(f"running {len(paths)} scenarios in {args.jobs} process(es)...", flush=True)
-    results, wall = run_suite(paths, args.jobs, args.seed)
+    seeds = range(args.seed, args.seed + args.seeds)
+    print(f"running {len(paths)} scenarios x {len(seeds)} seed(s) in {args.jobs} process(es)...", flush=True)
+    results, wall = run_suite(paths, args.jobs, seeds)
     print(suite_table(results, wall, args.jobs))
+    if args.markdown is not None:
+        command = f"wheelleg suite --seeds {args.seeds} --markdown {args.markdown}"
+        args.markdown.parent.mkdir(parents=True, exist_ok=True)
+        md = results_markdown(results, command)
+        args.markdown.write_text(md)
+        print(f"wrote {args.markdown}")
+        if args.readme is not None:
+            args.readme.write_text(replace_readme_figures(args.readme.read_text(), md))
+            print(f"rewrote the figures section of {args.readme}")
     return 0 if suite_ok(results) else 1
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from wheelleg.sim import drop_sweep
+
+    _writable(args.markdown, "drop sweep table")
+    landed = drop_sweep.sweep()
+    command = "wheelleg sweep" + (f" --markdown {args.markdown}" if args.markdown else "")
+    text = drop_sweep.markdown(landed, len(drop_sweep.SEEDS), command)
+    print(text)
+    if args.markdown is not None:
+        args.markdown.parent.mkdir(parents=True, exist_ok=True)
+        args.markdown.write_text(text)
+        print(f"wrote {args.markdown}")
+    return 0
 
 
 def cmd_view(args: argparse.Namespace) -> int:
@@ -295,7 +318,12 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("suite", help="every scenario in parallel processes, a results table")
     p.add_argument("--jobs", "-j", type=int, default=os.cpu_count() or 1, help="processes (default: all cores)")
     p.add_argument("--only", nargs="+", metavar="SCENARIO", help=f"a subset (also ${SUITE_ENV}=a,b,c)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=0, help="the first IMU-noise seed")
+    p.add_argument("--seeds", type=int, default=1, metavar="N", help="run every scenario at N seeds from --seed (CI: 4)")
+    p.add_argument("--markdown", type=Path, metavar="MD", help="also write the results table (results/scenarios.md)")
+    p.add_argument("--readme", type=Path, metavar="README", help="and rewrite its marked figures section from the table")
+    p = sub.add_parser("sweep", help="the drop sweep: s12 heights x roll-off speeds x 6 seeds, landed counts")
+    p.add_argument("--markdown", type=Path, metavar="MD", help="also write the table (results/drop_sweep.md)")
     p = sub.add_parser("view", help="MuJoCo viewer with keyboard teleop through the emulated remote")
     p.add_argument("scenario", nargs="?", metavar="SCENARIO|FILE", help="take its scene and start pose (commands are yours)")
     p.add_argument("--keys", action="store_true", help="print the key map and exit")
@@ -310,7 +338,7 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-COMMANDS = {"list": cmd_list, "run": cmd_run, "demo": cmd_demo, "suite": cmd_suite, "view": cmd_view, "bench": cmd_bench}
+COMMANDS = {"list": cmd_list, "run": cmd_run, "demo": cmd_demo, "suite": cmd_suite, "sweep": cmd_sweep, "view": cmd_view, "bench": cmd_bench}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -6,7 +6,6 @@ import math
 
 import pytest
 
-import wheelleg
 from wheelleg import bench
 
 CRITERION = """
@@ -36,7 +35,6 @@ def test_table_shows_ratio_and_skips():
     assert "nproc" in bench.machine()
 
 
-@pytest.mark.skipif(not hasattr(wheelleg, "Controller"), reason="wheelleg.Controller not built")
 def test_step_figures_are_measured():
     ref, pyo3 = bench.bench_step(quick=True)
     assert 100.0 < ref.baseline < 1e6  # the core's step via step_flat, ns

@@ -8,11 +8,9 @@ import sys
 import numpy as np
 import pytest
 
-import wheelleg
 from wheelleg import cli
 from wheelleg.sim import Log, ScenarioError, load_scenario, scenario_paths
 
-pytestmark = pytest.mark.skipif(not hasattr(wheelleg, "Controller"), reason="wheelleg.Controller not built")
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
@@ -115,7 +113,7 @@ def test_unwritable_output_exits_2(tmp_path, capsys):
 def test_demo_passes_and_prints_its_criteria(capsys):
     assert cli.main(["demo"]) == 0
     out = capsys.readouterr().out
-    for label in ("balanced within 1.5 s of the stand-up", "speed reached", "90 deg turn done", "stops within 0.5 m"):
+    for label in ("balanced within 1.5 s of the stand-up", "speed reached", "90 deg turn done", "stops within 0.25 m"):
         assert label in out
     assert "demo: PASS" in out
 
@@ -125,10 +123,21 @@ def test_suite_subset_in_two_processes(tmp_path, monkeypatch, capsys):
     monkeypatch.setenv(cli.SUITE_ENV, f"s10_disabled,{failing}")
     assert cli.main(["suite", "--jobs", "2"]) == 1
     out = capsys.readouterr().out
-    rows = {ln.split()[0]: ln.split()[1] for ln in out.splitlines() if ln.startswith(("s10_disabled", "impossible"))}
+    rows = {ln.split()[0]: ln.split()[2] for ln in out.splitlines() if ln.startswith(("s10_disabled", "impossible"))}
     assert rows == {"s10_disabled": "PASS", "impossible": "FAIL"}
-    assert "1 of 2 scenarios pass" in out and "2 job(s)" in out
+    assert "1 of 2 runs pass" in out and "2 job(s)" in out
     assert cli.main(["suite", "--jobs", "1", "--only", "s10_disabled"]) == 0
+
+
+def test_suite_writes_the_results_table_over_seeds(tmp_path, capsys):
+    """`--seeds 2 --markdown`: every scenario at two seeds, one row per figure (its worst seed), margins."""
+    md = tmp_path / "out" / "scenarios.md"
+    assert cli.main(["suite", "--jobs", "1", "--seeds", "2", "--only", "s10_disabled", "--markdown", str(md)]) == 0
+    out = capsys.readouterr().out
+    assert "2 of 2 runs pass" in out
+    text = md.read_text()
+    assert "seeds 0, 1" in text and "| s10_disabled | falls |" in text
+    assert "1 of 1 scenarios pass at every seed (2 runs)" in text
 
 
 def test_suite_bad_name_exits_2(capsys):

@@ -8,12 +8,10 @@ import mujoco
 import numpy as np
 import pytest
 
-import wheelleg
 from wheelleg import plots
 from wheelleg.replay import Replayer
 from wheelleg.sim import Log, Simulation
 
-pytestmark = pytest.mark.skipif(not hasattr(wheelleg, "Controller"), reason="wheelleg.Controller not built")
 
 
 @pytest.fixture(scope="module")

@@ -5,10 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import wheelleg
 from wheelleg.sim import load_scenario, run_scenario
 
-pytestmark = pytest.mark.skipif(not hasattr(wheelleg, "Controller"), reason="wheelleg.Controller not built")
 
 
 def test_sliced_run_equals_run_scenario():

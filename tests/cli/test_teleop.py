@@ -4,10 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-import wheelleg
 from wheelleg import remote, teleop
 
-pytestmark = pytest.mark.skipif(not hasattr(wheelleg, "Controller"), reason="wheelleg.Controller not built")
 UP, LEFT, PAGE_UP, ENTER = 265, 263, 266, 257
 
 

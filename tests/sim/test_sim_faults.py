@@ -18,7 +18,6 @@ from wheelleg.sim.metrics import METRICS
 from wheelleg.sim.plant import Plant
 from wheelleg.sim.scenario import ScenarioError
 
-pytestmark = pytest.mark.skipif(not hasattr(wheelleg, "encode_motion"), reason="wheelleg codec bindings not built")
 
 HIP_LSB = np.array([8 * math.pi, 60.0, 24.0]) / pl.U16_MAX  # angle rad, speed rad/s, torque N·m
 WHEEL_LSB = np.array([2 * math.pi / 8192 / pl.M3508_GEAR_RATIO, 2 * math.pi / 60 / pl.M3508_GEAR_RATIO, 20.0 / 16384 * 0.3])

@@ -14,7 +14,6 @@ from wheelleg.sim import COMMAND_FIELDS, Log, Simulation, ZeroController
 from wheelleg.sim.plant import MOTOR_SIGN
 from wheelleg.sim.simulation import _TRUTH_COLS
 
-needs_controller = pytest.mark.skipif(not hasattr(wheelleg, "Controller"), reason="wheelleg.Controller not built")
 
 
 # -- timing -------------------------------------------------------------------------------------
@@ -192,7 +191,6 @@ def test_bad_keyframe_is_named():
 
 
 # -- the Rust controller ------------------------------------------------------------------------
-@needs_controller
 def test_flat_fast_path_equals_sensor_frame_path():
     """step_flat (the harness's path) and step(SensorFrame(...)) see the same frame."""
     sim = Simulation(noise=True)
@@ -210,7 +208,6 @@ def test_flat_fast_path_equals_sensor_frame_path():
     assert len(log.telemetry_names) == len(wheelleg.TELEMETRY_NAMES)
 
 
-@needs_controller
 def test_plant_and_controller_agree_on_motor_frames():
     """The controller's leg state from the plant's readings equals the truth of the MJCF (MotorMap vs plant table)."""
     sim = Simulation(noise=False, latency=False)
@@ -227,7 +224,6 @@ def test_plant_and_controller_agree_on_motor_frames():
     assert log.telemetry("roll_rad")[-1] == pytest.approx(log["truth_roll_rad"][-1], abs=1e-3)
 
 
-@needs_controller
 def test_wheel_sign_agreement_when_driving():
     """Commanded forward speed moves the robot forward in the world and the estimate agrees in sign."""
     sim = Simulation(seed=1)
@@ -243,7 +239,6 @@ def test_wheel_sign_agreement_when_driving():
     np.testing.assert_array_equal(np.sign(log["torque_applied_nm"][-1, 4:]) * MOTOR_SIGN[4:] != 0, [True, True])
 
 
-@needs_controller
 def test_harness_command_fields_are_the_rust_commands():
     """Scenario files may set exactly the fields of wheelleg.Command, with its defaults."""
     probe = wheelleg.Command()
@@ -282,14 +277,28 @@ def _jump_log(envelope: bool) -> Log:
     return Log.concat([first, sim.run(0.8)])
 
 
-def test_envelope_check_catches_a_plant_without_envelopes():
-    """The scenario metric `envelope_violations` is not tautological: with the plant's
-    torque-speed envelopes switched off, a jump's thrust exceeds what the motors can give."""
+def _applied_beyond_envelope(log: Log) -> int:
+    """Samples where a motor's applied torque exceeds its torque-speed envelope (motoring quadrant)."""
+    from wheelleg import motors
+
+    torque, speed = log["torque_applied_nm"], log["sensor_motor_velocity_rad_s"]
+    count = 0
+    for m, spec in enumerate([motors.CYBERGEAR] * 4 + [motors.M3508] * 2):
+        tq, sp = torque[:, m], speed[:, m]
+        bound = np.where(tq * sp > 0.0, spec.max_motoring_torque_nm(np.abs(sp)), spec.peak_torque_nm)
+        count += int(np.sum(np.abs(tq) > bound + 0.05))
+    return count
+
+
+def test_envelope_check_judges_what_the_controller_asked_for():
+    """The plant's torque-speed envelopes are real (without them a jump's thrust applies more than
+    the motors can give), and the scenario metric `envelope_violations` counts the torque the
+    controller asked for, which the envelope does not clip: the thrust asks beyond it."""
     from wheelleg.sim.metrics import METRICS
 
-    count = METRICS["envelope_violations"]
     with_env, without_env = _jump_log(True), _jump_log(False)
-    assert count(with_env, 0.0, 1.8) == 0.0
-    assert count(without_env, 0.0, 1.8) > 10.0
+    assert _applied_beyond_envelope(with_env) == 0
+    assert _applied_beyond_envelope(without_env) > 10
+    assert METRICS["envelope_violations"](with_env, 0.0, 1.8) > 10.0
     # and the jump really left the ground both times
     assert METRICS["flight_detected"](with_env, 1.0, 1.8) == 1.0

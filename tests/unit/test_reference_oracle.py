@@ -16,7 +16,6 @@ from wheelleg import reference as ref
 from wheelleg.sim import Simulation
 from wheelleg.sim.plant import MOTOR_SIGN, MOTOR_ZERO_RAD
 
-pytestmark = pytest.mark.skipif(not hasattr(wheelleg, "Controller"), reason="wheelleg.Controller not built")
 T_TERMS = ("t_theta", "t_dtheta", "t_x", "t_dx", "t_phi", "t_dphi")
 TP_TERMS = tuple("tp_" + n[2:] for n in T_TERMS)
 K_T = tuple("k_" + n for n in T_TERMS)

@@ -113,10 +113,49 @@ def rms_pitch_deg(log: Log, t0_s: float, t1_s: float) -> float:
 
 
 @metric("deg")
+def pitch_std_deg(log: Log, t0_s: float, t1_s: float) -> float:
+    """Root mean square of φ about its mean in the window: the balance's quality, without the
+    constant tilt an accelerometer bias puts in (the attitude filter cannot observe it)."""
+    w = _rows(log, t0_s, t1_s)
+    return math.degrees(float(np.std(log["truth_phi_rad"][w])))
+
+
+@metric("deg")
+def abs_mean_pitch_deg(log: Log, t0_s: float, t1_s: float) -> float:
+    """|mean φ| in the window: the constant tilt (at rest, the IMU's accelerometer bias)."""
+    w = _rows(log, t0_s, t1_s)
+    return math.degrees(abs(float(np.mean(log["truth_phi_rad"][w]))))
+
+
+@metric("deg")
+def pitch_excursion_deg(log: Log, t0_s: float, t1_s: float, before_s: float = 0.5) -> float:
+    """Largest |φ − φ̄| in the window, φ̄ the mean φ over the before_s ahead of t0: how far a
+    disturbance tips the body from where it stood (the bias-induced tilt taken out)."""
+    if not 0.0 < before_s <= t0_s:
+        raise MetricError(f"pitch_excursion_deg: needs 0 < before_s <= t0 (got before_s={before_s}, t0={t0_s})")
+    phi = log["truth_phi_rad"]
+    rest = float(np.mean(phi[_rows(log, t0_s - before_s, t0_s)]))
+    return math.degrees(float(np.max(np.abs(phi[_rows(log, t0_s, t1_s)] - rest))))
+
+
+@metric("deg")
 def max_abs_roll_deg(log: Log, t0_s: float, t1_s: float) -> float:
     """Largest |roll| of the body in the window."""
     w = _rows(log, t0_s, t1_s)
     return math.degrees(float(np.max(np.abs(log["truth_roll_rad"][w]))))
+
+
+@metric("1")
+def roll_ratio(log: Log, t0_s: float, t1_s: float, ref_t0_s: float = 0.0, ref_t1_s: float = 0.0) -> float:
+    """max |roll| in the window / max |roll| in [ref_t0_s, ref_t1_s]: compares two stretches
+    of one run (e.g. a turn with a compensation on, then the same turn with it off)."""
+    if not ref_t1_s > ref_t0_s:
+        raise MetricError(f"roll_ratio: needs ref_t0_s < ref_t1_s (got {ref_t0_s}, {ref_t1_s})")
+    roll = np.abs(log["truth_roll_rad"])
+    ref = float(np.max(roll[_rows(log, ref_t0_s, ref_t1_s)]))
+    if ref <= 0.0:
+        raise MetricError(f"roll_ratio: no roll in the reference window [{ref_t0_s}, {ref_t1_s}] s")
+    return float(np.max(roll[_rows(log, t0_s, t1_s)])) / ref
 
 
 @metric("deg")
@@ -228,6 +267,12 @@ def yaw_change_deg(log: Log, t0_s: float, t1_s: float) -> float:
     """|yaw(t1) − yaw(t0)|, unwrapped (can exceed 360)."""
     w = _rows(log, t0_s, t1_s)
     return math.degrees(abs(float(_yaw_from_start(log, w)[-1])))
+
+
+@metric("deg")
+def yaw_error_deg(log: Log, t0_s: float, t1_s: float, angle_deg: float = 90.0) -> float:
+    """| |yaw(t1) − yaw(t0)| − angle_deg |: how far a turn ends from the angle it was asked for."""
+    return abs(yaw_change_deg(log, t0_s, t1_s) - angle_deg)
 
 
 @metric("s")
@@ -429,12 +474,14 @@ def final_height_m(log: Log, t0_s: float, t1_s: float) -> float:
 
 @metric("count")
 def envelope_violations(log: Log, t0_s: float, t1_s: float, tolerance_nm: float = 0.05) -> float:
-    """Samples where a motor's applied torque exceeds its torque–speed envelope at the measured
-    speed (wheelleg.motors; motoring quadrant), by more than tolerance_nm."""
+    """Samples where the torque a motor was asked for (Log ``torque_cmd_nm``, before the plant
+    clips it to the envelope) exceeds its torque–speed envelope at the measured speed
+    (wheelleg.motors; motoring quadrant) by more than tolerance_nm: what the controller asks of
+    a motor that the motor cannot give (the applied torque is within it by construction)."""
     from wheelleg import motors
 
     w = _rows(log, t0_s, t1_s)
-    torque = log["torque_applied_nm"][w]
+    torque = log["torque_cmd_nm"][w]
     speed = log["sensor_motor_velocity_rad_s"][w]
     specs = [motors.CYBERGEAR] * 4 + [motors.M3508] * 2
     count = 0

@@ -55,6 +55,8 @@ File format (SI units; every key not listed here is an error)::
     op = "<="                                        # "<=" or ">="; "==" with a bool for boolean metrics
     threshold = 0.5
     params = { band_deg = 2.0 }                      # optional metric parameters
+    loose_because = "why"                            # optional: why the threshold sits more than 4x
+                                                     # from the worst seed (results.LOOSE_MARGIN)
 
     [[figure]]                                       # measured and reported, not judged
     metric = "settle_time_s"                         # label, window_s, params as for criteria
@@ -143,6 +145,8 @@ class Check:
     label: str
     op: str | None = None
     threshold: float | bool | None = None
+    #: why a criterion is looser than 4x the worst seed's value (shown in the results table)
+    loose_because: str | None = None
 
 
 @dataclass(frozen=True)
@@ -436,7 +440,7 @@ def _disturbance(ck: _Checker, t: dict, where: str, duration_s: float, bodies: s
 
 def _check(ck: _Checker, t: dict, where: str, duration_s: float, judged: bool) -> Check:
     required = {"metric", "op", "threshold"} if judged else {"metric"}
-    ck.keys(t, where, required, {"window_s", "params", "label"})
+    ck.keys(t, where, required, {"window_s", "params", "label"} | ({"loose_because"} if judged else set()))
     name = t["metric"]
     if name not in METRICS:
         raise ck.fail(f"{where}metric", f"unknown metric; known: {', '.join(sorted(METRICS))}", name)
@@ -472,7 +476,8 @@ def _check(ck: _Checker, t: dict, where: str, duration_s: float, judged: bool) -
                 raise ck.fail(f"{where}op", 'must be "<=" or ">="', op)
             threshold = ck.number(t["threshold"], f"{where}threshold")
     label = ck.string(t.get("label", name), f"{where}label")
-    return Check(name, (t0, t1), dict(params), label, op, threshold)
+    loose = ck.string(t["loose_because"], f"{where}loose_because") if "loose_because" in t else None
+    return Check(name, (t0, t1), dict(params), label, op, threshold, loose)
 
 
 def scenario_paths() -> list[Path]:

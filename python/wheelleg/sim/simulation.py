@@ -10,6 +10,7 @@ from typing import Any, Protocol
 import mujoco
 import numpy as np
 
+from wheelleg import _native as native
 from wheelleg import model as wm
 from wheelleg.sim.log import COMMAND_PREFIX, TELEMETRY_PREFIX, Log
 from wheelleg.sim.native_loop import NativeLoopUnavailable
@@ -99,13 +100,6 @@ class ZeroController:
 
     def reset(self) -> None:
         self.steps = 0
-
-
-def _native():
-    """The `wheelleg` package when its controller bindings are built, else None."""
-    import wheelleg
-
-    return wheelleg if hasattr(wheelleg._native, "Controller") else None
 
 
 def _accepted_fields(command_type: type) -> frozenset[str]:
@@ -200,18 +194,15 @@ class Simulation:
         self.bus = bus
         self.command_source = command_source
 
-        native = _native()
         if controller is None:
-            if native is None:
-                raise RuntimeError("wheelleg.Controller is not built yet: pass controller= (e.g. ZeroController())")
             controller = native.Controller()
         self.controller = controller
         names = getattr(controller, "telemetry_names", None)
         if names is None:
-            names = native.TELEMETRY_NAMES if native is not None else ()
+            names = native.TELEMETRY_NAMES
         self.telemetry_names = tuple(str(n) for n in names)
         # Python controllers get Python frames and commands; the Rust one its own types
-        use_native = native is not None and isinstance(controller, native.Controller)
+        use_native = isinstance(controller, native.Controller)
         self._frame_type = native.SensorFrame if use_native else PySensorFrame
         self._command_type = native.Command if use_native else PyCommand
         self._command_accepts = _accepted_fields(self._command_type) if use_native else frozenset(COMMAND_FIELDS)
@@ -221,8 +212,6 @@ class Simulation:
         self._flat32 = np.zeros(Readings.FLAT_SIZE, dtype=np.float32)
         self._use_native = use_native
         if command_source == "remote":
-            if native is None:
-                raise RuntimeError("command_source='remote' needs the wheelleg bindings (RemoteMapper, encode_dbus)")
             self._native = native
             self._mapper = native.RemoteMapper()
         else:

@@ -34,6 +34,16 @@ pub struct Gains {
 }
 
 impl GainTable {
+    /// The table with every gain multiplied by `factor` (K is linear in the
+    /// coefficients); for robustness studies and the suite's mutants.
+    pub fn scaled(self, factor: f32) -> GainTable {
+        let mut t = self;
+        for c in t.coeffs.iter_mut().flatten().flatten() {
+            *c *= factor;
+        }
+        t
+    }
+
     /// K(L0). A non-finite L0 is treated as the middle of the range and flagged.
     pub fn eval(&self, l0_m: f32) -> Gains {
         let (l0, clamped) = if !l0_m.is_finite() {
@@ -62,6 +72,19 @@ mod tests {
     use super::*;
     use crate::gains::{GAINS, ROBOT};
     use crate::FiveBar;
+
+    #[test]
+    fn a_scaled_table_scales_every_gain() {
+        let t = GAINS.scaled(0.6);
+        for l0 in [GAINS.l0_min_m, 0.2, GAINS.l0_max_m] {
+            let (a, b) = (GAINS.eval(l0), t.eval(l0));
+            for (ra, rb) in a.k.iter().zip(&b.k) {
+                for (ka, kb) in ra.iter().zip(rb) {
+                    assert!((kb - 0.6 * ka).abs() <= 1e-5 * ka.abs().max(1.0), "{ka} -> {kb}");
+                }
+            }
+        }
+    }
 
     #[test]
     fn horner_matches_the_power_series() {

@@ -5,8 +5,8 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 use wheelleg_core::controller::{
-    ChassisTelemetry, Command, Controller, ImuReading, LegTelemetry, MotorFeedback, SensorFrame, Telemetry, DEVICES,
-    MOTORS,
+    ChassisTelemetry, Command, Controller, ControllerConfig, ImuReading, LegTelemetry, MotorFeedback, SensorFrame,
+    Telemetry, DEVICES, MOTORS,
 };
 
 /// Number of values in a flat sensor vector (see `SENSOR_LAYOUT`).
@@ -236,11 +236,54 @@ impl PyController {
     }
 }
 
+/// A finite factor, or a ValueError naming the argument.
+fn finite(name: &str, v: f32) -> PyResult<f32> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(PyValueError::new_err(format!("Controller: {name} must be finite, got {v}")))
+    }
+}
+
 #[pymethods]
 impl PyController {
+    /// The default configuration, changed by the knobs (robustness studies, the suite's mutants).
     #[new]
-    fn new() -> Self {
-        PyController { inner: Controller::default(), telemetry: [0.0; Telemetry::LEN] }
+    #[pyo3(signature = (*, gain_scale=1.0, roll_gain_scale=1.0, split_gain_scale=1.0, turn_compensation_scale=1.0,
+        gravity_feedforward_scale=1.0, support_mass_scale=1.0, liftoff_n=None, velocity_process_var_scale=1.0))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        gain_scale: f32,
+        roll_gain_scale: f32,
+        split_gain_scale: f32,
+        turn_compensation_scale: f32,
+        gravity_feedforward_scale: f32,
+        support_mass_scale: f32,
+        liftoff_n: Option<f32>,
+        velocity_process_var_scale: f32,
+    ) -> PyResult<Self> {
+        let mut cfg = ControllerConfig::default();
+        cfg.gains = cfg.gains.scaled(finite("gain_scale", gain_scale)?);
+        cfg.roll_pid = cfg.roll_pid.scaled(finite("roll_gain_scale", roll_gain_scale)?);
+        cfg.split_pid = cfg.split_pid.scaled(finite("split_gain_scale", split_gain_scale)?);
+        cfg.turn_compensation_scale = finite("turn_compensation_scale", turn_compensation_scale)?;
+        cfg.gravity_feedforward_scale = finite("gravity_feedforward_scale", gravity_feedforward_scale)?;
+        cfg.contact.mass_scale = finite("support_mass_scale", support_mass_scale)?;
+        if let Some(f) = liftoff_n {
+            if !(f.is_finite() && f >= 0.0 && f < cfg.contact.touchdown_n) {
+                return Err(PyValueError::new_err(format!(
+                    "Controller: liftoff_n must be in [0, touchdown_n = {} N), got {f}",
+                    cfg.contact.touchdown_n
+                )));
+            }
+            cfg.contact.liftoff_n = f;
+        }
+        let q = finite("velocity_process_var_scale", velocity_process_var_scale)?;
+        if q <= 0.0 {
+            return Err(PyValueError::new_err(format!("Controller: velocity_process_var_scale must be > 0, got {q}")));
+        }
+        cfg.estimator.process_var *= q;
+        Ok(PyController { inner: Controller::new(cfg), telemetry: [0.0; Telemetry::LEN] })
     }
 
     /// One control period: (motor torques (6,) N·m in motor frames, telemetry (N,) float32).

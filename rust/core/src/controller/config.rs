@@ -89,6 +89,14 @@ pub struct ControllerConfig {
     pub accel_limit_m_s2: f32,
     /// Friction-circle bound on |v·ω| (m/s²).
     pub lateral_accel_limit_m_s2: f32,
+    /// Gain on the turning feed-forward M·v·ω·h / (2·b) (N) that loads the outer
+    /// leg while `Command::turn_compensation` asks for it (dimensionless; 1: as
+    /// derived, 0: none). A knob for robustness studies and the suite's mutants.
+    pub turn_compensation_scale: f32,
+    /// Fraction of half the body's weight M_body·g/2 (N) fed forward into each
+    /// leg force (dimensionless; 1: as derived, 0: the length PID carries the
+    /// whole weight). A knob for robustness studies and the suite's mutants.
+    pub gravity_feedforward_scale: f32,
     /// Body velocity estimator.
     pub estimator: VelocityEstimatorConfig,
     /// Wheel torque is scaled by this while the wheels slip (traction control).
@@ -118,6 +126,8 @@ impl Default for ControllerConfig {
             pitch_trim_pid: Pid { kp: 0.0, ki: 0.5, kd: 0.0, i_limit: 0.2, out_limit: 0.2 },
             accel_limit_m_s2: 2.5,
             lateral_accel_limit_m_s2: 4.0,
+            turn_compensation_scale: 1.0,
+            gravity_feedforward_scale: 1.0,
             estimator: VelocityEstimatorConfig::default(),
             slip_torque_scale: 0.6,
             standup: StandUpConfig {

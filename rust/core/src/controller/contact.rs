@@ -36,6 +36,10 @@ pub struct ContactConfig {
     pub free_fall_fraction: f32,
     /// The fall must last this long to count (s).
     pub free_fall_confirm_s: f32,
+    /// Scale on the mass below the leg (wheel + the leg's share at the wheel, kg)
+    /// that the F_N estimate adds (dimensionless; 1: the robot's). A knob for
+    /// robustness studies and the suite's mutants (a mis-weighed wheel).
+    pub mass_scale: f32,
 }
 
 impl Default for ContactConfig {
@@ -49,6 +53,7 @@ impl Default for ContactConfig {
             force_tau_s: 0.004,
             free_fall_fraction: 0.6,
             free_fall_confirm_s: 0.004,
+            mass_scale: 1.0,
         }
     }
 }

@@ -38,6 +38,12 @@ pub struct PidTerms {
 }
 
 impl Pid {
+    /// The same controller with kp, ki and kd multiplied by `factor` (limits kept);
+    /// a negative factor flips the loop's sign.
+    pub fn scaled(self, factor: f32) -> Pid {
+        Pid { kp: self.kp * factor, ki: self.ki * factor, kd: self.kd * factor, ..self }
+    }
+
     /// Advances the integrator by `dt_s` and returns the terms. `error` is
     /// set point − measurement, `error_rate` its time derivative.
     pub fn update(&self, state: &mut PidState, error: f32, error_rate: f32, dt_s: f32) -> PidTerms {
@@ -101,6 +107,14 @@ pub fn wrap_pi(angle_rad: f32) -> f32 {
 #[allow(clippy::float_cmp)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_scaled_pid_keeps_its_limits() {
+        let pid = Pid { kp: 1.0, ki: 10.0, kd: 0.5, i_limit: 2.0, out_limit: 5.0 };
+        assert_eq!(pid.scaled(-1.0), Pid { kp: -1.0, ki: -10.0, kd: -0.5, i_limit: 2.0, out_limit: 5.0 });
+        let mut s = PidState::default();
+        assert_eq!(pid.scaled(0.0).update(&mut s, 3.0, 1.0, 0.01).out, 0.0);
+    }
 
     #[test]
     fn pid_integrator_is_clamped() {

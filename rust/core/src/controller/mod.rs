@@ -248,7 +248,8 @@ impl Controller {
                     l0_m: l.pose.l0_m,
                     dl0_m_s: l.dl0_m_s,
                     body_accel_up_m_s2: att.accel_up_m_s2,
-                    wheel_mass_kg: self.cfg.robot.wheel_mass_kg + self.cfg.robot.leg_mass_at_wheel_kg,
+                    wheel_mass_kg: self.cfg.contact.mass_scale
+                        * (self.cfg.robot.wheel_mass_kg + self.cfg.robot.leg_mass_at_wheel_kg),
                     gravity_m_s2: self.cfg.robot.gravity_m_s2,
                 };
                 *est = c.update(&self.cfg.contact, &input, dt_s);
@@ -591,7 +592,8 @@ impl Controller {
         // Turning: the outer leg carries M·v·ω·h / (2·b) more.
         let h = 0.5 * (legs[0].pose.l0_m + legs[1].pose.l0_m) + cfg.robot.wheel_radius_m;
         let turn_df = if cmd.turn_compensation {
-            cfg.robot.total_mass_kg * v_est * att.yaw_rate_rad_s * h / (2.0 * cfg.robot.half_track_m)
+            cfg.turn_compensation_scale * cfg.robot.total_mass_kg * v_est * att.yaw_rate_rad_s * h
+                / (2.0 * cfg.robot.half_track_m)
         } else {
             0.0
         };
@@ -762,7 +764,7 @@ fn leg_force(
     t: &mut LegTelemetry,
 ) -> f32 {
     let terms = cfg.leg_pid.update(pid, l0_ref_m - leg.pose.l0_m, -leg.dl0_m_s, dt_s);
-    let ff = 0.5 * cfg.robot.body_mass_kg * cfg.robot.gravity_m_s2;
+    let ff = cfg.gravity_feedforward_scale * 0.5 * cfg.robot.body_mass_kg * cfg.robot.gravity_m_s2;
     t.f_p = terms.p;
     t.f_i = terms.i;
     t.f_d = terms.d;
