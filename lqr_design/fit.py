@@ -48,7 +48,8 @@ class FitResult:
 
     @property
     def worst_index(self) -> tuple[int, int]:
-        return tuple(int(v) for v in np.unravel_index(np.argmax(self.error_fraction), self.error_fraction.shape))
+        i, j = np.unravel_index(np.argmax(self.error_fraction), self.error_fraction.shape)
+        return int(i), int(j)
 
 
 def fit_and_check(l0_m, k, check_l0_m, check_a, check_b) -> FitResult:

@@ -46,7 +46,7 @@ class PlantParams:
 def _build() -> ca.Function:
     names = [f.name for f in fields(PlantParams)]
     p = ca.SX.sym("p", len(names))
-    R, L, LM, l, mw, mp, M, Iw, Ip, IM, g, Jw, Jh = (p[i] for i in range(len(names)))
+    R, L, LM, l, mw, mp, M, Iw, Ip, IM, g, Jw, Jh = (p[i] for i in range(len(names)))  # noqa: E741 -- the seed's symbols
 
     q = ca.SX.sym("q", 3)  # x, θ, φ
     dq = ca.SX.sym("dq", 3)

@@ -70,6 +70,9 @@ def _id(model, kind, name):
 class MjcfRobot:
     """The MJCF robot, read-only: constants and the leg's shape-dependent parameters."""
 
+    #: the last solved pose (thigh angle a, qpos), where the next Newton solve starts
+    _last_pose: tuple[float, np.ndarray]
+
     def __init__(self, path: Path):
         path = Path(path)
         if not path.is_file():
@@ -109,8 +112,8 @@ class MjcfRobot:
     def _classify(self):
         """Each body's class: 'body', ('leg', side) or ('wheel', side), by its moving joint."""
         m = self.model
-        cls = {}
-        by_joint_body = {b: ("leg", s) for s in SIDES for b in self.leg_bodies[s]}
+        cls: dict[int, str | tuple[str, str]] = {}
+        by_joint_body: dict[int, str | tuple[str, str]] = {b: ("leg", s) for s in SIDES for b in self.leg_bodies[s]}
         by_joint_body |= {b: ("wheel", s) for s, b in self.wheel_body.items()}
         for b in range(1, m.nbody):  # parents precede children
             if b in by_joint_body:
@@ -225,9 +228,9 @@ class MjcfRobot:
         self._five = (l1, l2, l3, l4, l5)
         from wheelleg import FiveBar
 
-        fb = FiveBar(l1, l2, l3, l4, l5)
+        fb = FiveBar(float(l1), float(l2), float(l3), float(l4), float(l5))
         a_lo, a_hi = self._a0 + hip_range[0], self._a0 + hip_range[1]
-        reach = tuple(float(fb.forward(math.pi - a, a).l0) for a in (a_lo, a_hi))
+        reach = (float(fb.forward(math.pi - a_lo, a_lo).l0), float(fb.forward(math.pi - a_hi, a_hi).l0))
         return RobotConstants(
             five_bar_m=(float(l1), float(l2), float(l3), float(l4), float(l5)),
             wheel_radius_m=radius,

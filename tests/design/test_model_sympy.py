@@ -11,7 +11,7 @@ def lagrangian_ab(p):
     """Energy method: A, B from the mass matrix and potential Hessian at upright."""
     t = sp.symbols("t")
     x, th, ph = (sp.Function(n)(t) for n in ("x", "th", "ph"))
-    R, L, LM, l, mw, mp, M, Iw, Ip, IM, g, Jw, Jh = sp.symbols("R L L_M l m_w m_p M I_w I_p I_M g J_w J_h")
+    R, L, LM, l, mw, mp, M, Iw, Ip, IM, g, Jw, Jh = sp.symbols("R L L_M l m_w m_p M I_w I_p I_M g J_w J_h")  # noqa: E741 -- the seed's symbols
     T, Tp = sp.symbols("T T_p")
     q = [x, th, ph]
     dq = [sp.diff(v, t) for v in q]

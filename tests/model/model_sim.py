@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import mujoco
-import numpy as np
 
 from wheelleg import model as wm
 from wheelleg import motors

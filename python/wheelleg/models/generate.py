@@ -412,7 +412,7 @@ def scenes(p: dict) -> dict[str, str]:
             extra=f'\n  <keyframe>\n    <key name="standing_slope" qpos="{fmt(*slope_key, nd=9)}"/>\n  </keyframe>\n',
         )
         .replace(
-            f'pos="0 0 0" material="grid"',
+            'pos="0 0 0" material="grid"',
             f'pos="0 0 0" quat="{fmt(*quat, nd=9)}" material="grid"',
         )
     )

@@ -230,11 +230,12 @@ class CodecBus:
             odo_rad = self._odometers[k].update(f, self.period_s)
             if f is None:
                 continue
-            if self._odometer_zero_rad[k] is None:
+            zero = self._odometer_zero_rad[k]
+            if zero is None:
                 start = round(true_wheel_angle_rad[k] * M3508_GEAR_RATIO / ROTOR_COUNT_RAD) * ROTOR_COUNT_RAD / M3508_GEAR_RATIO
-                self._odometer_zero_rad[k] = start - odo_rad
+                zero = self._odometer_zero_rad[k] = start - odo_rad
             d = w.decode_c620_feedback(f[0], f[1])
-            angle_rad[4 + k] = self._odometer_zero_rad[k] + odo_rad
+            angle_rad[4 + k] = zero + odo_rad
             speed_rad_s[4 + k] = d["output_speed_rad_s"]
             torque_nm[4 + k] = d["output_torque_nm"]
 

@@ -211,11 +211,10 @@ class Simulation:
         self._flat64 = np.zeros(Readings.FLAT_SIZE)
         self._flat32 = np.zeros(Readings.FLAT_SIZE, dtype=np.float32)
         self._use_native = use_native
+        self._mapper: native.RemoteMapper | None = None
         if command_source == "remote":
             self._native = native
             self._mapper = native.RemoteMapper()
-        else:
-            self._mapper = None
         self._dbus_every = max(1, round(DBUS_PERIOD_S / self.period_s))
         self._remote_timeout_periods = REMOTE_TIMEOUT_S / self.period_s
 
@@ -329,8 +328,8 @@ class Simulation:
                 self._cmd[i] = float(v)
         self._command_obj = self._build_command()
 
-    def _build_command(self):
-        kw = {}
+    def _build_command(self) -> Any:
+        kw: dict[str, Any] = {}
         for k, v in zip(COMMAND_FIELDS, self._cmd):
             if k in self._command_accepts:
                 kw[k] = bool(v) if k in BOOL_FIELDS else float(v)
@@ -464,16 +463,18 @@ class Simulation:
         """DBUS frame (every 14 ms while online) → monitor (50 ms) → RemoteMapper → the Command of
         this period; returns the mapper's link code."""
         k = self._period
+        mapper = self._mapper
+        assert mapper is not None, "_remote_period needs command_source='remote'"
         if self._remote_online and (self._dbus_period < 0 or k - self._dbus_period >= self._dbus_every):
             self._dbus_frame = self._native.encode_dbus(self.remote_state)
             self._dbus_period = k
         timed_out = self._dbus_period < 0 or k - self._dbus_period > self._remote_timeout_periods
-        cmd = self._mapper.update(None if timed_out else self._dbus_frame, self.period_s)
+        cmd = mapper.update(None if timed_out else self._dbus_frame, self.period_s)
         values = self._cmd
         for i, name in enumerate(COMMAND_FIELDS):
             values[i] = float(getattr(cmd, name))
         self._command_obj = cmd if self._use_native else self._build_command()
-        return REMOTE_LINK_CODES[self._mapper.link]
+        return REMOTE_LINK_CODES[mapper.link]
 
     # -- the loop ----------------------------------------------------------------------------------
     def run(self, duration_s: float) -> Log:
@@ -552,6 +553,7 @@ class Simulation:
     def _run_native(self, n: int, *rec: np.ndarray) -> None:
         """n periods in the Rust loop, with the plant's and the harness's state handed over and back."""
         plant = self.plant
+        assert self.native_loop is not None, "_run_native without the Rust loop"
         noise = plant.take_noise_rows(n) if plant._noisy else None
         biases = [*plant.gyro_bias_rad_s.tolist(), *plant.accel_bias_m_s2.tolist(), *plant._quat_bias]
         delay = np.array(plant._delay, dtype=float).reshape(-1, N_MOTORS)
