@@ -10,6 +10,7 @@ from typing import Any, Protocol
 import mujoco
 import numpy as np
 
+from wheelleg import _native as native
 from wheelleg import model as wm
 from wheelleg.sim.log import COMMAND_PREFIX, TELEMETRY_PREFIX, Log
 from wheelleg.sim.native_loop import NativeLoopUnavailable
@@ -99,13 +100,6 @@ class ZeroController:
 
     def reset(self) -> None:
         self.steps = 0
-
-
-def _native():
-    """The `wheelleg` package when its controller bindings are built, else None."""
-    import wheelleg
-
-    return wheelleg if hasattr(wheelleg._native, "Controller") else None
 
 
 def _accepted_fields(command_type: type) -> frozenset[str]:
@@ -200,18 +194,15 @@ class Simulation:
         self.bus = bus
         self.command_source = command_source
 
-        native = _native()
         if controller is None:
-            if native is None:
-                raise RuntimeError("wheelleg.Controller is not built yet: pass controller= (e.g. ZeroController())")
             controller = native.Controller()
         self.controller = controller
         names = getattr(controller, "telemetry_names", None)
         if names is None:
-            names = native.TELEMETRY_NAMES if native is not None else ()
+            names = native.TELEMETRY_NAMES
         self.telemetry_names = tuple(str(n) for n in names)
         # Python controllers get Python frames and commands; the Rust one its own types
-        use_native = native is not None and isinstance(controller, native.Controller)
+        use_native = isinstance(controller, native.Controller)
         self._frame_type = native.SensorFrame if use_native else PySensorFrame
         self._command_type = native.Command if use_native else PyCommand
         self._command_accepts = _accepted_fields(self._command_type) if use_native else frozenset(COMMAND_FIELDS)
@@ -220,13 +211,10 @@ class Simulation:
         self._flat64 = np.zeros(Readings.FLAT_SIZE)
         self._flat32 = np.zeros(Readings.FLAT_SIZE, dtype=np.float32)
         self._use_native = use_native
+        self._mapper: native.RemoteMapper | None = None
         if command_source == "remote":
-            if native is None:
-                raise RuntimeError("command_source='remote' needs the wheelleg bindings (RemoteMapper, encode_dbus)")
             self._native = native
             self._mapper = native.RemoteMapper()
-        else:
-            self._mapper = None
         self._dbus_every = max(1, round(DBUS_PERIOD_S / self.period_s))
         self._remote_timeout_periods = REMOTE_TIMEOUT_S / self.period_s
 
@@ -340,8 +328,8 @@ class Simulation:
                 self._cmd[i] = float(v)
         self._command_obj = self._build_command()
 
-    def _build_command(self):
-        kw = {}
+    def _build_command(self) -> Any:
+        kw: dict[str, Any] = {}
         for k, v in zip(COMMAND_FIELDS, self._cmd):
             if k in self._command_accepts:
                 kw[k] = bool(v) if k in BOOL_FIELDS else float(v)
@@ -475,16 +463,18 @@ class Simulation:
         """DBUS frame (every 14 ms while online) → monitor (50 ms) → RemoteMapper → the Command of
         this period; returns the mapper's link code."""
         k = self._period
+        mapper = self._mapper
+        assert mapper is not None, "_remote_period needs command_source='remote'"
         if self._remote_online and (self._dbus_period < 0 or k - self._dbus_period >= self._dbus_every):
             self._dbus_frame = self._native.encode_dbus(self.remote_state)
             self._dbus_period = k
         timed_out = self._dbus_period < 0 or k - self._dbus_period > self._remote_timeout_periods
-        cmd = self._mapper.update(None if timed_out else self._dbus_frame, self.period_s)
+        cmd = mapper.update(None if timed_out else self._dbus_frame, self.period_s)
         values = self._cmd
         for i, name in enumerate(COMMAND_FIELDS):
             values[i] = float(getattr(cmd, name))
         self._command_obj = cmd if self._use_native else self._build_command()
-        return REMOTE_LINK_CODES[self._mapper.link]
+        return REMOTE_LINK_CODES[mapper.link]
 
     # -- the loop ----------------------------------------------------------------------------------
     def run(self, duration_s: float) -> Log:
@@ -563,6 +553,7 @@ class Simulation:
     def _run_native(self, n: int, *rec: np.ndarray) -> None:
         """n periods in the Rust loop, with the plant's and the harness's state handed over and back."""
         plant = self.plant
+        assert self.native_loop is not None, "_run_native without the Rust loop"
         noise = plant.take_noise_rows(n) if plant._noisy else None
         biases = [*plant.gyro_bias_rad_s.tolist(), *plant.accel_bias_m_s2.tolist(), *plant._quat_bias]
         delay = np.array(plant._delay, dtype=float).reshape(-1, N_MOTORS)
