@@ -56,3 +56,14 @@ def test_the_readme_quotes_the_committed_table():
     md = (ROOT / "results" / "scenarios.md").read_text()
     assert readme_figures(md) in readme, "README.md's figures are stale: run wheelleg suite --seeds 4 --markdown results/scenarios.md --readme README.md"
     assert replace_readme_figures(readme, md) == readme
+
+
+def test_the_drop_sweep_table_reads_back():
+    """The sweep test holds the committed table's cells: what `markdown` writes, `parse_markdown` reads."""
+    from wheelleg.sim import drop_sweep
+
+    landed = {(h, v): (i * 7 + j) % 7 for i, h in enumerate(drop_sweep.HEIGHTS) for j, v in enumerate(drop_sweep.SPEEDS_M_S)}
+    text = drop_sweep.markdown(landed, 6, "test")
+    assert drop_sweep.parse_markdown(text) == landed
+    committed = drop_sweep.parse_markdown((ROOT / "results" / "drop_sweep.md").read_text())
+    assert set(committed) == set(landed)
