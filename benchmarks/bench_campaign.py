@@ -20,8 +20,7 @@ import time
 from pathlib import Path
 
 from wheelleg.bench import machine
-from wheelleg.campaign import load_campaign
-from wheelleg.campaign import runner
+from wheelleg.campaign import load_campaign, runner
 from wheelleg.campaign.runner import run_ids
 
 ROOT = Path(__file__).resolve().parents[1]

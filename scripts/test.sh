@@ -20,11 +20,15 @@ cargo test --workspace
 step "core builds for the MCU (thumbv7em-none-eabihf, release)"
 cargo build -p wheelleg-core --target thumbv7em-none-eabihf --release --quiet
 
-step "example firmware for the STM32F407 builds (rust/firmware, release)"
-(cd rust/firmware && cargo build --release --quiet)
+step "example firmware for the STM32F407: clippy and release build (rust/firmware)"
+(cd rust/firmware && cargo clippy --release --quiet -- -D warnings && cargo build --release --quiet)
+fw=rust/firmware/target/thumbv7em-none-eabihf/release/wheelleg-firmware
 if command -v arm-none-eabi-size >/dev/null; then
-  arm-none-eabi-size rust/firmware/target/thumbv7em-none-eabihf/release/wheelleg-firmware || true
+  arm-none-eabi-size "$fw" || true
+  python3 scripts/check_no_soft_f64.py "$fw" --all
 fi
+step "example firmware at 1 kHz builds (feature control-1khz; CAN loads checked at compile time)"
+(cd rust/firmware && cargo build --release --quiet --features control-1khz)
 
 step "processor-in-the-loop: Controller::step on an emulated Cortex-M4F vs the host"
 if [ -n "${CI:-}" ] && ! command -v qemu-system-arm >/dev/null; then
@@ -32,6 +36,15 @@ if [ -n "${CI:-}" ] && ! command -v qemu-system-arm >/dev/null; then
   exit 1
 fi
 bash scripts/pil.sh
+
+step "ruff check (python, lqr_design, tests)"
+"$PY" -m ruff check python lqr_design tests benchmarks
+
+step "ruff format --check"
+"$PY" -m ruff format --check python lqr_design tests benchmarks
+
+step "mypy (python/wheelleg, lqr_design; pyproject.toml [tool.mypy])"
+"$PY" -m mypy
 
 step "type stubs match the extension (mypy.stubtest)"
 "$PY" -m mypy.stubtest wheelleg._native

@@ -19,7 +19,6 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from wheelleg import model as wm
 from wheelleg.replay import Replayer
 from wheelleg.sim.log import Log
 from wheelleg.sim.metrics import MODE_CODES
@@ -93,7 +92,7 @@ class OffscreenRenderer:
             self._ctx.free()
             self._ctx = None
 
-    def __enter__(self) -> "OffscreenRenderer":
+    def __enter__(self) -> OffscreenRenderer:
         return self
 
     def __exit__(self, *exc) -> None:

@@ -52,17 +52,29 @@ GOOD = 'description = "x"\nscenarios = ["s02_balance_rest"]\nsamples = 2\nseed =
     [
         (GOOD.replace("samples = 2", "samples = 0"), "samples", "0"),
         (GOOD.replace('["s02_balance_rest"]', '["s99_nothing"]'), r"scenarios\[0\]", "'s99_nothing'"),
-        (GOOD + "[robot]\nbody_mass_scale = { dist = \"uniform\", low = 0.85, high = 99.0 }\n", "robot.body_mass_scale", "99.0"),
+        (GOOD + '[robot]\nbody_mass_scale = { dist = "uniform", low = 0.85, high = 99.0 }\n', "robot.body_mass_scale", "99.0"),
         (GOOD + "[robot]\nmass = 1.0\n", "robot.mass", "1.0"),
-        (GOOD + "[robot]\nfloor_friction = { dist = \"gaussian\", low = 0.4, high = 1.2 }\n", "robot.floor_friction.dist", "'gaussian'"),
-        (GOOD + "[robot]\nfloor_friction = { dist = \"uniform\", low = 1.2, high = 0.4 }\n", "robot.floor_friction.high", "0.4"),
-        (GOOD + "[plant]\nlatency_periods = { dist = \"choice\", values = [1, -2] }\n", "plant.latency_periods", "-2"),
-        (GOOD + "[plant]\nlatency_periods = { dist = \"normal\", mean = 1, std = 1, low = 0, high = 3 }\n", "plant.latency_periods.dist", "'normal'"),
+        (GOOD + '[robot]\nfloor_friction = { dist = "gaussian", low = 0.4, high = 1.2 }\n', "robot.floor_friction.dist", "'gaussian'"),
+        (GOOD + '[robot]\nfloor_friction = { dist = "uniform", low = 1.2, high = 0.4 }\n', "robot.floor_friction.high", "0.4"),
+        (GOOD + '[plant]\nlatency_periods = { dist = "choice", values = [1, -2] }\n', "plant.latency_periods", "-2"),
+        (
+            GOOD + '[plant]\nlatency_periods = { dist = "normal", mean = 1, std = 1, low = 0, high = 3 }\n',
+            "plant.latency_periods.dist",
+            "'normal'",
+        ),
         (GOOD + "[plant]\nlatency_s = 0.003\n", "plant.latency_s", "0.003"),
         (GOOD + "[pushes]\nforce_n = [15.0, 5.0]\nduration_s = [0.05, 0.1]\ninterval_s = [1.0, 3.0]\n", r"pushes.force_n\[1\]", "5.0"),
-        (GOOD + "[pushes]\nforce_n = [5.0, 15.0]\nduration_s = [0.05, 0.1]\ninterval_s = [1.0, 3.0]\nprobability = 2.0\n", "pushes.probability", "2.0"),
-        (GOOD + "[commands]\nscenarios = [\"s02_balance_rest\"]\ninterval_s = [1.0, 2.0]\nspeed_m_s = [-3.0, 1.0]\n", "commands.speed_m_s", r"\[-3.0, 1.0\]"),
-        (GOOD + "imu_seed = { dist = \"loguniform\", low = 1, high = 9 }\n", "imu_seed.dist", "'loguniform'"),
+        (
+            GOOD + "[pushes]\nforce_n = [5.0, 15.0]\nduration_s = [0.05, 0.1]\ninterval_s = [1.0, 3.0]\nprobability = 2.0\n",
+            "pushes.probability",
+            "2.0",
+        ),
+        (
+            GOOD + '[commands]\nscenarios = ["s02_balance_rest"]\ninterval_s = [1.0, 2.0]\nspeed_m_s = [-3.0, 1.0]\n',
+            "commands.speed_m_s",
+            r"\[-3.0, 1.0\]",
+        ),
+        (GOOD + 'imu_seed = { dist = "loguniform", low = 1, high = 9 }\n', "imu_seed.dist", "'loguniform'"),
     ],
 )
 def test_bad_campaign_names_file_key_and_value(tmp_path, text, key, value):
@@ -107,7 +119,10 @@ def test_pushes_reach_about_half_of_the_runs_and_commands_stay_in_range(tmp_path
     pushed = [bool(make_run(c, k, "s02_balance_rest").pushes) for k in range(200)]
     assert 0.4 < np.mean(pushed) < 0.6
     path = tmp_path / "cmd.toml"
-    path.write_text(GOOD + '[commands]\nscenarios = ["s02_balance_rest"]\ninterval_s = [1.0, 2.0]\nspeed_m_s = [-1.0, 1.0]\nyaw_rate_rad_s = [-1.0, 1.0]\n')
+    path.write_text(
+        GOOD
+        + '[commands]\nscenarios = ["s02_balance_rest"]\ninterval_s = [1.0, 2.0]\nspeed_m_s = [-1.0, 1.0]\nyaw_rate_rad_s = [-1.0, 1.0]\n'
+    )
     run = make_run(load_campaign(path), 0, "s02_balance_rest")
     assert len(run.commands) >= 4
     for cmd in run.commands:
@@ -182,7 +197,12 @@ def test_rerun_command_reproduces_the_run(smoke_local, capsys):
 # -- the report -------------------------------------------------------------------------------------
 def test_wilson_interval_against_newcombe_1998():
     """Newcombe, Statistics in Medicine 17 (1998) 857, table I, method 3 (score interval, no correction)."""
-    for (k, n), (lo, hi) in {(81, 263): (0.2553, 0.3662), (15, 148): (0.0624, 0.1605), (0, 20): (0.0, 0.1611), (1, 29): (0.0061, 0.1718)}.items():
+    for (k, n), (lo, hi) in {
+        (81, 263): (0.2553, 0.3662),
+        (15, 148): (0.0624, 0.1605),
+        (0, 20): (0.0, 0.1611),
+        (1, 29): (0.0061, 0.1718),
+    }.items():
         assert wilson_interval(k, n) == pytest.approx((lo, hi), abs=5e-5)
 
 
@@ -252,4 +272,6 @@ def test_ray_retries_a_task_whose_worker_died_and_records_one_that_keeps_dying(t
     assert attempts == {"s01_stand_up-0": 2, "s02_balance_rest-0": 1 + runner.RAY_MAX_RETRIES}
     dead = rows["s02_balance_rest/0"]
     assert dead["status"] == "error" and dead["passed"] is False
-    assert "Traceback" in dead["error"] and ("died" in dead["error"].lower() or "crash" in dead["error"].lower() or "exit" in dead["error"].lower())
+    assert "Traceback" in dead["error"] and (
+        "died" in dead["error"].lower() or "crash" in dead["error"].lower() or "exit" in dead["error"].lower()
+    )

@@ -179,7 +179,7 @@ def test_scenario_robot_table_errors_name_file_key_and_value(tmp_path):
     path = tmp_path / "bad.toml"
     path.write_text(
         'description = "x"\nscene = "scene.xml"\nduration_s = 1.0\n'
-        '[robot]\nfloor_friction = -0.3\n'
+        "[robot]\nfloor_friction = -0.3\n"
         '[[criterion]]\nmetric = "fell"\nop = "=="\nthreshold = false\n'
     )
     with pytest.raises(ScenarioError, match=rf"{path}: robot.floor_friction: must be in .*\(got -0.3\)"):

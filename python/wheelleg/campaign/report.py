@@ -9,12 +9,12 @@ plots of where the failures sit; the worst runs; and for every failing run the c
 from __future__ import annotations
 
 import math
-import tomllib
 from collections import Counter, defaultdict
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import tomllib
 
 from wheelleg.campaign.results import CAMPAIGN_FILE, ResultsDir
 from wheelleg.campaign.runner import rerun_command
@@ -164,7 +164,13 @@ def _separation(rows: list[dict], params: list[str]) -> list[str]:
     ]
     for s in seps:
         out.append(f"| {s.parameter} | {s.auc:.3f} | {s.strength:.2f} | {s.direction} values | {_p(min(1.0, s.p_value * m))} |")
-    out += ["", "Per scenario, the three strongest (AUC, Mann–Whitney p, Bonferroni-corrected):", "", "| scenario | fail / runs | parameters |", "|---|---:|---|"]
+    out += [
+        "",
+        "Per scenario, the three strongest (AUC, Mann–Whitney p, Bonferroni-corrected):",
+        "",
+        "| scenario | fail / runs | parameters |",
+        "|---|---:|---|",
+    ]
     by = defaultdict(list)
     for r in rows:
         by[r["scenario"]].append(r)
@@ -301,7 +307,9 @@ def _plot_parameter(rows: list[dict], p: str, path: Path) -> None:
     groups = [(v, ok & (values == v)) for v in levels] if discrete else []
     for i in range(0 if discrete else BINS):
         last = i == BINS - 1
-        groups.append((0.5 * (edges[i] + edges[i + 1]), ok & (values >= edges[i]) & ((values <= edges[i + 1]) if last else (values < edges[i + 1]))))
+        groups.append(
+            (0.5 * (edges[i] + edges[i + 1]), ok & (values >= edges[i]) & ((values <= edges[i + 1]) if last else (values < edges[i + 1])))
+        )
     centres: list[float] = []
     rate: list[float] = []
     err: list[list[float]] = [[], []]

@@ -38,7 +38,9 @@ _CRITERION = pa.struct(
     [("label", pa.string()), ("metric", pa.string()), ("value", pa.float64()), ("unit", pa.string()), ("op", pa.string()),
      ("threshold", pa.float64()), ("passed", pa.bool_()), ("error", pa.string())]
 )  # fmt: skip
-_FIGURE = pa.struct([("label", pa.string()), ("metric", pa.string()), ("value", pa.float64()), ("unit", pa.string()), ("error", pa.string())])
+_FIGURE = pa.struct(
+    [("label", pa.string()), ("metric", pa.string()), ("value", pa.float64()), ("unit", pa.string()), ("error", pa.string())]
+)
 _PUSH = pa.struct([("t_s", pa.float64()), ("fx_n", pa.float64()), ("fy_n", pa.float64()), ("duration_s", pa.float64())])
 _TYPES = {bool: pa.bool_(), int: pa.int64(), float: pa.float64(), str: pa.string()}
 
@@ -87,7 +89,9 @@ class ResultsDir:
         if resume and self.exists():
             meta = self.meta()
             if meta["campaign_sha256"] != digest:
-                raise ValueError(f"{self.path}: written by another campaign file (its copy is {self.path / CAMPAIGN_FILE}); resume it with that file or use another --out")
+                raise ValueError(
+                    f"{self.path}: written by another campaign file (its copy is {self.path / CAMPAIGN_FILE}); resume it with that file or use another --out"
+                )
             meta["samples"] = max(meta["samples"], samples)
             meta["commands"].append(command)
         else:

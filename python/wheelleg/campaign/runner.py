@@ -168,7 +168,9 @@ def run_campaign(
 def _bar(total: int, initial: int, enabled: bool):
     from tqdm import tqdm
 
-    return tqdm(total=total, initial=initial, unit="run", desc="campaign", file=sys.stderr, disable=not enabled, dynamic_ncols=True, smoothing=0.05)
+    return tqdm(
+        total=total, initial=initial, unit="run", desc="campaign", file=sys.stderr, disable=not enabled, dynamic_ncols=True, smoothing=0.05
+    )
 
 
 # -- backends: generators of finished rows ----------------------------------------------------------
@@ -266,4 +268,3 @@ def _ray(
 
 def rerun_command(campaign_path: str, scenario: str, sample: int) -> str:
     return f"wheelleg run {scenario} --campaign {campaign_path} --sample {sample}"
-

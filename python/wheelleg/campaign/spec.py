@@ -55,10 +55,11 @@ from __future__ import annotations
 
 import hashlib
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+import tomllib
 
 from wheelleg.sim.scenario import PLANT_KEYS, Scenario, ScenarioError, _Checker, check_plant_value, load_scenario
 from wheelleg.sim.simulation import FLOAT_FIELDS
@@ -127,7 +128,9 @@ class Campaign:
         for s in self.scenarios:
             if s.name == name:
                 return s
-        raise CampaignError(f"{self.path}: scenarios: no scenario {name!r} in this campaign (it has {', '.join(s.name for s in self.scenarios)})")
+        raise CampaignError(
+            f"{self.path}: scenarios: no scenario {name!r} in this campaign (it has {', '.join(s.name for s in self.scenarios)})"
+        )
 
     @property
     def parameters(self) -> list[str]:
@@ -165,7 +168,11 @@ def load_campaign(path: str | Path) -> Campaign:
         k: _distribution(ck, v, f"plant.{k}", lambda key, val: check_plant_value(ck, key, val, timestep_s), PLANT_KEYS.get(k))
         for k, v in _table(ck, doc, "plant").items()
     }
-    imu_seed = _distribution(ck, doc["imu_seed"], "imu_seed", lambda key, val: _whole(ck, val, key, 0, IMU_SEED_MAX)) if "imu_seed" in doc else None
+    imu_seed = (
+        _distribution(ck, doc["imu_seed"], "imu_seed", lambda key, val: _whole(ck, val, key, 0, IMU_SEED_MAX))
+        if "imu_seed" in doc
+        else None
+    )
     names = [s.name for s in scenarios]
     pushes = _pushes(ck, doc["pushes"], names) if "pushes" in doc else None
     commands = _commands(ck, doc["commands"], scenarios) if "commands" in doc else None
@@ -248,7 +255,7 @@ def _distribution(ck: _Checker, value: Any, key: str, check, kind: Any = None) -
             raise ck.fail(f"{key}.values", "must be a non-empty list", vals)
         return Distribution("choice", values=tuple(check(f"{key}", v) for v in vals))
     if kind_type in (bool, str):
-        raise ck.fail(f"{key}.dist", "a true/false or named key takes dist = \"choice\"", dist)
+        raise ck.fail(f"{key}.dist", 'a true/false or named key takes dist = "choice"', dist)
     integer = kind_type is int
     if dist == "normal":
         ck.keys(value, f"{key}.", {"dist", "mean", "std", "low", "high"}, set())
@@ -313,7 +320,11 @@ def _commands(ck: _Checker, t: Any, scenarios: tuple[Scenario, ...]) -> Commands
     names = _names(ck, t["scenarios"], "commands.scenarios", [s.name for s in scenarios])
     for s in scenarios:
         if s.name in names and s.command_source != "command":
-            raise ck.fail("commands.scenarios", f"{s.name} takes its command from the remote: random set points need command_source = \"command\"", list(names))
+            raise ck.fail(
+                "commands.scenarios",
+                f'{s.name} takes its command from the remote: random set points need command_source = "command"',
+                list(names),
+            )
     ranges = {}
     for k in sorted(fields & set(t)):
         lo, hi = _pair(ck, t[k], f"commands.{k}", lo=-math.inf)
@@ -343,6 +354,7 @@ def remote_ranges() -> dict[str, tuple[float, float]]:
         cfg = wheelleg.RemoteMapper.config_dict() if hasattr(wheelleg.RemoteMapper, "config_dict") else None
         if cfg is None:
             raise RuntimeError("wheelleg.RemoteMapper has no config_dict(): rebuild the extension")
+
         def r(key: str) -> float:
             return round(float(cfg[key]), 6)  # f32 settings: 0.27000001 -> 0.27
 

@@ -67,6 +67,8 @@ File format (SI units; every key not listed here is an error)::
     op = "<="                                        # "<=" or ">="; "==" with a bool for boolean metrics
     threshold = 0.5
     params = { band_deg = 2.0 }                      # optional metric parameters
+    loose_because = "why"                            # optional: why the threshold sits more than 4x
+                                                     # from the worst seed (results.LOOSE_MARGIN)
 
     [[figure]]                                       # measured and reported, not judged
     metric = "settle_time_s"                         # label, window_s, params as for criteria
@@ -79,19 +81,18 @@ import json
 import math
 import operator
 import time
-import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import mujoco
+import tomllib
 
 from wheelleg import model as wm
 from wheelleg.sim.log import Log
 from wheelleg.sim.metrics import METRICS, MetricError
 from wheelleg.sim.plant import ATTITUDE_SOURCES, BUS_MODES, CAN_BUSES, MOTOR_JOINTS
-from wheelleg.sim.variant import RobotVariant, VariantError
 from wheelleg.sim.simulation import (
     BOOL_FIELDS,
     COMMAND_FIELDS,
@@ -104,6 +105,7 @@ from wheelleg.sim.simulation import (
     SWITCH_POSITIONS,
     Simulation,
 )
+from wheelleg.sim.variant import RobotVariant, VariantError
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 OPS: dict[str, Callable[[Any, Any], bool]] = {"<=": operator.le, ">=": operator.ge, "==": operator.eq}
@@ -157,6 +159,8 @@ class Check:
     label: str
     op: str | None = None
     threshold: float | bool | None = None
+    #: why a criterion is looser than 4x the worst seed's value (shown in the results table)
+    loose_because: str | None = None
 
 
 @dataclass(frozen=True)
@@ -248,7 +252,7 @@ def _plant_table(ck: _Checker, doc: dict, timestep_s: float) -> dict[str, Any]:
     out = {}
     for k, spec in PLANT_KEYS.items():
         if k in table and k in doc:
-            raise ck.fail(f"plant.{k}", f"set both at the top level and in [plant]; keep one", table[k])
+            raise ck.fail(f"plant.{k}", "set both at the top level and in [plant]; keep one", table[k])
         if k in table:
             out[k] = check_plant_value(ck, f"plant.{k}", table[k], timestep_s)
         elif k in doc:
@@ -525,7 +529,7 @@ def _disturbance(ck: _Checker, t: dict, where: str, duration_s: float, bodies: s
 
 def _check(ck: _Checker, t: dict, where: str, duration_s: float, judged: bool) -> Check:
     required = {"metric", "op", "threshold"} if judged else {"metric"}
-    ck.keys(t, where, required, {"window_s", "params", "label"})
+    ck.keys(t, where, required, {"window_s", "params", "label"} | ({"loose_because"} if judged else set()))
     name = t["metric"]
     if name not in METRICS:
         raise ck.fail(f"{where}metric", f"unknown metric; known: {', '.join(sorted(METRICS))}", name)
@@ -561,7 +565,8 @@ def _check(ck: _Checker, t: dict, where: str, duration_s: float, judged: bool) -
                 raise ck.fail(f"{where}op", 'must be "<=" or ">="', op)
             threshold = ck.number(t["threshold"], f"{where}threshold")
     label = ck.string(t.get("label", name), f"{where}label")
-    return Check(name, (t0, t1), dict(params), label, op, threshold)
+    loose = ck.string(t["loose_because"], f"{where}loose_because") if "loose_because" in t else None
+    return Check(name, (t0, t1), dict(params), label, op, threshold, loose)
 
 
 def scenario_paths() -> list[Path]:

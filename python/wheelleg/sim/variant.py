@@ -118,7 +118,7 @@ class RobotVariant:
     wheel_radius_error_m: float = 0.0
 
     def __post_init__(self) -> None:
-        for key, rule in SCALAR_KEYS.items():
+        for key in SCALAR_KEYS:
             object.__setattr__(self, key, check_value(key, getattr(self, key)))
         object.__setattr__(self, "payload_size_m", check_value("payload_size_m", self.payload_size_m))
 
@@ -209,7 +209,9 @@ def _add_payload(spec: mujoco.MjSpec, v: RobotVariant) -> None:
             raise VariantError(key, f"the payload's centre must lie over the top plate (|{key}| <= {limit:g} m)", value)
     sx, sy, sz = v.payload_size_m
     top = centre[2] + half[2]
-    body = spec.body("base").add_body(name=PAYLOAD_BODY, pos=[centre[0] + v.payload_x_m, centre[1] + v.payload_y_m, top + v.payload_height_m + sz / 2])
+    body = spec.body("base").add_body(
+        name=PAYLOAD_BODY, pos=[centre[0] + v.payload_x_m, centre[1] + v.payload_y_m, top + v.payload_height_m + sz / 2]
+    )
     # a body of its own without a joint: welded to the base; MuJoCo derives its inertia from the box
     body.add_geom(
         name=PAYLOAD_BODY, type=mujoco.mjtGeom.mjGEOM_BOX, size=[sx / 2, sy / 2, sz / 2], mass=v.payload_kg,

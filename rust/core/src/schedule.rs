@@ -4,8 +4,6 @@
 //! designed range the schedule clamps L0 and says so — it never extrapolates a
 //! cubic.
 
-use libm::fmaf;
-
 /// Number of LQR states: θ, θ̇, x, ẋ, φ, φ̇.
 pub const STATES: usize = 6;
 /// Number of LQR inputs: wheel torque T, hip torque Tp.
@@ -34,6 +32,16 @@ pub struct Gains {
 }
 
 impl GainTable {
+    /// The table with every gain multiplied by `factor` (K is linear in the
+    /// coefficients); for robustness studies and the suite's mutants.
+    pub fn scaled(self, factor: f32) -> GainTable {
+        let mut t = self;
+        for c in t.coeffs.iter_mut().flatten().flatten() {
+            *c *= factor;
+        }
+        t
+    }
+
     /// K(L0). A non-finite L0 is treated as the middle of the range and flagged.
     pub fn eval(&self, l0_m: f32) -> Gains {
         let (l0, clamped) = if !l0_m.is_finite() {
@@ -48,8 +56,9 @@ impl GainTable {
         let mut k = [[0.0; STATES]; INPUTS];
         for (row, coeff_row) in k.iter_mut().zip(&self.coeffs) {
             for (kij, c) in row.iter_mut().zip(coeff_row) {
-                // Horner: ((c3·L + c2)·L + c1)·L + c0
-                *kij = fmaf(fmaf(fmaf(c[3], l0, c[2]), l0, c[1]), l0, c[0]);
+                // Horner: ((c3·L + c2)·L + c1)·L + c0, unfused (libm's fmaf
+                // is software f64 on the M4F; Rust never contracts this)
+                *kij = ((c[3] * l0 + c[2]) * l0 + c[1]) * l0 + c[0];
             }
         }
         Gains { k, l0_used_m: l0, clamped }
@@ -62,6 +71,19 @@ mod tests {
     use super::*;
     use crate::gains::{GAINS, ROBOT};
     use crate::FiveBar;
+
+    #[test]
+    fn a_scaled_table_scales_every_gain() {
+        let t = GAINS.scaled(0.6);
+        for l0 in [GAINS.l0_min_m, 0.2, GAINS.l0_max_m] {
+            let (a, b) = (GAINS.eval(l0), t.eval(l0));
+            for (ra, rb) in a.k.iter().zip(&b.k) {
+                for (ka, kb) in ra.iter().zip(rb) {
+                    assert!((kb - 0.6 * ka).abs() <= 1e-5 * ka.abs().max(1.0), "{ka} -> {kb}");
+                }
+            }
+        }
+    }
 
     #[test]
     fn horner_matches_the_power_series() {

@@ -12,7 +12,7 @@
 //! differences of angles.
 
 use super::filters::LowPass;
-use libm::{cosf, sinf};
+use crate::math::{cos, sin};
 
 /// Tuning of the support-force estimate and the off-ground detector.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -36,6 +36,10 @@ pub struct ContactConfig {
     pub free_fall_fraction: f32,
     /// The fall must last this long to count (s).
     pub free_fall_confirm_s: f32,
+    /// Scale on the mass below the leg (wheel + the leg's share at the wheel, kg)
+    /// that the F_N estimate adds (dimensionless; 1: the robot's). A knob for
+    /// robustness studies and the suite's mutants (a mis-weighed wheel).
+    pub mass_scale: f32,
 }
 
 impl Default for ContactConfig {
@@ -49,6 +53,7 @@ impl Default for ContactConfig {
             force_tau_s: 0.004,
             free_fall_fraction: 0.6,
             free_fall_confirm_s: 0.004,
+            mass_scale: 1.0,
         }
     }
 }
@@ -153,7 +158,7 @@ impl LegContact {
         self.prev_dl0 = x.dl0_m_s;
         self.prev_dtheta = x.dtheta_rad_s;
 
-        let (s, c) = (sinf(x.theta_rad), cosf(x.theta_rad));
+        let (s, c) = (sin(x.theta_rad), cos(x.theta_rad));
         let l0 = x.l0_m.max(1e-3);
         let wheel_accel = x.body_accel_up_m_s2 - ddl0 * c
             + 2.0 * x.dl0_m_s * x.dtheta_rad_s * s
