@@ -44,8 +44,14 @@ MUTANTS = (
     Mutant("off-ground threshold 10 N", {"liftoff_n": 10.0}, "s11c_support_bumps", "off-ground false positives"),
     Mutant("no anti-split", {"split_gain_scale": 0.0}, "s04a_turn_90", "90 deg reached"),
     Mutant("one period more latency", {}, "s05_leg_length", "hip torque chatter at 0.11 m", extra_latency_periods=1),
-    Mutant("velocity process noise x 100", {"velocity_process_var_scale": 100.0}, "s12_drop_100_v05",
-           "body/leg on a surface at most 60 ms"),
+    Mutant("roll term off", {"roll_gain_scale": 0.0}, "s07a_roll_slope", "body roll on the slope"),
+    Mutant("velocity process noise x 100", {"velocity_process_var_scale": 100.0}, "s09_low_friction",
+           "velocity estimate error RMS",
+           survives="an equivalent mutant of this estimator: x100 raises the Kalman gain to ~0.9, so the estimate "
+                    "follows the leg-corrected odometry, and while the wheels slip the filter is bypassed anyway. "
+                    "Measured at seeds 0-3 (x1 -> x100): s09 velocity RMS error 0.019-0.026 -> 0.030-0.036 m/s, "
+                    "s02 0.0004-0.0008 -> 0.0008-0.0010 m/s, s03 0.0060-0.0069 -> 0.0064-0.0070 m/s; every "
+                    "scenario passes at seeds 0-1. No criterion at 1.5x the design's worst seed can separate it."),
 )  # fmt: skip
 
 
