@@ -227,18 +227,29 @@ def cmd_suite(args: argparse.Namespace) -> int:
 
 
 def cmd_view(args: argparse.Namespace) -> int:
-    from wheelleg import teleop
+    from wheelleg import viewer
 
     if args.keys:
-        print(teleop.HELP)
+        print(viewer.help_text())
+        from wheelleg.viewer.gamepad import help_text as gamepad_help
+
+        print(gamepad_help())
         return 0
+    if args.rate not in viewer.session.RATES:
+        raise UsageError(f"--rate must be one of {', '.join(map(str, viewer.session.RATES))}, got {args.rate}")
     scene, keyframe = "scene.xml", "standing"
     if args.scenario:
         sc = _load(args.scenario)
         scene, keyframe = sc.scene, sc.keyframe
     if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         raise UsageError("wheelleg view opens a window and needs a display (DISPLAY is not set); try `wheelleg run --video`")
-    return teleop.view(scene, keyframe, seed=args.seed, noise=not args.no_noise)
+    try:
+        return viewer.view(
+            scene, keyframe, seed=args.seed, noise=not args.no_noise, log_path=args.log, rate=args.rate,
+            gamepad=args.gamepad, serial_port=args.remote_serial,
+        )  # fmt: skip
+    except (OSError, ImportError) as e:  # a serial port that does not open, a missing extra
+        raise UsageError(str(e)) from None
 
 
 def cmd_design(argv: Sequence[str]) -> int:
@@ -296,9 +307,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--jobs", "-j", type=int, default=os.cpu_count() or 1, help="processes (default: all cores)")
     p.add_argument("--only", nargs="+", metavar="SCENARIO", help=f"a subset (also ${SUITE_ENV}=a,b,c)")
     p.add_argument("--seed", type=int, default=0)
-    p = sub.add_parser("view", help="MuJoCo viewer with keyboard teleop through the emulated remote")
+    p = sub.add_parser("view", help="MuJoCo viewer in real time, driven through the emulated DT7 remote (keys, gamepad, DR16)")
     p.add_argument("scenario", nargs="?", metavar="SCENARIO|FILE", help="take its scene and start pose (commands are yours)")
-    p.add_argument("--keys", action="store_true", help="print the key map and exit")
+    p.add_argument("--keys", action="store_true", help="print the key and gamepad map and exit")
+    p.add_argument("--log", type=Path, metavar="NPZ", help="write the run's log when the window closes (wheelleg.sim.Log)")
+    p.add_argument("--rate", type=float, default=1.0, help="real-time factor at the start (0.125 ... 2; F11/F12 change it)")
+    p.add_argument("--gamepad", action="store_true", help="also drive with a USB gamepad (SDL via pygame, extra [view])")
+    p.add_argument(
+        "--remote-serial", metavar="PORT", help="a real DR16 receiver on a serial adapter (e.g. /dev/ttyUSB0; extra [view])"
+    )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--no-noise", action="store_true")
     sub.add_parser("design", help="the LQR gain design (python -m lqr_design; arguments are forwarded)", add_help=False)

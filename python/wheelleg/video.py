@@ -46,6 +46,16 @@ def _gl_context(width: int, height: int):
     raise RenderUnavailable("no offscreen OpenGL: " + "; ".join(errors) + " (on Debian: apt-get install libosmesa6)")
 
 
+def aim_tracking_camera(camera: mujoco.MjvCamera, model: mujoco.MjModel) -> None:
+    """The camera of the videos and of `wheelleg view`: tracking the base from ahead and to the right."""
+    camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+    camera.trackbodyid = int(model.body("base").id)
+    camera.fixedcamid = -1
+    camera.distance = 1.2  # m
+    camera.azimuth = 120.0  # deg: from the right, ahead of the robot
+    camera.elevation = -15.0  # deg
+
+
 class OffscreenRenderer:
     """RGB frames of a model from a tracking camera; close() it (or use `with`)."""
 
@@ -66,11 +76,7 @@ class OffscreenRenderer:
         self._rect = mujoco.MjrRect(0, 0, width, height)
         self._rgb = np.empty((height, width, 3), dtype=np.uint8)
         self.camera = mujoco.MjvCamera()
-        self.camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-        self.camera.trackbodyid = int(model.body("base").id)
-        self.camera.distance = 1.2  # m
-        self.camera.azimuth = 120.0  # deg: from the right, ahead of the robot
-        self.camera.elevation = -15.0  # deg
+        aim_tracking_camera(self.camera, model)
 
     def render(self, data: mujoco.MjData, text: str = "") -> np.ndarray:
         """One frame (height, width, 3) uint8 of `data`'s pose, `text` in the bottom-left corner."""
