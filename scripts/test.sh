@@ -33,6 +33,12 @@ if [ -n "${CI:-}" ] && ! command -v qemu-system-arm >/dev/null; then
 fi
 bash scripts/pil.sh
 
+if [ -n "${CI:-}" ]; then
+  for tool in Xvfb xdotool; do
+    command -v "$tool" >/dev/null || { echo "test: $tool is missing in CI (scripts/setup.sh installs it)" >&2; exit 1; }
+  done
+fi
+
 step "type stubs match the extension (mypy.stubtest)"
 "$PY" -m mypy.stubtest wheelleg._native
 
