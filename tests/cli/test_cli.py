@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -144,9 +145,25 @@ def test_design_forwards_its_arguments(capsys):
     assert "lqr_design" in out and "--check" in out
 
 
-def test_view_key_help_and_no_display(monkeypatch, capsys):
+def test_view_key_help_is_the_code_s_table_and_the_readme_s(monkeypatch, capsys):
+    from wheelleg.viewer import gamepad, keys
+
     assert cli.main(["view", "--keys"]) == 0
-    assert "Up / Down" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert out == keys.help_text() + "\n" + gamepad.help_text() + "\n"
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    assert out.rstrip() in readme, "README's key map differs from `wheelleg view --keys`"
+
+
+def test_view_usage_errors(monkeypatch, capsys):
+    monkeypatch.setenv("DISPLAY", ":987")  # the errors come before any window
+    assert cli.main(["view", "--rate", "3"]) == 2
+    assert "--rate" in capsys.readouterr().err
+    assert cli.main(["view", "--remote-serial", "/dev/no-such-tty"]) == 2
+    assert "/dev/no-such-tty" in capsys.readouterr().err
+
+
+def test_view_needs_a_display(monkeypatch, capsys):
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     monkeypatch.setattr(sys, "platform", "linux")

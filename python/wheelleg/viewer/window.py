@@ -48,6 +48,10 @@ class Viewer:
         self.tracking = True
         self._camera_dirty = True
         self.frames = 0
+        #: simulated and wall seconds of the loop while not paused (the run's real-time factor)
+        self.sim_run_s = 0.0
+        self.wall_run_s = 0.0
+        self._overlay: _Overlay | None = None
 
     # -- one loop ------------------------------------------------------------------------------------
     def _inputs(self, handle: Any) -> bool:
@@ -110,15 +114,20 @@ class Viewer:
 
     def loop(self, handle: Any) -> None:
         """Until the window closes: inputs, the simulated time due, `sync()`; the overlay runs beside it."""
-        overlay = _Overlay(handle, self.overlay)
+        overlay = self._overlay = _Overlay(handle, self.overlay)
         overlay.start()
         try:
+            t_last = time.perf_counter()
             while handle.is_running():
                 t = time.perf_counter()
                 if not self._inputs(handle):
                     break
                 due = self.pacer.due_s(t, self.session.sim.time_s)
-                self.session.advance(min(due, MAX_CHUNK_S))
+                n = self.session.advance(min(due, MAX_CHUNK_S))
+                if not self.pacer.paused:
+                    self.sim_run_s += n * self.session.sim.period_s
+                    self.wall_run_s += t - t_last
+                t_last = t
                 handle.sync()
                 self.frames += 1
                 rest = LOOP_PERIOD_S - (time.perf_counter() - t)
@@ -143,6 +152,7 @@ class _Overlay(threading.Thread):
         super().__init__(name="wheelleg-overlay", daemon=True)
         self._handle, self._text = handle, text
         self._done = threading.Event()
+        self.updates = 0
 
     def run(self) -> None:
         import mujoco
@@ -151,6 +161,7 @@ class _Overlay(threading.Thread):
         while not self._done.wait(OVERLAY_PERIOD_S) and self._handle.is_running():
             left, right = self._text()
             self._handle.set_texts((font, grid, left, right))
+            self.updates += 1
 
     def stop(self) -> None:
         """Stop, and wait for a call in progress (before the viewer is closed from this side)."""
@@ -210,5 +221,11 @@ def view(
         log = session.log()
         if log_path is not None and log is not None:
             print(f"wheelleg view: log of {log.time_s[-1]:.2f} s written to {log.save(log_path)}", flush=True)
-        print(f"wheelleg view: {viewer.frames} loops, real-time factor {viewer.pacer.measured():.2f}", flush=True)
+        rtf = viewer.sim_run_s / viewer.wall_run_s if viewer.wall_run_s > 0 else 0.0
+        print(
+            f"wheelleg view: {viewer.sim_run_s:.2f} s simulated in {viewer.wall_run_s:.2f} s of wall clock: "
+            f"real-time factor {rtf:.2f} (set {viewer.pacer.rate:g}), {viewer.frames} loops, "
+            f"{viewer._overlay.updates if viewer._overlay else 0} overlay updates",
+            flush=True,
+        )
     return 0
