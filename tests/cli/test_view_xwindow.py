@@ -17,7 +17,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 import wheelleg
 from wheelleg.sim import Log
 from wheelleg.sim.metrics import MODE_CODES
@@ -76,7 +75,7 @@ class Xdo:
         self.window = ""
 
     def __call__(self, *args: str) -> str:
-        out = subprocess.run(["xdotool", *args], env=self.env, capture_output=True, text=True, timeout=30)
+        out = subprocess.run(["xdotool", *args], env=self.env, capture_output=True, text=True, timeout=30, check=False)
         return out.stdout.strip()
 
     def wait_window(self, proc: subprocess.Popen, timeout_s: float) -> None:
@@ -118,13 +117,26 @@ def _xdotool_name(doc: str) -> str:
     return names[binding.names.split(" / ")[0]]
 
 
+def _start_view(display: str, *args: str) -> subprocess.Popen:
+    env = {**os.environ, "DISPLAY": display, "PYTHONUNBUFFERED": "1"}
+    return subprocess.Popen(
+        [sys.executable, "-m", "wheelleg", "view", *args], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+    )
+
+
+def _quit(xdo: Xdo, proc: subprocess.Popen) -> str:
+    xdo("key", "ctrl+q")
+    try:
+        proc.wait(timeout=EXIT_S)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        pytest.fail(f"wheelleg view did not end within {EXIT_S:.0f} s of Quit (hung):\n{_output(proc)}")
+    return _output(proc)
+
+
 def test_view_in_a_real_window_arms_stands_drives_turns_jumps_and_quits(display, tmp_path: Path):
     log_path = tmp_path / "view.npz"
-    env = {**os.environ, "DISPLAY": display, "PYTHONUNBUFFERED": "1"}
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "wheelleg", "view", "--log", str(log_path)],
-        env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-    )  # fmt: skip
+    proc = _start_view(display, "--log", str(log_path))
     xdo = Xdo(display)
     try:
         xdo.wait_window(proc, STARTUP_S)
@@ -139,18 +151,12 @@ def test_view_in_a_real_window_arms_stands_drives_turns_jumps_and_quits(display,
         time.sleep(2.0)
         xdo.tap(_xdotool_name("jump"))
         time.sleep(4.0)
-        xdo("key", "ctrl+q")  # MuJoCo's Quit
-        try:
-            rc = proc.wait(timeout=EXIT_S)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            pytest.fail(f"wheelleg view did not end within {EXIT_S:.0f} s of Quit (hung):\n{_output(proc)}")
+        out = _quit(xdo, proc)  # MuJoCo's Quit (Ctrl+Q)
     finally:
         if proc.poll() is None:
             proc.kill()
-    out = _output(proc)
     print(out)
-    assert rc == 0, out
+    assert proc.returncode == 0, out
     assert log_path.exists(), out
 
     log = Log.load(log_path)
@@ -176,6 +182,12 @@ def test_view_in_a_real_window_arms_stands_drives_turns_jumps_and_quits(display,
     xy = log["truth_pos_m"][:, :2]
     assert np.linalg.norm(xy[driving][-1] - xy[t >= t_up][0]) > 0.5
 
+    # the camera followed: it looked at the robot wherever it drove (a free camera would stay behind)
+    lookat_xy = log["viewer_camera_lookat_m"][:, :2]
+    after_up = t >= t_up
+    assert np.linalg.norm(xy[-1] - xy[after_up][0]) > 1.0
+    assert np.linalg.norm(lookat_xy[after_up] - xy[after_up], axis=1).max() < 0.3
+
     # turned left: a positive yaw rate was commanded and the heading changed by more than 0.5 rad
     yaw_cmd = log.command("yaw_rate_rad_s")
     assert yaw_cmd.max() > 1.0 and yaw_cmd.min() > -0.1
@@ -189,3 +201,78 @@ def test_view_in_a_real_window_arms_stands_drives_turns_jumps_and_quits(display,
     airborne = (log["truth_normal_force_n"] < 1e-6).all(axis=1) & (t > t_jump)
     assert airborne.any(), "both wheels never left the ground after the jump command"
     assert mode[-1] == MODE_CODES["Balance"]
+
+
+def test_view_with_a_dr16_on_a_serial_line(display, tmp_path: Path):
+    """`--remote-serial` on a pty: the test is the DR16, writing DBUS frames at its 14 ms pace."""
+    import threading
+
+    from wheelleg.remote import NEUTRAL, encode_dbus
+
+    master, slave = os.openpty()
+    log_path = tmp_path / "serial.npz"
+    proc = _start_view(display, "--remote-serial", os.ttyname(slave), "--log", str(log_path))
+    xdo = Xdo(display)
+    stop = threading.Event()
+
+    def dr16(script):
+        for state, seconds in script:
+            frame = encode_dbus(dict(NEUTRAL, **state))
+            for _ in range(round(seconds / 0.014)):
+                if stop.is_set():
+                    return
+                os.write(master, frame)
+                time.sleep(0.014)
+
+    try:
+        xdo.wait_window(proc, STARTUP_S)
+        script = [
+            ({}, 0.5),
+            ({"switch_right": "middle"}, 5.0),
+            ({"switch_right": "middle", "right_y": 1.0}, 2.0),
+            ({"switch_right": "middle"}, 1.0),
+        ]
+        writer = threading.Thread(target=dr16, args=(script,), daemon=True)
+        writer.start()
+        writer.join(timeout=30)
+        time.sleep(3.5)  # the receiver goes silent: the mapper brakes, holds, then releases after 2 s
+        out = _quit(xdo, proc)
+    finally:
+        stop.set()
+        if proc.poll() is None:
+            proc.kill()
+        os.close(master)
+        os.close(slave)
+    assert proc.returncode == 0, out
+    log = Log.load(log_path)
+    mode = np.round(log.telemetry("mode")).astype(int)
+    link = log["remote_link"]
+    enable = log.command("enable") > 0.5
+    assert enable.any() and (mode == MODE_CODES["Balance"]).any()
+    assert log.command("speed_m_s").max() > 1.0 and log["truth_forward_vel_m_s"].max() > 0.5
+    fed = np.flatnonzero(link == 0.0)
+    assert len(fed) and (link[fed[-1] :] > 0.0).any(), "the receiver going silent never showed"
+    assert link[-1] == 2.0 and not enable[-1]  # released after the timeout: disabled, as on the robot
+
+
+def test_view_ends_cleanly_on_ctrl_c(display, tmp_path: Path):
+    import signal
+
+    log_path = tmp_path / "interrupted.npz"
+    proc = _start_view(display, "--log", str(log_path))
+    xdo = Xdo(display)
+    try:
+        xdo.wait_window(proc, STARTUP_S)
+        time.sleep(2.0)
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=EXIT_S)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            pytest.fail(f"wheelleg view did not end within {EXIT_S:.0f} s of Ctrl-C:\n{_output(proc)}")
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    out = _output(proc)
+    assert proc.returncode == 0, out
+    assert "interrupted" in out and len(Log.load(log_path)) > 0

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import glfw
 import pytest
-
 import wheelleg
 from wheelleg.sim.metrics import MODE_CODES
 from wheelleg.viewer import keys
@@ -74,7 +73,12 @@ def test_remote_input_of_keys():
 
 def test_remote_state_adds_sources_and_keeps_switches():
     rs = RemoteState()
-    rs.combine([RemoteInput(sticks={"right_y": 0.7}, switches={"switch_right": "middle"}), RemoteInput(sticks={"right_y": 0.6}, keys=frozenset({"CTRL"}))])
+    rs.combine(
+        [
+            RemoteInput(sticks={"right_y": 0.7}, switches={"switch_right": "middle"}),
+            RemoteInput(sticks={"right_y": 0.6}, keys=frozenset({"CTRL"})),
+        ]
+    )
     f = rs.fields()
     assert f["right_y"] == 1.0 and f["switch_right"] == "middle" and f["keys"] == ["Ctrl"]
     rs.combine([RemoteInput()])
@@ -124,7 +128,7 @@ def test_session_arms_stands_and_drives_through_the_remote():
     assert log is not None and log.time_s[-1] == pytest.approx(3.6 - s.sim.period_s)
     assert log.command("speed_m_s")[-1] == pytest.approx(1.5)
     assert log["truth_forward_vel_m_s"][-1] > 0.5
-    assert int(round(log.telemetry("mode")[-1])) == MODE_CODES["Balance"]
+    assert round(float(log.telemetry("mode")[-1])) == MODE_CODES["Balance"]
     s.send_remote(online=False)  # the receiver stops: the mapper brakes (holding), as on the robot
     s.advance(0.5)
     assert s.status.link == "holding" and s.status.speed_cmd_m_s < 1.5

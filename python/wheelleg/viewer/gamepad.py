@@ -79,7 +79,7 @@ class Gamepad:
         os.environ.setdefault("SDL_JOYSTICK_ALLOW_BACKGROUND_EVENTS", "1")
         try:
             import pygame
-            import pygame._sdl2.controller as controller
+            from pygame._sdl2 import controller
         except ImportError as e:
             raise ImportError(f"--gamepad needs pygame ({e}): pip install 'wheelleg[view]'") from None
         self._pg, self._ctl = pygame, controller
@@ -110,7 +110,9 @@ class Gamepad:
             if self._pad is None:
                 return RemoteInput()
         pad = self._pad
-        sticks = {a.stick: a.sign * _deadband(pad.get_axis(getattr(pg, f"CONTROLLER_AXIS_{a.axis}")) / _AXIS_FULL) for a in GAMEPAD_AXES}
+        sticks = {
+            a.stick: a.sign * _deadband(pad.get_axis(getattr(pg, f"CONTROLLER_AXIS_{a.axis}")) / _AXIS_FULL) for a in GAMEPAD_AXES
+        }
         down = {b.button for b in GAMEPAD_BUTTONS if pad.get_button(getattr(pg, f"CONTROLLER_BUTTON_{b.button}"))}
         switches = dict(b.switch for b in GAMEPAD_BUTTONS if b.switch and b.button in down - self._down)
         keys = frozenset(b.key for b in GAMEPAD_BUTTONS if b.key and b.button in down)

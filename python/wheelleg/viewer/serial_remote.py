@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Callable
 from typing import Any
 
 from wheelleg.remote import FRAME_LEN, parse_dbus
@@ -59,17 +58,16 @@ class DbusFramer:
 class SerialRemote:
     """Reads a DR16 on `port` in a thread; `latest()` gives the newest good state and its age."""
 
-    def __init__(self, port: str, opener: Callable[..., Any] | None = None) -> None:
-        if opener is None:
-            import serial  # pyserial, extra [view]
+    def __init__(self, port: str) -> None:
+        import serial  # pyserial, extra [view]
 
-            opener = serial.Serial
-            settings = dict(parity=serial.PARITY_EVEN, stopbits=serial.STOPBITS_ONE, bytesize=serial.EIGHTBITS)
-        else:
-            settings = {}
+        self._errors = (serial.SerialException, OSError)
         try:
-            self._port = opener(port, baudrate=BAUD, timeout=IDLE_GAP_S, **settings)
-        except Exception as e:  # serial.SerialException or OSError: name the port
+            self._port = serial.Serial(
+                port, baudrate=BAUD, parity=serial.PARITY_EVEN, stopbits=serial.STOPBITS_ONE, bytesize=serial.EIGHTBITS,
+                timeout=IDLE_GAP_S,
+            )  # fmt: skip
+        except self._errors as e:
             raise OSError(f"--remote-serial {port}: cannot open the serial port ({e})") from None
         self.port = port
         self.framer = DbusFramer()
@@ -84,7 +82,7 @@ class SerialRemote:
         while not self._stop.is_set():
             try:
                 data = self._port.read(FRAME_LEN)
-            except Exception:  # the adapter was unplugged: the link times out in the mapper
+            except self._errors:  # the adapter was unplugged: the link times out in the mapper
                 if self._stop.is_set():
                     return
                 time.sleep(0.1)

@@ -94,12 +94,12 @@ class Status:
     link: str
 
     @classmethod
-    def from_log(cls, log: Log) -> "Status":
+    def from_log(cls, log: Log) -> Status:
         tel = log.telemetry
         link = log["remote_link"][-1]
         return cls(
             float(log.time_s[-1]),
-            _MODE_NAMES.get(int(round(float(tel("mode")[-1]))), "?"),
+            _MODE_NAMES.get(round(float(tel("mode")[-1])), "?"),
             bool(log.command("enable")[-1]),
             float(log.command("speed_m_s")[-1]),
             float(log.command("yaw_rate_rad_s")[-1]),
@@ -123,7 +123,14 @@ class Status:
 class Session:
     """The robot in a scene, driven by a RemoteState, advanced in whole control periods."""
 
-    def __init__(self, scene: str | Path = "scene.xml", keyframe: str = "standing", seed: int = 0, noise: bool = True, keep_log: bool = False):
+    def __init__(
+        self,
+        scene: str | Path = "scene.xml",
+        keyframe: str = "standing",
+        seed: int = 0,
+        noise: bool = True,
+        keep_log: bool = False,
+    ):
         self.sim = Simulation(scene, seed=seed, noise=noise, command_source="remote")
         self.keyframe = keyframe
         self.remote = RemoteState()

@@ -18,9 +18,13 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
+import numpy as np
+
+from wheelleg.sim import Log
 from wheelleg.video import aim_tracking_camera
 from wheelleg.viewer import keys
 from wheelleg.viewer.remote_state import RemoteInput
@@ -52,6 +56,9 @@ class Viewer:
         self.sim_run_s = 0.0
         self.wall_run_s = 0.0
         self._overlay: _Overlay | None = None
+        self._lookat = (0.0, 0.0, 0.0)  # the viewer camera's look-at point, m (read under the lock)
+        #: (control periods, look-at point) per loop: where the camera looked while those periods ran
+        self.camera_track: list[tuple[int, tuple[float, float, float]]] = []
 
     # -- one loop ------------------------------------------------------------------------------------
     def _inputs(self, handle: Any) -> bool:
@@ -62,6 +69,7 @@ class Viewer:
             held, pressed = self.keyboard.poll()
             if self._camera_dirty:
                 self._aim_camera(handle)
+            self._lookat = tuple(float(v) for v in handle.cam.lookat)
         kb, commands = keys.remote_input(held, pressed)
         for command in commands:
             self._command(command)
@@ -94,15 +102,26 @@ class Viewer:
         elif command == "pause":
             self.pacer.toggle_pause()
         elif command == "step" and self.pacer.paused:
-            self.session.advance(self.session.frame_s)
+            n = self.session.advance(self.session.frame_s)
+            self.camera_track.append((n, self._lookat))
         elif command in ("slower", "faster"):
             self.pacer.step_rate(up=command == "faster")
         elif command == "reset":
             self.session.reset()
             self.pacer.restart()
 
+    def log(self) -> Log | None:
+        """The session's Log plus ``viewer_camera_lookat_m`` (n, 3): where the viewer's camera looked, m."""
+        log = self.session.log()
+        if log is None:
+            return None
+        lookat = np.repeat(np.array([p for _, p in self.camera_track]), [n for n, _ in self.camera_track], axis=0)
+        return Log({**{k: log[k] for k in log.names}, "viewer_camera_lookat_m": lookat}, log.meta)
+
     def overlay(self) -> tuple[str, str]:
-        rows = [("real time", f"{self.pacer.measured():.2f}x (set {self.pacer.rate:g}x)" + ("  PAUSED" if self.pacer.paused else ""))]
+        rows = [
+            ("real time", f"{self.pacer.measured():.2f}x (set {self.pacer.rate:g}x)" + ("  PAUSED" if self.pacer.paused else ""))
+        ]
         rows.append(("camera", "tracking" if self.tracking else "free"))
         if self.gamepad is not None:
             rows.append(("gamepad", self.gamepad.name or "none"))
@@ -124,6 +143,8 @@ class Viewer:
                     break
                 due = self.pacer.due_s(t, self.session.sim.time_s)
                 n = self.session.advance(min(due, MAX_CHUNK_S))
+                if n:
+                    self.camera_track.append((n, self._lookat))
                 if not self.pacer.paused:
                     self.sim_run_s += n * self.session.sim.period_s
                     self.wall_run_s += t - t_last
@@ -218,7 +239,7 @@ def view(
             serial.close()
         if pad is not None:
             pad.close()
-        log = session.log()
+        log = viewer.log()
         if log_path is not None and log is not None:
             print(f"wheelleg view: log of {log.time_s[-1]:.2f} s written to {log.save(log_path)}", flush=True)
         rtf = viewer.sim_run_s / viewer.wall_run_s if viewer.wall_run_s > 0 else 0.0
