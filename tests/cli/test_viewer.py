@@ -134,3 +134,30 @@ def test_session_arms_stands_and_drives_through_the_remote():
     assert s.status.link == "holding" and s.status.speed_cmd_m_s < 1.5
     s.reset()
     assert s.sim.time_s == 0.0 and s.remote.switches["switch_right"] == "down"
+
+
+@needs_native
+def test_viewer_commands_pause_step_rate_camera_reset():
+    from wheelleg.viewer.window import Viewer
+
+    v = Viewer(Session(noise=False, keep_log=True))
+    v._command("pause")
+    assert v.pacer.paused and v.pacer.due_s(1.0, 0.0) == 0.0
+    v._command("step")  # one DBUS frame of control periods
+    v._command("step")
+    assert v.session.sim.time_s == pytest.approx(2 * v.session.frame_s)
+    v._command("slower")
+    assert v.pacer.rate == 0.5
+    v._command("faster")
+    v._command("faster")
+    assert v.pacer.rate == 2.0
+    v._command("camera")
+    assert not v.tracking and v._camera_dirty
+    log = v.log()
+    assert log is not None and len(log) == 14 and log["viewer_camera_lookat_m"].shape == (14, 3)
+    v._command("reset")
+    assert v.session.sim.time_s == 0.0
+    v._command("pause")
+    assert not v.pacer.paused
+    v._command("step")  # running: a step does nothing
+    assert v.session.sim.time_s == 0.0

@@ -18,6 +18,7 @@ from __future__ import annotations
 import threading
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from typing import Any
 
 import glfw
 import mujoco
@@ -172,7 +173,7 @@ class KeyboardInput:
     so the window cannot be destroyed under it.
     """
 
-    def __init__(self, get_key: Callable[[object, int], int] = glfw.get_key) -> None:
+    def __init__(self, get_key: Callable[[Any, int], int] = glfw.get_key) -> None:
         self._get_key = get_key
         self._window: object | None = None
         self._taps: list[int] = []

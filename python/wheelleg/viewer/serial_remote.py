@@ -33,10 +33,10 @@ class DbusFramer:
         self.dropped_bytes = 0
         self.last_error = ""
 
-    def feed(self, data: bytes) -> list[dict[str, Any]]:
+    def feed(self, data: bytes) -> list[Any]:
         """States of the whole frames in the bytes so far (bytes that fit no frame are dropped)."""
         self._buf += data
-        states = []
+        states: list[Any] = []  # parse_dbus's dicts
         while len(self._buf) >= FRAME_LEN:
             try:
                 states.append(parse_dbus(bytes(self._buf[:FRAME_LEN])))

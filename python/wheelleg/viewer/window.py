@@ -69,7 +69,8 @@ class Viewer:
             held, pressed = self.keyboard.poll()
             if self._camera_dirty:
                 self._aim_camera(handle)
-            self._lookat = tuple(float(v) for v in handle.cam.lookat)
+            x, y, z = (float(v) for v in handle.cam.lookat)
+            self._lookat = (x, y, z)
         kb, commands = keys.remote_input(held, pressed)
         for command in commands:
             self._command(command)
