@@ -12,6 +12,7 @@ import os
 import shutil
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -21,6 +22,7 @@ import wheelleg
 from wheelleg.sim import Log
 from wheelleg.sim.metrics import MODE_CODES
 from wheelleg.viewer import keys
+from wheelleg.viewer.window import RUNNING
 
 pytestmark = [
     pytest.mark.xwindow,
@@ -78,19 +80,15 @@ class Xdo:
         out = subprocess.run(["xdotool", *args], env=self.env, capture_output=True, text=True, timeout=30, check=False)
         return out.stdout.strip()
 
-    def wait_window(self, proc: subprocess.Popen, timeout_s: float) -> None:
-        t_end = time.monotonic() + timeout_s
-        while time.monotonic() < t_end:
-            if proc.poll() is not None:
-                pytest.fail(f"wheelleg view exited with {proc.returncode} before its window appeared:\n{_output(proc)}")
-            found = self("search", "--name", "MuJoCo")
-            if found:
-                self.window = found.split()[0]
-                self("windowfocus", "--sync", self.window)
-                return
-            time.sleep(0.5)
-        proc.kill()
-        pytest.fail(f"no MuJoCo window after {timeout_s:.0f} s:\n{_output(proc)}")
+    def wait_window(self, proc: View, timeout_s: float) -> None:
+        """Until the program's loop runs (its RUNNING line), then focus its window."""
+        proc.wait_for(RUNNING, timeout_s)
+        found = self("search", "--name", "MuJoCo")
+        if not found:
+            proc.kill()
+            pytest.fail(f"the loop runs but there is no MuJoCo window:\n{proc.output()}")
+        self.window = found.split()[0]
+        self("windowfocus", "--sync", self.window)
 
     def hold(self, key: str, seconds: float) -> None:
         self("keydown", key)
@@ -101,13 +99,57 @@ class Xdo:
         self("key", key)
 
 
-def _output(proc: subprocess.Popen) -> str:
-    try:
-        out, _ = proc.communicate(timeout=5)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        out, _ = proc.communicate()
-    return out or ""
+class View:
+    """`wheelleg view ARGS` on a display, its output collected as it comes."""
+
+    def __init__(self, display: str, *args: str):
+        env = {**os.environ, "DISPLAY": display, "PYTHONUNBUFFERED": "1"}
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "wheelleg", "view", *args],
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+        )
+        self.lines: list[str] = []
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+
+    def _read(self) -> None:
+        assert self.proc.stdout is not None
+        for line in self.proc.stdout:
+            self.lines.append(line)
+
+    def output(self) -> str:
+        self._reader.join(timeout=5)
+        if not self._reader.is_alive() and self.proc.stdout is not None:
+            self.proc.stdout.close()
+        return "".join(self.lines)
+
+    def wait_for(self, text: str, timeout_s: float) -> None:
+        t_end = time.monotonic() + timeout_s
+        while not any(text in line for line in self.lines):
+            if self.proc.poll() is not None:
+                pytest.fail(f"wheelleg view exited with {self.proc.returncode} before {text!r}:\n{self.output()}")
+            if time.monotonic() > t_end:
+                self.kill()
+                pytest.fail(f"no {text!r} from wheelleg view after {timeout_s:.0f} s:\n{self.output()}")
+            time.sleep(0.2)
+
+    def wait(self, timeout_s: float, after: str) -> int:
+        """The exit code; fails (and kills) when the program is still running timeout_s after `after`."""
+        try:
+            return self.proc.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            self.kill()
+            pytest.fail(f"wheelleg view did not end within {timeout_s:.0f} s of {after} (hung):\n{self.output()}")
+
+    def kill(self) -> None:
+        """Make sure it has ended (and its output pipe is closed)."""
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait()
+        self.output()
 
 
 def _xdotool_name(doc: str) -> str:
@@ -117,29 +159,17 @@ def _xdotool_name(doc: str) -> str:
     return names[binding.names.split(" / ")[0]]
 
 
-def _start_view(display: str, *args: str) -> subprocess.Popen:
-    env = {**os.environ, "DISPLAY": display, "PYTHONUNBUFFERED": "1"}
-    return subprocess.Popen(
-        [sys.executable, "-m", "wheelleg", "view", *args], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
-    )
-
-
-def _quit(xdo: Xdo, proc: subprocess.Popen) -> str:
-    xdo("key", "ctrl+q")
-    try:
-        proc.wait(timeout=EXIT_S)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        pytest.fail(f"wheelleg view did not end within {EXIT_S:.0f} s of Quit (hung):\n{_output(proc)}")
-    return _output(proc)
+def _quit(xdo: Xdo, view: View) -> int:
+    xdo("key", "ctrl+q")  # MuJoCo's Quit
+    return view.wait(EXIT_S, "Quit")
 
 
 def test_view_in_a_real_window_arms_stands_drives_turns_jumps_and_quits(display, tmp_path: Path):
     log_path = tmp_path / "view.npz"
-    proc = _start_view(display, "--log", str(log_path))
+    view = View(display, "--log", str(log_path))
     xdo = Xdo(display)
     try:
-        xdo.wait_window(proc, STARTUP_S)
+        xdo.wait_window(view, STARTUP_S)
         time.sleep(1.0)
         xdo.tap(_xdotool_name("S2 down"))  # arm
         time.sleep(0.5)
@@ -151,12 +181,12 @@ def test_view_in_a_real_window_arms_stands_drives_turns_jumps_and_quits(display,
         time.sleep(2.0)
         xdo.tap(_xdotool_name("jump"))
         time.sleep(4.0)
-        out = _quit(xdo, proc)  # MuJoCo's Quit (Ctrl+Q)
+        rc = _quit(xdo, view)
     finally:
-        if proc.poll() is None:
-            proc.kill()
+        view.kill()
+    out = view.output()
     print(out)
-    assert proc.returncode == 0, out
+    assert rc == 0, out
     assert log_path.exists(), out
 
     log = Log.load(log_path)
@@ -211,7 +241,7 @@ def test_view_with_a_dr16_on_a_serial_line(display, tmp_path: Path):
 
     master, slave = os.openpty()
     log_path = tmp_path / "serial.npz"
-    proc = _start_view(display, "--remote-serial", os.ttyname(slave), "--log", str(log_path))
+    view = View(display, "--remote-serial", os.ttyname(slave), "--log", str(log_path))
     xdo = Xdo(display)
     stop = threading.Event()
 
@@ -225,7 +255,7 @@ def test_view_with_a_dr16_on_a_serial_line(display, tmp_path: Path):
                 time.sleep(0.014)
 
     try:
-        xdo.wait_window(proc, STARTUP_S)
+        xdo.wait_window(view, STARTUP_S)
         script = [
             ({}, 0.5),
             ({"switch_right": "middle"}, 5.0),
@@ -236,14 +266,13 @@ def test_view_with_a_dr16_on_a_serial_line(display, tmp_path: Path):
         writer.start()
         writer.join(timeout=30)
         time.sleep(3.5)  # the receiver goes silent: the mapper brakes, holds, then releases after 2 s
-        out = _quit(xdo, proc)
+        rc = _quit(xdo, view)
     finally:
         stop.set()
-        if proc.poll() is None:
-            proc.kill()
+        view.kill()
         os.close(master)
         os.close(slave)
-    assert proc.returncode == 0, out
+    assert rc == 0, view.output()
     log = Log.load(log_path)
     mode = np.round(log.telemetry("mode")).astype(int)
     link = log["remote_link"]
@@ -259,20 +288,64 @@ def test_view_ends_cleanly_on_ctrl_c(display, tmp_path: Path):
     import signal
 
     log_path = tmp_path / "interrupted.npz"
-    proc = _start_view(display, "--log", str(log_path))
+    view = View(display, "--log", str(log_path))
     xdo = Xdo(display)
     try:
-        xdo.wait_window(proc, STARTUP_S)
-        time.sleep(2.0)
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=EXIT_S)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            pytest.fail(f"wheelleg view did not end within {EXIT_S:.0f} s of Ctrl-C:\n{_output(proc)}")
+        xdo.wait_window(view, STARTUP_S)
+        time.sleep(1.0)
+        view.proc.send_signal(signal.SIGINT)
+        rc = view.wait(EXIT_S, "Ctrl-C")
     finally:
-        if proc.poll() is None:
-            proc.kill()
-    out = _output(proc)
-    assert proc.returncode == 0, out
+        view.kill()
+    out = view.output()
+    assert rc == 0, out
     assert "interrupted" in out and len(Log.load(log_path)) > 0
+
+
+def _close_window(display: str, window: str) -> None:
+    """What a window manager's close button does: a WM_DELETE_WINDOW client message (Xlib via ctypes)."""
+    import ctypes
+
+    class XClientMessageEvent(ctypes.Structure):
+        _fields_ = [
+            ("type", ctypes.c_int), ("serial", ctypes.c_ulong), ("send_event", ctypes.c_int), ("display", ctypes.c_void_p),
+            ("window", ctypes.c_ulong), ("message_type", ctypes.c_ulong), ("format", ctypes.c_int), ("data", ctypes.c_long * 5),
+        ]  # fmt: skip
+
+    class XEvent(ctypes.Union):
+        _fields_ = [("xclient", XClientMessageEvent), ("pad", ctypes.c_long * 24)]
+
+    x11 = ctypes.CDLL("libX11.so.6")
+    x11.XOpenDisplay.restype = ctypes.c_void_p
+    x11.XOpenDisplay.argtypes = [ctypes.c_char_p]
+    x11.XInternAtom.restype = ctypes.c_ulong
+    x11.XInternAtom.argtypes = [ctypes.c_void_p, ctypes.c_char_p, ctypes.c_int]
+    x11.XSendEvent.argtypes = [ctypes.c_void_p, ctypes.c_ulong, ctypes.c_int, ctypes.c_long, ctypes.POINTER(XEvent)]
+    x11.XFlush.argtypes = x11.XCloseDisplay.argtypes = [ctypes.c_void_p]
+    dpy = x11.XOpenDisplay(display.encode())
+    assert dpy, f"cannot open display {display}"
+    ev = XEvent()
+    ev.xclient.type = 33  # ClientMessage
+    ev.xclient.window = int(window)
+    ev.xclient.message_type = x11.XInternAtom(dpy, b"WM_PROTOCOLS", 0)
+    ev.xclient.format = 32
+    ev.xclient.data[0] = x11.XInternAtom(dpy, b"WM_DELETE_WINDOW", 0)
+    x11.XSendEvent(dpy, int(window), 0, 0, ctypes.byref(ev))
+    x11.XFlush(dpy)
+    x11.XCloseDisplay(dpy)
+
+
+def test_view_ends_cleanly_when_the_window_is_closed(display, tmp_path: Path):
+    log_path = tmp_path / "closed.npz"
+    view = View(display, "--log", str(log_path))
+    xdo = Xdo(display)
+    try:
+        xdo.wait_window(view, STARTUP_S)
+        time.sleep(1.0)
+        _close_window(display, xdo.window)
+        rc = view.wait(EXIT_S, "closing its window")
+    finally:
+        view.kill()
+    out = view.output()
+    assert rc == 0, out
+    assert len(Log.load(log_path)) > 0 and "written to" in out

@@ -9,6 +9,10 @@ Rules that keep it from hanging (MuJoCo's viewer draws on its own thread):
   re-checking `is_running()` (`_Overlay`);
 - the simulation runs outside the lock (the drawing thread only reads the
   copy `sync()` makes);
+- the viewer's thread deletes its C++ side (mutex included) right after the
+  window closes, while this thread may still be waiting in `lock()`/`sync()`:
+  `_destroy_after` holds that deletion back until this side is done
+  (without it, closing the window hung the program now and then);
 - after `close()` the viewer's thread is joined before the interpreter exits
   (GLFW is torn down at exit; a viewer thread still deleting its window then
   crashes the process).
@@ -16,6 +20,8 @@ Rules that keep it from hanging (MuJoCo's viewer draws on its own thread):
 
 from __future__ import annotations
 
+import contextlib
+import signal
 import threading
 import time
 from collections.abc import Callable
@@ -30,6 +36,8 @@ from wheelleg.viewer import keys
 from wheelleg.viewer.remote_state import RemoteInput
 from wheelleg.viewer.session import Pacer, Session
 
+#: The line printed when the loop starts (tests wait for it).
+RUNNING = "wheelleg view: running"
 #: Seconds between overlay updates (5 Hz).
 OVERLAY_PERIOD_S = 0.2
 #: Loop period aimed at, s (a frame of the viewer's 60 Hz).
@@ -59,6 +67,8 @@ class Viewer:
         self._lookat = (0.0, 0.0, 0.0)  # the viewer camera's look-at point, m (read under the lock)
         #: (control periods, look-at point) per loop: where the camera looked while those periods ran
         self.camera_track: list[tuple[int, tuple[float, float, float]]] = []
+        #: set by Ctrl-C (SIGINT): the loop ends at its next turn
+        self.interrupted = False
 
     # -- one loop ------------------------------------------------------------------------------------
     def _inputs(self, handle: Any) -> bool:
@@ -136,9 +146,10 @@ class Viewer:
         """Until the window closes: inputs, the simulated time due, `sync()`; the overlay runs beside it."""
         overlay = self._overlay = _Overlay(handle, self.overlay)
         overlay.start()
+        print(f"{RUNNING}: Ctrl+Q or closing the window quits", flush=True)
         try:
             t_last = time.perf_counter()
-            while handle.is_running():
+            while handle.is_running() and not self.interrupted:
                 t = time.perf_counter()
                 if not self._inputs(handle):
                     break
@@ -191,6 +202,39 @@ class _Overlay(threading.Thread):
         self.join(timeout=5.0)
 
 
+@contextlib.contextmanager
+def _destroy_after(released: threading.Event):
+    """Viewers launched inside delete their C++ side only once `released` is set (or after 30 s)."""
+    import mujoco.viewer
+
+    base = mujoco.viewer._Simulate
+
+    class _Simulate(base):  # type: ignore[misc, valid-type]
+        def destroy(self) -> None:
+            released.wait(timeout=30.0)
+            super().destroy()
+
+    mujoco.viewer._Simulate = _Simulate  # read once, when launch_passive builds the viewer
+    try:
+        yield
+    finally:
+        mujoco.viewer._Simulate = base
+
+
+@contextlib.contextmanager
+def _interrupt_sets(viewer: Viewer):
+    """Ctrl-C sets `viewer.interrupted` instead of raising wherever the main thread happens to be
+    (inside launch_passive, a KeyboardInterrupt would lose the viewer's handle)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, lambda *_: setattr(viewer, "interrupted", True))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 def _join_viewer_thread() -> None:
     """Wait for launch_passive's thread to finish tearing the window down."""
     for t in threading.enumerate():
@@ -226,15 +270,18 @@ def view(
     viewer = Viewer(session, rate, pad, serial)
     print(keys.help_text(), flush=True)
     launch = launch or mujoco.viewer.launch_passive
+    released = threading.Event()
     try:
-        handle = launch(session.sim.model, session.sim.data, key_callback=viewer.keyboard.on_key)
-        try:
-            viewer.loop(handle)
-        except KeyboardInterrupt:
+        with _destroy_after(released), _interrupt_sets(viewer):
+            handle = launch(session.sim.model, session.sim.data, key_callback=viewer.keyboard.on_key)
+            try:
+                viewer.loop(handle)
+            finally:
+                handle.close()
+                released.set()
+                _join_viewer_thread()
+        if viewer.interrupted:
             print("wheelleg view: interrupted", flush=True)
-        finally:
-            handle.close()
-            _join_viewer_thread()
     finally:
         if serial is not None:
             serial.close()
