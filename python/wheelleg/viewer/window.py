@@ -10,9 +10,11 @@ Rules that keep it from hanging (MuJoCo's viewer draws on its own thread):
 - the simulation runs outside the lock (the drawing thread only reads the
   copy `sync()` makes);
 - the viewer's thread deletes its C++ side (mutex included) right after the
-  window closes, while this thread may still be waiting in `lock()`/`sync()`:
-  `_destroy_after` holds that deletion back until this side is done
-  (without it, closing the window hung the program now and then);
+  window closes, while this thread may still be waiting in `lock()`/`sync()`
+  (both release the GIL): `_destroy_after` holds that deletion back until this
+  side is done with the handle;
+- Ctrl-C only sets a flag (`_interrupt_sets`): a KeyboardInterrupt raised inside
+  `launch_passive` loses the handle, and the process crashed at exit;
 - after `close()` the viewer's thread is joined before the interpreter exits
   (GLFW is torn down at exit; a viewer thread still deleting its window then
   crashes the process).
