@@ -226,11 +226,16 @@ def _destroy_after(released: threading.Event):
 @contextlib.contextmanager
 def _interrupt_sets(viewer: Viewer):
     """Ctrl-C sets `viewer.interrupted` instead of raising wherever the main thread happens to be
-    (inside launch_passive, a KeyboardInterrupt would lose the viewer's handle)."""
+    (inside launch_passive, a KeyboardInterrupt would lose the viewer's handle); a second one raises."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    previous = signal.signal(signal.SIGINT, lambda *_: setattr(viewer, "interrupted", True))
+    def on_sigint(*_: object) -> None:
+        if viewer.interrupted:  # a second Ctrl-C: the loop did not get to end (MuJoCo stuck loading)
+            raise KeyboardInterrupt
+        viewer.interrupted = True
+
+    previous = signal.signal(signal.SIGINT, on_sigint)
     try:
         yield
     finally:
