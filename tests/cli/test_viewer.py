@@ -51,23 +51,26 @@ def test_keyboard_held_state_taps_and_auto_repeat(monkeypatch):
     kb.on_key(glfw.KEY_UP)  # first press: the window becomes known
     win.down = {glfw.KEY_UP}
     held, pressed = kb.poll()
-    assert held == {glfw.KEY_UP} and pressed == {glfw.KEY_UP}
+    assert held == {glfw.KEY_UP} and pressed == [glfw.KEY_UP]
     kb.on_key(glfw.KEY_UP)  # auto-repeat of the held key: held, not a new press
-    assert kb.poll() == ({glfw.KEY_UP}, set())
+    assert kb.poll() == ({glfw.KEY_UP}, [])
     win.down = set()
-    assert kb.poll() == (set(), set())  # released: nothing held (no hold timer)
+    assert kb.poll() == (set(), [])  # released: nothing held (no hold timer)
     kb.on_key(glfw.KEY_7)  # a tap shorter than one poll still counts once
-    assert kb.poll() == ({glfw.KEY_7}, {glfw.KEY_7})
-    assert kb.poll() == (set(), set())
+    assert kb.poll() == ({glfw.KEY_7}, [glfw.KEY_7])
+    assert kb.poll() == (set(), [])
     kb.on_key(glfw.KEY_Q)  # MuJoCo's key: not the remote's
-    assert kb.poll() == (set(), set())
+    assert kb.poll() == (set(), [])
+    kb.on_key(glfw.KEY_8)  # two taps within one poll: both, in the order pressed
+    kb.on_key(glfw.KEY_7)
+    assert kb.poll()[1] == [glfw.KEY_8, glfw.KEY_7]
 
 
 def test_remote_input_of_keys():
     held = {glfw.KEY_UP, glfw.KEY_DELETE, glfw.KEY_HOME, glfw.KEY_KP_8}
-    inp, commands = keys.remote_input(held, {glfw.KEY_8, glfw.KEY_F9})
+    inp, commands = keys.remote_input(held, [glfw.KEY_7, glfw.KEY_8, glfw.KEY_F9])
     assert inp.sticks == {"right_y": 1.0, "right_x": -1.0}  # Up and KP 8 together: still full deflection
-    assert inp.keys == {"SHIFT"} and inp.switches == {"switch_right": "middle"}
+    assert inp.keys == {"SHIFT"} and inp.switches == (("switch_right", "down"), ("switch_right", "middle"))
     assert commands == ["pause"]
 
 
@@ -75,14 +78,34 @@ def test_remote_state_adds_sources_and_keeps_switches():
     rs = RemoteState()
     rs.combine(
         [
-            RemoteInput(sticks={"right_y": 0.7}, switches={"switch_right": "middle"}),
+            RemoteInput(sticks={"right_y": 0.7}, switches=(("switch_right", "up"), ("switch_right", "middle"))),
             RemoteInput(sticks={"right_y": 0.6}, keys=frozenset({"CTRL"})),
         ]
     )
     f = rs.fields()
-    assert f["right_y"] == 1.0 and f["switch_right"] == "middle" and f["keys"] == ["Ctrl"]
+    assert f["right_y"] == 1.0 and f["switch_right"] == "down" and f["keys"] == ["Ctrl"]
+    # switch moves go out one per DBUS frame, so the mapper sees each position
+    rs.move_switches(1.0, 0.014)
+    assert rs.switches["switch_right"] == "up"
+    rs.move_switches(1.01, 0.014)
+    assert rs.switches["switch_right"] == "up"  # less than a frame later: not yet
+    rs.move_switches(1.014, 0.014)
+    assert rs.switches["switch_right"] == "middle"
     rs.combine([RemoteInput()])
+    rs.move_switches(2.0, 0.014)
     assert rs.fields()["right_y"] == 0.0 and rs.fields()["switch_right"] == "middle" and rs.fields()["keys"] == []
+
+
+@needs_native
+def test_two_switch_presses_in_one_loop_still_arm():
+    """7 then 8 before a single frame went out: S2 down reaches the mapper first, then middle enables."""
+    s = Session(noise=False)
+    inp, _ = keys.remote_input(set(), [glfw.KEY_7, glfw.KEY_8])
+    s.remote.combine([inp])
+    for _ in range(5):
+        s.send_remote()
+        s.advance(s.frame_s)
+    assert s.status is not None and s.status.enable
 
 
 def test_pacer_real_time_pause_rate_and_lag():
@@ -117,7 +140,7 @@ def test_session_arms_stands_and_drives_through_the_remote():
     s = Session(noise=False, keep_log=True)
     assert s.frame_s == pytest.approx(0.014)
     for switch_right, seconds in (("down", 0.1), ("middle", 2.5)):
-        s.remote.combine([RemoteInput(switches={"switch_right": switch_right})])
+        s.remote.combine([RemoteInput(switches=(("switch_right", switch_right),))])
         s.send_remote()
         s.advance(seconds)
     assert s.status is not None and s.status.mode == "Balance" and s.status.enable

@@ -70,11 +70,11 @@ def test_gamepad_sticks_buttons_and_unplug(pad):
     assert inp.sticks["right_y"] == pytest.approx(1.0, abs=1e-4)
     assert inp.sticks["right_x"] == 0.0
     assert inp.sticks["left_y"] == pytest.approx(-0.5, abs=1e-3)
-    assert inp.switches == {"switch_right": "middle"} and inp.keys == {"F"}
-    assert gp.read().switches == {}  # a switch moves on the press, not while the button is held
+    assert inp.switches == (("switch_right", "middle"),) and inp.keys == {"F"}
+    assert gp.read().switches == ()  # a switch moves on the press, not while the button is held
     vp.button("a", False)
     vp.button("b", True)
-    assert gp.read().switches == {"switch_right": "down"}
+    assert gp.read().switches == (("switch_right", "down"),)
     vp.unplug()
     assert gp.read() == RemoteInput() and gp.name == ""
 

@@ -144,10 +144,10 @@ _BY_CODE: dict[int, Binding] = {code: b for b in KEYMAP for code in b.keys}
 
 
 def remote_input(held: Iterable[int], pressed: Iterable[int]) -> tuple[RemoteInput, list[str]]:
-    """The remote input of the keys `held` now and `pressed` since the last call; the ViewerCommands pressed."""
+    """The remote input of the keys `held` now and `pressed` (in order) since the last call; the ViewerCommands pressed."""
     sticks: dict[str, float] = {}
     keys: set[str] = set()
-    switches: dict[str, str] = {}
+    switches: list[tuple[str, str]] = []
     commands: list[str] = []
     for code in held:
         action = _BY_CODE[code].action if code in _BY_CODE else None
@@ -158,10 +158,10 @@ def remote_input(held: Iterable[int], pressed: Iterable[int]) -> tuple[RemoteInp
     for code in pressed:
         action = _BY_CODE[code].action if code in _BY_CODE else None
         if isinstance(action, Switch):
-            switches[action.switch] = action.position
+            switches.append((action.switch, action.position))
         elif isinstance(action, ViewerCommand):
             commands.append(action.command)
-    return RemoteInput(sticks=sticks, keys=frozenset(keys), switches=switches), commands
+    return RemoteInput(sticks=sticks, keys=frozenset(keys), switches=tuple(switches)), commands
 
 
 class KeyboardInput:
@@ -186,14 +186,16 @@ class KeyboardInput:
         with self._lock:
             self._taps.append(keycode)
 
-    def poll(self) -> tuple[set[int], set[int]]:
-        """(held, pressed): the KEYMAP keys down now (or tapped since the last poll), and those newly pressed."""
+    def poll(self) -> tuple[set[int], list[int]]:
+        """(held, pressed): the KEYMAP keys down now (or tapped since the last poll), and those newly
+        pressed, in the order they were pressed."""
         with self._lock:
-            taps, self._taps = set(self._taps) & _BY_CODE.keys(), []
+            taps, self._taps = [k for k in dict.fromkeys(self._taps) if k in _BY_CODE], []
         down = set()
         if self._window is not None:
             down = {code for code in _BY_CODE if self._get_key(self._window, code) == glfw.PRESS}
         # a press is new when the key was up at the last poll (auto-repeat of a held key is not)
-        pressed = (down - self._down) | (taps - self._down - down)
+        pressed = [k for k in taps if k not in self._down]
+        pressed += sorted(down - self._down - set(pressed))
         self._down = down
-        return down | taps, pressed
+        return down | set(taps), pressed

@@ -152,6 +152,7 @@ class Session:
         if online != self._online:
             self.sim.set_remote_online(online)
             self._online = online
+        self.remote.move_switches(self.sim.time_s, self.frame_s)
         self.sim.set_remote(**self.remote.fields())
 
     def advance(self, duration_s: float) -> int:

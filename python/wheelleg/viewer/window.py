@@ -230,6 +230,7 @@ def _interrupt_sets(viewer: Viewer):
     if threading.current_thread() is not threading.main_thread():
         yield
         return
+
     def on_sigint(*_: object) -> None:
         if viewer.interrupted:  # a second Ctrl-C: the loop did not get to end (MuJoCo stuck loading)
             raise KeyboardInterrupt
