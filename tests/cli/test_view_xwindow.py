@@ -164,6 +164,21 @@ def _quit(xdo: Xdo, view: View) -> int:
     return view.wait(EXIT_S, "Quit")
 
 
+#: How old the drawn frame's data may be, s (software GL on a busy machine draws ~1 frame/s).
+CAMERA_LAG_S = 2.5
+
+
+def _camera_miss_m(log: Log) -> float:
+    """Largest distance from the viewer camera's look-at point to the robot's path in the CAMERA_LAG_S before, m."""
+    t, xy, lookat = log.time_s, log["truth_pos_m"][:, :2], log["viewer_camera_lookat_m"][:, :2]
+    lag = round(CAMERA_LAG_S / float(np.median(np.diff(t))))
+    miss = 0.0
+    for i in range(0, len(t), 25):
+        path = xy[max(0, i - lag) : i + 1]
+        miss = max(miss, float(np.linalg.norm(path - lookat[i], axis=1).min()))
+    return miss
+
+
 def test_view_in_a_real_window_arms_stands_drives_turns_jumps_and_quits(display, tmp_path: Path):
     log_path = tmp_path / "view.npz"
     view = View(display, "--log", str(log_path))
@@ -212,11 +227,11 @@ def test_view_in_a_real_window_arms_stands_drives_turns_jumps_and_quits(display,
     xy = log["truth_pos_m"][:, :2]
     assert np.linalg.norm(xy[driving][-1] - xy[t >= t_up][0]) > 0.5
 
-    # the camera followed: it looked at the robot wherever it drove (a free camera would stay behind)
-    lookat_xy = log["viewer_camera_lookat_m"][:, :2]
-    after_up = t >= t_up
-    assert np.linalg.norm(xy[-1] - xy[after_up][0]) > 1.0
-    assert np.linalg.norm(lookat_xy[after_up] - xy[after_up], axis=1).max() < 0.3
+    # the camera followed: it looked at where the robot was (a free camera would stay behind). The
+    # look-at point is the one of the last frame drawn, from data up to a frame old: compare it with
+    # the robot's path over the preceding CAMERA_LAG_S, not with its pose at the same instant
+    assert np.linalg.norm(xy[-1] - xy[t >= t_up][0]) > 2.0
+    assert _camera_miss_m(log) < 0.3
 
     # turned left: a positive yaw rate was commanded and the heading changed by more than 0.5 rad
     yaw_cmd = log.command("yaw_rate_rad_s")
