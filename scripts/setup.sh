@@ -8,8 +8,9 @@ cd "$(dirname "$0")/.."
 log() { printf '\n== setup: %s\n' "$*"; }
 
 # Debian packages: OSMesa for headless MuJoCo rendering (video, pictures),
-# qemu-system-arm for the processor-in-the-loop test, arm-none-eabi-size for the firmware size.
-apt_pkgs=(libosmesa6 qemu-system-arm binutils-arm-none-eabi)
+# qemu-system-arm for the processor-in-the-loop test, arm-none-eabi-size for the firmware size,
+# libclang-dev for bindgen (rust/sil-bindgen: the plant's MuJoCo bindings from MuJoCo's headers).
+apt_pkgs=(libosmesa6 qemu-system-arm binutils-arm-none-eabi libclang-dev)
 missing=()
 for p in "${apt_pkgs[@]}"; do
   dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")
