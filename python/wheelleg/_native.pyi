@@ -12,6 +12,18 @@ import numpy.typing as npt
 
 __all__ = [
     "Ahrs",
+    "CAN_FRAMES",
+    "COMMAND_FIELDS",
+    "DBUS_PERIOD_S",
+    "IMU_NOISE_COLS",
+    "MOTOR_JOINTS",
+    "MOTOR_SIGN",
+    "MOTOR_ZERO_RAD",
+    "MUJOCO_VERSION_HEADER",
+    "Plant",
+    "REMOTE_TIMEOUT_S",
+    "SENSOR_COLUMNS",
+    "TRUTH_COLUMNS",
     "Command",
     "Controller",
     "FiveBar",
@@ -23,7 +35,6 @@ __all__ = [
     "RemoteMapper",
     "SENSOR_LAYOUT",
     "SensorFrame",
-    "SilLoop",
     "TELEMETRY_NAMES",
     "WheelOdometer",
     "__version__",
@@ -520,48 +531,57 @@ class Ahrs:
         """The core's ``AhrsConfig::DEFAULT`` (the constructor's defaults), same keys."""
 
 # ---------------------------------------------------------------------------
-# The SIL closed loop in Rust (built and driven by wheelleg.sim.native_loop and
-# Simulation.run; not a user-facing API).
+# The emulated robot and its loop (crate rust/sil), driven by wheelleg.sim.Simulation.
+
+MOTOR_JOINTS: tuple[str, ...]
+MOTOR_SIGN: tuple[float, ...]
+MOTOR_ZERO_RAD: tuple[float, ...]
+SENSOR_COLUMNS: tuple[tuple[str, int], ...]
+TRUTH_COLUMNS: tuple[tuple[str, int], ...]
+COMMAND_FIELDS: tuple[str, ...]
+CAN_FRAMES: int
+IMU_NOISE_COLS: int
+MUJOCO_VERSION_HEADER: int
+DBUS_PERIOD_S: float
+REMOTE_TIMEOUT_S: float
 
 @final
-class SilLoop:
-    """Whole runs of the closed loop: MuJoCo's step functions from ``library``, the
-    ideal-bus plant, the core controller. Arguments as wheelleg.sim.native_loop.build
-    makes them; bad ones raise ``ValueError`` naming the key or array."""
+class Plant:
+    """The emulated robot around a mujoco.MjModel / MjData (their structs read through
+    bindings generated from MuJoCo's headers; the library version is checked at load)."""
 
-    def __new__(
-        cls,
-        library: str,
-        model_address: int,
-        data_address: int,
-        arrays: dict[str, npt.NDArray[np.float64]],
-        layout: dict[str, object],
-    ) -> SilLoop: ...
+    def __new__(cls, model: object, data: object, config: dict[str, object], biases: list[float]) -> Plant: ...
+    def reset(self, biases: list[float], command: list[float]) -> None: ...
+    def set_command_field(self, field: int, value: float, ramp_periods: int) -> None: ...
+    def add_force(self, body: int, force_n: list[float], steps: int) -> None: ...
+    def add_friction_patch(self, x0_m: float, x1_m: float, friction: float) -> None: ...
+    def set_powered(self, motor: int, powered: bool) -> None: ...
+    def set_offline(self, device: int, offline: bool) -> None: ...
+    def set_imu_stuck(self, stuck: bool) -> None: ...
+    def set_can_loss(self, probability: float, bus: str) -> None: ...
+    def set_remote(self, state: dict[str, object]) -> None: ...
+    def set_remote_online(self, online: bool) -> None: ...
     def run(
         self,
-        controller: Controller,
-        ahrs: Ahrs | None,
         n: int,
-        period0: int,
-        step0: int,
-        cmd: npt.NDArray[np.float64],
-        ramps: list[tuple[int, float, float, int, int]],
-        forces: list[tuple[int, list[float], int]],
-        patches: list[tuple[float, float, float]],
-        noise: npt.NDArray[np.float64] | None,
-        biases: list[float],
-        ahrs_elapsed_s: float,
-        joint_command_nm: npt.NDArray[np.float64],
-        joint_applied_nm: npt.NDArray[np.float64],
-        delay: npt.NDArray[np.float64],
-        readings: npt.NDArray[np.float64],
-        time: npt.NDArray[np.float64],
-        truth: npt.NDArray[np.float64],
-        sensor: npt.NDArray[np.float64],
-        telemetry: npt.NDArray[np.float32],
-        cmd_log: npt.NDArray[np.float64],
-        torque_cmd: npt.NDArray[np.float64],
-        torque_applied: npt.NDArray[np.float64],
-    ) -> tuple[list[tuple[int, float, float, int, int]], list[tuple[int, list[float], int]], float]:
-        """``n`` control periods; state arrays are updated in place, log rows 0..n written.
-        Returns (ramps left, forces left, seconds since the attitude filter's last sample)."""
+        controller: object,
+        random: object,
+        frame_type: object,
+        command_type: object,
+        accepts: list[bool],
+        ntel: int,
+    ) -> dict[str, npt.NDArray[np.float64] | npt.NDArray[np.float32]]:
+        """``n`` control periods; the log's arrays by group (time_s, truth, sensor, sensor_fresh,
+        telemetry, command, torque_cmd_nm, torque_applied_nm, remote_link)."""
+    @property
+    def period(self) -> int: ...
+    @property
+    def physics_step(self) -> int: ...
+    @property
+    def command(self) -> list[float]: ...
+    @property
+    def frames_lost(self) -> list[int]: ...
+    @property
+    def diverged(self) -> bool: ...
+    @property
+    def period_s(self) -> float: ...

@@ -89,7 +89,10 @@ def bench_step(quick: bool) -> list[Figure]:
     n = 2000 if quick else 20000
     ctrl = wheelleg.Controller()
     cmd = wheelleg.Command(enable=True)
-    flat = sim._flat32.copy()  # the last period's vector in SENSOR_LAYOUT order
+    a, v, t = (log[f"sensor_motor_{q}"][-1] for q in ("angle_rad", "velocity_rad_s", "torque_nm"))
+    imu = [log[f"sensor_imu_{q}"][-1] for q in ("quat_wxyz", "gyro_rad_s", "accel_m_s2")]
+    # the last period's readings in SENSOR_LAYOUT order: hip blocks, wheel blocks, IMU
+    flat = np.concatenate([a[:4], v[:4], t[:4], a[4:], v[4:], t[4:], *imu]).astype(np.float32)
     fresh = np.ones(7, dtype=bool)
     for _ in range(600):  # into Balance
         ctrl.step_flat(flat, fresh, cmd, 0.002)
@@ -131,19 +134,25 @@ def bench_sil(root: Path | None, quick: bool) -> list[Figure]:
         return [Figure("3. SIL closed loop", math.nan, "µs/sim ms", "bare physics", math.nan, "skipped: needs a checkout")]
     mod = _script(root, "bench_sil")
     seconds = 1.0 if quick else 3.0
-    replay_run, replay_err = mod.replay(seconds)
-    us = mod.interleaved(
-        {"bare": replay_run, "rust": mod.closed_loop(seconds, 500.0), "python": mod.closed_loop(seconds, 500.0, native_loop=False)},
-        seconds,
-        repeats=3 if quick else 7,
-    )
-    bare, closed, python_loop, replay_err = us["bare"], us["rust"], us["python"], replay_err()
-    base = "bare physics: the same trajectory replayed by mujoco.rollout"
+    bare_nominal, err_nominal = mod.replay(seconds)
+    bare_fault, err_fault = mod.replay(seconds, fault=True)
+    runs = {
+        "bare": bare_nominal,
+        "loop": mod.closed_loop(seconds),
+        "bare_fault": bare_fault,
+        "loop_fault": mod.closed_loop(seconds, fault=True),
+        "python_ctrl": mod.closed_loop(seconds, controller=mod.CoreFromPython()),
+    }
+    us = mod.interleaved(runs, seconds, repeats=3 if quick else 7)
+    base = "bare physics: the loop's trajectory replayed by mujoco.rollout"
+    period_us = 1e3 * 2.0  # µs per simulated ms → per 2 ms period
     return [
-        Figure("3. SIL closed loop (Rust loop), Rust controller at 500 Hz (per simulated ms)", closed, "µs", base, bare,
-               f"target: ≤ 1.30× (≤ 30 % overhead); replay ends {replay_err:.0e} from the loop's state"),
-        Figure("3b. SIL closed loop (Python loop: while faults, codec bus or remote are in force), 500 Hz", python_loop,
-               "µs", base, bare, "the reference loop the Rust one is tested against"),
+        Figure("3. SIL loop (rust/sil), Rust controller at 500 Hz, nominal (per simulated ms)", us["loop"], "µs", base, us["bare"],
+               f"target: ≤ 1.20×; replay ends {err_nominal():.0e} from the loop's state"),
+        Figure("3b. SIL loop, fault: codec bus + 20 % CAN loss, 500 Hz", us["loop_fault"], "µs", base, us["bare_fault"],
+               f"target: ≤ 1.20×; replay ends {err_fault():.0e} from the loop's state"),
+        Figure("3c. SIL loop, the core controller called from Python per period", us["python_ctrl"] * period_us / 1e3, "µs/period",
+               "Rust controller in the loop", us["loop"] * period_us / 1e3, "a Python controller gets every plant feature at this cost"),
     ]  # fmt: skip
 
 

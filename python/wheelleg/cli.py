@@ -71,7 +71,7 @@ def _run_and_report(sc: Scenario, seed: int, args: argparse.Namespace) -> int:
         _need("rerun", "--rrd", "wheelleg[rerun]")
     update, close = _progress(sc.duration_s, sc.name, "sim s")
     try:
-        result = run_scenario(sc, seed=seed, progress=update, native_loop=not args.python_loop)
+        result = run_scenario(sc, seed=seed, progress=update)
     finally:
         close()
     print(result.report())
@@ -277,9 +277,6 @@ def _outputs(p: argparse.ArgumentParser) -> None:
     p.add_argument("--log", type=Path, metavar="NPZ", help="every logged array (wheelleg.sim.Log.load reads it)")
     p.add_argument("--rrd", type=Path, metavar="RRD", help="rerun recording: 3-D robot and time series (extra [rerun])")
     p.add_argument("--seed", type=int, default=0, help="IMU noise seed (default 0)")
-    p.add_argument(
-        "--python-loop", action="store_true", help="every control period in the Python loop (the reference; same result, slower)"
-    )
 
 
 def build_parser() -> argparse.ArgumentParser:

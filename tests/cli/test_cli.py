@@ -75,15 +75,6 @@ def test_run_writes_plot_and_log_and_passes(tmp_path, capsys):
     assert np.degrees(abs(np.unwrap(log["truth_yaw_rad"])[-1])) > 90.0
 
 
-def test_python_loop_flag_gives_the_same_log(tmp_path, capsys):
-    sc = _write(tmp_path, "short.toml", SHORT.format(threshold=1.0))
-    fast, slow = tmp_path / "fast.npz", tmp_path / "slow.npz"
-    assert cli.main(["run", str(sc), "--log", str(fast)]) == 0
-    assert cli.main(["run", str(sc), "--log", str(slow), "--python-loop"]) == 0
-    a, b = Log.load(fast), Log.load(slow)
-    assert a.names == b.names and all(np.array_equal(a[k], b[k], equal_nan=True) for k in a.names)
-
-
 def test_failing_scenario_exits_1(tmp_path, capsys):
     sc = _write(tmp_path, "impossible.toml", SHORT.format(threshold=0.01))
     assert cli.main(["run", str(sc)]) == 1

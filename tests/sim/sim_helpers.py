@@ -81,3 +81,52 @@ def posed_data(model: mujoco.MjModel, seed: int = 1) -> mujoco.MjData:
     data.qpos[robot.qpos_adr("right_wheel")] = -12.5
     mujoco.mj_forward(model, data)
     return data
+
+
+def pose_sim(sim, seed: int = 1) -> None:
+    """`posed_data`'s pose on a Simulation's own data (floating base): the next period reads it."""
+    model, data, robot = sim.model, sim.data, sim.robot
+    robot.set_hips(data, "left", 0.7, 0.5)
+    robot.set_hips(data, "right", 0.45, 0.8)
+    rng = np.random.default_rng(seed)
+    for j in MOTOR_JOINTS:
+        data.qvel[robot.dof_adr(j)] = rng.uniform(-20.0, 20.0)
+    data.qpos[robot.qpos_adr("left_wheel")] = 37.123
+    data.qpos[robot.qpos_adr("right_wheel")] = -12.5
+    mujoco.mj_forward(model, data)
+
+
+class Probe(ScriptedController):
+    """A ScriptedController that also records, at each step (the sample instant, after
+    mj_step1), the joint state and IMU sensors of `sim.data`: the truth its frame came from."""
+
+    def __init__(self, torques_at=lambda k: np.zeros(6)):
+        super().__init__(torques_at)
+        self.sim = None
+        self.qpos: list[np.ndarray] = []
+        self.qvel: list[np.ndarray] = []
+        self.sensordata: list[np.ndarray] = []
+
+    def step(self, frame, command, dt):
+        d = self.sim.data
+        self.qpos.append(d.qpos.copy())
+        self.qvel.append(d.qvel.copy())
+        self.sensordata.append(d.sensordata.copy())
+        return super().step(frame, command, dt)
+
+    def joint(self, what: str, k: int) -> np.ndarray:
+        """Motor joints' qpos or qvel at period k (MOTOR_JOINTS order)."""
+        r = self.sim.robot
+        if what == "qpos":
+            return np.array([self.qpos[k][r.qpos_adr(j)] for j in MOTOR_JOINTS])
+        return np.array([self.qvel[k][r.dof_adr(j)] for j in MOTOR_JOINTS])
+
+
+def probed(**kwargs):
+    """A Simulation around a Probe (torques_at: optional script), and the probe."""
+    from wheelleg.sim import Simulation
+
+    probe = Probe(kwargs.pop("torques_at", lambda k: np.zeros(6)))
+    sim = Simulation(controller=probe, **kwargs)
+    probe.sim = sim
+    return sim, probe

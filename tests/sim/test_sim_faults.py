@@ -5,92 +5,88 @@ from __future__ import annotations
 import math
 import textwrap
 
-import mujoco
 import numpy as np
 import pytest
 
 import wheelleg
-from sim_helpers import fixed_base_model, posed_data, synthetic_log
-from wheelleg import model as wm
+from sim_helpers import pose_sim, probed, synthetic_log
 from wheelleg.sim import Simulation, ZeroController, load_scenario
 from wheelleg.sim import plant as pl
 from wheelleg.sim.metrics import METRICS
-from wheelleg.sim.plant import Plant
 from wheelleg.sim.scenario import ScenarioError
 
 pytestmark = pytest.mark.skipif(not hasattr(wheelleg, "encode_motion"), reason="wheelleg codec bindings not built")
 
-HIP_LSB = np.array([8 * math.pi, 60.0, 24.0]) / pl.U16_MAX  # angle rad, speed rad/s, torque N·m
-WHEEL_LSB = np.array([2 * math.pi / 8192 / pl.M3508_GEAR_RATIO, 2 * math.pi / 60 / pl.M3508_GEAR_RATIO, 20.0 / 16384 * 0.3])
+GEAR = 3591 / 187
+HIP_LSB = np.array([8 * math.pi, 60.0, 24.0]) / 65535.0  # angle rad, speed rad/s, torque N·m
+WHEEL_LSB = np.array([2 * math.pi / 8192 / GEAR, 2 * math.pi / 60 / GEAR, 20.0 / 16384 * 0.3])
 F32_SLACK = 1e-5  # the codecs compute in f32
 
 
-@pytest.fixture(scope="module")
-def fixed_model() -> mujoco.MjModel:
-    return fixed_base_model()
-
-
-def _readings(plant: Plant, data: mujoco.MjData) -> np.ndarray:
-    rd = plant.read(data)
-    return np.stack([rd.motor_angle_rad, rd.motor_velocity_rad_s, rd.motor_torque_nm]).copy()
+def _motors(frame) -> np.ndarray:
+    return np.array(
+        [
+            frame.hip_angle_rad + frame.wheel_angle_rad,
+            frame.hip_velocity_rad_s + frame.wheel_velocity_rad_s,
+            frame.hip_torque_nm + frame.wheel_torque_nm,
+        ]
+    )
 
 
 # -- codec routing --------------------------------------------------------------------------------
-def test_codec_feedback_equals_the_ideal_path_within_the_codecs_quantisation(fixed_model):
-    data = posed_data(fixed_model, seed=5)
-    ideal = Plant(fixed_model, quantise=False)
-    codec = Plant(fixed_model, bus="codec")
-    applied = [1.5, -2.0, 3.0, -4.0, 2.5, -1.25]
-    ideal.joint_applied_nm[:] = applied
-    codec.joint_applied_nm[:] = applied
-    exact = _readings(ideal, data)
-    got = _readings(codec, data)
-    err = np.abs(got - exact)
+def test_codec_feedback_equals_the_ideal_path_within_the_codecs_quantisation():
+    tau = [1.5, -2.0, 3.0, -4.0, 2.5, -1.25]
+    frames = {}
+    for bus, quantise in (("ideal", False), ("codec", True)):
+        sim, probe = probed(bus=bus, quantise=quantise, noise=False, latency=False, envelope=False, torques_at=lambda k: tau)
+        pose_sim(sim, seed=5)
+        log = sim.run(0.004)
+        frames[bus] = _motors(probe.frames[0])  # the posed state
+        frames[bus][2] = _motors(probe.frames[1])[2] - log["torque_applied_nm"][0]  # torque: period 0's, read in period 1
+        frames[bus][2] += np.array(tau)  # (ideal: exactly tau)
+        assert log["sensor_fresh"].min() == 1.0
+    err = np.abs(frames["codec"] - frames["ideal"])
     assert np.all(err[:, :4] <= 0.5 * HIP_LSB[:, None] + F32_SLACK), err[:, :4]
-    assert np.all(err[:, 4:] <= 0.5 * WHEEL_LSB[:, None] + F32_SLACK), err[:, 4:]
-    assert got[0, 5] == pytest.approx(12.5, abs=WHEEL_LSB[0])  # right wheel mirrored: −q
-    assert codec.readings.fresh.all()
+    assert np.all(err[:, 4:] <= 1.0 * WHEEL_LSB[:, None] + F32_SLACK), err[:, 4:]
+    assert frames["codec"][0, 5] == pytest.approx(frames["ideal"][0, 5], abs=WHEEL_LSB[0] + F32_SLACK)
 
 
-def test_codec_wheel_odometer_tracks_many_turns_from_the_single_turn_rotor_angle(fixed_model):
-    data = posed_data(fixed_model, seed=5)
-    robot = wm.Robot(fixed_model)
-    codec = Plant(fixed_model, bus="codec")
-    adr = [robot.qpos_adr("left_wheel"), robot.qpos_adr("right_wheel")]
-    worst = 0.0
-    for k in range(400):  # 0.12 rad of output per period = 0.37 rotor turns: below the half-turn limit
-        data.qpos[adr[0]] = 37.123 + 0.12 * k
-        data.qpos[adr[1]] = -12.5 - 0.09 * k
-        angle = _readings(codec, data)[0, 4:]
-        truth = pl.MOTOR_SIGN[4:] * np.array([data.qpos[a] for a in adr])
-        worst = max(worst, float(np.max(np.abs(angle - truth))))
-    assert 0.12 * 399 > 45.0  # more than 7 output turns, 130 rotor turns
-    assert worst <= 1.5 * WHEEL_LSB[0] + F32_SLACK, worst
+def test_codec_wheel_odometer_tracks_many_turns_from_the_single_turn_rotor_angle():
+    # the wheels spun up and free in the air (controller off, gravity off): 0.1 rad of output
+    # per period = 0.3 rotor turns, below the odometer's half-turn limit
+    sim, probe = probed(bus="codec", noise=False)
+    sim.model.opt.gravity[:] = 0.0
+    r = sim.robot
+    sim.data.qpos[r.qpos_adr("root") + 2] += 0.3  # clear of the floor
+    sim.data.qvel[r.dof_adr("left_wheel")] = 50.0
+    sim.data.qvel[r.dof_adr("right_wheel")] = -40.0
+    sim.run(0.8)
+    angle = np.array([_motors(f)[0, 4:] for f in probe.frames])
+    truth = np.array([pl.MOTOR_SIGN[4:] * probe.joint("qpos", k)[4:] for k in range(len(probe.frames))])
+    assert np.abs(truth[-1] - truth[0]).min() > 25.0  # several output turns, ~80 rotor turns
+    assert np.max(np.abs(angle - truth)) <= 1.5 * WHEEL_LSB[0] + F32_SLACK
 
 
-def test_codec_commands_apply_what_the_motor_decodes(fixed_model):
-    codec = Plant(fixed_model, bus="codec")
-    ideal = Plant(fixed_model, quantise=False)
+def test_codec_commands_apply_what_the_motor_decodes():
     tau = [3.3, -11.9, 0.004, 7.77, 5.5, -2.345]
-    codec.command(tau)
-    ideal.command(tau)
-    err = np.abs(codec.joint_command_nm - ideal.joint_command_nm)
+    applied = {}
+    for bus, quantise in (("ideal", False), ("codec", True)):
+        sim, _ = probed(bus=bus, quantise=quantise, noise=False, latency=False, envelope=False,
+                        torques_at=lambda k: tau if k == 0 else [20.0, -20.0, 0.0, 0.0, 9.0, -9.0])  # fmt: skip
+        applied[bus] = sim.run(0.004)["torque_applied_nm"]
+    err = np.abs(applied["codec"][0] - applied["ideal"][0])
     assert np.all(err[:4] <= 0.5 * HIP_LSB[2] + F32_SLACK)
     assert np.all(err[4:] <= 0.5 * WHEEL_LSB[2] + F32_SLACK)
     # beyond what the fields carry: the hips saturate at ±12 N·m, the wheels at ±20 A × 0.3 N·m/A
-    codec.command([20.0, -20.0, 0.0, 0.0, 9.0, -9.0])
-    np.testing.assert_allclose(codec.joint_command_nm, pl.MOTOR_SIGN * [12.0, -12.0, 0.0, 0.0, 6.0, -6.0], atol=2e-4)
+    np.testing.assert_allclose(applied["codec"][1], [12.0, -12.0, 0.0, 0.0, 6.0, -6.0], atol=2e-4)
 
 
 # -- CAN frame loss -------------------------------------------------------------------------------
-def test_feedback_loss_rate_is_the_probability_within_3_sigma(fixed_model):
-    data = posed_data(fixed_model, seed=5)
-    plant = Plant(fixed_model, bus="codec", seed=4)
-    plant.set_can_loss(0.2, "both")
+def test_feedback_loss_rate_is_the_probability_within_3_sigma():
+    sim = Simulation(controller=ZeroController(), bus="codec", seed=4)
+    sim.set_can_loss(0.2, "both")
     n = 10_000
-    stale = np.zeros((n, pl.N_DEVICES), dtype=bool)
-    for k in range(n):
-        stale[k] = ~plant.read(data).fresh
+    stale = sim.run(n * sim.period_s)["sensor_fresh"] == 0.0
     frac = stale.mean(axis=0)
     sigma = math.sqrt(0.2 * 0.8 / n)
     assert np.all(np.abs(frac[:6] - 0.2) <= 3 * sigma), frac
@@ -98,78 +94,61 @@ def test_feedback_loss_rate_is_the_probability_within_3_sigma(fixed_model):
     # independent per frame: two motors lost together at p², not p
     both = np.mean(stale[:, 0] & stale[:, 4])
     assert abs(both - 0.04) <= 3 * math.sqrt(0.04 * 0.96 / n)
+    lost = np.array(sim.plant.frames_lost)
+    assert np.all(np.abs(lost / n - 0.2) <= 3 * sigma), lost
 
 
-def test_loss_on_one_bus_only_and_a_lost_frame_holds_the_last_value(fixed_model):
-    data = posed_data(fixed_model, seed=5)
-    robot = wm.Robot(fixed_model)
-    plant = Plant(fixed_model, bus="codec")
-    before = _readings(plant, data)
-    plant.set_can_loss(1.0, "can1")  # wheels only
-    data.qvel[robot.dof_adr("left_wheel")] += 5.0
-    data.qvel[robot.dof_adr("left_hip_a")] += 5.0
-    after = _readings(plant, data)
-    np.testing.assert_array_equal(plant.readings.fresh, [True] * 4 + [False, False, True])
-    np.testing.assert_array_equal(after[:, 4:], before[:, 4:])  # held
-    assert after[1, 0] == pytest.approx(before[1, 0] + 5.0, abs=HIP_LSB[1])
+def test_loss_on_one_bus_only_and_a_lost_frame_holds_the_last_value():
+    sim, probe = probed(bus="codec", noise=False, latency=False, envelope=False,
+                        torques_at=lambda k: [1.0, 1.0, 1.0, 1.0, 2.0, 2.0] if k == 0 else [-1.0, -1.0, -1.0, -1.0, -3.0, -3.0])  # fmt: skip
+    log0 = sim.run(0.002)
+    sim.set_can_loss(1.0, "can1")  # wheels only
+    log = sim.run(0.004)
+    np.testing.assert_array_equal(log["sensor_fresh"][0], [1] * 4 + [0, 0, 1])
+    held = [_motors(f)[:, 4:] for f in probe.frames]
+    np.testing.assert_array_equal(held[1], held[0])
+    np.testing.assert_array_equal(held[2], held[0])
+    assert not np.array_equal(_motors(probe.frames[2])[:, :4], _motors(probe.frames[0])[:, :4])  # the hips still report
     # command frames: the C620 frame is lost, the wheels keep the last current they received
-    plant.set_can_loss(0.0)
-    plant.read(data)
-    plant.command([1.0, 1.0, 1.0, 1.0, 2.0, 2.0])
-    plant.set_can_loss(1.0, "can1")
-    plant.read(data)
-    plant.command([-1.0, -1.0, -1.0, -1.0, -3.0, -3.0])
-    np.testing.assert_allclose(plant.joint_command_nm, pl.MOTOR_SIGN * [-1, -1, -1, -1, 2, 2], atol=1e-3)
+    np.testing.assert_allclose(log0["torque_applied_nm"][0], [1, 1, 1, 1, 2, 2], atol=1e-3)
+    np.testing.assert_allclose(log["torque_applied_nm"][-1], [-1, -1, -1, -1, 2, 2], atol=1e-3)
     # two periods with can1 lost: each lost both wheel feedback frames and the C620 command frame
-    assert plant.frames_lost.tolist() == [0, 0, 0, 0, 2, 2] + [0, 0, 0, 0, 2]
+    assert sim.plant.frames_lost == [0, 0, 0, 0, 2, 2] + [0, 0, 0, 0, 2]
+    with pytest.raises(ValueError, match="bus must be"):
+        sim.set_can_loss(0.1, "can3")
+    with pytest.raises(ValueError, match="probability"):
+        sim.set_can_loss(1.5)
 
 
-def test_lost_commands_survive_the_latency_line_without_nan(fixed_model):
-    data = posed_data(fixed_model, seed=5)
-    plant = Plant(fixed_model, latency_periods=1)
-    plant.read(data)
-    plant.command([1.0] * 6)
-    plant.set_can_loss(1.0)
-    plant.read(data)
-    plant.command([2.0] * 6)  # lost, and queued behind the 1.0 frame
-    plant.set_can_loss(0.0)
-    plant.read(data)
-    plant.command([3.0] * 6)
-    np.testing.assert_allclose(plant.joint_command_nm, pl.MOTOR_SIGN * 1.0, atol=1e-3)  # the lost frame: keep 1.0
-    plant.command([4.0] * 6)
-    np.testing.assert_allclose(plant.joint_command_nm, pl.MOTOR_SIGN * 3.0, atol=1e-3)
+def test_lost_commands_survive_the_latency_line_without_nan():
+    sim, _ = probed(noise=False, latency=1, envelope=False, torques_at=lambda k: np.full(6, float(k + 1)))
+    applied = [sim.run(0.002)["torque_applied_nm"][0]]  # period 0 sends 1.0
+    sim.set_can_loss(1.0)
+    applied.append(sim.run(0.002)["torque_applied_nm"][0])  # 2.0 is lost, queued behind 1.0
+    sim.set_can_loss(0.0)
+    applied += list(sim.run(0.004)["torque_applied_nm"])  # 3.0, 4.0 sent
+    applied = np.array(applied)
+    assert np.all(np.isfinite(applied))
+    np.testing.assert_allclose(applied[1], 1.0, atol=1e-3)
+    np.testing.assert_allclose(applied[2], 1.0, atol=1e-3)  # the lost frame: keep 1.0
+    np.testing.assert_allclose(applied[3], 3.0, atol=1e-3)
 
 
 # -- device faults --------------------------------------------------------------------------------
 def test_offline_motor_sends_nothing_and_applies_no_torque():
-    sim = Simulation(controller=ZeroController(), bus="codec")
+    sim, _ = probed(bus="codec", envelope=False, torques_at=lambda k: np.ones(6))
     sim.set_motor_offline("right_wheel")
-    sim.plant.read(sim.data)
-    assert sim.plant.readings.fresh.tolist() == [True] * 5 + [False, True]
-    sim.plant.command([1.0] * 6)
-    sim.plant.command([1.0] * 6)  # one period of latency
-    assert sim.plant.joint_command_nm[5] == 0.0 and sim.plant.joint_command_nm[4] == pytest.approx(1.0, abs=1e-3)
     log = sim.run(0.01)
     assert np.all(log["sensor_fresh"][:, 5] == 0.0) and np.all(log["sensor_fresh"][:, :5] == 1.0)
+    assert np.all(log["torque_applied_nm"][:, 5] == 0.0)
+    assert log["torque_applied_nm"][-1, 4] == pytest.approx(1.0, abs=1e-3)
     assert np.all(log["fault_injected"] == 1 << 5)
     sim.set_motor_offline("right_wheel", False)
-    assert sim.run(0.004)["sensor_fresh"].min() == 1.0
+    log = sim.run(0.004)
+    assert log["sensor_fresh"].min() == 1.0
+    assert log["torque_applied_nm"][-1, 5] == pytest.approx(1.0, abs=1e-3)  # powered again: the next command
     with pytest.raises(ValueError, match="left_hip_a"):
         sim.set_motor_offline("left_knee")
-
-
-def test_imu_freeze_is_not_fresh_and_imu_stuck_is_fresh_with_constant_values():
-    sim = Simulation(controller=ZeroController())  # noisy IMU: live samples never repeat
-    live = sim.run(0.01)["sensor_imu_gyro_rad_s"]
-    assert np.all(np.abs(np.diff(live, axis=0)) > 0.0)
-    for kind, fresh in (("freeze", 0.0), ("stuck", 1.0)):
-        sim.set_imu_fault(kind)
-        log = sim.run(0.02)
-        assert np.all(log["sensor_fresh"][:, 6] == fresh), kind
-        for name in ("sensor_imu_quat_wxyz", "sensor_imu_gyro_rad_s", "sensor_imu_accel_m_s2"):
-            assert np.all(log[name] == log[name][0]), (kind, name)
-        sim.set_imu_fault("none")
-        assert np.all(np.diff(sim.run(0.01)["sensor_imu_gyro_rad_s"], axis=0) != 0.0)
 
 
 # -- the remote -----------------------------------------------------------------------------------

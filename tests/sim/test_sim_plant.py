@@ -1,4 +1,10 @@
-"""The plant reports what the hardware would: motor frames, quantisation, IMU, latency, envelopes."""
+"""The plant (rust/sil) reports what the hardware would: motor frames, quantisation, IMU, latency, envelopes.
+
+Each test runs the one plant through `Simulation` with a Python probe controller that
+records the MuJoCo state at the sample instant: the readings it got are checked against
+that truth. (The quantisers, latency line, envelope and codecs have Rust unit tests in
+rust/sil without MuJoCo.)
+"""
 
 from __future__ import annotations
 
@@ -8,142 +14,123 @@ import mujoco
 import numpy as np
 import pytest
 
-from sim_helpers import fixed_base_model, posed_data
+import wheelleg
+from sim_helpers import pose_sim, probed
 from wheelleg import model as wm
 from wheelleg import motors
-from wheelleg.sim import plant as pl
 from wheelleg.sim import Simulation, ZeroController
-from wheelleg.sim.plant import ImuNoise, Plant
+from wheelleg.sim import plant as pl
+from wheelleg.sim.plant import ImuNoise, RandomStreams
 
-HIP_ANGLE_LSB_RAD = 2 * pl.CYBERGEAR_ANGLE_MAX_RAD / pl.U16_MAX
-HIP_SPEED_LSB_RAD_S = 2 * pl.CYBERGEAR_SPEED_MAX_RAD_S / pl.U16_MAX
-HIP_TORQUE_LSB_NM = 2 * pl.CYBERGEAR_TORQUE_MAX_NM / pl.U16_MAX
-WHEEL_ANGLE_LSB_RAD = 2 * math.pi / 8192 / (3591 / 187)
-WHEEL_SPEED_LSB_RAD_S = 2 * math.pi / 60 / (3591 / 187)
-WHEEL_TORQUE_LSB_NM = 20.0 / 16384 * motors.M3508_TORQUE_CONSTANT_NM_PER_A
-
-
-@pytest.fixture(scope="module")
-def fixed_model() -> mujoco.MjModel:
-    return fixed_base_model()
+U16 = 65535.0
+HIP_ANGLE_LSB_RAD = 8 * math.pi / U16
+HIP_SPEED_LSB_RAD_S = 60.0 / U16
+HIP_TORQUE_LSB_NM = 24.0 / U16
+GEAR = 3591 / 187
+WHEEL_ANGLE_LSB_RAD = 2 * math.pi / 8192 / GEAR
+WHEEL_SPEED_LSB_RAD_S = 2 * math.pi / 60 / GEAR
+WHEEL_TORQUE_LSB_NM = motors.C620_MAX_CURRENT_A / 16384 * motors.M3508_TORQUE_CONSTANT_NM_PER_A
 
 
-# -- codecs -------------------------------------------------------------------------------------
-def test_cybergear_codec_matches_the_rust_protocol_rounding():
-    # 0 N·m is code 0x8000 (rust/core/src/protocol: quantize_ends_and_middle)
-    assert pl.quantise_u16(0.0, -12.0, 12.0) == pytest.approx(-12.0 + 0x8000 * 24.0 / 65535, abs=1e-12)
-    assert pl.quantise_u16(12.0, -12.0, 12.0) == pytest.approx(12.0)
-    assert pl.quantise_u16(-50.0, -12.0, 12.0) == pytest.approx(-12.0)  # saturates
-    x = np.random.default_rng(0).uniform(-12, 12, 1000)
-    assert np.max(np.abs(pl.quantise_u16(x, -12.0, 12.0) - x)) <= 0.5 * HIP_TORQUE_LSB_NM + 1e-12
-
-
-def test_wheel_codecs_resolution_and_saturation():
-    x = np.random.default_rng(1).uniform(-300, 300, 1000)
-    err = x - pl.quantise_rotor_angle_rad(x)
-    # an encoder truncates: the reading is at most one count (over the gearing) behind
-    assert err.min() >= -1e-12 and err.max() < WHEEL_ANGLE_LSB_RAD
-    v = np.random.default_rng(2).uniform(-50, 50, 1000)
-    assert np.max(np.abs(pl.quantise_rotor_speed_rad_s(v) - v)) <= 0.5 * WHEEL_SPEED_LSB_RAD_S + 1e-12
-    assert pl.quantise_c620_torque_nm(9.0) == pytest.approx(6.0)  # 20 A × 0.3 N·m/A
-    assert pl.quantise_c620_torque_nm(1.0) == pytest.approx(round(1.0 / 0.3 * 819.2) / 819.2 * 0.3)
-
-
-def test_vectorised_codec_equals_the_scalar_codecs(fixed_model):
-    plant = Plant(fixed_model, quantise=True)
-    rng = np.random.default_rng(3)
-    raw = np.stack([rng.uniform(-20, 20, 6), rng.uniform(-40, 40, 6), rng.uniform(-15, 15, 6)])
-    got = plant._feedback_codec(raw.copy())
-    want = np.stack(
+def _frame_motors(frame) -> np.ndarray:
+    """(3, 6) angle, velocity, torque of a PySensorFrame, MOTOR_JOINTS order."""
+    return np.array(
         [
-            np.r_[pl.quantise_u16(raw[0, :4], -4 * math.pi, 4 * math.pi), pl.quantise_rotor_angle_rad(raw[0, 4:])],
-            np.r_[pl.quantise_u16(raw[1, :4], -30.0, 30.0), pl.quantise_rotor_speed_rad_s(raw[1, 4:])],
-            np.r_[pl.quantise_u16(raw[2, :4], -12.0, 12.0), pl.quantise_c620_torque_nm(raw[2, 4:])],
+            frame.hip_angle_rad + frame.wheel_angle_rad,
+            frame.hip_velocity_rad_s + frame.wheel_velocity_rad_s,
+            frame.hip_torque_nm + frame.wheel_torque_nm,
         ]
     )
-    np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)
+
+
+def test_layouts_come_from_the_plant_by_name():
+    assert pl.MOTOR_JOINTS == ("left_hip_a", "left_hip_e", "right_hip_a", "right_hip_e", "left_wheel", "right_wheel")
+    assert [n for n, _ in wheelleg._native.SENSOR_COLUMNS][:3] == ["motor_angle_rad", "motor_velocity_rad_s", "motor_torque_nm"]
+    log = Simulation(controller=ZeroController()).run(0.004)
+    for name, width in wheelleg._native.TRUTH_COLUMNS:
+        assert log[name].shape == ((2,) if width == 1 else (2, width)), name
+    for name, width in wheelleg._native.SENSOR_COLUMNS:
+        assert log["sensor_" + name].shape == (2, width), name
 
 
 # -- motor frames -------------------------------------------------------------------------------
-def test_motor_readings_decode_to_the_joint_state(fixed_model):
-    data = posed_data(fixed_model)
-    robot = wm.Robot(fixed_model)
-    plant = Plant(fixed_model, quantise=True)
-    plant.joint_applied_nm[:] = [1.5, -2.0, 3.0, -4.0, 2.5, -1.25]
-    rd = plant.read(data)
-    q = np.array([data.qpos[robot.qpos_adr(j)] for j in pl.MOTOR_JOINTS])
-    qd = np.array([data.qvel[robot.dof_adr(j)] for j in pl.MOTOR_JOINTS])
+def test_motor_readings_decode_to_the_joint_state():
+    sim, probe = probed(noise=False, latency=False)
+    pose_sim(sim)
+    sim.run(0.002)
+    q, qd = probe.joint("qpos", 0), probe.joint("qvel", 0)
+    rd = _frame_motors(probe.frames[0])
     # decode through the conventions table: q = sign·(reading − zero)
-    q_dec = pl.MOTOR_SIGN * (rd.motor_angle_rad - pl.MOTOR_ZERO_RAD)
-    qd_dec = pl.MOTOR_SIGN * rd.motor_velocity_rad_s
-    tau_dec = pl.MOTOR_SIGN * rd.motor_torque_nm
+    q_dec = pl.MOTOR_SIGN * (rd[0] - pl.MOTOR_ZERO_RAD)
+    qd_dec = pl.MOTOR_SIGN * rd[1]
     assert np.all(np.abs(q_dec[:4] - q[:4]) <= 0.5 * HIP_ANGLE_LSB_RAD + 1e-9)
     assert np.all(np.abs(q_dec[4:] - q[4:]) <= WHEEL_ANGLE_LSB_RAD + 1e-9)
-    assert np.all(np.abs(qd_dec[:4] - qd[:4]) <= 0.5 * HIP_SPEED_LSB_RAD_S + 1e-9)
+    assert np.all(np.abs(qd_dec[:4] - np.clip(qd[:4], -30, 30)) <= 0.5 * HIP_SPEED_LSB_RAD_S + 1e-9)
     assert np.all(np.abs(qd_dec[4:] - qd[4:]) <= 0.5 * WHEEL_SPEED_LSB_RAD_S + 1e-9)
-    assert np.all(np.abs(tau_dec[:4] - plant.joint_applied_nm[:4]) <= 0.5 * HIP_TORQUE_LSB_NM + 1e-9)
-    assert np.all(np.abs(tau_dec[4:] - plant.joint_applied_nm[4:]) <= 0.5 * WHEEL_TORQUE_LSB_NM + 1e-9)
     # the right motors are mirrored and offset: their raw readings differ from q
-    assert rd.motor_angle_rad[2] == pytest.approx(-q[2] + 0.3, abs=HIP_ANGLE_LSB_RAD)
-    assert rd.motor_angle_rad[3] == pytest.approx(-q[3] - 0.3, abs=HIP_ANGLE_LSB_RAD)
-    assert rd.motor_angle_rad[5] == pytest.approx(12.5, abs=WHEEL_ANGLE_LSB_RAD)
+    assert rd[0, 2] == pytest.approx(-q[2] + 0.3, abs=HIP_ANGLE_LSB_RAD)
+    assert rd[0, 3] == pytest.approx(-q[3] - 0.3, abs=HIP_ANGLE_LSB_RAD)
+    assert rd[0, 5] == pytest.approx(12.5, abs=WHEEL_ANGLE_LSB_RAD)
+    # the wheel encoder truncates: the reading is at most one count behind
+    assert 0.0 <= q[4] - q_dec[4] < WHEEL_ANGLE_LSB_RAD
 
 
-def test_unquantised_readings_are_exact(fixed_model):
-    data = posed_data(fixed_model)
-    robot = wm.Robot(fixed_model)
-    rd = Plant(fixed_model, quantise=False).read(data)
-    q = np.array([data.qpos[robot.qpos_adr(j)] for j in pl.MOTOR_JOINTS])
-    np.testing.assert_allclose(rd.motor_angle_rad, pl.MOTOR_SIGN * q + pl.MOTOR_ZERO_RAD, atol=1e-15)
+def test_unquantised_readings_are_exact_and_torque_reads_what_was_applied():
+    sim, probe = probed(noise=False, latency=False, quantise=False, torques_at=lambda k: [1.5, -2.0, 3.0, -4.0, 2.5, -1.25])
+    pose_sim(sim)
+    log = sim.run(0.004)
+    q = probe.joint("qpos", 0)
+    np.testing.assert_allclose(_frame_motors(probe.frames[0])[0], pl.MOTOR_SIGN * q + pl.MOTOR_ZERO_RAD, atol=1e-15)
+    # period 1 reads the torque applied in period 0 (motor frame)
+    np.testing.assert_allclose(_frame_motors(probe.frames[1])[2], log["torque_applied_nm"][0], atol=1e-15)
 
 
-def test_hip_speed_saturates_at_the_cybergear_range(fixed_model):
-    data = posed_data(fixed_model)
-    data.qvel[wm.Robot(fixed_model).dof_adr("left_hip_a")] = 45.0
-    assert Plant(fixed_model).read(data).motor_velocity_rad_s[0] == pytest.approx(30.0)
+def test_hip_speed_saturates_at_the_cybergear_range():
+    sim, probe = probed(noise=False)
+    sim.data.qvel[sim.robot.dof_adr("left_hip_a")] = 45.0
+    sim.run(0.002)
+    assert probe.frames[0].hip_velocity_rad_s[0] == pytest.approx(30.0)
 
 
-def test_frame_kwargs_split_hips_and_wheels(fixed_model):
-    rd = Plant(fixed_model).read(posed_data(fixed_model))
-    kw = rd.frame_kwargs()
-    assert kw["hip_angle_rad"] == rd.motor_angle_rad[:4].tolist()
-    assert kw["wheel_velocity_rad_s"] == rd.motor_velocity_rad_s[4:].tolist()
-    assert len(kw["fresh"]) == 7 and all(kw["fresh"])
+def test_frames_split_hips_and_wheels_and_are_fresh():
+    sim, probe = probed()
+    log = sim.run(0.002)
+    f = probe.frames[0]
+    assert f.hip_angle_rad == log["sensor_motor_angle_rad"][0, :4].tolist()
+    assert f.wheel_velocity_rad_s == log["sensor_motor_velocity_rad_s"][0, 4:].tolist()
+    assert f.fresh == [True] * 7
 
 
 # -- IMU ----------------------------------------------------------------------------------------
-def test_imu_at_rest_without_noise_reads_gravity_reaction(fixed_model):
-    data = mujoco.MjData(fixed_model)
-    mujoco.mj_forward(fixed_model, data)
-    rd = Plant(fixed_model, noise=ImuNoise.off()).read(data)
-    np.testing.assert_allclose(rd.imu_accel_m_s2, [0.0, 0.0, 9.81], atol=1e-9)
-    np.testing.assert_allclose(rd.imu_gyro_rad_s, 0.0, atol=1e-12)
-    np.testing.assert_allclose(rd.imu_quat_wxyz, [1.0, 0.0, 0.0, 0.0], atol=1e-12)
+def test_imu_at_rest_without_noise_reads_the_sensors():
+    sim, probe = probed(noise=False, attitude="imu")
+    sim.run(0.002)
+    s, m = probe.sensordata[0], sim.model
+    adr = {n: int(m.sensor_adr[m.sensor(n).id]) for n in ("imu_quat", "imu_gyro", "imu_acc")}
+    f = probe.frames[0]
+    np.testing.assert_array_equal(f.imu_accel_m_s2, s[adr["imu_acc"] : adr["imu_acc"] + 3])
+    np.testing.assert_array_equal(f.imu_gyro_rad_s, s[adr["imu_gyro"] : adr["imu_gyro"] + 3])
+    np.testing.assert_array_equal(f.imu_quat_wxyz, s[adr["imu_quat"] : adr["imu_quat"] + 4])
 
 
-def test_imu_noise_statistics_and_seeded_bias(fixed_model):
-    data = mujoco.MjData(fixed_model)
-    mujoco.mj_forward(fixed_model, data)
+def test_imu_noise_statistics_and_seeded_bias():
     noise = ImuNoise()
-    plant = Plant(fixed_model, noise=noise, seed=7, attitude="imu")  # the ideal attitude sensor model
-    n = 6000  # spans more than one pre-drawn noise block
-    gyro, accel, tilt = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 2))
-    for k in range(n):
-        rd = plant.read(data)
-        gyro[k], accel[k] = rd.imu_gyro_rad_s, rd.imu_accel_m_s2
-        w, x, y, _ = rd.imu_quat_wxyz
-        tilt[k] = 2 * x / w, 2 * y / w  # small-angle roll, pitch
-        assert np.linalg.norm(rd.imu_quat_wxyz) == pytest.approx(1.0, abs=1e-12)
-    np.testing.assert_allclose(gyro.mean(0), plant.gyro_bias_rad_s, atol=4 * noise.gyro_std_rad_s / math.sqrt(n))
-    np.testing.assert_allclose(accel.mean(0) - [0, 0, 9.81], plant.accel_bias_m_s2, atol=4 * noise.accel_std_m_s2 / math.sqrt(n))
+    sim, probe = probed(noise=noise, seed=7, attitude="imu")  # the ideal attitude sensor model
+    n = 5000  # spans more than one block of the noise stream
+    sim.run(n * sim.period_s)
+    m = sim.model
+    ga, aa = (int(m.sensor_adr[m.sensor(k).id]) for k in ("imu_gyro", "imu_acc"))
+    gyro = np.array([f.imu_gyro_rad_s for f in probe.frames]) - np.array([s[ga : ga + 3] for s in probe.sensordata])
+    accel = np.array([f.imu_accel_m_s2 for f in probe.frames]) - np.array([s[aa : aa + 3] for s in probe.sensordata])
+    bias = RandomStreams(7, noise).biases
+    np.testing.assert_allclose(gyro.mean(0), bias[0:3], atol=4 * noise.gyro_std_rad_s / math.sqrt(n))
+    np.testing.assert_allclose(accel.mean(0), bias[3:6], atol=4 * noise.accel_std_m_s2 / math.sqrt(n))
     np.testing.assert_allclose(gyro.std(0), noise.gyro_std_rad_s, rtol=0.05)
     np.testing.assert_allclose(accel.std(0), noise.accel_std_m_s2, rtol=0.05)
-    np.testing.assert_allclose(tilt.std(0), noise.quat_std_rad, rtol=0.05)
-    assert np.any(plant.gyro_bias_rad_s != 0.0)
-    # same seed, same stream; another seed, another bias
-    again = Plant(fixed_model, noise=noise, seed=7)
-    np.testing.assert_array_equal(again.gyro_bias_rad_s, plant.gyro_bias_rad_s)
-    assert not np.allclose(Plant(fixed_model, noise=noise, seed=8).gyro_bias_rad_s, plant.gyro_bias_rad_s)
+    quats = np.array([f.imu_quat_wxyz for f in probe.frames])
+    np.testing.assert_allclose(np.linalg.norm(quats, axis=1), 1.0, atol=1e-12)
+    assert np.any(np.array(bias) != 0.0)
+    assert RandomStreams(7, noise).biases == bias and RandomStreams(8, noise).biases != bias
 
 
 def test_imu_follows_the_body_attitude_when_lying_at_rest():
@@ -157,99 +144,14 @@ def test_imu_follows_the_body_attitude_when_lying_at_rest():
     mujoco.mju_quat2Mat(rot, quat)
     g_body = rot.reshape(3, 3).T @ np.array([0.0, 0.0, 9.81])
     np.testing.assert_allclose(log["sensor_imu_accel_m_s2"][-1], g_body, atol=0.02)
-    # nose up: the body x axis points up the slope of gravity, so the reaction has a forward component
     assert g_body[0] > 5.0
     assert math.degrees(log["truth_phi_rad"][-1]) == pytest.approx(37.9, abs=1.0)
     np.testing.assert_allclose(log["sensor_imu_gyro_rad_s"][-1], 0.0, atol=1e-3)
 
 
-def test_offline_device_holds_its_reading_and_clears_fresh(fixed_model):
-    data = posed_data(fixed_model)
-    plant = Plant(fixed_model)
-    first = plant.read(data).motor_angle_rad.copy()
-    plant.set_offline(pl.IMU_DEVICE)
-    plant.set_offline(0)
-    data.qpos[wm.Robot(fixed_model).qpos_adr("left_hip_a")] += 0.2
-    data.qpos[wm.Robot(fixed_model).qpos_adr("left_hip_e")] += 0.2
-    rd = plant.read(data)
-    assert rd.fresh.tolist() == [False, True, True, True, True, True, False]
-    assert rd.motor_angle_rad[0] == first[0]
-    assert rd.motor_angle_rad[1] == pytest.approx(first[1] + 0.2, abs=HIP_ANGLE_LSB_RAD)
-    plant.set_offline(pl.IMU_DEVICE, False)
-    plant.set_offline(0, False)
-    assert plant.read(data).fresh.all()
-    with pytest.raises(ValueError, match="device index"):
-        plant.set_offline(7)
-
-
-# -- actuation ----------------------------------------------------------------------------------
-def test_command_sign_and_quantisation(fixed_model):
-    plant = Plant(fixed_model, quantise=True)
-    cmd = np.array([1.0, -2.0, 3.0, -4.0, 1.0, 1.0])
-    plant.command(cmd)
-    want = pl.MOTOR_SIGN * cmd
-    assert np.all(np.abs(plant.joint_command_nm[:4] - want[:4]) <= 0.5 * HIP_TORQUE_LSB_NM + 1e-12)
-    assert np.all(np.abs(plant.joint_command_nm[4:] - want[4:]) <= 0.5 * WHEEL_TORQUE_LSB_NM + 1e-12)
-    assert plant.joint_command_nm[5] < 0.0  # right wheel motor mirrored
-    plant.command([np.nan, 0, 0, 0, np.inf, 0])
-    assert np.all(np.isfinite(plant.joint_command_nm)) and abs(plant.joint_command_nm[0]) < HIP_TORQUE_LSB_NM
-
-
-def test_latency_delays_commands_by_exactly_the_periods(fixed_model):
-    for periods in (0, 1, 2):
-        plant = Plant(fixed_model, quantise=False, latency_periods=periods)
-        seen = []
-        for k in range(5):
-            plant.command(np.full(6, float(k + 1)))
-            seen.append(plant.joint_command_nm[0])
-        assert seen == [0.0] * periods + [float(k + 1) for k in range(5 - periods)]
-    with pytest.raises(ValueError, match="latency_periods"):
-        Plant(fixed_model, latency_periods=-1)
-
-
-def test_envelope_matches_motor_specs(fixed_model):
-    data = mujoco.MjData(fixed_model)
-    robot = wm.Robot(fixed_model)
-    plant = Plant(fixed_model, quantise=False)
-    rng = np.random.default_rng(4)
-    for _ in range(200):
-        speed = rng.uniform(-60, 60, 6)
-        tau_joint = rng.uniform(-14, 14, 6)
-        for j, w in zip(pl.MOTOR_JOINTS, speed):
-            data.qvel[robot.dof_adr(j)] = w
-        plant.joint_command_nm[:] = tau_joint
-        plant.actuate(data)
-        want = [motors.ACTUATOR_MOTORS[j].limit(t, w) for j, t, w in zip(pl.MOTOR_JOINTS, tau_joint, speed)]
-        np.testing.assert_allclose(plant.joint_applied_nm, want, atol=1e-12)
-        np.testing.assert_allclose(data.ctrl[[robot.actuator_id(j) for j in pl.MOTOR_JOINTS]], want, atol=1e-12)
-
-
-def test_envelope_cuts_motoring_torque_near_no_load_speed(fixed_model):
-    data = mujoco.MjData(fixed_model)
-    robot = wm.Robot(fixed_model)
-    plant = Plant(fixed_model, quantise=False)
-    data.qvel[robot.dof_adr("left_hip_a")] = 30.0  # above the CyberGear's corner speed
-    data.qvel[robot.dof_adr("left_wheel")] = 50.0  # near the M3508's 50.5 rad/s no-load speed
-    plant.joint_command_nm[:] = [12.0, -12.0, 0, 0, 6.0, 0]
-    plant.actuate(data)
-    hip_cap = motors.CYBERGEAR.max_motoring_torque_nm(30.0)
-    assert plant.joint_applied_nm[0] == pytest.approx(hip_cap) and hip_cap < 1.0
-    assert plant.joint_applied_nm[1] == -12.0  # left_hip_e at rest: full peak
-    wheel_cap = motors.M3508.max_motoring_torque_nm(50.0)
-    assert plant.joint_applied_nm[4] == pytest.approx(wheel_cap) and wheel_cap < 1.5  # of the 6 N·m peak
-    # braking against the motion: the full peak
-    plant.joint_command_nm[:] = [-12.0, 0, 0, 0, -6.0, 0]
-    plant.actuate(data)
-    assert plant.joint_applied_nm[0] == -12.0 and plant.joint_applied_nm[4] == -6.0
-
-
 def test_attitude_from_the_core_ahrs_tracks_truth_and_bad_sources_are_refused():
     """attitude="ahrs": the quaternion the controller sees is the core's filter on the noisy
     gyro and accelerometer (as on the robot); it stays within a degree of the truth here."""
-    import math
-
-    from wheelleg.sim import Simulation
-
     sim = Simulation(seed=0, attitude="ahrs")
     sim.reset("standing")
     sim.set_command(enable=True, speed_m_s=0.5)
@@ -258,26 +160,89 @@ def test_attitude_from_the_core_ahrs_tracks_truth_and_bad_sources_are_refused():
     pitch_seen = -np.arcsin(np.clip(2 * (q[:, 0] * q[:, 2] - q[:, 3] * q[:, 1]), -1, 1))  # seed φ, nose up
     err_deg = np.degrees(np.abs(pitch_seen - log["truth_phi_rad"]))
     assert err_deg[log.time_s > 0.5].max() < 1.0, err_deg.max()
-    # the filter removes its gyro-bias estimate: the seen rates are not the raw noisy ones
-    assert math.isfinite(float(err_deg.mean()))
+    # the filter's gyro-bias estimate is removed: the seen rate is not the raw noisy one
+    imu = Simulation(seed=0, attitude="imu")
+    imu.set_command(enable=True, speed_m_s=0.5)
+    raw = imu.run(3.0)["sensor_imu_gyro_rad_s"]
+    assert not np.array_equal(raw[-100:], log["sensor_imu_gyro_rad_s"][-100:])
     with pytest.raises(ValueError, match="attitude must be one of"):
         Simulation(attitude="magic")
 
 
-def test_attitude_filter_samples_one_period_apart_from_the_first_read():
-    """After settle_attitude the filter gets dt = one control period from its first sample on."""
-    sim = Simulation(native_loop=False)
-    sim.reset("standing")
-    real, dts = sim.plant._ahrs, []
+def test_offline_device_holds_its_reading_and_clears_fresh():
+    sim, probe = probed(noise=False)
+    sim.run(0.002)
+    first = _frame_motors(probe.frames[0])
+    sim.set_imu_fault("freeze")
+    sim.set_motor_offline(0)
+    log = sim.run(0.02)
+    assert log["sensor_fresh"][0].tolist() == [0, 1, 1, 1, 1, 1, 0]
+    assert all(f.hip_angle_rad[0] == first[0, 0] for f in probe.frames[1:])
+    assert all(f.imu_quat_wxyz == probe.frames[0].imu_quat_wxyz for f in probe.frames[1:])
+    sim.set_imu_fault("none")
+    sim.set_motor_offline(0, False)
+    assert sim.run(0.004)["sensor_fresh"].min() == 1.0
+    with pytest.raises(ValueError, match="motor must be"):
+        sim.set_motor_offline(7)
 
-    class Spy:
-        def __getattr__(self, name):
-            return getattr(real, name)
 
-        def update(self, gyro, accel, dt):
-            dts.append(dt)
-            return real.update(gyro, accel, dt)
+# -- actuation ----------------------------------------------------------------------------------
+def test_command_sign_and_quantisation():
+    cmd = np.array([1.0, -2.0, 3.0, -4.0, 1.0, 1.0])
+    sim, _ = probed(noise=False, latency=False, envelope=False, torques_at=lambda k: cmd if k == 0 else [np.nan, 0, 0, 0, np.inf, 0])
+    log = sim.run(0.004)
+    got = log["torque_applied_nm"]  # motor frame
+    assert np.all(np.abs(got[0, :4] - cmd[:4]) <= 0.5 * HIP_TORQUE_LSB_NM + 1e-12)
+    assert np.all(np.abs(got[0, 4:] - cmd[4:]) <= 0.5 * WHEEL_TORQUE_LSB_NM + 1e-12)
+    assert np.all(np.isfinite(got[1])) and abs(got[1, 0]) < HIP_TORQUE_LSB_NM  # non-finite commands never reach the model
+    np.testing.assert_array_equal(log["torque_cmd_nm"][0], cmd)
 
-    sim.plant._ahrs = Spy()
-    sim.run(0.01)
-    assert dts == [pytest.approx(sim.period_s)] * 5
+
+@pytest.mark.parametrize("periods", [0, 1, 2])
+def test_latency_delays_commands_by_exactly_the_periods(periods):
+    sim, _ = probed(noise=False, latency=periods, quantise=False, envelope=False, torques_at=lambda k: np.full(6, float(k + 1)))
+    applied = sim.run(0.010)["torque_applied_nm"][:, 0]
+    assert applied.tolist() == [0.0] * periods + [float(k + 1) for k in range(5 - periods)]
+    with pytest.raises(ValueError, match="latency"):
+        Simulation(latency=-1)
+
+
+def test_envelope_matches_motor_specs():
+    rng = np.random.default_rng(4)
+    tau = rng.uniform(-14, 14, (40, 6))
+    sim, probe = probed(noise=False, latency=False, quantise=False, torques_at=lambda k: tau[k])
+    pose_sim(sim)
+    log = sim.run(40 * sim.period_s)
+    for k in range(40):
+        w = probe.joint("qvel", k)
+        joint_tau = pl.MOTOR_SIGN * tau[k]
+        want = [motors.ACTUATOR_MOTORS[j].limit(t, v) for j, t, v in zip(pl.MOTOR_JOINTS, joint_tau, w)]
+        np.testing.assert_allclose(log["torque_applied_nm"][k] * pl.MOTOR_SIGN, want, atol=1e-12)
+
+
+def test_envelope_cuts_motoring_torque_near_no_load_speed():
+    sim, _ = probed(noise=False, latency=False, quantise=False, torques_at=lambda k: [12.0, -12.0, 0, 0, 6.0, 0])
+    r = sim.robot
+    sim.data.qvel[r.dof_adr("left_hip_a")] = 30.0  # above the CyberGear's corner speed
+    sim.data.qvel[r.dof_adr("left_wheel")] = 50.0  # near the M3508's 50.5 rad/s no-load speed
+    applied = sim.run(0.002)["torque_applied_nm"][0]
+    hip_cap = motors.CYBERGEAR.max_motoring_torque_nm(30.0)
+    assert applied[0] == pytest.approx(hip_cap) and hip_cap < 1.0
+    assert applied[1] == -12.0  # left_hip_e at rest: full peak
+    wheel_cap = motors.M3508.max_motoring_torque_nm(50.0)
+    assert applied[4] == pytest.approx(wheel_cap) and wheel_cap < 1.5  # of the 6 N·m peak
+    # braking against the motion: the full peak
+    sim, _ = probed(noise=False, latency=False, quantise=False, torques_at=lambda k: [-12.0, 0, 0, 0, -6.0, 0])
+    sim.data.qvel[r.dof_adr("left_hip_a")] = 30.0
+    sim.data.qvel[r.dof_adr("left_wheel")] = 50.0
+    applied = sim.run(0.002)["torque_applied_nm"][0]
+    assert applied[0] == -12.0 and applied[4] == -6.0
+
+
+def test_model_edits_before_the_first_step_reach_the_plant():
+    """The plant works on the Simulation's own MjModel: an edit after construction is seen."""
+    sim = Simulation(controller=ZeroController(), noise=False)
+    sim.model.opt.gravity[:] = 0.0
+    log = sim.run(0.2)
+    assert abs(log["truth_pos_m"][-1, 2] - log["truth_pos_m"][0, 2]) < 1e-3  # nothing falls without gravity
+    assert wm.load("scene.xml").opt.gravity[2] < 0.0

@@ -9,10 +9,9 @@ import numpy as np
 import pytest
 
 import wheelleg
-from sim_helpers import ScriptedController
+from sim_helpers import ScriptedController, probed
 from wheelleg.sim import COMMAND_FIELDS, Log, Simulation, ZeroController
 from wheelleg.sim.plant import MOTOR_SIGN
-from wheelleg.sim.simulation import _TRUTH_COLS
 
 needs_controller = pytest.mark.skipif(not hasattr(wheelleg, "Controller"), reason="wheelleg.Controller not built")
 
@@ -47,7 +46,7 @@ def test_closed_loop_latency_in_periods(latency):
     assert applied[step_at + delay] == pytest.approx(1.0, abs=2e-3)  # C620 current quantisation
     np.testing.assert_array_equal(log["tel_period"], np.arange(len(log)))
     # the right wheel motor is mirrored: +1 N·m in its frame is −1 N·m at the joint
-    assert sim.plant.joint_applied_nm[5] == pytest.approx(-1.0, abs=2e-3)
+    assert sim.data.ctrl[sim.model.actuator("right_wheel").id] == pytest.approx(-1.0, abs=2e-3)
     assert log["torque_applied_nm"][-1, 5] == pytest.approx(1.0, abs=2e-3)
 
 
@@ -192,22 +191,39 @@ def test_bad_keyframe_is_named():
 
 
 # -- the Rust controller ------------------------------------------------------------------------
+class _CoreThroughPython:
+    """wheelleg.Controller called from Python per period, with the frames a Python controller gets."""
+
+    telemetry_names = tuple(wheelleg.TELEMETRY_NAMES) if hasattr(wheelleg, "TELEMETRY_NAMES") else ()
+
+    def __init__(self):
+        self.inner = wheelleg.Controller()
+
+    def step(self, frame, command, dt):
+        kw = {k: getattr(frame, k) for k in frame.__slots__}
+        cmd = wheelleg.Command(**{k: getattr(command, k) for k in COMMAND_FIELDS})
+        return self.inner.step(wheelleg.SensorFrame(**kw), cmd, dt)
+
+    def reset(self):
+        self.inner.reset()
+
+
 @needs_controller
-def test_flat_fast_path_equals_sensor_frame_path():
-    """step_flat (the harness's path) and step(SensorFrame(...)) see the same frame."""
-    sim = Simulation(noise=True)
-    sim.set_command(enable=True)
-    log = sim.run(0.3)
-    kw = sim.plant.readings.frame_kwargs()
-    a, b = wheelleg.Controller(), wheelleg.Controller()
-    cmd = wheelleg.Command(enable=True)
-    for _ in range(50):
-        ta, tel_a = a.step(wheelleg.SensorFrame(**kw), cmd, 0.002)
-        np.take(sim.plant.readings.flat, sim._flat_order, out=sim._flat64)
-        tb, tel_b = b.step_flat(sim._flat64.astype(np.float32), sim.plant.readings.fresh, cmd, 0.002)
-        np.testing.assert_array_equal(ta, tb)
-        np.testing.assert_array_equal(tel_a, tel_b)
-    assert len(log.telemetry_names) == len(wheelleg.TELEMETRY_NAMES)
+def test_python_controller_path_equals_the_in_loop_core_controller():
+    """The core controller inside the Rust loop and the same controller called from Python
+    per period (Python frames and commands) give the same log, value for value."""
+    logs = []
+    for controller in (None, _CoreThroughPython()):
+        sim = Simulation(noise=True, controller=controller, seed=3)
+        sim.set_command(enable=True)
+        first = sim.run(0.5)
+        sim.set_command(ramp_s=0.2, speed_m_s=0.4)
+        logs.append(Log.concat([first, sim.run(0.5)]))
+    a, b = logs
+    assert a.names == b.names
+    for name in a.names:
+        np.testing.assert_array_equal(a[name], b[name], err_msg=name)
+    assert len(a.telemetry_names) == len(wheelleg.TELEMETRY_NAMES)
 
 
 @needs_controller
@@ -256,21 +272,22 @@ def test_harness_command_fields_are_the_rust_commands():
 
 
 def test_truth_row_matches_the_model_accessors():
-    sim = Simulation(controller=ZeroController())
-    sim.run(0.3)  # moving: legs folding, body tipping
-    mujoco.mj_step1(sim.model, sim.data)
-    row = np.zeros(64)
-    sim._truth_kinematics(row)
-    log = sim._make_log(np.zeros(1), row[None, :_TRUTH_COLS], np.zeros((1, 28)), np.zeros((1, 0)), np.zeros((1, 9)), np.zeros((1, 6)), np.zeros((1, 6)))
-    pose = sim.robot.base_pose(sim.data)
-    np.testing.assert_allclose(log["truth_pos_m"][0], pose.pos_m)
-    np.testing.assert_allclose(log["truth_vel_m_s"][0], pose.lin_vel_m_s)
-    np.testing.assert_allclose(log["truth_ang_vel_rad_s"][0], pose.ang_vel_rad_s)
-    assert log["truth_phi_rad"][0] == pytest.approx(sim.robot.base_pitch_rad(sim.data), abs=1e-9)
+    sim, probe = probed()
+    log = sim.run(0.3)  # moving: legs folding, body tipping
+    data = mujoco.MjData(sim.model)  # the last sample instant's state, derived again by mj_forward
+    data.qpos[:], data.qvel[:] = probe.qpos[-1], probe.qvel[-1]
+    mujoco.mj_forward(sim.model, data)
+    pose = sim.robot.base_pose(data)
+    np.testing.assert_allclose(log["truth_pos_m"][-1], pose.pos_m)
+    np.testing.assert_allclose(log["truth_vel_m_s"][-1], pose.lin_vel_m_s)
+    np.testing.assert_allclose(log["truth_ang_vel_rad_s"][-1], pose.ang_vel_rad_s)
+    assert log["truth_phi_rad"][-1] == pytest.approx(sim.robot.base_pitch_rad(data), abs=1e-9)
     for i, side in enumerate(("left", "right")):
-        assert log["truth_loop_gap_m"][0, i] == pytest.approx(sim.robot.loop_gap_m(sim.data, side), abs=1e-12)
-    yaw = log["truth_yaw_rad"][0]
-    assert log["truth_forward_vel_m_s"][0] == pytest.approx(math.cos(yaw) * pose.lin_vel_m_s[0] + math.sin(yaw) * pose.lin_vel_m_s[1])
+        assert log["truth_loop_gap_m"][-1, i] == pytest.approx(sim.robot.loop_gap_m(data, side), abs=1e-12)
+        assert log["truth_wheel_z_m"][-1, i] == pytest.approx(data.body(f"{side}_wheel").xpos[2], abs=1e-12)
+    yaw = log["truth_yaw_rad"][-1]
+    v = pose.lin_vel_m_s
+    assert log["truth_forward_vel_m_s"][-1] == pytest.approx(math.cos(yaw) * v[0] + math.sin(yaw) * v[1])
 
 
 def _jump_log(envelope: bool) -> Log:

@@ -572,13 +572,10 @@ def run_scenario(
     controller: Any = None,
     progress: Callable[[float, float], None] | None = None,
     slice_s: float = 0.25,
-    native_loop: bool = True,
 ) -> ScenarioResult:
     """Run a scenario (file, shipped name, or a loaded Scenario) and judge it.
 
     controller: injected controller (default wheelleg.Controller()).
-    native_loop: False runs every period in the Python loop (the reference; the
-    result is the same, ~3.8x slower), see Simulation.
     progress: called as progress(simulated_s, duration_s) at least every `slice_s`
     of simulated time (for progress bars); stopping between control periods
     changes nothing in the run.
@@ -595,7 +592,6 @@ def run_scenario(
         bus=sc.bus,
         command_source=sc.command_source,
         attitude=sc.attitude,
-        native_loop=native_loop,
     )
     sim.reset(sc.keyframe)
     hz = sc.control_hz

@@ -2,9 +2,8 @@
 //!
 //! Thin by design: every computation of the robot lives in the core; this crate
 //! converts arguments, maps core errors to `ValueError`, and vectorises over numpy
-//! arrays. The one exception is `sil_loop`: the simulation's closed loop (plant
-//! emulation and truth logging around MuJoCo), host-only, so it lives here and not
-//! in the crate that is flashed.
+//! arrays. `plant` exposes the emulated robot and its loop (crate wheelleg-sil,
+//! host-only) to wheelleg.sim.Simulation.
 
 use pyo3::prelude::*;
 
@@ -13,8 +12,8 @@ mod controller;
 mod errors;
 mod fivebar;
 mod gains;
+mod plant;
 mod protocol;
-mod sil_loop;
 
 /// The compiled core of wheelleg.
 #[pymodule]
@@ -25,6 +24,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     controller::register(m)?;
     gains::register(m)?;
     protocol::register(m)?;
-    sil_loop::register(m)?;
+    plant::register(m)?;
     Ok(())
 }

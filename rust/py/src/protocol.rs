@@ -88,7 +88,7 @@ fn set_field(s: &mut RemoteState, key: &str, v: &Bound<'_, PyAny>) -> PyResult<(
     Ok(())
 }
 
-fn state_from_dicts(dicts: [Option<&Bound<'_, PyDict>>; 2]) -> PyResult<RemoteState> {
+pub(crate) fn state_from_dicts(dicts: [Option<&Bound<'_, PyDict>>; 2]) -> PyResult<RemoteState> {
     let mut s = RemoteState::NEUTRAL;
     for d in dicts.into_iter().flatten() {
         for (k, v) in d.iter() {
