@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
@@ -116,6 +117,9 @@ class Log:
 
     @classmethod
     def load(cls, path: str | Path) -> "Log":
+        """Read a Log written by `save` (.npz) or streamed by `LogStream` (.arrow)."""
+        if Path(path).suffix == ARROW_SUFFIX:
+            return _load_arrow(Path(path))
         with np.load(path, allow_pickle=False) as z:
             arrays = {k: z[k] for k in z.files if not k.startswith(META_PREFIX)}
             meta = {k[len(META_PREFIX) :]: z[k].item() for k in z.files if k.startswith(META_PREFIX)}
@@ -132,3 +136,84 @@ class Log:
             if lg.names != names:
                 raise ValueError("Log.concat: logs have different arrays")
         return cls({n: np.concatenate([lg[n] for lg in logs]) for n in names}, logs[0].meta)
+
+
+# -- streaming -----------------------------------------------------------------------------
+ARROW_SUFFIX = ".arrow"
+_META_KEY = b"wheelleg_meta"
+
+
+class LogStream:
+    """Writes a run's Logs to an Arrow IPC file as they come, so a run of any length keeps
+    constant memory (`Simulation.run_streamed`); `Log.load` reads the file back.
+
+    every: keep one row in `every` (by row index since the stream opened); columns: the
+    array names to keep (``time_s`` always), None for all. Needs pyarrow (extra ``stream``).
+    """
+
+    def __init__(self, path: str | Path, *, every: int = 1, columns: Iterable[str] | None = None) -> None:
+        import pyarrow as pa  # optional: only streaming needs it
+
+        if int(every) != every or every < 1:
+            raise ValueError(f"every must be a whole number >= 1, got {every!r}")
+        self.path = Path(path)
+        if self.path.suffix != ARROW_SUFFIX:
+            raise ValueError(f"a streamed log is an Arrow IPC file ending in {ARROW_SUFFIX}, got {self.path}")
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._pa = pa
+        self.every = int(every)
+        self.columns = None if columns is None else {"time_s", *columns}
+        self.rows_seen = 0
+        self.rows_written = 0
+        self._writer = None
+        self._names: tuple[str, ...] | None = None
+
+    def write(self, log: Log) -> None:
+        """Append a Log's rows (decimated, columns selected)."""
+        pa = self._pa
+        keep = (self.rows_seen + np.arange(len(log))) % self.every == 0
+        self.rows_seen += len(log)
+        names = tuple(n for n in log.names if self.columns is None or n in self.columns)
+        if self.columns is not None and (missing := self.columns.difference(log.names)):
+            raise KeyError(f"LogStream columns not in the log: {', '.join(sorted(missing))}")
+        if self._names is not None and names != self._names:
+            raise ValueError(f"{self.path}: a log with other arrays than the stream's first")
+        arrays = []
+        for n in names:
+            a = np.ascontiguousarray(log[n][keep])
+            flat = pa.array(a.reshape(-1))
+            arrays.append(flat if a.ndim == 1 else pa.FixedSizeListArray.from_arrays(flat, int(np.prod(a.shape[1:]))))
+        batch = pa.RecordBatch.from_arrays(arrays, names=list(names))
+        if self._writer is None:
+            schema = batch.schema.with_metadata({_META_KEY: json.dumps(log.meta, default=str).encode()})
+            self._writer = pa.ipc.new_file(str(self.path), schema)
+            self._names = names
+        self._writer.write_batch(batch)
+        self.rows_written += int(keep.sum())
+
+    def close(self) -> None:
+        if self._writer is not None:
+            self._writer.close()
+            self._writer = None
+
+    def __enter__(self) -> "LogStream":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _load_arrow(path: Path) -> Log:
+    import pyarrow as pa
+
+    with pa.memory_map(str(path)) as source:
+        table = pa.ipc.open_file(source).read_all()
+    meta = json.loads(table.schema.metadata.get(_META_KEY, b"{}"))
+    arrays: dict[str, np.ndarray] = {}
+    for name in table.column_names:
+        col = table.column(name).combine_chunks()
+        if pa.types.is_fixed_size_list(col.type):
+            arrays[name] = col.flatten().to_numpy(zero_copy_only=False).reshape(len(col), col.type.list_size)
+        else:
+            arrays[name] = col.to_numpy(zero_copy_only=False)
+    return Log(arrays, meta)

@@ -16,9 +16,22 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import mujoco
 import numpy as np
 
 from wheelleg import _native
+
+
+def _version(v: int) -> str:
+    return f"{v // 1_000_000}.{v // 1000 % 1000}.{v % 1000}"
+
+
+if mujoco.mj_version() != _native.MUJOCO_VERSION_HEADER:
+    raise ImportError(
+        f"the mujoco package loaded MuJoCo {_version(mujoco.mj_version())}, but the plant's bindings "
+        f"(rust/sil/src/mujoco_sys.rs) were generated from the headers of MuJoCo {_version(_native.MUJOCO_VERSION_HEADER)}: "
+        "install that mujoco version or regenerate them with `bash scripts/gen_mujoco_bindings.sh`"
+    )
 
 #: MJCF joints (and actuators) of the motors, in the order of every motor array.
 MOTOR_JOINTS: tuple[str, ...] = tuple(_native.MOTOR_JOINTS)

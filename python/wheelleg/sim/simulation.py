@@ -13,7 +13,7 @@ import numpy as np
 import wheelleg
 from wheelleg import model as wm
 from wheelleg import motors
-from wheelleg.sim.log import COMMAND_PREFIX, TELEMETRY_PREFIX, Log
+from wheelleg.sim.log import COMMAND_PREFIX, TELEMETRY_PREFIX, Log, LogStream
 from wheelleg.sim.plant import ATTITUDE_SOURCES, BUS_MODES, CAN_BUSES, IMU_DEVICE, MOTOR_JOINTS, N_MOTORS, ImuNoise, RandomStreams
 
 #: Operator command fields and their defaults (the brief's `wheelleg.Command`), SI units.
@@ -380,6 +380,21 @@ class Simulation:
         if self.plant.diverged:
             raise RuntimeError(f"MuJoCo diverged (bad qacc) by t = {self.time_s:.3f} s in {self.scene}")
         return self._make_log(out, n)
+
+    def run_streamed(self, duration_s: float, stream: LogStream, chunk_s: float = 1.0) -> int:
+        """Run for duration_s writing the log to `stream` (a wheelleg.sim.log.LogStream) every
+        chunk_s of simulated time, so memory stays bounded whatever the duration; returns the
+        control periods run. The rows are those `run` would give."""
+        n = round(duration_s / self.period_s)
+        if n < 0:
+            raise ValueError(f"duration_s must be >= 0, got {duration_s!r}")
+        chunk = max(1, round(chunk_s / self.period_s))
+        done = 0
+        while done < n:
+            k = min(chunk, n - done)
+            stream.write(self.run(k * self.period_s))
+            done += k
+        return n
 
     def _make_log(self, out: dict[str, np.ndarray], n: int) -> Log:
         a: dict[str, np.ndarray] = {"time_s": out["time_s"]}

@@ -44,7 +44,7 @@ use embassy_time::{Duration, Instant, Ticker, Timer};
 use panic_halt as _;
 use wheelleg_core::ahrs::{Ahrs, AhrsConfig};
 use wheelleg_core::controller::io::IMU_DEVICE;
-use wheelleg_core::controller::{Controller, ImuReading, MotorFeedback, SensorFrame, MOTORS};
+use wheelleg_core::controller::{Controller, ImuReading, SensorFrame, MOTORS};
 use wheelleg_core::devices::{Device, DeviceMonitor, MonitorConfig, WarningLevel};
 use wheelleg_core::protocol::bmi088::{self, Bmi088Error, Chip, ImuSample, InitOp};
 use wheelleg_core::protocol::cybergear::{self, CyberGearCommand, CyberGearFeedback, MotionCommand, MotorMode};
@@ -314,7 +314,7 @@ fn sensor_frame(inputs: &ControlInputs, wheels: &mut [c620::WheelOdometer; 2]) -
         let (Some(fb), Some(slot), Some(fresh)) = (fb, frame.motors.get_mut(k), frame.fresh.get_mut(k)) else {
             continue;
         };
-        *slot = MotorFeedback { angle_rad: fb.angle_rad, velocity_rad_s: fb.speed_rad_s, torque_nm: fb.torque_nm };
+        *slot = fb.motor_feedback();
         *fresh = inputs.fresh.get(k).copied().unwrap_or(false) && hip_usable(fb);
     }
     for (w, (fb, odo)) in inputs.wheels.iter().zip(wheels.iter_mut()).enumerate() {
@@ -324,12 +324,7 @@ fn sensor_frame(inputs: &ControlInputs, wheels: &mut [c620::WheelOdometer; 2]) -
         };
         let new = inputs.fresh.get(m).copied().unwrap_or(false);
         // speed-aided turn count: stays right through lost frames (c620::WheelOdometer)
-        let angle_rad = odo.update(if new { Some(fb) } else { None }, inputs.dt_s);
-        *slot = MotorFeedback {
-            angle_rad,
-            velocity_rad_s: fb.rotor_speed_rad_s / c620::M3508_GEAR_RATIO,
-            torque_nm: fb.current_a * c620::M3508_TORQUE_CONSTANT_NM_PER_A,
-        };
+        *slot = fb.motor_feedback(odo.update(if new { Some(fb) } else { None }, inputs.dt_s));
         *fresh = new;
     }
     if let (Some(imu), Some(fresh)) = (inputs.imu, frame.fresh.get_mut(IMU_DEVICE)) {

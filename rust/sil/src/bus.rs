@@ -196,8 +196,8 @@ impl CodecBus {
     ) -> Result<(), SilError> {
         for (m, f) in frames.iter().enumerate().take(HIPS) {
             if let Some(f) = f {
-                let d = cybergear::decode_feedback(f).map_err(|e| frame_err("cybergear feedback", e))?;
-                put(readings, m, [f64::from(d.angle_rad), f64::from(d.speed_rad_s), f64::from(d.torque_nm)]);
+                let r = cybergear::decode_feedback(f).map_err(|e| frame_err("cybergear feedback", e))?.motor_feedback();
+                put(readings, m, [f64::from(r.angle_rad), f64::from(r.velocity_rad_s), f64::from(r.torque_nm)]);
             }
         }
         let count = 2.0 * PI / COUNTS_PER_ROTOR_TURN;
@@ -215,9 +215,13 @@ impl CodecBus {
                 }
                 *z
             });
-            let speed = fb.rotor_speed_rad_s / c620::M3508_GEAR_RATIO;
-            let torque = fb.current_a * c620::M3508_TORQUE_CONSTANT_NM_PER_A;
-            put(readings, HIPS + k, [zero.unwrap_or(0.0) + odo_rad, f64::from(speed), f64::from(torque)]);
+            // the firmware's reading; the angle is offset to the true start (the driver's count at power-up)
+            let r = fb.motor_feedback(0.0);
+            put(
+                readings,
+                HIPS + k,
+                [zero.unwrap_or(0.0) + odo_rad, f64::from(r.velocity_rad_s), f64::from(r.torque_nm)],
+            );
         }
         Ok(())
     }

@@ -106,6 +106,20 @@ pub struct C620Feedback {
     pub temperature_c: u8,
 }
 
+impl C620Feedback {
+    /// The M3508 output shaft's reading in the motor's own frame, as the controller gets it:
+    /// speed = rotor speed ÷ 3591/187, torque = torque current × 0.3 N·m/A; the angle is the
+    /// multi-turn output angle of a [`WheelOdometer`] fed with these frames. Used by the
+    /// firmware and by the SIL plant's codec bus alike.
+    pub fn motor_feedback(&self, output_angle_rad: f32) -> crate::controller::MotorFeedback {
+        crate::controller::MotorFeedback {
+            angle_rad: output_angle_rad,
+            velocity_rad_s: self.rotor_speed_rad_s / M3508_GEAR_RATIO,
+            torque_nm: self.current_a * M3508_TORQUE_CONSTANT_NM_PER_A,
+        }
+    }
+}
+
 fn current_raw(name: &'static str, current_a: f32) -> Result<i16, FrameError> {
     let a = check_range(name, current_a, -CURRENT_MAX_A, CURRENT_MAX_A)?;
     // |a| <= 20 -> |raw| <= 16384; `as` saturates anyway.

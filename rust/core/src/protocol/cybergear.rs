@@ -286,6 +286,18 @@ pub struct CyberGearFeedback {
     pub temperature_c: f32,
 }
 
+impl CyberGearFeedback {
+    /// The shaft reading in the motor's own frame, as the controller gets it (the firmware
+    /// and the SIL plant's codec bus alike).
+    pub fn motor_feedback(&self) -> crate::controller::MotorFeedback {
+        crate::controller::MotorFeedback {
+            angle_rad: self.angle_rad,
+            velocity_rad_s: self.speed_rad_s,
+            torque_nm: self.torque_nm,
+        }
+    }
+}
+
 fn check_motor_id(motor_id: u8) -> Result<(), FrameError> {
     check_field("cybergear motor_id", i32::from(motor_id), 0, i32::from(MAX_MOTOR_ID))
 }
