@@ -145,14 +145,14 @@ def bench_sil(root: Path | None, quick: bool) -> list[Figure]:
     }
     us = mod.interleaved(runs, seconds, repeats=3 if quick else 7)
     base = "bare physics: the loop's trajectory replayed by mujoco.rollout"
-    period_us = 1e3 * 2.0  # µs per simulated ms → per 2 ms period
+    ms_per_period = 2.0  # 500 Hz: µs per simulated ms × 2 = µs per control period
     return [
         Figure("3. SIL loop (rust/sil), Rust controller at 500 Hz, nominal (per simulated ms)", us["loop"], "µs", base, us["bare"],
                f"target: ≤ 1.20×; replay ends {err_nominal():.0e} from the loop's state"),
         Figure("3b. SIL loop, fault: codec bus + 20 % CAN loss, 500 Hz", us["loop_fault"], "µs", base, us["bare_fault"],
                f"target: ≤ 1.20×; replay ends {err_fault():.0e} from the loop's state"),
-        Figure("3c. SIL loop, the core controller called from Python per period", us["python_ctrl"] * period_us / 1e3, "µs/period",
-               "Rust controller in the loop", us["loop"] * period_us / 1e3, "a Python controller gets every plant feature at this cost"),
+        Figure("3c. SIL loop, the core controller called from Python per period", us["python_ctrl"] * ms_per_period, "µs/period",
+               "Rust controller in the loop", us["loop"] * ms_per_period, "a Python controller gets every plant feature at this cost"),
     ]  # fmt: skip
 
 
