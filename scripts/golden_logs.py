@@ -8,7 +8,8 @@
         rewrites the digests from recorded logs.
     python scripts/golden_logs.py compare --logs /tmp/golden [--only NAME ...]
         runs them again and reports, per scenario and array, the largest relative
-        difference to the recorded logs (|a - b| / max(1, |b|)) and whether the digest matches.
+        difference to the recorded logs (|a - b| / max(1, |b|)) and which digests match
+        (digests only where no recorded log is at --logs).
 
 The digests are what the repository keeps (small); the logs are for value comparison.
 """
@@ -96,6 +97,12 @@ def main(argv: list[str] | None = None) -> int:
                 digests[key] = {"digests": digests_of(log), "summary": summary(log)}
                 print(f"{key}: {len(log)} rows, {wall:.1f} s", flush=True)
                 continue
+            got, want = digests_of(log), digests.get(key, {}).get("digests", {})
+            equal = [g for g in got if want.get(g) == got[g]]
+            if not path.exists():  # digests only (the full logs are not kept in the repository)
+                print(f"{key}: digests equal: {','.join(equal) or 'none'} (no recorded log to compare values)", flush=True)
+                worst_all = max(worst_all, 0.0 if "all" in equal else np.inf)
+                continue
             ref = Log.load(path)
             worst, where = 0.0, ""
             for n in ref.names:
@@ -111,8 +118,6 @@ def main(argv: list[str] | None = None) -> int:
                 if r > worst:
                     worst, where = r, n
             worst_all = max(worst_all, worst)
-            got, want = digests_of(log), digests.get(key, {}).get("digests", {})
-            equal = [g for g in got if want.get(g) == got[g]]
             print(f"{key}: max rel diff {worst:.3g} ({where or '-'}), digests equal: {','.join(equal) or 'none'}, {wall:.1f} s", flush=True)
     if args.mode in ("record", "digest"):
         DIGESTS.parent.mkdir(parents=True, exist_ok=True)
