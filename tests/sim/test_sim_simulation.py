@@ -310,3 +310,16 @@ def test_envelope_check_catches_a_plant_without_envelopes():
     assert count(without_env, 0.0, 1.8) > 10.0
     # and the jump really left the ground both times
     assert METRICS["flight_detected"](with_env, 1.0, 1.8) == 1.0
+
+
+def test_a_simulation_made_in_one_thread_runs_in_another():
+    """A viewer may step the simulation from a worker thread: the plant is not bound to the thread that made it."""
+    import threading
+
+    sim = Simulation()
+    sim.set_command(enable=True)
+    out: dict[str, Log] = {}
+    worker = threading.Thread(target=lambda: out.setdefault("log", sim.run(0.2)))
+    worker.start()
+    worker.join()
+    assert len(out["log"]) == 100 and out["log"]["tel_mode"][-1] > 0.0

@@ -180,7 +180,7 @@ impl PeriodController for PyPeriodController<'_> {
 }
 
 /// The emulated robot around one MjModel / MjData (see wheelleg.sim.Simulation).
-#[pyclass(name = "Plant", module = "wheelleg._native", unsendable)]
+#[pyclass(name = "Plant", module = "wheelleg._native")]
 pub struct PyPlant {
     inner: Plant,
     // keep the MuJoCo objects alive (Physics points into them)

@@ -47,6 +47,13 @@ pub struct Physics {
     owned: bool,
 }
 
+// SAFETY: MuJoCo's model and data are plain memory with no thread affinity. Every write
+// (stepping, ctrl, forces, friction) takes `&mut self`; the `&self` methods only read (and
+// call MuJoCo functions that take const pointers), so shared references may cross threads.
+unsafe impl Send for Physics {}
+// SAFETY: as above.
+unsafe impl Sync for Physics {}
+
 /// A contact of the current step: its geoms and the z component of its normal.
 #[derive(Clone, Copy, Debug)]
 pub struct ContactGeoms {
