@@ -323,3 +323,31 @@ def test_a_simulation_made_in_one_thread_runs_in_another():
     worker.start()
     worker.join()
     assert len(out["log"]) == 100 and out["log"]["tel_mode"][-1] > 0.0
+
+
+def test_the_core_controller_loop_lets_other_python_threads_run():
+    """With the core controller nothing in the loop needs Python per period: the run releases
+    the GIL, so a UI thread keeps going (its longest pause is far below the run's wall time)."""
+    import threading
+    import time
+
+    sim = Simulation()
+    sim.set_command(enable=True)
+    sim.run(0.1)
+    span: dict[str, float] = {}
+
+    def work():
+        span["t0"] = time.perf_counter()
+        sim.run(10.0)
+        span["t1"] = time.perf_counter()
+
+    worker = threading.Thread(target=work)
+    worker.start()
+    stamps = []
+    while worker.is_alive():
+        stamps.append(time.perf_counter())
+    worker.join()
+    inside = [t for t in stamps if span["t0"] <= t <= span["t1"]]
+    wall = span["t1"] - span["t0"]
+    pauses = np.diff([span["t0"], *inside, span["t1"]])  # the UI thread's pauses during the run
+    assert pauses.max() < 0.3 * wall, (pauses.max(), wall)

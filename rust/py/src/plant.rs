@@ -44,16 +44,20 @@ fn biases_of(b: [f64; 8]) -> ImuBiases {
 }
 
 /// numpy's generators behind the plant's streams (`imu_noise_block()`, `loss_block()`).
-struct PyRandom<'py> {
-    obj: Bound<'py, PyAny>,
+/// Holds no GIL: it takes it for the call (once per block of thousands of periods), so
+/// the loop around the core controller can run with the GIL released.
+struct PyRandom {
+    obj: Py<PyAny>,
     err: Option<PyErr>,
 }
 
-impl PyRandom<'_> {
+impl PyRandom {
     fn block(&mut self, method: &str) -> Result<Vec<f64>, SilError> {
-        let got = self.obj.call_method0(method).and_then(|b| {
-            let a: PyReadonlyArray2<'_, f64> = b.extract()?;
-            Ok(a.as_array().iter().copied().collect::<Vec<f64>>())
+        let got = Python::with_gil(|py| {
+            self.obj.bind(py).call_method0(method).and_then(|b| {
+                let a: PyReadonlyArray2<'_, f64> = b.extract()?;
+                Ok(a.as_array().iter().copied().collect::<Vec<f64>>())
+            })
         });
         got.map_err(|e| {
             let msg = format!("{method}(): {e}");
@@ -63,7 +67,7 @@ impl PyRandom<'_> {
     }
 }
 
-impl Randomness for PyRandom<'_> {
+impl Randomness for PyRandom {
     fn imu_noise_block(&mut self) -> Result<Vec<f64>, SilError> {
         self.block("imu_noise_block")
     }
@@ -315,9 +319,11 @@ impl PyPlant {
         accepts: Vec<bool>,
         ntel: usize,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let mut rnd = PyRandom { obj: random.clone(), err: None };
+        let mut rnd = PyRandom { obj: random.clone().unbind(), err: None };
         let log = if let Ok(mut core) = controller.downcast::<PyController>().map(|c| c.borrow_mut()) {
-            let got = self.inner.run(n, &mut core.inner, &mut rnd);
+            // no Python per period: other Python threads (a viewer, a UI) run meanwhile
+            let (plant, ctrl, r) = (&mut self.inner, &mut core.inner, &mut rnd);
+            let got = py.allow_threads(move || plant.run(n, ctrl, r));
             if let Ok(l) = &got {
                 if let Some(last) = l.telemetry.chunks(core.telemetry.len()).last() {
                     if last.len() == core.telemetry.len() {
