@@ -1,9 +1,8 @@
 """Record SIL runs as the PIL input: rust/pil/frames/sil_modes_500hz.bin.
 
 Each segment in rust/pil/segments/*.toml is a scenario (the format of
-python/wheelleg/scenarios) run by the SIL (``wheelleg.sim.run_scenario``, the
-Python loop so that every period goes through ``Controller.step_flat``) with a
-recorder around the controller: what the controller read (the 28 sensor values
+python/wheelleg/scenarios) run by the SIL (``wheelleg.sim.run_scenario``) with the
+core controller wrapped as a Python controller that records, what the controller read (the 28 sensor values
 in ``wheelleg.SENSOR_LAYOUT`` order, motor frames, 7 fresh flags) and was asked
 (command, dt), every period. Segments are concatenated; the first record of a
 segment carries the reset flag (the replay starts a fresh ``Controller``). The
@@ -20,7 +19,7 @@ Format (little endian):
 Re-record after changing the model, the plant or a segment, not after changing
 the controller: any controller version must give the same outputs on both sides.
 
-Run: .venv/bin/python rust/pil/record_frames.py
+Run: .venv/bin/python rust/pil/record_frames.py [OUT.bin]
 """
 
 from __future__ import annotations
@@ -34,7 +33,7 @@ from typing import Any
 import numpy as np
 
 import wheelleg
-from wheelleg.sim import simulation
+from wheelleg.sim.simulation import COMMAND_FIELDS
 from wheelleg.sim.scenario import run_scenario
 
 HERE = Path(__file__).resolve().parent
@@ -44,32 +43,38 @@ MAGIC = b"WLPIL\x02\x00\x00"
 RECORD = struct.Struct("<28fBB2x6f")
 RESET = 8
 MODES = ["Disabled", "StandUp", "Balance", "Fallen", "Fault"]
+FRAME_FIELDS = ("hip_angle_rad", "hip_velocity_rad_s", "hip_torque_nm", "wheel_angle_rad", "wheel_velocity_rad_s",
+                "wheel_torque_nm", "imu_quat_wxyz", "imu_gyro_rad_s", "imu_accel_m_s2")  # fmt: skip
 JUMPS = ["Idle", "Crouch", "Thrust", "Retract", "Land", "Recover", "Cooldown"]
 
 
 class Recorder:
-    """The SIL's controller with every step_flat call recorded."""
+    """The core controller as a Python controller of the SIL (called per period from the
+    plant's loop), every step recorded in the PIL's format."""
 
-    def __init__(self, inner: Any, records: list[bytes], seen: Counter) -> None:
-        self._inner, self._records, self._seen = inner, records, seen
+    def __init__(self, records: list[bytes], seen: Counter) -> None:
+        self._inner = wheelleg.Controller()
+        self._records, self._seen = records, seen
         self._first = True
-        names = list(wheelleg.TELEMETRY_NAMES)
-        self._mode, self._jump, self._air = (names.index(n) for n in ("mode", "jump_state", "airborne"))
+        self.telemetry_names = tuple(wheelleg.TELEMETRY_NAMES)
+        self._mode, self._jump, self._air = (self.telemetry_names.index(n) for n in ("mode", "jump_state", "airborne"))
 
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self._inner, name)
+    def reset(self) -> None:
+        self._inner.reset()
+        self._first = True
 
-    def step(self, *args: Any) -> Any:
-        raise RuntimeError("record_frames: the SIL called Controller.step, not step_flat; nothing would be recorded")
-
-    def step_flat(self, flat: np.ndarray, fresh: np.ndarray, cmd: Any, dt: float) -> Any:
+    def step(self, frame: Any, command: Any, dt: float) -> Any:
+        # the Python frame's fields, in order, are wheelleg.SENSOR_LAYOUT
+        flat = np.concatenate([np.ravel(getattr(frame, k)) for k in FRAME_FIELDS]).astype(np.float32)
+        fresh = np.asarray(frame.fresh, dtype=bool)
+        cmd = wheelleg.Command(**{k: getattr(command, k) for k in COMMAND_FIELDS})
         torques, tel = self._inner.step_flat(flat, fresh, cmd, dt)
         bits = sum(1 << i for i, f in enumerate(fresh) if f)
         flags = int(cmd.enable) | int(cmd.turn_compensation) << 1 | int(cmd.jump) << 2 | (RESET if self._first else 0)
         self._first = False
         self._records.append(
             RECORD.pack(
-                *np.asarray(flat, np.float32).tolist(),
+                *flat.tolist(),
                 bits,
                 flags,
                 cmd.speed_m_s,
@@ -88,25 +93,16 @@ class Recorder:
 
 
 def record_segment(path: Path, records: list[bytes]) -> Counter:
-    """Runs one segment with the recorder in place of the SIL's controller."""
+    """Runs one segment with the recorder as the SIL's controller."""
     seen: Counter = Counter()
-    plain_init = simulation.Simulation.__init__
-
-    def init(self: Any, *args: Any, **kwargs: Any) -> None:
-        plain_init(self, *args, **kwargs)
-        self.controller = Recorder(self.controller, records, seen)
-
-    simulation.Simulation.__init__ = init  # type: ignore[method-assign]
-    try:
-        result = run_scenario(path, seed=0, native_loop=False)
-    finally:
-        simulation.Simulation.__init__ = plain_init  # type: ignore[method-assign]
+    result = run_scenario(path, seed=0, controller=Recorder(records, seen))
     verdict = "criteria pass" if result.passed else "criteria FAIL"
     print(f"{path.name}: {sum(seen[m] for m in MODES)} periods ({verdict}), {dict(sorted(seen.items()))}")
     return seen
 
 
 def main() -> int:
+    out = Path(sys.argv[1]) if len(sys.argv) > 1 else OUT
     records: list[bytes] = []
     total: Counter = Counter()
     for path in SEGMENTS:
@@ -115,9 +111,9 @@ def main() -> int:
     if missing:
         print(f"record_frames: the segments never reach {missing}", file=sys.stderr)
         return 1
-    OUT.parent.mkdir(parents=True, exist_ok=True)
-    OUT.write_bytes(MAGIC + struct.pack("<II", len(records), RECORD.size) + b"".join(records))
-    print(f"{OUT}: {len(records)} records of {RECORD.size} bytes from {len(SEGMENTS)} segments")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_bytes(MAGIC + struct.pack("<II", len(records), RECORD.size) + b"".join(records))
+    print(f"{out}: {len(records)} records of {RECORD.size} bytes from {len(SEGMENTS)} segments")
     return 0
 
 

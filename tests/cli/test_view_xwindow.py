@@ -26,7 +26,6 @@ from wheelleg.viewer.window import RUNNING
 
 pytestmark = [
     pytest.mark.xwindow,
-    pytest.mark.skipif(not hasattr(wheelleg, "Controller"), reason="wheelleg.Controller not built"),
 ]
 
 #: Wall-clock limits, s: the window must appear within STARTUP_S, the program end within EXIT_S of Quit.

@@ -10,7 +10,6 @@ from wheelleg.viewer import keys
 from wheelleg.viewer.remote_state import RemoteInput, RemoteState
 from wheelleg.viewer.session import MAX_LAG_S, Pacer, Session
 
-needs_native = pytest.mark.skipif(not hasattr(wheelleg, "Controller"), reason="wheelleg.Controller not built")
 
 
 def test_no_remote_key_is_a_mujoco_viewer_binding():
@@ -96,7 +95,6 @@ def test_remote_state_adds_sources_and_keeps_switches():
     assert rs.fields()["right_y"] == 0.0 and rs.fields()["switch_right"] == "middle" and rs.fields()["keys"] == []
 
 
-@needs_native
 def test_two_switch_presses_in_one_loop_still_arm():
     """7 then 8 before a single frame went out: S2 down reaches the mapper first, then middle enables."""
     s = Session(noise=False)
@@ -135,7 +133,6 @@ def test_pacer_measures_the_real_time_factor():
     assert p.measured() == pytest.approx(0.5)
 
 
-@needs_native
 def test_session_arms_stands_and_drives_through_the_remote():
     s = Session(noise=False, keep_log=True)
     assert s.frame_s == pytest.approx(0.014)
@@ -159,7 +156,6 @@ def test_session_arms_stands_and_drives_through_the_remote():
     assert s.sim.time_s == 0.0 and s.remote.switches["switch_right"] == "down"
 
 
-@needs_native
 def test_viewer_commands_pause_step_rate_camera_reset():
     from wheelleg.viewer.window import Viewer
 

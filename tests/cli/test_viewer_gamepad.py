@@ -86,7 +86,6 @@ def test_every_mapped_button_is_an_sdl_controller_button(pad):
         assert hasattr(pygame, f"CONTROLLER_BUTTON_{b.button}"), b
 
 
-@pytest.mark.skipif(not hasattr(wheelleg, "Controller"), reason="wheelleg.Controller not built")
 def test_gamepad_drives_the_robot_through_the_remote_mapper(pad):
     from wheelleg.viewer.session import Session
 

@@ -82,7 +82,6 @@ def test_a_port_that_does_not_open_is_named():
         SerialRemote("/dev/does-not-exist")
 
 
-@pytest.mark.skipif(not hasattr(wheelleg, "Controller"), reason="wheelleg.Controller not built")
 def test_serial_frames_stand_the_robot_up_and_drive_it(pty_remote):
     from wheelleg.viewer.session import Session
 

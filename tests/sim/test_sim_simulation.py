@@ -9,10 +9,9 @@ import numpy as np
 import pytest
 
 import wheelleg
-from sim_helpers import ScriptedController
+from sim_helpers import ScriptedController, probed
 from wheelleg.sim import COMMAND_FIELDS, Log, Simulation, ZeroController
 from wheelleg.sim.plant import MOTOR_SIGN
-from wheelleg.sim.simulation import _TRUTH_COLS
 
 
 
@@ -46,7 +45,7 @@ def test_closed_loop_latency_in_periods(latency):
     assert applied[step_at + delay] == pytest.approx(1.0, abs=2e-3)  # C620 current quantisation
     np.testing.assert_array_equal(log["tel_period"], np.arange(len(log)))
     # the right wheel motor is mirrored: +1 N·m in its frame is −1 N·m at the joint
-    assert sim.plant.joint_applied_nm[5] == pytest.approx(-1.0, abs=2e-3)
+    assert sim.data.ctrl[sim.model.actuator("right_wheel").id] == pytest.approx(-1.0, abs=2e-3)
     assert log["torque_applied_nm"][-1, 5] == pytest.approx(1.0, abs=2e-3)
 
 
@@ -191,21 +190,38 @@ def test_bad_keyframe_is_named():
 
 
 # -- the Rust controller ------------------------------------------------------------------------
-def test_flat_fast_path_equals_sensor_frame_path():
-    """step_flat (the harness's path) and step(SensorFrame(...)) see the same frame."""
-    sim = Simulation(noise=True)
-    sim.set_command(enable=True)
-    log = sim.run(0.3)
-    kw = sim.plant.readings.frame_kwargs()
-    a, b = wheelleg.Controller(), wheelleg.Controller()
-    cmd = wheelleg.Command(enable=True)
-    for _ in range(50):
-        ta, tel_a = a.step(wheelleg.SensorFrame(**kw), cmd, 0.002)
-        np.take(sim.plant.readings.flat, sim._flat_order, out=sim._flat64)
-        tb, tel_b = b.step_flat(sim._flat64.astype(np.float32), sim.plant.readings.fresh, cmd, 0.002)
-        np.testing.assert_array_equal(ta, tb)
-        np.testing.assert_array_equal(tel_a, tel_b)
-    assert len(log.telemetry_names) == len(wheelleg.TELEMETRY_NAMES)
+class _CoreThroughPython:
+    """wheelleg.Controller called from Python per period, with the frames a Python controller gets."""
+
+    telemetry_names = tuple(wheelleg.TELEMETRY_NAMES)
+
+    def __init__(self):
+        self.inner = wheelleg.Controller()
+
+    def step(self, frame, command, dt):
+        kw = {k: getattr(frame, k) for k in frame.__slots__}
+        cmd = wheelleg.Command(**{k: getattr(command, k) for k in COMMAND_FIELDS})
+        return self.inner.step(wheelleg.SensorFrame(**kw), cmd, dt)
+
+    def reset(self):
+        self.inner.reset()
+
+
+def test_python_controller_path_equals_the_in_loop_core_controller():
+    """The core controller inside the Rust loop and the same controller called from Python
+    per period (Python frames and commands) give the same log, value for value."""
+    logs = []
+    for controller in (None, _CoreThroughPython()):
+        sim = Simulation(noise=True, controller=controller, seed=3)
+        sim.set_command(enable=True)
+        first = sim.run(0.5)
+        sim.set_command(ramp_s=0.2, speed_m_s=0.4)
+        logs.append(Log.concat([first, sim.run(0.5)]))
+    a, b = logs
+    assert a.names == b.names
+    for name in a.names:
+        np.testing.assert_array_equal(a[name], b[name], err_msg=name)
+    assert len(a.telemetry_names) == len(wheelleg.TELEMETRY_NAMES)
 
 
 def test_plant_and_controller_agree_on_motor_frames():
@@ -251,21 +267,22 @@ def test_harness_command_fields_are_the_rust_commands():
 
 
 def test_truth_row_matches_the_model_accessors():
-    sim = Simulation(controller=ZeroController())
-    sim.run(0.3)  # moving: legs folding, body tipping
-    mujoco.mj_step1(sim.model, sim.data)
-    row = np.zeros(64)
-    sim._truth_kinematics(row)
-    log = sim._make_log(np.zeros(1), row[None, :_TRUTH_COLS], np.zeros((1, 28)), np.zeros((1, 0)), np.zeros((1, 9)), np.zeros((1, 6)), np.zeros((1, 6)))
-    pose = sim.robot.base_pose(sim.data)
-    np.testing.assert_allclose(log["truth_pos_m"][0], pose.pos_m)
-    np.testing.assert_allclose(log["truth_vel_m_s"][0], pose.lin_vel_m_s)
-    np.testing.assert_allclose(log["truth_ang_vel_rad_s"][0], pose.ang_vel_rad_s)
-    assert log["truth_phi_rad"][0] == pytest.approx(sim.robot.base_pitch_rad(sim.data), abs=1e-9)
+    sim, probe = probed()
+    log = sim.run(0.3)  # moving: legs folding, body tipping
+    data = mujoco.MjData(sim.model)  # the last sample instant's state, derived again by mj_forward
+    data.qpos[:], data.qvel[:] = probe.qpos[-1], probe.qvel[-1]
+    mujoco.mj_forward(sim.model, data)
+    pose = sim.robot.base_pose(data)
+    np.testing.assert_allclose(log["truth_pos_m"][-1], pose.pos_m)
+    np.testing.assert_allclose(log["truth_vel_m_s"][-1], pose.lin_vel_m_s)
+    np.testing.assert_allclose(log["truth_ang_vel_rad_s"][-1], pose.ang_vel_rad_s)
+    assert log["truth_phi_rad"][-1] == pytest.approx(sim.robot.base_pitch_rad(data), abs=1e-9)
     for i, side in enumerate(("left", "right")):
-        assert log["truth_loop_gap_m"][0, i] == pytest.approx(sim.robot.loop_gap_m(sim.data, side), abs=1e-12)
-    yaw = log["truth_yaw_rad"][0]
-    assert log["truth_forward_vel_m_s"][0] == pytest.approx(math.cos(yaw) * pose.lin_vel_m_s[0] + math.sin(yaw) * pose.lin_vel_m_s[1])
+        assert log["truth_loop_gap_m"][-1, i] == pytest.approx(sim.robot.loop_gap_m(data, side), abs=1e-12)
+        assert log["truth_wheel_z_m"][-1, i] == pytest.approx(data.body(f"{side}_wheel").xpos[2], abs=1e-12)
+    yaw = log["truth_yaw_rad"][-1]
+    v = pose.lin_vel_m_s
+    assert log["truth_forward_vel_m_s"][-1] == pytest.approx(math.cos(yaw) * v[0] + math.sin(yaw) * v[1])
 
 
 def _jump_log(envelope: bool) -> Log:
@@ -302,3 +319,44 @@ def test_envelope_check_judges_what_the_controller_asked_for():
     assert METRICS["envelope_violations"](with_env, 0.0, 1.8) > 10.0
     # and the jump really left the ground both times
     assert METRICS["flight_detected"](with_env, 1.0, 1.8) == 1.0
+
+
+def test_a_simulation_made_in_one_thread_runs_in_another():
+    """A viewer may step the simulation from a worker thread: the plant is not bound to the thread that made it."""
+    import threading
+
+    sim = Simulation()
+    sim.set_command(enable=True)
+    out: dict[str, Log] = {}
+    worker = threading.Thread(target=lambda: out.setdefault("log", sim.run(0.2)))
+    worker.start()
+    worker.join()
+    assert len(out["log"]) == 100 and out["log"]["tel_mode"][-1] > 0.0
+
+
+def test_the_core_controller_loop_lets_other_python_threads_run():
+    """With the core controller nothing in the loop needs Python per period: the run releases
+    the GIL, so a UI thread keeps going (its longest pause is far below the run's wall time)."""
+    import threading
+    import time
+
+    sim = Simulation()
+    sim.set_command(enable=True)
+    sim.run(0.1)
+    span: dict[str, float] = {}
+
+    def work():
+        span["t0"] = time.perf_counter()
+        sim.run(10.0)
+        span["t1"] = time.perf_counter()
+
+    worker = threading.Thread(target=work)
+    worker.start()
+    stamps = []
+    while worker.is_alive():
+        stamps.append(time.perf_counter())
+    worker.join()
+    inside = [t for t in stamps if span["t0"] <= t <= span["t1"]]
+    wall = span["t1"] - span["t0"]
+    pauses = np.diff([span["t0"], *inside, span["t1"]])  # the UI thread's pauses during the run
+    assert pauses.max() < 0.3 * wall, (pauses.max(), wall)

@@ -351,9 +351,7 @@ def remote_ranges() -> dict[str, tuple[float, float]]:
     if not REMOTE_RANGES:
         import wheelleg
 
-        cfg = wheelleg.RemoteMapper.config_dict() if hasattr(wheelleg.RemoteMapper, "config_dict") else None
-        if cfg is None:
-            raise RuntimeError("wheelleg.RemoteMapper has no config_dict(): rebuild the extension")
+        cfg = wheelleg.RemoteMapper.config_dict()
 
         def r(key: str) -> float:
             return round(float(cfg[key]), 6)  # f32 settings: 0.27000001 -> 0.27
