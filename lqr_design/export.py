@@ -36,9 +36,7 @@ def f32_literal(v: float) -> str:
     return s
 
 
-def render(
-    coeffs32: np.ndarray, l0_min_m: float, l0_max_m: float, robot, leg_at_wheel_kg: float, digest: str
-) -> str:
+def render(coeffs32: np.ndarray, l0_min_m: float, l0_max_m: float, robot, leg_at_wheel_kg: float, digest: str) -> str:
     """Unformatted Rust text; `format_rust` makes it rustfmt-clean."""
     rows = []
     for i in range(2):

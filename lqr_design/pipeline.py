@@ -55,7 +55,5 @@ def run_design(model_path: Path = DEFAULT_MODEL, config_path: Path = DEFAULT_CON
     # at the middle of the range: the support-force estimate needs it.
     mid = robot.leg_at(0.5 * (cfg.l0_min_m + cfg.l0_max_m))
     leg_at_wheel_kg = robot.constants.leg_mass_kg * mid.com_to_hip_m / mid.l0_m
-    text = format_rust(
-        render(fit.coeffs32, cfg.l0_min_m, cfg.l0_max_m, robot.constants, leg_at_wheel_kg, digest), cwd=REPO
-    )
+    text = format_rust(render(fit.coeffs32, cfg.l0_min_m, cfg.l0_max_m, robot.constants, leg_at_wheel_kg, digest), cwd=REPO)
     return Design(robot, cfg, sweep, fit, text, time.perf_counter() - t0)

@@ -26,15 +26,15 @@ from collections import deque
 # and the libgcc names of the same (__adddf3, __extendsfdf2, __ltdf2, ...).
 SOFT_F64 = re.compile(r"^(__aeabi_(d[a-z0-9]+|[a-z0-9]*2d)|__\w+df[23]|__extendsfdf2|__truncdfsf2|__float\w*df|__fix\w*df\w*)$")
 FUNC = re.compile(r"^([0-9a-f]+) <(.+)>:$")
-BRANCH = re.compile(r"^\s*[0-9a-f]+:\s+(?:bl|blx|b|b\.w|b\.n|b[a-z]{2}(?:\.w|\.n)?|cbn?z)\s+(?:r\d+,\s*)?[0-9a-f]+ <([^>+]+)(?:\+0x[0-9a-f]+)?>")
+BRANCH = re.compile(
+    r"^\s*[0-9a-f]+:\s+(?:bl|blx|b|b\.w|b\.n|b[a-z]{2}(?:\.w|\.n)?|cbn?z)\s+(?:r\d+,\s*)?[0-9a-f]+ <([^>+]+)(?:\+0x[0-9a-f]+)?>"
+)
 INDIRECT = re.compile(r"^\s*[0-9a-f]+:\s+blx\s+r\d+")
 
 
 def call_graph(elf: str) -> tuple[dict[str, set[str]], dict[str, int]]:
     """Callees and indirect-call counts of every function in `elf`."""
-    out = subprocess.run(
-        ["arm-none-eabi-objdump", "-d", "--no-show-raw-insn", elf], check=True, capture_output=True, text=True
-    ).stdout
+    out = subprocess.run(["arm-none-eabi-objdump", "-d", "--no-show-raw-insn", elf], check=True, capture_output=True, text=True).stdout
     graph: dict[str, set[str]] = {}
     indirect: dict[str, int] = {}
     current = None

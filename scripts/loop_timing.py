@@ -1,6 +1,6 @@
 """Wall time per simulated second of scenarios (best of N), for the plant's speed figures.
 
-    python scripts/loop_timing.py s02_balance_rest s16a_fault_hip_offline ... [--repeats 3]
+python scripts/loop_timing.py s02_balance_rest s16a_fault_hip_offline ... [--repeats 3]
 """
 
 from __future__ import annotations

@@ -5,6 +5,7 @@ The controller is the Rust crate ``wheelleg-core``, compiled into
 MuJoCo harness around it. All quantities are SI (m, rad, s, kg, N, N·m).
 """
 
+from wheelleg import sim
 from wheelleg._native import (
     GAIN_COEFFS,
     L0_MAX_M,
@@ -33,7 +34,6 @@ from wheelleg._native import (
     lqr_gain,
     parse_dbus,
 )
-from wheelleg import sim
 
 __all__ = [
     "GAIN_COEFFS",

@@ -94,9 +94,9 @@ def _write_outputs(
     if log is not None:
         print(f"log: {result.log.save(log)}")
     if plot is not None:
-        from wheelleg.plots import save_plot
-
         import textwrap
+
+        from wheelleg.plots import save_plot
 
         verdict = "PASS" if result.passed else "FAIL"
         title = f"{sc.name} ({verdict}, seed {result.seed})\n" + textwrap.fill(sc.description, 110)
@@ -280,9 +280,7 @@ def suite_ok(results: Sequence[RunSummary]) -> bool:
 def suite_table(results: Sequence[RunSummary], wall_s: float, jobs: int) -> str:
     lines = [f"{'scenario':24s} {'seed':>4s} {'result':6s} {'sim s':>6s} {'wall s':>7s}  failed criteria", "-" * 83]
     for r in results:
-        lines.append(
-            f"{r.name:24s} {r.seed:4d} {_verdict(r):6s} {r.sim_s:6.1f} {r.wall_s:7.2f}  {'; '.join(r.failures)}"
-        )
+        lines.append(f"{r.name:24s} {r.seed:4d} {_verdict(r):6s} {r.sim_s:6.1f} {r.wall_s:7.2f}  {'; '.join(r.failures)}")
     verdicts = [_verdict(r) for r in results]
     lines.append("-" * 83)
     lines.append(
@@ -423,9 +421,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--log", type=Path, metavar="NPZ", help="write the run's log when the window closes (wheelleg.sim.Log)")
     p.add_argument("--rate", type=float, default=1.0, help="real-time factor at the start (0.125 ... 2; F11/F12 change it)")
     p.add_argument("--gamepad", action="store_true", help="also drive with a USB gamepad (SDL via pygame, extra [view])")
-    p.add_argument(
-        "--remote-serial", metavar="PORT", help="a real DR16 receiver on a serial adapter (e.g. /dev/ttyUSB0; extra [view])"
-    )
+    p.add_argument("--remote-serial", metavar="PORT", help="a real DR16 receiver on a serial adapter (e.g. /dev/ttyUSB0; extra [view])")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--no-noise", action="store_true")
     p = sub.add_parser(

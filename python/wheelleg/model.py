@@ -6,13 +6,13 @@ to know the joint order. Frames, signs and names: docs/conventions.md.
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
 import mujoco
 import numpy as np
+import tomllib
 
 SIDES = ("left", "right")
 #: Hip joints and the wheel joint of each side: the six motor joints.
@@ -42,9 +42,7 @@ def models_dir() -> Path:
     for candidate in (here / "models", here.parents[1] / "models"):
         if (candidate / "wheelleg.xml").is_file():
             return candidate
-    raise FileNotFoundError(
-        f"wheelleg models not found: looked for wheelleg.xml in {here / 'models'} and {here.parents[1] / 'models'}"
-    )
+    raise FileNotFoundError(f"wheelleg models not found: looked for wheelleg.xml in {here / 'models'} and {here.parents[1] / 'models'}")
 
 
 def model_path(name: str | Path = "scene.xml") -> Path:
@@ -92,9 +90,7 @@ class Robot:
         self._qadr = {n: int(model.joint(n).qposadr[0]) for n in names}
         self._dadr = {n: int(model.joint(n).dofadr[0]) for n in names}
         self._act = {n: int(model.actuator(n).id) for n in ACTUATORS}
-        self._sensor = {
-            model.sensor(i).name: (int(model.sensor_adr[i]), int(model.sensor_dim[i])) for i in range(model.nsensor)
-        }
+        self._sensor = {model.sensor(i).name: (int(model.sensor_adr[i]), int(model.sensor_dim[i])) for i in range(model.nsensor)}
         self._wheel_geom = {s: int(model.geom(f"{s}_wheel").id) for s in SIDES}
         self._site = {n: int(model.site(n).id) for n in ("imu",) + tuple(f"{s}_{k}" for s in SIDES for k in ("a", "e", "c_b", "c_d"))}
         self._base = int(model.body("base").id)

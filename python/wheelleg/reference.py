@@ -220,6 +220,4 @@ def step(
     inputs: Inputs = Inputs(),
 ) -> tuple[LegResult, LegResult]:
     """Both legs (left, right): the numpy counterpart of one balance step of the core."""
-    return tuple(
-        step_leg(leg, motor_angle_rad, motor_velocity_rad_s, imu_quat_wxyz, imu_gyro_rad_s, inputs) for leg in (0, 1)
-    )  # type: ignore[return-value]
+    return tuple(step_leg(leg, motor_angle_rad, motor_velocity_rad_s, imu_quat_wxyz, imu_gyro_rad_s, inputs) for leg in (0, 1))  # type: ignore[return-value]

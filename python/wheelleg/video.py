@@ -84,9 +84,7 @@ class OffscreenRenderer:
         mujoco.mjv_updateScene(self.model, data, self._opt, self._pert, self.camera, mujoco.mjtCatBit.mjCAT_ALL, self._scene)
         mujoco.mjr_render(self._rect, self._scene, self._con)
         if text:
-            mujoco.mjr_overlay(
-                mujoco.mjtFont.mjFONT_NORMAL, mujoco.mjtGridPos.mjGRID_BOTTOMLEFT, self._rect, text, "", self._con
-            )
+            mujoco.mjr_overlay(mujoco.mjtFont.mjFONT_NORMAL, mujoco.mjtGridPos.mjGRID_BOTTOMLEFT, self._rect, text, "", self._con)
         mujoco.mjr_readPixels(self._rgb, None, self._rect, self._con)
         return np.flipud(self._rgb).copy()
 
@@ -172,9 +170,7 @@ def write_video(
     return path
 
 
-def write_strip(
-    log: Log, path: str | Path, scene: str | Path | None = None, frames: int = 6, width: int = 320, height: int = 240
-) -> Path:
+def write_strip(log: Log, path: str | Path, scene: str | Path | None = None, frames: int = 6, width: int = 320, height: int = 240) -> Path:
     """A PNG of `frames` renderings side by side at evenly spaced times of the run; returns the path."""
     from matplotlib.image import imsave
 

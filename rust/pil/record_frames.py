@@ -33,8 +33,8 @@ from typing import Any
 import numpy as np
 
 import wheelleg
-from wheelleg.sim.simulation import COMMAND_FIELDS
 from wheelleg.sim.scenario import run_scenario
+from wheelleg.sim.simulation import COMMAND_FIELDS
 
 HERE = Path(__file__).resolve().parent
 SEGMENTS = sorted((HERE / "segments").glob("*.toml"))

@@ -13,7 +13,6 @@ from wheelleg.replay import Replayer
 from wheelleg.sim import Log, Simulation
 
 
-
 @pytest.fixture(scope="module")
 def stand_up():
     """0.5 s of the stand-up from lying, and the true qpos at 0.1 s intervals."""

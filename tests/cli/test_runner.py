@@ -8,7 +8,6 @@ import pytest
 from wheelleg.sim import load_scenario, run_scenario
 
 
-
 def test_sliced_run_equals_run_scenario():
     sc = load_scenario("s09_low_friction")  # commands with ramps and a friction patch
     calls = []

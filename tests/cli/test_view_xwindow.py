@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import wheelleg
+
 from wheelleg.sim import Log
 from wheelleg.sim.metrics import MODE_CODES
 from wheelleg.viewer import keys

@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import glfw
 import pytest
-import wheelleg
+
 from wheelleg.sim.metrics import MODE_CODES
 from wheelleg.viewer import keys
 from wheelleg.viewer.remote_state import RemoteInput, RemoteState
 from wheelleg.viewer.session import MAX_LAG_S, Pacer, Session
-
 
 
 def test_no_remote_key_is_a_mujoco_viewer_binding():

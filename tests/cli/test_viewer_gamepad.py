@@ -7,7 +7,7 @@ import ctypes
 import sys
 
 import pytest
-import wheelleg
+
 from wheelleg.viewer.gamepad import GAMEPAD_BUTTONS, Gamepad
 from wheelleg.viewer.remote_state import RemoteInput
 
@@ -34,9 +34,7 @@ class VirtualPad:
         self.joy = sdl.SDL_JoystickOpen(self.index)
         pygame.event.pump()
         # raw indices of SDL's standard names in the mapping SDL made for the virtual pad
-        self.raw = {
-            k: int(v[1:]) for k, v in ctl.Controller(self.index).get_mapping().items() if v[:1] in "ab" and v[1:].isdigit()
-        }
+        self.raw = {k: int(v[1:]) for k, v in ctl.Controller(self.index).get_mapping().items() if v[:1] in "ab" and v[1:].isdigit()}
 
     def axis(self, name: str, value: float) -> None:
         self.sdl.SDL_JoystickSetVirtualAxis(self.joy, self.raw[name], int(max(-32768, min(32767, value * 32767))))

@@ -8,7 +8,7 @@ import threading
 import time
 
 import pytest
-import wheelleg
+
 from wheelleg.remote import KEYS, NEUTRAL, encode_dbus
 from wheelleg.viewer.serial_remote import DbusFramer, SerialRemote
 
@@ -87,9 +87,7 @@ def test_serial_frames_stand_the_robot_up_and_drive_it(pty_remote):
 
     master, remote = pty_remote
     s = Session(noise=False)
-    script = (
-        [frame(switch_right="down")] * 5 + [frame(switch_right="middle")] * 20 + [frame(switch_right="middle", right_y=1.0)] * 5
-    )
+    script = [frame(switch_right="down")] * 5 + [frame(switch_right="middle")] * 20 + [frame(switch_right="middle", right_y=1.0)] * 5
     writer = threading.Thread(target=feed, args=(master, script))
     writer.start()
     t_end = time.monotonic() + 5.0

@@ -6,8 +6,8 @@ import sys
 
 import numpy as np
 import pytest
-
 from conftest import REPO
+
 from lqr_design import DesignError, run_design
 from lqr_design.config import check_weights
 from lqr_design.sweep import check_controllable, lqr_sweep

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import mujoco
 import pytest
+from model_sim import Sim
 
 from wheelleg import model as wm
-
-from model_sim import Sim
 
 
 @pytest.fixture(scope="session")

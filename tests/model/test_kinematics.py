@@ -53,8 +53,10 @@ def test_axle_matches_five_bar(sim):
             worst_c = max(worst_c, float(np.linalg.norm(c - np.array(pose.c))))
             worst_l0 = max(worst_l0, abs(float(np.hypot(*v)) - pose.l0))
             worst_phi0 = max(worst_phi0, abs(float(np.arctan2(v[1], v[0])) - pose.phi0))
-    print(f"\nFiveBar agreement over {len(pairs)} pairs per side: |dC| {worst_c * 1e3:.2e} mm, "
-          f"|dL0| {worst_l0 * 1e3:.2e} mm, |dphi0| {worst_phi0:.2e} rad")
+    print(
+        f"\nFiveBar agreement over {len(pairs)} pairs per side: |dC| {worst_c * 1e3:.2e} mm, "
+        f"|dL0| {worst_l0 * 1e3:.2e} mm, |dphi0| {worst_phi0:.2e} rad"
+    )
     assert worst_c < TOL_M
     assert worst_l0 < TOL_M
     assert worst_phi0 < 1e-3
@@ -82,8 +84,10 @@ def test_reachable_range_and_singularity_margin(sim):
         l0s.append(p.l0)
         margins.append(min(abs(np.sin(p.phi2 - p.phi1)), abs(np.sin(p.phi3 - p.phi4)), abs(np.sin(p.phi2 - p.phi3))))
     sym = [fb.forward(np.pi - (wm.HIP_STOP_RAD + q), wm.HIP_STOP_RAD + q).l0 for q in (lo, hi)]
-    print(f"\nL0 over the joint box: {min(l0s):.4f}..{max(l0s):.4f} m; symmetric {sym[0]:.4f}..{sym[1]:.4f} m; "
-          f"min |sin| of the singular angles {min(margins):.3f}")
+    print(
+        f"\nL0 over the joint box: {min(l0s):.4f}..{max(l0s):.4f} m; symmetric {sym[0]:.4f}..{sym[1]:.4f} m; "
+        f"min |sin| of the singular angles {min(margins):.3f}"
+    )
     assert sym[0] == pytest.approx(0.1040, abs=1e-4)
     assert sym[1] == pytest.approx(0.2795, abs=1e-4)
     assert max(l0s) < 0.2865 - 0.005

@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import mujoco
+from model_sim import HIPS
 
 from wheelleg import model as wm
-
-from model_sim import HIPS
 
 
 def standing_hold(sim):

@@ -7,11 +7,10 @@ import re
 import mujoco
 import numpy as np
 import pytest
+from model_sim import HIPS, Sim
 
 from wheelleg import model as wm
 from wheelleg import motors
-
-from model_sim import HIPS, Sim
 
 G = 9.81
 
@@ -22,9 +21,7 @@ def test_falls_over_without_torques(sim):
     while d.time < 2.0:
         sim.step()
     bumpers = {"bumper_front", "bumper_rear"}
-    touching = {sim.model.geom(c.geom2).name for c in d.contact[: d.ncon]} | {
-        sim.model.geom(c.geom1).name for c in d.contact[: d.ncon]
-    }
+    touching = {sim.model.geom(c.geom2).name for c in d.contact[: d.ncon]} | {sim.model.geom(c.geom1).name for c in d.contact[: d.ncon]}
     print(f"\nzero torque from standing: pitch {r.base_pitch_rad(d):+.3f} rad after 2 s, base z {d.qpos[2]:.3f} m")
     assert abs(r.base_pitch_rad(d)) > 0.5
     assert touching & bumpers
@@ -83,7 +80,9 @@ def test_standing_wheel_loads_carry_the_weight(sim):
         sim.step()
     total = sum(r.wheel_normal_force_n(d, s) for s in wm.SIDES)
     weight = float(np.sum(sim.model.body_mass)) * G
-    print(f"\nstanding wheel loads {r.wheel_normal_force_n(d, 'left'):.2f} + {r.wheel_normal_force_n(d, 'right'):.2f} N, weight {weight:.2f} N")
+    print(
+        f"\nstanding wheel loads {r.wheel_normal_force_n(d, 'left'):.2f} + {r.wheel_normal_force_n(d, 'right'):.2f} N, weight {weight:.2f} N"
+    )
     assert total == pytest.approx(weight, rel=0.05)
     # at rest the accelerometer reads +g along body z and the gyro ~0
     acc = r.sensor(d, "imu_acc")

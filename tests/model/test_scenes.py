@@ -5,10 +5,9 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
+from model_sim import Sim
 
 from wheelleg import model as wm
-
-from model_sim import Sim
 
 SEED_MASSES_KG = {"body": 2.839, "leg": 0.715, "wheel": 0.183, "total": 4.635}
 LEG_BODIES = ("thigh_a", "thigh_e", "shank_b", "shank_d")

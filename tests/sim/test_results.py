@@ -54,7 +54,9 @@ def test_the_readme_quotes_the_committed_table():
     """The README's figures section is what `wheelleg suite --readme` makes of results/scenarios.md."""
     readme = (ROOT / "README.md").read_text()
     md = (ROOT / "results" / "scenarios.md").read_text()
-    assert readme_figures(md) in readme, "README.md's figures are stale: run wheelleg suite --seeds 4 --markdown results/scenarios.md --readme README.md"
+    assert readme_figures(md) in readme, (
+        "README.md's figures are stale: run wheelleg suite --seeds 4 --markdown results/scenarios.md --readme README.md"
+    )
     assert replace_readme_figures(readme, md) == readme
 
 

@@ -7,14 +7,13 @@ import textwrap
 
 import numpy as np
 import pytest
+from sim_helpers import pose_sim, probed, synthetic_log
 
 import wheelleg
-from sim_helpers import pose_sim, probed, synthetic_log
 from wheelleg.sim import Simulation, ZeroController, load_scenario
 from wheelleg.sim import plant as pl
 from wheelleg.sim.metrics import METRICS
 from wheelleg.sim.scenario import ScenarioError
-
 
 GEAR = 3591 / 187
 HIP_LSB = np.array([8 * math.pi, 60.0, 24.0]) / 65535.0  # angle rad, speed rad/s, torque N·m
@@ -221,7 +220,7 @@ def test_scenario_fault_keys_parse_and_bad_ones_name_the_key(tmp_path):
     assert (drop.t_s, drop.duration_s) == (1.0, 0.5)
     bad = {
         'bus = "fast"': "bus",
-        '[[remote]]\nt_s = 0.1\nright_y = 1.0': "remote",  # no command_source = "remote"
+        "[[remote]]\nt_s = 0.1\nright_y = 1.0": "remote",  # no command_source = "remote"
         '[[disturbance]]\nkind = "motor_offline"\nt_s = 1.0\nduration_s = 0.5\ndevice = "left_knee"': "device",
         '[[disturbance]]\nkind = "can_loss"\nprobability = 1.5': "probability",
         '[[disturbance]]\nkind = "remote_drop"\nt_s = 1.0\nduration_s = 0.5': "remote_drop",

@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 import pytest
-
 from sim_helpers import synthetic_log
+
 from wheelleg.sim.metrics import METRICS, MetricError
 
 T = np.arange(0, 10.0 + 1e-9, 0.002)

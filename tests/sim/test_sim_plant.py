@@ -13,9 +13,9 @@ import math
 import mujoco
 import numpy as np
 import pytest
+from sim_helpers import pose_sim, probed
 
 import wheelleg
-from sim_helpers import pose_sim, probed
 from wheelleg import model as wm
 from wheelleg import motors
 from wheelleg.sim import Simulation, ZeroController

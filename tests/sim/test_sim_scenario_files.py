@@ -8,8 +8,8 @@ import textwrap
 
 import numpy as np
 import pytest
-
 from sim_helpers import synthetic_log
+
 from wheelleg.sim import ScenarioError, ZeroController, load_scenario, run_scenario, scenario_paths
 from wheelleg.sim.scenario import evaluate
 
@@ -88,8 +88,11 @@ def test_shipped_scenarios_load_and_cover_the_issue():
         "s11b_support_driving": {("support_rms_err_frac", "<=", 0.15)},
         # the worst of four seeds reaches 0.144: the issue's 0.15 left no margin (issue 13)
         "s11c_support_bumps": {("support_rms_err_frac", "<=", 0.22)},
-        **{f"s12_drop_{h}_v{v}": {("liftoff_latency_s", "<=", 0.02), ("flight_detected", "==", True), ("fell", "==", False)}
-           for h in ("030", "050", "100") for v in ("05", "10")},  # fmt: skip
+        **{
+            f"s12_drop_{h}_v{v}": {("liftoff_latency_s", "<=", 0.02), ("flight_detected", "==", True), ("fell", "==", False)}
+            for h in ("030", "050", "100")
+            for v in ("05", "10")
+        },  # fmt: skip
         "s13_jump_in_place": {("max_wheel_clearance_m", ">=", 0.15), ("jumps_landed", ">=", 5), ("fell", "==", False)},
         "s14_jump_onto_step": {("final_height_m", ">=", 0.3), ("fell", "==", False)},
         "s15_jump_turning": {("jumps_landed", ">=", 1), ("fell", "==", False)},
@@ -129,12 +132,12 @@ def test_good_file_parses(tmp_path):
 
 BAD = [
     # (replace this, with that, key in the message, value in the message)
-    ('duration_s = 4.0', 'duration_s = 4.0\nspeed = 3', "speed", "3"),
-    ('duration_s = 4.0', 'duration_s = -1.0', "duration_s", "-1.0"),
+    ("duration_s = 4.0", "duration_s = 4.0\nspeed = 3", "speed", "3"),
+    ("duration_s = 4.0", "duration_s = -1.0", "duration_s", "-1.0"),
     ('scene = "scene.xml"', 'scene = "scene_moon.xml"', "scene", "scene_moon.xml"),
     ('scene = "scene.xml"', 'scene = "scene.xml"\nkeyframe = "sitting"', "keyframe", "sitting"),
-    ('duration_s = 4.0', 'duration_s = 4.0\ncontrol_hz = 400.0', "control_hz", "400.0"),
-    ('duration_s = 4.0', 'duration_s = 4.0\nlatency_periods = 0.5', "latency_periods", "0.5"),
+    ("duration_s = 4.0", "duration_s = 4.0\ncontrol_hz = 400.0", "control_hz", "400.0"),
+    ("duration_s = 4.0", "duration_s = 4.0\nlatency_periods = 0.5", "latency_periods", "0.5"),
     ("enable = true", "enabled = true", "command[0].enabled", "True"),
     ("enable = true", 'enable = "yes"', "command[0].enable", "yes"),
     ("t_s = 1.0\nramp_s = 0.5", "t_s = 9.0\nramp_s = 0.5", "command[1].t_s", "9.0"),

@@ -7,12 +7,11 @@ import math
 import mujoco
 import numpy as np
 import pytest
+from sim_helpers import ScriptedController, probed
 
 import wheelleg
-from sim_helpers import ScriptedController, probed
 from wheelleg.sim import COMMAND_FIELDS, Log, Simulation, ZeroController
 from wheelleg.sim.plant import MOTOR_SIGN
-
 
 
 # -- timing -------------------------------------------------------------------------------------

@@ -9,7 +9,6 @@ import pytest
 
 import wheelleg
 
-
 _TICK = iter(range(10**9))
 
 

@@ -44,7 +44,9 @@ def _check_lqr(r: ref.LegResult, tel: dict, s: str) -> None:
     np.testing.assert_allclose(r.terms[1], [tel[n + s] for n in TP_TERMS], rtol=1e-4, atol=ATOL)
 
 
-@pytest.mark.parametrize(("qa", "qe", "pitch_rad", "rate_rad_s"), [(0.55, 0.45, 0.04, 0.1), (0.30, 0.42, -0.03, -0.2), (0.9, 0.9, 0.0, 0.0)])
+@pytest.mark.parametrize(
+    ("qa", "qe", "pitch_rad", "rate_rad_s"), [(0.55, 0.45, 0.04, 0.1), (0.30, 0.42, -0.03, -0.2), (0.9, 0.9, 0.0, 0.0)]
+)
 def test_first_balance_step_equals_the_reference(qa, qe, pitch_rad, rate_rad_s):
     # both legs alike in the leg frame (mirrored by the motor frames): the anti-split term is zero
     q = np.array([qa, qe, qa, qe, 0.0, 0.0])

@@ -23,13 +23,11 @@ def at_speed(name: str, speed_m_s: float) -> Scenario:
     return dataclasses.replace(sc, commands=cmds, known_failure=None, name=f"{sc.name}@{speed_m_s:g}")
 
 
-def sweep(heights: Sequence[str] = HEIGHTS, speeds_m_s: Sequence[float] = SPEEDS_M_S, seeds: Sequence[int] = SEEDS) -> dict[tuple[str, float], int]:
+def sweep(
+    heights: Sequence[str] = HEIGHTS, speeds_m_s: Sequence[float] = SPEEDS_M_S, seeds: Sequence[int] = SEEDS
+) -> dict[tuple[str, float], int]:
     """(height, speed) → how many of the seeds pass every s12 criterion."""
-    return {
-        (h, v): sum(run_scenario(at_speed(f"s12_drop_{h}_v05", v), seed=s).passed for s in seeds)
-        for h in heights
-        for v in speeds_m_s
-    }
+    return {(h, v): sum(run_scenario(at_speed(f"s12_drop_{h}_v05", v), seed=s).passed for s in seeds) for h in heights for v in speeds_m_s}
 
 
 def markdown(landed: dict[tuple[str, float], int], n_seeds: int, command: str) -> str:

@@ -116,7 +116,7 @@ class Log:
         return path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
 
     @classmethod
-    def load(cls, path: str | Path) -> "Log":
+    def load(cls, path: str | Path) -> Log:
         """Read a Log written by `save` (.npz) or streamed by `LogStream` (.arrow)."""
         if Path(path).suffix == ARROW_SUFFIX:
             return _load_arrow(Path(path))
@@ -126,7 +126,7 @@ class Log:
         return cls(arrays, meta)
 
     @classmethod
-    def concat(cls, logs: Iterable["Log"]) -> "Log":
+    def concat(cls, logs: Iterable[Log]) -> Log:
         """One Log from consecutive runs of the same simulation (same names); meta of the first."""
         logs = [lg for lg in logs]
         if not logs:
@@ -165,7 +165,7 @@ class LogStream:
         self.columns = None if columns is None else {"time_s", *columns}
         self.rows_seen = 0
         self.rows_written = 0
-        self._writer = None
+        self._writer: Any = None
         self._names: tuple[str, ...] | None = None
 
     def write(self, log: Log) -> None:
@@ -196,7 +196,7 @@ class LogStream:
             self._writer.close()
             self._writer = None
 
-    def __enter__(self) -> "LogStream":
+    def __enter__(self) -> LogStream:
         return self
 
     def __exit__(self, *exc: object) -> None:

@@ -82,11 +82,7 @@ def _telemetry(log: Log, name: str) -> np.ndarray:
 
 def _fall_flags(log: Log, w: np.ndarray) -> np.ndarray:
     lim = math.radians(FALL_ANGLE_DEG)
-    return (
-        (log["truth_body_ground_contact"][w] > 0.5)
-        | (np.abs(log["truth_phi_rad"][w]) > lim)
-        | (np.abs(log["truth_roll_rad"][w]) > lim)
-    )
+    return (log["truth_body_ground_contact"][w] > 0.5) | (np.abs(log["truth_phi_rad"][w]) > lim) | (np.abs(log["truth_roll_rad"][w]) > lim)
 
 
 def _settle_index(ok: np.ndarray) -> int | None:
@@ -285,9 +281,7 @@ def yaw_reach_time_s(log: Log, t0_s: float, t1_s: float, angle_deg: float = 90.0
 
 # -- estimator checks -------------------------------------------------------------------------
 @metric("m/s")
-def vel_est_rms_err_m_s(
-    log: Log, t0_s: float, t1_s: float, telemetry: str = "v_est_m_s", truth: str = "truth_forward_vel_m_s"
-) -> float:
+def vel_est_rms_err_m_s(log: Log, t0_s: float, t1_s: float, telemetry: str = "v_est_m_s", truth: str = "truth_forward_vel_m_s") -> float:
     """RMS of (controller's velocity estimate − truth forward velocity) in the window."""
     w = _rows(log, t0_s, t1_s)
     err = _telemetry(log, telemetry)[w] - log[truth][w]

@@ -70,7 +70,7 @@ class ImuNoise:
     quat_bias_std_rad: float = 0.001
 
     @classmethod
-    def off(cls) -> "ImuNoise":
+    def off(cls) -> ImuNoise:
         return cls(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 

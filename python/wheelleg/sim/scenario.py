@@ -377,7 +377,9 @@ def load_scenario(path_or_name: str | Path) -> Scenario:
     for i, d in enumerate(disturbances):
         if d.kind == "remote_drop" and source != "remote":
             raise ck.fail(f"disturbance[{i}].kind", 'remote_drop needs command_source = "remote"', d.kind)
-    criteria = tuple(_check(ck, t, f"criterion[{i}].", duration_s, True) for i, t in enumerate(ck.table_list(doc["criterion"], "criterion")))
+    criteria = tuple(
+        _check(ck, t, f"criterion[{i}].", duration_s, True) for i, t in enumerate(ck.table_list(doc["criterion"], "criterion"))
+    )
     if not criteria:
         raise ck.fail("criterion", "a scenario needs at least one criterion")
     figures = tuple(_check(ck, t, f"figure[{i}].", duration_s, False) for i, t in enumerate(ck.table_list(doc.get("figure", []), "figure")))
@@ -558,7 +560,7 @@ def _check(ck: _Checker, t: dict, where: str, duration_s: float, judged: bool) -
         op = t["op"]
         if met.boolean:
             if op != "==":
-                raise ck.fail(f"{where}op", f"{name} is a boolean metric: use op = \"==\"", op)
+                raise ck.fail(f"{where}op", f'{name} is a boolean metric: use op = "=="', op)
             threshold = ck.boolean(t["threshold"], f"{where}threshold")
         else:
             if op not in ("<=", ">="):

@@ -48,7 +48,13 @@ REMOTE_KEYS = ("W", "S", "A", "D", "Shift", "Ctrl", "Q", "E", "R", "F", "G", "Z"
 #: RemoteMapper.link → the code in the Log's ``remote_link`` array.
 REMOTE_LINK_CODES = {"online": 0.0, "holding": 1.0, "released": 2.0}
 #: Bits of the Log's ``fault_injected`` array: what the harness broke this period.
-FAULT_BITS = {**{name: 1 << i for i, name in enumerate(MOTOR_JOINTS)}, "imu_freeze": 1 << 6, "remote_drop": 1 << 7, "imu_stuck": 1 << 8, "can_loss": 1 << 9}
+FAULT_BITS = {
+    **{name: 1 << i for i, name in enumerate(MOTOR_JOINTS)},
+    "imu_freeze": 1 << 6,
+    "remote_drop": 1 << 7,
+    "imu_stuck": 1 << 8,
+    "can_loss": 1 << 9,
+}
 if tuple(COMMAND_FIELDS) != tuple(wheelleg._native.COMMAND_FIELDS):
     raise ImportError(f"COMMAND_FIELDS {tuple(COMMAND_FIELDS)} differ from the plant's {wheelleg._native.COMMAND_FIELDS}")
 

@@ -110,9 +110,7 @@ class Gamepad:
             if self._pad is None:
                 return RemoteInput()
         pad = self._pad
-        sticks = {
-            a.stick: a.sign * _deadband(pad.get_axis(getattr(pg, f"CONTROLLER_AXIS_{a.axis}")) / _AXIS_FULL) for a in GAMEPAD_AXES
-        }
+        sticks = {a.stick: a.sign * _deadband(pad.get_axis(getattr(pg, f"CONTROLLER_AXIS_{a.axis}")) / _AXIS_FULL) for a in GAMEPAD_AXES}
         down = {b.button for b in GAMEPAD_BUTTONS if pad.get_button(getattr(pg, f"CONTROLLER_BUTTON_{b.button}"))}
         switches = tuple(b.switch for b in GAMEPAD_BUTTONS if b.switch and b.button in down - self._down)
         keys = frozenset(b.key for b in GAMEPAD_BUTTONS if b.key and b.button in down)

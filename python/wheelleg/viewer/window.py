@@ -132,9 +132,7 @@ class Viewer:
         return Log({**{k: log[k] for k in log.names}, "viewer_camera_lookat_m": lookat}, log.meta)
 
     def overlay(self) -> tuple[str, str]:
-        rows = [
-            ("real time", f"{self.pacer.measured():.2f}x (set {self.pacer.rate:g}x)" + ("  PAUSED" if self.pacer.paused else ""))
-        ]
+        rows = [("real time", f"{self.pacer.measured():.2f}x (set {self.pacer.rate:g}x)" + ("  PAUSED" if self.pacer.paused else ""))]
         rows.append(("camera", "tracking" if self.tracking else "free"))
         if self.gamepad is not None:
             rows.append(("gamepad", self.gamepad.name or "none"))
