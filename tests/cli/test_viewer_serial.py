@@ -53,13 +53,15 @@ def pty_remote():
 
 
 def feed(master: int, frames: list[bytes], cut_after: int | None = None) -> None:
-    """One frame every 14 ms, each written in two pieces (as a USB adapter delivers them)."""
+    """One frame every 14 ms, each written in two pieces (as a USB adapter delivers them).
+
+    The pieces go back to back: a pause between them longer than the framer's idle gap
+    (3 ms, which a sleep on a loaded machine can take) would be a real cut frame."""
     for i, fr in enumerate(frames):
         if i == cut_after:
             os.write(master, fr[:11])  # a frame cut short, then the gap
         else:
             os.write(master, fr[:9])
-            time.sleep(0.001)
             os.write(master, fr[9:])
         time.sleep(FRAME_PERIOD_S)
 

@@ -47,7 +47,7 @@ use wheelleg_core::ahrs::{Ahrs, AhrsConfig};
 use wheelleg_core::calibration::{CalibrationConfig, HipCalibration, HipReading};
 use wheelleg_core::config_store::{self, StoreStatus, StoredConfig};
 use wheelleg_core::controller::io::IMU_DEVICE;
-use wheelleg_core::controller::{Controller, ControllerConfig, ImuReading, Mode, MotorFeedback, SensorFrame, MOTORS};
+use wheelleg_core::controller::{Controller, ControllerConfig, ImuReading, Mode, SensorFrame, MOTORS};
 use wheelleg_core::devices::{Device, DeviceMonitor, MonitorConfig, WarningLevel};
 use wheelleg_core::indicator::{self, BuzzerTone};
 use wheelleg_core::protocol::bmi088::{self, Bmi088Error, Chip, ImuSample, InitOp};
