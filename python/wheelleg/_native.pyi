@@ -16,6 +16,7 @@ __all__ = [
     "COMMAND_FIELDS",
     "DBUS_PERIOD_S",
     "IMU_NOISE_COLS",
+    "IMU_WALK_COLS",
     "MOTOR_JOINTS",
     "MOTOR_SIGN",
     "MOTOR_ZERO_RAD",
@@ -562,6 +563,7 @@ TRUTH_COLUMNS: tuple[tuple[str, int], ...]
 COMMAND_FIELDS: tuple[str, ...]
 CAN_FRAMES: int
 IMU_NOISE_COLS: int
+IMU_WALK_COLS: int
 MUJOCO_VERSION_HEADER: int
 DBUS_PERIOD_S: float
 REMOTE_TIMEOUT_S: float

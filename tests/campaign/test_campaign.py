@@ -62,7 +62,13 @@ GOOD = 'description = "x"\nscenarios = ["s02_balance_rest"]\nsamples = 2\nseed =
             "plant.latency_periods.dist",
             "'normal'",
         ),
-        (GOOD + "[plant]\nlatency_s = 0.003\n", "plant.latency_s", "0.003"),
+        (GOOD + "[plant]\nlatency_s = 0.5\n", "plant.latency_s", "0.5"),
+        (GOOD + '[plant]\nhip_current_tau_s = { dist = "uniform", low = 0.0, high = 0.1 }\n', "plant.hip_current_tau_s", "0.1"),
+        (
+            GOOD + '[plant]\nimu_misalignment_rad = { dist = "uniform", low = 0.0, high = 0.1 }\n',
+            "plant.imu_misalignment_rad",
+            r"\{'dist'.*",
+        ),
         (GOOD + "[pushes]\nforce_n = [15.0, 5.0]\nduration_s = [0.05, 0.1]\ninterval_s = [1.0, 3.0]\n", r"pushes.force_n\[1\]", "5.0"),
         (
             GOOD + "[pushes]\nforce_n = [5.0, 15.0]\nduration_s = [0.05, 0.1]\ninterval_s = [1.0, 3.0]\nprobability = 2.0\n",
@@ -112,6 +118,30 @@ def test_a_run_is_a_pure_function_of_campaign_sample_and_scenario():
         assert run.scenario.robot.payload_kg == run.params["robot.payload_kg"]
         for p in run.pushes:
             assert 5.0 <= np.linalg.norm(p.vector) <= 15.0 and 0.05 <= p.duration_s <= 0.15 and p.t_s >= 1.5
+
+
+def test_plant_models_are_randomized_like_any_plant_key(tmp_path):
+    """The imperfection models (wheelleg.sim.plant_model) are [plant] keys: a campaign draws them per robot and
+    the run's scenario carries them in its PlantModel; a list key is a plain value."""
+    path = tmp_path / "models.toml"
+    path.write_text(
+        GOOD.replace('["s02_balance_rest"]', '["s02_balance_rest", "s03_drive"]')
+        + "[plant]\n"
+        + 'hip_current_tau_s = { dist = "uniform", low = 0.0001, high = 0.00075 }\n'
+        + 'hip_torque_reading_gain = { dist = "normal", mean = 1.0, std = 0.03, low = 0.9, high = 1.1 }\n'
+        + 'latency_s = { dist = "uniform", low = 0.0005, high = 0.006 }\n'
+        + "hip_encoder_offset_rad = [0.01, 0.0, -0.01, 0.0]\n"
+    )
+    c = load_campaign(path)
+    for k in range(10):
+        run = make_run(c, k, "s03_drive")
+        pm = run.scenario.plant_model
+        assert 0.0001 <= pm.hip_current_tau_s <= 0.00075 and pm.hip_current_tau_s == run.params["plant.hip_current_tau_s"]
+        assert 0.9 <= pm.hip_torque_reading_gain <= 1.1 and 0.0005 <= pm.latency_s <= 0.006
+        assert pm.hip_encoder_offset_rad == (0.01, 0.0, -0.01, 0.0) and "plant.hip_encoder_offset_rad" not in run.params
+        # one robot: the same draw in every scenario
+        assert make_run(c, k, "s02_balance_rest").scenario.plant_model == pm
+    assert make_run(c, 1, "s03_drive").scenario.plant_model != make_run(c, 2, "s03_drive").scenario.plant_model
 
 
 def test_pushes_reach_about_half_of_the_runs_and_commands_stay_in_range(tmp_path):

@@ -194,7 +194,7 @@ def test_scenario_plant_table(tmp_path):
     assert (sc.latency_periods, sc.envelope, sc.quantise) == (3, False, True)
     assert sc.robot == RobotVariant(payload_kg=0.4)
     for extra, match in (
-        ("[plant]\nlatency_s = 0.003\n", r"plant.latency_s: unknown plant key.*\(got 0.003\)"),
+        ("[plant]\nlatency_ms = 3\n", r"plant.latency_ms: unknown plant key.*\(got 3\)"),
         ("[plant]\nlatency_periods = 1.5\n", r"plant.latency_periods: must be a whole number >= 0 \(got 1.5\)"),
         ("[plant]\ncontrol_hz = 300.0\n", r"plant.control_hz: the control period must be a whole multiple"),
         ("[plant]\nnoise = true\n", r"plant.noise: set both at the top level and in \[plant\]"),

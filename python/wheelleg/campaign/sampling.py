@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from wheelleg.campaign.spec import IMU_SEED_MAX, Campaign, Distribution, name_hash
+from wheelleg.sim.plant_model import RULES as MODEL_RULES
 from wheelleg.sim.scenario import CommandEvent, Disturbance, Scenario
 from wheelleg.sim.variant import RobotVariant
 
@@ -84,12 +85,15 @@ def make_run(campaign: Campaign, sample: int, scenario_name: str) -> Run:
     params["imu_seed"] = imu_seed
     pushes = _pushes(campaign, sample, base)
     commands = _commands(campaign, sample, base)
+    # the imperfection models are fields of the scenario's PlantModel, the rest Scenario fields
+    models = {k: v for k, v in plant.items() if k in MODEL_RULES}
     scenario = dataclasses.replace(
         base,
         robot=RobotVariant(**robot) if robot else None,
         disturbances=base.disturbances + pushes,
         commands=tuple(sorted(base.commands + commands, key=lambda c: c.t_s)),
-        **plant,
+        plant_model=dataclasses.replace(base.plant_model, **models),
+        **{k: v for k, v in plant.items() if k not in MODEL_RULES},
     )
     return Run(sample, scenario, imu_seed, params, pushes, commands)
 

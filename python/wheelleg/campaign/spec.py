@@ -242,7 +242,7 @@ def _distribution(ck: _Checker, value: Any, key: str, check, kind: Any = None) -
         raise ck.fail(key, f"unknown robot key; allowed: {', '.join(sorted([*SCALAR_KEYS, *VECTOR_KEYS]))}", value)
     if not isinstance(value, dict):
         return Distribution("fixed", values=(check(key, value),))
-    if key.startswith("robot.") and name in VECTOR_KEYS:
+    if (key.startswith("robot.") and name in VECTOR_KEYS) or getattr(kind, "kind", None) is tuple:
         raise ck.fail(key, "a vector key takes a plain value, not a distribution", value)
     dist = value.get("dist")
     if dist not in DISTRIBUTIONS:

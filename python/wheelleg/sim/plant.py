@@ -8,8 +8,9 @@ wheelleg-sil), and reached as `wheelleg._native.Plant`; see `wheelleg.sim.Simula
 and docs/conventions.md. The layouts below are the Rust ones, by name.
 
 What stays here is what numpy does: the IMU noise model's figures (`ImuNoise`) and the
-seeded streams the plant draws from (`RandomStreams`: biases once per seed, then noise
-and CAN-loss draws in blocks, so a run's sequence does not depend on how it is split).
+seeded streams the plant draws from (`RandomStreams`: biases once per seed, then noise,
+CAN-loss and IMU bias random-walk draws in blocks, so a run's sequence does not depend on
+how it is split). The imperfection models' figures are `wheelleg.sim.plant_model.PlantModel`.
 """
 
 from __future__ import annotations
@@ -75,12 +76,16 @@ class ImuNoise:
 
 
 class RandomStreams:
-    """The plant's seeded draws: IMU biases (at construction), then IMU noise rows and
-    CAN-loss uniforms served a block at a time (`wheelleg._native.Plant` asks for them)."""
+    """The plant's seeded draws: IMU biases (at construction), then IMU noise rows, CAN-loss
+    uniforms and IMU bias random-walk steps served a block at a time (`wheelleg._native.Plant`
+    asks for them). The walk has its own generator: switching it on changes no other draw.
+
+    walk_per_sqrt_s: random-walk intensity of the gyro (rad/s/√s) and accelerometer (m/s²/√s)
+    biases; period_s: the sample period the walk's steps are scaled to (σ·√period_s)."""
 
     BLOCK_ROWS = 4096
 
-    def __init__(self, seed: int, noise: ImuNoise) -> None:
+    def __init__(self, seed: int, noise: ImuNoise, walk_per_sqrt_s: tuple[float, float] = (0.0, 0.0), period_s: float = 0.0) -> None:
         self._rng = np.random.default_rng(seed)
         gyro = self._rng.standard_normal(3) * noise.gyro_bias_std_rad_s
         accel = self._rng.standard_normal(3) * noise.accel_bias_std_m_s2
@@ -92,6 +97,9 @@ class RandomStreams:
         #: whether any noise is drawn at all
         self.noisy = bool(np.any(self._scale > 0.0))
         self._loss_rng = np.random.default_rng([int(seed), 0x105])
+        self._walk_rng = np.random.default_rng([int(seed), 0x107])
+        g, a = walk_per_sqrt_s
+        self._walk_scale = np.array([g] * 3 + [a] * 3) * np.sqrt(period_s)
 
     def imu_noise_block(self) -> np.ndarray:
         """(BLOCK_ROWS, 9) scaled noise: gyro, accelerometer, attitude rotation vector."""
@@ -100,3 +108,7 @@ class RandomStreams:
     def loss_block(self) -> np.ndarray:
         """(BLOCK_ROWS, CAN_FRAMES) uniforms in [0, 1): one per CAN frame of a period."""
         return self._loss_rng.random((self.BLOCK_ROWS, _native.CAN_FRAMES))
+
+    def imu_walk_block(self) -> np.ndarray:
+        """(BLOCK_ROWS, 6) random-walk steps of the gyro (3) and accelerometer (3) biases per sample."""
+        return self._walk_rng.standard_normal((self.BLOCK_ROWS, _native.IMU_WALK_COLS)) * self._walk_scale

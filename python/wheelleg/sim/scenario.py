@@ -20,11 +20,22 @@ File format (SI units; every key not listed here is an error)::
                                                      # "imu": an ideal attitude sensor (small noise and bias)
 
     [plant]                                          # the plant's models (PLANT_KEYS); the five keys above
-    latency_periods = 2                              # may stand here instead (not in both places). Keys today:
+    latency_periods = 2                              # may stand here instead (not in both places). Keys:
                                                      # control_hz, noise, latency_periods, bus, attitude,
                                                      # quantise (bus quantisation, default true), envelope
-                                                     # (motor torque-speed envelopes, default true). Latency as
-                                                     # a time, actuator, sensor and bus models: issue #15
+                                                     # (motor torque-speed envelopes, default true), and the
+                                                     # imperfection models (wheelleg.sim.plant_model, all off
+                                                     # by default; typical values and sources: models/README.md):
+    hip_current_tau_s = 0.00016                      # current (torque) loop time constant, s (wheel_... too)
+    hip_strength = 0.95                              # applied / commanded torque (wheel_strength)
+    hip_torque_reading_gain = 0.95                   # reported = gain·applied + offset (wheel_... too)
+    hip_torque_reading_offset_nm = 0.05
+    latency_s = 0.003                                # latency as a time (physics-step resolution); instead
+                                                     # of latency_periods (not both)
+    hip_encoder_offset_rad = [0.01, -0.01, 0.0, 0.02] # zero errors, MOTOR_JOINTS order
+    imu_misalignment_rad = [0.0, 0.02, 0.0]          # IMU mounting rotation vector, rad
+    gyro_scale_error = 0.01                          # accel_scale_error too
+    gyro_bias_walk_rad_s_sqrt_s = 0.0003             # bias random walks (accel_bias_walk_m_s2_sqrt_s)
 
     [robot]                                          # a robot variant (wheelleg.sim.variant: keys, units and
     body_mass_scale = 1.1                            # defaults there); the controller keeps its nominal
@@ -93,6 +104,8 @@ from wheelleg import model as wm
 from wheelleg.sim.log import Log
 from wheelleg.sim.metrics import METRICS, MetricError
 from wheelleg.sim.plant import ATTITUDE_SOURCES, BUS_MODES, CAN_BUSES, MOTOR_JOINTS
+from wheelleg.sim.plant_model import RULES as MODEL_RULES
+from wheelleg.sim.plant_model import PlantModel, PlantModelError, check_model_value
 from wheelleg.sim.simulation import (
     BOOL_FIELDS,
     COMMAND_FIELDS,
@@ -193,6 +206,8 @@ class Scenario:
     envelope: bool = True
     #: the [robot] table (None: the nominal robot)
     robot: RobotVariant | None = None
+    #: the [plant] table's imperfection models (default: none, the ideal plant)
+    plant_model: PlantModel = PlantModel()
 
 
 # -- the [plant] table ----------------------------------------------------------------------------
@@ -206,8 +221,8 @@ class PlantKey:
     choices: tuple = ()
 
 
-#: The [plant] keys that exist today (issue #15 adds latency as a time, actuator, sensor and bus models
-#: here: one entry, one Scenario field, one Simulation keyword each).
+#: The [plant] keys: the Scenario fields of the Simulation keywords, then the imperfection models
+#: (the fields of Scenario.plant_model, wheelleg.sim.plant_model.RULES; default: off).
 PLANT_KEYS: dict[str, PlantKey] = {
     "control_hz": PlantKey(float, DEFAULT_CONTROL_HZ, "control rate, Hz (the period: a whole number of physics steps)"),
     "noise": PlantKey(bool, True, "IMU noise and bias"),
@@ -216,6 +231,7 @@ PLANT_KEYS: dict[str, PlantKey] = {
     "attitude": PlantKey(str, "ahrs", "the IMU quaternion's source", ATTITUDE_SOURCES),
     "quantise": PlantKey(bool, True, "bus quantisation of feedback and commands"),
     "envelope": PlantKey(bool, True, "the motors' torque-speed envelopes"),
+    **{k: PlantKey(tuple if r.length else float, getattr(PlantModel(), k), r.doc) for k, r in MODEL_RULES.items()},
 }
 #: [plant] keys that may also stand at the top level of a scenario file (the older form)
 TOP_LEVEL_PLANT_KEYS = ("control_hz", "noise", "latency_periods", "bus", "attitude")
@@ -227,6 +243,11 @@ def check_plant_value(ck: _Checker, key: str, value: Any, timestep_s: float) -> 
     spec = PLANT_KEYS.get(name)
     if spec is None:
         raise ck.fail(key, f"unknown plant key; allowed: {', '.join(PLANT_KEYS)}", value)
+    if name in MODEL_RULES:
+        try:
+            return check_model_value(name, value)
+        except PlantModelError as e:
+            raise ck.fail(key, e.msg, value) from None
     if spec.kind is bool:
         return ck.boolean(value, key)
     if spec.kind is int:
@@ -262,7 +283,14 @@ def _plant_table(ck: _Checker, doc: dict, timestep_s: float) -> dict[str, Any]:
     for k in table:
         if k not in PLANT_KEYS:
             check_plant_value(ck, f"plant.{k}", table[k], timestep_s)  # raises: unknown key
+    if "latency_s" in table and ("latency_periods" in table or "latency_periods" in doc):
+        raise ck.fail("plant.latency_s", "latency_s replaces latency_periods; set one", table["latency_s"])
     return out
+
+
+def plant_model_of(plant: dict[str, Any]) -> PlantModel:
+    """The imperfection models among checked [plant] values."""
+    return PlantModel(**{k: v for k, v in plant.items() if k in MODEL_RULES})
 
 
 def robot_table(ck: _Checker, table: Any, where: str = "robot") -> RobotVariant:
@@ -405,6 +433,7 @@ def load_scenario(path_or_name: str | Path) -> Scenario:
         quantise=plant["quantise"],
         envelope=plant["envelope"],
         robot=robot,
+        plant_model=plant_model_of(plant),
     )
 
 
@@ -691,6 +720,7 @@ def run_scenario(
         quantise=sc.quantise,
         envelope=sc.envelope,
         robot=sc.robot,
+        plant=sc.plant_model,
     )
     sim.reset(sc.keyframe)
     hz = sc.control_hz

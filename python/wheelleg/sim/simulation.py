@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Sequence
 from pathlib import Path
@@ -15,6 +16,7 @@ from wheelleg import model as wm
 from wheelleg import motors
 from wheelleg.sim.log import COMMAND_PREFIX, TELEMETRY_PREFIX, Log, LogStream
 from wheelleg.sim.plant import ATTITUDE_SOURCES, BUS_MODES, CAN_BUSES, IMU_DEVICE, MOTOR_JOINTS, N_MOTORS, ImuNoise, RandomStreams
+from wheelleg.sim.plant_model import PlantModel, as_plant_model
 from wheelleg.sim.variant import RobotVariant, as_variant, load_variant
 
 #: Operator command fields and their defaults (the brief's `wheelleg.Command`), SI units.
@@ -146,6 +148,11 @@ class Simulation:
 
     robot: a RobotVariant (or a dict of its keys, wheelleg.sim.variant) applied to the
     model at load; the controller keeps its nominal parameters. None: the nominal robot.
+
+    plant: a PlantModel (or a dict of its keys, wheelleg.sim.plant_model): the actuator,
+    sensor and timing imperfections — current loops, motor strength, torque reading error,
+    latency as a time (its `latency_s` replaces `latency`), encoder zero offsets, IMU
+    misalignment, scale errors and bias random walk. None: the ideal plant.
     """
 
     def __init__(
@@ -163,6 +170,7 @@ class Simulation:
         command_source: str = "command",
         attitude: str = "ahrs",
         robot: RobotVariant | dict[str, Any] | None = None,
+        plant: PlantModel | dict[str, Any] | None = None,
     ) -> None:
         if bus not in BUS_MODES:
             raise ValueError(f"bus must be one of {', '.join(BUS_MODES)}, got {bus!r}")
@@ -172,6 +180,7 @@ class Simulation:
             raise ValueError(f"attitude must be one of {', '.join(ATTITUDE_SOURCES)}, got {attitude!r}")
         self.scene = str(scene)
         self.variant = as_variant(robot)
+        self.plant_model = as_plant_model(plant)
         self.model = load_variant(scene, self.variant)
         self.data = mujoco.MjData(self.model)
         self.robot = wm.Robot(self.model)
@@ -193,6 +202,8 @@ class Simulation:
         self.latency_periods = 1 if latency is True else 0 if latency is False else int(latency)
         if self.latency_periods < 0 or (not isinstance(latency, bool) and int(latency) != latency):
             raise ValueError(f"latency must be a whole number of periods >= 0, got {latency!r}")
+        if self.plant_model.latency_s is not None:
+            self.latency_periods = 0  # the latency is the model's time, in physics steps
         self.bus = bus
         self.command_source = command_source
         self.attitude = attitude
@@ -209,14 +220,21 @@ class Simulation:
         self._wheel_geom = [int(self.model.geom(f"{s}_wheel").id) for s in wm.SIDES]
         self._default_friction = self.model.geom_friction.copy()
         self._default_priority = self.model.geom_priority.copy()
-        self._streams = RandomStreams(seed, self.noise)
+        self._streams = self._new_streams()
         #: the emulated robot and its loop (rust/sil)
         self.plant = wheelleg._native.Plant(self.model, self.data, self._plant_config(quantise, envelope), self._streams.biases)
         self.reset()
 
+    def _new_streams(self) -> RandomStreams:
+        pm = self.plant_model
+        walk = (pm.gyro_bias_walk_rad_s_sqrt_s, pm.accel_bias_walk_m_s2_sqrt_s)
+        return RandomStreams(self.seed, self.noise, walk, self.period_s)
+
     def _plant_config(self, quantise: bool, envelope: bool) -> dict:
         specs = [motors.ACTUATOR_MOTORS[j] for j in MOTOR_JOINTS]
+        models = {} if self.plant_model.ideal else self.plant_model.config(float(self.model.opt.timestep))
         return {
+            **models,
             "envelopes": [[s.peak_torque_nm, s.speed_droop_nm_per_rad_s, s.no_load_speed_rad_s] for s in specs],
             "torque_constant_nm_per_a": motors.M3508_TORQUE_CONSTANT_NM_PER_A,
             "max_current_a": motors.C620_MAX_CURRENT_A,
@@ -240,7 +258,7 @@ class Simulation:
         self.model.geom_priority[:] = self._default_priority
         self.robot.reset(self.data, keyframe)
         self.data.xfrc_applied[:] = 0.0
-        self._streams = RandomStreams(self.seed, self.noise)
+        self._streams = self._new_streams()
         self.plant.reset(self._streams.biases, [float(v) for v in COMMAND_FIELDS.values()])
         reset = getattr(self.controller, "reset", None)
         if reset is not None:
@@ -431,6 +449,7 @@ class Simulation:
             "substeps": self.substeps,
             "latency_periods": self.latency_periods,
             "bus": self.bus,
+            **({"plant": json.dumps(self.plant_model.to_dict())} if not self.plant_model.ideal else {}),
             "command_source": self.command_source,
         }
         return Log(a, meta)

@@ -17,12 +17,12 @@ use numpy::{IntoPyArray, PyArrayMethods, PyReadonlyArray2};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
-use wheelleg_sil::actuator::Envelope;
+use wheelleg_sil::actuator::{Envelope, MotorModel};
 use wheelleg_sil::bus::{WheelDrive, FRAMES};
-use wheelleg_sil::imu::ImuBiases;
+use wheelleg_sil::imu::{ImuBiases, ImuModel};
 use wheelleg_sil::layout::{self, COMMAND_LEN, DEVICES, IMU_OFFSET, MOTORS, READINGS, TRUTH_COLS};
 use wheelleg_sil::mujoco::{library_in, Mujoco, Physics};
-use wheelleg_sil::plant::{LogRows, PeriodController, Plant, PlantConfig, Randomness, Readings};
+use wheelleg_sil::plant::{LogRows, PeriodController, Plant, PlantConfig, PlantModels, Randomness, Readings};
 use wheelleg_sil::SilError;
 
 use crate::controller::PyController;
@@ -37,6 +37,43 @@ fn to_py(e: SilError) -> PyErr {
 fn get<'py, T: FromPyObject<'py>>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<T> {
     let v = d.get_item(key)?.ok_or_else(|| PyValueError::new_err(format!("plant config has no {key:?}")))?;
     v.extract().map_err(|e| PyValueError::new_err(format!("plant config {key:?} = {v}: {e}")))
+}
+
+/// An optional config key: absent or None gives `default`.
+fn get_or<'py, T: FromPyObject<'py>>(d: &Bound<'py, PyDict>, key: &str, default: T) -> PyResult<T> {
+    match d.get_item(key)? {
+        Some(v) if !v.is_none() => {
+            v.extract().map_err(|e| PyValueError::new_err(format!("plant config {key:?} = {v}: {e}")))
+        }
+        _ => Ok(default),
+    }
+}
+
+/// The imperfection models (wheelleg.sim.plant_model.PlantModel.config); absent keys: ideal.
+fn models_of(config: &Bound<'_, PyDict>) -> PyResult<PlantModels> {
+    let rows: Vec<[f64; 5]> = get_or(config, "motor_models", vec![])?;
+    if !rows.is_empty() && rows.len() != MOTORS {
+        return Err(PyValueError::new_err(format!(
+            "plant config 'motor_models' needs {MOTORS} rows, got {}",
+            rows.len()
+        )));
+    }
+    let motors = core::array::from_fn(|m| {
+        rows.get(m).map_or_else(MotorModel::default, |r| MotorModel {
+            current_tau_s: r[0],
+            strength: r[1],
+            reading_gain: r[2],
+            reading_offset_nm: r[3],
+            encoder_offset_rad: r[4],
+        })
+    });
+    let imu = ImuModel {
+        misalignment_rad: get_or(config, "imu_misalignment_rad", [0.0; 3])?,
+        gyro_scale_error: get_or(config, "gyro_scale_error", 0.0)?,
+        accel_scale_error: get_or(config, "accel_scale_error", 0.0)?,
+        bias_walk: get_or(config, "imu_bias_walk", false)?,
+    };
+    Ok(PlantModels { motors, latency_steps: get_or(config, "latency_steps", None)?, imu })
 }
 
 fn biases_of(b: [f64; 8]) -> ImuBiases {
@@ -74,6 +111,10 @@ impl Randomness for PyRandom {
 
     fn loss_block(&mut self) -> Result<Vec<f64>, SilError> {
         self.block("loss_block")
+    }
+
+    fn imu_walk_block(&mut self) -> Result<Vec<f64>, SilError> {
+        self.block("imu_walk_block")
     }
 }
 
@@ -197,7 +238,10 @@ impl PyPlant {
     /// `model`, `data`: mujoco.MjModel / MjData; `config`: the emulation (keys of
     /// wheelleg_sil::plant::PlantConfig: envelopes, torque_constant_nm_per_a,
     /// max_current_a, quantise, envelope, latency_periods, codec_bus, ahrs, noisy,
-    /// remote, substeps); `biases`: gyro (3), accel (3), tilt (2).
+    /// remote, substeps; optional, absent = ideal: motor_models (6 rows of current_tau_s,
+    /// strength, reading_gain, reading_offset_nm, encoder_offset_rad), latency_steps,
+    /// imu_misalignment_rad, gyro_scale_error, accel_scale_error, imu_bias_walk);
+    /// `biases`: gyro (3), accel (3), tilt (2).
     #[new]
     fn new(
         model: &Bound<'_, PyAny>,
@@ -240,6 +284,7 @@ impl PyPlant {
             noisy: get(config, "noisy")?,
             remote: get(config, "remote")?,
             substeps: get(config, "substeps")?,
+            models: models_of(config)?,
         };
         let inner = Plant::new(physics, cfg, biases_of(biases)).map_err(to_py)?;
         Ok(PyPlant { inner, _model: model.clone().unbind(), _data: data.clone().unbind() })
@@ -416,6 +461,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("COMMAND_FIELDS", PyTuple::new(py, layout::COMMAND_FIELDS)?)?;
     m.add("CAN_FRAMES", FRAMES)?;
     m.add("IMU_NOISE_COLS", wheelleg_sil::imu::NOISE_COLS)?;
+    m.add("IMU_WALK_COLS", wheelleg_sil::imu::WALK_COLS)?;
     m.add("MUJOCO_VERSION_HEADER", wheelleg_sil::mujoco_sys::mjVERSION_HEADER)?;
     m.add("DBUS_PERIOD_S", wheelleg_sil::remote::DBUS_PERIOD_S)?;
     m.add("REMOTE_TIMEOUT_S", wheelleg_sil::remote::REMOTE_TIMEOUT_S)?;

@@ -1,5 +1,7 @@
-//! The command path to the joints: the latency line of whole control periods, lost and
-//! unpowered commands, and the motors' torque–speed envelopes.
+//! The command path to the joints: the latency line of whole control periods (or a
+//! latency as a time, at physics-step resolution), lost and unpowered commands, each
+//! motor's current (torque) loop and torque constant, the torque–speed envelopes, and the
+//! torque the motor reports (an estimate from its current, with gain error and offset).
 
 use std::collections::VecDeque;
 
@@ -63,6 +65,95 @@ impl LatencyLine {
     }
 }
 
+/// How one motor departs from an ideal torque source (`Default`: it does not).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MotorModel {
+    /// Time constant of the closed current (torque) loop, s; 0: the command acts at once.
+    pub current_tau_s: f64,
+    /// Applied torque per commanded torque (the real torque constant over the nominal one).
+    pub strength: f64,
+    /// Reported torque per applied torque (the estimate from the q-axis current).
+    pub reading_gain: f64,
+    /// Offset of the reported torque, N·m (motor frame).
+    pub reading_offset_nm: f64,
+    /// Encoder zero error: reported angle − true angle, rad (motor frame).
+    pub encoder_offset_rad: f64,
+}
+
+impl Default for MotorModel {
+    fn default() -> Self {
+        MotorModel {
+            current_tau_s: 0.0,
+            strength: 1.0,
+            reading_gain: 1.0,
+            reading_offset_nm: 0.0,
+            encoder_offset_rad: 0.0,
+        }
+    }
+}
+
+impl MotorModel {
+    /// The model changes nothing (the ideal path is taken, bit for bit).
+    #[allow(clippy::float_cmp)] // exactly the defaults
+    pub fn ideal(&self) -> bool {
+        *self == MotorModel::default()
+    }
+
+    /// The torque the motor reports for `applied_nm` (motor frame).
+    pub fn reading(&self, applied_nm: f64) -> f64 {
+        self.reading_gain * applied_nm + self.reading_offset_nm
+    }
+}
+
+/// A first-order current (torque) loop, exact over a physics step of constant set point:
+/// `output` is the mean torque over the step (what the joint's momentum integrates).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CurrentLoop {
+    /// Torque at the end of the last step, N·m.
+    pub torque_nm: f64,
+}
+
+impl CurrentLoop {
+    /// One physics step of `dt_s` towards `target_nm` with time constant `tau_s`; returns
+    /// the mean torque over the step.
+    pub fn step(&mut self, target_nm: f64, tau_s: f64, dt_s: f64) -> f64 {
+        if tau_s <= 0.0 {
+            self.torque_nm = target_nm;
+            return target_nm;
+        }
+        let decay = (-dt_s / tau_s).exp();
+        let gap = self.torque_nm - target_nm;
+        self.torque_nm = target_nm + gap * decay;
+        target_nm + gap * tau_s / dt_s * (1.0 - decay)
+    }
+}
+
+/// Joint-frame commands in flight with a latency of whole physics steps: a command sent
+/// before physics step s acts from step s + `steps`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TimedLine {
+    steps: i64,
+    line: VecDeque<(i64, [f64; MOTORS])>,
+}
+
+impl TimedLine {
+    /// A line of `steps` physics steps of latency, empty.
+    pub fn new(steps: usize) -> TimedLine {
+        TimedLine { steps: steps as i64, line: VecDeque::new() }
+    }
+
+    /// A command sent before physics step `step`.
+    pub fn push(&mut self, step: i64, joint: [f64; MOTORS]) {
+        self.line.push_back((step + self.steps, joint));
+    }
+
+    /// The commands due at physics step `step`, oldest first (NaN: a lost command).
+    pub fn due(&mut self, step: i64) -> impl Iterator<Item = [f64; MOTORS]> + '_ {
+        let n = self.line.iter().take_while(|(s, _)| *s <= step).count();
+        self.line.drain(..n).map(|(_, j)| j)
+    }
+}
+
 /// The command in force per motor after `arrived` (NaN: not arrived → keep `previous`);
 /// an unpowered motor applies nothing.
 pub fn in_force(arrived: [f64; MOTORS], previous: &[f64; MOTORS], powered: &[bool; MOTORS]) -> [f64; MOTORS] {
@@ -113,5 +204,62 @@ mod tests {
         powered[5] = false;
         let got = in_force(arrived, &[9.0; MOTORS], &powered);
         assert_eq!(got, [1.0, 1.0, 9.0, 1.0, 1.0, 0.0]);
+    }
+
+    #[test]
+    fn current_loop_rises_first_order_and_its_step_mean_conserves_impulse() {
+        let (tau, dt) = (0.5e-3, 1e-3);
+        let mut l = CurrentLoop::default();
+        let first = l.step(1.0, tau, dt);
+        // mean over the first step: 1 − τ/dt·(1 − e^(−dt/τ))
+        assert!((first - (1.0 - 0.5 * (1.0 - (-2.0f64).exp()))).abs() < 1e-12);
+        assert!((l.torque_nm - (1.0 - (-2.0f64).exp())).abs() < 1e-12);
+        // 10–90 % rise time of a first-order loop: τ·ln 9
+        let mut fine = CurrentLoop::default();
+        let h = 1e-6;
+        let (mut t10, mut t90, mut t) = (None, None, 0.0);
+        while t90.is_none() {
+            fine.step(1.0, tau, h);
+            t += h;
+            if t10.is_none() && fine.torque_nm >= 0.1 {
+                t10 = Some(t);
+            }
+            if fine.torque_nm >= 0.9 {
+                t90 = Some(t);
+            }
+        }
+        let rise = t90.unwrap() - t10.unwrap();
+        assert!((rise - tau * 9f64.ln()).abs() < 2e-6, "rise time {rise}");
+        // the impulse over many steps equals the fine-grained one
+        let mut a = CurrentLoop::default();
+        let coarse: f64 = (0..5).map(|_| a.step(2.0, tau, dt) * dt).sum();
+        let mut b = CurrentLoop::default();
+        let finei: f64 = (0..5000).map(|_| b.step(2.0, tau, 1e-6) * 1e-6).sum();
+        assert!((coarse - finei).abs() < 1e-8);
+        // no loop: the command itself
+        assert_eq!(CurrentLoop::default().step(3.0, 0.0, dt), 3.0);
+    }
+
+    #[test]
+    fn reported_torque_carries_gain_and_offset_and_defaults_are_ideal() {
+        let m = MotorModel { reading_gain: 0.95, reading_offset_nm: 0.05, ..MotorModel::default() };
+        assert!((m.reading(2.0) - 1.95).abs() < 1e-12);
+        assert!(!m.ideal());
+        assert!(MotorModel::default().ideal());
+        assert_eq!(MotorModel::default().reading(1.25), 1.25);
+    }
+
+    #[test]
+    fn timed_line_delays_by_physics_steps() {
+        let mut l = TimedLine::new(3);
+        l.push(0, [1.0; MOTORS]);
+        l.push(2, [2.0; MOTORS]);
+        assert_eq!(l.due(2).count(), 0);
+        assert_eq!(l.due(3).collect::<Vec<_>>(), vec![[1.0; MOTORS]]);
+        assert_eq!(l.due(4).count(), 0);
+        assert_eq!(l.due(5).collect::<Vec<_>>(), vec![[2.0; MOTORS]]);
+        let mut z = TimedLine::new(0);
+        z.push(7, [4.0; MOTORS]);
+        assert_eq!(z.due(7).collect::<Vec<_>>(), vec![[4.0; MOTORS]]);
     }
 }

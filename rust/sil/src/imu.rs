@@ -2,7 +2,8 @@
 //! sensors plus a constant bias and white noise (BMI088-class, drawn by the caller's
 //! seeded stream), and the on-board attitude filter (the core's Mahony AHRS) run on the
 //! noisy samples at the control period, with its gyro bias estimate removed — what the
-//! firmware gives the controller.
+//! firmware gives the controller. An `ImuModel` adds the mounting misalignment, scale
+//! errors and a bias random walk (its steps drawn by the caller's seeded stream too).
 
 use wheelleg_core::ahrs::{Ahrs, AhrsConfig};
 
@@ -19,6 +20,36 @@ pub struct ImuBiases {
 
 /// Noise values per sample: gyro (3), accelerometer (3), attitude rotation vector (3).
 pub const NOISE_COLS: usize = 9;
+
+/// Random-walk steps per sample: gyro bias (3), accelerometer bias (3), already scaled.
+pub const WALK_COLS: usize = 6;
+
+/// How the IMU departs from the noise-and-constant-bias sensor (`Default`: it does not).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ImuModel {
+    /// Rotation of the sensor frame against the body frame (rotation vector x, y, z), rad.
+    pub misalignment_rad: [f64; 3],
+    /// Gyro scale error (reading = (1 + e)·rate).
+    pub gyro_scale_error: f64,
+    /// Accelerometer scale error.
+    pub accel_scale_error: f64,
+    /// The biases random-walk (steps from `Randomness::imu_walk_block`).
+    pub bias_walk: bool,
+}
+
+impl ImuModel {
+    /// The model changes nothing.
+    pub fn ideal(&self) -> bool {
+        *self == ImuModel::default()
+    }
+}
+
+/// Vector `v` of frame A in frame B, where `q` rotates B into A (v_B = q* ⊗ v_A ⊗ q).
+pub fn rotate_into(q: [f64; 4], v: [f64; 3]) -> [f64; 3] {
+    let conj = [q[0], -q[1], -q[2], -q[3]];
+    let r = quat_mul(quat_mul(conj, [0.0, v[0], v[1], v[2]]), q);
+    [r[1], r[2], r[3]]
+}
 
 /// One raw sample of the model's IMU sensors.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -58,6 +89,10 @@ pub fn small_rotation(rx: f64, ry: f64, rz: f64) -> [f64; 4] {
 pub struct Imu {
     biases: ImuBiases,
     quat_bias: [f64; 4],
+    model: ImuModel,
+    mount: [f64; 4],
+    /// the random walks' present values: gyro (3) rad/s, accelerometer (3) m/s²
+    walk: [f64; WALK_COLS],
     ahrs: Option<Ahrs>,
     /// time since the filter's last sample, s (a long outage is a gap it restarts after)
     elapsed_s: f64,
@@ -67,10 +102,19 @@ impl Imu {
     /// An IMU with these biases; `ahrs`: the quaternion comes from the on-board filter
     /// (else from an attitude sensor with the small noise and bias).
     pub fn new(biases: ImuBiases, ahrs: bool) -> Imu {
+        Imu::with_model(biases, ahrs, ImuModel::default())
+    }
+
+    /// An IMU with these biases and `model`'s imperfections.
+    pub fn with_model(biases: ImuBiases, ahrs: bool, model: ImuModel) -> Imu {
         let [tx, ty] = biases.tilt_rad;
+        let [mx, my, mz] = model.misalignment_rad;
         Imu {
             biases,
             quat_bias: small_rotation(tx, ty, 0.0),
+            model,
+            mount: small_rotation(mx, my, mz),
+            walk: [0.0; WALK_COLS],
             ahrs: ahrs.then(|| Ahrs::new(AhrsConfig::DEFAULT)),
             elapsed_s: 0.0,
         }
@@ -80,7 +124,8 @@ impl Imu {
     /// true attitude tilted by the mounting bias, converged (no warm-up).
     pub fn settle(&mut self, true_quat_wxyz: [f64; 4]) {
         if self.ahrs.is_some() {
-            let q = quat_mul(true_quat_wxyz, self.quat_bias).map(|v| v as f32);
+            let tilted = quat_mul(true_quat_wxyz, self.quat_bias);
+            let q = if self.model.ideal() { tilted } else { quat_mul(tilted, self.mount) }.map(|v| v as f32);
             self.ahrs = Some(Ahrs::settled(AhrsConfig::DEFAULT, q));
         }
         self.elapsed_s = 0.0;
@@ -101,6 +146,40 @@ impl Imu {
     /// The reading of one sample with `noise` (NOISE_COLS values, already scaled) or none:
     /// (quat, gyro with the filter's bias estimate removed, accel).
     pub fn read(&mut self, s: ImuSample, noise: Option<&[f64]>) -> ([f64; 4], [f64; 3], [f64; 3]) {
+        self.read_with(s, noise, None)
+    }
+
+    /// The sensor's own errors on a true sample: mounting rotation, scale, walked biases.
+    fn imperfect(&mut self, s: ImuSample, walk: Option<&[f64]>) -> ImuSample {
+        let m = self.model;
+        let q = quat_mul(s.quat_wxyz, self.mount);
+        let mut gyro = rotate_into(self.mount, s.gyro_rad_s).map(|v| v * (1.0 + m.gyro_scale_error));
+        let mut accel = rotate_into(self.mount, s.accel_m_s2).map(|v| v * (1.0 + m.accel_scale_error));
+        if let Some(w) = walk {
+            for (b, d) in self.walk.iter_mut().zip(w) {
+                *b += d;
+            }
+        }
+        for i in 0..3 {
+            gyro[i] += self.walk[i];
+            accel[i] += self.walk[3 + i];
+        }
+        ImuSample { quat_wxyz: q, gyro_rad_s: gyro, accel_m_s2: accel }
+    }
+
+    /// The random walks' present values: gyro (3) rad/s, accelerometer (3) m/s².
+    pub fn walked_biases(&self) -> [f64; WALK_COLS] {
+        self.walk
+    }
+
+    /// As `read`, with this sample's random-walk steps (`WALK_COLS` values) or none.
+    pub fn read_with(
+        &mut self,
+        s: ImuSample,
+        noise: Option<&[f64]>,
+        walk: Option<&[f64]>,
+    ) -> ([f64; 4], [f64; 3], [f64; 3]) {
+        let s = if self.model.ideal() { s } else { self.imperfect(s, walk) };
         let (mut q, mut gyro, mut accel) = (s.quat_wxyz, s.gyro_rad_s, s.accel_m_s2);
         let b = &self.biases;
         if let Some(w) = noise {
@@ -162,5 +241,25 @@ mod tests {
             assert!((q[0] - 1.0).abs() < 1e-6);
         }
         assert_eq!(imu.elapsed_s, 0.0);
+    }
+
+    #[test]
+    fn misalignment_rotates_the_vectors_and_scale_and_walk_add() {
+        let model = ImuModel { misalignment_rad: [0.0, 0.02, 0.0], ..ImuModel::default() };
+        let mut imu = Imu::with_model(ImuBiases::default(), false, model);
+        let s = ImuSample { quat_wxyz: [1.0, 0.0, 0.0, 0.0], gyro_rad_s: [0.0; 3], accel_m_s2: [0.0, 0.0, 9.81] };
+        let (q, _, a) = imu.read(s, None);
+        // gravity seen by a sensor pitched 0.02 rad: a tilt of 0.02 rad on the x axis
+        assert!((a[0] / a[2] + 0.02f64.tan()).abs() < 1e-12, "{a:?}");
+        assert!((q[2] - 0.01f64.sin()).abs() < 1e-12);
+        let model = ImuModel { gyro_scale_error: 0.01, bias_walk: true, ..ImuModel::default() };
+        let mut imu = Imu::with_model(ImuBiases::default(), false, model);
+        let s = ImuSample { quat_wxyz: [1.0, 0.0, 0.0, 0.0], gyro_rad_s: [1.0, 0.0, 0.0], accel_m_s2: [0.0; 3] };
+        let step = [0.001, 0.0, 0.0, 0.0, 0.0, 0.002];
+        imu.read_with(s, None, Some(&step));
+        let (_, g, a) = imu.read_with(s, None, Some(&step));
+        assert!((g[0] - (1.01 + 0.002)).abs() < 1e-12 && (a[2] - 0.004).abs() < 1e-12);
+        assert_eq!(imu.walked_biases(), [0.002, 0.0, 0.0, 0.0, 0.0, 0.004]);
+        assert!(ImuModel::default().ideal());
     }
 }

@@ -20,10 +20,10 @@ use wheelleg_core::controller::{Command, ImuReading, MotorFeedback, SensorFrame}
 use wheelleg_core::protocol::dbus::RemoteState;
 use wheelleg_core::protocol::CanFrame;
 
-use crate::actuator::{in_force, Envelope, LatencyLine};
+use crate::actuator::{in_force, CurrentLoop, Envelope, LatencyLine, MotorModel, TimedLine};
 use crate::bus::{CodecBus, Quantiser, WheelDrive, FRAMES, FRAME_BUS};
 use crate::error::SilError;
-use crate::imu::{Imu, ImuBiases, ImuSample, NOISE_COLS};
+use crate::imu::{Imu, ImuBiases, ImuModel, ImuSample, NOISE_COLS, WALK_COLS};
 use crate::layout::{
     COMMAND_LEN, DEVICES, IMU_DEVICE, IMU_OFFSET, MOTORS, MOTOR_JOINTS, MOTOR_SIGN, MOTOR_ZERO_RAD, READINGS,
     TRUTH_COLS,
@@ -132,6 +132,11 @@ pub trait Randomness {
     fn imu_noise_block(&mut self) -> Result<Vec<f64>, SilError>;
     /// The next block of uniform [0, 1) draws, FRAMES per period, for CAN frame loss.
     fn loss_block(&mut self) -> Result<Vec<f64>, SilError>;
+    /// The next block of IMU bias random-walk steps (a multiple of WALK_COLS, scaled to
+    /// one sample); asked for only when `ImuModel::bias_walk` is on.
+    fn imu_walk_block(&mut self) -> Result<Vec<f64>, SilError> {
+        Err(SilError::Random("this random source has no IMU bias random walk".into()))
+    }
 }
 
 /// A stream served from blocks.
@@ -183,6 +188,19 @@ pub struct PlantConfig {
     pub remote: bool,
     /// Physics steps per control period.
     pub substeps: usize,
+    /// The actuator, sensor and timing imperfections (`Default`: none).
+    pub models: PlantModels,
+}
+
+/// The plant's imperfection models; the default is the ideal plant of before.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PlantModels {
+    /// Per motor (MOTOR_JOINTS order): current loop, strength, torque reading, encoder zero.
+    pub motors: [MotorModel; MOTORS],
+    /// Command latency in physics steps, replacing `latency_periods` (None: whole periods).
+    pub latency_steps: Option<usize>,
+    /// The IMU's misalignment, scale errors and bias random walk.
+    pub imu: ImuModel,
 }
 
 /// Faults in force.
@@ -303,6 +321,10 @@ pub struct Plant {
     /// Frames lost since reset: feedback (6 motors), commands (4 hips, 1 C620 frame).
     pub frames_lost: [u64; FRAMES],
     latency: LatencyLine,
+    timed: TimedLine,
+    current: [CurrentLoop; MOTORS],
+    motors_ideal: bool,
+    walks: Blocks,
     joint_command_nm: [f64; MOTORS],
     joint_applied_nm: [f64; MOTORS],
     /// Faults in force.
@@ -350,6 +372,10 @@ impl Plant {
             codec: cfg.codec_bus.then(|| CodecBus::new(cfg.wheel, period_s)),
             readings: Readings { values: [0.0; READINGS], fresh: [true; DEVICES] },
             imu: Imu::new(biases, cfg.ahrs),
+            timed: TimedLine::new(0),
+            current: [CurrentLoop::default(); MOTORS],
+            motors_ideal: cfg.models.motors.iter().all(MotorModel::ideal),
+            walks: Blocks::default(),
             noise: Blocks::default(),
             losses: Blocks::default(),
             lost: [false; FRAMES],
@@ -388,7 +414,7 @@ impl Plant {
     /// reset mjData to a keyframe): actuator path and latency zero, new IMU biases, the
     /// AHRS settled at the true attitude, no faults, no disturbances, `command`.
     pub fn reset(&mut self, biases: ImuBiases, command: [f64; COMMAND_LEN]) {
-        self.imu = Imu::new(biases, self.cfg.ahrs);
+        self.imu = Imu::with_model(biases, self.cfg.ahrs, self.cfg.models.imu);
         let a = self.imu_adr[0];
         self.imu.settle(core::array::from_fn(|i| self.p.sensordata(a + i)));
         self.readings = Readings { values: [0.0; READINGS], fresh: [true; DEVICES] };
@@ -398,6 +424,9 @@ impl Plant {
         self.lost = [false; FRAMES];
         self.frames_lost = [0; FRAMES];
         self.latency = LatencyLine::new(self.cfg.latency_periods);
+        self.timed = TimedLine::new(self.cfg.models.latency_steps.unwrap_or(0));
+        self.current = [CurrentLoop::default(); MOTORS];
+        self.walks = Blocks::default();
         self.joint_command_nm = [0.0; MOTORS];
         self.joint_applied_nm = [0.0; MOTORS];
         self.faults = Faults::default();
@@ -650,6 +679,12 @@ impl Plant {
             raw[1][m] = MOTOR_SIGN[m] * self.p.qvel(self.dadr[m]);
             raw[2][m] = MOTOR_SIGN[m] * self.joint_applied_nm[m];
         }
+        if !self.motors_ideal {
+            for (m, model) in self.cfg.models.motors.iter().enumerate() {
+                raw[0][m] += model.encoder_offset_rad;
+                raw[2][m] = model.reading(raw[2][m]);
+            }
+        }
         let faulty = self.faults.any();
         if !faulty && self.codec.is_none() {
             let fb = self.quantised(raw);
@@ -706,7 +741,12 @@ impl Plant {
             accel_m_s2: core::array::from_fn(|i| self.p.sensordata(aa + i)),
         };
         let noise = if self.cfg.noisy { Some(self.noise.next(NOISE_COLS, || random.imu_noise_block())?) } else { None };
-        let (q, g, a) = self.imu.read(s, noise);
+        let walk = if self.cfg.models.imu.bias_walk {
+            Some(self.walks.next(WALK_COLS, || random.imu_walk_block())?)
+        } else {
+            None
+        };
+        let (q, g, a) = self.imu.read_with(s, noise, walk);
         let imu = &mut self.readings.values[IMU_OFFSET..];
         imu[..4].copy_from_slice(&q);
         imu[4..7].copy_from_slice(&g);
@@ -748,6 +788,10 @@ impl Plant {
                 joint[m] = f64::NAN;
             }
         }
+        if self.cfg.models.latency_steps.is_some() {
+            self.timed.push(self.step, joint);
+            return Ok(());
+        }
         let delayed = self.latency.push(joint);
         self.joint_command_nm = if faulty || self.latency.periods() > 0 {
             in_force(delayed, &self.joint_command_nm, &self.faults.powered)
@@ -757,11 +801,35 @@ impl Plant {
         Ok(())
     }
 
-    /// The joint torques in force, limited by each motor's envelope, to ctrl.
+    /// The joint torques in force, through each motor's current loop, envelope and torque
+    /// constant, to ctrl.
     fn actuate(&mut self) {
+        if self.cfg.models.latency_steps.is_some() {
+            for arrived in self.timed.due(self.step) {
+                self.joint_command_nm = in_force(arrived, &self.joint_command_nm, &self.faults.powered);
+            }
+        }
+        if !self.motors_ideal {
+            return self.actuate_modelled();
+        }
         for m in 0..MOTORS {
             let tau = self.joint_command_nm[m];
             let out = if self.cfg.envelope { self.cfg.envelopes[m].limit(tau, self.p.qvel(self.dadr[m])) } else { tau };
+            self.joint_applied_nm[m] = out;
+            self.p.set_ctrl(self.act[m], out);
+        }
+    }
+
+    /// `actuate` with the motor models: the commanded torque is the current loop's set
+    /// point; the envelope limits the current delivered; the torque constant scales it.
+    fn actuate_modelled(&mut self) {
+        let dt = self.p.timestep_s();
+        for m in 0..MOTORS {
+            let model = self.cfg.models.motors[m];
+            let shaped = self.current[m].step(self.joint_command_nm[m], model.current_tau_s, dt);
+            let w = self.p.qvel(self.dadr[m]);
+            let limited = if self.cfg.envelope { self.cfg.envelopes[m].limit(shaped, w) } else { shaped };
+            let out = model.strength * limited;
             self.joint_applied_nm[m] = out;
             self.p.set_ctrl(self.act[m], out);
         }

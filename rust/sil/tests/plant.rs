@@ -13,12 +13,12 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use wheelleg_core::controller::Controller;
-use wheelleg_sil::actuator::Envelope;
+use wheelleg_sil::actuator::{CurrentLoop, Envelope, MotorModel};
 use wheelleg_sil::bus::WheelDrive;
 use wheelleg_sil::imu::ImuBiases;
-use wheelleg_sil::layout::{COMMAND_LEN, TRUTH_COLUMNS};
+use wheelleg_sil::layout::{COMMAND_LEN, MOTORS, READINGS, TRUTH_COLUMNS};
 use wheelleg_sil::mujoco::{library_in, Mujoco, Physics};
-use wheelleg_sil::plant::{Plant, PlantConfig, Randomness};
+use wheelleg_sil::plant::{PeriodController, Plant, PlantConfig, PlantModels, Randomness, Readings};
 use wheelleg_sil::SilError;
 
 fn root() -> PathBuf {
@@ -78,6 +78,7 @@ fn config() -> PlantConfig {
         noisy: false,
         remote: false,
         substeps: 2,
+        models: PlantModels::default(),
     }
 }
 
@@ -125,6 +126,85 @@ fn a_silent_motor_applies_nothing_and_a_lossy_bus_asks_the_loss_stream() {
     plant.set_can_loss(0.5, Some(1)).unwrap();
     let err = plant.run(1, &mut Controller::default(), &mut Silent).map(|_| ()).unwrap_err();
     assert!(matches!(err, SilError::Random(_)), "{err}");
+}
+
+/// Zero torque until `at` (a period), then `torque_nm` on every motor.
+struct StepTorque {
+    at: usize,
+    k: usize,
+    torque_nm: f64,
+}
+
+impl PeriodController for StepTorque {
+    fn telemetry_len(&self) -> usize {
+        0
+    }
+    fn step(
+        &mut self,
+        _: &Readings,
+        _: &[f64; COMMAND_LEN],
+        _: f64,
+        t: &mut [f64; MOTORS],
+        _: &mut [f32],
+    ) -> Result<(), SilError> {
+        *t = [if self.k >= self.at { self.torque_nm } else { 0.0 }; MOTORS];
+        self.k += 1;
+        Ok(())
+    }
+}
+
+fn open_loop(cfg: PlantConfig, periods: usize) -> wheelleg_sil::plant::LogRows {
+    let mut p = plant(cfg);
+    p.run(periods, &mut StepTorque { at: 3, k: 0, torque_nm: 1.0 }, &mut Silent).unwrap()
+}
+
+#[test]
+fn latency_as_a_time_acts_at_the_physics_step_after_it_elapses() {
+    let by_periods = open_loop(config(), 8);
+    let one_period = PlantModels { latency_steps: Some(2), ..PlantModels::default() };
+    let by_steps = open_loop(PlantConfig { latency_periods: 0, models: one_period, ..config() }, 8);
+    // 2 ms at 1 ms steps = one 2 ms period: the very same run
+    assert_eq!(by_periods.truth, by_steps.truth);
+    assert_eq!(by_periods.torque_applied_nm, by_steps.torque_applied_nm);
+    // 3 ms: the step sent at period 3 (step 6) acts from step 9, the second substep of period 4
+    let three = PlantModels { latency_steps: Some(3), ..PlantModels::default() };
+    let late = open_loop(PlantConfig { latency_periods: 0, models: three, ..config() }, 8);
+    let applied = |l: &wheelleg_sil::plant::LogRows, k: usize| l.torque_applied_nm[k * MOTORS];
+    // (a quantised zero command is the field's nearest step to zero, not 0.0)
+    assert_eq!(applied(&late, 4), applied(&late, 2)); // logged: the first substep of the period
+    assert_eq!(applied(&late, 5), applied(&by_periods, 4));
+    assert!((applied(&by_periods, 4) - 1.0).abs() < 1e-3);
+    assert_ne!(late.truth, by_periods.truth);
+}
+
+#[test]
+fn the_current_loop_shapes_the_applied_torque_and_the_reading_is_an_estimate() {
+    let (tau, gain, offset, zero) = (0.5e-3, 0.9, 0.05, 0.01);
+    let motor = MotorModel {
+        current_tau_s: tau,
+        strength: 0.8,
+        reading_gain: gain,
+        reading_offset_nm: offset,
+        encoder_offset_rad: zero,
+    };
+    let models = PlantModels { motors: [motor; MOTORS], ..PlantModels::default() };
+    let ideal = PlantConfig { latency_periods: 0, quantise: false, ..config() };
+    let base = open_loop(ideal.clone(), 6);
+    let log = open_loop(PlantConfig { models, ..ideal }, 6);
+    // the loop's first and second physics steps after the command (dt 1 ms)
+    let mut l = CurrentLoop::default();
+    let first = l.step(1.0, tau, 1e-3);
+    let second = l.step(1.0, tau, 1e-3);
+    let m = 0; // left_hip_a: motor frame = joint frame
+    let applied = log.torque_applied_nm[3 * MOTORS + m];
+    assert!((applied - 0.8 * first).abs() < 1e-12, "applied {applied}, not a delayed command");
+    assert_eq!(base.torque_applied_nm[3 * MOTORS + m], 1.0);
+    // the next period reads the torque of the last physics step, through gain and offset
+    let reading = log.sensor[4 * READINGS + 2 * MOTORS + m];
+    assert!((reading - (gain * 0.8 * second + offset)).abs() < 1e-12, "reading {reading}");
+    // the encoder's zero error: at period 0 the state is the same
+    let angle = |l: &wheelleg_sil::plant::LogRows| l.sensor[m];
+    assert!((angle(&log) - angle(&base) - zero).abs() < 1e-15);
 }
 
 #[test]
