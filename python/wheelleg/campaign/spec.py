@@ -15,6 +15,9 @@ File format (TOML, SI units; every key not listed here is an error)::
 
     [plant]                                          # any key of a scenario's [plant] table
     latency_periods = { dist = "choice", values = [1, 2, 3] }
+    hip_current_tau_s = { dist = "uniform", low = 0.0001, high = 0.00075 }   # the imperfection models too
+    hip_torque_reading_gain = { dist = "normal", mean = 1.0, std = 0.03, low = 0.9, high = 1.1 }
+    hip_encoder_offset_rad = [0.01, 0.0, -0.01, 0.0] # a list key: a plain value only
 
     imu_seed = { dist = "uniform", low = 0, high = 9 }   # optional; default: drawn per run from the run's stream
 

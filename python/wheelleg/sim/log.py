@@ -41,13 +41,16 @@ class Log:
     What the controller saw and did:
 
     - ``sensor_motor_angle_rad``, ``sensor_motor_velocity_rad_s``, ``sensor_motor_torque_nm`` (n, 6):
-      motor-frame readings, order hips L-A, L-E, R-A, R-E, wheels L, R
+      motor-frame readings, order hips L-A, L-E, R-A, R-E, wheels L, R; the torque is what the motor
+      reports of the last physics step's applied torque (with a PlantModel: through its reading gain and
+      offset — the truth stays in ``torque_applied_nm``)
     - ``sensor_imu_quat_wxyz`` (n, 4), ``sensor_imu_gyro_rad_s`` (n, 3), ``sensor_imu_accel_m_s2`` (n, 3)
     - ``sensor_fresh`` (n, 7): the freshness flags the controller got (6 motors, then the IMU), 1.0 = fresh
     - ``fault_injected`` (n,): bitmask of the faults in force (see `Simulation`'s docstring)
     - ``remote_link`` (n,): the emulated remote's link, 0 online / 1 holding / 2 released; NaN without a remote
     - ``torque_cmd_nm`` (n, 6): the controller's motor-frame torques this period, N·m
-    - ``torque_applied_nm`` (n, 6): motor-frame torques acting after latency and the envelope, N·m
+    - ``torque_applied_nm`` (n, 6): motor-frame torques acting after latency, the current loop, the
+      envelope and the motor strength, N·m, during the period's first physics step
     - ``tel_<name>`` (n,): controller telemetry, one array per `wheelleg.TELEMETRY_NAMES` entry
     - ``cmd_<field>`` (n,): the command in force (booleans as 0.0/1.0), one per Command field
 
