@@ -124,6 +124,13 @@ def test_imu_bias_random_walk_follows_its_seeded_stream():
     assert 0.1 * np.sqrt(0.3) / 10 < np.max(np.abs(bias[-1, 3:])) < 0.1 * np.sqrt(0.3) * 5
 
 
+def test_a_sagging_battery_narrows_the_envelopes_in_the_plant():
+    ideal = Simulation().plant.envelopes
+    sag = Simulation(plant={"battery_voltage_scale": 22.0 / 24.0}).plant.envelopes
+    for e, s in zip(ideal, sag):
+        assert s[:2] == e[:2] and s[2] == pytest.approx(e[2] * 22.0 / 24.0, rel=1e-12)
+
+
 def test_the_default_plant_is_the_ideal_one():
     assert Simulation(plant=PlantModel()).plant_model.ideal
     a, b = _balance(None, 0.3), _balance(PlantModel(), 0.3)  # type: ignore[arg-type]

@@ -29,6 +29,9 @@ gyro_bias_walk_rad_s_     0.0      gyro bias random walk, rad/s per √s (bias i
 sqrt_s                             drift), on top of the constant bias
 accel_bias_walk_m_s2_     0.0      accelerometer bias random walk, m/s² per √s
 sqrt_s
+battery_voltage_scale     1.0      bus voltage over the motors' rated voltage (24 V): the
+                                   envelopes' no-load speed scales with it (back-EMF line), peak
+                                   torque and slope stay
 ========================  =======  ===============================================================
 """
 
@@ -81,6 +84,7 @@ RULES: dict[str, Rule] = {
     "accel_scale_error": Rule(-0.2, 0.2, "accelerometer scale error"),
     "gyro_bias_walk_rad_s_sqrt_s": Rule(0.0, 0.1, "gyro bias random walk, rad/s per √s"),
     "accel_bias_walk_m_s2_sqrt_s": Rule(0.0, 1.0, "accelerometer bias random walk, m/s² per √s"),
+    "battery_voltage_scale": Rule(0.5, 1.25, "bus voltage / the motors' rated voltage"),
 }
 
 
@@ -125,6 +129,7 @@ class PlantModel:
     accel_scale_error: float = 0.0
     gyro_bias_walk_rad_s_sqrt_s: float = 0.0
     accel_bias_walk_m_s2_sqrt_s: float = 0.0
+    battery_voltage_scale: float = 1.0
 
     def __post_init__(self) -> None:
         for key in RULES:
@@ -169,6 +174,7 @@ class PlantModel:
             "gyro_scale_error": self.gyro_scale_error,
             "accel_scale_error": self.accel_scale_error,
             "imu_bias_walk": self.bias_walk,
+            "voltage_scale": self.battery_voltage_scale,
         }
 
 

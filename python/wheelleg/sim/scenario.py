@@ -36,6 +36,7 @@ File format (SI units; every key not listed here is an error)::
     imu_misalignment_rad = [0.0, 0.02, 0.0]          # IMU mounting rotation vector, rad
     gyro_scale_error = 0.01                          # accel_scale_error too
     gyro_bias_walk_rad_s_sqrt_s = 0.0003             # bias random walks (accel_bias_walk_m_s2_sqrt_s)
+    battery_voltage_scale = 0.92                     # bus / rated voltage: the envelopes' no-load speed
 
     [robot]                                          # a robot variant (wheelleg.sim.variant: keys, units and
     body_mass_scale = 1.1                            # defaults there); the controller keeps its nominal

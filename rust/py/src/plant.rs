@@ -240,7 +240,7 @@ impl PyPlant {
     /// max_current_a, quantise, envelope, latency_periods, codec_bus, ahrs, noisy,
     /// remote, substeps; optional, absent = ideal: motor_models (6 rows of current_tau_s,
     /// strength, reading_gain, reading_offset_nm, encoder_offset_rad), latency_steps,
-    /// imu_misalignment_rad, gyro_scale_error, accel_scale_error, imu_bias_walk);
+    /// imu_misalignment_rad, gyro_scale_error, accel_scale_error, imu_bias_walk, voltage_scale);
     /// `biases`: gyro (3), accel (3), tilt (2).
     #[new]
     fn new(
@@ -270,6 +270,9 @@ impl PyPlant {
                 env.len()
             )));
         }
+        let voltage_scale: f64 = get_or(config, "voltage_scale", 1.0)?;
+        #[allow(clippy::float_cmp)] // exactly rated: the parameter file's envelopes, bit for bit
+        let envelopes = if voltage_scale == 1.0 { envelopes } else { envelopes.map(|e| e.at_voltage(voltage_scale)) };
         let cfg = PlantConfig {
             envelopes,
             wheel: WheelDrive {
@@ -427,6 +430,16 @@ impl PyPlant {
     #[getter]
     fn period_s(&self) -> f64 {
         self.inner.period_s()
+    }
+
+    /// Each motor's envelope in force: peak torque N·m, droop N·m per rad/s, no-load speed rad/s.
+    #[getter]
+    fn envelopes(&self) -> Vec<[f64; 3]> {
+        self.inner
+            .envelopes()
+            .iter()
+            .map(|e| [e.peak_torque_nm, e.speed_droop_nm_per_rad_s, e.no_load_speed_rad_s])
+            .collect()
     }
 }
 

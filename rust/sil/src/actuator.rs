@@ -19,6 +19,13 @@ pub struct Envelope {
 }
 
 impl Envelope {
+    /// The envelope at `scale` × the rated bus voltage: the back-EMF line's no-load speed
+    /// moves with the voltage; its slope (winding resistance) and the peak (the driver's
+    /// current limit) stay.
+    pub fn at_voltage(&self, scale: f64) -> Envelope {
+        Envelope { no_load_speed_rad_s: self.no_load_speed_rad_s * scale, ..*self }
+    }
+
     /// The torque the motor delivers for `tau_nm` at joint speed `w_rad_s`: the peak, and
     /// while motoring (τ·ω > 0) the voltage limit line.
     pub fn limit(&self, tau_nm: f64, w_rad_s: f64) -> f64 {
@@ -194,6 +201,18 @@ mod tests {
         assert_eq!(e.limit(10.0, 26.0), 2.0); // motoring at 26 rad/s: 0.5·(30 − 26)
         assert_eq!(e.limit(-10.0, 26.0), -6.0); // braking: the peak only
         assert_eq!(e.limit(1.0, 40.0), 0.0); // past no-load speed
+    }
+
+    #[test]
+    fn a_sagging_battery_narrows_the_envelope_while_motoring_only() {
+        let e = Envelope { peak_torque_nm: 6.0, speed_droop_nm_per_rad_s: 0.5, no_load_speed_rad_s: 30.0 };
+        let sag = e.at_voltage(22.0 / 24.0); // a 6S pack near empty on a 24 V rated motor
+        assert_eq!(sag.no_load_speed_rad_s, 27.5);
+        assert_eq!(e.limit(10.0, 26.0), 2.0);
+        assert_eq!(sag.limit(10.0, 26.0), 0.75); // 0.5·(27.5 − 26)
+        assert_eq!(sag.limit(-10.0, 26.0), -6.0); // braking: the peak still
+        assert_eq!(sag.limit(10.0, 0.0), 6.0);
+        assert_eq!(e.at_voltage(1.0), e);
     }
 
     #[test]

@@ -410,6 +410,11 @@ impl Plant {
         self.period_s
     }
 
+    /// Each motor's torque–speed envelope (MOTOR_JOINTS order).
+    pub fn envelopes(&self) -> &[Envelope; MOTORS] {
+        &self.cfg.envelopes
+    }
+
     /// Back to the state after power-up, at the physics state in force (the caller has
     /// reset mjData to a keyframe): actuator path and latency zero, new IMU biases, the
     /// AHRS settled at the true attitude, no faults, no disturbances, `command`.
