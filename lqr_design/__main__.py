@@ -6,6 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from wheelleg.robot_params import ParamError
+
 from .check import compare
 from .errors import DesignError
 from .pipeline import DEFAULT_CONFIG, DEFAULT_MODEL, DEFAULT_OUT, run_design
@@ -41,7 +43,7 @@ def main(argv: list[str] | None = None) -> int:
             f"{len(f.check_l0_m)} points (max Re {f.check_max_real.max():.3f} rad/s)"
         )
         return 0
-    except DesignError as e:
+    except (DesignError, ParamError) as e:
         print(f"lqr_design: error: {e}", file=sys.stderr)
         return 2
 

@@ -6,7 +6,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import tomllib
+
+from wheelleg.robot_params import load_design_config
 
 from .errors import DesignError
 
@@ -24,6 +25,7 @@ class DesignConfig:
     r: np.ndarray  # 2x2 input weight, input order INPUT_NAMES
     hip_rotor_inertia: bool  # include the hip rotors in the design model
     raw: bytes  # file bytes, hashed into the generated header
+    path: Path  # where it was read, for error messages
 
     @property
     def l0_grid_m(self) -> np.ndarray:
@@ -34,11 +36,7 @@ class DesignConfig:
         return np.linspace(self.l0_min_m, self.l0_max_m, self.check_points)
 
 
-def _weights(table: dict, names: tuple[str, ...], what: str) -> np.ndarray:
-    missing = [n for n in names if n not in table]
-    extra = [n for n in table if n not in names]
-    if missing or extra:
-        raise DesignError(f"config [lqr.{what}]: missing {missing}, unknown {extra}; expected keys {list(names)}")
+def _weights(table: dict, names: tuple[str, ...]) -> np.ndarray:
     return np.diag([float(table[n]) for n in names])
 
 
@@ -56,28 +54,21 @@ def check_weights(q: np.ndarray, r: np.ndarray) -> None:
 
 
 def load_config(path: Path) -> DesignConfig:
+    """The design config, every key checked by wheelleg.robot_params (raises its ParamError:
+    one line naming the file, the key, the value and the valid range)."""
     path = Path(path)
-    if not path.is_file():
-        raise DesignError(f"config file not found: {path}")
-    raw = path.read_bytes()
-    try:
-        doc = tomllib.loads(raw.decode("utf-8"))
-        sweep, lqr = doc["sweep"], doc["lqr"]
-        cfg = DesignConfig(
-            l0_min_m=float(sweep["l0_min_m"]),
-            l0_max_m=float(sweep["l0_max_m"]),
-            points=int(sweep["points"]),
-            check_points=int(sweep["check_points"]),
-            q=_weights(lqr["q"], STATE_NAMES, "q"),
-            r=_weights(lqr["r"], INPUT_NAMES, "r"),
-            hip_rotor_inertia=bool(doc.get("model", {}).get("hip_rotor_inertia", False)),
-            raw=raw,
-        )
-    except (tomllib.TOMLDecodeError, KeyError, TypeError, UnicodeDecodeError) as e:
-        raise DesignError(f"config {path}: {type(e).__name__}: {e}") from e
-    if not cfg.l0_min_m < cfg.l0_max_m:
-        raise DesignError(f"config: need l0_min_m < l0_max_m, got {cfg.l0_min_m}, {cfg.l0_max_m}")
-    if cfg.points < 4 or cfg.check_points < 2:
-        raise DesignError("config: a cubic fit needs points >= 4 (and check_points >= 2)")
+    doc = load_design_config(path)
+    sweep, lqr = doc["sweep"], doc["lqr"]
+    cfg = DesignConfig(
+        l0_min_m=float(sweep["l0_min_m"]),
+        l0_max_m=float(sweep["l0_max_m"]),
+        points=int(sweep["points"]),
+        check_points=int(sweep["check_points"]),
+        q=_weights(lqr["q"], STATE_NAMES),
+        r=_weights(lqr["r"], INPUT_NAMES),
+        hip_rotor_inertia=bool(doc.get("model", {}).get("hip_rotor_inertia", False)),
+        raw=path.read_bytes(),
+        path=path,
+    )
     check_weights(cfg.q, cfg.r)
     return cfg

@@ -70,6 +70,10 @@ pub const ROBOT: RobotParams = RobotParams {{
     leg_mass_at_wheel_kg: {f32_literal(leg_at_wheel_kg)},
     total_mass_kg: {f32_literal(robot.total_mass_kg)},
     gravity_m_s2: {f32_literal(robot.gravity_m_s2)},
+    hip_stop_rad: {f32_literal(robot.hip_stop_rad)},
+    standing_l0_m: {f32_literal(robot.standing_l0_m)},
+    hip_torque_max_nm: {f32_literal(robot.hip_peak_torque_nm)},
+    wheel_torque_max_nm: {f32_literal(robot.wheel_peak_torque_nm)},
 }};
 """
 

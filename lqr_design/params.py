@@ -44,6 +44,10 @@ class RobotConstants:
     thigh_stop_rad: float  # a at hip qpos 0
     thigh_max_rad: float  # a at the hip joint's upper limit
     l0_reach_m: tuple[float, float]  # symmetric leg at the stop and at the limit
+    hip_stop_rad: float  # hip encoder zero: thigh angle below AE at the stop (the MJCF's numeric)
+    standing_l0_m: float  # leg length of the `standing` key (the MJCF's numeric)
+    hip_peak_torque_nm: float  # hip actuators' ctrlrange
+    wheel_peak_torque_nm: float  # wheel actuators' ctrlrange
 
 
 @dataclass(frozen=True)
@@ -251,7 +255,44 @@ class MjcfRobot:
             thigh_stop_rad=float(a_lo),
             thigh_max_rad=float(a_hi),
             l0_reach_m=reach,
+            hip_stop_rad=self._numeric("thigh_stop_rad", float(a_lo), 1e-5),
+            standing_l0_m=self._numeric("standing_l0_m", self._key_l0("standing", fb), 1e-6),
+            hip_peak_torque_nm=self._peak_torque(("hip_a", "hip_e")),
+            wheel_peak_torque_nm=self._peak_torque(("wheel",)),
         )
+
+    def _numeric(self, name: str, geometric: float, tol: float) -> float:
+        """A <custom><numeric> constant, checked against what the model's geometry says."""
+        m = self.model
+        i = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_NUMERIC, name)
+        if i < 0 or m.numeric_size[i] < 1:
+            raise DesignError(f"model has no <numeric name={name!r}> (regenerate it with models/generate.py)")
+        v = float(m.numeric_data[m.numeric_adr[i]])
+        if abs(v - geometric) > tol:
+            raise DesignError(f"model numeric {name} = {v} disagrees with its geometry ({geometric})")
+        return v
+
+    def _key_l0(self, key: str, fb) -> float:
+        """Left leg length at a keyframe, from its hip joints (docs/conventions.md)."""
+        k = _id(self.model, mujoco.mjtObj.mjOBJ_KEY, key)
+        q = self.model.key_qpos[k]
+        qa, qe = q[self.qadr["left_hip_a"]], q[self.qadr["left_hip_e"]]
+        return float(fb.forward(math.pi - (self._a0 + qa), self._a0 + qe).l0)
+
+    def _peak_torque(self, joints: tuple[str, ...]) -> float:
+        """Symmetric ctrlrange bound shared by the actuators of these joints on both sides, N·m."""
+        m = self.model
+        bounds = set()
+        for s in SIDES:
+            for j in joints:
+                a = int(m.actuator(f"{s}_{j}").id)
+                lo, hi = m.actuator_ctrlrange[a]
+                if not m.actuator_ctrllimited[a] or lo != -hi:
+                    raise DesignError(f"actuator {s}_{j} needs a symmetric ctrlrange, got [{lo}, {hi}]")
+                bounds.add(float(hi))
+        if len(bounds) != 1:
+            raise DesignError(f"actuators of {joints} differ in ctrlrange: {sorted(bounds)}")
+        return bounds.pop()
 
     def _wheel_radius(self, wb):
         m = self.model

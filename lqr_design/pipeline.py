@@ -6,8 +6,9 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from wheelleg.robot_params import check_leg_range
+
 from .config import DesignConfig, load_config
-from .errors import DesignError
 from .export import format_rust, inputs_digest, render
 from .fit import FitResult, fit_and_check
 from .model import linearize_many
@@ -31,12 +32,10 @@ class Design:
 
 
 def check_range(robot: MjcfRobot, cfg: DesignConfig) -> None:
-    lo, hi = robot.constants.l0_reach_m
-    if cfg.l0_min_m < lo or cfg.l0_max_m > hi:
-        raise DesignError(
-            f"L0 range [{cfg.l0_min_m}, {cfg.l0_max_m}] m is outside the reachable workspace "
-            f"[{lo:.4f}, {hi:.4f}] m (symmetric leg between the thigh stop and the hip joint limit)"
-        )
+    """The leg range inside the reachable workspace (symmetric leg between the thigh stop and
+    the hip joint limit) and around the standing leg length; ParamError proposes a range."""
+    c = robot.constants
+    check_leg_range(cfg.path, cfg.l0_min_m, cfg.l0_max_m, c.l0_reach_m, c.standing_l0_m)
 
 
 def run_design(model_path: Path = DEFAULT_MODEL, config_path: Path = DEFAULT_CONFIG) -> Design:

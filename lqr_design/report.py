@@ -18,7 +18,11 @@ from .fit import eval_f32  # noqa: E402
 from .model import linearize_many  # noqa: E402
 
 CONTROL_PERIOD_S = 0.001  # the controller runs at the 1 kHz simulation step
-CROSSCHECK_L0_M = (0.11, 0.18, 0.27)
+
+
+def crosscheck_l0_m(design) -> tuple[float, float, float]:
+    """Leg lengths of the MuJoCo cross-check: the design range's ends and the standing pose, m."""
+    return (design.config.l0_min_m, design.robot.constants.standing_l0_m, design.config.l0_max_m)
 
 
 def gains_at(design, l0_m: float) -> np.ndarray:
@@ -95,12 +99,13 @@ def write_report(design, out_dir: Path) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     _plot_gains(design, out)
     _plot_poles(design, out)
-    checks = cross_check(design.robot, CROSSCHECK_L0_M)
+    checks = cross_check(design.robot, crosscheck_l0_m(design))
     _plot_crosscheck(checks, out)
 
     sw, fit, cfg, c = design.sweep, design.fit, design.config, design.robot.constants
-    k18 = gains_at(design, 0.18)
-    i18 = int(np.argmin(np.abs(sw.l0_m - 0.18)))
+    l0_st = c.standing_l0_m
+    k18 = gains_at(design, l0_st)
+    i18 = int(np.argmin(np.abs(sw.l0_m - l0_st)))
     # Discrete LQR at the control period, for the continuous-vs-discrete choice.
     a, b = sw.a[i18], sw.b[i18]
     n = a.shape[0]
@@ -137,13 +142,13 @@ def write_report(design, out_dir: Path) -> Path:
         f"- fitted continuous gains in a {1000 * CONTROL_PERIOD_S:.0f} ms zero-order-hold loop: largest |z| = {zmax:.4f} "
         f"over the sweep (stable when < 1)",
         "",
-        "## Gains at L0 = 0.18 m (fitted, f32), u = −K (x − x_ref)",
+        f"## Gains at the standing L0 = {l0_st:.3f} m (fitted, f32), u = −K (x − x_ref)",
         "",
         _fmt_k(k18),
         "",
         f"Torque for a 0.1 rad error: θ → T {abs(k18[0, 0]) * 0.1:.2f} N·m, Tp {abs(k18[1, 0]) * 0.1:.2f} N·m; "
         f"φ → T {abs(k18[0, 4]) * 0.1:.2f} N·m, Tp {abs(k18[1, 4]) * 0.1:.2f} N·m "
-        "(wheel peak 6 N·m; hip peak 12 N·m per motor).",
+        f"(wheel peak {c.wheel_peak_torque_nm:g} N·m; hip peak {c.hip_peak_torque_nm:g} N·m per motor).",
         "",
         "## Cross-check: unstable pitch pole, legs held by a hip PD, wheels free",
         "",

@@ -96,12 +96,13 @@ class _ForwardMany(TypedDict):
 
 @final
 class FiveBar:
-    """Link lengths of a five-bar leg (m); the defaults are the seed robot's.
+    """Link lengths of a five-bar leg (m); the defaults are the robot's (``ROBOT["l1_m"]`` … ``["l5_m"]``,
+    generated from models/params.toml).
 
     Raises ``ValueError`` when a length is not finite or outside [1 mm, 10 m].
     """
 
-    def __new__(cls, l1: float = 0.11, l2: float = 0.18, l3: float = 0.18, l4: float = 0.11, l5: float = 0.09) -> FiveBar: ...
+    def __new__(cls, l1: float = ..., l2: float = ..., l3: float = ..., l4: float = ..., l5: float = ...) -> FiveBar: ...
     @property
     def l1(self) -> float:
         """Rear thigh A-B (m)."""
@@ -168,7 +169,8 @@ GAIN_COEFFS: npt.NDArray[np.float64]
 """(2, 6, 4) cubic coefficients: K[i, j](L0) = sum_p GAIN_COEFFS[i, j, p] * L0**p, L0 in m."""
 ROBOT: dict[str, float]
 """Robot constants read from the MJCF: l1_m..l5_m, wheel_radius_m, half_track_m,
-body_mass_kg, leg_mass_kg, wheel_mass_kg, leg_mass_at_wheel_kg, total_mass_kg, gravity_m_s2."""
+body_mass_kg, leg_mass_kg, wheel_mass_kg, leg_mass_at_wheel_kg, total_mass_kg, gravity_m_s2,
+hip_stop_rad, standing_l0_m, hip_torque_max_nm, wheel_torque_max_nm."""
 
 def lqr_gain(l0: float, strict: bool = False) -> npt.NDArray[np.float64]:
     """K(L0) as a 2x6 array: rows wheel torque T and hip torque Tp (N m), columns
@@ -227,7 +229,7 @@ class Command:
 
     enable: torque on; off always disables, on (from Disabled) starts the stand-up.
     speed_m_s: forward speed. yaw_rate_rad_s: counter-clockwise seen from above.
-    leg_length_m: virtual leg length set point, clamped to [L0_MIN_M, L0_MAX_M].
+    leg_length_m: virtual leg length set point, clamped to [L0_MIN_M, L0_MAX_M]; default the standing pose.
     pitch_rad: body pitch set point, nose up positive. roll_rad: left side up positive.
     turn_compensation: centrifugal feed-forward on fast turns.
     jump: a rising edge starts a jump while balancing with both wheels down.
@@ -246,7 +248,7 @@ class Command:
         enable: bool = False,
         speed_m_s: float = 0.0,
         yaw_rate_rad_s: float = 0.0,
-        leg_length_m: float = 0.18,
+        leg_length_m: float = ...,  # ROBOT["standing_l0_m"]
         pitch_rad: float = 0.0,
         roll_rad: float = 0.0,
         turn_compensation: bool = True,

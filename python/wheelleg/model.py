@@ -12,7 +12,8 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-import tomllib
+
+from wheelleg.robot_params import load_params
 
 SIDES = ("left", "right")
 #: Hip joints and the wheel joint of each side: the six motor joints.
@@ -32,8 +33,6 @@ SCENES = (
     "scene_bumps.xml",
     "scene_wall.xml",
 )
-#: Hip encoder zero: thigh angle below the AE line at the mechanical stop, rad.
-HIP_STOP_RAD = 0.10472
 
 
 def models_dir() -> Path:
@@ -65,9 +64,13 @@ def load(name: str | Path = "scene.xml") -> mujoco.MjModel:
 
 @lru_cache(maxsize=1)
 def params() -> dict:
-    """The parameter table the MJCF was generated from (models/params.toml), SI units."""
-    with open(models_dir() / "params.toml", "rb") as f:
-        return tomllib.load(f)
+    """The parameter table the MJCF was generated from (models/params.toml), SI units, validated
+    (a bad value raises wheelleg.robot_params.ParamError naming the file and the key)."""
+    return load_params(models_dir() / "params.toml")
+
+
+#: Hip encoder zero: thigh angle below the AE line at the mechanical stop, rad (params.toml).
+HIP_STOP_RAD: float = float(params()["geometry"]["thigh_stop_rad"])
 
 
 @dataclass(frozen=True)

@@ -18,6 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from wheelleg.model import params
+
 
 @dataclass(frozen=True)
 class MotorSpec:
@@ -58,35 +60,21 @@ class MotorSpec:
         out = np.clip(tau, -cap, cap)
         return float(out) if out.ndim == 0 else out
 
+    @classmethod
+    def from_params(cls, name: str, table: dict) -> MotorSpec:
+        """A motor from its models/params.toml table ([motor.hip], [motor.wheel])."""
+        return cls(name, table["peak_torque_nm"], table["rated_torque_nm"], table["rated_speed_rad_s"], table["no_load_speed_rad_s"])
 
-# Xiaomi CyberGear micro motor (hip joints A and E): user manual §1.3.
-CYBERGEAR_PEAK_TORQUE_NM = 12.0
-CYBERGEAR_RATED_TORQUE_NM = 4.0
-CYBERGEAR_RATED_SPEED_RAD_S = 240.0 * 2.0 * np.pi / 60.0  # 240 rpm at 4 N·m
-CYBERGEAR_NO_LOAD_SPEED_RAD_S = 296.0 * 2.0 * np.pi / 60.0  # 296 rpm
-CYBERGEAR = MotorSpec(
-    "CyberGear",
-    CYBERGEAR_PEAK_TORQUE_NM,
-    CYBERGEAR_RATED_TORQUE_NM,
-    CYBERGEAR_RATED_SPEED_RAD_S,
-    CYBERGEAR_NO_LOAD_SPEED_RAD_S,
-)
 
-# DJI M3508 P19 (3591/187 gearbox) on a C620 ESC (wheels): peak set by the C620's 20 A
-# at 0.3 N·m/A; rated 3 N·m at 469 rpm; 482 rpm no load.
+# The figures live in models/params.toml ([motor.hip]: Xiaomi CyberGear, user manual §1.3;
+# [motor.wheel]: DJI M3508 P19 on a C620 ESC); sources in models/README.md.
+CYBERGEAR = MotorSpec.from_params("CyberGear", params()["motor"]["hip"])
+M3508 = MotorSpec.from_params("M3508 P19 + C620", params()["motor"]["wheel"])
+M3508_PEAK_TORQUE_NM = M3508.peak_torque_nm
+M3508_NO_LOAD_SPEED_RAD_S = M3508.no_load_speed_rad_s
+# The C620's current codec on the wheel bus (not the envelope): 20 A full scale at 0.3 N·m/A.
 M3508_TORQUE_CONSTANT_NM_PER_A = 0.3
 C620_MAX_CURRENT_A = 20.0
-M3508_PEAK_TORQUE_NM = M3508_TORQUE_CONSTANT_NM_PER_A * C620_MAX_CURRENT_A
-M3508_RATED_TORQUE_NM = 3.0
-M3508_RATED_SPEED_RAD_S = 469.0 * 2.0 * np.pi / 60.0
-M3508_NO_LOAD_SPEED_RAD_S = 482.0 * 2.0 * np.pi / 60.0
-M3508 = MotorSpec(
-    "M3508 P19 + C620",
-    M3508_PEAK_TORQUE_NM,
-    M3508_RATED_TORQUE_NM,
-    M3508_RATED_SPEED_RAD_S,
-    M3508_NO_LOAD_SPEED_RAD_S,
-)
 
 #: Motor type of every actuator in models/wheelleg.xml.
 ACTUATOR_MOTORS = {

@@ -29,8 +29,8 @@ import numpy as np
 from wheelleg._native import GAIN_COEFFS, L0_MAX_M, L0_MIN_M, ROBOT
 from wheelleg.sim.plant import MOTOR_SIGN, MOTOR_ZERO_RAD
 
-#: Hip encoder zero: thigh angle below AE at the mechanical stop, rad (docs/conventions.md).
-HIP_STOP_RAD = 0.10472
+#: Hip encoder zero: thigh angle below AE at the mechanical stop, rad (docs/conventions.md), as the core has it.
+HIP_STOP_RAD = ROBOT["hip_stop_rad"]
 #: Leg-length PD gains of the core's ControllerConfig (rust/core/src/controller/config.rs): N/m, N·s/m.
 LEG_KP_N_M = 600.0
 LEG_KD_N_S_M = 40.0

@@ -11,6 +11,7 @@ from conftest import REPO
 from lqr_design import DesignError, run_design
 from lqr_design.config import check_weights
 from lqr_design.sweep import check_controllable, lqr_sweep
+from wheelleg.robot_params import ParamError
 
 CONFIG = REPO / "lqr_design" / "config.toml"
 MODEL = REPO / "models" / "wheelleg.xml"
@@ -73,11 +74,11 @@ def test_missing_model_exits_2(tmp_path):
 @pytest.mark.parametrize(
     "old,new,msg",
     [
-        ("tp = 0.25", "tp = 0.0", "R is not positive definite"),
-        ("\nt = 1.0", "\nt = -1.0", "R is not positive definite"),
-        ("x_dot = 10.0", "x_dot = -10.0", "Q is not positive semi-definite"),
-        ("l0_max_m = 0.27", "l0_max_m = 0.29", "outside the reachable workspace"),
-        ("l0_min_m = 0.11", "l0_min_m = 0.10", "outside the reachable workspace"),
+        ("tp = 0.25", "tp = 0.0", "[lqr.r] tp = 0.0: must be a number > 0"),
+        ("\nt = 1.0", "\nt = -1.0", "[lqr.r] t = -1.0: must be a number > 0"),
+        ("x_dot = 10.0", "x_dot = -10.0", "[lqr.q] x_dot = -10.0: must be a number >= 0"),
+        ("l0_max_m = 0.27", "l0_max_m = 0.29", "[sweep] l0_max_m = 0.29: outside the reachable leg lengths"),
+        ("l0_min_m = 0.11", "l0_min_m = 0.10", "[sweep] l0_min_m = 0.1: outside the reachable leg lengths"),
     ],
 )
 def test_bad_config_exits_2(copy, old, new, msg):
@@ -88,8 +89,9 @@ def test_bad_config_exits_2(copy, old, new, msg):
     r = run("--config", cfg, "--out", copy / "g.rs")
     assert r.returncode == 2 and msg in r.stderr, r.stderr
     assert not (copy / "g.rs").exists()
-    with pytest.raises(DesignError, match=msg):
+    with pytest.raises(ParamError) as e:  # one line naming the file, the key and the value
         run_design(MODEL, cfg)
+    assert str(e.value).startswith(f"{cfg}: {msg}") and "\n" not in str(e.value)
 
 
 def test_weight_checks_on_full_matrices():

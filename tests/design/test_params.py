@@ -61,3 +61,22 @@ def test_pose_matches_standing_keyframe(robot):
     key = robot.model.key("standing").qpos
     np.testing.assert_allclose(q[7:], key[7:], atol=1e-5)
     del mujoco
+
+
+def test_generated_robot_constants_are_the_parameter_files(robot):
+    """hip stop, standing leg length and motor peaks reach ROBOT (gains.rs) from params.toml."""
+    from wheelleg import ROBOT
+    from wheelleg import model as wm
+
+    p, c = wm.params(), robot.constants
+    assert c.hip_stop_rad == p["geometry"]["thigh_stop_rad"]
+    assert c.standing_l0_m == p["keyframe"]["standing_l0_m"]
+    assert c.hip_peak_torque_nm == p["motor"]["hip"]["peak_torque_nm"]
+    assert c.wheel_peak_torque_nm == p["motor"]["wheel"]["peak_torque_nm"]
+    for key, value in (
+        ("hip_stop_rad", c.hip_stop_rad),
+        ("standing_l0_m", c.standing_l0_m),
+        ("hip_torque_max_nm", c.hip_peak_torque_nm),
+        ("wheel_torque_max_nm", c.wheel_peak_torque_nm),
+    ):
+        assert ROBOT[key] == pytest.approx(value, rel=1e-7), key

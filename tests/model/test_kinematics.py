@@ -76,7 +76,7 @@ def test_reachable_range_and_singularity_margin(sim):
     r = sim.robot
     lo, hi = r.model.jnt_range[r.model.joint("left_hip_a").id]
     assert lo == 0.0
-    assert hi == pytest.approx(1.45 - wm.HIP_STOP_RAD, abs=1e-9)
+    assert hi == pytest.approx(wm.params()["geometry"]["thigh_max_rad"] - wm.HIP_STOP_RAD, abs=1e-9)
     fb = wheelleg.FiveBar()
     l0s, margins = [], []
     for qa, qe in itertools.product(np.linspace(lo, hi, 60), repeat=2):

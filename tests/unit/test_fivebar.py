@@ -39,8 +39,11 @@ def poses() -> tuple[np.ndarray, np.ndarray]:
     return math.pi - a1, a4
 
 
-def test_defaults_are_the_seed_robot(leg: wheelleg.FiveBar) -> None:
-    assert (leg.l1, leg.l2, leg.l3, leg.l4, leg.l5) == pytest.approx((L1, L2, L3, L4, L5))
+def test_defaults_are_the_robots(leg: wheelleg.FiveBar) -> None:
+    """FiveBar() is the generated robot's leg (ROBOT, read from the MJCF that params.toml made)."""
+    lengths = (leg.l1, leg.l2, leg.l3, leg.l4, leg.l5)
+    assert lengths == tuple(wheelleg.ROBOT[f"l{i}_m"] for i in range(1, 6))
+    assert lengths == pytest.approx((L1, L2, L3, L4, L5), abs=1e-6)  # the MJCF's 1 µm rounding
     assert wheelleg.FiveBar(l5=0.1).l5 == pytest.approx(0.1)
 
 

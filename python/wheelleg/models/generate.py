@@ -1,6 +1,9 @@
 """Generate the wheelleg MJCF files from models/params.toml.
 
-Usage:  python models/generate.py [OUTPUT_DIR]      (default: the models/ folder)
+Usage:  python models/generate.py [OUTPUT_DIR] [--params PARAMS.toml]   (default: the models/ folder)
+
+A bad parameter (wheelleg.robot_params checks every key) prints one line naming the file,
+the key, the value and the valid range, writes nothing and exits 2.
 
 The robot is built at the reference pose qpos = 0: both thighs at the mechanical
 stop, shanks placed by solving the five-bar, so every `connect` anchor already
@@ -10,13 +13,15 @@ closed-form five-bar (docs/conventions.md, leg plane section).
 
 from __future__ import annotations
 
+import argparse
 import math
 import random
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-import tomllib
+from wheelleg.robot_params import ParamError, check_leg_range, leg_reach_m  # noqa: F401  (re-exported for callers)
+from wheelleg.robot_params import load_params as _load_validated
 
 HERE = Path(__file__).resolve().parent
 COMMAND = "python models/generate.py"
@@ -27,8 +32,8 @@ SIDES = (("left", 1.0), ("right", -1.0))
 
 
 def load_params(path: Path = HERE / "params.toml") -> dict:
-    with open(path, "rb") as f:
-        return tomllib.load(f)
+    """params.toml, validated (wheelleg.robot_params): a bad value raises ParamError naming file and key."""
+    return _load_validated(path)
 
 
 @dataclass(frozen=True)
@@ -149,6 +154,16 @@ def standing_hips(p: dict) -> tuple[float, float]:
         q = [q[0] + dq0, q[1] + dq1]
         if abs(dq0) + abs(dq1) < 1e-13:
             break
+    r = residual(q)
+    q_max = g["thigh_max_rad"] - g["thigh_stop_rad"]
+    if abs(r[0]) > 1e-9 or abs(r[1]) > 1e-9 or not all(0.0 <= qi <= q_max for qi in q):
+        raise ParamError(
+            p.get("_path", "params.toml"),
+            "[keyframe] standing_l0_m",
+            target,
+            f"no balanced standing pose within the hip range 0..{q_max:.4f} rad (solved hips {q[0]:.4f}, {q[1]:.4f} rad; "
+            "check [body] centre_m and the leg masses)",
+        )
     return q[0], q[1]
 
 
@@ -232,6 +247,13 @@ def robot_xml(p: dict) -> str:
         f"""<mujoco model="wheelleg">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{fmt(sim["timestep_s"])}" integrator="{sim["integrator"]}"/>
+
+  <!-- robot constants with no MuJoCo element of their own, for lqr_design's generated ROBOT:
+       the hip encoder zero (thigh angle below AE at the stop) and the standing leg length -->
+  <custom>
+    <numeric name="thigh_stop_rad" data="{fmt(g["thigh_stop_rad"], nd=9)}"/>
+    <numeric name="standing_l0_m" data="{fmt(p["keyframe"]["standing_l0_m"], nd=9)}"/>
+  </custom>
 
   <default>
     <default class="wheelleg">
@@ -439,7 +461,7 @@ def scenes(p: dict) -> dict[str, str]:
 
 
 def generate(out_dir: Path = HERE, params_path: Path = HERE / "params.toml") -> list[Path]:
-    p = load_params(params_path)
+    p = dict(load_params(params_path), _path=params_path)  # _path: for the keyframe's error message
     files = {"wheelleg.xml": robot_xml(p), **scenes(p)}
     out_dir.mkdir(parents=True, exist_ok=True)
     written = []
@@ -450,7 +472,19 @@ def generate(out_dir: Path = HERE, params_path: Path = HERE / "params.toml") -> 
     return written
 
 
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python models/generate.py", description="Write the MJCF robot and scenes from a params.toml.")
+    ap.add_argument("out_dir", nargs="?", type=Path, default=HERE, help="where to write (default: the models folder)")
+    ap.add_argument("--params", type=Path, default=HERE / "params.toml", help="parameter file (default: models/params.toml)")
+    args = ap.parse_args(argv)
+    try:
+        for path in generate(args.out_dir, args.params):
+            print(path)
+    except ParamError as e:
+        print(f"generate.py: error: {e}", file=sys.stderr)
+        return 2  # the project's code for bad input
+    return 0
+
+
 if __name__ == "__main__":
-    target = Path(sys.argv[1]) if len(sys.argv) > 1 else HERE
-    for path in generate(target):
-        print(path)
+    sys.exit(main())

@@ -4,6 +4,13 @@
   <compiler angle="radian" autolimits="true"/>
   <option timestep="0.001" integrator="implicitfast"/>
 
+  <!-- robot constants with no MuJoCo element of their own, for lqr_design's generated ROBOT:
+       the hip encoder zero (thigh angle below AE at the stop) and the standing leg length -->
+  <custom>
+    <numeric name="thigh_stop_rad" data="0.10472"/>
+    <numeric name="standing_l0_m" data="0.18"/>
+  </custom>
+
   <default>
     <default class="wheelleg">
       <!-- robot geoms: contype 2 / conaffinity 1 collide with the world (1/1)

@@ -23,7 +23,7 @@ COMMAND_FIELDS: dict[str, bool | float] = {
     "jump": False,
     "speed_m_s": 0.0,
     "yaw_rate_rad_s": 0.0,
-    "leg_length_m": 0.18,
+    "leg_length_m": wm.params()["keyframe"]["standing_l0_m"],  # the standing pose (params.toml), as the core's Command
     "pitch_rad": 0.0,
     "roll_rad": 0.0,
     "turn_compensation": True,

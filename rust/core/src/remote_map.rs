@@ -31,7 +31,7 @@
 //! `d`, continuous and reaching ±1 at full deflection.
 
 use crate::controller::Command;
-use crate::gains::GAINS;
+use crate::gains::{GAINS, ROBOT};
 use crate::protocol::dbus::{keys, RemoteState, Switch};
 
 /// Largest period the mapper integrates over (s); longer calls count as this.
@@ -83,7 +83,7 @@ impl RemoteMapConfig {
         leg_rate_m_s: 0.2,
         leg_min_m: GAINS.l0_min_m,
         leg_max_m: GAINS.l0_max_m,
-        leg_start_m: 0.18,
+        leg_start_m: ROBOT.standing_l0_m,
         max_pitch_rad: 0.25,
         max_roll_rad: 0.15,
         key_pitch_rate_rad_s: 0.5,

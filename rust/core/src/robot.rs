@@ -30,4 +30,14 @@ pub struct RobotParams {
     pub total_mass_kg: f32,
     /// Gravitational acceleration (m/s²).
     pub gravity_m_s2: f32,
+    /// Hip encoder zero: thigh angle below the AE line at the "lying down"
+    /// mechanical stop (rad); params.toml `thigh_stop_rad`.
+    pub hip_stop_rad: f32,
+    /// Leg length of the standing pose (m): the default leg-length command and
+    /// the anti-split reference; params.toml `standing_l0_m`.
+    pub standing_l0_m: f32,
+    /// Hip motor peak torque (N·m); params.toml `[motor.hip] peak_torque_nm`.
+    pub hip_torque_max_nm: f32,
+    /// Wheel motor peak torque (N·m); params.toml `[motor.wheel] peak_torque_nm`.
+    pub wheel_torque_max_nm: f32,
 }

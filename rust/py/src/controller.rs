@@ -193,7 +193,7 @@ impl PyCommand {
 #[pymethods]
 impl PyCommand {
     #[new]
-    #[pyo3(signature = (enable=false, speed_m_s=0.0, yaw_rate_rad_s=0.0, leg_length_m=0.18, pitch_rad=0.0, roll_rad=0.0, turn_compensation=true, jump=false))]
+    #[pyo3(signature = (enable=false, speed_m_s=0.0, yaw_rate_rad_s=0.0, leg_length_m=wheelleg_core::gains::ROBOT.standing_l0_m, pitch_rad=0.0, roll_rad=0.0, turn_compensation=true, jump=false))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         enable: bool,

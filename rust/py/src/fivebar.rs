@@ -8,6 +8,7 @@ use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayL
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use wheelleg_core::gains::ROBOT;
 use wheelleg_core::{FiveBar, LegPose};
 
 /// Two float64 arrays, e.g. (φ1, φ4).
@@ -119,7 +120,8 @@ fn same_len<'a>(
 #[pymethods]
 impl PyFiveBar {
     #[new]
-    #[pyo3(signature = (l1=0.11, l2=0.18, l3=0.18, l4=0.11, l5=0.09))]
+    /// Link lengths L1..L5 (m); by default the robot's (`wheelleg.ROBOT`, generated from params.toml).
+    #[pyo3(signature = (l1=ROBOT.five_bar.l1_m, l2=ROBOT.five_bar.l2_m, l3=ROBOT.five_bar.l3_m, l4=ROBOT.five_bar.l4_m, l5=ROBOT.five_bar.l5_m))]
     fn new(l1: f32, l2: f32, l3: f32, l4: f32, l5: f32) -> PyResult<Self> {
         Ok(PyFiveBar { inner: FiveBar::new(l1, l2, l3, l4, l5).map_err(to_py)? })
     }

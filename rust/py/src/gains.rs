@@ -48,6 +48,10 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
         ("leg_mass_at_wheel_kg", ROBOT.leg_mass_at_wheel_kg),
         ("total_mass_kg", ROBOT.total_mass_kg),
         ("gravity_m_s2", ROBOT.gravity_m_s2),
+        ("hip_stop_rad", ROBOT.hip_stop_rad),
+        ("standing_l0_m", ROBOT.standing_l0_m),
+        ("hip_torque_max_nm", ROBOT.hip_torque_max_nm),
+        ("wheel_torque_max_nm", ROBOT.wheel_torque_max_nm),
     ] {
         robot.set_item(k, v)?;
     }

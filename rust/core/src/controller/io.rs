@@ -13,8 +13,9 @@ pub const MOTORS: usize = 6;
 pub const DEVICES: usize = 7;
 /// Index of the IMU in [`SensorFrame::fresh`].
 pub const IMU_DEVICE: usize = 6;
-/// Thigh angle below the AE line at the "lying down" mechanical stop (rad).
-pub const HIP_STOP_RAD: f32 = 0.10472;
+/// Thigh angle below the AE line at the "lying down" mechanical stop (rad):
+/// the robot's `hip_stop_rad`, generated from params.toml.
+pub const HIP_STOP_RAD: f32 = crate::gains::ROBOT.hip_stop_rad;
 
 /// One motor's feedback, in its own frame.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -83,7 +84,7 @@ impl Default for Command {
             enable: false,
             speed_m_s: 0.0,
             yaw_rate_rad_s: 0.0,
-            leg_length_m: 0.18,
+            leg_length_m: crate::gains::ROBOT.standing_l0_m,
             pitch_rad: 0.0,
             roll_rad: 0.0,
             turn_compensation: true,
