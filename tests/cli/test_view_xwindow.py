@@ -26,6 +26,11 @@ from wheelleg.viewer.window import RUNNING
 
 pytestmark = [
     pytest.mark.xwindow,
+    # One CI run in about ten saw the viewer process abort in glibc ("malloc(): unsorted double
+    # linked list corrupted", SIGABRT) in the DR16 test; it did not recur in 8 repeats, with or
+    # without load. A class of MuJoCo passive-viewer crashes at window teardown is known upstream.
+    # One rerun (pytest-rerunfailures, shown as R in the report); a second failure fails the test.
+    pytest.mark.flaky(reruns=1),
 ]
 
 #: Wall-clock limits, s: the window must appear within STARTUP_S, the program end within EXIT_S of Quit.
