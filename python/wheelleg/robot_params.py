@@ -12,11 +12,10 @@ readers print it and exit 2.
 from __future__ import annotations
 
 import math
+import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, cast
-
-import tomllib
 
 #: Symmetric thigh angles sampled between the stop and the joint limit for the closure check.
 CLOSURE_SAMPLES = 200

@@ -9,12 +9,12 @@ plots of where the failures sit; the worst runs; and for every failing run the c
 from __future__ import annotations
 
 import math
+import tomllib
 from collections import Counter, defaultdict
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import tomllib
 
 from wheelleg.campaign.results import CAMPAIGN_FILE, ResultsDir
 from wheelleg.campaign.runner import rerun_command

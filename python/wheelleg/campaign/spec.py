@@ -58,11 +58,10 @@ from __future__ import annotations
 
 import hashlib
 import math
+import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
-
-import tomllib
 
 from wheelleg.sim.scenario import PLANT_KEYS, Scenario, ScenarioError, _Checker, check_plant_value, load_scenario
 from wheelleg.sim.simulation import FLOAT_FIELDS

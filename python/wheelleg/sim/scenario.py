@@ -93,13 +93,13 @@ import json
 import math
 import operator
 import time
+import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import mujoco
-import tomllib
 
 from wheelleg import model as wm
 from wheelleg.sim.log import Log
