@@ -58,6 +58,65 @@ pub struct ProtectConfig {
     pub imu_stuck_s: f32,
 }
 
+// ---- edge (#17 structure): constants of the balance law's reference shaping and
+// the jump's sequencing that used to be literals in controller/mod.rs ----
+
+/// Reference shaping of the balance law and sequencing details of the jump.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LawConfig {
+    /// Largest position error the LQR sees (m): a long push must not saturate
+    /// the wheels (the x gain times this is ~1 N·m per wheel).
+    pub max_x_error_m: f32,
+    /// A speed command above this (m/s) is driving: the hold point follows the
+    /// body, so stopping holds where the command ends, not where it began.
+    pub driving_speed_m_s: f32,
+    /// Bound on the commanded pitch set point (rad, ~20°): the gains are
+    /// designed about the upright body, so set points stay near it.
+    pub max_pitch_cmd_rad: f32,
+    /// Bound on the commanded roll set point (rad, ~11°): the roll loop's
+    /// leg-length differential is bounded (`roll_pid.out_limit`), so a larger
+    /// set point would only wind its integrator up.
+    pub max_roll_cmd_rad: f32,
+    /// Rate at which the leg-length reference follows the command (m/s).
+    pub leg_length_rate_m_s: f32,
+    /// ... into the jump's crouch (m/s): fast, but slow enough that the crouch
+    /// does not unload the wheels (twice the command rate).
+    pub crouch_leg_rate_m_s: f32,
+    /// ... in flight and at landing (m/s): the leg is set as fast as the length
+    /// loop can follow (the flight of a jump lasts ~0.4 s).
+    pub flight_leg_rate_m_s: f32,
+    /// The jump's thrust starts from a crouch within this of `JumpConfig::crouch_l0_m` (m).
+    pub crouch_done_tol_m: f32,
+    /// "Settled" for the thrust: |θ̇| times this (s) below `JumpConfig::settle_theta_rad`,
+    /// i.e. the leg would not drift past the bound within this horizon.
+    pub settle_horizon_s: f32,
+    /// Fraction of the hip torque limit the thrust asks for (dimensionless): the
+    /// headroom keeps both hips below their clamp, which would change the ratio
+    /// of T1 to T4 and so turn the thrust's force into a leg torque.
+    pub thrust_torque_margin: f32,
+    /// A jump that never left the ground ends its Land phase after this (s).
+    pub land_no_liftoff_s: f32,
+}
+
+impl LawConfig {
+    /// The values the suite was tuned with.
+    pub const DEFAULT: LawConfig = LawConfig {
+        max_x_error_m: 0.4,
+        driving_speed_m_s: 1e-3,
+        max_pitch_cmd_rad: 0.35,
+        max_roll_cmd_rad: 0.2,
+        leg_length_rate_m_s: 0.4,
+        crouch_leg_rate_m_s: 0.8,
+        flight_leg_rate_m_s: 10.0,
+        crouch_done_tol_m: 0.005,
+        settle_horizon_s: 0.1,
+        thrust_torque_margin: 0.95,
+        land_no_liftoff_s: 0.3,
+    };
+}
+
+// ---- end of edge's block ----
+
 /// The whole configuration.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ControllerConfig {
@@ -109,6 +168,8 @@ pub struct ControllerConfig {
     pub contact: ContactConfig,
     /// Jumping.
     pub jump: JumpConfig,
+    /// Reference shaping and jump sequencing (edge's block, see [`LawConfig`]).
+    pub law: LawConfig,
 }
 
 impl Default for ControllerConfig {
@@ -153,6 +214,7 @@ impl Default for ControllerConfig {
             },
             contact: ContactConfig::default(),
             jump: JumpConfig::default(),
+            law: LawConfig::DEFAULT,
         }
     }
 }

@@ -33,10 +33,6 @@ use filters::{clamp, ramp, wrap_pi, Pid, PidState};
 
 /// Largest accepted control period (s); anything longer is a stalled loop.
 pub const MAX_DT_S: f32 = 0.1;
-/// Largest position error the LQR sees (m): a long push must not saturate the wheels.
-const MAX_X_ERROR_M: f32 = 0.4;
-/// Rate at which the leg-length reference follows the command (m/s).
-const LEG_LENGTH_RATE_M_S: f32 = 0.4;
 /// Cap on `Controller::ground_time_s` (s): it only needs to reach `push_min_ground_s`.
 const GROUND_TIME_CAP_S: f32 = 10.0;
 
@@ -80,6 +76,21 @@ struct LawOutput<'a> {
     tel: &'a mut Telemetry,
 }
 
+/// What the estimate stage of one period gives the rest of it.
+#[derive(Clone, Copy, Debug)]
+struct Estimate {
+    att: Attitude,
+    /// Per leg, `None` when its encoders describe an impossible pose.
+    legs: [Option<LegState>; 2],
+    /// Both legs' poses are known.
+    legs_ok: bool,
+    /// The odometry speed the velocity estimator was fed (m/s; coasting in the air).
+    odometry_m_s: f32,
+    v_est_m_s: f32,
+    /// No wheel on the ground.
+    airborne: bool,
+}
+
 /// References shared by both legs in one balance step.
 #[derive(Clone, Copy, Debug, Default)]
 struct Refs {
@@ -87,6 +98,26 @@ struct Refs {
     v_ref_m_s: f32,
     v_est_m_s: f32,
     pitch_ref_rad: f32,
+    /// Yaw-rate command after the friction circle (rad/s).
+    yaw_rate_ref_rad_s: f32,
+    /// Yaw loop's wheel-torque differential (N·m, right +).
+    t_yaw_nm: f32,
+    roll_ref_rad: f32,
+    /// Roll loop's leg-length differential (m, right +).
+    roll_dl_m: f32,
+    /// Turning feed-forward on the leg force (N, right +).
+    turn_df_n: f32,
+    /// Anti-split hip torque (N·m, right +).
+    split_nm: f32,
+}
+
+/// One leg as its law sees it.
+#[derive(Clone, Copy, Debug)]
+struct LegSide<'a> {
+    leg: &'a LegState,
+    /// −1 left, +1 right.
+    side: f32,
+    on_ground: bool,
 }
 
 /// The chassis controller. Fixed size, no allocation, deterministic.
@@ -206,6 +237,9 @@ impl Controller {
     /// limit. A bad `dt_s` or non-finite input values are reported in the
     /// telemetry (`bad_input`); non-finite device data are replaced by the
     /// device's last good data and the device counts as not fresh.
+    ///
+    /// The period reads: sanitise → estimate → mode events → references and
+    /// the per-leg law of the mode → limits and motor mapping → telemetry.
     pub fn step(&mut self, frame: &SensorFrame, command: &Command, dt_s: f32) -> (ActuatorCommand, Telemetry) {
         let mut tel = Telemetry::default();
         if !(dt_s > 0.0 && dt_s <= MAX_DT_S) {
@@ -215,15 +249,25 @@ impl Controller {
         }
         // dt is in (0, 0.1] s here, so the cast cannot saturate.
         self.clock_us = self.clock_us.wrapping_add((dt_s * 1.0e6) as u32);
-        let (frame, mut bad) = self.sanitise(frame, dt_s);
+        let (frame, bad_frame) = self.sanitise(frame, dt_s);
         let (cmd, bad_cmd) = sanitise_command(command);
-        bad |= bad_cmd;
         let offline = self.monitor.update(self.clock_us);
 
+        let est = self.estimate(&frame, dt_s);
+        self.update_mode(&cmd, &est, offline.highest_level, dt_s);
+        let (hip, wheel) = self.law(&cmd, &est, dt_s, &mut tel);
+        let (hip, torque_nm) = self.limit_and_map(hip, wheel);
+
+        self.report(&mut tel, &est, &offline, &hip, bad_frame || bad_cmd, dt_s);
+        (ActuatorCommand { torque_nm }, tel)
+    }
+
+    /// Estimate: attitude, leg states, support forces and off-ground, body
+    /// velocity and travel, and the unplanned-flight (edge) state.
+    fn estimate(&mut self, frame: &SensorFrame, dt_s: f32) -> Estimate {
         let att =
             attitude(frame.imu.quat_wxyz, frame.imu.gyro_rad_s, frame.imu.accel_m_s2, self.cfg.robot.gravity_m_s2);
-        let legs = [self.leg_state(&frame, 0, &att), self.leg_state(&frame, 1, &att)];
-
+        let legs = [self.leg_state(frame, 0, &att), self.leg_state(frame, 1, &att)];
         // Velocity: hip velocity from each wheel, fused with the accelerometer.
         let mut odometry = 0.0;
         let mut hip_rel = 0.0;
@@ -237,8 +281,20 @@ impl Controller {
                 None => legs_ok = false,
             }
         }
+        self.update_contact(&att, &legs, dt_s);
+        let airborne = !self.contact_est.iter().any(|e| e.grounded);
+        // In the air the wheels say nothing about the body: the estimate coasts.
+        let odometry = if airborne { self.velocity.v_m_s } else { odometry };
+        let v_est = self.velocity.update(&self.cfg.estimator, att.accel_forward_m_s2, odometry, dt_s);
+        self.x_m += (v_est - hip_rel) * dt_s;
+        self.update_fall(airborne, v_est, dt_s);
+        Estimate { att, legs, legs_ok, odometry_m_s: odometry, v_est_m_s: v_est, airborne }
+    }
+
+    /// Support force and off-ground per leg, from the hip torques.
+    fn update_contact(&mut self, att: &Attitude, legs: &[Option<LegState>; 2], dt_s: f32) {
         let pushing = self.fall_pushing();
-        for ((c, est), l) in self.contact.iter_mut().zip(&mut self.contact_est).zip(&legs) {
+        for ((c, est), l) in self.contact.iter_mut().zip(&mut self.contact_est).zip(legs) {
             if let Some(l) = l {
                 let input = ContactInput {
                     force_n: l.force_meas_n,
@@ -266,17 +322,15 @@ impl Controller {
                 est.grounded = false;
             }
         }
-        let airborne = !self.contact_est.iter().any(|e| e.grounded);
-        // In the air the wheels say nothing about the body: the estimate coasts.
-        let odometry = if airborne { self.velocity.v_m_s } else { odometry };
-        let v_est = self.velocity.update(&self.cfg.estimator, att.accel_forward_m_s2, odometry, dt_s);
-        self.x_m += (v_est - hip_rel) * dt_s;
-        // Unplanned flight (rolling off an edge): the speed at lift-off decides
-        // whether the legs push off the edge (see `JumpConfig::push_s`).
+    }
+
+    /// Unplanned flight (rolling off an edge): the speed at lift-off decides
+    /// whether the legs push off the edge (see `JumpConfig::push_s`).
+    fn update_fall(&mut self, airborne: bool, v_est_m_s: f32, dt_s: f32) {
         let falling = airborne && self.mode == Mode::Balance && self.jump == JumpState::Idle;
         if falling {
             if self.fall_time_s <= 0.0 {
-                self.fall_push = self.cfg.jump.push_wanted(v_est, self.ground_time_s);
+                self.fall_push = self.cfg.jump.push_wanted(v_est_m_s, self.ground_time_s);
             }
             self.fall_time_s += dt_s;
         } else {
@@ -284,13 +338,16 @@ impl Controller {
             self.fall_push = false;
         }
         self.ground_time_s = if airborne { 0.0 } else { (self.ground_time_s + dt_s).min(GROUND_TIME_CAP_S) };
+    }
 
-        // Mode events, most severe last so it wins. Enable held in Disabled starts the
-        // stand-up once every device reports: Disabled with enable held happens only
-        // when the devices were not all there yet (Fallen and Fault re-arm through
-        // enable released), so an enable at power-up waits for the motors instead of
-        // faulting on the first period.
-        let devices_ok = offline.highest_level < WarningLevel::Severe && legs_ok;
+    /// Mode events, most severe last so it wins, then the jump machine.
+    ///
+    /// Enable held in Disabled starts the stand-up once every device reports:
+    /// Disabled with enable held happens only when the devices were not all
+    /// there yet (Fallen and Fault re-arm through enable released), so an enable
+    /// at power-up waits for the motors instead of faulting on the first period.
+    fn update_mode(&mut self, cmd: &Command, est: &Estimate, worst: WarningLevel, dt_s: f32) {
+        let devices_ok = worst < WarningLevel::Severe && est.legs_ok;
         let before = self.mode;
         if !cmd.enable {
             self.mode = self.mode.on(Event::EnableReleased);
@@ -301,32 +358,53 @@ impl Controller {
             self.mode = self.mode.on(Event::DeviceLost);
         }
         if self.mode == Mode::StandUp && before != Mode::StandUp {
-            let l0 = legs.iter().flatten().map(|l| 0.5 * l.pose.l0_m).sum::<f32>();
-            self.enter_standup(&att, l0);
+            let l0 = est.legs.iter().flatten().map(|l| 0.5 * l.pose.l0_m).sum::<f32>();
+            self.enter_standup(&est.att, l0);
         }
-        let tipped = self.update_tip(&att, &legs, dt_s);
-        if tipped {
+        if self.update_tip(&est.att, &est.legs, dt_s) {
             self.mode = self.mode.on(Event::Tipped);
         }
-        self.update_jump(cmd.jump, &legs, dt_s);
+        self.update_jump(cmd.jump, &est.legs, dt_s);
+    }
 
+    /// The law of the current mode: leg-frame hip torques (T1, T4) and wheel
+    /// torques, zero where the mode drives no motors or a leg's pose is unknown.
+    fn law(&mut self, cmd: &Command, est: &Estimate, dt_s: f32, tel: &mut Telemetry) -> ([[f32; 2]; 2], [f32; 2]) {
         let mut hip = [[0.0f32; 2]; 2];
         let mut wheel = [0.0f32; 2];
-        if let (true, [Some(left), Some(right)]) = (self.mode.drives_motors(), legs) {
+        if let (true, [Some(left), Some(right)]) = (self.mode.drives_motors(), est.legs) {
             let legs = [left, right];
-            let input = LawInput { cmd: &cmd, att: &att, legs: &legs, v_est_m_s: v_est, dt_s };
-            let out = LawOutput { hip: &mut hip, wheel: &mut wheel, tel: &mut tel };
+            let input = LawInput { cmd, att: &est.att, legs: &legs, v_est_m_s: est.v_est_m_s, dt_s };
+            let out = LawOutput { hip: &mut hip, wheel: &mut wheel, tel };
             match self.mode {
                 Mode::StandUp => self.standup(&input, out),
                 _ => self.balance(&input, out),
             }
         }
+        (hip, wheel)
+    }
+
+    /// Limits, then the leg-frame torques into motor frames. Returns the
+    /// limited hip torques (for the telemetry) and the motor torques (N·m).
+    fn limit_and_map(&self, hip: [[f32; 2]; 2], wheel: [f32; 2]) -> ([[f32; 2]; 2], [f32; MOTORS]) {
         let lim = self.cfg.limits;
         let hip = hip.map(|h| h.map(|t| clamp(t, lim.hip_torque_nm)));
         let wheel = wheel.map(|t| clamp(t, lim.wheel_torque_nm));
         // MotorMap signs are ±1: the limits carry over to the motor frames.
-        let torque_nm = self.cfg.motors.to_motors(hip, wheel);
+        (hip, self.cfg.motors.to_motors(hip, wheel))
+    }
 
+    /// The period's chassis and per-leg state into the telemetry record.
+    fn report(
+        &self,
+        tel: &mut Telemetry,
+        est: &Estimate,
+        offline: &OfflineReport,
+        hip: &[[f32; 2]; 2],
+        bad: bool,
+        dt_s: f32,
+    ) {
+        let att = &est.att;
         let c = &mut tel.chassis;
         c.mode = f32::from(self.mode.code());
         c.standup_time_s = if self.mode == Mode::StandUp { self.standup_time_s } else { 0.0 };
@@ -338,8 +416,8 @@ impl Controller {
         c.yaw_rad = att.yaw_rad;
         c.yaw_rate_rad_s = att.yaw_rate_rad_s;
         c.accel_forward_m_s2 = att.accel_forward_m_s2;
-        c.v_odometry_m_s = odometry;
-        c.v_est_m_s = v_est;
+        c.v_odometry_m_s = est.odometry_m_s;
+        c.v_est_m_s = est.v_est_m_s;
         c.v_innovation_m_s = self.velocity.innovation_m_s;
         c.slip = f32::from(u8::from(self.velocity.slip));
         c.x_m = self.x_m;
@@ -352,8 +430,8 @@ impl Controller {
         c.warning_level = f32::from(offline.highest_level as u8);
         c.beep_count = f32::from(offline.reminder.beep_count);
         c.jump_state = f32::from(self.jump.code());
-        c.airborne = f32::from(u8::from(airborne));
-        for (((t, l), h), e) in tel.legs.iter_mut().zip(&legs).zip(&hip).zip(&self.contact_est) {
+        c.airborne = f32::from(u8::from(est.airborne));
+        for (((t, l), h), e) in tel.legs.iter_mut().zip(&est.legs).zip(hip).zip(&self.contact_est) {
             t.support_n = e.support_n;
             t.wheel_accel_up_m_s2 = e.wheel_accel_up_m_s2;
             t.grounded = f32::from(u8::from(e.grounded));
@@ -367,7 +445,6 @@ impl Controller {
             t.t1_nm = h[0];
             t.t4_nm = h[1];
         }
-        (ActuatorCommand { torque_nm }, tel)
     }
 
     /// Replaces non-finite device data by the last good data and tells the
@@ -456,7 +533,7 @@ impl Controller {
     fn update_jump(&mut self, request: bool, legs: &[Option<LegState>; 2], dt_s: f32) {
         let edge = request && !self.prev_jump;
         self.prev_jump = request;
-        let jc = self.cfg.jump;
+        let (jc, law) = (self.cfg.jump, self.cfg.law);
         self.jump_time_s += dt_s;
         let grounded = self.contact_est.iter().all(|e| e.grounded);
         let touched = self.contact_est.iter().any(|e| e.grounded);
@@ -477,7 +554,8 @@ impl Controller {
                 // Thrust only from a settled crouch: with ~300 N through the legs,
                 // a leg angle of 0.03 rad is enough to tumble the robot in flight.
                 JumpState::Crouch
-                    if (l0 <= jc.crouch_l0_m + 0.005 && settled(legs, jc.settle_theta_rad))
+                    if (l0 <= jc.crouch_l0_m + law.crouch_done_tol_m
+                        && settled(legs, jc.settle_theta_rad, law.settle_horizon_s))
                         || t > jc.crouch_timeout_s =>
                 {
                     Some(JumpEvent::Crouched)
@@ -488,7 +566,7 @@ impl Controller {
                 // The retraction itself fools the support estimate for a moment
                 // (the wheel is yanked up): touchdown is looked for in Land only.
                 JumpState::Land if touched && self.jump_left_ground => Some(JumpEvent::TouchedDown),
-                JumpState::Land if (!self.jump_left_ground && t > 0.3) || t > jc.land_timeout_s => {
+                JumpState::Land if (!self.jump_left_ground && t > law.land_no_liftoff_s) || t > jc.land_timeout_s => {
                     Some(JumpEvent::TouchedDown)
                 }
                 JumpState::Retract if t > jc.retract_s => Some(JumpEvent::Retracted),
@@ -540,12 +618,79 @@ impl Controller {
         }
     }
 
-    /// The balance law: LQR per leg with the scheduled K, plus leg length,
-    /// roll, yaw, anti-split and turning terms, through VMC.
+    /// The balance law: the references shared by both legs, then per leg the
+    /// LQR with the scheduled K, leg length, roll, yaw, anti-split and turning
+    /// terms, through VMC.
     fn balance(&mut self, input: &LawInput<'_>, out: LawOutput<'_>) {
+        let refs = self.references(input);
+        let LawOutput { hip, wheel, tel } = out;
+        let grounded = self.contact_est.map(|e| e.grounded);
+        let mut pids = self.leg_pid;
+        for (i, ((side, pid), on_ground)) in [-1.0f32, 1.0].into_iter().zip(&mut pids).zip(grounded).enumerate() {
+            if let (Some(l), Some(h), Some(w), Some(t)) =
+                (input.legs.get(i), hip.get_mut(i), wheel.get_mut(i), tel.legs.get_mut(i))
+            {
+                (*h, *w) = self.leg_law(input, &refs, LegSide { leg: l, side, on_ground }, pid, t);
+            }
+        }
+        self.leg_pid = pids;
+        let c = &mut tel.chassis;
+        c.yaw_rate_ref_rad_s = refs.yaw_rate_ref_rad_s;
+        c.pitch_ref_rad = refs.pitch_ref_rad;
+        c.roll_ref_rad = refs.roll_ref_rad;
+        c.t_yaw_nm = refs.t_yaw_nm;
+        c.roll_dl_m = refs.roll_dl_m;
+        c.turn_df_n = refs.turn_df_n;
+    }
+
+    /// The references shared by both legs this period (speed, travel, pitch,
+    /// yaw, roll, turning, anti-split and leg length), advancing their state.
+    fn references(&mut self, input: &LawInput<'_>) -> Refs {
         let cfg = self.cfg;
         let LawInput { cmd, att, legs, v_est_m_s: v_est, dt_s } = *input;
-        let LawOutput { hip, wheel, tel } = out;
+        let w_cmd = self.speed_reference(cmd, v_est, dt_s);
+        let pitch_ref_rad = self.pitch_reference(cmd, att, dt_s);
+        let x_err_m = clamp(self.x_m - self.x_ref_m, cfg.law.max_x_error_m);
+        // Yaw: hold the integrated heading; differential wheel torque (right +).
+        self.yaw_ref_rad = wrap_pi(self.yaw_ref_rad + w_cmd * dt_s);
+        let yaw_err = wrap_pi(self.yaw_ref_rad - att.yaw_rad);
+        let t_yaw = cfg.yaw_pid.update(&mut self.yaw_pid, yaw_err, w_cmd - att.yaw_rate_rad_s, dt_s).out;
+        // Roll: leg-length differential (right +), from roll and roll rate.
+        let roll_ref = clamp(cmd.roll_rad, cfg.law.max_roll_cmd_rad);
+        let roll_dl = cfg.roll_pid.update(&mut self.roll_pid, att.roll_rad - roll_ref, att.roll_rate_rad_s, dt_s).out;
+        // Turning: the outer leg carries M·v·ω·h / (2·b) more.
+        let h = 0.5 * (legs[0].pose.l0_m + legs[1].pose.l0_m) + cfg.robot.wheel_radius_m;
+        let turn_df = if cmd.turn_compensation {
+            cfg.turn_compensation_scale * cfg.robot.total_mass_kg * v_est * att.yaw_rate_rad_s * h
+                / (2.0 * cfg.robot.half_track_m)
+        } else {
+            0.0
+        };
+        let split = self.split_torque(legs, dt_s);
+        self.leg_length_reference(cmd, dt_s);
+        if !self.contact_est.iter().all(|e| e.grounded) {
+            // A wheel in the air: travel is meaningless, hold where we land.
+            self.x_ref_m = self.x_m;
+        }
+        Refs {
+            x_err_m,
+            v_ref_m_s: self.v_ref_m_s,
+            v_est_m_s: v_est,
+            pitch_ref_rad,
+            yaw_rate_ref_rad_s: w_cmd,
+            t_yaw_nm: t_yaw,
+            roll_ref_rad: roll_ref,
+            roll_dl_m: roll_dl,
+            turn_df_n: turn_df,
+            split_nm: split,
+        }
+    }
+
+    /// Speed and yaw-rate commands through the friction circle, and the speed
+    /// reference's ramp (or, while the wheels slip, the body's speed). Returns
+    /// the yaw-rate command after the friction circle (rad/s).
+    fn speed_reference(&mut self, cmd: &Command, v_est_m_s: f32, dt_s: f32) -> f32 {
+        let cfg = &self.cfg;
         // Friction circle: scale speed and yaw rate together when |v·ω| is too large.
         let (mut v_cmd, mut w_cmd) = (cmd.speed_m_s, cmd.yaw_rate_rad_s);
         let lateral = (v_cmd * w_cmd).abs();
@@ -557,13 +702,20 @@ impl Controller {
         // Traction control: while the wheels slip, ask for no more speed change
         // than the body is actually making.
         self.v_ref_m_s =
-            if self.velocity.slip { v_est } else { ramp(self.v_ref_m_s, v_cmd, cfg.accel_limit_m_s2, dt_s) };
-        if v_cmd.abs() > 1e-3 {
+            if self.velocity.slip { v_est_m_s } else { ramp(self.v_ref_m_s, v_cmd, cfg.accel_limit_m_s2, dt_s) };
+        if v_cmd.abs() > cfg.law.driving_speed_m_s {
             // Driving: no position error; the hold point is where the command ends.
             self.x_ref_m = self.x_m;
         }
+        w_cmd
+    }
+
+    /// The pitch reference (rad): the command, walked to at the rise rate, plus
+    /// the trim that learns the pitch the body balances at.
+    fn pitch_reference(&mut self, cmd: &Command, att: &Attitude, dt_s: f32) -> f32 {
+        let cfg = &self.cfg;
         // Pitch: during the rise the reference walks to the set point.
-        let pitch_target = clamp(cmd.pitch_rad, 0.35);
+        let pitch_target = clamp(cmd.pitch_rad, cfg.law.max_pitch_cmd_rad);
         self.pitch_ref_rad = ramp(self.pitch_ref_rad, pitch_target, cfg.standup.rise_pitch_rate_rad_s, dt_s);
         // The trim learns the pitch the body balances at; in the air the pitch is
         // whatever the flight made it (a drop's ~0.5 s nose-up spin wound it to
@@ -576,179 +728,168 @@ impl Controller {
         } else {
             0.0
         };
-        let refs = Refs {
-            x_err_m: clamp(self.x_m - self.x_ref_m, MAX_X_ERROR_M),
-            v_ref_m_s: self.v_ref_m_s,
-            v_est_m_s: v_est,
-            pitch_ref_rad: self.pitch_ref_rad + trim,
-        };
-        // Yaw: hold the integrated heading; differential wheel torque (right +).
-        self.yaw_ref_rad = wrap_pi(self.yaw_ref_rad + w_cmd * dt_s);
-        let yaw_err = wrap_pi(self.yaw_ref_rad - att.yaw_rad);
-        let t_yaw = cfg.yaw_pid.update(&mut self.yaw_pid, yaw_err, w_cmd - att.yaw_rate_rad_s, dt_s).out;
-        // Roll: leg-length differential (right +), from roll and roll rate.
-        let roll_ref = clamp(cmd.roll_rad, 0.2);
-        let roll_dl = cfg.roll_pid.update(&mut self.roll_pid, att.roll_rad - roll_ref, att.roll_rate_rad_s, dt_s).out;
-        // Turning: the outer leg carries M·v·ω·h / (2·b) more.
-        let h = 0.5 * (legs[0].pose.l0_m + legs[1].pose.l0_m) + cfg.robot.wheel_radius_m;
-        let turn_df = if cmd.turn_compensation {
-            cfg.turn_compensation_scale * cfg.robot.total_mass_kg * v_est * att.yaw_rate_rad_s * h
-                / (2.0 * cfg.robot.half_track_m)
-        } else {
-            0.0
-        };
-        // Anti-split: PD on θ_L − θ_R into the hip torques, its gains scaled with the
-        // legs' swing inertia (∝ L0²) below the length they were tuned at.
+        self.pitch_ref_rad + trim
+    }
+
+    /// Anti-split: PD on θ_L − θ_R into the hip torques (N·m), its gains scaled
+    /// with the legs' swing inertia (∝ L0²) below the length they were tuned at.
+    fn split_torque(&mut self, legs: &[LegState; 2], dt_s: f32) -> f32 {
+        let cfg = &self.cfg;
         let split_scale = split_gain_scale(0.5 * (legs[0].pose.l0_m + legs[1].pose.l0_m), cfg.split_ref_l0_m);
         let split_pid = Pid { kp: cfg.split_pid.kp * split_scale, kd: cfg.split_pid.kd * split_scale, ..cfg.split_pid };
-        let split = split_pid
+        split_pid
             .update(
                 &mut self.split_pid,
                 legs[0].theta_rad - legs[1].theta_rad,
                 legs[0].dtheta_rad_s - legs[1].dtheta_rad_s,
                 dt_s,
             )
-            .out;
-        // Leg length: the command, or what the jump phase needs.
-        let jc = cfg.jump;
+            .out
+    }
+
+    /// Leg length: the command, or what the jump phase or a fall needs, walked
+    /// to at that phase's rate.
+    fn leg_length_reference(&mut self, cmd: &Command, dt_s: f32) {
+        let cfg = &self.cfg;
+        let (jc, law) = (cfg.jump, cfg.law);
         let (leg_target, leg_rate) = match self.jump {
-            JumpState::Crouch => (jc.crouch_l0_m, 2.0 * LEG_LENGTH_RATE_M_S),
-            JumpState::Retract => (jc.retract_l0_m, 25.0 * LEG_LENGTH_RATE_M_S),
-            JumpState::Land | JumpState::Recover => (jc.land_l0_m, 25.0 * LEG_LENGTH_RATE_M_S),
+            JumpState::Crouch => (jc.crouch_l0_m, law.crouch_leg_rate_m_s),
+            JumpState::Retract => (jc.retract_l0_m, law.flight_leg_rate_m_s),
+            JumpState::Land | JumpState::Recover => (jc.land_l0_m, law.flight_leg_rate_m_s),
             // Falling off an edge: legs long, which steepens the rear shanks so
             // they clear the edge, and gives the landing the most stroke.
-            _ if self.contact_est.iter().all(|e| !e.grounded) => (jc.fall_l0_m, 25.0 * LEG_LENGTH_RATE_M_S),
-            _ => (cmd.leg_length_m, LEG_LENGTH_RATE_M_S),
+            _ if self.contact_est.iter().all(|e| !e.grounded) => (jc.fall_l0_m, law.flight_leg_rate_m_s),
+            _ => (cmd.leg_length_m, law.leg_length_rate_m_s),
         };
         let leg_target = leg_target.clamp(cfg.gains.l0_min_m, cfg.gains.l0_max_m);
         self.l0_ref_m = ramp(self.l0_ref_m, leg_target, leg_rate, dt_s);
-        let grounded = self.contact_est.map(|e| e.grounded);
-        if !grounded.iter().all(|g| *g) {
-            // A wheel in the air: travel is meaningless, hold where we land.
-            self.x_ref_m = self.x_m;
-        }
+    }
 
-        let sides = [-1.0f32, 1.0];
-        for ((((l, side), (h_out, w_out)), (t, pid)), on_ground) in legs
-            .iter()
-            .zip(sides)
-            .zip(hip.iter_mut().zip(wheel.iter_mut()))
-            .zip(tel.legs.iter_mut().zip(&mut self.leg_pid))
-            .zip(grounded)
-        {
-            // In the air only the leg-angle terms act (the leg is set for landing)
-            // and the wheel is off; the thrust replaces the length loop.
-            let air = !on_ground || self.jump.in_flight();
-            let g = cfg.gains.eval(l.pose.l0_m);
-            let e = [
-                l.theta_rad,
-                l.dtheta_rad_s,
-                refs.x_err_m,
-                (refs.v_est_m_s - l.hip_rel_m_s) - refs.v_ref_m_s,
-                att.pitch_rad - refs.pitch_ref_rad,
-                att.pitch_rate_rad_s,
-            ];
-            let mut terms = [[0.0f32; 6]; 2];
-            for (row, krow) in terms.iter_mut().zip(&g.k) {
-                for ((c, k), ej) in row.iter_mut().zip(krow).zip(e) {
-                    *c = -k * ej;
-                }
+    /// One leg's law: LQR on its state error, virtual force and torque, then
+    /// hip torques (T1, T4) (N·m) and the wheel torque (N·m, forward +).
+    fn leg_law(
+        &self,
+        input: &LawInput<'_>,
+        refs: &Refs,
+        leg: LegSide<'_>,
+        pid: &mut PidState,
+        t: &mut LegTelemetry,
+    ) -> ([f32; 2], f32) {
+        let cfg = &self.cfg;
+        let LegSide { leg: l, side, on_ground } = leg;
+        let att = input.att;
+        // In the air only the leg-angle terms act (the leg is set for landing)
+        // and the wheel is off; the thrust replaces the length loop.
+        let air = !on_ground || self.jump.in_flight();
+        let g = cfg.gains.eval(l.pose.l0_m);
+        let e = [
+            l.theta_rad,
+            l.dtheta_rad_s,
+            refs.x_err_m,
+            (refs.v_est_m_s - l.hip_rel_m_s) - refs.v_ref_m_s,
+            att.pitch_rad - refs.pitch_ref_rad,
+            att.pitch_rate_rad_s,
+        ];
+        let mut terms = [[0.0f32; 6]; 2];
+        for (row, krow) in terms.iter_mut().zip(&g.k) {
+            for ((c, k), ej) in row.iter_mut().zip(krow).zip(e) {
+                *c = -k * ej;
             }
-            let t_lqr: f32 = terms[0].iter().sum();
-            let tp_split = side * split; // left: −split, right: +split
-                                         // In the air only the leg-angle terms act (travel means nothing,
-                                         // and the pitch terms would swing the heavy legs wildly).
-            let tp_lqr = if air {
-                // Only the leg-angle terms. Falling off an edge, the leg is swung to
-                // vertical for the landing (θ → 0). In a jump's flight it is held
-                // square to the body instead (θ + φ = φ0 − π/2 → 0): the robot flies
-                // as one rigid body, so the spin the asymmetric linkage picks up while
-                // it moves is shared by the whole inertia instead of whipping the
-                // light body round (the jump's take-off is level, so this lands level).
-                if self.fall_push {
-                    // After an edge push: the legs stay square to the body (the tuck,
-                    // φ0 fixed: the robot turns as one body, slowly) unless the body
-                    // pitches so far nose-up that this would put the wheels more
-                    // than `push_land_theta_rad` ahead of the hips: from there on
-                    // they are held in the world, so the wheels land under the
-                    // centre of mass rather than ahead of it (a touchdown ahead of
-                    // it whips the body over backward).
-                    let (target, rate) = cfg.jump.push_land_theta(att.pitch_rad, att.pitch_rate_rad_s);
-                    -g.k[1][0] * (l.theta_rad - target) - g.k[1][1] * (l.dtheta_rad_s - rate)
-                } else {
-                    let body = if self.jump.in_flight() { 1.0 } else { 0.0 };
-                    let theta_air = if self.jump.in_flight() { 0.0 } else { cfg.jump.fall_theta_rad };
-                    -g.k[1][0] * (l.theta_rad + body * att.pitch_rad - theta_air)
-                        - g.k[1][1] * (l.dtheta_rad_s + body * att.pitch_rate_rad_s)
-                }
-            } else {
-                terms[1].iter().sum::<f32>()
-            };
-            let tp = clamp(tp_lqr + tp_split, cfg.limits.leg_torque_nm);
-            let l0_ref = if air {
-                self.l0_ref_m
-            } else {
-                (self.l0_ref_m + side * roll_dl).clamp(cfg.gains.l0_min_m, cfg.gains.l0_max_m)
-            };
-            let f = if self.jump == JumpState::Thrust {
-                thrust_force(&cfg, &l.jacobian)
-            } else if air {
-                *pid = PidState::default();
-                clamp(jc.flight_kp * (l0_ref - l.pose.l0_m) - jc.flight_kd * l.dl0_m_s, cfg.limits.leg_force_n)
-            } else {
-                leg_force(&cfg, pid, l0_ref, l, side * turn_df, dt_s, t)
-            };
-            *h_out = if air && self.fall_push && self.fall_time_s < jc.air_pitch_start_s {
-                // Pushing off an edge, then tucking: hip-angle targets, as both
-                // poses are set by the joint stops (the VMC terms above go unused).
-                let target = jc.push_target(self.fall_time_s);
-                let q = [l.pose.phi1_rad, l.pose.phi4_rad];
-                let mut t_hip = [0.0f32; 2];
-                for (((th, tq), q), w) in t_hip.iter_mut().zip(target).zip(q).zip(l.dphi_rad_s) {
-                    *th = jc.push_kp * (tq - q) - jc.push_kd * w;
-                }
-                t_hip
-            } else {
-                vmc(&l.jacobian, f, tp)
-            };
-            *w_out = if air && self.fall_push {
-                // Falling off an edge: the wheels as reaction wheels on pitch.
-                jc.air_pitch_torque(self.fall_time_s, att.pitch_rad, att.pitch_rate_rad_s, l.wheel_rel_rad_s)
-            } else if air {
-                0.0
-            } else if self.jump == JumpState::Thrust {
-                // Thrusting, the wheels only keep the robot from spinning (the
-                // leg-angle and pitch terms): the travel terms (x, v; the estimate
-                // 0.1-0.2 m/s off while the legs extend) gave 0.4-3 N·m, which as
-                // friction at the contact below the centre of mass set the robot
-                // spinning nose-down (25-35 deg/s: 13-22 deg at touchdown, then a
-                // run at up to 1.2 m/s to catch it). 60 ms of thrust is no time to
-                // correct travel anyway; the landing holds where it lands.
-                t_lqr - terms[0][2] - terms[0][3] + side * t_yaw
-            } else if self.velocity.slip {
-                cfg.slip_torque_scale * (t_lqr + side * t_yaw)
-            } else {
-                t_lqr + side * t_yaw
-            };
-
-            t.l0_ref_m = l0_ref;
-            t.k_clamped = f32::from(u8::from(g.clamped));
-            t.t_wheel_nm = *w_out;
-            t.tp_nm = tp;
-            t.f_n = f;
-            t.tp_split_nm = tp_split;
-            [t.t_theta, t.t_dtheta, t.t_x, t.t_dx, t.t_phi, t.t_dphi] = terms[0];
-            [t.tp_theta, t.tp_dtheta, t.tp_x, t.tp_dx, t.tp_phi, t.tp_dphi] = terms[1];
-            [t.k_t_theta, t.k_t_dtheta, t.k_t_x, t.k_t_dx, t.k_t_phi, t.k_t_dphi] = g.k[0];
-            [t.k_tp_theta, t.k_tp_dtheta, t.k_tp_x, t.k_tp_dx, t.k_tp_phi, t.k_tp_dphi] = g.k[1];
         }
-        let c = &mut tel.chassis;
-        c.yaw_rate_ref_rad_s = w_cmd;
-        c.pitch_ref_rad = refs.pitch_ref_rad;
-        c.roll_ref_rad = roll_ref;
-        c.t_yaw_nm = t_yaw;
-        c.roll_dl_m = roll_dl;
-        c.turn_df_n = turn_df;
+        let t_lqr: f32 = terms[0].iter().sum();
+        let tp_split = side * refs.split_nm; // left: −split, right: +split
+        let tp_lqr = if air { self.air_leg_torque(l, att, &g.k) } else { terms[1].iter().sum::<f32>() };
+        let tp = clamp(tp_lqr + tp_split, cfg.limits.leg_torque_nm);
+        let l0_ref = if air {
+            self.l0_ref_m
+        } else {
+            (self.l0_ref_m + side * refs.roll_dl_m).clamp(cfg.gains.l0_min_m, cfg.gains.l0_max_m)
+        };
+        let f = if self.jump == JumpState::Thrust {
+            thrust_force(cfg, &l.jacobian)
+        } else if air {
+            *pid = PidState::default();
+            clamp(cfg.jump.flight_kp * (l0_ref - l.pose.l0_m) - cfg.jump.flight_kd * l.dl0_m_s, cfg.limits.leg_force_n)
+        } else {
+            leg_force(cfg, pid, l0_ref, l, side * refs.turn_df_n, input.dt_s, t)
+        };
+        let hip = if air && self.fall_push && self.fall_time_s < cfg.jump.air_pitch_start_s {
+            self.edge_hip_torques(l)
+        } else {
+            vmc(&l.jacobian, f, tp)
+        };
+        let wheel = if air && self.fall_push {
+            // Falling off an edge: the wheels as reaction wheels on pitch.
+            cfg.jump.air_pitch_torque(self.fall_time_s, att.pitch_rad, att.pitch_rate_rad_s, l.wheel_rel_rad_s)
+        } else if air {
+            0.0
+        } else if self.jump == JumpState::Thrust {
+            // Thrusting, the wheels only keep the robot from spinning (the
+            // leg-angle and pitch terms): the travel terms (x, v; the estimate
+            // 0.1-0.2 m/s off while the legs extend) gave 0.4-3 N·m, which as
+            // friction at the contact below the centre of mass set the robot
+            // spinning nose-down (25-35 deg/s: 13-22 deg at touchdown, then a
+            // run at up to 1.2 m/s to catch it). 60 ms of thrust is no time to
+            // correct travel anyway; the landing holds where it lands.
+            t_lqr - terms[0][2] - terms[0][3] + side * refs.t_yaw_nm
+        } else if self.velocity.slip {
+            cfg.slip_torque_scale * (t_lqr + side * refs.t_yaw_nm)
+        } else {
+            t_lqr + side * refs.t_yaw_nm
+        };
+
+        t.l0_ref_m = l0_ref;
+        t.k_clamped = f32::from(u8::from(g.clamped));
+        t.t_wheel_nm = wheel;
+        t.tp_nm = tp;
+        t.f_n = f;
+        t.tp_split_nm = tp_split;
+        [t.t_theta, t.t_dtheta, t.t_x, t.t_dx, t.t_phi, t.t_dphi] = terms[0];
+        [t.tp_theta, t.tp_dtheta, t.tp_x, t.tp_dx, t.tp_phi, t.tp_dphi] = terms[1];
+        [t.k_t_theta, t.k_t_dtheta, t.k_t_x, t.k_t_dx, t.k_t_phi, t.k_t_dphi] = g.k[0];
+        [t.k_tp_theta, t.k_tp_dtheta, t.k_tp_x, t.k_tp_dx, t.k_tp_phi, t.k_tp_dphi] = g.k[1];
+        (hip, wheel)
+    }
+
+    /// The virtual leg torque in the air (N·m): only the leg-angle terms act
+    /// (travel means nothing, and the pitch terms would swing the heavy legs
+    /// wildly). Falling off an edge, the leg is swung to vertical for the
+    /// landing (θ → 0). In a jump's flight it is held square to the body
+    /// instead (θ + φ = φ0 − π/2 → 0): the robot flies as one rigid body, so the
+    /// spin the asymmetric linkage picks up while it moves is shared by the
+    /// whole inertia instead of whipping the light body round (the jump's
+    /// take-off is level, so this lands level).
+    fn air_leg_torque(&self, l: &LegState, att: &Attitude, k: &[[f32; 6]; 2]) -> f32 {
+        let jc = &self.cfg.jump;
+        if self.fall_push {
+            // After an edge push: the legs stay square to the body (the tuck,
+            // φ0 fixed: the robot turns as one body, slowly) unless the body
+            // pitches so far nose-up that this would put the wheels more
+            // than `push_land_theta_rad` ahead of the hips: from there on
+            // they are held in the world, so the wheels land under the
+            // centre of mass rather than ahead of it (a touchdown ahead of
+            // it whips the body over backward).
+            let (target, rate) = jc.push_land_theta(att.pitch_rad, att.pitch_rate_rad_s);
+            -k[1][0] * (l.theta_rad - target) - k[1][1] * (l.dtheta_rad_s - rate)
+        } else {
+            let body = if self.jump.in_flight() { 1.0 } else { 0.0 };
+            let theta_air = if self.jump.in_flight() { 0.0 } else { jc.fall_theta_rad };
+            -k[1][0] * (l.theta_rad + body * att.pitch_rad - theta_air)
+                - k[1][1] * (l.dtheta_rad_s + body * att.pitch_rate_rad_s)
+        }
+    }
+
+    /// Pushing off an edge, then tucking: hip-angle targets, as both poses are
+    /// set by the joint stops (the VMC terms go unused). (T1, T4) (N·m).
+    fn edge_hip_torques(&self, l: &LegState) -> [f32; 2] {
+        let jc = &self.cfg.jump;
+        let target = jc.push_target(self.fall_time_s);
+        let q = [l.pose.phi1_rad, l.pose.phi4_rad];
+        let mut t_hip = [0.0f32; 2];
+        for (((th, tq), q), w) in t_hip.iter_mut().zip(target).zip(q).zip(l.dphi_rad_s) {
+            *th = jc.push_kp * (tq - q) - jc.push_kd * w;
+        }
+        t_hip
     }
 }
 
@@ -772,16 +913,16 @@ fn leg_force(
     clamp(terms.out + ff + extra_n, cfg.limits.leg_force_n)
 }
 
-/// Both legs near vertical and still (|θ| and |θ̇|·0.1 s below `tol_rad`).
-fn settled(legs: &[Option<LegState>; 2], tol_rad: f32) -> bool {
-    legs.iter().all(|l| l.is_some_and(|l| l.theta_rad.abs() < tol_rad && (0.1 * l.dtheta_rad_s).abs() < tol_rad))
+/// Both legs near vertical and still (|θ| and |θ̇|·`horizon_s` below `tol_rad`).
+fn settled(legs: &[Option<LegState>; 2], tol_rad: f32, horizon_s: f32) -> bool {
+    legs.iter().all(|l| l.is_some_and(|l| l.theta_rad.abs() < tol_rad && (horizon_s * l.dtheta_rad_s).abs() < tol_rad))
 }
 
 /// The jump's leg force: as much as the hip motors give at this pose (the
 /// larger of |∂L0/∂φ1|, |∂L0/∂φ4| sets which hip saturates first).
 fn thrust_force(cfg: &ControllerConfig, j: &Jacobian) -> f32 {
     let lever = j.dl0_dphi1.abs().max(j.dl0_dphi4.abs());
-    let by_motor = 0.95 * cfg.limits.hip_torque_nm / lever.max(1e-3);
+    let by_motor = cfg.law.thrust_torque_margin * cfg.limits.hip_torque_nm / lever.max(1e-3);
     by_motor.min(cfg.jump.thrust_force_n)
 }
 

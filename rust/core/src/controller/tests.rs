@@ -387,3 +387,39 @@ fn thrusting_the_wheels_ignore_travel_and_speed() {
         assert!((leg.t_wheel_nm - attitude_only).abs() < 1e-4, "{} vs {}", leg.t_wheel_nm, attitude_only);
     }
 }
+
+#[test]
+fn the_set_point_and_travel_bounds_come_from_the_config() {
+    // A wild pitch and roll command and a long push: the references stop at
+    // `LawConfig`'s bounds, whatever they are set to.
+    for scale in [1.0f32, 0.5] {
+        let law = config::LawConfig {
+            max_pitch_cmd_rad: scale * config::LawConfig::DEFAULT.max_pitch_cmd_rad,
+            max_roll_cmd_rad: scale * config::LawConfig::DEFAULT.max_roll_cmd_rad,
+            max_x_error_m: scale * config::LawConfig::DEFAULT.max_x_error_m,
+            ..config::LawConfig::DEFAULT
+        };
+        let mut c = Controller::new(ControllerConfig { law, ..ControllerConfig::default() });
+        // Rolling at 0.6 m/s with no speed command: the travel from the hold
+        // point passes either bound within the second.
+        let mut f = standing_frame();
+        let map = MotorMap::default();
+        for m in 4..6 {
+            f.motors[m].velocity_rad_s = map.sign[m] * 0.6 / 0.05;
+        }
+        run(&mut c, &f, &enabled(), 50);
+        assert_eq!(c.mode(), Mode::Balance);
+        let cmd = Command { pitch_rad: 1.0, roll_rad: -1.0, ..enabled() };
+        // 1 s at the rise rate walks the pitch reference well past either bound.
+        let (_, t) = run(&mut c, &f, &cmd, 500);
+        assert!((t.chassis.roll_ref_rad + law.max_roll_cmd_rad).abs() < 1e-6, "{}", t.chassis.roll_ref_rad);
+        let trim_bound = c.config().pitch_trim_pid.out_limit;
+        let pitch_ref = t.chassis.pitch_ref_rad;
+        assert!((pitch_ref - law.max_pitch_cmd_rad).abs() <= trim_bound + 1e-6, "{pitch_ref}");
+        // The position error the LQR sees: the x term is K·x_err, x_err at its bound.
+        for leg in &t.legs {
+            let x_err = -leg.t_x / leg.k_t_x;
+            assert!((x_err.abs() - law.max_x_error_m).abs() < 1e-4, "{x_err}");
+        }
+    }
+}
