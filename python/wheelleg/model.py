@@ -26,6 +26,8 @@ ACTUATORS = MOTOR_JOINTS
 SCENES = (
     "scene.xml",
     "scene_step.xml",
+    "scene_platform_010.xml",
+    "scene_platform_015.xml",
     "scene_platform_030.xml",
     "scene_platform_050.xml",
     "scene_platform_100.xml",

@@ -1,10 +1,13 @@
-"""Platform drops beyond the scenario files (wheelleg.sim.drop_sweep): every height at roll-off
-speeds 0.3-1.0 m/s, six IMU-noise seeds each, judged by the s12 criteria.
+"""Platform drops and curbs beyond the scenario files (wheelleg.sim.drop_sweep): every height
+(curbs 0.10 and 0.15 m, platforms 0.3, 0.5 and 1.0 m) at roll-off speeds 0.2-1.5 m/s, six
+IMU-noise seeds each, judged by the criteria of the height's scenario file (s20 curbs: also no
+body contact).
 
 The committed table results/drop_sweep.md (`wheelleg sweep --markdown results/drop_sweep.md`)
 is the claim: every cell it shows as landing (at least 5 of 6 seeds) must still land at 5 of 6
-or more. The gaps (0.3-0.4 m/s; 0.65-0.7 m/s off the higher platforms) are recorded, not
-held. This run's table goes to results/local/drop_sweep.md (ignored by git).
+or more. The gaps (see the README's Limits) are recorded, not held. A cell the committed table
+does not have yet (the sweep grew) is reported, not held, until the table is regenerated.
+This run's table goes to results/local/drop_sweep.md (ignored by git).
 """
 
 from __future__ import annotations
@@ -27,6 +30,33 @@ def test_drop_sweep(request):
     out = root / "results" / "local" / "drop_sweep.md"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(drop_sweep.markdown(landed, len(drop_sweep.SEEDS), "pytest tests/sim/test_drop_robustness.py"))
-    assert set(claimed) == set(landed), "results/drop_sweep.md has other cells than the sweep: rewrite it"
-    short = {cell: n for cell, n in landed.items() if claimed[cell] >= LANDS and n < LANDS}
+    assert set(claimed) <= set(landed), "results/drop_sweep.md has cells the sweep no longer runs: rewrite it"
+    short = {cell: n for cell, n in landed.items() if claimed.get(cell, 0) >= LANDS and n < LANDS}
     assert not short, f"claimed landing cells (>= {LANDS}/6 in results/drop_sweep.md) now below it: {short}"
+
+
+def test_slow_roll_offs_drive_long_enough_to_reach_the_edge_at_speed():
+    # At 0.2 m/s the base file's 2.2 s drive would end 0.44 m out, before the edge (0.6 m):
+    # the drive is lengthened to DRIVE_M and everything after it moves with it.
+    base = drop_sweep.load_scenario(drop_sweep.BASES["015"])
+    slow = drop_sweep.at_speed(drop_sweep.BASES["015"], 0.2)
+    drive = [c for c in slow.commands if c.fields.get("speed_m_s") == 0.2]
+    stop = [c for c in slow.commands if c.fields.get("speed_m_s") == 0.0]
+    assert drive and stop
+    assert 0.2 * (stop[0].t_s - drive[0].t_s) == pytest.approx(drop_sweep.DRIVE_M)
+    shift = slow.duration_s - base.duration_s
+    assert shift > 0
+    assert [c.window_s for c in slow.criteria] == [
+        pytest.approx((c.window_s[0] + (shift if c.window_s[0] > drive[0].t_s else 0.0), c.window_s[1] + shift)) for c in base.criteria
+    ]
+    # At the base file's speed and faster nothing moves.
+    for v in (0.5, 1.5):
+        fast = drop_sweep.at_speed(drop_sweep.BASES["015"], v)
+        assert fast.duration_s == base.duration_s
+        assert [c.t_s for c in fast.commands] == [c.t_s for c in base.commands]
+
+
+def test_the_table_reads_back_every_height_and_speed():
+    cells = {(h, v): (i + len(h)) % 7 for i, (h, v) in enumerate((h, v) for h in drop_sweep.HEIGHTS for v in drop_sweep.SPEEDS_M_S)}
+    cells = {k: min(n, 6) for k, n in cells.items()}
+    assert drop_sweep.parse_markdown(drop_sweep.markdown(cells, 6, "test")) == cells

@@ -96,6 +96,11 @@ def test_shipped_scenarios_load_and_cover_the_issue():
         "s13_jump_in_place": {("max_wheel_clearance_m", ">=", 0.15), ("jumps_landed", ">=", 5), ("fell", "==", False)},
         "s14_jump_onto_step": {("final_height_m", ">=", 0.3), ("fell", "==", False)},
         "s15_jump_turning": {("jumps_landed", ">=", 1), ("fell", "==", False)},
+        # curbs (issue 17): down without the body touching anything, and up again
+        **{
+            n: {("body_contact_s", "<=", 0.0), ("fell", "==", False), ("recovered", "==", True)}
+            for n in ("s20a_curb_010_v05", "s20b_curb_015_v05", "s20c_curb_015_v02", "s20d_curb_015_v15")
+        },  # fmt: skip
     }
     # zero off-ground false positives over every balance and motion scenario
     for name in balance - {"s10_disabled"} | {"s11a_support_standing", "s11b_support_driving", "s11c_support_bumps"}:

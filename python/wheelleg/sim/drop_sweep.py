@@ -1,49 +1,84 @@
-"""Platform drops beyond the scenario files: every s12 height at roll-off speeds 0.3-1.0 m/s, several
-IMU-noise seeds each, judged by the s12 criteria (`wheelleg sweep --markdown results/drop_sweep.md`)."""
+"""Platform drops and curbs beyond the scenario files: every s12 platform height and every s20
+curb height at roll-off speeds 0.2-1.5 m/s, several IMU-noise seeds each, judged by the criteria
+of the height's scenario file (s12: lands and recovers; s20: also no body contact)
+(`wheelleg sweep --markdown results/drop_sweep.md`)."""
 
 from __future__ import annotations
 
 import dataclasses
 from collections.abc import Sequence
 
-from wheelleg.sim.scenario import CommandEvent, Scenario, load_scenario, run_scenario
+from wheelleg.sim.scenario import Check, CommandEvent, Scenario, load_scenario, run_scenario
 
-HEIGHTS = ("030", "050", "100")
-SPEEDS_M_S = (0.3, 0.4, 0.5, 0.6, 0.65, 0.7, 0.75, 0.8, 0.9, 1.0)
+#: height (cm, as in the scene names) -> the scenario file whose criteria judge it
+BASES = {
+    "010": "s20a_curb_010_v05",
+    "015": "s20b_curb_015_v05",
+    "030": "s12_drop_030_v05",
+    "050": "s12_drop_050_v05",
+    "100": "s12_drop_100_v05",
+}
+HEIGHTS = tuple(BASES)
+SPEEDS_M_S = (0.2, 0.3, 0.4, 0.5, 0.6, 0.65, 0.7, 0.75, 0.8, 0.9, 1.0, 1.25, 1.5)
 SEEDS = range(6)
+#: Distance driven at the sweep's speed before the stop ramp (m): the base files drive 2.2 s at
+#: 0.5 m/s; slower, the drive is lengthened (and everything after it shifted) so that the wheels
+#: roll off the edge (0.6 m ahead) at the full speed rather than while stopping.
+DRIVE_M = 1.1
 
 
 def at_speed(name: str, speed_m_s: float) -> Scenario:
-    """The s12 scenario with its drive speed replaced (the stop ramp kept)."""
+    """The scenario with its drive speed replaced; the stop ramp (and every event and window after
+    the drive's start) moved later where the drive at that speed needs longer than the file's."""
     sc = load_scenario(name)
+    drive = [c for c in sc.commands if c.fields.get("speed_m_s", 0.0) != 0.0]
+    stop = [c for c in sc.commands if "speed_m_s" in c.fields and c.fields["speed_m_s"] == 0.0]
+    start_s, stop_s = drive[0].t_s, stop[0].t_s
+    shift_s = max(0.0, start_s + DRIVE_M / speed_m_s - stop_s)
+
+    def later(t_s: float) -> float:
+        return t_s + shift_s if t_s > start_s else t_s
+
     cmds = tuple(
-        CommandEvent(c.t_s, {k: (speed_m_s if k == "speed_m_s" and v != 0.0 else v) for k, v in c.fields.items()}, c.ramp_s)
+        CommandEvent(later(c.t_s), {k: (speed_m_s if k == "speed_m_s" and v != 0.0 else v) for k, v in c.fields.items()}, c.ramp_s)
         for c in sc.commands
     )
-    return dataclasses.replace(sc, commands=cmds, known_failure=None, name=f"{sc.name}@{speed_m_s:g}")
+
+    def window(c: Check) -> Check:
+        return dataclasses.replace(c, window_s=(later(c.window_s[0]), later(c.window_s[1])))
+
+    return dataclasses.replace(
+        sc,
+        commands=cmds,
+        duration_s=sc.duration_s + shift_s,
+        criteria=tuple(window(c) for c in sc.criteria),
+        figures=tuple(window(c) for c in sc.figures),
+        known_failure=None,
+        name=f"{sc.name}@{speed_m_s:g}",
+    )
 
 
 def sweep(
     heights: Sequence[str] = HEIGHTS, speeds_m_s: Sequence[float] = SPEEDS_M_S, seeds: Sequence[int] = SEEDS
 ) -> dict[tuple[str, float], int]:
-    """(height, speed) → how many of the seeds pass every s12 criterion."""
-    return {(h, v): sum(run_scenario(at_speed(f"s12_drop_{h}_v05", v), seed=s).passed for s in seeds) for h in heights for v in speeds_m_s}
+    """(height, speed) → how many of the seeds pass every criterion of the height's scenario."""
+    return {(h, v): sum(run_scenario(at_speed(BASES[h], v), seed=s).passed for s in seeds) for h in heights for v in speeds_m_s}
 
 
 def markdown(landed: dict[tuple[str, float], int], n_seeds: int, command: str) -> str:
     heights = sorted({h for h, _ in landed})
     speeds = sorted({v for _, v in landed})
     lines = [
-        "# Platform drops: roll-off speed x height x seed",
+        "# Platform drops and curbs: roll-off speed x height x seed",
         "",
-        f"Written by `{command}`. Runs of the s12 scenarios that",
-        f"pass all their criteria, of {n_seeds} IMU-noise seeds, per roll-off speed.",
+        f"Written by `{command}`. Runs of the s12 (platform) and s20 (curb, no body contact)",
+        f"scenarios that pass all their criteria, of {n_seeds} IMU-noise seeds, per roll-off speed.",
         "",
         "| platform | " + " | ".join(f"{v:g} m/s" for v in speeds) + " |",
         "|---|" + "---|" * len(speeds),
     ]
     for h in heights:
-        lines.append(f"| {int(h) / 100:.1f} m | " + " | ".join(f"{landed[h, v]}/{n_seeds}" for v in speeds) + " |")
+        lines.append(f"| {int(h) / 100:.2f} m | " + " | ".join(f"{landed[h, v]}/{n_seeds}" for v in speeds) + " |")
     return "\n".join(lines) + "\n"
 
 

@@ -1,6 +1,7 @@
 //! Every tunable of the chassis controller, with the seed robot's defaults.
 
 use super::contact::ContactConfig;
+use super::edge::EdgeConfig;
 use super::estimator::VelocityEstimatorConfig;
 use super::filters::Pid;
 use super::io::MotorMap;
@@ -170,6 +171,8 @@ pub struct ControllerConfig {
     pub jump: JumpConfig,
     /// Reference shaping and jump sequencing (edge's block, see [`LawConfig`]).
     pub law: LawConfig,
+    /// The edge machine's measured transitions (edge's block).
+    pub edge: EdgeConfig,
 }
 
 impl Default for ControllerConfig {
@@ -215,6 +218,7 @@ impl Default for ControllerConfig {
             contact: ContactConfig::default(),
             jump: JumpConfig::default(),
             law: LawConfig::DEFAULT,
+            edge: EdgeConfig::DEFAULT,
         }
     }
 }

@@ -10,6 +10,7 @@
 
 pub mod config;
 pub mod contact;
+pub mod edge;
 pub mod estimator;
 pub mod filters;
 pub mod io;
@@ -18,6 +19,7 @@ pub mod mode;
 pub mod telemetry;
 
 pub use config::ControllerConfig;
+pub use edge::{EdgeConfig, EdgeEvent, EdgeState};
 pub use io::{ActuatorCommand, Command, ImuReading, MotorFeedback, MotorMap, SensorFrame, DEVICES, MOTORS};
 pub use jump::{JumpEvent, JumpState};
 pub use mode::{Event, Mode};
@@ -28,13 +30,12 @@ use crate::fivebar::{Jacobian, LegPose};
 use crate::math::{sincos, sqrt};
 use contact::{ContactEstimate, ContactInput, LegContact};
 use core::f32::consts::FRAC_PI_2;
+use edge::{EdgeInput, EdgeMachine};
 use estimator::{attitude, Attitude, VelocityEstimator};
 use filters::{clamp, ramp, wrap_pi, Pid, PidState};
 
 /// Largest accepted control period (s); anything longer is a stalled loop.
 pub const MAX_DT_S: f32 = 0.1;
-/// Cap on `Controller::ground_time_s` (s): it only needs to reach `push_min_ground_s`.
-const GROUND_TIME_CAP_S: f32 = 10.0;
 
 /// Leg state derived from one leg's joints.
 #[derive(Clone, Copy, Debug, Default)]
@@ -149,13 +150,8 @@ pub struct Controller {
     jump_time_s: f32,
     jump_left_ground: bool,
     prev_jump: bool,
-    /// Time since an unplanned lift-off (rolling off an edge) (s); 0 on the ground.
-    fall_time_s: f32,
-    /// Whether this edge lift-off pushes off the edge (decided at lift-off).
-    fall_push: bool,
-    /// Time since a wheel was last on the ground after being airborne (s),
-    /// capped at `GROUND_TIME_CAP_S`: a lift-off soon after a landing is its bounce.
-    ground_time_s: f32,
+    /// Unplanned flight: rolling off an edge or a curb.
+    edge: EdgeMachine,
 }
 
 impl Default for Controller {
@@ -194,9 +190,7 @@ impl Controller {
             jump_time_s: 0.0,
             jump_left_ground: false,
             prev_jump: false,
-            fall_time_s: 0.0,
-            fall_push: false,
-            ground_time_s: GROUND_TIME_CAP_S,
+            edge: EdgeMachine::default(),
         }
     }
 
@@ -220,10 +214,14 @@ impl Controller {
         self.monitor.report()
     }
 
-    /// True while the legs push off an edge after rolling off it (the first
-    /// `JumpConfig::push_s` of the fall).
+    /// True while the legs push off an edge after rolling off it ([`EdgeState::Push`]).
     pub fn fall_pushing(&self) -> bool {
-        self.fall_push && self.fall_time_s > 0.0 && self.fall_time_s < self.cfg.jump.push_s
+        self.edge.state() == EdgeState::Push
+    }
+
+    /// The current phase of an unplanned flight (edge, curb).
+    pub fn edge_state(&self) -> EdgeState {
+        self.edge.state()
     }
 
     /// The current jump phase.
@@ -287,13 +285,13 @@ impl Controller {
         let odometry = if airborne { self.velocity.v_m_s } else { odometry };
         let v_est = self.velocity.update(&self.cfg.estimator, att.accel_forward_m_s2, odometry, dt_s);
         self.x_m += (v_est - hip_rel) * dt_s;
-        self.update_fall(airborne, v_est, dt_s);
+        self.update_edge(&att, &legs, airborne, v_est, dt_s);
         Estimate { att, legs, legs_ok, odometry_m_s: odometry, v_est_m_s: v_est, airborne }
     }
 
     /// Support force and off-ground per leg, from the hip torques.
     fn update_contact(&mut self, att: &Attitude, legs: &[Option<LegState>; 2], dt_s: f32) {
-        let pushing = self.fall_pushing();
+        let pushing = self.edge.at_corner(&self.cfg.edge);
         for ((c, est), l) in self.contact.iter_mut().zip(&mut self.contact_est).zip(legs) {
             if let Some(l) = l {
                 let input = ContactInput {
@@ -324,20 +322,32 @@ impl Controller {
         }
     }
 
-    /// Unplanned flight (rolling off an edge): the speed at lift-off decides
-    /// whether the legs push off the edge (see `JumpConfig::push_s`).
-    fn update_fall(&mut self, airborne: bool, v_est_m_s: f32, dt_s: f32) {
-        let falling = airborne && self.mode == Mode::Balance && self.jump == JumpState::Idle;
-        if falling {
-            if self.fall_time_s <= 0.0 {
-                self.fall_push = self.cfg.jump.push_wanted(v_est_m_s, self.ground_time_s);
-            }
-            self.fall_time_s += dt_s;
-        } else {
-            self.fall_time_s = 0.0;
-            self.fall_push = false;
-        }
-        self.ground_time_s = if airborne { 0.0 } else { (self.ground_time_s + dt_s).min(GROUND_TIME_CAP_S) };
+    /// Unplanned flight (rolling off an edge or a curb): the edge machine, from
+    /// the contact estimate, the speed at lift-off, the hips' pose, the
+    /// wheels' support and how still body and legs are.
+    fn update_edge(&mut self, att: &Attitude, legs: &[Option<LegState>; 2], airborne: bool, v_est_m_s: f32, dt_s: f32) {
+        let jc = &self.cfg.jump;
+        let pose_err = |target: [f32; 2]| {
+            legs.iter().flatten().fold(0.0f32, |m, l| {
+                m.max((l.pose.phi1_rad - target[0]).abs()).max((l.pose.phi4_rad - target[1]).abs())
+            })
+        };
+        let legs_max = |f: fn(&LegState) -> f32| legs.iter().flatten().fold(0.0f32, |m, l| m.max(f(l)));
+        let input = EdgeInput {
+            active: self.mode == Mode::Balance,
+            jumping: self.jump != JumpState::Idle,
+            airborne,
+            speed_m_s: v_est_m_s,
+            push_pose_err_rad: pose_err(jc.push_phi_rad),
+            tuck_pose_err_rad: pose_err(jc.tuck_phi_rad),
+            accel_up_m_s2: att.accel_up_m_s2,
+            pitch_rate_rad_s: att.pitch_rate_rad_s,
+            leg_rate_rad_s: legs_max(|l| l.dtheta_rad_s.abs()),
+            leg_length_rate_m_s: legs_max(|l| l.dl0_m_s.abs()),
+            dt_s,
+        };
+        let push_wanted = |v: f32| v >= jc.push_min_speed_m_s && v < jc.push_max_speed_m_s;
+        self.edge.update(&self.cfg.edge, &input, push_wanted, jc.push_s, dt_s);
     }
 
     /// Mode events, most severe last so it wins, then the jump machine.
@@ -431,6 +441,7 @@ impl Controller {
         c.beep_count = f32::from(offline.reminder.beep_count);
         c.jump_state = f32::from(self.jump.code());
         c.airborne = f32::from(u8::from(est.airborne));
+        c.edge_state = f32::from(self.edge.state().code());
         for (((t, l), h), e) in tel.legs.iter_mut().zip(&est.legs).zip(hip).zip(&self.contact_est) {
             t.support_n = e.support_n;
             t.wheel_accel_up_m_s2 = e.wheel_accel_up_m_s2;
@@ -813,14 +824,17 @@ impl Controller {
         } else {
             leg_force(cfg, pid, l0_ref, l, side * refs.turn_df_n, input.dt_s, t)
         };
-        let hip = if air && self.fall_push && self.fall_time_s < cfg.jump.air_pitch_start_s {
-            self.edge_hip_torques(l)
-        } else {
-            vmc(&l.jacobian, f, tp)
-        };
-        let wheel = if air && self.fall_push {
-            // Falling off an edge: the wheels as reaction wheels on pitch.
-            cfg.jump.air_pitch_torque(self.fall_time_s, att.pitch_rad, att.pitch_rate_rad_s, l.wheel_rel_rad_s)
+        let hip =
+            if air && self.edge.state().hip_targets() { self.edge_hip_torques(l) } else { vmc(&l.jacobian, f, tp) };
+        let wheel = if air && self.edge.state() == EdgeState::Brace {
+            // Tucked after an edge push: the wheels as reaction wheels on pitch
+            // (Brace is the phase after the tuck: its time gate is passed).
+            cfg.jump.air_pitch_torque(
+                cfg.jump.air_pitch_start_s,
+                att.pitch_rad,
+                att.pitch_rate_rad_s,
+                l.wheel_rel_rad_s,
+            )
         } else if air {
             0.0
         } else if self.jump == JumpState::Thrust {
@@ -861,7 +875,7 @@ impl Controller {
     /// take-off is level, so this lands level).
     fn air_leg_torque(&self, l: &LegState, att: &Attitude, k: &[[f32; 6]; 2]) -> f32 {
         let jc = &self.cfg.jump;
-        if self.fall_push {
+        if self.edge.state().pushing_off() {
             // After an edge push: the legs stay square to the body (the tuck,
             // φ0 fixed: the robot turns as one body, slowly) unless the body
             // pitches so far nose-up that this would put the wheels more
@@ -883,7 +897,10 @@ impl Controller {
     /// set by the joint stops (the VMC terms go unused). (T1, T4) (N·m).
     fn edge_hip_torques(&self, l: &LegState) -> [f32; 2] {
         let jc = &self.cfg.jump;
-        let target = jc.push_target(self.fall_time_s);
+        // The push pose, then (in Tuck) the targets walk to the tuck pose over
+        // `tuck_ramp_s` from `push_s` after lift-off.
+        let target =
+            if self.edge.state() == EdgeState::Tuck { jc.push_target(self.edge.flight_s()) } else { jc.push_phi_rad };
         let q = [l.pose.phi1_rad, l.pose.phi4_rad];
         let mut t_hip = [0.0f32; 2];
         for (((th, tq), q), w) in t_hip.iter_mut().zip(target).zip(q).zip(l.dphi_rad_s) {

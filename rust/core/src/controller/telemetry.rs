@@ -85,6 +85,8 @@ record! {
         jump_state,
         /// 1 while both wheels are off the ground.
         airborne,
+        /// Edge/curb phase code ([`crate::controller::EdgeState::code`]).
+        edge_state,
     }
 }
 

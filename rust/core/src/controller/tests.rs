@@ -262,9 +262,23 @@ fn enable_before_every_device_reports_waits_instead_of_faulting() {
     assert_eq!(c.mode(), Mode::Fault, "re-arms only through enable released");
 }
 
+/// `f` with both legs' hips at (φ1, φ4) (rad), still.
+fn with_hips(f: &SensorFrame, phi: [f32; 2]) -> SensorFrame {
+    let map = MotorMap::default();
+    let q = [core::f32::consts::PI - io::HIP_STOP_RAD - phi[0], phi[1] - io::HIP_STOP_RAD];
+    let mut g = *f;
+    for m in 0..4 {
+        g.motors[m].angle_rad = map.sign[m] * q[m % 2] + map.zero_rad[m];
+        g.motors[m].velocity_rad_s = 0.0;
+        g.motors[m].torque_nm = 0.0;
+    }
+    g
+}
+
 #[test]
 fn rolling_off_an_edge_slowly_pushes_off_it_then_tucks() {
     let jc = jump::JumpConfig::default();
+    let ec = EdgeConfig::DEFAULT;
     for (speed_m_s, push) in [(0.5f32, true), (1.0, false)] {
         let mut c = Controller::default();
         let mut f = standing_frame();
@@ -281,21 +295,28 @@ fn rolling_off_an_edge_slowly_pushes_off_it_then_tucks() {
         let (_, t) = run(&mut c, &g, &enabled(), 10);
         assert_eq!(t.chassis.airborne, 1.0);
         assert_eq!(c.fall_pushing(), push, "{speed_m_s} m/s");
-        if push {
-            // From the standing pose (φ1 ≈ 2.54, φ4 ≈ 0.6 rad): rear thigh back, front thigh down.
-            for leg in &t.legs {
-                assert!(leg.t1_nm > 0.0 && leg.t4_nm > 0.0, "{:?}", (leg.t1_nm, leg.t4_nm));
-            }
+        if !push {
+            assert_eq!(c.edge_state(), EdgeState::Fall);
+            continue;
         }
-        // After the push and the walk of the targets: the tuck (rear thigh forward of where it is).
-        let n = ((jc.push_s + jc.tuck_ramp_s) / DT) as usize + 2;
-        let (_, t) = run(&mut c, &g, &enabled(), n);
-        assert!(!c.fall_pushing());
-        if push {
-            for leg in &t.legs {
-                assert!(leg.t1_nm < 0.0, "{}", leg.t1_nm);
-            }
+        // From the standing pose (φ1 ≈ 2.54, φ4 ≈ 0.6 rad): rear thigh back, front thigh down.
+        for leg in &t.legs {
+            assert!(leg.t1_nm > 0.0 && leg.t4_nm > 0.0, "{:?}", (leg.t1_nm, leg.t4_nm));
         }
+        // The hips never get there (these legs do not move): the push lasts past
+        // `push_s`, up to its safety bound.
+        assert!(jc.push_s < ec.push_max_s);
+        run(&mut c, &g, &enabled(), (jc.push_s / DT) as usize + 5);
+        assert!(c.fall_pushing(), "the push is over when the hips are there");
+        // At the push pose: the tuck (rear thigh forward).
+        let (_, t) = run(&mut c, &with_hips(&g, jc.push_phi_rad), &enabled(), 2);
+        assert_eq!(c.edge_state(), EdgeState::Tuck);
+        for leg in &t.legs {
+            assert!(leg.t1_nm < 0.0, "{}", leg.t1_nm);
+        }
+        // At the tuck pose: braced for the landing, the wheels as reaction wheels.
+        run(&mut c, &with_hips(&g, jc.tuck_phi_rad), &enabled(), 2);
+        assert_eq!(c.edge_state(), EdgeState::Brace);
     }
 }
 
@@ -314,6 +335,7 @@ fn rolling(c: &mut Controller, speed_m_s: f32) -> SensorFrame {
 #[test]
 fn a_bounce_soon_after_a_landing_is_no_edge_to_push_off() {
     let jc = jump::JumpConfig::default();
+    let ec = EdgeConfig::DEFAULT;
     let mut c = Controller::default();
     let mut f = rolling(&mut c, 0.5);
     // On the ground the hips carry the body: their torques as measured.
@@ -328,15 +350,28 @@ fn a_bounce_soon_after_a_landing_is_no_edge_to_push_off() {
     }
     run(&mut c, &air, &enabled(), 10);
     assert!(c.fall_pushing(), "the first lift-off is an edge");
-    // Past the push, back on the ground, briefly: the landing.
-    run(&mut c, &air, &enabled(), (jc.push_s / DT) as usize + 5);
+    // At the push pose, before push_s: pushing; then the tuck and the landing.
+    run(&mut c, &with_hips(&air, jc.push_phi_rad), &enabled(), 2);
+    assert!(c.fall_pushing());
+    run(&mut c, &with_hips(&air, jc.push_phi_rad), &enabled(), (jc.push_s / DT) as usize);
+    assert_eq!(c.edge_state(), EdgeState::Tuck);
+    run(&mut c, &with_hips(&air, jc.tuck_phi_rad), &enabled(), 2);
+    assert_eq!(c.edge_state(), EdgeState::Brace);
     let (_, t) = run(&mut c, &f, &enabled(), 50);
     assert_eq!(t.chassis.airborne, 0.0);
-    // The rebound lifts it off again: no push this time.
+    assert_eq!(c.edge_state(), EdgeState::Landed);
+    // Still rocking (the body pitching at twice the settle bound): a lift-off is the
+    // rebound, however long after the landing it comes.
+    let mut rocking = f;
+    rocking.imu.gyro_rad_s[1] = -2.0 * ec.settle_pitch_rate_rad_s;
+    run(&mut c, &rocking, &enabled(), 500);
+    assert_eq!(c.edge_state(), EdgeState::Landed);
     run(&mut c, &air, &enabled(), 10);
     assert!(!c.fall_pushing(), "a bounce");
-    // Settled on the ground long enough, the next lift-off is an edge again.
-    run(&mut c, &f, &enabled(), (jc.push_min_ground_s / DT) as usize + 50);
+    assert_eq!(c.edge_state(), EdgeState::Fall);
+    // Still on the ground long enough, the next lift-off is an edge again.
+    run(&mut c, &f, &enabled(), (ec.settle_s / DT) as usize + 50);
+    assert_eq!(c.edge_state(), EdgeState::Ground);
     run(&mut c, &air, &enabled(), 10);
     assert!(c.fall_pushing());
 }

@@ -1,0 +1,472 @@
+//! Rolling off an edge or a curb as an explicit state machine, like
+//! [`super::JumpState`]: ground → (push → tuck → brace | fall) → landed →
+//! ground. Every transition is driven by measured state — the contact
+//! estimate, the hips' pose, how far the body has fallen since lift-off (the
+//! accelerometer, integrated twice), the body's pitch rate and the legs' swing
+//! — not by time since lift-off.
+
+/// Phase of an unplanned flight (a wheel rolled off something).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EdgeState {
+    /// On the ground and settled: a lift-off now is an edge.
+    Ground,
+    /// On the ground again after a flight, not yet settled: a lift-off now is
+    /// the landing's bounce, which gets no push.
+    Landed,
+    /// Rolled off slowly: legs swung back, the wheels pressing on the edge's
+    /// corner, which throws the robot forward so the overhanging rear clears it.
+    Push,
+    /// Pushed off: legs swinging forward to the tuck pose, which turns the
+    /// body back toward level.
+    Tuck,
+    /// Tucked, until touchdown: legs square to the body (but never far ahead
+    /// of the centre of mass), the wheels as reaction wheels on pitch.
+    Brace,
+    /// Rolled off fast enough to clear the edge (or bounced): legs long and
+    /// forward, waiting for touchdown.
+    Fall,
+}
+
+/// What moves the edge machine.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EdgeEvent {
+    /// Both wheels left the ground at a speed that calls for the push.
+    LiftOffSlow,
+    /// Both wheels left the ground at any other speed.
+    LiftOff,
+    /// The push is done: the hips are at the push pose and the flight has
+    /// lasted `JumpConfig::push_s`.
+    Pushed,
+    /// The hips reached the tuck pose.
+    Tucked,
+    /// A wheel is on the ground again.
+    TouchedDown,
+    /// Body and legs have been still for long enough.
+    Settled,
+    /// Not balancing: nothing of this applies.
+    Abort,
+    /// A jump is under way: its flight is the jump machine's, its landing ends
+    /// like a fall's.
+    Jumping,
+}
+
+impl EdgeState {
+    /// All states, in telemetry-code order.
+    pub const ALL: [EdgeState; 6] =
+        [EdgeState::Ground, EdgeState::Landed, EdgeState::Push, EdgeState::Tuck, EdgeState::Brace, EdgeState::Fall];
+
+    /// Stable name, for logs and Python.
+    pub const fn name(self) -> &'static str {
+        match self {
+            EdgeState::Ground => "Ground",
+            EdgeState::Landed => "Landed",
+            EdgeState::Push => "Push",
+            EdgeState::Tuck => "Tuck",
+            EdgeState::Brace => "Brace",
+            EdgeState::Fall => "Fall",
+        }
+    }
+
+    /// Numeric code (index in [`EdgeState::ALL`]).
+    pub const fn code(self) -> u8 {
+        match self {
+            EdgeState::Ground => 0,
+            EdgeState::Landed => 1,
+            EdgeState::Push => 2,
+            EdgeState::Tuck => 3,
+            EdgeState::Brace => 4,
+            EdgeState::Fall => 5,
+        }
+    }
+
+    /// The state after `event`; events that do not apply change nothing.
+    pub const fn on(self, event: EdgeEvent) -> EdgeState {
+        use EdgeEvent as E;
+        use EdgeState as S;
+        match (self, event) {
+            (_, E::Abort) => S::Ground,
+            (_, E::Jumping) => S::Landed,
+            (S::Ground, E::LiftOffSlow) => S::Push,
+            (S::Ground, E::LiftOff) => S::Fall,
+            // A lift-off soon after a landing is its bounce: no push.
+            (S::Landed, E::LiftOffSlow | E::LiftOff) => S::Fall,
+            (S::Landed, E::Settled) => S::Ground,
+            (S::Push, E::Pushed) => S::Tuck,
+            (S::Tuck, E::Tucked) => S::Brace,
+            // Pressing on the corner the wheels read as grounded: the contact
+            // estimate is held airborne there (`EdgeMachine::at_corner`), so a
+            // touchdown in Push is a landing below the edge (a curb).
+            (S::Push | S::Tuck | S::Brace | S::Fall, E::TouchedDown) => S::Landed,
+            (s, _) => s,
+        }
+    }
+
+    /// In an unplanned flight (the wheels' support means nothing for travel).
+    pub const fn in_flight(self) -> bool {
+        matches!(self, EdgeState::Push | EdgeState::Tuck | EdgeState::Brace | EdgeState::Fall)
+    }
+
+    /// The edge push's phases, whose legs and wheels follow the push's laws.
+    pub const fn pushing_off(self) -> bool {
+        matches!(self, EdgeState::Push | EdgeState::Tuck | EdgeState::Brace)
+    }
+
+    /// The hips follow joint-angle targets (push and tuck poses, set by the
+    /// joint stops) rather than the virtual-leg law.
+    pub const fn hip_targets(self) -> bool {
+        matches!(self, EdgeState::Push | EdgeState::Tuck)
+    }
+}
+
+/// Thresholds of the edge machine's measured transitions.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EdgeConfig {
+    /// The push is done once both hips of both legs are within this of the push
+    /// pose (rad) ...
+    pub push_reached_rad: f32,
+    /// ... and the flight has lasted `JumpConfig::push_s`. The push's length
+    /// stays a time: after the kick off the corner the robot is in ballistic
+    /// flight, turning nose-up at the rate the kick gave it, and what the tuck
+    /// must meet is how far it has turned by then. The fall measured by the
+    /// accelerometer (0.084 / 0.074 / 0.055 m at 0.15 s at 0.5 / 0.6 / 0.7 m/s:
+    /// the kick lifts the IMU by different amounts) or a pitch threshold
+    /// (44 / 39 / 35 deg) as the trigger each lost the 0.5-0.6 m/s landings
+    /// off 0.5 and 1 m (measured on seed 0).
+    /// For the first this much of the fall (m) the wheels pressing on the edge's
+    /// corner are no landing (the contact estimate is held airborne); below it,
+    /// ground under the wheels is a landing, also during the push (a curb).
+    pub corner_depth_m: f32,
+    /// Longest push (s): a safety bound (a fall the accelerometer misses), not
+    /// the timing.
+    pub push_max_s: f32,
+    /// The tuck is reached once every hip is within this of the tuck pose (rad).
+    pub tuck_reached_rad: f32,
+    /// Longest tuck (s), a safety bound like `push_max_s`.
+    pub tuck_max_s: f32,
+    /// Settled: body pitch rate below this (rad/s) ...
+    pub settle_pitch_rate_rad_s: f32,
+    /// ... each leg's swing rate below this (rad/s) ...
+    pub settle_leg_rate_rad_s: f32,
+    /// ... each leg's length rate below this (m/s) ...
+    pub settle_leg_length_rate_m_s: f32,
+    /// ... continuously for this long (s): longer than the legs' rebound after
+    /// a touchdown takes to come (its lift-off is a bounce, no edge).
+    pub settle_s: f32,
+}
+
+impl EdgeConfig {
+    /// The thresholds the drop and curb sweep was run with.
+    pub const DEFAULT: EdgeConfig = EdgeConfig {
+        push_reached_rad: 0.15,
+        corner_depth_m: 0.02,
+        push_max_s: 0.25,
+        tuck_reached_rad: 0.15,
+        tuck_max_s: 0.15,
+        settle_pitch_rate_rad_s: 0.5,
+        settle_leg_rate_rad_s: 1.0,
+        settle_leg_length_rate_m_s: 0.1,
+        settle_s: 0.1,
+    };
+}
+
+/// What the edge machine reads in one period.
+#[derive(Clone, Copy, Debug)]
+pub struct EdgeInput {
+    /// Balancing, and no jump under way.
+    pub active: bool,
+    /// A jump is under way.
+    pub jumping: bool,
+    /// No wheel on the ground (the contact estimate).
+    pub airborne: bool,
+    /// Forward speed estimate (m/s).
+    pub speed_m_s: f32,
+    /// Largest distance of any hip from the push pose (rad).
+    pub push_pose_err_rad: f32,
+    /// Largest distance of any hip from the tuck pose (rad).
+    pub tuck_pose_err_rad: f32,
+    /// Body vertical acceleration, gravity removed (m/s², up +): −g in free fall.
+    pub accel_up_m_s2: f32,
+    /// Body pitch rate (rad/s).
+    pub pitch_rate_rad_s: f32,
+    /// Larger of the two legs' |θ̇| (rad/s).
+    pub leg_rate_rad_s: f32,
+    /// Larger of the two legs' |L̇0| (m/s).
+    pub leg_length_rate_m_s: f32,
+    /// This period (s).
+    pub dt_s: f32,
+}
+
+/// The edge machine with its clocks: time in the current state and how long
+/// the robot has been still.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EdgeMachine {
+    state: EdgeState,
+    /// Time in `state` (s).
+    state_s: f32,
+    /// Time since lift-off (s), for the reaction wheels' and push's schedules.
+    flight_s: f32,
+    /// How long body and legs have been still (s).
+    still_s: f32,
+    /// Vertical velocity since lift-off (m/s, up +), from the accelerometer.
+    fall_v_m_s: f32,
+    /// How far the body has fallen since lift-off (m, down +).
+    fall_m: f32,
+}
+
+impl Default for EdgeMachine {
+    fn default() -> Self {
+        EdgeMachine {
+            state: EdgeState::Ground,
+            state_s: 0.0,
+            flight_s: 0.0,
+            still_s: 0.0,
+            fall_v_m_s: 0.0,
+            fall_m: 0.0,
+        }
+    }
+}
+
+/// Cap on the clocks (s): they only need to pass the thresholds.
+const CLOCK_CAP_S: f32 = 10.0;
+/// Bound on the fall estimate's speed (m/s) and depth (m): far beyond any
+/// fall the robot survives; it keeps a drifting accelerometer finite.
+const FALL_SPEED_CAP_M_S: f32 = 100.0;
+
+impl EdgeMachine {
+    /// The current phase.
+    pub fn state(&self) -> EdgeState {
+        self.state
+    }
+
+    /// Time in the current phase (s).
+    pub fn state_s(&self) -> f32 {
+        self.state_s
+    }
+
+    /// Time since the lift-off (s); 0 on the ground.
+    pub fn flight_s(&self) -> f32 {
+        self.flight_s
+    }
+
+    /// How far the body has fallen since the lift-off (m, down +); 0 on the ground.
+    pub fn fall_m(&self) -> f32 {
+        self.fall_m
+    }
+
+    /// Whether the contact estimate is to be held airborne: pushing, with the
+    /// wheels still at the edge's corner.
+    pub fn at_corner(&self, cfg: &EdgeConfig) -> bool {
+        self.state == EdgeState::Push && self.fall_m < cfg.corner_depth_m
+    }
+
+    /// Advances one period of `dt_s`; `push_wanted` decides the push at an
+    /// edge lift-off from its speed; the push lasts `push_s` (s, see
+    /// [`EdgeConfig::push_reached_rad`]).
+    pub fn update(
+        &mut self,
+        cfg: &EdgeConfig,
+        x: &EdgeInput,
+        push_wanted: impl Fn(f32) -> bool,
+        push_s: f32,
+        dt_s: f32,
+    ) {
+        let still = x.pitch_rate_rad_s.abs() < cfg.settle_pitch_rate_rad_s
+            && x.leg_rate_rad_s < cfg.settle_leg_rate_rad_s
+            && x.leg_length_rate_m_s < cfg.settle_leg_length_rate_m_s;
+        self.still_s = if still && !x.airborne { (self.still_s + dt_s).min(CLOCK_CAP_S) } else { 0.0 };
+        self.state_s = (self.state_s + dt_s).min(CLOCK_CAP_S);
+        let event = self.event(cfg, x, push_wanted, push_s);
+        if let Some(e) = event {
+            let next = self.state.on(e);
+            if next != self.state {
+                if !self.state.in_flight() && next.in_flight() {
+                    self.flight_s = 0.0;
+                    self.fall_v_m_s = 0.0;
+                    self.fall_m = 0.0;
+                }
+                self.state = next;
+                self.state_s = 0.0;
+            }
+        }
+        if self.state.in_flight() {
+            self.flight_s = (self.flight_s + dt_s).min(CLOCK_CAP_S);
+            // Semi-implicit Euler; a non-finite sample leaves the estimate as it was.
+            let v = self.fall_v_m_s + x.accel_up_m_s2 * dt_s;
+            if v.is_finite() {
+                self.fall_v_m_s = v.clamp(-FALL_SPEED_CAP_M_S, FALL_SPEED_CAP_M_S);
+                self.fall_m = (self.fall_m - self.fall_v_m_s * dt_s).clamp(-FALL_SPEED_CAP_M_S, FALL_SPEED_CAP_M_S);
+            }
+        } else {
+            self.flight_s = 0.0;
+            self.fall_v_m_s = 0.0;
+            self.fall_m = 0.0;
+        }
+    }
+
+    fn event(
+        &self,
+        cfg: &EdgeConfig,
+        x: &EdgeInput,
+        push_wanted: impl Fn(f32) -> bool,
+        push_s: f32,
+    ) -> Option<EdgeEvent> {
+        use EdgeState as S;
+        if x.jumping {
+            return Some(EdgeEvent::Jumping);
+        }
+        if !x.active {
+            return Some(EdgeEvent::Abort);
+        }
+        let t = self.state_s;
+        // Time since lift-off at the end of this period (the push's schedule runs on it).
+        let flight_s = self.flight_s + x.dt_s;
+        match self.state {
+            S::Ground | S::Landed if x.airborne => {
+                Some(if push_wanted(x.speed_m_s) { EdgeEvent::LiftOffSlow } else { EdgeEvent::LiftOff })
+            }
+            S::Landed if self.still_s >= cfg.settle_s => Some(EdgeEvent::Settled),
+            S::Push | S::Tuck | S::Brace | S::Fall if !x.airborne => Some(EdgeEvent::TouchedDown),
+            S::Push if (x.push_pose_err_rad < cfg.push_reached_rad && flight_s > push_s) || t >= cfg.push_max_s => {
+                Some(EdgeEvent::Pushed)
+            }
+            S::Tuck if x.tuck_pose_err_rad < cfg.tuck_reached_rad || t >= cfg.tuck_max_s => Some(EdgeEvent::Tucked),
+            _ => None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::EdgeEvent::*;
+    use super::EdgeState::*;
+    use super::*;
+
+    #[test]
+    fn a_push_and_a_bounce() {
+        let path = [LiftOffSlow, Pushed, Tucked, TouchedDown, LiftOffSlow, TouchedDown, Settled];
+        let mut s = Ground;
+        let states = path.map(|e| {
+            s = s.on(e);
+            s
+        });
+        assert_eq!(states, [Push, Tuck, Brace, Landed, Fall, Landed, Ground]);
+        assert_eq!(Ground.on(LiftOff), Fall, "fast: no push");
+    }
+
+    #[test]
+    fn events_out_of_order_change_nothing() {
+        assert_eq!(Push.on(TouchedDown), Landed, "a curb's landing ends the push");
+        assert_eq!(Ground.on(TouchedDown), Ground);
+        assert_eq!(Ground.on(Settled), Ground);
+        assert_eq!(Fall.on(Tucked), Fall);
+        assert_eq!(Brace.on(LiftOffSlow), Brace);
+        for (i, s) in EdgeState::ALL.iter().enumerate() {
+            assert_eq!(s.code() as usize, i, "{}", s.name());
+            assert_eq!(s.on(Abort), Ground);
+            assert_eq!(s.on(Jumping), Landed);
+        }
+    }
+
+    const PUSH_S: f32 = 0.15;
+
+    fn input() -> EdgeInput {
+        EdgeInput {
+            active: true,
+            jumping: false,
+            airborne: false,
+            speed_m_s: 0.5,
+            push_pose_err_rad: 1.0,
+            tuck_pose_err_rad: 1.0,
+            accel_up_m_s2: 0.0,
+            pitch_rate_rad_s: 0.0,
+            leg_rate_rad_s: 0.0,
+            leg_length_rate_m_s: 0.0,
+            dt_s: 0.002,
+        }
+    }
+
+    #[test]
+    fn measured_state_moves_the_machine_not_the_clock() {
+        let cfg = EdgeConfig::DEFAULT;
+        let dt = 0.002;
+        let yes = |_: f32| true;
+        let mut m = EdgeMachine::default();
+        let g = crate::gains::ROBOT.gravity_m_s2;
+        let air = EdgeInput { airborne: true, accel_up_m_s2: -g, ..input() };
+        m.update(&cfg, &air, yes, PUSH_S, dt);
+        assert_eq!(m.state(), Push);
+        assert!(m.at_corner(&cfg));
+        // Falling, the hips not yet at the push pose: pushing, past push_s.
+        let n_fall = PUSH_S / dt;
+        for _ in 0..(n_fall as usize + 5) {
+            m.update(&cfg, &air, yes, PUSH_S, dt);
+        }
+        assert_eq!(m.state(), Push);
+        assert!(!m.at_corner(&cfg), "fallen {} m: past the corner", m.fall_m());
+        assert!((m.fall_m() - 0.5 * g * (m.flight_s() * m.flight_s())).abs() < 0.01, "{}", m.fall_m());
+        // At the push pose: tuck, then brace once the hips are at the tuck pose.
+        let pressing = EdgeInput { push_pose_err_rad: 0.0, ..air };
+        m.update(&cfg, &pressing, yes, PUSH_S, dt);
+        assert_eq!(m.state(), Tuck);
+        m.update(&cfg, &EdgeInput { tuck_pose_err_rad: 0.0, ..air }, yes, PUSH_S, dt);
+        assert_eq!(m.state(), Brace);
+        assert!((m.flight_s() - (n_fall as usize + 8) as f32 * dt).abs() < 1e-4, "{}", m.flight_s());
+        // Touchdown; a rebound before the robot is still is a bounce.
+        m.update(&cfg, &input(), yes, PUSH_S, dt);
+        assert_eq!(m.state(), Landed);
+        assert!(m.flight_s() == 0.0);
+        m.update(&cfg, &air, yes, PUSH_S, dt);
+        assert_eq!(m.state(), Fall);
+        m.update(&cfg, &input(), yes, PUSH_S, dt);
+        // Rocking keeps it Landed however long it lasts ...
+        let rocking = EdgeInput { pitch_rate_rad_s: 2.0 * cfg.settle_pitch_rate_rad_s, ..input() };
+        for _ in 0..1000 {
+            m.update(&cfg, &rocking, yes, PUSH_S, dt);
+        }
+        assert_eq!(m.state(), Landed);
+        // ... still for settle_s makes the next lift-off an edge again.
+        for _ in 0..=((cfg.settle_s / dt) as usize) {
+            m.update(&cfg, &input(), yes, PUSH_S, dt);
+        }
+        assert_eq!(m.state(), Ground);
+        m.update(&cfg, &air, |_| false, PUSH_S, dt);
+        assert_eq!(m.state(), Fall, "too fast for the push");
+    }
+
+    #[test]
+    fn ground_below_the_corner_ends_the_push_a_curb() {
+        let cfg = EdgeConfig::DEFAULT;
+        let dt = 0.002;
+        let g = crate::gains::ROBOT.gravity_m_s2;
+        let mut m = EdgeMachine::default();
+        let air = EdgeInput { airborne: true, accel_up_m_s2: -g, ..input() };
+        while m.fall_m() < cfg.corner_depth_m {
+            m.update(&cfg, &air, |_| true, PUSH_S, dt);
+            assert_eq!(m.state(), Push);
+        }
+        assert!(!m.at_corner(&cfg));
+        m.update(&cfg, &input(), |_| true, PUSH_S, dt);
+        assert_eq!(m.state(), Landed);
+    }
+
+    #[test]
+    fn the_safety_bounds_end_a_push_and_a_tuck_that_never_arrive() {
+        let cfg = EdgeConfig::DEFAULT;
+        let dt = 0.002;
+        let mut m = EdgeMachine::default();
+        let air = EdgeInput { airborne: true, push_pose_err_rad: 0.0, ..input() };
+        m.update(&cfg, &air, |_| true, PUSH_S, dt);
+        let n = (cfg.push_max_s / dt) as usize + 2;
+        for _ in 0..n {
+            m.update(&cfg, &air, |_| true, PUSH_S, dt);
+        }
+        assert_eq!(m.state(), Tuck);
+        for _ in 0..((cfg.tuck_max_s / dt) as usize + 2) {
+            m.update(&cfg, &air, |_| true, PUSH_S, dt);
+        }
+        assert_eq!(m.state(), Brace);
+        // Not balancing any more: back to Ground, whatever the phase.
+        m.update(&cfg, &EdgeInput { active: false, ..air }, |_| true, PUSH_S, dt);
+        assert_eq!(m.state(), Ground);
+    }
+}
