@@ -134,7 +134,10 @@ pub struct JumpConfig {
     /// Leg length held while falling off an edge (m).
     pub fall_l0_m: f32,
     /// Rolling off an edge at least this fast (m/s) the legs push off it (see
-    /// `push_s`); slower, nothing is rolling off anything (a robot lifted up).
+    /// `push_s`). Slower, the push does not keep the rear off a platform's edge
+    /// anyway (0.2-0.4 m/s: 0 of 3 seeds off 0.3 m with or without it), and it
+    /// costs the 0.10 m curb (0.2 / 0.3 m/s: 0/2 seeds land clean with the
+    /// push, 3/3 without): the legs long and forward clear a curb's corner.
     pub push_min_speed_m_s: f32,
     /// ... and only after this long on the ground (s): a landing's bounce (the
     /// legs' rebound, 0.1-0.15 s after a 1 m drop's touchdown) is no edge, and
@@ -212,7 +215,7 @@ impl Default for JumpConfig {
             cooldown_s: 0.8,
             fall_theta_rad: -0.6,
             fall_l0_m: 0.26,
-            push_min_speed_m_s: 0.2,
+            push_min_speed_m_s: 0.45,
             push_min_ground_s: 0.3,
             push_max_speed_m_s: 0.72,
             push_s: 0.15,
