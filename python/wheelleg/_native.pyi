@@ -25,6 +25,8 @@ __all__ = [
     "REMOTE_TIMEOUT_S",
     "SENSOR_COLUMNS",
     "TRUTH_COLUMNS",
+    "PLANT_COLUMNS",
+    "TIMING_COLS",
     "Command",
     "Controller",
     "FiveBar",
@@ -562,6 +564,8 @@ MOTOR_SIGN: tuple[float, ...]
 MOTOR_ZERO_RAD: tuple[float, ...]
 SENSOR_COLUMNS: tuple[tuple[str, int], ...]
 TRUTH_COLUMNS: tuple[tuple[str, int], ...]
+PLANT_COLUMNS: tuple[tuple[str, int], ...]
+TIMING_COLS: int
 COMMAND_FIELDS: tuple[str, ...]
 CAN_FRAMES: int
 IMU_NOISE_COLS: int
@@ -597,7 +601,7 @@ class Plant:
         ntel: int,
     ) -> dict[str, npt.NDArray[np.float64] | npt.NDArray[np.float32]]:
         """``n`` control periods; the log's arrays by group (time_s, truth, sensor, sensor_fresh,
-        telemetry, command, torque_cmd_nm, torque_applied_nm, remote_link)."""
+        telemetry, command, torque_cmd_nm, torque_applied_nm, remote_link, plant)."""
     @property
     def period(self) -> int: ...
     @property
@@ -606,6 +610,10 @@ class Plant:
     def command(self) -> list[float]: ...
     @property
     def frames_lost(self) -> list[int]: ...
+    @property
+    def frames_dropped(self) -> list[int]: ...
+    @property
+    def bus_load(self) -> list[float]: ...
     @property
     def diverged(self) -> bool: ...
     @property

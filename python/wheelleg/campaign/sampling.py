@@ -87,6 +87,8 @@ def make_run(campaign: Campaign, sample: int, scenario_name: str) -> Run:
     commands = _commands(campaign, sample, base)
     # the imperfection models are fields of the scenario's PlantModel, the rest Scenario fields
     models = {k: v for k, v in plant.items() if k in MODEL_RULES}
+    if "latency_periods" in plant:
+        models.setdefault("latency_s", None)  # whole periods drawn: the scenario's latency as a time gives way
     scenario = dataclasses.replace(
         base,
         robot=RobotVariant(**robot) if robot else None,

@@ -50,7 +50,11 @@ class Log:
     - ``remote_link`` (n,): the emulated remote's link, 0 online / 1 holding / 2 released; NaN without a remote
     - ``torque_cmd_nm`` (n, 6): the controller's motor-frame torques this period, N·m
     - ``torque_applied_nm`` (n, 6): motor-frame torques acting after latency, the current loop, the
-      envelope and the motor strength, N·m, during the period's first physics step
+      envelope, the motor strength and the gearbox's backlash, N·m, during the period's first physics step
+    - ``plant_<name>``: the modelled parts' state (`wheelleg._native.PLANT_COLUMNS`; NaN where a model is
+      off): ``plant_battery_voltage_v``, ``plant_battery_current_a``, ``plant_battery_soc`` (n,),
+      ``plant_motor_current_a`` (n, 6), ``plant_hip_temperature_c`` and ``plant_hip_over_temperature``
+      (n, 4), ``plant_can_load`` (n, 2: CAN1, CAN2, measured since reset)
     - ``tel_<name>`` (n,): controller telemetry, one array per `wheelleg.TELEMETRY_NAMES` entry
     - ``cmd_<field>`` (n,): the command in force (booleans as 0.0/1.0), one per Command field
 

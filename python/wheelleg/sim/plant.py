@@ -9,7 +9,7 @@ and docs/conventions.md. The layouts below are the Rust ones, by name.
 
 What stays here is what numpy does: the IMU noise model's figures (`ImuNoise`) and the
 seeded streams the plant draws from (`RandomStreams`: biases once per seed, then noise,
-CAN-loss and IMU bias random-walk draws in blocks, so a run's sequence does not depend on
+CAN-loss, IMU bias random-walk and timing-jitter draws in blocks, so a run's sequence does not depend on
 how it is split). The imperfection models' figures are `wheelleg.sim.plant_model.PlantModel`.
 """
 
@@ -98,6 +98,7 @@ class RandomStreams:
         self.noisy = bool(np.any(self._scale > 0.0))
         self._loss_rng = np.random.default_rng([int(seed), 0x105])
         self._walk_rng = np.random.default_rng([int(seed), 0x107])
+        self._timing_rng = np.random.default_rng([int(seed), 0x109])
         g, a = walk_per_sqrt_s
         self._walk_scale = np.array([g] * 3 + [a] * 3) * np.sqrt(period_s)
 
@@ -108,6 +109,10 @@ class RandomStreams:
     def loss_block(self) -> np.ndarray:
         """(BLOCK_ROWS, CAN_FRAMES) uniforms in [0, 1): one per CAN frame of a period."""
         return self._loss_rng.random((self.BLOCK_ROWS, _native.CAN_FRAMES))
+
+    def timing_block(self) -> np.ndarray:
+        """(BLOCK_ROWS, TIMING_COLS) uniforms in [0, 1): control and IMU sample jitter per period."""
+        return self._timing_rng.random((self.BLOCK_ROWS, _native.TIMING_COLS))
 
     def imu_walk_block(self) -> np.ndarray:
         """(BLOCK_ROWS, 6) random-walk steps of the gyro (3) and accelerometer (3) biases per sample."""

@@ -1,8 +1,11 @@
 """The plant's actuator, sensor and timing imperfections (issue #15): `PlantModel`.
 
-Every model is off by default (`PlantModel()` is the ideal plant of before, bit for bit);
-a scenario's ``[plant]`` table and `Simulation(plant=...)` switch them on. The models run in
-the Rust plant (rust/sil: actuator.rs, imu.rs, plant.rs); their random streams are numpy's
+`PlantModel()` is the ideal plant of before, bit for bit; `PlantModel.typical()` (preset
+``"typical"``, `TYPICAL`) holds the typical values of the real parts, and every shipped
+scenario runs on it unless its ``[plant]`` table says ``preset = "ideal"``; further keys of the
+table override the preset's. `Simulation(plant=...)` takes a PlantModel, a dict of its keys, or
+a preset's name (None: ideal). The models run in the Rust plant (rust/sil: actuator.rs,
+battery.rs, thermal.rs, timing.rs, imu.rs, plant.rs); their random streams are numpy's
 (`wheelleg.sim.plant.RandomStreams`). Sources and typical values: models/README.md.
 
 ========================  =======  ===============================================================
@@ -31,8 +34,39 @@ accel_bias_walk_m_s2_     0.0      accelerometer bias random walk, m/s² per √
 sqrt_s
 battery_voltage_scale     1.0      bus voltage over the motors' rated voltage (24 V): the
                                    envelopes' no-load speed scales with it (back-EMF line), peak
-                                   torque and slope stay
+                                   torque and slope stay (a fixed voltage; see battery_open_...)
+battery_open_circuit_v    none     the battery model: the pack's open-circuit voltage at the start,
+                                   V (sets its state of charge on a 6S Li-ion curve); the bus sags
+                                   by battery_resistance_ohm × the motors' summed current, and the
+                                   envelopes follow the bus; not with battery_voltage_scale ≠ 1
+battery_resistance_ohm    0.06     internal resistance of the pack and its wiring, Ω
+battery_capacity_ah       4.5      capacity, A·h (the charge drains with the current)
+battery_cells             6        cells in series
+hip_resistance_ohm        0.45     CyberGear winding (line) resistance, Ω (copper loss: battery
+                                   current and heating)
+hip_torque_constant_      0.87     CyberGear torque constant at the output, N·m/A (the current of
+nm_per_a                           a torque)
+wheel_resistance_ohm      0.194    M3508 winding resistance, Ω (the wheel's torque constant is the
+                                   C620 codec's, wheelleg.motors)
+hip_winding_start_c       none     the hips' thermal model (winding and housing, fitted to the
+                                   CyberGear overload curve): temperature at the start, °C; the
+                                   temperature rides in the feedback frame and at 80 °C the motor
+                                   raises its over-temperature fault and stops driving (latched)
+ambient_temperature_c     25.0     ambient temperature the motors cool to, °C
+hip_backlash_rad          0.0      hip gearbox backlash, total play, rad: a dead band between the
+                                   motor (and its encoder) and the joint
+control_jitter_s          0.0      the command leaves uniformly within [0, this) after the tick, s
+imu_sample_jitter_s       0.0      the IMU sample is uniformly within [0, this) older than the
+                                   tick, s (linear between the two ticks' samples)
+can_timing                false    the CAN frames serialised at 1 Mbit/s (worst-case stuffing, the
+                                   core's protocol::bus_load): a command acts after its frame's end,
+                                   a reply that misses the next tick is not fresh there, past
+                                   capacity frames drop; Log plant_can_load, Plant.bus_load
 ========================  =======  ===============================================================
+
+The state of the modelled parts is in the Log as ``plant_*`` columns (`PLANT_COLUMNS`: battery
+voltage, current and state of charge, each motor's current, the hips' temperature and
+over-temperature fault, the measured CAN load), NaN where a model is off.
 """
 
 from __future__ import annotations
@@ -65,6 +99,7 @@ class Rule:
     doc: str
     length: int = 0  # > 0: a list of that many numbers
     optional: bool = False  # None allowed (latency_s: whole periods instead)
+    boolean: bool = False  # true / false, not a number
 
 
 #: Every PlantModel key: range, meaning (units in the name).
@@ -85,7 +120,24 @@ RULES: dict[str, Rule] = {
     "gyro_bias_walk_rad_s_sqrt_s": Rule(0.0, 0.1, "gyro bias random walk, rad/s per √s"),
     "accel_bias_walk_m_s2_sqrt_s": Rule(0.0, 1.0, "accelerometer bias random walk, m/s² per √s"),
     "battery_voltage_scale": Rule(0.5, 1.25, "bus voltage / the motors' rated voltage"),
+    "battery_open_circuit_v": Rule(18.0, 25.2, "battery open-circuit voltage at the start, V (6S: 19.8–25.2)", optional=True),
+    "battery_resistance_ohm": Rule(0.0, 1.0, "battery internal resistance, Ω"),
+    "battery_capacity_ah": Rule(0.1, 50.0, "battery capacity, A·h"),
+    "battery_cells": Rule(6.0, 6.0, "cells in series (the 6S curve of rust/sil/src/battery.rs)"),
+    "hip_resistance_ohm": Rule(0.1, 2.0, "hip winding resistance, Ω"),
+    "hip_torque_constant_nm_per_a": Rule(0.3, 2.0, "hip torque constant at the output, N·m/A"),
+    "wheel_resistance_ohm": Rule(0.01, 2.0, "wheel winding resistance, Ω"),
+    "hip_winding_start_c": Rule(-20.0, 80.0, "hip winding temperature at the start, °C (the thermal model)", optional=True),
+    "ambient_temperature_c": Rule(-20.0, 50.0, "ambient temperature, °C"),
+    "hip_backlash_rad": Rule(0.0, 0.05, "hip gearbox backlash (total play), rad"),
+    "control_jitter_s": Rule(0.0, 0.002, "control-period jitter (command send delay), s"),
+    "imu_sample_jitter_s": Rule(0.0, 0.002, "IMU sample-time jitter (sample age), s"),
+    "can_timing": Rule(0.0, 1.0, "CAN frames serialised at the bus bit rate (true/false)", boolean=True),
 }
+
+#: The motors' rated voltage, V: their envelopes in models/params.toml hold there (CyberGear
+#: manual: 24 V rated; the M3508 is rated at 24 V too).
+MOTOR_RATED_V = 24.0
 
 
 def check_model_value(key: str, value: Any) -> Any:
@@ -95,6 +147,10 @@ def check_model_value(key: str, value: Any) -> Any:
         raise PlantModelError(key, f"unknown plant model key; allowed: {', '.join(RULES)}", value)
     if value is None and rule.optional:
         return None
+    if rule.boolean:
+        if not isinstance(value, bool):
+            raise PlantModelError(key, "must be true or false", value)
+        return value
     if rule.length:
         if not isinstance(value, (list, tuple)) or len(value) != rule.length:
             raise PlantModelError(key, f"must be a list of {rule.length} numbers", value)
@@ -130,10 +186,41 @@ class PlantModel:
     gyro_bias_walk_rad_s_sqrt_s: float = 0.0
     accel_bias_walk_m_s2_sqrt_s: float = 0.0
     battery_voltage_scale: float = 1.0
+    battery_open_circuit_v: float | None = None
+    battery_resistance_ohm: float = 0.06
+    battery_capacity_ah: float = 4.5
+    battery_cells: float = 6.0
+    hip_resistance_ohm: float = 0.45
+    hip_torque_constant_nm_per_a: float = 0.87
+    wheel_resistance_ohm: float = 0.194
+    hip_winding_start_c: float | None = None
+    ambient_temperature_c: float = 25.0
+    hip_backlash_rad: float = 0.0
+    control_jitter_s: float = 0.0
+    imu_sample_jitter_s: float = 0.0
+    can_timing: bool = False
 
     def __post_init__(self) -> None:
         for key in RULES:
             object.__setattr__(self, key, check_model_value(key, getattr(self, key)))
+        if self.battery_open_circuit_v is not None and self.battery_voltage_scale != 1.0:
+            raise PlantModelError(
+                "battery_voltage_scale",
+                "the battery model (battery_open_circuit_v) sets the bus voltage; keep 1.0",
+                self.battery_voltage_scale,
+            )
+
+    @classmethod
+    def typical(cls) -> PlantModel:
+        """The typical values of the real parts (models/README.md states each and its source)."""
+        return cls(**TYPICAL)
+
+    @classmethod
+    def preset(cls, name: str) -> PlantModel:
+        """A named plant: "ideal" (today's, no model) or "typical" (PlantModelError otherwise)."""
+        if name not in PRESETS:
+            raise PlantModelError("preset", f"must be one of {', '.join(PRESETS)}", name)
+        return cls(**PRESETS[name])
 
     @classmethod
     def from_dict(cls, table: dict[str, Any]) -> PlantModel:
@@ -156,34 +243,81 @@ class PlantModel:
     def bias_walk(self) -> bool:
         return self.gyro_bias_walk_rad_s_sqrt_s > 0.0 or self.accel_bias_walk_m_s2_sqrt_s > 0.0
 
-    def latency_steps(self, timestep_s: float) -> int | None:
-        """latency_s in whole physics steps, rounded up (a command acts at the first step after it elapsed)."""
-        if self.latency_s is None:
-            return None
-        return max(0, math.ceil(self.latency_s / timestep_s - 1e-9))
-
-    def config(self, timestep_s: float) -> dict[str, Any]:
-        """The keys of the Rust plant's config (wheelleg._native.Plant) for these models."""
+    def config(self, wheel_torque_constant_nm_per_a: float, rotor_inertia_kgm2: list[float]) -> dict[str, Any]:
+        """The keys of the Rust plant's config (wheelleg._native.Plant) for these models; the wheels'
+        torque constant (the C620 codec's) and each motor's rotor inertia at the output (the joint's
+        armature in the compiled model) come from the caller."""
         hip = [self.hip_current_tau_s, self.hip_strength, self.hip_torque_reading_gain, self.hip_torque_reading_offset_nm]
         wheel = [self.wheel_current_tau_s, self.wheel_strength, self.wheel_torque_reading_gain, self.wheel_torque_reading_offset_nm]
-        rows = [[*hip, off] for off in self.hip_encoder_offset_rad] + [[*wheel, 0.0]] * N_WHEELS
+        rows = [[*hip, off, self.hip_backlash_rad] for off in self.hip_encoder_offset_rad] + [[*wheel, 0.0, 0.0]] * N_WHEELS
+        electric = [[self.hip_torque_constant_nm_per_a, self.hip_resistance_ohm]] * N_HIPS
+        electric += [[wheel_torque_constant_nm_per_a, self.wheel_resistance_ohm]] * N_WHEELS
+        battery = None
+        if self.battery_open_circuit_v is not None:
+            battery = [
+                self.battery_cells,
+                self.battery_open_circuit_v,
+                self.battery_resistance_ohm,
+                self.battery_capacity_ah,
+                MOTOR_RATED_V,
+            ]
+        thermal = None if self.hip_winding_start_c is None else [self.hip_winding_start_c, self.ambient_temperature_c]
         return {
             "motor_models": rows,
-            "latency_steps": self.latency_steps(timestep_s),
+            "motor_constants": [[*e, j] for e, j in zip(electric, rotor_inertia_kgm2)],
+            "latency_s": self.latency_s,
             "imu_misalignment_rad": list(self.imu_misalignment_rad),
             "gyro_scale_error": self.gyro_scale_error,
             "accel_scale_error": self.accel_scale_error,
             "imu_bias_walk": self.bias_walk,
             "voltage_scale": self.battery_voltage_scale,
+            "battery": battery,
+            "hip_thermal": thermal,
+            "control_jitter_s": self.control_jitter_s,
+            "imu_jitter_s": self.imu_sample_jitter_s,
+            "can_timing": self.can_timing,
         }
 
+    @property
+    def jittery(self) -> bool:
+        return self.control_jitter_s > 0.0 or self.imu_sample_jitter_s > 0.0
 
-def as_plant_model(plant: PlantModel | dict[str, Any] | None) -> PlantModel:
-    """Simulation's `plant` argument as a PlantModel (None: the ideal plant)."""
+
+#: The typical values of the real parts (models/README.md: each value, its assumption and source).
+TYPICAL: dict[str, Any] = {
+    "hip_current_tau_s": 0.00016,  # a 1 kHz current loop (CyberGear L/R 0.4–0.75 ms)
+    "wheel_current_tau_s": 0.00016,
+    "hip_torque_reading_gain": 0.96,  # the torque estimate from the q-axis current, k_t ±10 %
+    "hip_torque_reading_offset_nm": 0.03,
+    "wheel_torque_reading_gain": 0.98,
+    "latency_s": 0.001,  # the feedback's age at the tick and the firmware's compute; the bus adds its frames
+    "hip_encoder_offset_rad": (0.005, -0.004, -0.003, 0.006),  # zero set by hand at the stop, ~0.3°
+    "imu_misalignment_rad": (0.003, 0.005, 0.002),  # board mounting, ~0.3°
+    "gyro_scale_error": 0.004,
+    "accel_scale_error": 0.002,
+    "gyro_bias_walk_rad_s_sqrt_s": 3e-4,
+    "accel_bias_walk_m_s2_sqrt_s": 3e-3,
+    "battery_open_circuit_v": 24.0,  # a 6S pack at 80 % charge
+    "hip_winding_start_c": 25.0,
+    "hip_backlash_rad": 0.005,  # ~0.3° of planetary play
+    "control_jitter_s": 5e-5,
+    "imu_sample_jitter_s": 5e-4,  # BMI088 gyro at 2 kHz, not synchronised to the loop
+    "can_timing": True,
+}
+#: Named plants: the ideal one (today's behaviour) and the typical real parts (the default of scenarios).
+PRESETS: dict[str, dict[str, Any]] = {"ideal": {}, "typical": TYPICAL}
+#: The preset a scenario's [plant] table starts from unless it names another.
+DEFAULT_PRESET = "ideal"
+
+
+def as_plant_model(plant: PlantModel | dict[str, Any] | str | None) -> PlantModel:
+    """Simulation's `plant` argument as a PlantModel (None: the ideal plant; a string: a preset)."""
     if plant is None:
         return PlantModel()
     if isinstance(plant, PlantModel):
         return plant
+    if isinstance(plant, str):
+        return PlantModel.preset(plant)
     if isinstance(plant, dict):
         return PlantModel.from_dict(plant)
-    raise PlantModelError("plant", "must be a PlantModel, a dict of its keys, or None", plant)
+    raise PlantModelError("plant", "must be a PlantModel, a dict of its keys, a preset name or None", plant)

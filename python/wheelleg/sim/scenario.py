@@ -37,6 +37,11 @@ File format (SI units; every key not listed here is an error)::
     gyro_scale_error = 0.01                          # accel_scale_error too
     gyro_bias_walk_rad_s_sqrt_s = 0.0003             # bias random walks (accel_bias_walk_m_s2_sqrt_s)
     battery_voltage_scale = 0.92                     # bus / rated voltage: the envelopes' no-load speed
+    battery_open_circuit_v = 24.0                    # or the battery model: sag under the motors' current
+    hip_winding_start_c = 25.0                       # the hips' thermal model and over-temperature fault
+    hip_backlash_rad = 0.005                         # hip gearbox play
+    control_jitter_s = 0.00005                       # imu_sample_jitter_s too
+    can_timing = true                                # CAN frames serialised at 1 Mbit/s
 
     [robot]                                          # a robot variant (wheelleg.sim.variant: keys, units and
     body_mass_scale = 1.1                            # defaults there); the controller keeps its nominal
@@ -88,6 +93,7 @@ File format (SI units; every key not listed here is an error)::
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import json
 import math
@@ -105,8 +111,8 @@ from wheelleg import model as wm
 from wheelleg.sim.log import Log
 from wheelleg.sim.metrics import METRICS, MetricError
 from wheelleg.sim.plant import ATTITUDE_SOURCES, BUS_MODES, CAN_BUSES, MOTOR_JOINTS
+from wheelleg.sim.plant_model import DEFAULT_PRESET, PRESETS, PlantModel, PlantModelError, check_model_value
 from wheelleg.sim.plant_model import RULES as MODEL_RULES
-from wheelleg.sim.plant_model import PlantModel, PlantModelError, check_model_value
 from wheelleg.sim.simulation import (
     BOOL_FIELDS,
     COMMAND_FIELDS,
@@ -232,7 +238,7 @@ PLANT_KEYS: dict[str, PlantKey] = {
     "attitude": PlantKey(str, "ahrs", "the IMU quaternion's source", ATTITUDE_SOURCES),
     "quantise": PlantKey(bool, True, "bus quantisation of feedback and commands"),
     "envelope": PlantKey(bool, True, "the motors' torque-speed envelopes"),
-    **{k: PlantKey(tuple if r.length else float, getattr(PlantModel(), k), r.doc) for k, r in MODEL_RULES.items()},
+    **{k: PlantKey(tuple if r.length else bool if r.boolean else float, getattr(PlantModel(), k), r.doc) for k, r in MODEL_RULES.items()},
 }
 #: [plant] keys that may also stand at the top level of a scenario file (the older form)
 TOP_LEVEL_PLANT_KEYS = ("control_hz", "noise", "latency_periods", "bus", "attitude")
@@ -268,9 +274,17 @@ def check_plant_value(ck: _Checker, key: str, value: Any, timestep_s: float) -> 
 
 
 def _plant_table(ck: _Checker, doc: dict, timestep_s: float) -> dict[str, Any]:
+    """The [plant] values: the preset's models (`preset`, default DEFAULT_PRESET) with the table's keys over them."""
     table = doc.get("plant", {})
     if not isinstance(table, dict):
         raise ck.fail("plant", "must be a table ([plant])", table)
+    table = dict(table)
+    preset = table.pop("preset", DEFAULT_PRESET)
+    if preset not in PRESETS:
+        raise ck.fail("plant.preset", f"must be one of {', '.join(PRESETS)}", preset)
+    base = PlantModel.preset(preset)
+    if "latency_periods" in table or "latency_periods" in doc:
+        base = dataclasses.replace(base, latency_s=None)  # whole periods asked for: the preset's time gives way
     out = {}
     for k, spec in PLANT_KEYS.items():
         if k in table and k in doc:
@@ -279,6 +293,8 @@ def _plant_table(ck: _Checker, doc: dict, timestep_s: float) -> dict[str, Any]:
             out[k] = check_plant_value(ck, f"plant.{k}", table[k], timestep_s)
         elif k in doc:
             out[k] = check_plant_value(ck, k, doc[k], timestep_s)
+        elif k in MODEL_RULES:
+            out[k] = getattr(base, k)
         else:
             out[k] = spec.default
     for k in table:
@@ -289,9 +305,14 @@ def _plant_table(ck: _Checker, doc: dict, timestep_s: float) -> dict[str, Any]:
     return out
 
 
-def plant_model_of(plant: dict[str, Any]) -> PlantModel:
-    """The imperfection models among checked [plant] values."""
-    return PlantModel(**{k: v for k, v in plant.items() if k in MODEL_RULES})
+def plant_model_of(plant: dict[str, Any], ck: _Checker | None = None) -> PlantModel:
+    """The imperfection models among checked [plant] values (a combination the models refuse names ck's file)."""
+    try:
+        return PlantModel(**{k: v for k, v in plant.items() if k in MODEL_RULES})
+    except PlantModelError as e:
+        if ck is None:
+            raise
+        raise ck.fail(f"plant.{e.key}", e.msg, e.value) from None
 
 
 def robot_table(ck: _Checker, table: Any, where: str = "robot") -> RobotVariant:
@@ -434,7 +455,7 @@ def load_scenario(path_or_name: str | Path) -> Scenario:
         quantise=plant["quantise"],
         envelope=plant["envelope"],
         robot=robot,
-        plant_model=plant_model_of(plant),
+        plant_model=plant_model_of(plant, ck),
     )
 
 

@@ -149,10 +149,12 @@ class Simulation:
     robot: a RobotVariant (or a dict of its keys, wheelleg.sim.variant) applied to the
     model at load; the controller keeps its nominal parameters. None: the nominal robot.
 
-    plant: a PlantModel (or a dict of its keys, wheelleg.sim.plant_model): the actuator,
-    sensor and timing imperfections — current loops, motor strength, torque reading error,
-    latency as a time (its `latency_s` replaces `latency`), encoder zero offsets, IMU
-    misalignment, scale errors and bias random walk. None: the ideal plant.
+    plant: a PlantModel (or a dict of its keys, or a preset's name: "ideal", "typical";
+    wheelleg.sim.plant_model): the actuator, sensor and timing imperfections — current
+    loops, motor strength, torque reading error, latency as a time (its `latency_s` replaces
+    `latency`), encoder zero offsets, IMU misalignment, scale errors and bias random walk,
+    battery sag, winding temperature, backlash, jitter, CAN serialisation. None: the ideal
+    plant (scenarios default to "typical").
     """
 
     def __init__(
@@ -170,7 +172,7 @@ class Simulation:
         command_source: str = "command",
         attitude: str = "ahrs",
         robot: RobotVariant | dict[str, Any] | None = None,
-        plant: PlantModel | dict[str, Any] | None = None,
+        plant: PlantModel | dict[str, Any] | str | None = None,
     ) -> None:
         if bus not in BUS_MODES:
             raise ValueError(f"bus must be one of {', '.join(BUS_MODES)}, got {bus!r}")
@@ -232,7 +234,7 @@ class Simulation:
 
     def _plant_config(self, quantise: bool, envelope: bool) -> dict:
         specs = [motors.ACTUATOR_MOTORS[j] for j in MOTOR_JOINTS]
-        models = {} if self.plant_model.ideal else self.plant_model.config(float(self.model.opt.timestep))
+        models = {} if self.plant_model.ideal else self.plant_model.config(motors.M3508_TORQUE_CONSTANT_NM_PER_A, self._armatures())
         return {
             **models,
             "envelopes": [[s.peak_torque_nm, s.speed_droop_nm_per_rad_s, s.no_load_speed_rad_s] for s in specs],
@@ -247,6 +249,11 @@ class Simulation:
             "remote": self.command_source == "remote",
             "substeps": self.substeps,
         }
+
+    def _armatures(self) -> list[float]:
+        """Each motor joint's armature in the compiled model (its rotor inertia at the output), kg·m²."""
+        ids = [mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in MOTOR_JOINTS]
+        return [float(self.model.dof_armature[self.model.jnt_dofadr[i]]) for i in ids]
 
     # -- state -----------------------------------------------------------------------------------
     def reset(self, keyframe: str = "standing") -> None:
@@ -435,6 +442,7 @@ class Simulation:
         a["remote_link"] = out["remote_link"]
         a["torque_cmd_nm"] = out["torque_cmd_nm"]
         a["torque_applied_nm"] = out["torque_applied_nm"]
+        a.update(_columns(out["plant"], wheelleg._native.PLANT_COLUMNS, prefix="plant_"))
         tel = out["telemetry"]
         for j, name in enumerate(self.telemetry_names):
             a[TELEMETRY_PREFIX + name] = tel[:, j]

@@ -32,6 +32,9 @@ hip_damping_nm_s       0.0        viscous damping of each hip joint added to the
 wheel_friction_nm      0.0        wheel bearing Coulomb friction (dof_frictionloss), N·m
 wheel_radius_error_m   0.0        tyre radius − nominal (both wheels), m; the wheel's inertia scales
                                   with r², start poses that stand on the wheels are raised by it
+imu_offset_m           [0, 0, 0]  the IMU's position off the hip-line midpoint (base frame), m: the
+                                  model's `imu` site moves, so the accelerometer carries the lever
+                                  arm's tangential (α × r) and centripetal (ω × (ω × r)) terms
 =====================  =========  ==================================================================
 """
 
@@ -56,6 +59,8 @@ WHEEL_JOINTS = tuple(f"{s}_wheel" for s in wm.SIDES)
 #: The geom whose top face is the top plate (the payload sits on it).
 PLATE_GEOM = "body"
 PAYLOAD_BODY = "payload"
+#: The site of the IMU's sensors (imu_quat, imu_gyro, imu_acc).
+IMU_SITE = "imu"
 
 
 class VariantError(ValueError):
@@ -93,7 +98,11 @@ SCALAR_KEYS: dict[str, _Rule] = {
     "wheel_friction_nm": _Rule(0.0, 6.0, "wheel bearing Coulomb friction, N·m"),
     "wheel_radius_error_m": _Rule(-0.01, 0.01, "tyre radius error, m"),
 }
-VECTOR_KEYS = ("payload_size_m",)
+#: 3-vector keys: each component's sane range and the meaning.
+VECTOR_KEYS: dict[str, _Rule] = {
+    "payload_size_m": _Rule(1e-3, 1.0, "box edges x, y, z, m"),
+    "imu_offset_m": _Rule(-0.2, 0.2, "IMU position off the hip-line midpoint x, y, z, m"),
+}
 
 
 @dataclass(frozen=True)
@@ -116,11 +125,11 @@ class RobotVariant:
     hip_damping_nm_s: float = 0.0
     wheel_friction_nm: float = 0.0
     wheel_radius_error_m: float = 0.0
+    imu_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
-        for key in SCALAR_KEYS:
+        for key in (*SCALAR_KEYS, *VECTOR_KEYS):
             object.__setattr__(self, key, check_value(key, getattr(self, key)))
-        object.__setattr__(self, "payload_size_m", check_value("payload_size_m", self.payload_size_m))
 
     @classmethod
     def from_dict(cls, table: dict[str, Any]) -> RobotVariant:
@@ -143,10 +152,10 @@ class RobotVariant:
 def check_value(key: str, value: Any) -> Any:
     """A robot key's value, checked (floats as float, payload_size_m as a 3-tuple); VariantError if bad."""
     if key in VECTOR_KEYS:
+        vr = VECTOR_KEYS[key]
         if not isinstance(value, (list, tuple)) or len(value) != 3:
-            raise VariantError(key, "must be a list of 3 numbers (box edges x, y, z, m)", value)
-        sizes = tuple(_number(key, v, 1e-3, 1.0) for v in value)
-        return sizes
+            raise VariantError(key, f"must be a list of 3 numbers ({vr.doc})", value)
+        return tuple(_number(key, v, vr.lo, vr.hi) for v in value)
     rule = SCALAR_KEYS.get(key)
     if rule is None:
         raise VariantError(key, f"unknown robot key; allowed: {', '.join(sorted([*SCALAR_KEYS, *VECTOR_KEYS]))}", value)
@@ -183,6 +192,9 @@ def load_variant(scene: str | Path, robot: RobotVariant | dict[str, Any] | None 
         _add_payload(spec, variant)
     if variant.wheel_radius_error_m != 0.0:
         _edit_wheels(spec, variant.wheel_radius_error_m)
+    if any(variant.imu_offset_m):
+        site = spec.site(IMU_SITE)
+        site.pos = np.asarray(site.pos) + np.asarray(variant.imu_offset_m)
     model = spec.compile()
     _edit_contacts(model, variant)
     _edit_joints(model, variant)

@@ -17,12 +17,16 @@ use numpy::{IntoPyArray, PyArrayMethods, PyReadonlyArray2};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
-use wheelleg_sil::actuator::{Envelope, MotorModel};
+use wheelleg_sil::actuator::{Envelope, MotorConstants, MotorModel};
+use wheelleg_sil::battery::BatteryModel;
 use wheelleg_sil::bus::{WheelDrive, FRAMES};
 use wheelleg_sil::imu::{ImuBiases, ImuModel};
-use wheelleg_sil::layout::{self, COMMAND_LEN, DEVICES, IMU_OFFSET, MOTORS, READINGS, TRUTH_COLS};
+use wheelleg_sil::layout::{self, COMMAND_LEN, DEVICES, IMU_OFFSET, MOTORS, PLANT_COLS, READINGS, TRUTH_COLS};
 use wheelleg_sil::mujoco::{library_in, Mujoco, Physics};
-use wheelleg_sil::plant::{LogRows, PeriodController, Plant, PlantConfig, PlantModels, Randomness, Readings};
+use wheelleg_sil::plant::{
+    HipThermal, LogRows, PeriodController, Plant, PlantConfig, PlantModels, Randomness, Readings,
+};
+use wheelleg_sil::timing::TimingModel;
 use wheelleg_sil::SilError;
 
 use crate::controller::PyController;
@@ -51,7 +55,7 @@ fn get_or<'py, T: FromPyObject<'py>>(d: &Bound<'py, PyDict>, key: &str, default:
 
 /// The imperfection models (wheelleg.sim.plant_model.PlantModel.config); absent keys: ideal.
 fn models_of(config: &Bound<'_, PyDict>) -> PyResult<PlantModels> {
-    let rows: Vec<[f64; 5]> = get_or(config, "motor_models", vec![])?;
+    let rows: Vec<[f64; 6]> = get_or(config, "motor_models", vec![])?;
     if !rows.is_empty() && rows.len() != MOTORS {
         return Err(PyValueError::new_err(format!(
             "plant config 'motor_models' needs {MOTORS} rows, got {}",
@@ -65,15 +69,53 @@ fn models_of(config: &Bound<'_, PyDict>) -> PyResult<PlantModels> {
             reading_gain: r[2],
             reading_offset_nm: r[3],
             encoder_offset_rad: r[4],
+            backlash_rad: r[5],
         })
     });
+    let consts: Vec<[f64; 3]> = get_or(config, "motor_constants", vec![])?;
+    if !consts.is_empty() && consts.len() != MOTORS {
+        return Err(PyValueError::new_err(format!(
+            "plant config 'motor_constants' needs {MOTORS} rows, got {}",
+            consts.len()
+        )));
+    }
+    let constants = core::array::from_fn(|m| {
+        consts.get(m).map_or_else(MotorConstants::default, |c| MotorConstants {
+            torque_constant_nm_per_a: c[0],
+            resistance_ohm: c[1],
+            rotor_inertia_kgm2: c[2],
+        })
+    });
+    let battery: Option<[f64; 5]> = get_or(config, "battery", None)?;
+    let battery = battery.map(|b| BatteryModel {
+        cells: b[0],
+        open_circuit_v: b[1],
+        resistance_ohm: b[2],
+        capacity_ah: b[3],
+        rated_v: b[4],
+    });
+    let thermal: Option<[f64; 2]> = get_or(config, "hip_thermal", None)?;
+    let hip_thermal = thermal.map(|t| HipThermal { start_c: t[0], ambient_c: t[1] });
+    let timing = TimingModel {
+        control_jitter_s: get_or(config, "control_jitter_s", 0.0)?,
+        imu_jitter_s: get_or(config, "imu_jitter_s", 0.0)?,
+        can_timing: get_or(config, "can_timing", false)?,
+    };
     let imu = ImuModel {
         misalignment_rad: get_or(config, "imu_misalignment_rad", [0.0; 3])?,
         gyro_scale_error: get_or(config, "gyro_scale_error", 0.0)?,
         accel_scale_error: get_or(config, "accel_scale_error", 0.0)?,
         bias_walk: get_or(config, "imu_bias_walk", false)?,
     };
-    Ok(PlantModels { motors, latency_steps: get_or(config, "latency_steps", None)?, imu })
+    Ok(PlantModels {
+        motors,
+        constants,
+        latency_s: get_or(config, "latency_s", None)?,
+        imu,
+        battery,
+        hip_thermal,
+        timing,
+    })
 }
 
 fn biases_of(b: [f64; 8]) -> ImuBiases {
@@ -115,6 +157,10 @@ impl Randomness for PyRandom {
 
     fn imu_walk_block(&mut self) -> Result<Vec<f64>, SilError> {
         self.block("imu_walk_block")
+    }
+
+    fn timing_block(&mut self) -> Result<Vec<f64>, SilError> {
+        self.block("timing_block")
     }
 }
 
@@ -239,8 +285,12 @@ impl PyPlant {
     /// wheelleg_sil::plant::PlantConfig: envelopes, torque_constant_nm_per_a,
     /// max_current_a, quantise, envelope, latency_periods, codec_bus, ahrs, noisy,
     /// remote, substeps; optional, absent = ideal: motor_models (6 rows of current_tau_s,
-    /// strength, reading_gain, reading_offset_nm, encoder_offset_rad), latency_steps,
-    /// imu_misalignment_rad, gyro_scale_error, accel_scale_error, imu_bias_walk, voltage_scale);
+    /// strength, reading_gain, reading_offset_nm, encoder_offset_rad, backlash_rad),
+    /// motor_constants (6 rows of torque_constant_nm_per_a, resistance_ohm,
+    /// rotor_inertia_kgm2), latency_s, imu_misalignment_rad, gyro_scale_error,
+    /// accel_scale_error, imu_bias_walk, voltage_scale, battery (cells, open_circuit_v,
+    /// resistance_ohm, capacity_ah, rated_v), hip_thermal (start_c, ambient_c),
+    /// control_jitter_s, imu_jitter_s, can_timing);
     /// `biases`: gyro (3), accel (3), tilt (2).
     #[new]
     fn new(
@@ -420,6 +470,18 @@ impl PyPlant {
         self.inner.frames_lost.to_vec()
     }
 
+    /// Frames the loaded bus dropped since reset (bus timing; CAN_FRAMES order).
+    #[getter]
+    fn frames_dropped(&self) -> Vec<u64> {
+        self.inner.frames_dropped().to_vec()
+    }
+
+    /// Measured load of CAN1 and CAN2 since reset, 0..1 (0 without bus timing).
+    #[getter]
+    fn bus_load(&self) -> [f64; 2] {
+        self.inner.bus_load()
+    }
+
     /// MuJoCo flagged a bad qacc since the last reset.
     #[getter]
     fn diverged(&self) -> bool {
@@ -456,6 +518,7 @@ fn log_dict(py: Python<'_>, l: LogRows) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("torque_cmd_nm", l.torque_cmd_nm.into_pyarray(py).reshape([n, MOTORS])?)?;
     d.set_item("torque_applied_nm", l.torque_applied_nm.into_pyarray(py).reshape([n, MOTORS])?)?;
     d.set_item("remote_link", l.remote_link.into_pyarray(py))?;
+    d.set_item("plant", l.plant.into_pyarray(py).reshape([n, PLANT_COLS])?)?;
     Ok(d)
 }
 
@@ -471,6 +534,8 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MOTOR_ZERO_RAD", PyTuple::new(py, layout::MOTOR_ZERO_RAD)?)?;
     m.add("SENSOR_COLUMNS", columns(py, &layout::SENSOR_COLUMNS)?)?;
     m.add("TRUTH_COLUMNS", columns(py, &layout::TRUTH_COLUMNS)?)?;
+    m.add("PLANT_COLUMNS", columns(py, &layout::PLANT_COLUMNS)?)?;
+    m.add("TIMING_COLS", wheelleg_sil::timing::TIMING_COLS)?;
     m.add("COMMAND_FIELDS", PyTuple::new(py, layout::COMMAND_FIELDS)?)?;
     m.add("CAN_FRAMES", FRAMES)?;
     m.add("IMU_NOISE_COLS", wheelleg_sil::imu::NOISE_COLS)?;

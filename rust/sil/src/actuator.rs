@@ -85,6 +85,20 @@ pub struct MotorModel {
     pub reading_offset_nm: f64,
     /// Encoder zero error: reported angle − true angle, rad (motor frame).
     pub encoder_offset_rad: f64,
+    /// Gearbox backlash, the total play between motor and joint, rad (0: none).
+    pub backlash_rad: f64,
+}
+
+/// A motor's fixed electrical and mechanical numbers (what the battery, thermal and
+/// backlash models compute with; they change nothing by themselves).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MotorConstants {
+    /// Torque per phase current at the output, N·m/A.
+    pub torque_constant_nm_per_a: f64,
+    /// Winding (line) resistance, Ω.
+    pub resistance_ohm: f64,
+    /// Rotor inertia seen at the output (the joint's armature), kg·m².
+    pub rotor_inertia_kgm2: f64,
 }
 
 impl Default for MotorModel {
@@ -95,6 +109,7 @@ impl Default for MotorModel {
             reading_gain: 1.0,
             reading_offset_nm: 0.0,
             encoder_offset_rad: 0.0,
+            backlash_rad: 0.0,
         }
     }
 }
@@ -135,30 +150,106 @@ impl CurrentLoop {
     }
 }
 
-/// Joint-frame commands in flight with a latency of whole physics steps: a command sent
-/// before physics step s acts from step s + `steps`.
-#[derive(Clone, Debug, PartialEq)]
+/// Gearbox backlash between a motor and its joint: a dead band of `play` where no torque
+/// passes. While the motor side is in the band it turns freely against the joint under its
+/// own torque (its rotor inertia), and torque passes again once it meets the far flank; the
+/// impact there is not modelled (the relative speed is lost). The joint keeps the armature
+/// in MuJoCo (the rotor inertia is not taken out of it while in the band).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Backlash {
+    /// Motor-side angle − joint angle, rad, within ±play/2 (the encoder sits on the motor side).
+    pub gap_rad: f64,
+    /// Its rate, rad/s.
+    pub gap_speed_rad_s: f64,
+}
+
+impl Backlash {
+    /// One physics step of `dt_s` with the motor torque `torque_nm`; returns the mean torque
+    /// the joint gets over the step.
+    pub fn step(&mut self, torque_nm: f64, play_rad: f64, inertia_kgm2: f64, dt_s: f64) -> f64 {
+        if play_rad <= 0.0 || inertia_kgm2 <= 0.0 {
+            return torque_nm;
+        }
+        let half = 0.5 * play_rad;
+        let pushing = |gap: f64| (torque_nm > 0.0 && gap >= half) || (torque_nm < 0.0 && gap <= -half);
+        if pushing(self.gap_rad) {
+            self.gap_rad = self.gap_rad.clamp(-half, half);
+            self.gap_speed_rad_s = 0.0;
+            return torque_nm;
+        }
+        // free in the band: gap(t) = g + v t + a t²/2 until it meets a flank
+        let (g, v, a) = (self.gap_rad, self.gap_speed_rad_s, torque_nm / inertia_kgm2);
+        let end = g + v * dt_s + 0.5 * a * dt_s * dt_s;
+        if end.abs() < half {
+            self.gap_rad = end;
+            self.gap_speed_rad_s = v + a * dt_s;
+            return 0.0;
+        }
+        let flank = if end > 0.0 { half } else { -half };
+        let hit = first_time_at(g - flank, v, a, dt_s);
+        self.gap_rad = flank;
+        self.gap_speed_rad_s = 0.0;
+        if pushing(flank) {
+            torque_nm * (dt_s - hit) / dt_s
+        } else {
+            0.0 // coasting into the flank it does not push
+        }
+    }
+}
+
+/// The first t in [0, dt] with d + v t + a t²/2 = 0 (d ≠ 0 of the sign the motion
+/// removes); dt when there is none.
+fn first_time_at(d: f64, v: f64, a: f64, dt: f64) -> f64 {
+    let roots: [f64; 2] = if a.abs() < 1e-15 {
+        [if v.abs() > 0.0 { -d / v } else { dt }, dt]
+    } else {
+        let disc = v * v - 2.0 * a * d;
+        if disc < 0.0 {
+            [dt, dt]
+        } else {
+            let r = disc.sqrt();
+            [(-v - r) / a, (-v + r) / a]
+        }
+    };
+    roots.into_iter().filter(|t| (0.0..=dt).contains(t)).fold(dt, f64::min)
+}
+
+/// Joint-frame commands in flight, each due at a physics step (a latency as a time, with
+/// jitter and bus delays per motor): NaN marks a motor the entry does not command.
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct TimedLine {
-    steps: i64,
     line: VecDeque<(i64, [f64; MOTORS])>,
 }
 
 impl TimedLine {
-    /// A line of `steps` physics steps of latency, empty.
-    pub fn new(steps: usize) -> TimedLine {
-        TimedLine { steps: steps as i64, line: VecDeque::new() }
+    /// A command that acts from physics step `due_step`.
+    pub fn push_at(&mut self, due_step: i64, joint: [f64; MOTORS]) {
+        self.line.push_back((due_step, joint));
     }
 
-    /// A command sent before physics step `step`.
-    pub fn push(&mut self, step: i64, joint: [f64; MOTORS]) {
-        self.line.push_back((step + self.steps, joint));
+    /// The commands due by physics step `step`, in the order they were sent.
+    pub fn due(&mut self, step: i64) -> Vec<[f64; MOTORS]> {
+        let mut out = vec![];
+        self.line.retain(|(s, j)| {
+            let now = *s <= step;
+            if now {
+                out.push(*j);
+            }
+            !now
+        });
+        out
     }
 
-    /// The commands due at physics step `step`, oldest first (NaN: a lost command).
-    pub fn due(&mut self, step: i64) -> impl Iterator<Item = [f64; MOTORS]> + '_ {
-        let n = self.line.iter().take_while(|(s, _)| *s <= step).count();
-        self.line.drain(..n).map(|(_, j)| j)
+    /// Nothing in flight.
+    pub fn is_empty(&self) -> bool {
+        self.line.is_empty()
     }
+}
+
+/// Physics steps after the send step until a command `delay_s` old acts: the first step
+/// that starts at or after it elapsed.
+pub fn steps_after(delay_s: f64, timestep_s: f64) -> i64 {
+    (delay_s / timestep_s - 1e-9).ceil().max(0.0) as i64
 }
 
 /// The command in force per motor after `arrived` (NaN: not arrived → keep `previous`);
@@ -269,16 +360,49 @@ mod tests {
     }
 
     #[test]
+    fn backlash_is_a_dead_band_on_torque_reversal() {
+        let (play, j, dt) = (0.0087, 1.2e-3, 1e-4); // 0.5° of play, the hip armature
+        let mut b = Backlash::default();
+        // from the middle of the band: nothing passes until the flank is met
+        let to_flank = (2.0 * 0.5 * play * j / 1.0f64).sqrt(); // half the play at 1 N·m
+        let mut passed = vec![];
+        for _ in 0..100 {
+            passed.push(b.step(1.0, play, j, dt));
+        }
+        let dead = passed.iter().take_while(|&&t| t < 1.0).count() as f64 * dt;
+        assert!((dead - to_flank).abs() <= dt, "dead time {dead} vs {to_flank}");
+        assert_eq!(b.gap_rad, 0.5 * play);
+        // the impulse lost is the torque over the dead time (mean torque per step)
+        let lost = 100.0 * dt - passed.iter().sum::<f64>() * dt;
+        assert!((lost - to_flank).abs() < 1e-9, "lost impulse {lost} vs {to_flank}");
+        // reversal: the whole play to cross at −1 N·m
+        let across = (2.0 * play * j / 1.0f64).sqrt();
+        let rev: Vec<f64> = (0..200).map(|_| b.step(-1.0, play, j, dt)).collect();
+        let lost_rev = 200.0 * dt + rev.iter().sum::<f64>() * dt;
+        assert!((lost_rev - across).abs() < 1e-9, "reversal dead time {lost_rev} vs {across}");
+        assert_eq!(b.gap_rad, -0.5 * play);
+        // pushing on a flank passes everything; no play is no band
+        assert_eq!(b.step(-0.3, play, j, dt), -0.3);
+        assert_eq!(Backlash::default().step(2.0, 0.0, j, dt), 2.0);
+        // zero torque in the band: it coasts, passes nothing
+        let mut c = Backlash { gap_rad: 0.0, gap_speed_rad_s: 0.0 };
+        assert_eq!(c.step(0.0, play, j, dt), 0.0);
+        assert_eq!(c.gap_rad, 0.0);
+    }
+
+    #[test]
     fn timed_line_delays_by_physics_steps() {
-        let mut l = TimedLine::new(3);
-        l.push(0, [1.0; MOTORS]);
-        l.push(2, [2.0; MOTORS]);
-        assert_eq!(l.due(2).count(), 0);
-        assert_eq!(l.due(3).collect::<Vec<_>>(), vec![[1.0; MOTORS]]);
-        assert_eq!(l.due(4).count(), 0);
-        assert_eq!(l.due(5).collect::<Vec<_>>(), vec![[2.0; MOTORS]]);
-        let mut z = TimedLine::new(0);
-        z.push(7, [4.0; MOTORS]);
-        assert_eq!(z.due(7).collect::<Vec<_>>(), vec![[4.0; MOTORS]]);
+        let mut l = TimedLine::default();
+        l.push_at(3, [1.0; MOTORS]);
+        l.push_at(5, [2.0; MOTORS]);
+        l.push_at(4, [3.0; MOTORS]); // a motor whose frame came sooner
+        assert!(l.due(2).is_empty());
+        assert_eq!(l.due(3), vec![[1.0; MOTORS]]);
+        assert_eq!(l.due(4), vec![[3.0; MOTORS]]);
+        assert_eq!(l.due(9), vec![[2.0; MOTORS]]);
+        assert!(l.is_empty());
+        assert_eq!(steps_after(0.003, 0.001), 3);
+        assert_eq!(steps_after(0.0031, 0.001), 4);
+        assert_eq!(steps_after(0.0, 0.001), 0);
     }
 }

@@ -147,24 +147,27 @@ impl CodecBus {
     }
 
     /// The frame motor `m` puts on the bus for its motor-frame state (values beyond a
-    /// field saturate first, as the motors' u16 / i16 fields do).
+    /// field saturate first, as the motors' u16 / i16 fields do), with its winding
+    /// temperature and (a CyberGear) its over-temperature fault: a faulted CyberGear reports
+    /// the fault bit in reset mode.
     pub fn feedback_frame(
         &self,
         m: usize,
-        angle_rad: f64,
-        speed_rad_s: f64,
-        torque_nm: f64,
+        [angle_rad, speed_rad_s, torque_nm]: [f64; 3],
+        temperature_c: f64,
+        over_temperature: bool,
     ) -> Result<CanFrame, SilError> {
+        let temperature_c = temperature_c.clamp(0.0, 127.0);
         if let Some(&motor_id) = HIP_MOTOR_IDS.get(m) {
             let fb = CyberGearFeedback {
                 motor_id,
                 host_id: HOST_ID,
-                mode: MotorMode::Run,
-                faults: FaultFlags { bits: 0 },
+                mode: if over_temperature { MotorMode::Reset } else { MotorMode::Run },
+                faults: FaultFlags { bits: if over_temperature { FaultFlags::OVER_TEMPERATURE } else { 0 } },
                 angle_rad: clamp(angle_rad, CYBERGEAR_ANGLE_MAX_RAD) as f32,
                 speed_rad_s: clamp(speed_rad_s, CYBERGEAR_SPEED_MAX_RAD_S) as f32,
                 torque_nm: clamp(torque_nm, CYBERGEAR_TORQUE_MAX_NM) as f32,
-                temperature_c: 25.0,
+                temperature_c: temperature_c as f32,
             };
             return cybergear::encode_feedback(&fb).map_err(|e| frame_err("cybergear feedback", e));
         }
@@ -178,7 +181,7 @@ impl CodecBus {
             rotor_angle_rad: rotor.rem_euclid(2.0 * PI) as f32,
             rotor_speed_rad_s: clamp(speed_rad_s * M3508_GEAR_RATIO, speed_max) as f32,
             current_a: clamp(torque_nm / w.torque_constant_nm_per_a, w.max_current_a) as f32,
-            temperature_c: 25,
+            temperature_c: temperature_c.round() as u8,
         };
         c620::encode_feedback(&fb).map_err(|e| frame_err("c620 feedback", e))
     }
@@ -323,7 +326,7 @@ mod tests {
         let mut bus = CodecBus::new(W, 0.002);
         let state = [0.1, -0.2, 0.3, -0.4, 7.0, -3.0];
         let frames: [Option<CanFrame>; MOTORS] =
-            core::array::from_fn(|m| bus.feedback_frame(m, state[m], 1.0, 0.5).ok());
+            core::array::from_fn(|m| bus.feedback_frame(m, [state[m], 1.0, 0.5], 25.0, false).ok());
         let mut r = [[0.0; MOTORS]; 3];
         assert!(bus.receive(&frames, &mut r, [7.0, -3.0]).is_ok());
         for m in 0..MOTORS {
@@ -335,5 +338,18 @@ mod tests {
         let none: [Option<CanFrame>; MOTORS] = Default::default();
         assert!(bus.receive(&none, &mut held, [7.0, -3.0]).is_ok());
         assert_eq!(held, r);
+    }
+
+    #[test]
+    fn feedback_frames_carry_the_temperature_and_the_over_temperature_fault() {
+        let bus = CodecBus::new(W, 0.002);
+        let f = bus.feedback_frame(0, [0.1, 0.0, 1.0], 63.4, false).unwrap();
+        let fb = cybergear::decode_feedback(&f).unwrap();
+        assert!((fb.temperature_c - 63.4).abs() < 0.06 && !fb.faults.any() && fb.mode == MotorMode::Run);
+        let hot = cybergear::decode_feedback(&bus.feedback_frame(1, [0.1, 0.0, 0.0], 80.2, true).unwrap()).unwrap();
+        assert!(hot.faults.has(FaultFlags::OVER_TEMPERATURE) && hot.mode == MotorMode::Reset);
+        assert!((hot.temperature_c - 80.2).abs() < 0.06);
+        let wheel = c620::decode_feedback(&bus.feedback_frame(4, [0.0, 0.0, 0.0], 41.6, false).unwrap()).unwrap();
+        assert_eq!(wheel.temperature_c, 42);
     }
 }

@@ -65,6 +65,19 @@ pub const KINEMATIC_COLS: usize = 26;
 /// All truth columns.
 pub const TRUTH_COLS: usize = KINEMATIC_COLS + 4;
 
+/// The modelled parts' state per period (Log names `plant_<name>`; NaN where a model is off).
+pub const PLANT_COLUMNS: [(&str, usize); 7] = [
+    ("battery_voltage_v", 1),
+    ("battery_current_a", 1),
+    ("battery_soc", 1),
+    ("motor_current_a", MOTORS),
+    ("hip_temperature_c", HIPS),
+    ("hip_over_temperature", HIPS),
+    ("can_load", 2),
+];
+/// Values in one period's plant state.
+pub const PLANT_COLS: usize = 3 + MOTORS + 2 * HIPS + 2;
+
 #[cfg(test)]
 #[allow(clippy::float_cmp, clippy::unwrap_used)] // exact values are what these tests check
 mod tests {
@@ -74,6 +87,7 @@ mod tests {
     fn widths_add_up() {
         assert_eq!(SENSOR_COLUMNS.iter().map(|c| c.1).sum::<usize>(), READINGS);
         assert_eq!(TRUTH_COLUMNS.iter().map(|c| c.1).sum::<usize>(), TRUTH_COLS);
+        assert_eq!(PLANT_COLUMNS.iter().map(|c| c.1).sum::<usize>(), PLANT_COLS);
         let kin: usize = TRUTH_COLUMNS.iter().take_while(|c| c.0 != "truth_normal_force_n").map(|c| c.1).sum();
         assert_eq!(kin, KINEMATIC_COLS);
     }

@@ -14,6 +14,7 @@
 #![allow(clippy::indexing_slicing)]
 
 pub mod actuator;
+pub mod battery;
 pub mod bus;
 pub mod error;
 pub mod imu;
@@ -35,6 +36,8 @@ pub mod mujoco;
 pub mod mujoco_sys;
 pub mod plant;
 pub mod remote;
+pub mod thermal;
+pub mod timing;
 pub mod truth;
 
 pub use error::SilError;

@@ -20,17 +20,22 @@ use wheelleg_core::controller::{Command, ImuReading, MotorFeedback, SensorFrame}
 use wheelleg_core::protocol::dbus::RemoteState;
 use wheelleg_core::protocol::CanFrame;
 
-use crate::actuator::{in_force, CurrentLoop, Envelope, LatencyLine, MotorModel, TimedLine};
+use crate::actuator::{
+    in_force, steps_after, Backlash, CurrentLoop, Envelope, LatencyLine, MotorConstants, MotorModel, TimedLine,
+};
+use crate::battery::{bus_current_a, Battery, BatteryModel};
 use crate::bus::{CodecBus, Quantiser, WheelDrive, FRAMES, FRAME_BUS};
 use crate::error::SilError;
 use crate::imu::{Imu, ImuBiases, ImuModel, ImuSample, NOISE_COLS, WALK_COLS};
 use crate::layout::{
-    COMMAND_LEN, DEVICES, IMU_DEVICE, IMU_OFFSET, MOTORS, MOTOR_JOINTS, MOTOR_SIGN, MOTOR_ZERO_RAD, READINGS,
-    TRUTH_COLS,
+    COMMAND_LEN, DEVICES, HIPS, IMU_DEVICE, IMU_OFFSET, MOTORS, MOTOR_JOINTS, MOTOR_SIGN, MOTOR_ZERO_RAD, PLANT_COLS,
+    READINGS, TRUTH_COLS,
 };
 use crate::mujoco::Physics;
 use crate::mujoco_sys::mjtObj;
 use crate::remote::{link_code, RemoteLink};
+use crate::thermal::{Winding, CYBERGEAR};
+use crate::timing::{jitters_s, CanSchedule, TimingModel, TIMING_COLS};
 use crate::truth::TruthIds;
 
 /// The readings of one period as the controller gets them.
@@ -137,6 +142,11 @@ pub trait Randomness {
     fn imu_walk_block(&mut self) -> Result<Vec<f64>, SilError> {
         Err(SilError::Random("this random source has no IMU bias random walk".into()))
     }
+    /// The next block of uniform [0, 1) draws, TIMING_COLS per period (control and IMU
+    /// sample jitter); asked for only when `TimingModel::jittery` is on.
+    fn timing_block(&mut self) -> Result<Vec<f64>, SilError> {
+        Err(SilError::Random("this random source has no timing jitter stream".into()))
+    }
 }
 
 /// A stream served from blocks.
@@ -195,12 +205,44 @@ pub struct PlantConfig {
 /// The plant's imperfection models; the default is the ideal plant of before.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct PlantModels {
-    /// Per motor (MOTOR_JOINTS order): current loop, strength, torque reading, encoder zero.
+    /// Per motor (MOTOR_JOINTS order): current loop, strength, torque reading, encoder
+    /// zero, backlash.
     pub motors: [MotorModel; MOTORS],
-    /// Command latency in physics steps, replacing `latency_periods` (None: whole periods).
-    pub latency_steps: Option<usize>,
+    /// Per motor: torque constant, winding resistance, rotor inertia (used by the battery,
+    /// thermal and backlash models only).
+    pub constants: [MotorConstants; MOTORS],
+    /// Command latency as a time, s, replacing `latency_periods` (None: whole periods, or
+    /// latency_periods × the period once a timing model is on).
+    pub latency_s: Option<f64>,
     /// The IMU's misalignment, scale errors and bias random walk.
     pub imu: ImuModel,
+    /// The battery (None: the bus voltage is the envelopes' fixed one).
+    pub battery: Option<BatteryModel>,
+    /// The hips' winding temperature (CyberGear network, thermal::CYBERGEAR).
+    pub hip_thermal: Option<HipThermal>,
+    /// Control and IMU jitter, CAN serialisation.
+    pub timing: TimingModel,
+}
+
+/// Where the hips' thermal model starts.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HipThermal {
+    /// Winding and housing temperature at reset, °C.
+    pub start_c: f64,
+    /// Ambient temperature, °C.
+    pub ambient_c: f64,
+}
+
+impl PlantModels {
+    /// The actuator path runs the models (else the ideal path, bit for bit as before).
+    pub fn actuators_modelled(&self) -> bool {
+        !self.motors.iter().all(MotorModel::ideal) || self.battery.is_some() || self.hip_thermal.is_some()
+    }
+
+    /// Commands travel the timed line (a latency as a time, jitter or bus timing).
+    pub fn timed(&self) -> bool {
+        self.latency_s.is_some() || self.timing.control_jitter_s > 0.0 || self.timing.can_timing
+    }
 }
 
 /// Faults in force.
@@ -276,6 +318,9 @@ pub struct LogRows {
     pub torque_applied_nm: Vec<f64>,
     /// Remote link codes (NaN without a remote).
     pub remote_link: Vec<f64>,
+    /// The modelled parts' state (layout::PLANT_COLUMNS), PLANT_COLS per row; NaN where a
+    /// model is off.
+    pub plant: Vec<f64>,
 }
 
 impl LogRows {
@@ -291,6 +336,7 @@ impl LogRows {
             torque_cmd_nm: vec![0.0; n * MOTORS],
             torque_applied_nm: vec![0.0; n * MOTORS],
             remote_link: vec![f64::NAN; n],
+            plant: vec![f64::NAN; n * PLANT_COLS],
         }
     }
 }
@@ -325,8 +371,21 @@ pub struct Plant {
     current: [CurrentLoop; MOTORS],
     motors_ideal: bool,
     walks: Blocks,
+    timing_draws: Blocks,
     joint_command_nm: [f64; MOTORS],
     joint_applied_nm: [f64; MOTORS],
+    /// torque the motor makes before the gearbox's backlash (what its current tells)
+    joint_motor_nm: [f64; MOTORS],
+    motor_current_a: [f64; MOTORS],
+    backlash: [Backlash; MOTORS],
+    battery: Option<Battery>,
+    windings: [Winding; HIPS],
+    can: CanSchedule,
+    /// feedback frames of the last period that missed this tick (bus timing)
+    late_feedback: [bool; MOTORS],
+    control_jitter_s: f64,
+    imu_jitter_s: f64,
+    last_imu: Option<ImuSample>,
     /// Faults in force.
     pub faults: Faults,
     remote: Option<RemoteLink>,
@@ -372,10 +431,21 @@ impl Plant {
             codec: cfg.codec_bus.then(|| CodecBus::new(cfg.wheel, period_s)),
             readings: Readings { values: [0.0; READINGS], fresh: [true; DEVICES] },
             imu: Imu::new(biases, cfg.ahrs),
-            timed: TimedLine::new(0),
+            timed: TimedLine::default(),
             current: [CurrentLoop::default(); MOTORS],
-            motors_ideal: cfg.models.motors.iter().all(MotorModel::ideal),
+            motors_ideal: !cfg.models.actuators_modelled(),
             walks: Blocks::default(),
+            timing_draws: Blocks::default(),
+            joint_motor_nm: [0.0; MOTORS],
+            motor_current_a: [0.0; MOTORS],
+            backlash: [Backlash::default(); MOTORS],
+            battery: None,
+            windings: [Winding::at(25.0); HIPS],
+            can: CanSchedule::default(),
+            late_feedback: [false; MOTORS],
+            control_jitter_s: 0.0,
+            imu_jitter_s: 0.0,
+            last_imu: None,
             noise: Blocks::default(),
             losses: Blocks::default(),
             lost: [false; FRAMES],
@@ -429,11 +499,22 @@ impl Plant {
         self.lost = [false; FRAMES];
         self.frames_lost = [0; FRAMES];
         self.latency = LatencyLine::new(self.cfg.latency_periods);
-        self.timed = TimedLine::new(self.cfg.models.latency_steps.unwrap_or(0));
+        self.timed = TimedLine::default();
         self.current = [CurrentLoop::default(); MOTORS];
         self.walks = Blocks::default();
+        self.timing_draws = Blocks::default();
         self.joint_command_nm = [0.0; MOTORS];
         self.joint_applied_nm = [0.0; MOTORS];
+        self.joint_motor_nm = [0.0; MOTORS];
+        self.motor_current_a = [0.0; MOTORS];
+        self.backlash = [Backlash::default(); MOTORS];
+        self.battery = self.cfg.models.battery.map(Battery::new);
+        self.windings = [Winding::at(self.cfg.models.hip_thermal.map_or(25.0, |t| t.start_c)); HIPS];
+        self.can = CanSchedule::default();
+        self.late_feedback = [false; MOTORS];
+        self.control_jitter_s = 0.0;
+        self.imu_jitter_s = 0.0;
+        self.last_imu = None;
         self.faults = Faults::default();
         if let Some(c) = self.codec.as_mut() {
             c.reset();
@@ -608,6 +689,7 @@ impl Plant {
             for (m, a) in row(&mut log.torque_applied_nm, k, MOTORS).iter_mut().enumerate() {
                 *a = self.joint_applied_nm[m] * MOTOR_SIGN[m]; // joint frame → motor frame
             }
+            self.plant_row(row(&mut log.plant, k, PLANT_COLS));
             self.p.step2();
             self.truth.contacts(&self.p, row(&mut log.truth, k, TRUTH_COLS));
             self.step += 1;
@@ -678,6 +760,10 @@ impl Plant {
     /// The readings of this period (after mj_step1).
     fn read(&mut self, random: &mut dyn Randomness) -> Result<(), SilError> {
         self.imu.tick(self.period_s);
+        if self.cfg.models.timing.jittery() {
+            let u = self.timing_draws.next(TIMING_COLS, || random.timing_block())?;
+            (self.control_jitter_s, self.imu_jitter_s) = jitters_s(&self.cfg.models.timing, u);
+        }
         let mut raw = [[0.0; MOTORS]; 3];
         for m in 0..MOTORS {
             raw[0][m] = MOTOR_SIGN[m] * self.p.qpos(self.qadr[m]) + MOTOR_ZERO_RAD[m];
@@ -686,11 +772,12 @@ impl Plant {
         }
         if !self.motors_ideal {
             for (m, model) in self.cfg.models.motors.iter().enumerate() {
-                raw[0][m] += model.encoder_offset_rad;
-                raw[2][m] = model.reading(raw[2][m]);
+                // the encoder and the current sit on the motor side of the gearbox
+                raw[0][m] += model.encoder_offset_rad + MOTOR_SIGN[m] * self.backlash[m].gap_rad;
+                raw[2][m] = model.reading(MOTOR_SIGN[m] * self.joint_motor_nm[m]);
             }
         }
-        let faulty = self.faults.any();
+        let faulty = self.faults.any() || self.cfg.models.timing.can_timing;
         if !faulty && self.codec.is_none() {
             let fb = self.quantised(raw);
             for (q, r) in fb.iter().enumerate() {
@@ -703,11 +790,13 @@ impl Plant {
             core::array::from_fn(|m| self.faults.powered[m] && !self.faults.offline[m] && !self.lost[m]);
         let mut held: [[f64; MOTORS]; 3] =
             core::array::from_fn(|q| core::array::from_fn(|m| self.readings.values[q * MOTORS + m]));
+        let temperatures: [(f64, bool); MOTORS] = core::array::from_fn(|m| self.motor_temperature(m));
         if let Some(bus) = self.codec.as_mut() {
             let mut frames: [Option<CanFrame>; MOTORS] = Default::default();
             for m in 0..MOTORS {
                 if received[m] {
-                    frames[m] = Some(bus.feedback_frame(m, raw[0][m], raw[1][m], raw[2][m])?);
+                    let (temperature_c, hot) = temperatures[m];
+                    frames[m] = Some(bus.feedback_frame(m, [raw[0][m], raw[1][m], raw[2][m]], temperature_c, hot)?);
                 }
             }
             bus.receive(&frames, &mut held, [raw[0][4], raw[0][5]])?;
@@ -740,10 +829,14 @@ impl Plant {
 
     fn read_imu(&mut self, random: &mut dyn Randomness) -> Result<(), SilError> {
         let [qa, ga, aa] = self.imu_adr;
-        let s = ImuSample {
+        let now = ImuSample {
             quat_wxyz: core::array::from_fn(|i| self.p.sensordata(qa + i)),
             gyro_rad_s: core::array::from_fn(|i| self.p.sensordata(ga + i)),
             accel_m_s2: core::array::from_fn(|i| self.p.sensordata(aa + i)),
+        };
+        let s = match self.last_imu.replace(now) {
+            Some(before) if self.imu_jitter_s > 0.0 => sample_between(&before, &now, self.imu_jitter_s / self.period_s),
+            _ => now,
         };
         let noise = if self.cfg.noisy { Some(self.noise.next(NOISE_COLS, || random.imu_noise_block())?) } else { None };
         let walk = if self.cfg.models.imu.bias_walk {
@@ -763,14 +856,63 @@ impl Plant {
     fn draw_losses(&mut self, random: &mut dyn Randomness) -> Result<(), SilError> {
         if !self.faults.lossy() {
             self.lost = [false; FRAMES];
-            return Ok(());
+        } else {
+            let u = self.losses.next(FRAMES, || random.loss_block())?;
+            for f in 0..FRAMES {
+                self.lost[f] = u.get(f).copied().unwrap_or(1.0) < self.faults.loss[f];
+                self.frames_lost[f] += u64::from(self.lost[f]);
+            }
         }
-        let u = self.losses.next(FRAMES, || random.loss_block())?;
-        for f in 0..FRAMES {
-            self.lost[f] = u.get(f).copied().unwrap_or(1.0) < self.faults.loss[f];
-            self.frames_lost[f] += u64::from(self.lost[f]);
+        // a feedback frame the loaded bus delivered after this tick is not read now
+        for (l, &late) in self.lost.iter_mut().zip(&self.late_feedback) {
+            *l |= late;
         }
         Ok(())
+    }
+
+    /// Motor `m`'s winding temperature, °C, and its over-temperature fault (the hips with
+    /// the thermal model; else 25 °C, no fault).
+    fn motor_temperature(&self, m: usize) -> (f64, bool) {
+        match (self.cfg.models.hip_thermal, self.windings.get(m)) {
+            (Some(_), Some(w)) => (w.winding_c, w.fault),
+            _ => (25.0, false),
+        }
+    }
+
+    /// The modelled parts' state for the log (layout::PLANT_COLUMNS).
+    fn plant_row(&self, out: &mut [f64]) {
+        let mut v = [f64::NAN; PLANT_COLS];
+        if let Some(b) = &self.battery {
+            v[0] = b.voltage_v;
+            v[1] = b.current_a;
+            v[2] = b.soc;
+        }
+        if !self.motors_ideal {
+            v[3..3 + MOTORS].copy_from_slice(&self.motor_current_a);
+        }
+        if self.cfg.models.hip_thermal.is_some() {
+            for m in 0..HIPS {
+                let (t, hot) = self.motor_temperature(m);
+                v[3 + MOTORS + m] = t;
+                v[3 + MOTORS + HIPS + m] = if hot { 1.0 } else { 0.0 };
+            }
+        }
+        if self.cfg.models.timing.can_timing {
+            let load = self.can.load();
+            v[3 + MOTORS + 2 * HIPS] = load[0];
+            v[4 + MOTORS + 2 * HIPS] = load[1];
+        }
+        out.copy_from_slice(&v);
+    }
+
+    /// Frames the bus dropped for want of time, since reset (bus::FRAMES order).
+    pub fn frames_dropped(&self) -> [u64; FRAMES] {
+        self.can.dropped
+    }
+
+    /// Measured load of (CAN1, CAN2) since reset, 0..1 (0 without bus timing).
+    pub fn bus_load(&self) -> [f64; 2] {
+        self.can.load()
     }
 
     /// The controller's motor-frame torques (N·m) → what the motors will apply after the
@@ -793,8 +935,8 @@ impl Plant {
                 joint[m] = f64::NAN;
             }
         }
-        if self.cfg.models.latency_steps.is_some() {
-            self.timed.push(self.step, joint);
+        if self.cfg.models.timed() {
+            self.send_timed(joint);
             return Ok(());
         }
         let delayed = self.latency.push(joint);
@@ -808,8 +950,33 @@ impl Plant {
 
     /// The joint torques in force, through each motor's current loop, envelope and torque
     /// constant, to ctrl.
+    /// This period's joint commands onto the timed line: each motor's acts after the latency,
+    /// the control jitter and (bus timing) the end of its frame on the bus; a frame the bus
+    /// could not send never arrives.
+    fn send_timed(&mut self, joint: [f64; MOTORS]) {
+        let m = &self.cfg.models;
+        let latency_s = m.latency_s.unwrap_or(self.cfg.latency_periods as f64 * self.period_s);
+        let dt = self.p.timestep_s();
+        if !m.timing.can_timing {
+            self.timed.push_at(self.step + steps_after(latency_s + self.control_jitter_s, dt), joint);
+            return;
+        }
+        let tick_s = self.period as f64 * self.period_s;
+        let frames = self.can.period(tick_s, self.period_s, self.control_jitter_s);
+        self.late_feedback.copy_from_slice(&frames.dropped[..MOTORS]);
+        for motor in 0..MOTORS {
+            let f = motor.min(HIPS); // both wheels share the C620 frame
+            if frames.dropped[MOTORS + f] {
+                continue;
+            }
+            let mut one = [f64::NAN; MOTORS];
+            one[motor] = joint[motor];
+            self.timed.push_at(self.step + steps_after(latency_s + frames.command_done_s[f], dt), one);
+        }
+    }
+
     fn actuate(&mut self) {
-        if self.cfg.models.latency_steps.is_some() {
+        if self.cfg.models.timed() {
             for arrived in self.timed.due(self.step) {
                 self.joint_command_nm = in_force(arrived, &self.joint_command_nm, &self.faults.powered);
             }
@@ -826,17 +993,80 @@ impl Plant {
     }
 
     /// `actuate` with the motor models: the commanded torque is the current loop's set
-    /// point; the envelope limits the current delivered; the torque constant scales it.
+    /// point; the envelope at the battery's voltage limits the current delivered (nothing
+    /// once the motor is over temperature); the torque constant scales it; the gearbox's
+    /// backlash passes it to the joint. Then the battery and the windings take the step's
+    /// currents.
     fn actuate_modelled(&mut self) {
         let dt = self.p.timestep_s();
+        let volts = self.battery.as_ref().map(|b| (b.voltage_v, b.voltage_scale()));
+        let mut bus_a = 0.0;
         for m in 0..MOTORS {
             let model = self.cfg.models.motors[m];
+            let k = self.cfg.models.constants[m];
             let shaped = self.current[m].step(self.joint_command_nm[m], model.current_tau_s, dt);
             let w = self.p.qvel(self.dadr[m]);
-            let limited = if self.cfg.envelope { self.cfg.envelopes[m].limit(shaped, w) } else { shaped };
-            let out = model.strength * limited;
+            let env = match volts {
+                Some((_, scale)) => self.cfg.envelopes[m].at_voltage(scale),
+                None => self.cfg.envelopes[m],
+            };
+            let mut limited = if self.cfg.envelope { env.limit(shaped, w) } else { shaped };
+            if m < HIPS && self.motor_temperature(m).1 {
+                limited = 0.0;
+            }
+            let motor_nm = model.strength * limited;
+            let out = self.backlash[m].step(motor_nm, model.backlash_rad, k.rotor_inertia_kgm2, dt);
+            self.motor_current_a[m] =
+                if k.torque_constant_nm_per_a > 0.0 { limited / k.torque_constant_nm_per_a } else { 0.0 };
+            if let Some((v, _)) = volts {
+                let kt = model.strength * k.torque_constant_nm_per_a;
+                bus_a += bus_current_a(motor_nm, w + self.backlash[m].gap_speed_rad_s, kt, k.resistance_ohm, v);
+            }
+            self.joint_motor_nm[m] = motor_nm;
             self.joint_applied_nm[m] = out;
             self.p.set_ctrl(self.act[m], out);
         }
+        if let Some(b) = self.battery.as_mut() {
+            b.step(bus_a, dt);
+        }
+        if let Some(t) = self.cfg.models.hip_thermal {
+            for (w, &i) in self.windings.iter_mut().zip(&self.motor_current_a) {
+                w.step(&CYBERGEAR, i, t.ambient_c, dt);
+            }
+        }
+    }
+}
+
+/// The IMU sample taken `age` (a fraction of the period) before `now`, between the one
+/// before and `now`: linear in the rates, normalised linear in the attitude.
+fn sample_between(before: &ImuSample, now: &ImuSample, age: f64) -> ImuSample {
+    let a = age.clamp(0.0, 1.0);
+    let mix = |x: f64, y: f64| y + (x - y) * a;
+    let q: [f64; 4] = core::array::from_fn(|i| mix(before.quat_wxyz[i], now.quat_wxyz[i]));
+    let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+    ImuSample {
+        quat_wxyz: if n > 0.0 { q.map(|v| v / n) } else { now.quat_wxyz },
+        gyro_rad_s: core::array::from_fn(|i| mix(before.gyro_rad_s[i], now.gyro_rad_s[i])),
+        accel_m_s2: core::array::from_fn(|i| mix(before.accel_m_s2[i], now.accel_m_s2[i])),
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::float_cmp)] // exact values are what these tests check
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_late_imu_sample_lies_between_the_two_ticks() {
+        let before =
+            ImuSample { quat_wxyz: [1.0, 0.0, 0.0, 0.0], gyro_rad_s: [0.0, 1.0, 0.0], accel_m_s2: [0.0, 0.0, 9.0] };
+        let now =
+            ImuSample { quat_wxyz: [0.0, 1.0, 0.0, 0.0], gyro_rad_s: [0.0, 3.0, 0.0], accel_m_s2: [0.0, 0.0, 10.0] };
+        assert_eq!(sample_between(&before, &now, 0.0), now);
+        let mid = sample_between(&before, &now, 0.25);
+        assert!((mid.gyro_rad_s[1] - 2.5).abs() < 1e-12 && (mid.accel_m_s2[2] - 9.75).abs() < 1e-12);
+        let n: f64 = mid.quat_wxyz.iter().map(|v| v * v).sum();
+        assert!((n - 1.0).abs() < 1e-12);
+        assert_eq!(sample_between(&before, &now, 1.0).gyro_rad_s, before.gyro_rad_s);
     }
 }

@@ -13,12 +13,16 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use wheelleg_core::controller::Controller;
-use wheelleg_sil::actuator::{CurrentLoop, Envelope, MotorModel};
+use wheelleg_sil::actuator::{CurrentLoop, Envelope, MotorConstants, MotorModel};
+use wheelleg_sil::battery::BatteryModel;
 use wheelleg_sil::bus::WheelDrive;
 use wheelleg_sil::imu::ImuBiases;
 use wheelleg_sil::layout::{COMMAND_LEN, MOTORS, READINGS, TRUTH_COLUMNS};
+use wheelleg_sil::layout::{HIPS, PLANT_COLS, PLANT_COLUMNS};
 use wheelleg_sil::mujoco::{library_in, Mujoco, Physics};
+use wheelleg_sil::plant::HipThermal;
 use wheelleg_sil::plant::{PeriodController, Plant, PlantConfig, PlantModels, Randomness, Readings};
+use wheelleg_sil::timing::TimingModel;
 use wheelleg_sil::SilError;
 
 fn root() -> PathBuf {
@@ -161,13 +165,13 @@ fn open_loop(cfg: PlantConfig, periods: usize) -> wheelleg_sil::plant::LogRows {
 #[test]
 fn latency_as_a_time_acts_at_the_physics_step_after_it_elapses() {
     let by_periods = open_loop(config(), 8);
-    let one_period = PlantModels { latency_steps: Some(2), ..PlantModels::default() };
+    let one_period = PlantModels { latency_s: Some(0.002), ..PlantModels::default() };
     let by_steps = open_loop(PlantConfig { latency_periods: 0, models: one_period, ..config() }, 8);
     // 2 ms at 1 ms steps = one 2 ms period: the very same run
     assert_eq!(by_periods.truth, by_steps.truth);
     assert_eq!(by_periods.torque_applied_nm, by_steps.torque_applied_nm);
     // 3 ms: the step sent at period 3 (step 6) acts from step 9, the second substep of period 4
-    let three = PlantModels { latency_steps: Some(3), ..PlantModels::default() };
+    let three = PlantModels { latency_s: Some(0.003), ..PlantModels::default() };
     let late = open_loop(PlantConfig { latency_periods: 0, models: three, ..config() }, 8);
     let applied = |l: &wheelleg_sil::plant::LogRows, k: usize| l.torque_applied_nm[k * MOTORS];
     // (a quantised zero command is the field's nearest step to zero, not 0.0)
@@ -186,6 +190,7 @@ fn the_current_loop_shapes_the_applied_torque_and_the_reading_is_an_estimate() {
         reading_gain: gain,
         reading_offset_nm: offset,
         encoder_offset_rad: zero,
+        backlash_rad: 0.0,
     };
     let models = PlantModels { motors: [motor; MOTORS], ..PlantModels::default() };
     let ideal = PlantConfig { latency_periods: 0, quantise: false, ..config() };
@@ -205,6 +210,95 @@ fn the_current_loop_shapes_the_applied_torque_and_the_reading_is_an_estimate() {
     // the encoder's zero error: at period 0 the state is the same
     let angle = |l: &wheelleg_sil::plant::LogRows| l.sensor[m];
     assert!((angle(&log) - angle(&base) - zero).abs() < 1e-15);
+}
+
+fn plant_col(l: &wheelleg_sil::plant::LogRows, k: usize, name: &str, i: usize) -> f64 {
+    let c: usize = PLANT_COLUMNS.iter().take_while(|c| c.0 != name).map(|c| c.1).sum();
+    l.plant[k * PLANT_COLS + c + i]
+}
+
+const HIP_CONSTANTS: MotorConstants =
+    MotorConstants { torque_constant_nm_per_a: 0.87, resistance_ohm: 0.45, rotor_inertia_kgm2: 1.2e-3 };
+
+#[test]
+fn the_battery_sags_by_its_resistance_times_the_motors_summed_current() {
+    let pack = BatteryModel { cells: 6.0, open_circuit_v: 24.0, resistance_ohm: 0.5, capacity_ah: 2.2, rated_v: 24.0 };
+    let models = PlantModels { constants: [HIP_CONSTANTS; MOTORS], battery: Some(pack), ..PlantModels::default() };
+    let log = open_loop(PlantConfig { latency_periods: 0, quantise: false, models, ..config() }, 20);
+    let k = 10;
+    let v = plant_col(&log, k, "battery_voltage_v", 0);
+    let i = plant_col(&log, k, "battery_current_a", 0);
+    // 1 N·m on six motors at 0.87 N·m/A: 6.9 A of phase current, copper loss and motion
+    assert!((plant_col(&log, k, "motor_current_a", 0) - 1.0 / 0.87).abs() < 1e-9);
+    assert!(i > 6.0 * (1.0f64 / 0.87).powi(2) * 0.45 / 24.0, "bus current {i}");
+    assert!(v < 24.0 - 0.4 * i && v > 23.0, "bus at {v} V for {i} A");
+    // at rest before the step: no current, no sag
+    assert!((plant_col(&log, 1, "battery_voltage_v", 0) - 24.0).abs() < 1e-9);
+}
+
+#[test]
+fn a_hot_hip_raises_its_over_temperature_fault_and_stops_driving() {
+    let thermal = HipThermal { start_c: 79.999, ambient_c: 25.0 };
+    let models =
+        PlantModels { constants: [HIP_CONSTANTS; MOTORS], hip_thermal: Some(thermal), ..PlantModels::default() };
+    for codec_bus in [false, true] {
+        let log = open_loop(
+            PlantConfig { latency_periods: 0, quantise: false, codec_bus, models: models.clone(), ..config() },
+            40,
+        );
+        let hot = (0..40).find(|&k| plant_col(&log, k, "hip_over_temperature", 0) == 1.0).expect("a fault");
+        assert!(hot > 3, "the fault came at period {hot}, before the torque");
+        assert!(plant_col(&log, hot, "hip_temperature_c", 0) >= 80.0);
+        for k in hot + 1..40 {
+            assert_eq!(log.torque_applied_nm[k * MOTORS], 0.0, "period {k}");
+        }
+        assert!((log.torque_applied_nm[(hot + 1) * MOTORS + HIPS] - 1.0).abs() < 1e-3);
+        // the wheels drive on
+    }
+}
+
+#[test]
+fn hip_backlash_holds_the_first_torque_in_its_dead_band() {
+    let play = 0.0087;
+    let motor = MotorModel { backlash_rad: play, ..MotorModel::default() };
+    let models = PlantModels { motors: [motor; MOTORS], constants: [HIP_CONSTANTS; MOTORS], ..PlantModels::default() };
+    let cfg = PlantConfig { latency_periods: 0, quantise: false, models, ..config() };
+    let log = open_loop(cfg, 8);
+    let base = open_loop(PlantConfig { latency_periods: 0, quantise: false, ..config() }, 8);
+    // half the play at 1 N·m on the 1.2e-3 kg·m² rotor: sqrt(play·J) = 3.2 ms of no torque
+    assert_eq!(base.torque_applied_nm[3 * MOTORS], 1.0);
+    assert_eq!(log.torque_applied_nm[3 * MOTORS], 0.0);
+    assert_eq!(log.torque_applied_nm[4 * MOTORS], 0.0);
+    assert!(log.torque_applied_nm[5 * MOTORS] > 0.0);
+    // the motor-side encoder crossed the band while the joint waited: the reading runs
+    // ahead of the late-driven joint by up to half the play
+    let ahead = log.sensor[5 * READINGS] - base.sensor[5 * READINGS];
+    assert!(ahead > 0.0 && ahead <= 0.5 * play + 1e-4, "{ahead}");
+}
+
+#[test]
+fn the_loaded_can_bus_delays_commands_and_past_capacity_drops_feedback() {
+    let can =
+        PlantModels { timing: TimingModel { can_timing: true, ..TimingModel::default() }, ..PlantModels::default() };
+    // 500 Hz: everything fits; the last hip's frame ends 1.12 ms after the tick
+    let log = open_loop(PlantConfig { models: can.clone(), ..config() }, 50);
+    assert!(log.fresh.iter().all(|&f| f == 1.0));
+    let load = [plant_col(&log, 49, "can_load", 0), plant_col(&log, 49, "can_load", 1)];
+    assert!((load[0] - 0.3375).abs() < 0.01 && (load[1] - 0.64).abs() < 0.01, "{load:?}");
+    let mut p = plant(PlantConfig { models: can.clone(), ..config() });
+    p.run(50, &mut StepTorque { at: 3, k: 0, torque_nm: 1.0 }, &mut Silent).unwrap();
+    assert_eq!(p.frames_dropped(), [0; wheelleg_sil::bus::FRAMES]);
+    // the hip's command lands a step later than the latency alone: frame time + 2 ms > 2 steps
+    let ideal = open_loop(config(), 8);
+    let applied = |l: &wheelleg_sil::plant::LogRows, k: usize, m: usize| l.torque_applied_nm[k * MOTORS + m];
+    assert!((applied(&ideal, 4, 0) - 1.0).abs() < 1e-3);
+    assert!((applied(&log, 4, 0) - 1.0).abs() > 0.5, "logged at the first step: not yet there");
+    assert!((applied(&log, 5, 0) - 1.0).abs() < 1e-3);
+    // 1 kHz: 128 % of CAN2, hip replies miss their tick
+    let fast = open_loop(PlantConfig { substeps: 1, models: can, ..config() }, 200);
+    let stale = (0..200 * wheelleg_sil::layout::DEVICES).filter(|&i| fast.fresh[i] == 0.0).count();
+    assert!(stale > 100, "{stale} stale readings");
+    assert!(plant_col(&fast, 199, "can_load", 1) > 0.95);
 }
 
 #[test]
