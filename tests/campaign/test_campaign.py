@@ -65,9 +65,9 @@ GOOD = 'description = "x"\nscenarios = ["s02_balance_rest"]\nsamples = 2\nseed =
         (GOOD + "[plant]\nlatency_s = 0.5\n", "plant.latency_s", "0.5"),
         (GOOD + '[plant]\nhip_current_tau_s = { dist = "uniform", low = 0.0, high = 0.1 }\n', "plant.hip_current_tau_s", "0.1"),
         (
-            GOOD + '[plant]\nimu_misalignment_rad = { dist = "uniform", low = 0.0, high = 0.1 }\n',
+            GOOD + '[plant]\nimu_misalignment_rad = { dist = "uniform", low = 0.0, high = 0.5 }\n',
             "plant.imu_misalignment_rad",
-            r"\{'dist'.*",
+            r"\[0.5, 0.5, 0.5\]",
         ),
         (GOOD + "[pushes]\nforce_n = [15.0, 5.0]\nduration_s = [0.05, 0.1]\ninterval_s = [1.0, 3.0]\n", r"pushes.force_n\[1\]", "5.0"),
         (
@@ -113,8 +113,10 @@ def test_a_run_is_a_pure_function_of_campaign_sample_and_scenario():
     for k in range(40):
         run = make_run(c, k, "s13_jump_in_place")
         assert 0.85 <= run.params["robot.body_mass_scale"] <= 1.15
-        assert run.params["plant.latency_periods"] in (1, 2, 3)
-        assert run.scenario.latency_periods == run.params["plant.latency_periods"]
+        assert 0.0005 <= run.params["plant.latency_s"] <= 0.006
+        assert run.scenario.plant_model.latency_s == run.params["plant.latency_s"]
+        off = run.scenario.plant_model.imu_misalignment_rad
+        assert off == tuple(run.params[f"plant.imu_misalignment_rad[{i}]"] for i in range(3)) and max(map(abs, off)) <= 0.0349
         assert run.scenario.robot.payload_kg == run.params["robot.payload_kg"]
         for p in run.pushes:
             assert 5.0 <= np.linalg.norm(p.vector) <= 15.0 and 0.05 <= p.duration_s <= 0.15 and p.t_s >= 1.5
@@ -142,6 +144,30 @@ def test_plant_models_are_randomized_like_any_plant_key(tmp_path):
         # one robot: the same draw in every scenario
         assert make_run(c, k, "s02_balance_rest").scenario.plant_model == pm
     assert make_run(c, 1, "s03_drive").scenario.plant_model != make_run(c, 2, "s03_drive").scenario.plant_model
+
+
+def test_a_vector_key_distribution_draws_each_element_alone(tmp_path):
+    """hip_encoder_offset_rad / imu_misalignment_rad / [robot] imu_offset_m with one distribution: every element
+    drawn from its own stream within the range, recorded as key[i]; the range is checked as the key's."""
+    path = tmp_path / "vectors.toml"
+    path.write_text(
+        GOOD
+        + '[robot]\nimu_offset_m = { dist = "uniform", low = -0.005, high = 0.005 }\n'
+        + '[plant]\nhip_encoder_offset_rad = { dist = "uniform", low = -0.0349, high = 0.0349 }\n'
+    )
+    c = load_campaign(path)
+    assert [p for p in c.parameters if "[" in p] == [f"robot.imu_offset_m[{i}]" for i in range(3)] + [
+        f"plant.hip_encoder_offset_rad[{i}]" for i in range(4)
+    ]
+    for k in range(5):
+        run = make_run(c, k, "s02_balance_rest")
+        off = run.scenario.plant_model.hip_encoder_offset_rad
+        assert len(set(off)) == 4 and all(abs(v) <= 0.0349 for v in off)
+        assert off == tuple(run.params[f"plant.hip_encoder_offset_rad[{i}]"] for i in range(4))
+        assert run.scenario.robot is not None and all(abs(v) <= 0.005 for v in run.scenario.robot.imu_offset_m)
+    path.write_text(GOOD + '[plant]\nhip_encoder_offset_rad = { dist = "uniform", low = -0.5, high = 0.0 }\n')
+    with pytest.raises(CampaignError, match=r"plant.hip_encoder_offset_rad: must lie in \[-0.2, 0.2\]"):
+        load_campaign(path)
 
 
 def test_pushes_reach_about_half_of_the_runs_and_commands_stay_in_range(tmp_path):

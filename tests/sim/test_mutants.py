@@ -17,6 +17,7 @@ import pytest
 
 import wheelleg
 from wheelleg.sim import load_scenario, run_scenario
+from wheelleg.sim.plant_model import PlantModel
 
 
 @dataclass(frozen=True)
@@ -65,7 +66,14 @@ def _params():
 def test_mutant_is_killed(mutant: Mutant):
     sc = load_scenario(mutant.scenario)
     assert any(c.label == mutant.criterion for c in sc.criteria), f"{mutant.scenario} has no criterion {mutant.criterion!r}"
-    if mutant.extra_latency_periods:
+    if sc.known_failure_at(0):
+        # the real controller fails this scenario on the default (typical) plant: judge the mutant on the
+        # ideal plant, where the real controller passes it (plantreal2, #15)
+        sc = dataclasses.replace(sc, plant_model=PlantModel.preset("ideal"))
+    if mutant.extra_latency_periods and sc.plant_model.latency_s is not None:
+        extra_s = mutant.extra_latency_periods / sc.control_hz  # latency as a time: that many periods more of it
+        sc = dataclasses.replace(sc, plant_model=dataclasses.replace(sc.plant_model, latency_s=sc.plant_model.latency_s + extra_s))
+    elif mutant.extra_latency_periods:
         sc = dataclasses.replace(sc, latency_periods=sc.latency_periods + mutant.extra_latency_periods)
     result = run_scenario(sc, seed=0, controller=wheelleg.Controller(**mutant.knobs))
     killed_by = {f.label for f in result.failures}

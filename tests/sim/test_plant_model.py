@@ -1,9 +1,12 @@
 """The plant's imperfection models (wheelleg.sim.plant_model, rust/sil): every key validated with its name and
 value, reaching the Rust plant from a scenario's [plant] table and from Simulation(plant=...), and each model's
 effect seen in the Log (applied vs reported torque, encoder angle, IMU vectors, latency at physics-step
-resolution). The ideal plant is the default, bit for bit."""
+resolution). Simulation's default (plant=None) is the ideal plant, bit for bit; scenarios default to the typical
+preset."""
 
 from __future__ import annotations
+
+import dataclasses
 
 import numpy as np
 import pytest
@@ -37,8 +40,14 @@ def test_scenario_plant_table_takes_the_models_and_names_file_key_and_value(tmp_
     good = tmp_path / "good.toml"
     good.write_text(BASE + "[plant]\nhip_current_tau_s = 0.0005\nlatency_s = 0.003\nhip_encoder_offset_rad = [0.01, 0.0, 0.0, -0.02]\n")
     sc = load_scenario(good)
-    assert sc.plant_model == PlantModel(hip_current_tau_s=0.0005, latency_s=0.003, hip_encoder_offset_rad=(0.01, 0.0, 0.0, -0.02))
-    assert load_scenario("s03_drive").plant_model.ideal
+    # the table's keys over the default preset (the typical parts)
+    want = dataclasses.replace(
+        PlantModel.typical(), hip_current_tau_s=0.0005, latency_s=0.003, hip_encoder_offset_rad=(0.01, 0.0, 0.0, -0.02)
+    )
+    assert sc.plant_model == want
+    assert load_scenario("s03_drive").plant_model == PlantModel.typical()
+    good.write_text(BASE + '[plant]\npreset = "ideal"\nhip_current_tau_s = 0.0005\n')
+    assert load_scenario(good).plant_model == PlantModel(hip_current_tau_s=0.0005)
     for extra, match in (
         ("[plant]\nhip_strength = 0.1\n", r"plant.hip_strength: must lie in \[0.5, 1.5\].*\(got 0.1\)"),
         ("[plant]\nimu_misalignment_rad = 0.02\n", r"plant.imu_misalignment_rad: must be a list of 3 numbers \(got 0.02\)"),

@@ -19,11 +19,13 @@ LONG_S = 10.0
 def _params():
     for path in scenario_paths():
         sc = load_scenario(path)
-        marks = [pytest.mark.slow] if sc.duration_s >= LONG_S else []
-        if sc.known_failure:
-            # strict: the day it passes, the suite says so and the note must go
-            marks.append(pytest.mark.xfail(strict=True, reason=sc.known_failure))
+        slow = [pytest.mark.slow] if sc.duration_s >= LONG_S else []
         for seed in SEEDS:
+            marks = list(slow)
+            note = sc.known_failure_at(seed)
+            if note:
+                # strict: the day it passes, the suite says so and the note must go
+                marks.append(pytest.mark.xfail(strict=True, reason=note))
             yield pytest.param(path, seed, id=f"{sc.name}-seed{seed}", marks=marks)
 
 

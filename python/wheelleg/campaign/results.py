@@ -53,7 +53,8 @@ def schema(campaign: Campaign) -> pa.Schema:
     ]  # fmt: skip
     for p in campaign.parameters:
         if p.startswith("plant."):
-            fields.append((p, _TYPES[PLANT_KEYS[p.split(".", 1)[1]].kind]))
+            kind = PLANT_KEYS[p.split(".", 1)[1].split("[", 1)[0]].kind  # a vector key's element: "X[i]"
+            fields.append((p, pa.float64() if kind is tuple else _TYPES[kind]))
         elif p == "imu_seed":
             fields.append((p, pa.int64()))
         else:

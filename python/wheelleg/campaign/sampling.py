@@ -72,14 +72,10 @@ def make_run(campaign: Campaign, sample: int, scenario_name: str) -> Run:
     params: dict[str, Any] = {}
     robot = dict(base.robot.to_dict()) if base.robot is not None else {}
     for key, d in campaign.robot.items():
-        robot[key] = draw(d, rng(campaign, sample, name_hash(f"robot.{key}")))
-        if d.dist != "fixed":
-            params[f"robot.{key}"] = robot[key]
+        robot[key] = _draw_key(campaign, sample, f"robot.{key}", d, params)
     plant = {}
     for key, d in campaign.plant.items():
-        plant[key] = draw(d, rng(campaign, sample, name_hash(f"plant.{key}")))
-        if d.dist != "fixed":
-            params[f"plant.{key}"] = plant[key]
+        plant[key] = _draw_key(campaign, sample, f"plant.{key}", d, params)
     g_seed = rng(campaign, sample, h, name_hash("imu_seed"))
     imu_seed = int(draw(campaign.imu_seed, g_seed)) if campaign.imu_seed else int(g_seed.integers(IMU_SEED_MAX, endpoint=True))
     params["imu_seed"] = imu_seed
@@ -98,6 +94,19 @@ def make_run(campaign: Campaign, sample: int, scenario_name: str) -> Run:
         **{k: v for k, v in plant.items() if k not in MODEL_RULES},
     )
     return Run(sample, scenario, imu_seed, params, pushes, commands)
+
+
+def _draw_key(campaign: Campaign, sample: int, name: str, d: Distribution, params: dict[str, Any]) -> Any:
+    """The value of key `name` ("robot.X" / "plant.X") for `sample`, recording what was sampled in `params`;
+    a vector key's distribution draws each element from its own stream ("name[i]")."""
+    if d.length and d.dist != "fixed":
+        values = tuple(draw(d, rng(campaign, sample, name_hash(f"{name}[{i}]"))) for i in range(d.length))
+        params.update({f"{name}[{i}]": v for i, v in enumerate(values)})
+        return values
+    value = draw(d, rng(campaign, sample, name_hash(name)))
+    if d.dist != "fixed":
+        params[name] = value
+    return value
 
 
 def _pushes(campaign: Campaign, sample: int, sc: Scenario) -> tuple[Disturbance, ...]:

@@ -17,7 +17,8 @@ File format (TOML, SI units; every key not listed here is an error)::
     latency_periods = { dist = "choice", values = [1, 2, 3] }
     hip_current_tau_s = { dist = "uniform", low = 0.0001, high = 0.00075 }   # the imperfection models too
     hip_torque_reading_gain = { dist = "normal", mean = 1.0, std = 0.03, low = 0.9, high = 1.1 }
-    hip_encoder_offset_rad = [0.01, 0.0, -0.01, 0.0] # a list key: a plain value only
+    hip_encoder_offset_rad = [0.01, 0.0, -0.01, 0.0] # a list key: a plain value, or one distribution that
+    # imu_misalignment_rad = { dist = "uniform", low = -0.035, high = 0.035 }   draws each element alone
 
     imu_seed = { dist = "uniform", low = 0, high = 9 }   # optional; default: drawn per run from the run's stream
 
@@ -66,7 +67,7 @@ import tomllib
 
 from wheelleg.sim.scenario import PLANT_KEYS, Scenario, ScenarioError, _Checker, check_plant_value, load_scenario
 from wheelleg.sim.simulation import FLOAT_FIELDS
-from wheelleg.sim.variant import SCALAR_KEYS, VECTOR_KEYS, VariantError, check_value
+from wheelleg.sim.variant import SCALAR_KEYS, VECTOR_KEYS, RobotVariant, VariantError, check_value
 
 DISTRIBUTIONS = ("uniform", "loguniform", "normal", "choice")
 #: The remote's set-point ranges (rust/core/src/remote_map.rs RemoteMapConfig::DEFAULT: max_speed_m_s,
@@ -88,6 +89,7 @@ class Distribution:
     std: float = 0.0
     values: tuple = ()
     integer: bool = False  # uniform over whole numbers low..high (inclusive)
+    length: int = 0  # > 0: a vector key, each of its `length` elements drawn independently
 
 
 @dataclass(frozen=True)
@@ -138,8 +140,11 @@ class Campaign:
     @property
     def parameters(self) -> list[str]:
         """The names of the sampled parameters, as they appear in the results (robot.X, plant.X, imu_seed)."""
-        names = [f"robot.{k}" for k, d in self.robot.items() if d.dist != "fixed"]
-        names += [f"plant.{k}" for k, d in self.plant.items() if d.dist != "fixed"]
+        names = []
+        for table, dists in (("robot", self.robot), ("plant", self.plant)):
+            for k, d in dists.items():
+                if d.dist != "fixed":
+                    names += [f"{table}.{k}[{i}]" for i in range(d.length)] if d.length else [f"{table}.{k}"]
         return names + ["imu_seed"]
 
 
@@ -245,8 +250,13 @@ def _distribution(ck: _Checker, value: Any, key: str, check, kind: Any = None) -
         raise ck.fail(key, f"unknown robot key; allowed: {', '.join(sorted([*SCALAR_KEYS, *VECTOR_KEYS]))}", value)
     if not isinstance(value, dict):
         return Distribution("fixed", values=(check(key, value),))
+    length = 0
     if (key.startswith("robot.") and name in VECTOR_KEYS) or getattr(kind, "kind", None) is tuple:
-        raise ck.fail(key, "a vector key takes a plain value, not a distribution", value)
+        # a distribution of a vector key draws each element alone: its ends are checked as every element's
+        length = len(kind.default) if kind is not None else len(getattr(RobotVariant(), name))
+        whole = check
+        check = lambda k, v: whole(k, [v] * length)[0]  # noqa: E731
+        kind = None
     dist = value.get("dist")
     if dist not in DISTRIBUTIONS:
         raise ck.fail(f"{key}.dist", f"must be one of {', '.join(DISTRIBUTIONS)}", dist)
@@ -256,7 +266,7 @@ def _distribution(ck: _Checker, value: Any, key: str, check, kind: Any = None) -
         vals = value["values"]
         if not isinstance(vals, list) or not vals:
             raise ck.fail(f"{key}.values", "must be a non-empty list", vals)
-        return Distribution("choice", values=tuple(check(f"{key}", v) for v in vals))
+        return Distribution("choice", values=tuple(check(f"{key}", v) for v in vals), length=length)
     if kind_type in (bool, str):
         raise ck.fail(f"{key}.dist", 'a true/false or named key takes dist = "choice"', dist)
     integer = kind_type is int
@@ -276,7 +286,7 @@ def _distribution(ck: _Checker, value: Any, key: str, check, kind: Any = None) -
         raise ck.fail(f"{key}.low", "loguniform needs low > 0", value["low"])
     if dist == "normal" and not low <= mean <= high:
         raise ck.fail(f"{key}.mean", f"must lie in [low, high] = [{low}, {high}]", mean)
-    return Distribution(dist, float(low), float(high), mean, std, integer=integer)
+    return Distribution(dist, float(low), float(high), mean, std, integer=integer, length=length)
 
 
 def _pair(ck: _Checker, value: Any, key: str, lo: float = 0.0) -> tuple[float, float]:

@@ -307,7 +307,7 @@ TYPICAL: dict[str, Any] = {
 #: Named plants: the ideal one (today's behaviour) and the typical real parts (the default of scenarios).
 PRESETS: dict[str, dict[str, Any]] = {"ideal": {}, "typical": TYPICAL}
 #: The preset a scenario's [plant] table starts from unless it names another.
-DEFAULT_PRESET = "ideal"
+DEFAULT_PRESET = "typical"
 
 
 def as_plant_model(plant: PlantModel | dict[str, Any] | str | None) -> PlantModel:

@@ -59,7 +59,9 @@ def _row(f: FigureResult) -> FigureRow:
 def summarize(r: ScenarioResult) -> RunSummary:
     """The figures of one run without its log."""
     sc = r.scenario
-    return RunSummary(sc.name, r.seed, r.passed, sc.known_failure, r.wall_time_s, sc.duration_s, tuple(_row(f) for f in r.figures))
+    return RunSummary(
+        sc.name, r.seed, r.passed, sc.known_failure_at(r.seed), r.wall_time_s, sc.duration_s, tuple(_row(f) for f in r.figures)
+    )
 
 
 def worst(rows: Sequence[FigureRow]) -> FigureRow:

@@ -11,6 +11,7 @@ File format (SI units; every key not listed here is an error)::
     latency_periods = 1                              # command latency, control periods (default 1)
     known_failure = "why"                            # optional: the controller does not pass this yet;
                                                      # the suite expects the failure (strict xfail)
+    known_failure_seeds = [1]                        # optional: only at these IMU-noise seeds (default: all)
     bus = "ideal"                                    # "codec": every motor command and feedback through
                                                      # the Rust CAN codecs as bytes (default "ideal")
     command_source = "command"                       # "remote": the Command comes from [[remote]] events
@@ -200,6 +201,8 @@ class Scenario:
     figures: tuple[Check, ...]
     #: Why the controller is known not to pass this scenario yet (None: it must pass).
     known_failure: str | None = None
+    #: the seeds known_failure holds at (None: every seed)
+    known_failure_seeds: tuple[int, ...] | None = None
     #: "ideal" or "codec" (Simulation bus)
     bus: str = "ideal"
     #: "command" ([[command]] events) or "remote" ([[remote]] events)
@@ -213,8 +216,14 @@ class Scenario:
     envelope: bool = True
     #: the [robot] table (None: the nominal robot)
     robot: RobotVariant | None = None
-    #: the [plant] table's imperfection models (default: none, the ideal plant)
+    #: the [plant] table's imperfection models (load_scenario: the "typical" preset with the table's keys)
     plant_model: PlantModel = PlantModel()
+
+    def known_failure_at(self, seed: int) -> str | None:
+        """The known_failure note if it holds at IMU-noise seed `seed`, else None."""
+        if self.known_failure_seeds is not None and seed not in self.known_failure_seeds:
+            return None
+        return self.known_failure
 
 
 # -- the [plant] table ----------------------------------------------------------------------------
@@ -394,10 +403,18 @@ def load_scenario(path_or_name: str | Path) -> Scenario:
         "",
         {"description", "scene", "duration_s", "criterion"},
         {"keyframe", "control_hz", "noise", "latency_periods", "command", "disturbance", "figure", "known_failure",
-         "bus", "command_source", "remote", "attitude", "plant", "robot"},
+         "known_failure_seeds", "bus", "command_source", "remote", "attitude", "plant", "robot"},
     )  # fmt: skip
     description = ck.string(doc["description"], "description")
     known_failure = ck.string(doc["known_failure"], "known_failure") if "known_failure" in doc else None
+    known_failure_seeds = None
+    if "known_failure_seeds" in doc:
+        seeds = doc["known_failure_seeds"]
+        if known_failure is None:
+            raise ck.fail("known_failure_seeds", "needs a known_failure note", seeds)
+        if not isinstance(seeds, list) or not seeds or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in seeds):
+            raise ck.fail("known_failure_seeds", "must be a non-empty list of whole numbers >= 0", seeds)
+        known_failure_seeds = tuple(seeds)
     scene = ck.string(doc["scene"], "scene")
     try:
         model = wm.load(scene)
@@ -438,6 +455,7 @@ def load_scenario(path_or_name: str | Path) -> Scenario:
         path=path,
         description=description,
         known_failure=known_failure,
+        known_failure_seeds=known_failure_seeds,
         scene=scene,
         keyframe=keyframe,
         duration_s=duration_s,
