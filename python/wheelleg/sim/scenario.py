@@ -11,6 +11,7 @@ File format (SI units; every key not listed here is an error)::
     latency_periods = 1                              # command latency, control periods (default 1)
     known_failure = "why"                            # optional: the controller does not pass this yet;
                                                      # the suite expects the failure (strict xfail)
+    known_failure_seeds = [1]                        # optional: only at these IMU-noise seeds (default: all)
     bus = "ideal"                                    # "codec": every motor command and feedback through
                                                      # the Rust CAN codecs as bytes (default "ideal")
     command_source = "command"                       # "remote": the Command comes from [[remote]] events
@@ -37,6 +38,11 @@ File format (SI units; every key not listed here is an error)::
     gyro_scale_error = 0.01                          # accel_scale_error too
     gyro_bias_walk_rad_s_sqrt_s = 0.0003             # bias random walks (accel_bias_walk_m_s2_sqrt_s)
     battery_voltage_scale = 0.92                     # bus / rated voltage: the envelopes' no-load speed
+    battery_open_circuit_v = 24.0                    # or the battery model: sag under the motors' current
+    hip_winding_start_c = 25.0                       # the hips' thermal model and over-temperature fault
+    hip_backlash_rad = 0.005                         # hip gearbox play
+    control_jitter_s = 0.00005                       # imu_sample_jitter_s too
+    can_timing = true                                # CAN frames serialised at 1 Mbit/s
 
     [robot]                                          # a robot variant (wheelleg.sim.variant: keys, units and
     body_mass_scale = 1.1                            # defaults there); the controller keeps its nominal
@@ -88,6 +94,7 @@ File format (SI units; every key not listed here is an error)::
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import json
 import math
@@ -105,8 +112,8 @@ from wheelleg import model as wm
 from wheelleg.sim.log import Log
 from wheelleg.sim.metrics import METRICS, MetricError
 from wheelleg.sim.plant import ATTITUDE_SOURCES, BUS_MODES, CAN_BUSES, MOTOR_JOINTS
+from wheelleg.sim.plant_model import DEFAULT_PRESET, PRESETS, PlantModel, PlantModelError, check_model_value
 from wheelleg.sim.plant_model import RULES as MODEL_RULES
-from wheelleg.sim.plant_model import PlantModel, PlantModelError, check_model_value
 from wheelleg.sim.simulation import (
     BOOL_FIELDS,
     COMMAND_FIELDS,
@@ -194,6 +201,8 @@ class Scenario:
     figures: tuple[Check, ...]
     #: Why the controller is known not to pass this scenario yet (None: it must pass).
     known_failure: str | None = None
+    #: the seeds known_failure holds at (None: every seed)
+    known_failure_seeds: tuple[int, ...] | None = None
     #: "ideal" or "codec" (Simulation bus)
     bus: str = "ideal"
     #: "command" ([[command]] events) or "remote" ([[remote]] events)
@@ -207,8 +216,14 @@ class Scenario:
     envelope: bool = True
     #: the [robot] table (None: the nominal robot)
     robot: RobotVariant | None = None
-    #: the [plant] table's imperfection models (default: none, the ideal plant)
+    #: the [plant] table's imperfection models (load_scenario: the "typical" preset with the table's keys)
     plant_model: PlantModel = PlantModel()
+
+    def known_failure_at(self, seed: int) -> str | None:
+        """The known_failure note if it holds at IMU-noise seed `seed`, else None."""
+        if self.known_failure_seeds is not None and seed not in self.known_failure_seeds:
+            return None
+        return self.known_failure
 
 
 # -- the [plant] table ----------------------------------------------------------------------------
@@ -232,7 +247,7 @@ PLANT_KEYS: dict[str, PlantKey] = {
     "attitude": PlantKey(str, "ahrs", "the IMU quaternion's source", ATTITUDE_SOURCES),
     "quantise": PlantKey(bool, True, "bus quantisation of feedback and commands"),
     "envelope": PlantKey(bool, True, "the motors' torque-speed envelopes"),
-    **{k: PlantKey(tuple if r.length else float, getattr(PlantModel(), k), r.doc) for k, r in MODEL_RULES.items()},
+    **{k: PlantKey(tuple if r.length else bool if r.boolean else float, getattr(PlantModel(), k), r.doc) for k, r in MODEL_RULES.items()},
 }
 #: [plant] keys that may also stand at the top level of a scenario file (the older form)
 TOP_LEVEL_PLANT_KEYS = ("control_hz", "noise", "latency_periods", "bus", "attitude")
@@ -268,9 +283,17 @@ def check_plant_value(ck: _Checker, key: str, value: Any, timestep_s: float) -> 
 
 
 def _plant_table(ck: _Checker, doc: dict, timestep_s: float) -> dict[str, Any]:
+    """The [plant] values: the preset's models (`preset`, default DEFAULT_PRESET) with the table's keys over them."""
     table = doc.get("plant", {})
     if not isinstance(table, dict):
         raise ck.fail("plant", "must be a table ([plant])", table)
+    table = dict(table)
+    preset = table.pop("preset", DEFAULT_PRESET)
+    if preset not in PRESETS:
+        raise ck.fail("plant.preset", f"must be one of {', '.join(PRESETS)}", preset)
+    base = PlantModel.preset(preset)
+    if "latency_periods" in table or "latency_periods" in doc:
+        base = dataclasses.replace(base, latency_s=None)  # whole periods asked for: the preset's time gives way
     out = {}
     for k, spec in PLANT_KEYS.items():
         if k in table and k in doc:
@@ -279,6 +302,8 @@ def _plant_table(ck: _Checker, doc: dict, timestep_s: float) -> dict[str, Any]:
             out[k] = check_plant_value(ck, f"plant.{k}", table[k], timestep_s)
         elif k in doc:
             out[k] = check_plant_value(ck, k, doc[k], timestep_s)
+        elif k in MODEL_RULES:
+            out[k] = getattr(base, k)
         else:
             out[k] = spec.default
     for k in table:
@@ -289,9 +314,14 @@ def _plant_table(ck: _Checker, doc: dict, timestep_s: float) -> dict[str, Any]:
     return out
 
 
-def plant_model_of(plant: dict[str, Any]) -> PlantModel:
-    """The imperfection models among checked [plant] values."""
-    return PlantModel(**{k: v for k, v in plant.items() if k in MODEL_RULES})
+def plant_model_of(plant: dict[str, Any], ck: _Checker | None = None) -> PlantModel:
+    """The imperfection models among checked [plant] values (a combination the models refuse names ck's file)."""
+    try:
+        return PlantModel(**{k: v for k, v in plant.items() if k in MODEL_RULES})
+    except PlantModelError as e:
+        if ck is None:
+            raise
+        raise ck.fail(f"plant.{e.key}", e.msg, e.value) from None
 
 
 def robot_table(ck: _Checker, table: Any, where: str = "robot") -> RobotVariant:
@@ -373,10 +403,18 @@ def load_scenario(path_or_name: str | Path) -> Scenario:
         "",
         {"description", "scene", "duration_s", "criterion"},
         {"keyframe", "control_hz", "noise", "latency_periods", "command", "disturbance", "figure", "known_failure",
-         "bus", "command_source", "remote", "attitude", "plant", "robot"},
+         "known_failure_seeds", "bus", "command_source", "remote", "attitude", "plant", "robot"},
     )  # fmt: skip
     description = ck.string(doc["description"], "description")
     known_failure = ck.string(doc["known_failure"], "known_failure") if "known_failure" in doc else None
+    known_failure_seeds = None
+    if "known_failure_seeds" in doc:
+        seeds = doc["known_failure_seeds"]
+        if known_failure is None:
+            raise ck.fail("known_failure_seeds", "needs a known_failure note", seeds)
+        if not isinstance(seeds, list) or not seeds or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in seeds):
+            raise ck.fail("known_failure_seeds", "must be a non-empty list of whole numbers >= 0", seeds)
+        known_failure_seeds = tuple(seeds)
     scene = ck.string(doc["scene"], "scene")
     try:
         model = wm.load(scene)
@@ -417,6 +455,7 @@ def load_scenario(path_or_name: str | Path) -> Scenario:
         path=path,
         description=description,
         known_failure=known_failure,
+        known_failure_seeds=known_failure_seeds,
         scene=scene,
         keyframe=keyframe,
         duration_s=duration_s,
@@ -434,7 +473,7 @@ def load_scenario(path_or_name: str | Path) -> Scenario:
         quantise=plant["quantise"],
         envelope=plant["envelope"],
         robot=robot,
-        plant_model=plant_model_of(plant),
+        plant_model=plant_model_of(plant, ck),
     )
 
 
