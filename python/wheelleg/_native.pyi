@@ -50,6 +50,7 @@ __all__ = [
     "encode_motion",
     "lqr_gain",
     "parse_dbus",
+    "step_batch",
 ]
 
 __version__: str
@@ -612,3 +613,18 @@ class Plant:
     def period_s(self) -> float: ...
     @property
     def envelopes(self) -> list[list[float]]: ...
+
+def step_batch(
+    plants: list[Plant],
+    randoms: list[object],
+    controllers: list[Controller | None],
+    actions: npt.NDArray[np.float64],
+    mode: str,
+    threads: int = 1,
+) -> dict[str, npt.NDArray[np.float64] | npt.NDArray[np.float32]]:
+    """One control period of each robot (wheelleg.gym): ``plants[i]`` with its random streams
+    ``randoms[i]`` and, in modes "residual" and "command", its controller ``controllers[i]``;
+    ``actions``: (N, 6) motor-frame N·m ("torque": the torques; "residual": added to the
+    controller's) or (N, 8) Command vectors ("command"). GIL released, ``threads`` OS threads.
+    Returns (N, width) blocks: sensor, sensor_fresh, command (in force), telemetry (zeros without
+    a controller), truth, torque_cmd_nm, torque_applied_nm, and time_s (N,)."""

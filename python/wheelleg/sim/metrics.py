@@ -80,9 +80,15 @@ def _telemetry(log: Log, name: str) -> np.ndarray:
         raise MetricError(str(e.args[0])) from None
 
 
-def _fall_flags(log: Log, w: np.ndarray) -> np.ndarray:
+def fallen(body_ground_contact: np.ndarray, phi_rad: np.ndarray, roll_rad: np.ndarray) -> np.ndarray:
+    """The scenarios' fall, per sample (truth columns of the same names): a non-wheel robot geom
+    touches the ground, or |φ| or |roll| > FALL_ANGLE_DEG. The gym environments terminate on it."""
     lim = math.radians(FALL_ANGLE_DEG)
-    return (log["truth_body_ground_contact"][w] > 0.5) | (np.abs(log["truth_phi_rad"][w]) > lim) | (np.abs(log["truth_roll_rad"][w]) > lim)
+    return (np.asarray(body_ground_contact) > 0.5) | (np.abs(phi_rad) > lim) | (np.abs(roll_rad) > lim)
+
+
+def _fall_flags(log: Log, w: np.ndarray) -> np.ndarray:
+    return fallen(log["truth_body_ground_contact"][w], log["truth_phi_rad"][w], log["truth_roll_rad"][w])
 
 
 def _settle_index(ok: np.ndarray) -> int | None:

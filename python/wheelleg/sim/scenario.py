@@ -708,35 +708,10 @@ def run_scenario(
     """
     sc = path_or_name if isinstance(path_or_name, Scenario) else load_scenario(path_or_name)
     wall0 = time.perf_counter()
-    sim = Simulation(
-        sc.scene,
-        control_hz=sc.control_hz,
-        seed=seed,
-        noise=sc.noise,
-        latency=sc.latency_periods,
-        controller=controller,
-        bus=sc.bus,
-        command_source=sc.command_source,
-        attitude=sc.attitude,
-        quantise=sc.quantise,
-        envelope=sc.envelope,
-        robot=sc.robot,
-        plant=sc.plant_model,
-    )
-    sim.reset(sc.keyframe)
+    sim = scenario_simulation(sc, seed, controller)
     hz = sc.control_hz
-    # every event lands on a control instant; stable sort keeps file order at equal times
-    events: list[tuple[int, Callable[[], None]]] = []
-    for c in sc.commands:
-        events.append((round(c.t_s * hz), functools.partial(_command_now, sim, c)))
-    for r in sc.remotes:
-        events.append((round(r.t_s * hz), functools.partial(sim.set_remote, **r.fields)))
     end = round(sc.duration_s * hz)
-    for d in sc.disturbances:
-        events.append((round(d.t_s * hz), functools.partial(_disturb, sim, d)))
-        if d.kind in FAULT_KINDS and round((d.t_s + d.duration_s) * hz) < end:
-            events.append((round((d.t_s + d.duration_s) * hz), functools.partial(_apply_fault, sim, d, False)))
-    events.sort(key=lambda e: e[0])
+    events = scenario_events(sim, sc)
     step = max(1, round(slice_s * hz)) if progress is not None else end + 1
     logs: list[Log] = []
     done = 0
@@ -761,6 +736,46 @@ def run_scenario(
     result = evaluate(sc, log, seed)
     result.wall_time_s = time.perf_counter() - wall0
     return result
+
+
+def scenario_simulation(sc: Scenario, seed: int = 0, controller: Any = None) -> Simulation:
+    """The Simulation a scenario runs in (its scene, plant and robot), reset to its keyframe."""
+    sim = Simulation(
+        sc.scene,
+        control_hz=sc.control_hz,
+        seed=seed,
+        noise=sc.noise,
+        latency=sc.latency_periods,
+        controller=controller,
+        bus=sc.bus,
+        command_source=sc.command_source,
+        attitude=sc.attitude,
+        quantise=sc.quantise,
+        envelope=sc.envelope,
+        robot=sc.robot,
+        plant=sc.plant_model,
+    )
+    sim.reset(sc.keyframe)
+    return sim
+
+
+def scenario_events(sim: Simulation, sc: Scenario) -> list[tuple[int, Callable[[], None]]]:
+    """The scenario's commands, remote inputs and disturbances on `sim` as (control period, apply),
+    sorted by period: every event lands on a control instant; the stable sort keeps file order
+    at equal times. Each `apply` is called before the period it names is run."""
+    hz = sc.control_hz
+    events: list[tuple[int, Callable[[], None]]] = []
+    for c in sc.commands:
+        events.append((round(c.t_s * hz), functools.partial(_command_now, sim, c)))
+    for r in sc.remotes:
+        events.append((round(r.t_s * hz), functools.partial(sim.set_remote, **r.fields)))
+    end = round(sc.duration_s * hz)
+    for d in sc.disturbances:
+        events.append((round(d.t_s * hz), functools.partial(_disturb, sim, d)))
+        if d.kind in FAULT_KINDS and round((d.t_s + d.duration_s) * hz) < end:
+            events.append((round((d.t_s + d.duration_s) * hz), functools.partial(_apply_fault, sim, d, False)))
+    events.sort(key=lambda e: e[0])
+    return events
 
 
 def _command_now(sim: Simulation, c: CommandEvent) -> None:

@@ -12,6 +12,7 @@ mod controller;
 mod errors;
 mod fivebar;
 mod gains;
+mod gym;
 mod plant;
 mod protocol;
 
@@ -25,5 +26,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     gains::register(m)?;
     protocol::register(m)?;
     plant::register(m)?;
+    gym::register(m)?;
     Ok(())
 }

@@ -27,7 +27,7 @@ use wheelleg_sil::SilError;
 
 use crate::controller::PyController;
 
-fn to_py(e: SilError) -> PyErr {
+pub(crate) fn to_py(e: SilError) -> PyErr {
     match e {
         SilError::Value(m) => PyValueError::new_err(m),
         other => PyRuntimeError::new_err(other.to_string()),
@@ -83,12 +83,17 @@ fn biases_of(b: [f64; 8]) -> ImuBiases {
 /// numpy's generators behind the plant's streams (`imu_noise_block()`, `loss_block()`).
 /// Holds no GIL: it takes it for the call (once per block of thousands of periods), so
 /// the loop around the core controller can run with the GIL released.
-struct PyRandom {
+pub(crate) struct PyRandom {
     obj: Py<PyAny>,
-    err: Option<PyErr>,
+    pub(crate) err: Option<PyErr>,
 }
 
 impl PyRandom {
+    /// The streams of `random` (wheelleg.sim.plant.RandomStreams); also used by gym.rs.
+    pub(crate) fn new(random: &Bound<'_, PyAny>) -> PyRandom {
+        PyRandom { obj: random.clone().unbind(), err: None }
+    }
+
     fn block(&mut self, method: &str) -> Result<Vec<f64>, SilError> {
         let got = Python::with_gil(|py| {
             self.obj.bind(py).call_method0(method).and_then(|b| {
@@ -227,7 +232,8 @@ impl PeriodController for PyPeriodController<'_> {
 /// The emulated robot around one MjModel / MjData (see wheelleg.sim.Simulation).
 #[pyclass(name = "Plant", module = "wheelleg._native")]
 pub struct PyPlant {
-    inner: Plant,
+    /// also stepped by gym.rs (a batch of plants, one period per call)
+    pub(crate) inner: Plant,
     // keep the MuJoCo objects alive (Physics points into them)
     _model: PyObject,
     _data: PyObject,

@@ -1,0 +1,199 @@
+"""N robots stepped one control period at a time in Rust: what the single and the vector env share.
+
+Each robot is a `wheelleg.sim.Simulation` of one campaign run (`make_run(campaign, sample,
+scenario)`: its robot variant, plant knobs, IMU seed, pushes and set points), built by the
+scenario code (`scenario_simulation`, `scenario_events`), so an episode is the run
+`wheelleg run SCENARIO --campaign FILE --sample K` makes. A step applies the scenario
+events due, then `wheelleg._native.step_batch` runs one period of every robot (GIL released,
+threads across robots) around the action.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import wheelleg
+from wheelleg import _native, motors
+from wheelleg.campaign.sampling import make_run
+from wheelleg.campaign.spec import Campaign, load_campaign, remote_ranges
+from wheelleg.gym.tasks import COMMAND_INDEX, TRUTH_SLICES, Task, truth_column
+from wheelleg.sim.metrics import fallen
+from wheelleg.sim.plant import MOTOR_JOINTS
+from wheelleg.sim.scenario import scenario_events, scenario_simulation
+from wheelleg.sim.simulation import COMMAND_FIELDS, Simulation
+
+ACTION_MODES = ("torque", "residual", "command")
+#: "command" mode: the action's elements, each in [-1, 1], mapped piecewise linearly onto the remote's
+#: range of the field with 0 at the default command (COMMAND_FIELDS: at rest, standing leg length),
+#: -1 at the range's low end, +1 at its high end; jump: > 0 asks for a jump; enable and
+#: turn_compensation stay on.
+COMMAND_ACTION_FIELDS = ("speed_m_s", "yaw_rate_rad_s", "leg_length_m", "pitch_rad", "roll_rad", "jump")
+#: each motor's peak torque (models/params.toml via wheelleg.motors), N·m: a normalised torque of 1
+PEAK_TORQUE_NM = np.array([motors.ACTUATOR_MOTORS[j].peak_torque_nm for j in MOTOR_JOINTS])
+N_SENSOR = sum(w for _, w in _native.SENSOR_COLUMNS)
+N_FRESH = len(MOTOR_JOINTS) + 1
+N_COMMAND = len(COMMAND_FIELDS)
+N_TELEMETRY = len(wheelleg.TELEMETRY_NAMES)
+
+
+def observation_names(telemetry: bool) -> tuple[str, ...]:
+    """The observation vector's elements, in order."""
+    names = []
+    for name, width in _native.SENSOR_COLUMNS:
+        names += [f"sensor_{name}[{i}]" if width > 1 else f"sensor_{name}" for i in range(width)]
+    names += [f"fresh[{d}]" for d in (*MOTOR_JOINTS, "imu")]
+    names += [f"command_{k}" for k in COMMAND_FIELDS]
+    if telemetry:
+        names += [f"telemetry_{k}" for k in wheelleg.TELEMETRY_NAMES]
+    return tuple(names)
+
+
+def _command_scale() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Low end, default and high end of each float field of COMMAND_ACTION_FIELDS (the remote's ranges)."""
+    r = remote_ranges()
+    fields = COMMAND_ACTION_FIELDS[:-1]
+    lo = np.array([r[k][0] for k in fields])
+    hi = np.array([r[k][1] for k in fields])
+    default = np.array([float(COMMAND_FIELDS[k]) for k in fields])
+    return lo, default, hi
+
+
+@dataclass
+class Episode:
+    sim: Simulation
+    controller: wheelleg.Controller
+    sample: int
+    events: list[tuple[int, Callable[[], None]]]
+    next_event: int
+    end_period: int
+
+
+class RobotBatch:
+    """N robots of one task; `start(i, sample)` begins robot i's episode, `step(rows, actions)` runs a period."""
+
+    def __init__(
+        self,
+        task: Task,
+        n: int,
+        mode: str,
+        campaign: str | Path | None,
+        scenario: str | None,
+        controller: dict[str, Any] | None,
+        residual_scale: float,
+        telemetry: bool,
+        episode_s: float | None,
+        threads: int,
+    ) -> None:
+        if mode not in ACTION_MODES:
+            raise ValueError(f"action mode must be one of {', '.join(ACTION_MODES)}, got {mode!r}")
+        if telemetry and mode == "torque":
+            raise ValueError('telemetry=True needs a controller in the loop: action mode "residual" or "command"')
+        if not residual_scale > 0.0:
+            raise ValueError(f"residual_scale must be > 0 (a share of each motor's peak torque), got {residual_scale!r}")
+        self.task = task
+        self.n = n
+        self.mode = mode
+        self.campaign: Campaign = load_campaign(campaign if campaign is not None else task.campaign)
+        self.scenario = scenario if scenario is not None else self.campaign.scenarios[0].name
+        base = self.campaign.scenario(self.scenario)
+        if base.command_source != "command":
+            raise ValueError(
+                f'{self.campaign.path}: scenario {base.name} takes its command from the remote; the gym needs command_source = "command"'
+            )
+        self.duration_s = base.duration_s if episode_s is None else float(episode_s)
+        if not 0.0 < self.duration_s <= base.duration_s:
+            raise ValueError(f"episode_s must be in (0, {base.duration_s:g}] s (scenario {base.name}'s duration), got {episode_s!r}")
+        self.controller_config = dict(controller or {})
+        wheelleg.Controller(**self.controller_config)  # a bad tunable fails here, not at the first episode
+        self.residual_scale = float(residual_scale)
+        self.telemetry = telemetry
+        self.threads = max(1, int(threads))
+        self.episodes: list[Episode | None] = [None] * n
+        self._lo, self._default, self._hi = _command_scale()
+
+    # -- episodes ------------------------------------------------------------------------------
+    def start(self, i: int, sample: int) -> None:
+        """Robot i begins the campaign run `sample` (its first period is run by the next `step`)."""
+        run = make_run(self.campaign, sample, self.scenario)
+        sc = run.scenario
+        ctrl = wheelleg.Controller(**self.controller_config)
+        sim = scenario_simulation(sc, run.imu_seed, ctrl)
+        self.episodes[i] = Episode(sim, ctrl, sample, scenario_events(sim, sc), 0, round(self.duration_s * sc.control_hz))
+
+    def _apply_events(self, ep: Episode) -> None:
+        k = ep.sim.plant.period
+        while ep.next_event < len(ep.events) and ep.events[ep.next_event][0] <= k:
+            ep.events[ep.next_event][1]()
+            ep.next_event += 1
+
+    # -- actions -------------------------------------------------------------------------------
+    def neutral_actions(self, n: int) -> np.ndarray:
+        """The action that adds nothing: zero torque / zero residual / the neutral command."""
+        return np.zeros((n, len(COMMAND_ACTION_FIELDS) if self.mode == "command" else len(MOTOR_JOINTS)), dtype=np.float32)
+
+    def _physical(self, actions: np.ndarray) -> np.ndarray:
+        a = np.clip(np.asarray(actions, dtype=float), -1.0, 1.0)
+        if self.mode == "torque":
+            return a * PEAK_TORQUE_NM
+        if self.mode == "residual":
+            return a * (self.residual_scale * PEAK_TORQUE_NM)
+        cmd = np.empty((len(a), N_COMMAND))
+        cmd[:] = [float(v) for v in COMMAND_FIELDS.values()]
+        f = a[:, :-1]
+        values = self._default + np.where(f >= 0.0, f * (self._hi - self._default), f * (self._default - self._lo))
+        for j, k in enumerate(COMMAND_ACTION_FIELDS[:-1]):
+            cmd[:, COMMAND_INDEX[k]] = values[:, j]
+        cmd[:, COMMAND_INDEX["jump"]] = a[:, -1] > 0.0
+        cmd[:, COMMAND_INDEX["enable"]] = 1.0
+        cmd[:, COMMAND_INDEX["turn_compensation"]] = 1.0
+        return cmd
+
+    # -- the period ----------------------------------------------------------------------------
+    def step(self, rows: np.ndarray, actions: np.ndarray) -> dict[str, np.ndarray]:
+        """One control period of the robots `rows` (indices) with `actions` (len(rows), action size);
+        returns the period's blocks (sensor, sensor_fresh, command, telemetry, truth, torques,
+        time_s), the observations, rewards, terminated and truncated flags, one row per robot."""
+        eps = [self.episodes[i] for i in rows]
+        if any(ep is None for ep in eps):
+            raise RuntimeError("step before reset: call reset() first")
+        live: list[Episode] = [ep for ep in eps if ep is not None]
+        for ep in live:
+            self._apply_events(ep)
+        sims = [ep.sim for ep in live]
+        ctrls: list[wheelleg.Controller | None] = [None if self.mode == "torque" else ep.controller for ep in live]
+        out: dict[str, np.ndarray] = dict(
+            _native.step_batch([s.plant for s in sims], [s._streams for s in sims], ctrls, self._physical(actions), self.mode, self.threads)
+        )
+        parts = [out["sensor"], out["sensor_fresh"], out["command"]]
+        if self.telemetry:
+            parts.append(out["telemetry"])
+        out["obs"] = np.concatenate(parts, axis=1).astype(np.float32)
+        truth = out["truth"]
+        fell = fallen(
+            truth_column(truth, "truth_body_ground_contact"), truth_column(truth, "truth_phi_rad"), truth_column(truth, "truth_roll_rad")
+        )
+        diverged = np.array([s.plant.diverged for s in sims], dtype=bool)
+        out["diverged"] = diverged
+        out["terminated"] = fell | diverged | ~np.isfinite(out["obs"]).all(axis=1)
+        out["obs"] = np.nan_to_num(out["obs"], nan=0.0, posinf=0.0, neginf=0.0)
+        out["truncated"] = np.array([s.plant.period >= ep.end_period for s, ep in zip(sims, live)], dtype=bool)
+        out["reward"] = self.task.rewards(truth, out["command"], out["torque_applied_nm"], PEAK_TORQUE_NM)
+        out["sample"] = np.array([ep.sample for ep in live], dtype=np.int64)
+        return out
+
+
+def info_of(out: dict[str, np.ndarray], row: int) -> dict[str, Any]:
+    """The single env's info: ground truth of the period just run (never in the observation)."""
+    info: dict[str, Any] = {"time_s": float(out["time_s"][row]), "campaign_sample": int(out["sample"][row])}
+    for name, s in TRUTH_SLICES.items():
+        v = out["truth"][row, s]
+        info[name] = float(v[0]) if len(v) == 1 else v.copy()
+    info["torque_applied_nm"] = out["torque_applied_nm"][row].copy()
+    info["torque_cmd_nm"] = out["torque_cmd_nm"][row].copy()
+    info["diverged"] = bool(out["diverged"][row])
+    return info

@@ -1,0 +1,179 @@
+"""wheelleg.gym: the registered envs pass gymnasium's checker in every action mode, are
+deterministic with a seed, run the campaign's episode exactly, terminate on the scenarios' fall,
+and the vector env steps the same trajectories as single envs (autoreset NEXT_STEP)."""
+
+from __future__ import annotations
+
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from gymnasium.vector import AutoresetMode
+
+import wheelleg
+import wheelleg.gym  # registers the envs
+from wheelleg.campaign.sampling import make_run
+from wheelleg.gym import ACTION_MODES, ENV_IDS, WheellegEnv, WheellegVectorEnv, observation_names
+from wheelleg.gym.robots import PEAK_TORQUE_NM
+from wheelleg.sim.metrics import FALL_ANGLE_DEG, MODE_CODES
+from wheelleg.sim.scenario import run_scenario
+
+
+@pytest.mark.parametrize("mode", ACTION_MODES)
+@pytest.mark.parametrize("env_id", sorted(ENV_IDS))
+def test_check_env(env_id: str, mode: str) -> None:
+    env = gymnasium.make(env_id, action_mode=mode, episode_s=0.2)
+    check_env(env.unwrapped)
+    obs, info = env.reset(seed=1)
+    assert obs.shape == env.observation_space.shape == (len(observation_names(False)),)
+    assert "truth_phi_rad" in info and "truth_phi_rad" not in observation_names(True)
+    env.close()
+
+
+def test_telemetry_observation_and_bad_arguments() -> None:
+    env = WheellegEnv("Balance", action_mode="residual", telemetry=True, episode_s=0.1)
+    obs, _ = env.reset(seed=0)
+    names = observation_names(True)
+    assert obs.shape == (len(names),) and len(names) - len(observation_names(False)) == len(wheelleg.TELEMETRY_NAMES)
+    for _ in range(50):
+        obs, *_ = env.step(np.zeros(6, dtype=np.float32))
+    assert obs[names.index("telemetry_mode")] == MODE_CODES["Balance"]
+    with pytest.raises(ValueError, match="action mode must be one of"):
+        WheellegEnv(action_mode="torques")
+    with pytest.raises(ValueError, match="telemetry=True needs a controller"):
+        WheellegEnv(action_mode="torque", telemetry=True)
+    with pytest.raises(ValueError, match="unknown task"):
+        WheellegEnv(task="Jump")
+    with pytest.raises(ValueError, match="episode_s must be in"):
+        WheellegEnv(episode_s=100.0)
+    with pytest.raises(ValueError, match="gain_scale"):
+        WheellegEnv(controller={"gain_scale": float("nan")})
+    with pytest.raises(ValueError, match="action must have shape"):
+        env.step(np.zeros(3, dtype=np.float32))
+
+
+def _rollout(env: WheellegEnv, seed: int, steps: int, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    obs0, info = env.reset(seed=seed)
+    obs, rew = [obs0], []
+    for k in range(steps):
+        o, r, term, trunc, _ = env.step(actions[k])
+        obs.append(o)
+        rew.append(r)
+        if term or trunc:
+            break
+    return np.array(obs), np.array(rew), info["campaign_sample"]
+
+
+def test_seeding_is_deterministic() -> None:
+    env = WheellegEnv("VelocityTracking", action_mode="residual", episode_s=0.5)
+    actions = np.random.default_rng(0).uniform(-0.3, 0.3, (100, 6)).astype(np.float32)
+    a = _rollout(env, 5, 100, actions)
+    b = _rollout(env, 5, 100, actions)
+    c = _rollout(env, 6, 100, actions)
+    np.testing.assert_array_equal(a[0], b[0])
+    np.testing.assert_array_equal(a[1], b[1])
+    assert a[2] == b[2] and c[2] != a[2]
+    assert not np.array_equal(a[0][:, :28], c[0][:, :28])
+
+
+def test_zero_residual_episode_is_the_campaign_run() -> None:
+    """Zero residual is the shipped controller: the episode is the campaign run
+    `wheelleg run s02_balance_rest --campaign balance.toml --sample K` bit for bit (its pushes
+    included), so the env adds nothing to the plant and the scenario code's events."""
+    env = WheellegEnv("Balance", action_mode="residual", episode_s=3.0)
+    _, info = env.reset(options={"sample": 11})
+    run = make_run(env._robots.campaign, 11, "s02_balance_rest")
+    assert run.pushes, "the balance campaign pushes every episode"
+    phi, x = [info["truth_phi_rad"]], [info["truth_pos_m"][0]]
+    for _ in range(1499):
+        _, _, term, trunc, info = env.step(np.zeros(6, dtype=np.float32))
+        phi.append(info["truth_phi_rad"])
+        x.append(info["truth_pos_m"][0])
+    assert trunc and not term
+    log = run_scenario(run.scenario, seed=run.imu_seed).log
+    np.testing.assert_array_equal(np.array(phi), log["truth_phi_rad"][:1500])
+    np.testing.assert_array_equal(np.array(x), log["truth_pos_m"][:1500, 0])
+
+
+def test_torque_mode_is_the_policy_alone_and_falls() -> None:
+    """Zero torque is the controller switched off: the robot falls, and the episode ends on the
+    scenarios' fall (body on the ground or |pitch|/|roll| beyond FALL_ANGLE_DEG)."""
+    env = WheellegEnv("Balance", action_mode="torque", episode_s=5.0)
+    env.reset(seed=2)
+    a = np.array([0.5, -0.5, 0.25, -0.25, 0.1, -0.1], dtype=np.float32)
+    _, _, _, _, info = env.step(a)
+    np.testing.assert_allclose(info["torque_cmd_nm"], a * PEAK_TORQUE_NM, rtol=1e-6)
+    steps = 0
+    term = trunc = False
+    while not (term or trunc):
+        _, _, term, trunc, info = env.step(np.zeros(6, dtype=np.float32))
+        steps += 1
+    assert term and not trunc, "the unpowered robot must fall within 5 s"
+    fell_by_angle = max(abs(info["truth_phi_rad"]), abs(info["truth_roll_rad"])) > np.radians(FALL_ANGLE_DEG)
+    assert fell_by_angle or info["truth_body_ground_contact"] > 0.5
+    # the shipped controller (zero residual) stands through the same start
+    env = WheellegEnv("Balance", action_mode="residual", episode_s=1.0)
+    env.reset(seed=2)
+    for _ in range(steps):
+        _, _, term, _, _ = env.step(np.zeros(6, dtype=np.float32))
+        assert not term
+
+
+def test_command_mode_drives_the_controller() -> None:
+    """Mode "command": +0.5 on speed asks for half the remote's top speed; the robot drives forward."""
+    env = WheellegEnv("VelocityTracking", action_mode="command", episode_s=2.0)
+    env.reset(seed=3)
+    a = np.zeros(6, dtype=np.float32)
+    a[0] = 0.5
+    a[5] = -1.0
+    for _ in range(900):
+        _, _, term, _, info = env.step(a)
+        assert not term
+    assert info["truth_forward_vel_m_s"] > 0.3
+
+
+def test_registration_and_vector_entry_point() -> None:
+    env = gymnasium.make_vec("wheelleg/Balance-v0", num_envs=2, episode_s=0.1)
+    assert isinstance(env.unwrapped, WheellegVectorEnv)
+    assert env.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+    obs, info = env.reset(seed=0)
+    assert obs.shape == (2, len(observation_names(False))) and info["_truth_phi_rad"].all()
+    env.close()
+
+
+@pytest.mark.parametrize("mode", ["residual", "torque"])
+def test_vector_env_gives_the_single_envs_trajectories(mode: str) -> None:
+    """Robot i of the vector env (threads=2) with reset(seed=s) runs what WheellegEnv with
+    reset(seed=s+i) runs, through autoresets (NEXT_STEP: the step after an end resets)."""
+    n, steps, seed = 3, 160, 40
+    kw = dict(task="Balance", action_mode=mode, episode_s=0.1 if mode == "residual" else 0.2)
+    actions = np.random.default_rng(1).uniform(-0.2, 0.2, (steps, n, 6)).astype(np.float32)
+    vec = WheellegVectorEnv(n, threads=2, **kw)
+    obs, info = vec.reset(seed=seed)
+    v_obs, v_rew, v_done, v_sample = [obs], [], [], [info["campaign_sample"]]
+    for k in range(steps):
+        obs, rew, term, trunc, info = vec.step(actions[k])
+        v_obs.append(obs)
+        v_rew.append(rew)
+        v_done.append(term | trunc)
+        v_sample.append(info["campaign_sample"])
+    v_done_a = np.array(v_done)
+    assert v_done_a.any(axis=0).all(), "every robot must reach an episode end to test autoreset"
+    for i in range(n):
+        env = WheellegEnv(**kw)
+        o, inf = env.reset(seed=seed + i)
+        s_obs, s_rew, s_sample = [o], [], [inf["campaign_sample"]]
+        ended = False
+        for k in range(steps):
+            if ended:
+                o, inf = env.reset()
+                r, ended = 0.0, False
+            else:
+                o, r, term, trunc, inf = env.step(actions[k, i])
+                ended = term or trunc
+            s_obs.append(o)
+            s_rew.append(r)
+            s_sample.append(inf["campaign_sample"])
+        np.testing.assert_array_equal(np.array(v_obs)[:, i], np.array(s_obs))
+        np.testing.assert_array_equal(np.array(v_rew)[:, i], np.array(s_rew))
+        np.testing.assert_array_equal(np.array(v_sample)[:, i], np.array(s_sample))
