@@ -88,12 +88,12 @@ class WheellegEnv(gymnasium.Env):
         if sample is None:
             sample = int(self.np_random.integers(self._robots.campaign.samples))
         self._robots.start(0, int(sample))
-        out = self._robots.step(np.zeros(1, dtype=int), self._robots.neutral_actions(1))
+        out = self._robots.step(self._robots.neutral_actions(1))
         return out["obs"][0], info_of(out, 0)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         a = np.asarray(action, dtype=np.float32)
         if a.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape} ({self.action_mode} mode), got {a.shape}")
-        out = self._robots.step(np.zeros(1, dtype=int), a[None])
+        out = self._robots.step(a[None])
         return out["obs"][0], float(out["reward"][0]), bool(out["terminated"][0]), bool(out["truncated"][0]), info_of(out, 0)

@@ -74,7 +74,7 @@ class Episode:
 
 
 class RobotBatch:
-    """N robots of one task; `start(i, sample)` begins robot i's episode, `step(rows, actions)` runs a period."""
+    """N robots of one task; `start(i, sample)` begins robot i's episode, `step(actions)` runs a period of all."""
 
     def __init__(
         self,
@@ -114,6 +114,14 @@ class RobotBatch:
         self.telemetry = telemetry
         self.threads = max(1, int(threads))
         self.episodes: list[Episode | None] = [None] * n
+        # per robot, for step_batch and the vectorised checks (set by `start`)
+        self._plants: list[Any] = [None] * n
+        self._streams: list[Any] = [None] * n
+        self._controllers: list[wheelleg.Controller | None] = [None] * n
+        self._period = np.zeros(n, dtype=np.int64)  # periods run since the episode began
+        self._next_due = np.full(n, np.iinfo(np.int64).max)  # period of the next scenario event
+        self._end = np.zeros(n, dtype=np.int64)
+        self._sample = np.zeros(n, dtype=np.int64)
         self._lo, self._default, self._hi = _command_scale()
 
     # -- episodes ------------------------------------------------------------------------------
@@ -123,13 +131,22 @@ class RobotBatch:
         sc = run.scenario
         ctrl = wheelleg.Controller(**self.controller_config)
         sim = scenario_simulation(sc, run.imu_seed, ctrl)
-        self.episodes[i] = Episode(sim, ctrl, sample, scenario_events(sim, sc), 0, round(self.duration_s * sc.control_hz))
+        ep = Episode(sim, ctrl, sample, scenario_events(sim, sc), 0, round(self.duration_s * sc.control_hz))
+        self.episodes[i] = ep
+        self._plants[i], self._streams[i] = sim.plant, sim._streams
+        self._controllers[i] = None if self.mode == "torque" else ctrl
+        self._period[i], self._end[i], self._sample[i] = 0, ep.end_period, sample
+        self._next_due[i] = ep.events[0][0] if ep.events else np.iinfo(np.int64).max
 
-    def _apply_events(self, ep: Episode) -> None:
-        k = ep.sim.plant.period
+    def _apply_events(self, i: int) -> None:
+        """Robot i's scenario events due before its next period, then the period of the next one."""
+        ep = self.episodes[i]
+        assert ep is not None
+        k = int(self._period[i])
         while ep.next_event < len(ep.events) and ep.events[ep.next_event][0] <= k:
             ep.events[ep.next_event][1]()
             ep.next_event += 1
+        self._next_due[i] = ep.events[ep.next_event][0] if ep.next_event < len(ep.events) else np.iinfo(np.int64).max
 
     # -- actions -------------------------------------------------------------------------------
     def neutral_actions(self, n: int) -> np.ndarray:
@@ -154,36 +171,35 @@ class RobotBatch:
         return cmd
 
     # -- the period ----------------------------------------------------------------------------
-    def step(self, rows: np.ndarray, actions: np.ndarray) -> dict[str, np.ndarray]:
-        """One control period of the robots `rows` (indices) with `actions` (len(rows), action size);
-        returns the period's blocks (sensor, sensor_fresh, command, telemetry, truth, torques,
-        time_s), the observations, rewards, terminated and truncated flags, one row per robot."""
-        eps = [self.episodes[i] for i in rows]
-        if any(ep is None for ep in eps):
+    def step(self, actions: np.ndarray) -> dict[str, np.ndarray]:
+        """One control period of every robot with `actions` (N, action size); returns the period's
+        blocks (sensor, sensor_fresh, command, telemetry, truth, torques, time_s), the observations,
+        rewards, terminated and truncated flags and campaign samples, one row per robot."""
+        if any(ep is None for ep in self.episodes):
             raise RuntimeError("step before reset: call reset() first")
-        live: list[Episode] = [ep for ep in eps if ep is not None]
-        for ep in live:
-            self._apply_events(ep)
-        sims = [ep.sim for ep in live]
-        ctrls: list[wheelleg.Controller | None] = [None if self.mode == "torque" else ep.controller for ep in live]
+        for i in np.flatnonzero(self._next_due <= self._period):
+            self._apply_events(int(i))
+        physical = self._physical(actions)
         out: dict[str, np.ndarray] = dict(
-            _native.step_batch([s.plant for s in sims], [s._streams for s in sims], ctrls, self._physical(actions), self.mode, self.threads)
+            _native.step_batch(self._plants, self._streams, self._controllers, physical, self.mode, self.threads)
         )
         parts = [out["sensor"], out["sensor_fresh"], out["command"]]
         if self.telemetry:
             parts.append(out["telemetry"])
-        out["obs"] = np.concatenate(parts, axis=1).astype(np.float32)
+        obs = np.concatenate(parts, axis=1).astype(np.float32)
+        finite = np.isfinite(obs).all(axis=1)
+        if not finite.all():
+            obs[~finite] = np.nan_to_num(obs[~finite], nan=0.0, posinf=0.0, neginf=0.0)
+        out["obs"] = obs
         truth = out["truth"]
         fell = fallen(
             truth_column(truth, "truth_body_ground_contact"), truth_column(truth, "truth_phi_rad"), truth_column(truth, "truth_roll_rad")
         )
-        diverged = np.array([s.plant.diverged for s in sims], dtype=bool)
-        out["diverged"] = diverged
-        out["terminated"] = fell | diverged | ~np.isfinite(out["obs"]).all(axis=1)
-        out["obs"] = np.nan_to_num(out["obs"], nan=0.0, posinf=0.0, neginf=0.0)
-        out["truncated"] = np.array([s.plant.period >= ep.end_period for s, ep in zip(sims, live)], dtype=bool)
+        self._period = out["period"]
+        out["terminated"] = fell | out["diverged"] | ~finite
+        out["truncated"] = self._period >= self._end
         out["reward"] = self.task.rewards(truth, out["command"], out["torque_applied_nm"], PEAK_TORQUE_NM)
-        out["sample"] = np.array([ep.sample for ep in live], dtype=np.int64)
+        out["sample"] = self._sample.copy()
         return out
 
 

@@ -57,7 +57,6 @@ class WheellegVectorEnv(VectorEnv):
         self.render_mode = None
         self._rngs: list[np.random.Generator | None] = [None] * num_envs
         self._autoreset = np.zeros(num_envs, dtype=bool)
-        self._rows = np.arange(num_envs)
 
     def _rng(self, i: int) -> np.random.Generator:
         g = self._rngs[i]
@@ -83,7 +82,7 @@ class WheellegVectorEnv(VectorEnv):
             raise ValueError(f"reset: options['samples'] needs {self.num_envs} sample indices, got {len(samples)}")
         for i in range(self.num_envs):
             self._start(i, None if samples is None else samples[i])
-        out = self._robots.step(self._rows, self._robots.neutral_actions(self.num_envs))
+        out = self._robots.step(self._robots.neutral_actions(self.num_envs))
         self._autoreset[:] = False
         return out["obs"], self._infos(out)
 
@@ -95,7 +94,7 @@ class WheellegVectorEnv(VectorEnv):
         for i in restart:
             self._start(int(i))
         a[restart] = 0.0  # the first period of an episode runs the neutral action, as reset does
-        out = self._robots.step(self._rows, a)
+        out = self._robots.step(a)
         for key in ("reward", "terminated", "truncated"):
             out[key][restart] = 0
         self._autoreset = out["terminated"] | out["truncated"]

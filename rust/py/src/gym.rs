@@ -133,10 +133,14 @@ struct Rows {
     torque_cmd_nm: Vec<f64>,
     torque_applied_nm: Vec<f64>,
     time_s: Vec<f64>,
+    period: Vec<i64>,
+    diverged: Vec<bool>,
 }
 
 impl Rows {
-    fn push(&mut self, log: &LogRows) {
+    fn push(&mut self, log: &LogRows, plant: &Plant) {
+        self.period.push(plant.period());
+        self.diverged.push(plant.diverged());
         self.sensor.extend_from_slice(&log.sensor);
         self.fresh.extend_from_slice(&log.fresh);
         self.command.extend_from_slice(&log.command);
@@ -160,6 +164,8 @@ impl Rows {
         d.set_item("torque_cmd_nm", self.torque_cmd_nm.into_pyarray(py).reshape([n, MOTORS])?)?;
         d.set_item("torque_applied_nm", self.torque_applied_nm.into_pyarray(py).reshape([n, MOTORS])?)?;
         d.set_item("time_s", self.time_s.into_pyarray(py))?;
+        d.set_item("period", self.period.into_pyarray(py))?;
+        d.set_item("diverged", self.diverged.into_pyarray(py))?;
         Ok(d)
     }
 }
@@ -169,7 +175,8 @@ impl Rows {
 /// `controllers[i]` (None in "torque" mode). `actions`: (N, 6) motor-frame N·m for
 /// "torque" and "residual", (N, 8) Command vectors for "command". Returns the period's
 /// rows by group (sensor, sensor_fresh, command in force, telemetry (zeros without a
-/// controller), truth, torque_cmd_nm, torque_applied_nm, time_s), each (N, width).
+/// controller), truth, torque_cmd_nm, torque_applied_nm, time_s, period (periods since reset after
+/// this one), diverged (MuJoCo flagged a bad qacc since reset)), each (N, width) or (N,).
 #[pyfunction]
 #[pyo3(signature = (plants, randoms, controllers, actions, mode, threads=1))]
 fn step_batch<'py>(
@@ -221,7 +228,7 @@ fn step_batch<'py>(
     let mut rows = Rows::default();
     for job in &mut jobs {
         match std::mem::replace(&mut job.out, Ok(LogRows::default())) {
-            Ok(log) => rows.push(&log),
+            Ok(log) => rows.push(&log, job.plant),
             Err(e) => {
                 return Err(job.random.err.take().unwrap_or_else(|| to_py(e)));
             }

@@ -1,0 +1,204 @@
+"""Vector-env throughput: robot-steps per second of `WheellegVectorEnv` against bare physics of the same robots.
+
+Usage:  python benchmarks/bench_gym.py [--robots N] [--periods K] [--rounds R] [--markdown BENCHMARKS.md]
+
+One robot-step is one control period of one robot (2 ms: two 1 ms physics steps, the plant's
+readings, the core controller, the envelopes, truth). N robots of wheelleg/Balance-v0 in mode
+"residual" with zero action (the shipped controller; benchmarks/gym_nominal.toml: the nominal robot,
+no pushes) run K periods from reset. Baselines on the same N models from the same initial states:
+
+- bare physics, threaded: the torques the vector env applied, replayed open loop by
+  `mujoco.rollout` (MuJoCo's C loop of `mj_step`) with as many threads as the vector env;
+- bare `mj_step` called from a Python loop over the N robots (one thread).
+
+Beside them: the vector env on one thread, one `WheellegEnv` stepped alone (`gymnasium.make`), and
+N `WheellegEnv` in a Python loop (`gymnasium.vector.SyncVectorEnv`). Every configuration runs once per
+round, in turn; the best round counts (a burst of load on a shared machine hits one round, not all).
+Resets are outside the timings.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import gymnasium
+import mujoco
+import numpy as np
+from mujoco import rollout
+
+import wheelleg.gym  # noqa: F401  (registers the envs)
+from wheelleg.bench import machine
+from wheelleg.gym import WheellegEnv, WheellegVectorEnv
+from wheelleg.sim.plant import MOTOR_JOINTS, MOTOR_SIGN
+
+ROOT = Path(__file__).resolve().parents[1]
+CAMPAIGN = ROOT / "benchmarks" / "gym_nominal.toml"
+SECTION = "<!-- appended: benchmarks/bench_gym.py -->"
+APPENDED = "<!-- appended: "
+
+
+def vector_run(n: int, k: int, threads: int) -> tuple[Callable[[], None], Callable[[], None], WheellegVectorEnv]:
+    env = WheellegVectorEnv(n, action_mode="residual", campaign=CAMPAIGN, threads=threads)
+    zero = np.zeros((n, 6), dtype=np.float32)
+
+    def prepare() -> None:
+        env.reset(seed=0)
+
+    def run() -> None:
+        for _ in range(k):
+            env.step(zero)
+
+    return prepare, run, env
+
+
+def replay(env: WheellegVectorEnv, k: int, threads: int) -> tuple[Callable[[], None], Callable[[], None]]:
+    """Physics alone on the vector env's own trajectories: each robot's applied torques, held over
+    the period's substeps, from the state after reset; `mujoco.rollout` with `threads` MjData."""
+    env.reset(seed=0)
+    sims = [ep.sim for ep in env._robots.episodes if ep is not None]
+    models = [s.model for s in sims]
+    m = models[0]
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state0 = np.zeros((len(sims), mujoco.mj_stateSize(m, spec)))
+    for i, s in enumerate(sims):
+        mujoco.mj_getState(s.model, s.data, state0[i], spec)
+    warm0 = np.array([s.data.qacc_warmstart for s in sims])
+    act = [m.actuator(j).id for j in MOTOR_JOINTS]
+    sub = sims[0].substeps
+    torques = np.zeros((k, len(sims), 6))
+    zero = np.zeros((len(sims), 6), dtype=np.float32)
+    for t in range(k):
+        _, _, _, _, info = env.step(zero)
+        torques[t] = info["torque_applied_nm"]
+    ctrl = np.zeros((len(sims), k * sub, m.nu))
+    ctrl[:, :, act] = np.repeat(torques.transpose(1, 0, 2) * MOTOR_SIGN, sub, axis=1)
+    datas = [mujoco.MjData(m) for _ in range(threads)]
+    out = np.zeros((len(sims), k * sub, state0.shape[1]))
+    ctrl_spec = mujoco.mjtState.mjSTATE_CTRL
+
+    def run_threaded() -> None:
+        rollout.rollout(models, datas, state0, ctrl, control_spec=ctrl_spec, initial_warmstart=warm0, state=out, persistent_pool=True)
+
+    steppers = [(mm, mujoco.MjData(mm)) for mm in models]
+
+    def run_python() -> None:
+        for i, (mm, d) in enumerate(steppers):
+            mujoco.mj_setState(mm, d, state0[i], spec)
+            for t in range(k * sub):
+                d.ctrl[act] = ctrl[i, t, act]
+                mujoco.mj_step(mm, d)
+
+    return run_threaded, run_python
+
+
+def single_run(k: int) -> tuple[Callable[[], None], Callable[[], None]]:
+    env = gymnasium.make("wheelleg/Balance-v0", action_mode="residual", campaign=CAMPAIGN)
+    zero = np.zeros(6, dtype=np.float32)
+
+    def run() -> None:
+        for _ in range(k):
+            env.step(zero)
+
+    return lambda: env.reset(seed=0), run
+
+
+def python_loop_run(n: int, k: int) -> tuple[Callable[[], None], Callable[[], None]]:
+    env = gymnasium.vector.SyncVectorEnv([lambda: WheellegEnv(action_mode="residual", campaign=CAMPAIGN) for _ in range(n)])
+    zero = np.zeros((n, 6), dtype=np.float32)
+
+    def run() -> None:
+        for _ in range(k):
+            env.step(zero)
+
+    return lambda: env.reset(seed=0), run
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--robots", type=int, default=32)
+    ap.add_argument("--periods", type=int, default=500)
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--threads", type=int, default=len(os.sched_getaffinity(0)))
+    ap.add_argument("--markdown", type=Path, help="replace this file's gym section (or append it)")
+    args = ap.parse_args()
+    n, k, th = args.robots, args.periods, args.threads
+    where = machine()
+    prep_v, run_v, env_v = vector_run(n, k, th)
+    prep_1, run_1, _ = vector_run(n, k, 1)
+    bare_threaded, bare_python = replay(env_v, k, th)
+    prep_s, run_s = single_run(k)
+    prep_p, run_p = python_loop_run(n, k)
+    nothing = lambda: None  # noqa: E731
+    configs: dict[str, tuple[Callable[[], None], Callable[[], None], int]] = {
+        f"vector env, {th} threads": (prep_v, run_v, n * k),
+        f"bare physics: mujoco.rollout, {th} threads": (nothing, bare_threaded, n * k),
+        "vector env, 1 thread": (prep_1, run_1, n * k),
+        "bare mj_step from a Python loop": (nothing, bare_python, n * k),
+        "single env (gymnasium.make)": (prep_s, run_s, k),
+        f"{n} single envs in a Python loop (SyncVectorEnv)": (prep_p, run_p, n * k),
+    }
+    best = {name: 0.0 for name in configs}
+    for r in range(args.rounds):
+        for name, (prepare, run, steps) in configs.items():
+            prepare()
+            t0 = time.perf_counter()
+            run()
+            rate = steps / (time.perf_counter() - t0)
+            best[name] = max(best[name], rate)
+            print(f"round {r + 1}: {name}: {rate:,.0f} robot-steps/s", flush=True)
+    vec, bare, vec1, bare_py, single, loop = configs
+    rows = [
+        (
+            vec,
+            best[vec],
+            bare,
+            best[bare],
+            "goal ≥ 0.8×: the plant, the core controller, truth and the env's Python per batch on top of the physics",
+        ),
+        (vec1, best[vec1], bare, best[bare], f"the threads' share: {best[vec] / best[vec1]:.2f}× from {th} threads on this machine"),
+        (bare_py, best[bare_py], bare, best[bare], "MuJoCo called per physics step from Python"),
+        (single, best[single], vec, best[vec], "one robot per call: the env's Python per step dominates"),
+        (loop, best[loop], vec, best[vec], "what batching in Rust saves"),
+    ]
+    table = ["| figure | robot-steps/s | baseline | baseline robot-steps/s | ratio | note |", "|---|---|---|---|---|---|"]
+    table += [f"| {a} | {va:,.0f} | {b} | {vb:,.0f} | {va / vb:.2f}× | {note} |" for a, va, b, vb, note in rows]
+    text = "\n".join(
+        [
+            SECTION,
+            "## Gym vector env",
+            "",
+            f"Measured {time.strftime('%Y-%m-%d')} on {where}; load average at the end {' '.join(f'{x:.2f}' for x in os.getloadavg())}; "
+            f"`python benchmarks/bench_gym.py --robots {n} --periods {k} --rounds {args.rounds}` (best of {args.rounds} rounds, "
+            f"taken in turn). A robot-step is one 2 ms control period of one robot (two 1 ms physics steps); {n} robots of "
+            "wheelleg/Balance-v0, mode residual with zero action (the shipped controller), the nominal robot "
+            "(benchmarks/gym_nominal.toml); the bare-physics baselines replay the torques the vector env applied from the same states.",
+            "",
+            *table,
+            "",
+        ]
+    )
+    print(text)
+    if args.markdown is not None:
+        write_section(args.markdown, text)
+
+
+def write_section(path: Path, text: str) -> None:
+    """Replace this script's section of `path` (up to the next appended section), or append it."""
+    old = path.read_text() if path.is_file() else ""
+    if SECTION in old:
+        head, tail = old.split(SECTION, 1)
+        rest = tail.split(APPENDED, 1)
+        after = APPENDED + rest[1] if len(rest) == 2 else ""
+        new = head + text + ("\n" + after if after else "")
+    else:
+        new = old.rstrip("\n") + "\n\n" + text
+    path.write_text(new)
+    print(f"written: {path}")
+
+
+if __name__ == "__main__":
+    main()
