@@ -55,9 +55,10 @@ def vector_run(n: int, k: int, threads: int) -> tuple[Callable[[], None], Callab
     return prepare, run, env
 
 
-def replay(env: WheellegVectorEnv, k: int, threads: int) -> tuple[Callable[[], None], Callable[[], None]]:
+def replay(env: WheellegVectorEnv, k: int, threads: int) -> tuple[Callable[[], None], Callable[[], None], Callable[[], None]]:
     """Physics alone on the vector env's own trajectories: each robot's applied torques, held over
-    the period's substeps, from the state after reset; `mujoco.rollout` with `threads` MjData."""
+    the period's substeps, from the state after reset: `mujoco.rollout` with `threads` MjData, with
+    one, and `mj_step` from a Python loop."""
     env.reset(seed=0)
     sims = [ep.sim for ep in env._robots.episodes if ep is not None]
     models = [s.model for s in sims]
@@ -76,12 +77,12 @@ def replay(env: WheellegVectorEnv, k: int, threads: int) -> tuple[Callable[[], N
         torques[t] = info["torque_applied_nm"]
     ctrl = np.zeros((len(sims), k * sub, m.nu))
     ctrl[:, :, act] = np.repeat(torques.transpose(1, 0, 2) * MOTOR_SIGN, sub, axis=1)
-    datas = [mujoco.MjData(m) for _ in range(threads)]
     out = np.zeros((len(sims), k * sub, state0.shape[1]))
     ctrl_spec = mujoco.mjtState.mjSTATE_CTRL
 
-    def run_threaded() -> None:
-        rollout.rollout(models, datas, state0, ctrl, control_spec=ctrl_spec, initial_warmstart=warm0, state=out, persistent_pool=True)
+    def rollout_with(nthread: int) -> Callable[[], None]:
+        datas = [mujoco.MjData(m) for _ in range(nthread)]
+        return lambda: rollout.rollout(models, datas, state0, ctrl, control_spec=ctrl_spec, initial_warmstart=warm0, state=out)
 
     steppers = [(mm, mujoco.MjData(mm)) for mm in models]
 
@@ -92,7 +93,22 @@ def replay(env: WheellegVectorEnv, k: int, threads: int) -> tuple[Callable[[], N
                 d.ctrl[act] = ctrl[i, t, act]
                 mujoco.mj_step(mm, d)
 
-    return run_threaded, run_python
+    return rollout_with(threads), rollout_with(1), run_python
+
+
+def sil_loop_run(env: WheellegVectorEnv, k: int) -> tuple[Callable[[], None], Callable[[], None]]:
+    """The same robots' plants without the env: each robot's `Simulation.run` for k periods in turn
+    (the SIL loop of rust/sil with the core controller inside, no Python per period)."""
+
+    def prepare() -> None:
+        env.reset(seed=0)
+
+    def run() -> None:
+        for ep in env._robots.episodes:
+            assert ep is not None
+            ep.sim.run(k * ep.sim.period_s)
+
+    return prepare, run
 
 
 def single_run(k: int) -> tuple[Callable[[], None], Callable[[], None]]:
@@ -119,8 +135,8 @@ def python_loop_run(n: int, k: int) -> tuple[Callable[[], None], Callable[[], No
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--robots", type=int, default=32)
-    ap.add_argument("--periods", type=int, default=500)
+    ap.add_argument("--robots", type=int, default=64)
+    ap.add_argument("--periods", type=int, default=250)
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--threads", type=int, default=len(os.sched_getaffinity(0)))
     ap.add_argument("--markdown", type=Path, help="replace this file's gym section (or append it)")
@@ -129,7 +145,8 @@ def main() -> None:
     where = machine()
     prep_v, run_v, env_v = vector_run(n, k, th)
     prep_1, run_1, _ = vector_run(n, k, 1)
-    bare_threaded, bare_python = replay(env_v, k, th)
+    bare_threaded, bare_one, bare_python = replay(env_v, k, th)
+    prep_l, run_l = sil_loop_run(env_v, k)
     prep_s, run_s = single_run(k)
     prep_p, run_p = python_loop_run(n, k)
     nothing = lambda: None  # noqa: E731
@@ -137,7 +154,9 @@ def main() -> None:
         f"vector env, {th} threads": (prep_v, run_v, n * k),
         f"bare physics: mujoco.rollout, {th} threads": (nothing, bare_threaded, n * k),
         "vector env, 1 thread": (prep_1, run_1, n * k),
+        "bare physics: mujoco.rollout, 1 thread": (nothing, bare_one, n * k),
         "bare mj_step from a Python loop": (nothing, bare_python, n * k),
+        "SIL loop alone: Simulation.run of each robot in turn": (prep_l, run_l, n * k),
         "single env (gymnasium.make)": (prep_s, run_s, k),
         f"{n} single envs in a Python loop (SyncVectorEnv)": (prep_p, run_p, n * k),
     }
@@ -150,20 +169,18 @@ def main() -> None:
             rate = steps / (time.perf_counter() - t0)
             best[name] = max(best[name], rate)
             print(f"round {r + 1}: {name}: {rate:,.0f} robot-steps/s", flush=True)
-    vec, bare, vec1, bare_py, single, loop = configs
+    vec, bare, vec1, bare1, bare_py, sil, single, loop = configs
+    plant_note = "the plant's own cost per period (readings, AHRS, controller, envelopes, truth), each robot's run in turn, one thread"
+    env_note = "what the env adds to the plant: the robots interleaved period by period (one call for all), observations, rewards, info"
     rows = [
-        (
-            vec,
-            best[vec],
-            bare,
-            best[bare],
-            "goal ≥ 0.8×: the plant, the core controller, truth and the env's Python per batch on top of the physics",
-        ),
-        (vec1, best[vec1], bare, best[bare], f"the threads' share: {best[vec] / best[vec1]:.2f}× from {th} threads on this machine"),
-        (bare_py, best[bare_py], bare, best[bare], "MuJoCo called per physics step from Python"),
+        (vec, best[vec], bare, best[bare], "goal ≥ 0.8×"),
+        (vec1, best[vec1], bare1, best[bare1], f"{th} threads give the vector env {best[vec] / best[vec1]:.2f}×, rollout {best[bare] / best[bare1]:.2f}×"),
+        (bare_py, best[bare_py], bare1, best[bare1], "MuJoCo called per physics step from Python"),
+        (sil, best[sil], bare1, best[bare1], plant_note),
+        (vec1, best[vec1], sil, best[sil], env_note),
         (single, best[single], vec, best[vec], "one robot per call: the env's Python per step dominates"),
         (loop, best[loop], vec, best[vec], "what batching in Rust saves"),
-    ]
+    ]  # fmt: skip
     table = ["| figure | robot-steps/s | baseline | baseline robot-steps/s | ratio | note |", "|---|---|---|---|---|---|"]
     table += [f"| {a} | {va:,.0f} | {b} | {vb:,.0f} | {va / vb:.2f}× | {note} |" for a, va, b, vb, note in rows]
     text = "\n".join(
