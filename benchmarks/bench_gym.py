@@ -13,7 +13,8 @@ no pushes) run K periods from reset. Baselines on the same N models from the sam
 
 Beside them: the vector env on one thread, one `WheellegEnv` stepped alone (`gymnasium.make`), and
 N `WheellegEnv` in a Python loop (`gymnasium.vector.SyncVectorEnv`). Every configuration runs once per
-round, in turn; the best round counts (a burst of load on a shared machine hits one round, not all).
+round, in turn; a ratio is the median over the rounds of the two rates measured in the same round
+(the load of a shared machine moves between rounds more than within one).
 Resets are outside the timings.
 """
 
@@ -137,7 +138,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--robots", type=int, default=64)
     ap.add_argument("--periods", type=int, default=250)
-    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--threads", type=int, default=len(os.sched_getaffinity(0)))
     ap.add_argument("--markdown", type=Path, help="replace this file's gym section (or append it)")
     args = ap.parse_args()
@@ -160,21 +161,29 @@ def main() -> None:
         "single env (gymnasium.make)": (prep_s, run_s, k),
         f"{n} single envs in a Python loop (SyncVectorEnv)": (prep_p, run_p, n * k),
     }
-    best = {name: 0.0 for name in configs}
+    rates: dict[str, list[float]] = {name: [] for name in configs}
     for r in range(args.rounds):
         for name, (prepare, run, steps) in configs.items():
             prepare()
             t0 = time.perf_counter()
             run()
-            rate = steps / (time.perf_counter() - t0)
-            best[name] = max(best[name], rate)
-            print(f"round {r + 1}: {name}: {rate:,.0f} robot-steps/s", flush=True)
+            rates[name].append(steps / (time.perf_counter() - t0))
+            print(f"round {r + 1}: {name}: {rates[name][-1]:,.0f} robot-steps/s", flush=True)
+    best = {name: float(np.median(v)) for name, v in rates.items()}
+
+    def per_round(a: str, b: str) -> str:
+        return ", ".join(f"{x / y:.2f}" for x, y in zip(rates[a], rates[b]))
+
+    def ratio(a: str, b: str) -> float:
+        """The median over rounds of a / b measured in the same round (the load moves between rounds)."""
+        return float(np.median(np.array(rates[a]) / np.array(rates[b])))
+
     vec, bare, vec1, bare1, bare_py, sil, single, loop = configs
     plant_note = "the plant's own cost per period (readings, AHRS, controller, envelopes, truth), each robot's run in turn, one thread"
     env_note = "what the env adds to the plant: the robots interleaved period by period (one call for all), observations, rewards, info"
     rows = [
         (vec, best[vec], bare, best[bare], "goal ≥ 0.8×"),
-        (vec1, best[vec1], bare1, best[bare1], f"{th} threads give the vector env {best[vec] / best[vec1]:.2f}×, rollout {best[bare] / best[bare1]:.2f}×"),
+        (vec1, best[vec1], bare1, best[bare1], f"{th} threads give the vector env {ratio(vec, vec1):.2f}×, rollout {ratio(bare, bare1):.2f}×"),
         (bare_py, best[bare_py], bare1, best[bare1], "MuJoCo called per physics step from Python"),
         (sil, best[sil], bare1, best[bare1], plant_note),
         (vec1, best[vec1], sil, best[sil], env_note),
@@ -182,19 +191,24 @@ def main() -> None:
         (loop, best[loop], vec, best[vec], "what batching in Rust saves"),
     ]  # fmt: skip
     table = ["| figure | robot-steps/s | baseline | baseline robot-steps/s | ratio | note |", "|---|---|---|---|---|---|"]
-    table += [f"| {a} | {va:,.0f} | {b} | {vb:,.0f} | {va / vb:.2f}× | {note} |" for a, va, b, vb, note in rows]
+    table += [f"| {a} | {va:,.0f} | {b} | {vb:,.0f} | {ratio(a, b):.2f}× | {note} |" for a, va, b, vb, note in rows]
     text = "\n".join(
         [
             SECTION,
             "## Gym vector env",
             "",
             f"Measured {time.strftime('%Y-%m-%d')} on {where}; load average at the end {' '.join(f'{x:.2f}' for x in os.getloadavg())}; "
-            f"`python benchmarks/bench_gym.py --robots {n} --periods {k} --rounds {args.rounds}` (best of {args.rounds} rounds, "
-            f"taken in turn). A robot-step is one 2 ms control period of one robot (two 1 ms physics steps); {n} robots of "
+            f"`python benchmarks/bench_gym.py --robots {n} --periods {k} --rounds {args.rounds}` ({args.rounds} rounds, the "
+            "configurations taken in turn; rates are medians over the rounds, ratios the medians of the ratios within a round). "
+            f"A robot-step is one 2 ms control period of one robot (two 1 ms physics steps); {n} robots of "
             "wheelleg/Balance-v0, mode residual with zero action (the shipped controller), the nominal robot "
             "(benchmarks/gym_nominal.toml); the bare-physics baselines replay the torques the vector env applied from the same states.",
             "",
             *table,
+            "",
+            "The ratios of each round (the machine's load moves them more than any change of code): vector env / rollout, "
+            f"{th} threads: {per_round(vec, bare)}; 1 thread: {per_round(vec1, bare1)}; SIL loop alone / rollout, 1 thread: "
+            f"{per_round(sil, bare1)}.",
             "",
         ]
     )

@@ -141,12 +141,12 @@ def test_registration_and_vector_entry_point() -> None:
     env.close()
 
 
-@pytest.mark.parametrize("mode", ["residual", "torque"])
+@pytest.mark.parametrize("mode", ACTION_MODES)
 def test_vector_env_gives_the_single_envs_trajectories(mode: str) -> None:
     """Robot i of the vector env (threads=2) with reset(seed=s) runs what WheellegEnv with
     reset(seed=s+i) runs, through autoresets (NEXT_STEP: the step after an end resets)."""
     n, steps, seed = 3, 160, 40
-    kw = dict(task="Balance", action_mode=mode, episode_s=0.1 if mode == "residual" else 0.2)
+    kw = dict(task="Balance", action_mode=mode, episode_s=0.2 if mode == "torque" else 0.1)
     actions = np.random.default_rng(1).uniform(-0.2, 0.2, (steps, n, 6)).astype(np.float32)
     vec = WheellegVectorEnv(n, threads=2, **kw)
     obs, info = vec.reset(seed=seed)
