@@ -135,7 +135,10 @@ def test_command_mode_drives_the_controller() -> None:
 def test_registration_and_vector_entry_point() -> None:
     env = gymnasium.make_vec("wheelleg/Balance-v0", num_envs=2, episode_s=0.1)
     assert isinstance(env.unwrapped, WheellegVectorEnv)
-    assert env.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+    # the installed gymnasium's own default, which the vector env follows
+    sync = gymnasium.vector.SyncVectorEnv([lambda: WheellegEnv(episode_s=0.1)])
+    assert env.metadata["autoreset_mode"] == sync.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+    sync.close()
     obs, info = env.reset(seed=0)
     assert obs.shape == (2, len(observation_names(False))) and info["_truth_phi_rad"].all()
     env.close()
