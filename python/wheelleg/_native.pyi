@@ -272,6 +272,7 @@ class Controller:
         support_mass_scale: float = 1.0,
         liftoff_n: float | None = None,
         velocity_process_var_scale: float = 1.0,
+        attitude_aid: bool = True,
     ) -> Controller:
         """The default configuration, changed by knobs for robustness studies and
         the scenario suite's mutants (tests/sim/test_mutants.py); all default to
@@ -285,7 +286,10 @@ class Controller:
         mass in the support-force estimate; ``liftoff_n`` the off-ground
         threshold (N, below the 12 N touchdown threshold; None: 3 N);
         ``velocity_process_var_scale`` the velocity estimator's process noise
-        (> 0). Non-finite or out-of-range values raise ``ValueError``.
+        (> 0); ``attitude_aid`` False stops feeding the body acceleration known
+        from odometry (forward, centripetal v·ψ̇) to the SIL's and the firmware's
+        attitude filter (the unaided AHRS). Non-finite or out-of-range values
+        raise ``ValueError``.
         """
     def step(self, sensors: SensorFrame, command: Command, dt: float) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float32]]:
         """One control period of ``dt`` seconds.

@@ -123,6 +123,21 @@ def test_empty_window_and_unknown_parameter_are_errors():
         m("settle_time_s", log, band=1.0)
 
 
+def test_attitude_estimate_error_against_the_truth():
+    # the estimate pitched 0.5 deg nose down and rolled 2 deg over [1, 2] s; level elsewhere
+    t = np.arange(0.0, 3.0, 0.002)
+    on = (t >= 1.0) & (t < 2.0)
+    roll, pitch = np.where(on, math.radians(2.0), 0.0), np.where(on, math.radians(0.5), 0.0)
+    cr, sr, cp, sp = np.cos(roll / 2), np.sin(roll / 2), np.cos(pitch / 2), np.sin(pitch / 2)
+    quat = np.stack([cr * cp, sr * cp, cr * sp, -sr * sp], axis=1)  # q_y(pitch) ⊗ q_x(roll)
+    log = synthetic_log(t, sensor_imu_quat_wxyz=quat, truth_pitch_rad=np.full(len(t), math.radians(0.2)))
+    err = METRICS["max_attitude_err_deg"]
+    assert err(log, 0.0, 0.9) == pytest.approx(0.2, abs=1e-9)  # pitch truth 0.2 deg, estimate level
+    assert err(log, 0.0, 3.0) == pytest.approx(2.0, abs=1e-9)  # the roll
+    only_pitch = synthetic_log(t, sensor_imu_quat_wxyz=np.stack([cp, 0 * cp, sp, 0 * cp], axis=1))
+    assert err(only_pitch, 0.0, 3.0) == pytest.approx(0.5, abs=1e-9)
+
+
 def test_registry_units_and_kinds():
     assert METRICS["fell"].boolean and METRICS["slip_flagged"].boolean and METRICS["recovered"].boolean
     assert not METRICS["drift_m"].boolean

@@ -97,6 +97,11 @@ def test_shipped_scenarios_load_and_cover_the_issue():
         "s14_jump_onto_step": {("final_height_m", ">=", 0.3), ("fell", "==", False)},
         "s15_jump_turning": {("jumps_landed", ">=", 1), ("fell", "==", False)},
     }
+    # issue 17, aided attitude: pitch/roll estimate error <= 1 deg through circles and
+    # figure-eights at 1.5 m/s and 1.5 rad/s, the fast turn, the jumps and the drops
+    aided = ["s30a_drive_circles", "s30b_drive_figure_eight", "s04b_turn_drive_comp", "s13_jump_in_place"]
+    for name in aided + [f"s12_drop_{h}_v{v}" for h in ("030", "050", "100") for v in ("05", "10")]:
+        want.setdefault(name, set()).add(("max_attitude_err_deg", "<=", 1.0))
     # zero off-ground false positives over every balance and motion scenario
     for name in balance - {"s10_disabled"} | {"s11a_support_standing", "s11b_support_driving", "s11c_support_bumps"}:
         assert ("false_liftoffs", "<=", 0) in {(c.metric, c.op, c.threshold) for c in load_scenario(name).criteria}, name

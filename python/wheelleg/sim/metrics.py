@@ -134,6 +134,24 @@ def pitch_excursion_deg(log: Log, t0_s: float, t1_s: float, before_s: float = 0.
     return math.degrees(float(np.max(np.abs(phi[_rows(log, t0_s, t1_s)] - rest))))
 
 
+def _roll_pitch_of(quat_wxyz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Z-Y-X roll and pitch (about +y, nose down positive, as the log's truth) of (n, 4) wxyz quaternions, rad."""
+    w, x, y, z = quat_wxyz.T
+    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
+    return roll, pitch
+
+
+@metric("deg")
+def max_attitude_err_deg(log: Log, t0_s: float, t1_s: float) -> float:
+    """Largest error of the on-board attitude estimate (the IMU quaternion the controller gets:
+    the AHRS output with attitude = "ahrs") against the truth, roll or pitch, in the window."""
+    w = _rows(log, t0_s, t1_s)
+    roll, pitch = _roll_pitch_of(log["sensor_imu_quat_wxyz"][w])
+    err = np.maximum(np.abs(roll - log["truth_roll_rad"][w]), np.abs(pitch - log["truth_pitch_rad"][w]))
+    return math.degrees(float(np.max(err)))
+
+
 @metric("deg")
 def max_abs_roll_deg(log: Log, t0_s: float, t1_s: float) -> float:
     """Largest |roll| of the body in the window."""

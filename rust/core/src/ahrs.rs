@@ -244,7 +244,24 @@ impl Ahrs {
     /// frame, `dt_s` since the previous sample. Returns the attitude body →
     /// world (w, x, y, z), unit norm, never NaN.
     pub fn update(&mut self, gyro_rad_s: [f32; 3], accel_m_s2: [f32; 3], dt_s: f32) -> [f32; 4] {
+        self.update_aided(gyro_rad_s, accel_m_s2, [0.0; 3], dt_s)
+    }
+
+    /// As [`Ahrs::update`], with the body's own acceleration known from elsewhere
+    /// (odometry, leg kinematics): `aid_m_s2` (m/s², gravity excluded) in the level
+    /// heading frame (x forward along the heading, y left, z up). It is rotated into
+    /// the body with the predicted attitude and removed from the accelerometer before
+    /// the correction, so the specific force that is left is gravity also while the
+    /// robot accelerates or turns. A non-finite aid counts as none.
+    pub fn update_aided(
+        &mut self,
+        gyro_rad_s: [f32; 3],
+        accel_m_s2: [f32; 3],
+        aid_m_s2: [f32; 3],
+        dt_s: f32,
+    ) -> [f32; 4] {
         self.status.accel_used = false;
+        // Initialisation takes the raw sample: without an attitude the aid has no body frame.
         let gravity = self.plausible_gravity(accel_m_s2);
         // After a gap in the data (an IMU outage) the attitude is not known any
         // more: start again from the next plausible gravity, as at power-up.
@@ -272,7 +289,13 @@ impl Ahrs {
             *o = g.clamp(-lim, lim) + i;
         }
         self.quat_wxyz = integrate(self.quat_wxyz, omega, dt_s);
-        if let Some(a) = gravity {
+        let aided = if aid_m_s2.iter().all(|v| v.is_finite()) && aid_m_s2.iter().any(|&v| v != 0.0) {
+            let known = heading_to_body(self.quat_wxyz, aid_m_s2);
+            self.plausible_gravity(sub(accel_m_s2, known))
+        } else {
+            gravity
+        };
+        if let Some(a) = aided {
             let correction = self.correct(a, dt_s);
             self.quat_wxyz = integrate(self.quat_wxyz, correction, dt_s);
         }
@@ -336,6 +359,11 @@ fn dot(a: [f32; 3], b: [f32; 3]) -> f32 {
     ax * bx + ay * by + az * bz
 }
 
+fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
+    let ([ax, ay, az], [bx, by, bz]) = (a, b);
+    [ax - bx, ay - by, az - bz]
+}
+
 fn cross(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
     let ([ax, ay, az], [bx, by, bz]) = (a, b);
     [ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx]
@@ -360,6 +388,23 @@ fn normalised(q: [f32; 4]) -> Option<[f32; 4]> {
 fn gravity_in_body(q: [f32; 4]) -> [f32; 3] {
     let [w, x, y, z] = q;
     [2.0 * (x * z - w * y), 2.0 * (y * z + w * x), w * w - x * x - y * y + z * z]
+}
+
+/// Vector `v` of the level heading frame (the world turned by the yaw of `q`) in the
+/// body frame: R(q)ᵀ R_z(ψ) v. Zero when the body x axis is within ~6° of vertical
+/// (no heading).
+fn heading_to_body(q: [f32; 4], v: [f32; 3]) -> [f32; 3] {
+    let [w, x, y, z] = q;
+    let col0 = [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z), 2.0 * (x * z - w * y)];
+    let col1 = [2.0 * (x * y - w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z + w * x)];
+    let col2 = [2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y)];
+    let h = math::sqrt(col0[0] * col0[0] + col0[1] * col0[1]);
+    if !(h > 0.1) {
+        return [0.0; 3];
+    }
+    let (c, s) = (col0[0] / h, col0[1] / h);
+    let world = [c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]];
+    [dot(col0, world), dot(col1, world), dot(col2, world)]
 }
 
 /// Roll and pitch (Z-Y-X, yaw 0) that make the unit specific force `a` read
@@ -579,6 +624,57 @@ mod tests {
         // A small residual acceleration (0.1 m/s², 0.6°) is accepted.
         ahrs.update([0.0; 3], [0.1, 0.0, 9.81], DT);
         assert!(ahrs.status().accel_used);
+    }
+
+    #[test]
+    fn the_aid_keeps_a_steady_turn_level_that_tilts_the_unaided_filter() {
+        // 30 s of a level circle at 1.5 m/s and 1.5 rad/s (2.25 m/s² to the left,
+        // 12.9° of apparent tilt), the gyro reading the yaw rate.
+        let (v, w) = (1.5f32, 1.5f32);
+        let run = |aid: [f32; 3]| {
+            let mut ahrs = Ahrs::settled(AhrsConfig::DEFAULT, IDENTITY);
+            let step = axis_angle([0.0, 0.0, 1.0], w * DT);
+            let mut truth = IDENTITY;
+            let mut worst = 0.0f32;
+            for _ in 0..(30.0 / DT) as usize {
+                truth = normalised(qmul(truth, step)).unwrap();
+                let q = ahrs.update_aided([0.0, 0.0, w], [0.0, v * w, 9.81], aid, DT);
+                worst = worst.max(tilt_error(q, truth));
+            }
+            worst
+        };
+        let unaided = run([0.0; 3]);
+        let aided = run([0.0, v * w, 0.0]);
+        assert!(unaided > 5.0 * DEG, "unaided: {}°", unaided / DEG); // 8.3°: the recovery trusts it
+        assert!(aided < 0.01 * DEG, "aided: {}°", aided / DEG);
+    }
+
+    #[test]
+    fn the_aid_is_rotated_from_the_heading_frame_into_the_body() {
+        // Yawed 120°, nose up 8°, rolled 5°, accelerating at 2 m/s² along the heading and
+        // 1 m/s² up: the accelerometer minus the aid is gravity, accepted at once.
+        let tilt = qmul(axis_angle([0.0, 1.0, 0.0], -8.0 * DEG), axis_angle([1.0, 0.0, 0.0], 5.0 * DEG));
+        let truth = qmul(axis_angle([0.0, 0.0, 1.0], 120.0 * DEG), tilt);
+        let aid = [2.0, 0.0, 1.0];
+        let (s, c) = (libm::sinf(120.0 * DEG), libm::cosf(120.0 * DEG));
+        let world = [c * aid[0], s * aid[0], aid[2] + 9.81];
+        // R(q)ᵀ world, through the conjugate rotation of the test's own quaternion product.
+        let conj = [truth[0], -truth[1], -truth[2], -truth[3]];
+        let r = qmul(qmul(conj, [0.0, world[0], world[1], world[2]]), truth);
+        let accel = [r[1], r[2], r[3]];
+        let mut ahrs = Ahrs::settled(AhrsConfig::DEFAULT, truth);
+        for _ in 0..1000 {
+            let q = ahrs.update_aided([0.0; 3], accel, aid, DT);
+            assert!(ahrs.status().accel_used);
+            assert!(tilt_error(q, truth) < 0.01 * DEG, "{}°", tilt_error(q, truth) / DEG);
+        }
+        // Without the aid the same sample is 11° off gravity: rejected.
+        ahrs.update([0.0; 3], accel, DT);
+        assert!(!ahrs.status().accel_used);
+        // A non-finite aid counts as none; a body with no heading (x axis vertical) gets none.
+        ahrs.update_aided([0.0; 3], accel, [f32::NAN, 0.0, 0.0], DT);
+        assert!(!ahrs.status().accel_used);
+        assert_eq!(heading_to_body(axis_angle([0.0, 1.0, 0.0], -90.0 * DEG), aid), [0.0; 3]);
     }
 
     #[test]

@@ -17,8 +17,9 @@
 //!   PB0 gyro), blocking transfers in the control loop. Registers, init
 //!   sequence, scaling and axis mapping are the core's
 //!   [`wheelleg_core::protocol::bmi088`]; every period both chip ids are
-//!   checked, both data blocks read, and the core's Mahony filter
-//!   ([`Ahrs`]) turns gyro + accelerometer into the attitude quaternion. A
+//!   checked, both data blocks read, and the core's IMU pipeline
+//!   ([`ImuFrontend`]: the Mahony filter aided by the controller's known
+//!   acceleration, gyro-bias removal) turns them into the frame's reading. A
 //!   chip-id or SPI error leaves the IMU stale for that period; the device
 //!   monitor times it out after 10 ms (controller `Fault`, motors limp).
 #![no_std]
@@ -43,12 +44,13 @@ use embassy_sync::blocking_mutex::raw::CriticalSectionRawMutex;
 use embassy_sync::blocking_mutex::Mutex;
 use embassy_time::{Duration, Instant, Ticker, Timer};
 use panic_halt as _;
-use wheelleg_core::ahrs::{Ahrs, AhrsConfig};
+use wheelleg_core::ahrs::AhrsConfig;
 use wheelleg_core::calibration::{CalibrationConfig, HipCalibration, HipReading};
 use wheelleg_core::config_store::{self, StoreStatus, StoredConfig};
 use wheelleg_core::controller::io::IMU_DEVICE;
 use wheelleg_core::controller::{Controller, ControllerConfig, ImuReading, Mode, SensorFrame, MOTORS};
 use wheelleg_core::devices::{Device, DeviceMonitor, MonitorConfig, WarningLevel};
+use wheelleg_core::imu_frame::ImuFrontend;
 use wheelleg_core::indicator::{self, BuzzerTone};
 use wheelleg_core::protocol::bmi088::{self, Bmi088Error, Chip, ImuSample, InitOp};
 use wheelleg_core::protocol::bus_load::ChassisBuses;
@@ -231,10 +233,10 @@ impl Bmi088 {
     }
 }
 
-/// The IMU: the BMI088 and the attitude filter fed by it.
+/// The IMU: the BMI088 and the core's IMU pipeline (attitude filter, bias removal) fed by it.
 struct Imu {
     dev: Bmi088,
-    ahrs: Ahrs,
+    frontend: ImuFrontend,
     /// The init sequence succeeded.
     ready: bool,
     /// Time of the previous good sample (µs, wrapping), for the filter's dt.
@@ -266,11 +268,11 @@ impl Imu {
     }
 
     /// The IMU reading of this period in the body frame (x forward, y left,
-    /// z up): the filter's attitude quaternion, the gyro minus the filter's
-    /// bias estimate (rad/s), the specific force (m/s²). `None` (stale) on a
-    /// chip-id or SPI error, before a successful init, and until the filter
-    /// has its first plausible accelerometer sample.
-    fn read(&mut self, now_us: u32) -> Option<ImuReading> {
+    /// z up), as [`ImuFrontend::update`] makes it, the filter aided by the
+    /// controller's `aid_m_s2` (its previous period's known acceleration). `None`
+    /// (stale) on a chip-id or SPI error, before a successful init, and until
+    /// the filter has its first plausible accelerometer sample.
+    fn read(&mut self, now_us: u32, aid_m_s2: [f32; 3]) -> Option<ImuReading> {
         if !self.ready {
             return None;
         }
@@ -286,16 +288,7 @@ impl Imu {
         // ignores dt outside (0, 50 ms], e.g. the first sample.
         let dt_s = self.last_us.map_or(0.0, |t| now_us.wrapping_sub(t) as f32 * 1e-6);
         self.last_us = Some(now_us);
-        let quat_wxyz = self.ahrs.update(sample.gyro_rad_s, sample.accel_m_s2, dt_s);
-        if !self.ahrs.status().initialised {
-            return None;
-        }
-        let bias = self.ahrs.gyro_bias_rad_s();
-        let mut gyro_rad_s = sample.gyro_rad_s;
-        for (g, b) in gyro_rad_s.iter_mut().zip(bias) {
-            *g -= b;
-        }
-        Some(ImuReading { quat_wxyz, gyro_rad_s, accel_m_s2: sample.accel_m_s2 })
+        self.frontend.update(sample.gyro_rad_s, sample.accel_m_s2, aid_m_s2, dt_s)
     }
 }
 
@@ -592,7 +585,7 @@ async fn main(spawner: Spawner) {
             cs_accel: Output::new(p.PA4, Level::High, Speed::VeryHigh),
             cs_gyro: Output::new(p.PB0, Level::High, Speed::VeryHigh),
         },
-        ahrs: Ahrs::new(AhrsConfig::DEFAULT),
+        frontend: ImuFrontend::new(AhrsConfig::DEFAULT),
         ready: false,
         last_us: None,
         errors: 0,
@@ -635,7 +628,7 @@ async fn main(spawner: Spawner) {
         ticker.next().await;
         period = period.wrapping_add(1);
         let t = now_us();
-        let imu = imu.read(t);
+        let imu = imu.read(t, chassis.controller.attitude_aid_m_s2());
         let (inputs, report) = SHARED.lock(|s| {
             let mut s = s.borrow_mut();
             if imu.is_some() {

@@ -1,11 +1,12 @@
 //! The IMU as the controller gets it: the model's gyro, accelerometer and attitude
 //! sensors plus a constant bias and white noise (BMI088-class, drawn by the caller's
-//! seeded stream), and the on-board attitude filter (the core's Mahony AHRS) run on the
-//! noisy samples at the control period, with its gyro bias estimate removed — what the
-//! firmware gives the controller. An `ImuModel` adds the mounting misalignment, scale
+//! seeded stream), and the firmware's IMU pipeline (the core's `ImuFrontend`: the Mahony
+//! AHRS aided by the controller's known acceleration, gyro-bias removal) run on the
+//! noisy samples at the control period — what the firmware gives the controller. An `ImuModel` adds the mounting misalignment, scale
 //! errors and a bias random walk (its steps drawn by the caller's seeded stream too).
 
-use wheelleg_core::ahrs::{Ahrs, AhrsConfig};
+use wheelleg_core::ahrs::AhrsConfig;
+use wheelleg_core::imu_frame::ImuFrontend;
 
 /// Constant IMU errors drawn once per seed.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -93,7 +94,7 @@ pub struct Imu {
     mount: [f64; 4],
     /// the random walks' present values: gyro (3) rad/s, accelerometer (3) m/s²
     walk: [f64; WALK_COLS],
-    ahrs: Option<Ahrs>,
+    ahrs: Option<ImuFrontend>,
     /// time since the filter's last sample, s (a long outage is a gap it restarts after)
     elapsed_s: f64,
 }
@@ -115,7 +116,7 @@ impl Imu {
             model,
             mount: small_rotation(mx, my, mz),
             walk: [0.0; WALK_COLS],
-            ahrs: ahrs.then(|| Ahrs::new(AhrsConfig::DEFAULT)),
+            ahrs: ahrs.then(|| ImuFrontend::new(AhrsConfig::DEFAULT)),
             elapsed_s: 0.0,
         }
     }
@@ -126,7 +127,7 @@ impl Imu {
         if self.ahrs.is_some() {
             let tilted = quat_mul(true_quat_wxyz, self.quat_bias);
             let q = if self.model.ideal() { tilted } else { quat_mul(tilted, self.mount) }.map(|v| v as f32);
-            self.ahrs = Some(Ahrs::settled(AhrsConfig::DEFAULT, q));
+            self.ahrs = Some(ImuFrontend::settled(AhrsConfig::DEFAULT, q));
         }
         self.elapsed_s = 0.0;
     }
@@ -144,9 +145,10 @@ impl Imu {
     }
 
     /// The reading of one sample with `noise` (NOISE_COLS values, already scaled) or none:
-    /// (quat, gyro with the filter's bias estimate removed, accel).
-    pub fn read(&mut self, s: ImuSample, noise: Option<&[f64]>) -> ([f64; 4], [f64; 3], [f64; 3]) {
-        self.read_with(s, noise, None)
+    /// (quat, gyro with the filter's bias estimate removed, accel); `None` while the filter
+    /// has no attitude (the firmware reports the IMU stale then).
+    pub fn read(&mut self, s: ImuSample, noise: Option<&[f64]>) -> Option<([f64; 4], [f64; 3], [f64; 3])> {
+        self.read_with(s, noise, None, [0.0; 3])
     }
 
     /// The sensor's own errors on a true sample: mounting rotation, scale, walked biases.
@@ -172,13 +174,16 @@ impl Imu {
         self.walk
     }
 
-    /// As `read`, with this sample's random-walk steps (`WALK_COLS` values) or none.
+    /// As `read`, with this sample's random-walk steps (`WALK_COLS` values) or none, and
+    /// the controller's known acceleration `aid_m_s2` for the filter (level heading frame,
+    /// m/s²; `Controller::attitude_aid_m_s2`).
     pub fn read_with(
         &mut self,
         s: ImuSample,
         noise: Option<&[f64]>,
         walk: Option<&[f64]>,
-    ) -> ([f64; 4], [f64; 3], [f64; 3]) {
+        aid_m_s2: [f32; 3],
+    ) -> Option<([f64; 4], [f64; 3], [f64; 3])> {
         let s = if self.model.ideal() { s } else { self.imperfect(s, walk) };
         let (mut q, mut gyro, mut accel) = (s.quat_wxyz, s.gyro_rad_s, s.accel_m_s2);
         let b = &self.biases;
@@ -193,15 +198,13 @@ impl Imu {
         } else if self.tilted() {
             q = quat_mul(q, self.quat_bias);
         }
-        if let Some(ahrs) = self.ahrs.as_mut() {
-            q = ahrs.update(gyro.map(|v| v as f32), accel.map(|v| v as f32), self.elapsed_s as f32).map(f64::from);
+        if let Some(frontend) = self.ahrs.as_mut() {
+            let dt_s = self.elapsed_s as f32;
             self.elapsed_s = 0.0;
-            let bias = ahrs.gyro_bias_rad_s();
-            for i in 0..3 {
-                gyro[i] -= f64::from(bias[i]);
-            }
+            let r = frontend.update(gyro.map(|v| v as f32), accel.map(|v| v as f32), aid_m_s2, dt_s)?;
+            return Some((r.quat_wxyz.map(f64::from), r.gyro_rad_s.map(f64::from), r.accel_m_s2.map(f64::from)));
         }
-        (q, gyro, accel)
+        Some((q, gyro, accel))
     }
 }
 
@@ -225,7 +228,7 @@ mod tests {
         let mut imu = Imu::new(biases, false);
         let s = ImuSample { quat_wxyz: [1.0, 0.0, 0.0, 0.0], gyro_rad_s: [0.0; 3], accel_m_s2: [0.0, 0.0, 9.81] };
         let noise = [0.001, 0.0, 0.0, 0.0, 0.0, 0.5, 0.0, 0.0, 0.0];
-        let (q, g, a) = imu.read(s, Some(&noise));
+        let (q, g, a) = imu.read(s, Some(&noise)).unwrap();
         assert_eq!(q, [1.0, 0.0, 0.0, 0.0]);
         assert!((g[0] - 0.011).abs() < 1e-15 && (a[1] - 0.02).abs() < 1e-15 && (a[2] - 10.31).abs() < 1e-12);
     }
@@ -237,10 +240,35 @@ mod tests {
         let s = ImuSample { quat_wxyz: [1.0, 0.0, 0.0, 0.0], gyro_rad_s: [0.0; 3], accel_m_s2: [0.0, 0.0, 9.81] };
         for _ in 0..100 {
             imu.tick(0.002);
-            let (q, _, _) = imu.read(s, None);
+            let (q, _, _) = imu.read(s, None).unwrap();
             assert!((q[0] - 1.0).abs() < 1e-6);
         }
         assert_eq!(imu.elapsed_s, 0.0);
+    }
+
+    #[test]
+    fn the_controllers_aid_reaches_the_filter() {
+        // 15 s of a level turn, 2.25 m/s² to the left: the aided filter stays level, the
+        // unaided one is dragged off once its recovery trusts the accelerometer.
+        let tilt_after = |aid: [f32; 3]| {
+            let mut imu = Imu::new(ImuBiases::default(), true);
+            imu.settle([1.0, 0.0, 0.0, 0.0]);
+            let mut q = [1.0, 0.0, 0.0, 0.0];
+            for k in 0..7500 {
+                let yaw = 1.5 * 0.002 * f64::from(k + 1);
+                let s = ImuSample {
+                    quat_wxyz: [(0.5 * yaw).cos(), 0.0, 0.0, (0.5 * yaw).sin()],
+                    gyro_rad_s: [0.0, 0.0, 1.5],
+                    accel_m_s2: [0.0, 2.25, 9.81],
+                };
+                imu.tick(0.002);
+                q = imu.read_with(s, None, None, aid).unwrap().0;
+            }
+            // tilt of the estimate: the angle of its z axis from vertical
+            (1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2])).acos()
+        };
+        assert!(tilt_after([0.0, 2.25, 0.0]) < 1e-3);
+        assert!(tilt_after([0.0; 3]) > 0.05);
     }
 
     #[test]
@@ -248,7 +276,7 @@ mod tests {
         let model = ImuModel { misalignment_rad: [0.0, 0.02, 0.0], ..ImuModel::default() };
         let mut imu = Imu::with_model(ImuBiases::default(), false, model);
         let s = ImuSample { quat_wxyz: [1.0, 0.0, 0.0, 0.0], gyro_rad_s: [0.0; 3], accel_m_s2: [0.0, 0.0, 9.81] };
-        let (q, _, a) = imu.read(s, None);
+        let (q, _, a) = imu.read(s, None).unwrap();
         // gravity seen by a sensor pitched 0.02 rad: a tilt of 0.02 rad on the x axis
         assert!((a[0] / a[2] + 0.02f64.tan()).abs() < 1e-12, "{a:?}");
         assert!((q[2] - 0.01f64.sin()).abs() < 1e-12);
@@ -256,8 +284,8 @@ mod tests {
         let mut imu = Imu::with_model(ImuBiases::default(), false, model);
         let s = ImuSample { quat_wxyz: [1.0, 0.0, 0.0, 0.0], gyro_rad_s: [1.0, 0.0, 0.0], accel_m_s2: [0.0; 3] };
         let step = [0.001, 0.0, 0.0, 0.0, 0.0, 0.002];
-        imu.read_with(s, None, Some(&step));
-        let (_, g, a) = imu.read_with(s, None, Some(&step));
+        imu.read_with(s, None, Some(&step), [0.0; 3]);
+        let (_, g, a) = imu.read_with(s, None, Some(&step), [0.0; 3]).unwrap();
         assert!((g[0] - (1.01 + 0.002)).abs() < 1e-12 && (a[2] - 0.004).abs() < 1e-12);
         assert_eq!(imu.walked_biases(), [0.002, 0.0, 0.0, 0.0, 0.0, 0.004]);
         assert!(ImuModel::default().ideal());

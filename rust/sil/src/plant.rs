@@ -102,6 +102,11 @@ pub trait PeriodController {
         torques: &mut [f64; MOTORS],
         telemetry: &mut [f32],
     ) -> Result<(), SilError>;
+    /// The body acceleration the controller knows, for the next period's attitude filter
+    /// (level heading frame, m/s²; `Controller::attitude_aid_m_s2`). Default: none.
+    fn attitude_aid_m_s2(&self) -> [f32; 3] {
+        [0.0; 3]
+    }
 }
 
 impl PeriodController for wheelleg_core::controller::Controller {
@@ -122,6 +127,10 @@ impl PeriodController for wheelleg_core::controller::Controller {
         *torques = act.torque_nm.map(f64::from);
         tel.write_to(telemetry);
         Ok(())
+    }
+
+    fn attitude_aid_m_s2(&self) -> [f32; 3] {
+        wheelleg_core::controller::Controller::attitude_aid_m_s2(self)
     }
 }
 
@@ -586,7 +595,7 @@ impl Plant {
                 self.command = command_values(&cmd);
                 log.remote_link[k] = link_code(link);
             }
-            self.read(random)?;
+            self.read(random, controller.attitude_aid_m_s2())?;
             for (f, &fresh) in row(&mut log.fresh, k, DEVICES).iter_mut().zip(&self.readings.fresh) {
                 *f = if fresh { 1.0 } else { 0.0 };
             }
@@ -676,7 +685,8 @@ impl Plant {
     }
 
     /// The readings of this period (after mj_step1).
-    fn read(&mut self, random: &mut dyn Randomness) -> Result<(), SilError> {
+    /// `aid_m_s2`: the controller's known acceleration for the attitude filter.
+    fn read(&mut self, random: &mut dyn Randomness, aid_m_s2: [f32; 3]) -> Result<(), SilError> {
         self.imu.tick(self.period_s);
         let mut raw = [[0.0; MOTORS]; 3];
         for m in 0..MOTORS {
@@ -696,7 +706,7 @@ impl Plant {
             for (q, r) in fb.iter().enumerate() {
                 self.readings.values[q * MOTORS..(q + 1) * MOTORS].copy_from_slice(r);
             }
-            return self.read_imu(random);
+            return self.read_imu(random, aid_m_s2);
         }
         self.draw_losses(random)?;
         let received: [bool; MOTORS] =
@@ -726,7 +736,7 @@ impl Plant {
         let imu_live = !self.faults.offline[IMU_DEVICE];
         self.readings.fresh[IMU_DEVICE] = imu_live;
         if imu_live && !self.faults.imu_stuck {
-            self.read_imu(random)?;
+            self.read_imu(random, aid_m_s2)?;
         }
         Ok(())
     }
@@ -738,7 +748,7 @@ impl Plant {
         core::array::from_fn(|q| core::array::from_fn(|m| self.quantiser.feedback[q][m].apply(raw[q][m])))
     }
 
-    fn read_imu(&mut self, random: &mut dyn Randomness) -> Result<(), SilError> {
+    fn read_imu(&mut self, random: &mut dyn Randomness, aid_m_s2: [f32; 3]) -> Result<(), SilError> {
         let [qa, ga, aa] = self.imu_adr;
         let s = ImuSample {
             quat_wxyz: core::array::from_fn(|i| self.p.sensordata(qa + i)),
@@ -751,7 +761,12 @@ impl Plant {
         } else {
             None
         };
-        let (q, g, a) = self.imu.read_with(s, noise, walk);
+        // no attitude yet (the filter restarts after a gap): stale, as on the robot
+        let Some((q, g, a)) = self.imu.read_with(s, noise, walk, aid_m_s2) else {
+            self.readings.fresh[IMU_DEVICE] = false;
+            return Ok(());
+        };
+        self.readings.fresh[IMU_DEVICE] = true;
         let imu = &mut self.readings.values[IMU_OFFSET..];
         imu[..4].copy_from_slice(&q);
         imu[4..7].copy_from_slice(&g);

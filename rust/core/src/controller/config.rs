@@ -1,5 +1,6 @@
 //! Every tunable of the chassis controller, with the seed robot's defaults.
 
+use super::attitude_aid::AttitudeAidConfig; // attitude aid
 use super::contact::ContactConfig;
 use super::estimator::VelocityEstimatorConfig;
 use super::filters::Pid;
@@ -109,6 +110,9 @@ pub struct ControllerConfig {
     pub contact: ContactConfig,
     /// Jumping.
     pub jump: JumpConfig,
+    // -- attitude aid (issue 17): the known acceleration fed to the AHRS ---------------
+    /// The body acceleration from odometry fed to the attitude filter (attitude_aid.rs).
+    pub attitude_aid: AttitudeAidConfig,
 }
 
 impl Default for ControllerConfig {
@@ -153,6 +157,7 @@ impl Default for ControllerConfig {
             },
             contact: ContactConfig::default(),
             jump: JumpConfig::default(),
+            attitude_aid: AttitudeAidConfig::default(),
         }
     }
 }

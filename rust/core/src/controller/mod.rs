@@ -8,6 +8,7 @@
 //! the scheduled K, leg-length PID with gravity feed-forward, roll, yaw,
 //! anti-split and turning terms, VMC) → limits → motor frames.
 
+pub mod attitude_aid;
 pub mod config;
 pub mod contact;
 pub mod estimator;
@@ -125,6 +126,8 @@ pub struct Controller {
     /// Time since a wheel was last on the ground after being airborne (s),
     /// capped at `GROUND_TIME_CAP_S`: a lift-off soon after a landing is its bounce.
     ground_time_s: f32,
+    /// attitude aid: the known body acceleration for the next AHRS update (attitude_aid.rs)
+    attitude_aid_m_s2: [f32; 3],
 }
 
 impl Default for Controller {
@@ -166,6 +169,7 @@ impl Controller {
             fall_time_s: 0.0,
             fall_push: false,
             ground_time_s: GROUND_TIME_CAP_S,
+            attitude_aid_m_s2: [0.0; 3], // attitude aid
         }
     }
 
@@ -193,6 +197,13 @@ impl Controller {
     /// `JumpConfig::push_s` of the fall).
     pub fn fall_pushing(&self) -> bool {
         self.fall_push && self.fall_time_s > 0.0 && self.fall_time_s < self.cfg.jump.push_s
+    }
+
+    /// The body's acceleration known from this period's estimates (m/s², gravity
+    /// excluded, level heading frame: forward, left, up), for the next sample's
+    /// attitude filter ([`crate::imu_frame::ImuFrontend::update`]).
+    pub fn attitude_aid_m_s2(&self) -> [f32; 3] {
+        self.attitude_aid_m_s2
     }
 
     /// The current jump phase.
@@ -271,6 +282,15 @@ impl Controller {
         let odometry = if airborne { self.velocity.v_m_s } else { odometry };
         let v_est = self.velocity.update(&self.cfg.estimator, att.accel_forward_m_s2, odometry, dt_s);
         self.x_m += (v_est - hip_rel) * dt_s;
+        // attitude aid (attitude_aid.rs): what the wheels say the body's acceleration is
+        let aid = attitude_aid::AidInput {
+            forward_accel_m_s2: self.velocity.wheel_accel_m_s2,
+            v_m_s: v_est,
+            yaw_rate_rad_s: att.yaw_rate_rad_s,
+            grounded: !airborne && legs_ok,
+            slip: self.velocity.slip,
+        };
+        self.attitude_aid_m_s2 = attitude_aid::known_acceleration(&self.cfg.attitude_aid, &aid);
         // Unplanned flight (rolling off an edge): the speed at lift-off decides
         // whether the legs push off the edge (see `JumpConfig::push_s`).
         let falling = airborne && self.mode == Mode::Balance && self.jump == JumpState::Idle;
