@@ -1,5 +1,6 @@
 //! Every tunable of the chassis controller, with the seed robot's defaults.
 
+use super::attitude_aid::AttitudeAidConfig; // attitude aid
 use super::contact::ContactConfig;
 use super::edge::EdgeConfig;
 use super::estimator::VelocityEstimatorConfig;
@@ -173,6 +174,9 @@ pub struct ControllerConfig {
     pub law: LawConfig,
     /// The edge machine's measured transitions (edge's block).
     pub edge: EdgeConfig,
+    // -- attitude aid (issue 17): the known acceleration fed to the AHRS ---------------
+    /// The body acceleration from odometry fed to the attitude filter (attitude_aid.rs).
+    pub attitude_aid: AttitudeAidConfig,
 }
 
 impl Default for ControllerConfig {
@@ -219,6 +223,7 @@ impl Default for ControllerConfig {
             jump: JumpConfig::default(),
             law: LawConfig::DEFAULT,
             edge: EdgeConfig::DEFAULT,
+            attitude_aid: AttitudeAidConfig::default(),
         }
     }
 }

@@ -8,6 +8,7 @@
 //! the scheduled K, leg-length PID with gravity feed-forward, roll, yaw,
 //! anti-split and turning terms, VMC) → limits → motor frames.
 
+pub mod attitude_aid;
 pub mod config;
 pub mod contact;
 pub mod edge;
@@ -152,6 +153,8 @@ pub struct Controller {
     prev_jump: bool,
     /// Unplanned flight: rolling off an edge or a curb.
     edge: EdgeMachine,
+    /// attitude aid: the known body acceleration for the next AHRS update (attitude_aid.rs)
+    attitude_aid_m_s2: [f32; 3],
 }
 
 impl Default for Controller {
@@ -191,6 +194,7 @@ impl Controller {
             jump_left_ground: false,
             prev_jump: false,
             edge: EdgeMachine::default(),
+            attitude_aid_m_s2: [0.0; 3], // attitude aid
         }
     }
 
@@ -222,6 +226,13 @@ impl Controller {
     /// The current phase of an unplanned flight (edge, curb).
     pub fn edge_state(&self) -> EdgeState {
         self.edge.state()
+    }
+
+    /// The body's acceleration known from this period's estimates (m/s², gravity
+    /// excluded, level heading frame: forward, left, up), for the next sample's
+    /// attitude filter ([`crate::imu_frame::ImuFrontend::update`]).
+    pub fn attitude_aid_m_s2(&self) -> [f32; 3] {
+        self.attitude_aid_m_s2
     }
 
     /// The current jump phase.
@@ -285,6 +296,15 @@ impl Controller {
         let odometry = if airborne { self.velocity.v_m_s } else { odometry };
         let v_est = self.velocity.update(&self.cfg.estimator, att.accel_forward_m_s2, odometry, dt_s);
         self.x_m += (v_est - hip_rel) * dt_s;
+        // attitude aid (attitude_aid.rs): what the wheels say the body's acceleration is
+        let aid = attitude_aid::AidInput {
+            forward_accel_m_s2: self.velocity.wheel_accel_m_s2,
+            v_m_s: v_est,
+            yaw_rate_rad_s: att.yaw_rate_rad_s,
+            grounded: !airborne && legs_ok,
+            slip: self.velocity.slip,
+        };
+        self.attitude_aid_m_s2 = attitude_aid::known_acceleration(&self.cfg.attitude_aid, &aid);
         self.update_edge(&att, &legs, airborne, v_est, dt_s);
         Estimate { att, legs, legs_ok, odometry_m_s: odometry, v_est_m_s: v_est, airborne }
     }
