@@ -74,6 +74,7 @@ pub const ROBOT: RobotParams = RobotParams {{
     standing_l0_m: {f32_literal(robot.standing_l0_m)},
     hip_torque_max_nm: {f32_literal(robot.hip_peak_torque_nm)},
     wheel_torque_max_nm: {f32_literal(robot.wheel_peak_torque_nm)},
+    wheel_no_load_speed_rad_s: {f32_literal(robot.wheel_no_load_speed_rad_s)},
 }};
 """
 

@@ -48,6 +48,7 @@ class RobotConstants:
     standing_l0_m: float  # leg length of the `standing` key (the MJCF's numeric)
     hip_peak_torque_nm: float  # hip actuators' ctrlrange
     wheel_peak_torque_nm: float  # wheel actuators' ctrlrange
+    wheel_no_load_speed_rad_s: float  # wheel motor's no-load speed (the MJCF's numeric)
 
 
 @dataclass(frozen=True)
@@ -259,15 +260,20 @@ class MjcfRobot:
             standing_l0_m=self._numeric("standing_l0_m", self._key_l0("standing", fb), 1e-6),
             hip_peak_torque_nm=self._peak_torque(("hip_a", "hip_e")),
             wheel_peak_torque_nm=self._peak_torque(("wheel",)),
+            wheel_no_load_speed_rad_s=self._numeric_value("wheel_no_load_speed_rad_s"),
         )
 
-    def _numeric(self, name: str, geometric: float, tol: float) -> float:
-        """A <custom><numeric> constant, checked against what the model's geometry says."""
+    def _numeric_value(self, name: str) -> float:
+        """A <custom><numeric> constant with nothing in the model to check it against."""
         m = self.model
         i = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_NUMERIC, name)
         if i < 0 or m.numeric_size[i] < 1:
             raise DesignError(f"model has no <numeric name={name!r}> (regenerate it with models/generate.py)")
-        v = float(m.numeric_data[m.numeric_adr[i]])
+        return float(m.numeric_data[m.numeric_adr[i]])
+
+    def _numeric(self, name: str, geometric: float, tol: float) -> float:
+        """A <custom><numeric> constant, checked against what the model's geometry says."""
+        v = self._numeric_value(name)
         if abs(v - geometric) > tol:
             raise DesignError(f"model numeric {name} = {v} disagrees with its geometry ({geometric})")
         return v

@@ -272,6 +272,8 @@ class Controller:
         support_mass_scale: float = 1.0,
         liftoff_n: float | None = None,
         velocity_process_var_scale: float = 1.0,
+        governor: bool = True,
+        sit_down: bool = True,
     ) -> Controller:
         """The default configuration, changed by knobs for robustness studies and
         the scenario suite's mutants (tests/sim/test_mutants.py); all default to
@@ -285,7 +287,10 @@ class Controller:
         mass in the support-force estimate; ``liftoff_n`` the off-ground
         threshold (N, below the 12 N touchdown threshold; None: 3 N);
         ``velocity_process_var_scale`` the velocity estimator's process noise
-        (> 0). Non-finite or out-of-range values raise ``ValueError``.
+        (> 0); ``governor=False`` passes commands ungoverned (only the speed ramp
+        and the old |v w| bound), ``sit_down=False`` cuts the torque at once on
+        disable or a fault instead of sitting down. Non-finite or out-of-range
+        values raise ``ValueError``.
         """
     def step(self, sensors: SensorFrame, command: Command, dt: float) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float32]]:
         """One control period of ``dt`` seconds.

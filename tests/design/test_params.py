@@ -73,10 +73,12 @@ def test_generated_robot_constants_are_the_parameter_files(robot):
     assert c.standing_l0_m == p["keyframe"]["standing_l0_m"]
     assert c.hip_peak_torque_nm == p["motor"]["hip"]["peak_torque_nm"]
     assert c.wheel_peak_torque_nm == p["motor"]["wheel"]["peak_torque_nm"]
+    assert c.wheel_no_load_speed_rad_s == pytest.approx(p["motor"]["wheel"]["no_load_speed_rad_s"], rel=1e-8)
     for key, value in (
         ("hip_stop_rad", c.hip_stop_rad),
         ("standing_l0_m", c.standing_l0_m),
         ("hip_torque_max_nm", c.hip_peak_torque_nm),
         ("wheel_torque_max_nm", c.wheel_peak_torque_nm),
+        ("wheel_no_load_speed_rad_s", c.wheel_no_load_speed_rad_s),
     ):
         assert ROBOT[key] == pytest.approx(value, rel=1e-7), key

@@ -249,10 +249,12 @@ def robot_xml(p: dict) -> str:
   <option timestep="{fmt(sim["timestep_s"])}" integrator="{sim["integrator"]}"/>
 
   <!-- robot constants with no MuJoCo element of their own, for lqr_design's generated ROBOT:
-       the hip encoder zero (thigh angle below AE at the stop) and the standing leg length -->
+       the hip encoder zero (thigh angle below AE at the stop), the standing leg length and
+       the wheel motor's no-load speed (the command governor's speed bound) -->
   <custom>
     <numeric name="thigh_stop_rad" data="{fmt(g["thigh_stop_rad"], nd=9)}"/>
     <numeric name="standing_l0_m" data="{fmt(p["keyframe"]["standing_l0_m"], nd=9)}"/>
+    <numeric name="wheel_no_load_speed_rad_s" data="{fmt(p["motor"]["wheel"]["no_load_speed_rad_s"], nd=9)}"/>
   </custom>
 
   <default>

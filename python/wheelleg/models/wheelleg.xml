@@ -5,10 +5,12 @@
   <option timestep="0.001" integrator="implicitfast"/>
 
   <!-- robot constants with no MuJoCo element of their own, for lqr_design's generated ROBOT:
-       the hip encoder zero (thigh angle below AE at the stop) and the standing leg length -->
+       the hip encoder zero (thigh angle below AE at the stop), the standing leg length and
+       the wheel motor's no-load speed (the command governor's speed bound) -->
   <custom>
     <numeric name="thigh_stop_rad" data="0.10472"/>
     <numeric name="standing_l0_m" data="0.18"/>
+    <numeric name="wheel_no_load_speed_rad_s" data="50.474921968"/>
   </custom>
 
   <default>

@@ -600,3 +600,66 @@ def longest_stale_s(log: Log, t0_s: float, t1_s: float, device: str = "left_hip_
         run = run + 1 if s else 0
         best = max(best, run)
     return best * period
+
+
+# -- sit-down (issue 17) ------------------------------------------------------------------------
+@metric("s")
+def torque_off_time_s(log: Log, t0_s: float, t1_s: float, threshold_nm: float = 0.001) -> float:
+    """Time from t0 until every motor's applied torque (Log `torque_applied_nm`) stays at or
+    below threshold_nm to the end of the window (default one CyberGear LSB); inf if it does not."""
+    w = _rows(log, t0_s, t1_s)
+    on = np.any(np.abs(log["torque_applied_nm"][w]) > threshold_nm, axis=1)
+    t = log.time_s[w]
+    if on[-1]:
+        return math.inf
+    last_on = np.flatnonzero(on)
+    return 0.0 if last_on.size == 0 else float(t[last_on[-1] + 1] - t0_s)
+
+
+def _bumper_down_speed_m_s(log: Log, w: np.ndarray) -> np.ndarray:
+    """Downward speed of the front and rear bumper axes (n, 2), m/s, from the base's truth twist
+    and the bumper positions of the model's parameter table."""
+    from wheelleg import model
+
+    b = model.params()["body"]
+    r_body = np.array([[sx * b["bumper_x_m"], 0.0, b["bumper_z_m"]] for sx in (1.0, -1.0)])
+    q = log["truth_quat_wxyz"][w]
+    omega = log["truth_ang_vel_rad_s"][w]
+    v = log["truth_vel_m_s"][w]
+    out = np.empty((len(q), 2))
+    for k, r in enumerate(r_body):
+        u = np.cross(omega, r)  # body frame
+        qw, qv = q[:, :1], q[:, 1:]
+        t = 2.0 * np.cross(qv, u)
+        u_world = u + qw * t + np.cross(qv, t)  # rotate body → world by q
+        out[:, k] = -(v[:, 2] + u_world[:, 2])
+    return out
+
+
+@metric("m/s")
+def body_impact_speed_m_s(log: Log, t0_s: float, t1_s: float) -> float:
+    """Largest downward speed of a bumper (front or rear, from the truth twist) at the moments a
+    robot geom other than a wheel comes down on an upward-facing surface (the period before the
+    contact and the first one of it); 0 when the body does not come down in the window."""
+    w = _rows(log, t0_s, t1_s)
+    touch = log["truth_body_ground_contact"][w] > 0.5
+    onsets = np.flatnonzero(touch[1:] & ~touch[:-1]) + 1
+    if onsets.size == 0:
+        return 0.0
+    speed = _bumper_down_speed_m_s(log, w)
+    rows = np.concatenate([onsets - 1, onsets])
+    return float(max(0.0, np.max(speed[rows])))
+
+
+@metric("g")
+def peak_body_accel_g(log: Log, t0_s: float, t1_s: float) -> float:
+    """Largest magnitude of the base's acceleration (truth velocity differenced over one control
+    period) in the window, in units of g: the shock of a body impact."""
+    from wheelleg import ROBOT
+
+    w = _rows(log, t0_s, t1_s)
+    v = log["truth_vel_m_s"][w]
+    if len(v) < 2:
+        raise MetricError("peak_body_accel_g needs two samples in the window")
+    a = np.linalg.norm(np.diff(v, axis=0), axis=1) / _period_s(log)
+    return float(np.max(a) / ROBOT["gravity_m_s2"])

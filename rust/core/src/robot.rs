@@ -40,4 +40,7 @@ pub struct RobotParams {
     pub hip_torque_max_nm: f32,
     /// Wheel motor peak torque (N·m); params.toml `[motor.wheel] peak_torque_nm`.
     pub wheel_torque_max_nm: f32,
+    /// Wheel motor no-load speed at the wheel (rad/s): the command governor's
+    /// speed bound; params.toml `[motor.wheel] no_load_speed_rad_s`.
+    pub wheel_no_load_speed_rad_s: f32,
 }

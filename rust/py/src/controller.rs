@@ -250,7 +250,8 @@ impl PyController {
     /// The default configuration, changed by the knobs (robustness studies, the suite's mutants).
     #[new]
     #[pyo3(signature = (*, gain_scale=1.0, roll_gain_scale=1.0, split_gain_scale=1.0, turn_compensation_scale=1.0,
-        gravity_feedforward_scale=1.0, support_mass_scale=1.0, liftoff_n=None, velocity_process_var_scale=1.0))]
+        gravity_feedforward_scale=1.0, support_mass_scale=1.0, liftoff_n=None, velocity_process_var_scale=1.0,
+        governor=true, sit_down=true))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         gain_scale: f32,
@@ -261,6 +262,8 @@ impl PyController {
         support_mass_scale: f32,
         liftoff_n: Option<f32>,
         velocity_process_var_scale: f32,
+        governor: bool,
+        sit_down: bool,
     ) -> PyResult<Self> {
         let mut cfg = ControllerConfig::default();
         cfg.gains = cfg.gains.scaled(finite("gain_scale", gain_scale)?);
@@ -283,6 +286,8 @@ impl PyController {
             return Err(PyValueError::new_err(format!("Controller: velocity_process_var_scale must be > 0, got {q}")));
         }
         cfg.estimator.process_var *= q;
+        cfg.governor.enabled = governor;
+        cfg.sitdown.enabled = sit_down;
         Ok(PyController { inner: Controller::new(cfg), telemetry: [0.0; Telemetry::LEN] })
     }
 

@@ -52,6 +52,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
         ("standing_l0_m", ROBOT.standing_l0_m),
         ("hip_torque_max_nm", ROBOT.hip_torque_max_nm),
         ("wheel_torque_max_nm", ROBOT.wheel_torque_max_nm),
+        ("wheel_no_load_speed_rad_s", ROBOT.wheel_no_load_speed_rad_s),
     ] {
         robot.set_item(k, v)?;
     }

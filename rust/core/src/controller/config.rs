@@ -3,8 +3,10 @@
 use super::contact::ContactConfig;
 use super::estimator::VelocityEstimatorConfig;
 use super::filters::Pid;
+use super::governor::GovernorConfig;
 use super::io::MotorMap;
 use super::jump::JumpConfig;
+use super::sitdown::{device_bit, SitDownConfig};
 use crate::devices::{Device, DeviceConfig, MonitorConfig, WarningLevel};
 use crate::gains::{GAINS, ROBOT};
 use crate::robot::RobotParams;
@@ -109,6 +111,13 @@ pub struct ControllerConfig {
     pub contact: ContactConfig,
     /// Jumping.
     pub jump: JumpConfig,
+    // ---- governor block (issue 17: command governor, controlled sit-down) ----
+    /// Command governor: speed, acceleration, yaw rate and v·ω cut to what the
+    /// wheels and the floor allow while balancing (`governor.rs`).
+    pub governor: GovernorConfig,
+    /// Controlled sit-down before the torque goes off (`sitdown.rs`).
+    pub sitdown: SitDownConfig,
+    // ---- end of the governor block ----
 }
 
 impl Default for ControllerConfig {
@@ -153,6 +162,65 @@ impl Default for ControllerConfig {
             },
             contact: ContactConfig::default(),
             jump: JumpConfig::default(),
+            // ---- governor block ----
+            governor: GovernorConfig {
+                enabled: true,
+                // 30 % of the no-load rim speed (2.5 m/s here) is left for balancing: a
+                // forward lean is caught by running the wheels faster than the body, and
+                // the M3508's torque falls to nothing over its last ~3 rad/s. 0.7 gives
+                // 1.77 m/s, above the remote's 1.5 m/s full stick.
+                wheel_speed_fraction: 0.7,
+                // The balance's own wheel torque (the LQR's θ and φ terms) needs most of
+                // the peak; a quarter of it accelerates the robot (12.9 m/s² here, so
+                // the friction circle binds first on this robot).
+                accel_torque_fraction: 0.25,
+                // The low end of ordinary floors (campaigns draw 0.4-1.2; rubber on
+                // tiles 0.6-0.8), so a command that is safe here is safe on most.
+                friction_coefficient: 0.6,
+                // Headroom on μ·g for the balance's own accelerations and for pushes
+                // (0.7 · 0.6 · g = 4.1 m/s², above the 4 m/s² |v·ω| bound of before).
+                friction_fraction: 0.7,
+                // A hard turn must still leave some braking: 40 % of the bound.
+                min_accel_fraction: 0.4,
+            },
+            sitdown: SitDownConfig {
+                enabled: true,
+                // A wheel lost: the other wheel and both legs still balance for the
+                // second it takes (its wheel torque is simply not applied). A hip
+                // motor lost leaves that leg's pose unknown (no encoder) and its
+                // length uncontrolled; the IMU lost leaves no attitude to balance
+                // on: both cut the torque at once (README: the controlled sit-down).
+                fault_devices_mask: device_bit(Device::LeftWheel) | device_bit(Device::RightWheel),
+                // Nearly stopped before tipping, so the lean is not a fall forward.
+                lowered_speed_m_s: 0.15,
+                lowered_l0_tol_m: 0.003,
+                // Braking from 1.5 m/s at 2.5 m/s² takes 0.6 s.
+                lower_timeout_s: 0.6,
+                // Backward onto the rear bumper, as in the `lying` pose (the stand-up
+                // starts there). Holding a tilt makes the wheels accelerate backward
+                // (g·tan φ), so a slow tip rolls far: at 1 rad/s the robot reached
+                // 1.4 m/s and 0.63 m; at 1.6 rad/s the ~0.66 rad to the floor take
+                // ~0.45 s, the bumper (0.19 m from the axles) lands at ~0.3 m/s and
+                // the robot rolls ~0.13 m.
+                tip_rate_rad_s: 1.6,
+                // The hand-over from the leg force to the stops, and the tip's start:
+                // at once, the body fell the last 6 mm onto the stops (sitdown.rs).
+                tip_ramp_s: 0.15,
+                // Time constant I/(2·D) ≈ 0.015 s for the robot's ~0.08 kg·m² about the
+                // axles: fast against the tip's ~0.7 s, well below the 6 N·m wheel limit.
+                tip_damping_nm_s: 3.0,
+                // Holds the folded legs on their stops against the wheels' reaction
+                // (well inside the CyberGear's 4 N·m rated torque).
+                hip_press_nm: 1.5,
+                // Tipped at least 0.3 rad (the bumper meets the floor near 0.66 rad)…
+                seated_pitch_rad: 0.3,
+                // …and stopped: a tenth of the tip rate.
+                seated_rate_rad_s: 0.1,
+                settle_s: 0.15,
+                // Issue 17: torque off within 1.5 s; 0.1 s of that is left for the
+                // command latency and the motors' current loops.
+                max_s: 1.4,
+            },
         }
     }
 }

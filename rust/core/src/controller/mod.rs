@@ -12,20 +12,23 @@ pub mod config;
 pub mod contact;
 pub mod estimator;
 pub mod filters;
+pub mod governor;
 pub mod io;
 pub mod jump;
 pub mod mode;
+pub mod sitdown;
 pub mod telemetry;
 
 pub use config::ControllerConfig;
 pub use io::{ActuatorCommand, Command, ImuReading, MotorFeedback, MotorMap, SensorFrame, DEVICES, MOTORS};
 pub use jump::{JumpEvent, JumpState};
 pub use mode::{Event, Mode};
+pub use sitdown::{SitDownEvent, SitDownState};
 pub use telemetry::{ChassisTelemetry, LegTelemetry, Telemetry};
 
 use crate::devices::{Device, DeviceMonitor, OfflineReport, WarningLevel};
 use crate::fivebar::{Jacobian, LegPose};
-use crate::math::{sincos, sqrt};
+use crate::math::sincos;
 use contact::{ContactEstimate, ContactInput, LegContact};
 use core::f32::consts::FRAC_PI_2;
 use estimator::{attitude, Attitude, VelocityEstimator};
@@ -125,6 +128,10 @@ pub struct Controller {
     /// Time since a wheel was last on the ground after being airborne (s),
     /// capped at `GROUND_TIME_CAP_S`: a lift-off soon after a landing is its bounce.
     ground_time_s: f32,
+    /// governor hook: the command governor (governor.rs).
+    governor: governor::Governor,
+    /// sitdown hook: the controlled sit-down (sitdown.rs).
+    sitdown: sitdown::SitDown,
 }
 
 impl Default for Controller {
@@ -166,6 +173,15 @@ impl Controller {
             fall_time_s: 0.0,
             fall_push: false,
             ground_time_s: GROUND_TIME_CAP_S,
+            // governor hook
+            governor: governor::Governor::new(governor::Envelope::new(
+                &cfg.governor,
+                &cfg.robot,
+                cfg.limits.wheel_torque_nm,
+                cfg.accel_limit_m_s2,
+                cfg.lateral_accel_limit_m_s2,
+            )),
+            sitdown: sitdown::SitDown::default(), // sitdown hook
         }
     }
 
@@ -193,6 +209,11 @@ impl Controller {
     /// `JumpConfig::push_s` of the fall).
     pub fn fall_pushing(&self) -> bool {
         self.fall_push && self.fall_time_s > 0.0 && self.fall_time_s < self.cfg.jump.push_s
+    }
+
+    /// The current sit-down phase (sitdown hook).
+    pub fn sitdown_state(&self) -> sitdown::SitDownState {
+        self.sitdown.state()
     }
 
     /// The current jump phase.
@@ -309,15 +330,31 @@ impl Controller {
             self.mode = self.mode.on(Event::Tipped);
         }
         self.update_jump(cmd.jump, &legs, dt_s);
+        // sitdown hook: leaving StandUp/Balance for Disabled or a Fault that leaves
+        // what it needs, the robot sits down before the torque goes off (sitdown.rs).
+        let sit_usable = legs_ok && self.cfg.sitdown.fault_allows(offline.offline_mask);
+        let sit_requested = before.drives_motors() && matches!(self.mode, Mode::Disabled | Mode::Fault) && sit_usable;
+        let sit_in = sitdown::SitDownInput {
+            v_m_s: v_est,
+            l0_m: legs.iter().flatten().map(|l| 0.5 * l.pose.l0_m).sum::<f32>(),
+            l0_min_m: self.cfg.gains.l0_min_m,
+            pitch_rad: att.pitch_rad,
+            pitch_rate_rad_s: att.pitch_rate_rad_s,
+        };
+        let sit_cancel = self.mode.drives_motors() || !sit_usable;
+        self.sitdown.update(&self.cfg.sitdown, sit_requested, sit_cancel, &sit_in, dt_s);
+        let sitting = self.sitdown.active();
+        let cmd = if sitting { self.sitdown.command(&cmd, self.cfg.gains.l0_min_m) } else { cmd };
 
         let mut hip = [[0.0f32; 2]; 2];
         let mut wheel = [0.0f32; 2];
-        if let (true, [Some(left), Some(right)]) = (self.mode.drives_motors(), legs) {
+        if let (true, [Some(left), Some(right)]) = (self.mode.drives_motors() || sitting, legs) {
             let legs = [left, right];
             let input = LawInput { cmd: &cmd, att: &att, legs: &legs, v_est_m_s: v_est, dt_s };
             let out = LawOutput { hip: &mut hip, wheel: &mut wheel, tel: &mut tel };
             match self.mode {
                 Mode::StandUp => self.standup(&input, out),
+                _ if self.sitdown.tipping() => self.sitdown_tip(&input, out), // sitdown hook
                 _ => self.balance(&input, out),
             }
         }
@@ -353,6 +390,9 @@ impl Controller {
         c.beep_count = f32::from(offline.reminder.beep_count);
         c.jump_state = f32::from(self.jump.code());
         c.airborne = f32::from(u8::from(airborne));
+        self.governor.write_telemetry(c); // governor hook
+        c.sitdown_state = f32::from(self.sitdown.state().code()); // sitdown hook
+        c.sitdown_time_s = self.sitdown.time_s(); // sitdown hook
         for (((t, l), h), e) in tel.legs.iter_mut().zip(&legs).zip(&hip).zip(&self.contact_est) {
             t.support_n = e.support_n;
             t.wheel_accel_up_m_s2 = e.wheel_accel_up_m_s2;
@@ -520,6 +560,7 @@ impl Controller {
         self.yaw_pid = PidState::default();
         self.split_pid = PidState::default();
         self.pitch_trim = PidState::default();
+        self.governor.reset(0.0); // governor hook
     }
 
     /// Stand-up from any pose (lying: legs folded, body on its bumper): the
@@ -540,24 +581,35 @@ impl Controller {
         }
     }
 
+    /// sitdown hook: the sit-down's tip onto the rear bumper (the law: `SitDown::tip_torques`).
+    fn sitdown_tip(&mut self, input: &LawInput<'_>, out: LawOutput<'_>) {
+        let (cfg, att) = (&self.cfg, input.att);
+        for ((l, h), w) in input.legs.iter().zip(out.hip.iter_mut()).zip(out.wheel.iter_mut()) {
+            let j = &l.jacobian;
+            (*h, *w) =
+                self.sitdown.tip_torques(&cfg.sitdown, &cfg.robot, j, att.pitch_rad, att.pitch_rate_rad_s, l.pose.l0_m);
+        }
+    }
+
     /// The balance law: LQR per leg with the scheduled K, plus leg length,
     /// roll, yaw, anti-split and turning terms, through VMC.
     fn balance(&mut self, input: &LawInput<'_>, out: LawOutput<'_>) {
         let cfg = self.cfg;
         let LawInput { cmd, att, legs, v_est_m_s: v_est, dt_s } = *input;
         let LawOutput { hip, wheel, tel } = out;
-        // Friction circle: scale speed and yaw rate together when |v·ω| is too large.
-        let (mut v_cmd, mut w_cmd) = (cmd.speed_m_s, cmd.yaw_rate_rad_s);
-        let lateral = (v_cmd * w_cmd).abs();
-        if lateral > cfg.lateral_accel_limit_m_s2 {
-            let s = sqrt(cfg.lateral_accel_limit_m_s2 / lateral);
-            v_cmd *= s;
-            w_cmd *= s;
-        }
+        // governor hook: speed, yaw rate, v·ω and acceleration cut to the envelope (governor.rs).
+        let gov = self.governor.update(
+            &cfg.governor,
+            cfg.robot.half_track_m,
+            cmd.speed_m_s,
+            cmd.yaw_rate_rad_s,
+            self.v_ref_m_s,
+            dt_s,
+        );
+        let (v_cmd, w_cmd) = (gov.speed_m_s, gov.yaw_rate_rad_s);
         // Traction control: while the wheels slip, ask for no more speed change
         // than the body is actually making.
-        self.v_ref_m_s =
-            if self.velocity.slip { v_est } else { ramp(self.v_ref_m_s, v_cmd, cfg.accel_limit_m_s2, dt_s) };
+        self.v_ref_m_s = if self.velocity.slip { v_est } else { ramp(self.v_ref_m_s, v_cmd, gov.accel_max_m_s2, dt_s) };
         if v_cmd.abs() > 1e-3 {
             // Driving: no position error; the hold point is where the command ends.
             self.x_ref_m = self.x_m;

@@ -4,7 +4,8 @@
 /// Operating mode of the chassis.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Mode {
-    /// Torques off, waiting for `enable`.
+    /// Torques off, waiting for `enable`. Entered from `StandUp`/`Balance`, the
+    /// robot first sits down on its bumper (`sitdown.rs`, ≤ 1.5 s), then goes limp.
     Disabled,
     /// Getting up from lying (or any pose) into balance.
     StandUp,
@@ -13,6 +14,8 @@ pub enum Mode {
     /// Tipped beyond recovery: torques off until `enable` is cycled.
     Fallen,
     /// A device went offline: torques off until it is back and `enable` is cycled.
+    /// A lost wheel motor leaves enough for the sit-down first (`sitdown.rs`); a lost
+    /// hip motor or IMU cuts every torque at once.
     Fault,
 }
 
@@ -57,7 +60,8 @@ impl Mode {
         }
     }
 
-    /// Whether the motors may be driven in this mode.
+    /// Whether the motors are driven by this mode's own law (a sit-down may still
+    /// drive them for a moment in `Disabled` and `Fault`).
     pub const fn drives_motors(self) -> bool {
         matches!(self, Mode::StandUp | Mode::Balance)
     }

@@ -85,6 +85,22 @@ record! {
         jump_state,
         /// 1 while both wheels are off the ground.
         airborne,
+        /// Command governor: largest speed, driving straight (m/s).
+        gov_speed_max_m_s,
+        /// Command governor: largest yaw rate at the governed speed (rad/s).
+        gov_yaw_rate_max_rad_s,
+        /// Command governor: acceleration the speed ramp may use now (m/s²).
+        gov_accel_max_m_s2,
+        /// Command governor: largest |v·ω| (m/s²).
+        gov_lateral_max_m_s2,
+        /// Command governor: the governed speed command (m/s).
+        gov_speed_cmd_m_s,
+        /// 1 when the governor cut the command (speed, yaw rate or v·ω).
+        gov_limited,
+        /// Sit-down phase code ([`crate::controller::sitdown::SitDownState::code`]).
+        sitdown_state,
+        /// Time since the sit-down began, 0 when idle (s).
+        sitdown_time_s,
     }
 }
 

@@ -1,0 +1,66 @@
+"""The command governor and the controlled sit-down (issue 17): the scenarios that show them
+(s20*, s21*, and the sit-down criteria of s16b and s18) must fail without them.
+
+Each case runs its scenario at seed 0 with the feature switched off through its documented
+knob of `wheelleg.Controller(...)` (`governor=False`: commands pass ungoverned, as before;
+`sit_down=False`: the torque goes off at once on disable or a fault, as before) and asserts
+that the named criterion fails. That the scenarios pass with the features on, at every seed,
+is tests/sim/test_scenarios.py's job.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import wheelleg
+from wheelleg.sim import load_scenario, run_scenario
+
+CASES = (
+    ("s20a_governor_speed_step", {"governor": False}, "no fall"),
+    ("s20b_governor_yaw_step", {"governor": False}, "no fall"),
+    ("s20c_governor_combined_step", {"governor": False}, "no fall"),
+    ("s21a_sitdown_standing", {"sit_down": False}, "body lowered onto its bumper, not dropped (bumper speed)"),
+    ("s21a_sitdown_standing", {"sit_down": False}, "peak body acceleration of the sit-down"),
+    ("s21b_sitdown_driving", {"sit_down": False}, "body lowered onto its bumper, not dropped (bumper speed)"),
+    ("s16b_fault_wheel_offline", {"sit_down": False}, "body lowered onto its bumper, not dropped (bumper speed)"),
+    ("s18_fault_remote_drop", {"sit_down": False}, "body lowered onto its bumper, not dropped (bumper speed)"),
+)
+
+
+@pytest.mark.parametrize(("scenario", "knobs", "criterion"), CASES, ids=[f"{c[0]}-{c[2]}" for c in CASES])
+def test_without_the_feature_the_scenario_fails(scenario: str, knobs: dict, criterion: str):
+    sc = load_scenario(scenario)
+    assert any(c.label == criterion for c in sc.criteria), f"{scenario} has no criterion {criterion!r}"
+    result = run_scenario(sc, seed=0, controller=wheelleg.Controller(**knobs))
+    failed = {f.label for f in result.failures}
+    print(f"{scenario} with {knobs}: fails {sorted(failed)}")
+    assert criterion in failed
+
+
+def test_the_governor_publishes_its_limits_from_the_robot():
+    """The telemetry carries the envelope; its speed bound comes from the wheel's no-load speed
+    and radius (wheelleg.ROBOT), below the no-load rim speed and above the remote's 1.5 m/s."""
+    result = run_scenario("s20a_governor_speed_step", seed=0)
+    log = result.log
+    rim_m_s = wheelleg.ROBOT["wheel_no_load_speed_rad_s"] * wheelleg.ROBOT["wheel_radius_m"]
+    v_max = log.telemetry("gov_speed_max_m_s")[-1]
+    assert 1.5 < v_max < rim_m_s
+    after = log.window(1.1, 3.9)
+    assert np.all(log.telemetry("gov_limited")[after] == 1.0)
+    assert np.max(np.abs(log.telemetry("gov_speed_cmd_m_s")[after])) <= v_max * (1 + 1e-6)
+    assert np.max(np.abs(log.telemetry("v_ref_m_s"))) <= v_max * (1 + 1e-6)
+    assert np.all(log.telemetry("gov_accel_max_m_s2") > 0.0)
+
+
+def test_the_sit_down_is_in_the_telemetry():
+    """Disabled while standing: the phases Lower → Lean → Settle → Off follow one another and
+    the torque goes off with Off."""
+    result = run_scenario("s21a_sitdown_standing", seed=0)
+    log = result.log
+    state = np.round(log.telemetry("sitdown_state")).astype(int)
+    seen = [int(s) for i, s in enumerate(state) if i == 0 or s != state[i - 1]]
+    assert seen == [0, 1, 2, 3, 4]
+    off = np.flatnonzero(state == 4)[0]
+    # one period of command latency, then nothing
+    assert np.max(np.abs(log["torque_applied_nm"][off + 2 :])) <= 1e-3
