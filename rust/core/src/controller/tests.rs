@@ -387,3 +387,68 @@ fn thrusting_the_wheels_ignore_travel_and_speed() {
         assert!((leg.t_wheel_nm - attitude_only).abs() < 1e-4, "{} vs {}", leg.t_wheel_nm, attitude_only);
     }
 }
+
+// ---- governor block (issue 17): the sit-down and the governor through `step` ----
+
+#[test]
+fn disabled_from_balance_it_sits_down_then_goes_limp_within_the_deadline() {
+    let mut c = Controller::default();
+    let f = standing_frame();
+    run(&mut c, &f, &enabled(), 50);
+    assert_eq!(c.mode(), Mode::Balance);
+    let (a, t) = step(&mut c, &f, &Command::default(), DT);
+    assert_eq!(c.mode(), Mode::Disabled);
+    assert_eq!(c.sitdown_state(), SitDownState::Lower);
+    assert_eq!(t.chassis.sitdown_state, f32::from(SitDownState::Lower.code()));
+    assert!(a.torque_nm.iter().any(|v| *v != 0.0), "still holding the body up");
+    // The synthetic frame never tips, so only the deadline ends it.
+    let max_s = c.config().sitdown.max_s;
+    let n = (max_s / DT) as usize + 2;
+    let (a, t) = run(&mut c, &f, &Command::default(), n);
+    assert_eq!(c.sitdown_state(), SitDownState::Off);
+    assert_eq!(a.torque_nm, [0.0; MOTORS]);
+    assert!(t.chassis.sitdown_time_s <= max_s + 3.0 * DT);
+    // Re-enabled, it stands up again.
+    run(&mut c, &f, &enabled(), 50);
+    assert_eq!(c.mode(), Mode::Balance);
+    assert_eq!(c.sitdown_state(), SitDownState::Idle);
+}
+
+#[test]
+fn a_lost_hip_cuts_the_torque_at_once_a_lost_wheel_sits_down() {
+    for (device, sits) in [(2usize, false), (4usize, true)] {
+        let mut c = Controller::default();
+        let mut f = standing_frame();
+        run(&mut c, &f, &enabled(), 50);
+        f.fresh[device] = false;
+        let (a, _) = run(&mut c, &f, &enabled(), 15);
+        assert_eq!(c.mode(), Mode::Fault);
+        assert_eq!(c.sitdown_state().drives_motors(), sits, "device {device}");
+        assert_eq!(a.torque_nm.iter().any(|v| *v != 0.0), sits, "device {device}");
+    }
+}
+
+#[test]
+fn without_the_knob_disable_cuts_the_torque_at_once() {
+    let mut cfg = ControllerConfig::default();
+    cfg.sitdown.enabled = false;
+    let mut c = Controller::new(cfg);
+    let f = standing_frame();
+    run(&mut c, &f, &enabled(), 50);
+    let (a, _) = step(&mut c, &f, &Command::default(), DT);
+    assert_eq!(a.torque_nm, [0.0; MOTORS]);
+}
+
+#[test]
+fn a_huge_command_is_governed_in_the_telemetry() {
+    let mut c = Controller::default();
+    let f = standing_frame();
+    run(&mut c, &f, &enabled(), 50);
+    let cmd = Command { speed_m_s: 1.0e6, yaw_rate_rad_s: -1.0e6, ..enabled() };
+    let (_, t) = run(&mut c, &f, &cmd, 20);
+    let ch = t.chassis;
+    assert_eq!(ch.gov_limited, 1.0);
+    let b = c.config().robot.half_track_m;
+    assert!(ch.gov_speed_cmd_m_s.abs() + b * ch.yaw_rate_ref_rad_s.abs() <= ch.gov_speed_max_m_s * 1.0001);
+    assert!(ch.gov_speed_max_m_s > 0.0 && ch.gov_accel_max_m_s2 > 0.0 && ch.gov_lateral_max_m_s2 > 0.0);
+}
