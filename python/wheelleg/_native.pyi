@@ -276,6 +276,8 @@ class Controller:
         liftoff_n: float | None = None,
         velocity_process_var_scale: float = 1.0,
         attitude_aid: bool = True,
+        governor: bool = True,
+        sit_down: bool = True,
     ) -> Controller:
         """The default configuration, changed by knobs for robustness studies and
         the scenario suite's mutants (tests/sim/test_mutants.py); all default to
@@ -291,8 +293,10 @@ class Controller:
         ``velocity_process_var_scale`` the velocity estimator's process noise
         (> 0); ``attitude_aid`` False stops feeding the body acceleration known
         from odometry (forward, centripetal v·ψ̇) to the SIL's and the firmware's
-        attitude filter (the unaided AHRS). Non-finite or out-of-range values
-        raise ``ValueError``.
+        attitude filter (the unaided AHRS); ``governor=False`` passes commands ungoverned (only the speed ramp
+        and the old |v w| bound), ``sit_down=False`` cuts the torque at once on
+        disable or a fault instead of sitting down. Non-finite or out-of-range
+        values raise ``ValueError``.
         """
     def step(self, sensors: SensorFrame, command: Command, dt: float) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float32]]:
         """One control period of ``dt`` seconds.

@@ -251,7 +251,7 @@ impl PyController {
     #[new]
     #[pyo3(signature = (*, gain_scale=1.0, roll_gain_scale=1.0, split_gain_scale=1.0, turn_compensation_scale=1.0,
         gravity_feedforward_scale=1.0, support_mass_scale=1.0, liftoff_n=None, velocity_process_var_scale=1.0,
-        attitude_aid=true))]
+        attitude_aid=true, governor=true, sit_down=true))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         gain_scale: f32,
@@ -263,6 +263,8 @@ impl PyController {
         liftoff_n: Option<f32>,
         velocity_process_var_scale: f32,
         attitude_aid: bool,
+        governor: bool,
+        sit_down: bool,
     ) -> PyResult<Self> {
         let mut cfg = ControllerConfig::default();
         cfg.gains = cfg.gains.scaled(finite("gain_scale", gain_scale)?);
@@ -286,6 +288,8 @@ impl PyController {
         }
         cfg.estimator.process_var *= q;
         cfg.attitude_aid.enabled = attitude_aid; // attitude aid: off gives the unaided AHRS
+        cfg.governor.enabled = governor;
+        cfg.sitdown.enabled = sit_down;
         Ok(PyController { inner: Controller::new(cfg), telemetry: [0.0; Telemetry::LEN] })
     }
 

@@ -14,9 +14,11 @@ pub mod contact;
 pub mod edge;
 pub mod estimator;
 pub mod filters;
+pub mod governor;
 pub mod io;
 pub mod jump;
 pub mod mode;
+pub mod sitdown;
 pub mod telemetry;
 
 pub use config::ControllerConfig;
@@ -24,11 +26,12 @@ pub use edge::{EdgeConfig, EdgeEvent, EdgeState};
 pub use io::{ActuatorCommand, Command, ImuReading, MotorFeedback, MotorMap, SensorFrame, DEVICES, MOTORS};
 pub use jump::{JumpEvent, JumpState};
 pub use mode::{Event, Mode};
+pub use sitdown::{SitDownEvent, SitDownState};
 pub use telemetry::{ChassisTelemetry, LegTelemetry, Telemetry};
 
 use crate::devices::{Device, DeviceMonitor, OfflineReport, WarningLevel};
 use crate::fivebar::{Jacobian, LegPose};
-use crate::math::{sincos, sqrt};
+use crate::math::sincos;
 use contact::{ContactEstimate, ContactInput, LegContact};
 use core::f32::consts::FRAC_PI_2;
 use edge::{EdgeInput, EdgeMachine};
@@ -155,6 +158,10 @@ pub struct Controller {
     edge: EdgeMachine,
     /// attitude aid: the known body acceleration for the next AHRS update (attitude_aid.rs)
     attitude_aid_m_s2: [f32; 3],
+    /// governor hook: the command governor (governor.rs).
+    governor: governor::Governor,
+    /// sitdown hook: the controlled sit-down (sitdown.rs).
+    sitdown: sitdown::SitDown,
 }
 
 impl Default for Controller {
@@ -195,6 +202,15 @@ impl Controller {
             prev_jump: false,
             edge: EdgeMachine::default(),
             attitude_aid_m_s2: [0.0; 3], // attitude aid
+            // governor hook
+            governor: governor::Governor::new(governor::Envelope::new(
+                &cfg.governor,
+                &cfg.robot,
+                cfg.limits.wheel_torque_nm,
+                cfg.accel_limit_m_s2,
+                cfg.lateral_accel_limit_m_s2,
+            )),
+            sitdown: sitdown::SitDown::default(), // sitdown hook
         }
     }
 
@@ -235,6 +251,11 @@ impl Controller {
         self.attitude_aid_m_s2
     }
 
+    /// The current sit-down phase (sitdown hook).
+    pub fn sitdown_state(&self) -> sitdown::SitDownState {
+        self.sitdown.state()
+    }
+
     /// The current jump phase.
     pub fn jump_state(&self) -> JumpState {
         self.jump
@@ -263,7 +284,9 @@ impl Controller {
         let offline = self.monitor.update(self.clock_us);
 
         let est = self.estimate(&frame, dt_s);
+        let before = self.mode;
         self.update_mode(&cmd, &est, offline.highest_level, dt_s);
+        let cmd = self.update_sitdown(before, &cmd, &est, &offline, dt_s);
         let (hip, wheel) = self.law(&cmd, &est, dt_s, &mut tel);
         let (hip, torque_nm) = self.limit_and_map(hip, wheel);
 
@@ -397,17 +420,47 @@ impl Controller {
         self.update_jump(cmd.jump, &est.legs, dt_s);
     }
 
+    /// sitdown hook: leaving StandUp/Balance for Disabled or a Fault that leaves
+    /// what it needs, the robot sits down before the torque goes off (sitdown.rs).
+    /// Returns the command the law follows (the sit-down's while it runs).
+    fn update_sitdown(
+        &mut self,
+        before: Mode,
+        cmd: &Command,
+        est: &Estimate,
+        offline: &OfflineReport,
+        dt_s: f32,
+    ) -> Command {
+        let sit_usable = est.legs_ok && self.cfg.sitdown.fault_allows(offline.offline_mask);
+        let sit_requested = before.drives_motors() && matches!(self.mode, Mode::Disabled | Mode::Fault) && sit_usable;
+        let sit_in = sitdown::SitDownInput {
+            v_m_s: est.v_est_m_s,
+            l0_m: est.legs.iter().flatten().map(|l| 0.5 * l.pose.l0_m).sum::<f32>(),
+            l0_min_m: self.cfg.gains.l0_min_m,
+            pitch_rad: est.att.pitch_rad,
+            pitch_rate_rad_s: est.att.pitch_rate_rad_s,
+        };
+        let sit_cancel = self.mode.drives_motors() || !sit_usable;
+        self.sitdown.update(&self.cfg.sitdown, sit_requested, sit_cancel, &sit_in, dt_s);
+        if self.sitdown.active() {
+            self.sitdown.command(cmd, self.cfg.gains.l0_min_m)
+        } else {
+            *cmd
+        }
+    }
+
     /// The law of the current mode: leg-frame hip torques (T1, T4) and wheel
     /// torques, zero where the mode drives no motors or a leg's pose is unknown.
     fn law(&mut self, cmd: &Command, est: &Estimate, dt_s: f32, tel: &mut Telemetry) -> ([[f32; 2]; 2], [f32; 2]) {
         let mut hip = [[0.0f32; 2]; 2];
         let mut wheel = [0.0f32; 2];
-        if let (true, [Some(left), Some(right)]) = (self.mode.drives_motors(), est.legs) {
+        if let (true, [Some(left), Some(right)]) = (self.mode.drives_motors() || self.sitdown.active(), est.legs) {
             let legs = [left, right];
             let input = LawInput { cmd, att: &est.att, legs: &legs, v_est_m_s: est.v_est_m_s, dt_s };
             let out = LawOutput { hip: &mut hip, wheel: &mut wheel, tel };
             match self.mode {
                 Mode::StandUp => self.standup(&input, out),
+                _ if self.sitdown.tipping() => self.sitdown_tip(&input, out), // sitdown hook
                 _ => self.balance(&input, out),
             }
         }
@@ -462,6 +515,9 @@ impl Controller {
         c.jump_state = f32::from(self.jump.code());
         c.airborne = f32::from(u8::from(est.airborne));
         c.edge_state = f32::from(self.edge.state().code());
+        self.governor.write_telemetry(c); // governor hook
+        c.sitdown_state = f32::from(self.sitdown.state().code()); // sitdown hook
+        c.sitdown_time_s = self.sitdown.time_s(); // sitdown hook
         for (((t, l), h), e) in tel.legs.iter_mut().zip(&est.legs).zip(hip).zip(&self.contact_est) {
             t.support_n = e.support_n;
             t.wheel_accel_up_m_s2 = e.wheel_accel_up_m_s2;
@@ -629,6 +685,7 @@ impl Controller {
         self.yaw_pid = PidState::default();
         self.split_pid = PidState::default();
         self.pitch_trim = PidState::default();
+        self.governor.reset(0.0); // governor hook
     }
 
     /// Stand-up from any pose (lying: legs folded, body on its bumper): the
@@ -646,6 +703,16 @@ impl Controller {
             && legs.iter().all(|l| l.theta_rad.abs() < su.done_angle_rad);
         if done {
             self.mode = self.mode.on(Event::StoodUp);
+        }
+    }
+
+    /// sitdown hook: the sit-down's tip onto the rear bumper (the law: `SitDown::tip_torques`).
+    fn sitdown_tip(&mut self, input: &LawInput<'_>, out: LawOutput<'_>) {
+        let (cfg, att) = (&self.cfg, input.att);
+        for ((l, h), w) in input.legs.iter().zip(out.hip.iter_mut()).zip(out.wheel.iter_mut()) {
+            let j = &l.jacobian;
+            (*h, *w) =
+                self.sitdown.tip_torques(&cfg.sitdown, &cfg.robot, j, att.pitch_rad, att.pitch_rate_rad_s, l.pose.l0_m);
         }
     }
 
@@ -722,18 +789,20 @@ impl Controller {
     /// the yaw-rate command after the friction circle (rad/s).
     fn speed_reference(&mut self, cmd: &Command, v_est_m_s: f32, dt_s: f32) -> f32 {
         let cfg = &self.cfg;
-        // Friction circle: scale speed and yaw rate together when |v·ω| is too large.
-        let (mut v_cmd, mut w_cmd) = (cmd.speed_m_s, cmd.yaw_rate_rad_s);
-        let lateral = (v_cmd * w_cmd).abs();
-        if lateral > cfg.lateral_accel_limit_m_s2 {
-            let s = sqrt(cfg.lateral_accel_limit_m_s2 / lateral);
-            v_cmd *= s;
-            w_cmd *= s;
-        }
+        // governor hook: speed, yaw rate, v·ω and acceleration cut to the envelope (governor.rs).
+        let gov = self.governor.update(
+            &cfg.governor,
+            cfg.robot.half_track_m,
+            cmd.speed_m_s,
+            cmd.yaw_rate_rad_s,
+            self.v_ref_m_s,
+            dt_s,
+        );
+        let (v_cmd, w_cmd) = (gov.speed_m_s, gov.yaw_rate_rad_s);
         // Traction control: while the wheels slip, ask for no more speed change
         // than the body is actually making.
         self.v_ref_m_s =
-            if self.velocity.slip { v_est_m_s } else { ramp(self.v_ref_m_s, v_cmd, cfg.accel_limit_m_s2, dt_s) };
+            if self.velocity.slip { v_est_m_s } else { ramp(self.v_ref_m_s, v_cmd, gov.accel_max_m_s2, dt_s) };
         if v_cmd.abs() > cfg.law.driving_speed_m_s {
             // Driving: no position error; the hold point is where the command ends.
             self.x_ref_m = self.x_m;
