@@ -107,6 +107,9 @@ pub struct LegContact {
     ddtheta: LowPass,
     support: LowPass,
     primed: bool,
+    /// The leg's load has been measured (support above `touchdown_n`) since the
+    /// state was last set by assumption (`hold_grounded`, start-up).
+    load_seen: bool,
 }
 
 impl Default for LegContact {
@@ -121,6 +124,7 @@ impl Default for LegContact {
             ddtheta: LowPass::default(),
             support: LowPass::default(),
             primed: false,
+            load_seen: false,
         }
     }
 }
@@ -137,6 +141,7 @@ impl LegContact {
         self.grounded = true;
         self.timer_s = 0.0;
         self.fall_time_s = 0.0;
+        self.load_seen = false;
     }
 
     /// Declares the leg off the ground and restarts the debounce (used while the
@@ -174,7 +179,16 @@ impl LegContact {
         self.fall_time_s = if falling_now { self.fall_time_s + dt_s } else { 0.0 };
         // One odd accelerometer sample is not a fall.
         let falling = self.fall_time_s >= cfg.free_fall_confirm_s;
-        let leaving = if self.grounded { support < cfg.liftoff_n } else { support > cfg.touchdown_n && !falling };
+        // "On the ground" as assumed (start-up, the end of a stand-up) is no
+        // measurement: a load never seen cannot be lost. Without this, a start
+        // onto legs whose first torques are still in the command latency's
+        // pipeline read as a lift-off just after the wheels touched down.
+        self.load_seen |= self.grounded && support > cfg.touchdown_n;
+        let leaving = if self.grounded {
+            self.load_seen && support < cfg.liftoff_n
+        } else {
+            support > cfg.touchdown_n && !falling
+        };
         self.timer_s = if leaving { self.timer_s + dt_s } else { 0.0 };
         // An unloaded wheel under a body in free fall is off the ground: no need to wait.
         let debounce = match (self.grounded, falling) {
@@ -186,6 +200,7 @@ impl LegContact {
         if leaving && self.timer_s >= debounce {
             self.grounded = !self.grounded;
             touched_down = self.grounded;
+            self.load_seen = self.grounded;
             self.timer_s = 0.0;
         }
         ContactEstimate { support_n: support, wheel_accel_up_m_s2: wheel_accel, grounded: self.grounded, touched_down }
@@ -213,6 +228,34 @@ mod tests {
         let events: usize = (0..20).map(|_| usize::from(c.update(&cfg, &standing(30.0), 0.002).touched_down)).sum();
         assert_eq!(events, 1);
         assert!(c.grounded());
+    }
+
+    #[test]
+    fn a_start_onto_legs_not_yet_loaded_is_no_liftoff() {
+        // The first periods of a start: the body falls the last millimetres onto
+        // legs whose first torques are still in the command latency's pipeline
+        // (measured force 0), then the load arrives. The wheels were on the
+        // ground throughout: no lift-off may be declared.
+        let cfg = ContactConfig::default();
+        let mut c = LegContact::default();
+        let falling = ContactInput { body_accel_up_m_s2: -9.81, ..standing(0.0) };
+        for _ in 0..4 {
+            assert!(c.update(&cfg, &falling, 0.002).grounded, "lift-off declared before any load was measured");
+        }
+        for _ in 0..50 {
+            assert!(c.update(&cfg, &standing(25.0), 0.002).grounded);
+        }
+        // Once its load was measured, losing it is a lift-off again.
+        let mut n = 0;
+        while c.update(&cfg, &falling, 0.002).grounded {
+            n += 1;
+            assert!(n < 10, "lift-off not detected after the load was seen");
+        }
+        // Held grounded (a stand-up), the assumption is again no measurement.
+        c.hold_grounded();
+        for _ in 0..10 {
+            assert!(c.update(&cfg, &falling, 0.002).grounded);
+        }
     }
 
     fn standing(force_n: f32) -> ContactInput {

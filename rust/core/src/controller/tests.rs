@@ -267,17 +267,15 @@ fn rolling_off_an_edge_slowly_pushes_off_it_then_tucks() {
     let jc = jump::JumpConfig::default();
     for (speed_m_s, push) in [(0.5f32, true), (1.0, false)] {
         let mut c = Controller::default();
-        let mut f = standing_frame();
-        let map = MotorMap::default();
-        for m in 4..6 {
-            f.motors[m].velocity_rad_s = map.sign[m] * speed_m_s / 0.05;
-        }
-        let (_, t) = run(&mut c, &f, &enabled(), 500);
-        assert_eq!(c.mode(), Mode::Balance);
+        let f = rolling(&mut c, speed_m_s);
+        let (_, t) = run(&mut c, &f, &enabled(), 1);
         assert!((t.chassis.v_est_m_s - speed_m_s).abs() < 0.05, "v_est {}", t.chassis.v_est_m_s);
         // Free fall: the accelerometer reads nothing and the hips carry no load.
         let mut g = f;
         g.imu.accel_m_s2 = [0.0; 3];
+        for m in 0..4 {
+            g.motors[m].torque_nm = 0.0;
+        }
         let (_, t) = run(&mut c, &g, &enabled(), 10);
         assert_eq!(t.chassis.airborne, 1.0);
         assert_eq!(c.fall_pushing(), push, "{speed_m_s} m/s");
@@ -299,14 +297,20 @@ fn rolling_off_an_edge_slowly_pushes_off_it_then_tucks() {
     }
 }
 
-/// Balancing, rolling at `speed_m_s` for 1 s; returns the frame (on the ground).
+/// Balancing, rolling at `speed_m_s` for 1 s; returns the frame (on the ground,
+/// the hips carrying the body: their torques as measured).
 fn rolling(c: &mut Controller, speed_m_s: f32) -> SensorFrame {
     let mut f = standing_frame();
     let map = MotorMap::default();
     for m in 4..6 {
         f.motors[m].velocity_rad_s = map.sign[m] * speed_m_s / 0.05;
     }
-    run(c, &f, &enabled(), 500);
+    run(c, &f, &enabled(), 450);
+    let (a, _) = run(c, &f, &enabled(), 1);
+    for m in 0..4 {
+        f.motors[m].torque_nm = a.torque_nm[m];
+    }
+    run(c, &f, &enabled(), 50);
     assert_eq!(c.mode(), Mode::Balance);
     f
 }
@@ -315,12 +319,7 @@ fn rolling(c: &mut Controller, speed_m_s: f32) -> SensorFrame {
 fn a_bounce_soon_after_a_landing_is_no_edge_to_push_off() {
     let jc = jump::JumpConfig::default();
     let mut c = Controller::default();
-    let mut f = rolling(&mut c, 0.5);
-    // On the ground the hips carry the body: their torques as measured.
-    let (a, _) = run(&mut c, &f, &enabled(), 1);
-    for m in 0..4 {
-        f.motors[m].torque_nm = a.torque_nm[m];
-    }
+    let f = rolling(&mut c, 0.5);
     let mut air = f;
     air.imu.accel_m_s2 = [0.0; 3];
     for m in 0..4 {
@@ -349,6 +348,11 @@ fn the_pitch_trim_learns_nothing_in_the_air() {
     // Falling 0.5 s, the body turned 0.3 rad nose-up (the IMU's pitch about +y is nose-down).
     let mut air = f;
     air.imu.accel_m_s2 = [0.0; 3];
+    for m in 0..4 {
+        air.motors[m].torque_nm = 0.0;
+    }
+    // Lift-off is declared within a few periods of level free fall; then the body turns.
+    run(&mut c, &air, &enabled(), 10);
     air.imu.quat_wxyz = [libm::cosf(-0.15), 0.0, libm::sinf(-0.15), 0.0];
     let (_, t) = run(&mut c, &air, &enabled(), 250);
     assert_eq!(t.chassis.airborne, 1.0);
