@@ -1,4 +1,4 @@
-"""python -m lqr_design [--check] [--report DIR] [--config PATH] [--model PATH] [--out PATH]"""
+"""python -m lqr_design [--check] [--report DIR] [--config PATH] [--model PATH] [--out PATH] [--data PATH]"""
 
 from __future__ import annotations
 
@@ -18,6 +18,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--model", type=Path, default=DEFAULT_MODEL, help="MJCF of the robot (default models/wheelleg.xml)")
     ap.add_argument("--config", type=Path, default=DEFAULT_CONFIG, help="sweep range and Q, R (default lqr_design/config.toml)")
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help="generated Rust (default rust/core/src/gains.rs)")
+    ap.add_argument("--data", type=Path, help="also write the gains and robot constants as JSON (a robot folder's robot.json)")
     ap.add_argument("--check", action="store_true", help="fail (exit 1) if --out differs from a fresh run; write nothing")
     ap.add_argument("--report", type=Path, metavar="DIR", help="also write plots and summary.md to DIR")
     args = ap.parse_args(argv)
@@ -35,6 +36,10 @@ def main(argv: list[str] | None = None) -> int:
             return 0 if result.ok else 1
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(design.rust)
+        if args.data is not None:
+            args.data.parent.mkdir(parents=True, exist_ok=True)
+            args.data.write_text(design.data)
+            print(f"wrote {args.data}")
         f = design.fit
         print(
             f"wrote {args.out} in {design.seconds:.2f} s: {len(design.sweep.l0_m)} leg lengths "

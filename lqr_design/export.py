@@ -1,8 +1,11 @@
-"""Rust source for rust/core/src/gains.rs: the gain table and the robot constants."""
+"""The gain table and the robot constants, written two ways from the same values: Rust source
+(rust/core/src/gains.rs, or a robot folder's gains.rs for the firmware) and the data file the
+Python bindings load at run time (a robot folder's robot.json, `wheelleg.Controller(robot=DIR)`)."""
 
 from __future__ import annotations
 
 import hashlib
+import json
 import shutil
 import subprocess
 from pathlib import Path
@@ -36,13 +39,55 @@ def f32_literal(v: float) -> str:
     return s
 
 
+def robot_values(robot, leg_at_wheel_kg: float) -> dict[str, float]:
+    """The robot constants by the names of core's RobotParams (wheelleg.ROBOT's keys), SI units."""
+    fb = robot.five_bar_m
+    return {
+        **{f"l{i + 1}_m": fb[i] for i in range(5)},
+        "wheel_radius_m": robot.wheel_radius_m,
+        "half_track_m": robot.half_track_m,
+        "body_mass_kg": robot.body_mass_kg,
+        "leg_mass_kg": robot.leg_mass_kg,
+        "wheel_mass_kg": robot.wheel_mass_kg,
+        "leg_mass_at_wheel_kg": leg_at_wheel_kg,
+        "total_mass_kg": robot.total_mass_kg,
+        "gravity_m_s2": robot.gravity_m_s2,
+        "hip_stop_rad": robot.hip_stop_rad,
+        "standing_l0_m": robot.standing_l0_m,
+        "hip_torque_max_nm": robot.hip_peak_torque_nm,
+        "wheel_torque_max_nm": robot.wheel_peak_torque_nm,
+    }
+
+
+def render_data(coeffs32: np.ndarray, l0_min_m: float, l0_max_m: float, robot, leg_at_wheel_kg: float, digest: str) -> str:
+    """The data file: the same numbers as `render`'s Rust, each rounded to f32 as the Rust literals are."""
+
+    def f32(v: float) -> float:
+        return float(np.float32(f32_literal(v)))
+
+    data = {
+        "generated_by": COMMAND,
+        "inputs_sha256": digest,
+        "gains": {
+            "l0_min_m": f32(l0_min_m),
+            "l0_max_m": f32(l0_max_m),
+            "coeffs": [[[f32(c) for c in coeffs32[i, j]] for j in range(6)] for i in range(2)],
+        },
+        "robot": {k: f32(v) for k, v in robot_values(robot, leg_at_wheel_kg).items()},
+    }
+    return json.dumps(data, indent=1) + "\n"
+
+
 def render(coeffs32: np.ndarray, l0_min_m: float, l0_max_m: float, robot, leg_at_wheel_kg: float, digest: str) -> str:
     """Unformatted Rust text; `format_rust` makes it rustfmt-clean."""
     rows = []
     for i in range(2):
         cols = ", ".join("[" + ", ".join(f32_literal(c) for c in coeffs32[i, j]) + "]" for j in range(6))
         rows.append(f"[{cols}]")
-    fb = robot.five_bar_m
+    values = {k: f32_literal(v) for k, v in robot_values(robot, leg_at_wheel_kg).items()}
+    links = [f"l{i}_m" for i in range(1, 6)]
+    five_bar = ", ".join(f"{k}: {values.pop(k)}" for k in links)
+    scalars = "\n    ".join(f"{k}: {v}," for k, v in values.items())
     return f"""{HEADER}
 // inputs sha256: {digest} (models/wheelleg.xml bytes, lqr_design/config.toml bytes)
 
@@ -61,19 +106,8 @@ pub const GAINS: GainTable = GainTable {{
 
 /// Robot constants read from models/wheelleg.xml.
 pub const ROBOT: RobotParams = RobotParams {{
-    five_bar: FiveBar {{ l1_m: {f32_literal(fb[0])}, l2_m: {f32_literal(fb[1])}, l3_m: {f32_literal(fb[2])}, l4_m: {f32_literal(fb[3])}, l5_m: {f32_literal(fb[4])} }},
-    wheel_radius_m: {f32_literal(robot.wheel_radius_m)},
-    half_track_m: {f32_literal(robot.half_track_m)},
-    body_mass_kg: {f32_literal(robot.body_mass_kg)},
-    leg_mass_kg: {f32_literal(robot.leg_mass_kg)},
-    wheel_mass_kg: {f32_literal(robot.wheel_mass_kg)},
-    leg_mass_at_wheel_kg: {f32_literal(leg_at_wheel_kg)},
-    total_mass_kg: {f32_literal(robot.total_mass_kg)},
-    gravity_m_s2: {f32_literal(robot.gravity_m_s2)},
-    hip_stop_rad: {f32_literal(robot.hip_stop_rad)},
-    standing_l0_m: {f32_literal(robot.standing_l0_m)},
-    hip_torque_max_nm: {f32_literal(robot.hip_peak_torque_nm)},
-    wheel_torque_max_nm: {f32_literal(robot.wheel_peak_torque_nm)},
+    five_bar: FiveBar {{ {five_bar} }},
+    {scalars}
 }};
 """
 

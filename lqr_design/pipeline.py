@@ -9,7 +9,7 @@ from pathlib import Path
 from wheelleg.robot_params import check_leg_range
 
 from .config import DesignConfig, load_config
-from .export import format_rust, inputs_digest, render
+from .export import format_rust, inputs_digest, render, render_data
 from .fit import FitResult, fit_and_check
 from .model import linearize_many
 from .params import MjcfRobot
@@ -28,6 +28,7 @@ class Design:
     sweep: Sweep
     fit: FitResult
     rust: str  # rustfmt-formatted gains.rs
+    data: str  # the same gains and constants as JSON (a robot folder's robot.json)
     seconds: float  # wall time, MJCF load -> formatted source
 
 
@@ -54,5 +55,6 @@ def run_design(model_path: Path = DEFAULT_MODEL, config_path: Path = DEFAULT_CON
     # at the middle of the range: the support-force estimate needs it.
     mid = robot.leg_at(0.5 * (cfg.l0_min_m + cfg.l0_max_m))
     leg_at_wheel_kg = robot.constants.leg_mass_kg * mid.com_to_hip_m / mid.l0_m
-    text = format_rust(render(fit.coeffs32, cfg.l0_min_m, cfg.l0_max_m, robot.constants, leg_at_wheel_kg, digest), cwd=REPO)
-    return Design(robot, cfg, sweep, fit, text, time.perf_counter() - t0)
+    values = (fit.coeffs32, cfg.l0_min_m, cfg.l0_max_m, robot.constants, leg_at_wheel_kg, digest)
+    text = format_rust(render(*values), cwd=REPO)
+    return Design(robot, cfg, sweep, fit, text, render_data(*values), time.perf_counter() - t0)

@@ -5,7 +5,8 @@ rear hip A at the origin, front hip E at (l5, 0), x forward, y down (toward the
 wheel). Errors are raised as ``ValueError`` with a message naming the bad value.
 """
 
-from typing import TypedDict, final
+import os
+from typing import Any, TypedDict, final
 
 import numpy as np
 import numpy.typing as npt
@@ -33,6 +34,7 @@ __all__ = [
     "L0_MIN_M",
     "LegPose",
     "ROBOT",
+    "ROBOT_DATA_FILE",
     "RemoteMapper",
     "SENSOR_LAYOUT",
     "SensorFrame",
@@ -172,6 +174,9 @@ ROBOT: dict[str, float]
 """Robot constants read from the MJCF: l1_m..l5_m, wheel_radius_m, half_track_m,
 body_mass_kg, leg_mass_kg, wheel_mass_kg, leg_mass_at_wheel_kg, total_mass_kg, gravity_m_s2,
 hip_stop_rad, standing_l0_m, hip_torque_max_nm, wheel_torque_max_nm."""
+ROBOT_DATA_FILE: str
+"""Name of a robot folder's data file (``robot.json``): the gains and robot constants
+``python -m lqr_design --data`` writes and ``Controller(robot=DIR)`` loads."""
 
 def lqr_gain(l0: float, strict: bool = False) -> npt.NDArray[np.float64]:
     """K(L0) as a 2x6 array: rows wheel torque T and hip torque Tp (N m), columns
@@ -264,6 +269,7 @@ class Controller:
     def __new__(
         cls,
         *,
+        robot: str | os.PathLike[str] | Any | None = None,  # or a RobotDir, or its controller_data dict
         gain_scale: float = 1.0,
         roll_gain_scale: float = 1.0,
         split_gain_scale: float = 1.0,
@@ -276,6 +282,13 @@ class Controller:
         """The default configuration, changed by knobs for robustness studies and
         the scenario suite's mutants (tests/sim/test_mutants.py); all default to
         the controller as designed.
+
+        ``robot``: the robot's gain table and constants, taken at construction — a robot
+        folder built by ``wheelleg robot build`` (or its ``robot.json``), an object with a
+        ``controller_data`` attribute (``wheelleg.robot_dir.RobotDir``), or that data
+        (``{"gains": {"l0_min_m", "l0_max_m", "coeffs"}, "robot": {ROBOT's keys}}``);
+        None: the compiled-in reference robot (``GAIN_COEFFS``, ``ROBOT``). A missing or
+        bad entry raises ``ValueError`` naming the file and the key.
 
         ``gain_scale`` multiplies every LQR gain; ``roll_gain_scale`` and
         ``split_gain_scale`` the roll and anti-split PIDs' kp, ki, kd (negative:
@@ -307,6 +320,12 @@ class Controller:
     @property
     def jump_state(self) -> str:
         """Idle, Crouch, Thrust, Retract, Land, Recover or Cooldown."""
+    @property
+    def robot(self) -> dict[str, float]:
+        """The robot constants it runs with (the keys of ``ROBOT``)."""
+    @property
+    def l0_range_m(self) -> tuple[float, float]:
+        """Shortest and longest leg length of its gain schedule (m)."""
 
 # ---------------------------------------------------------------------------
 # Bus codecs and the remote mapper (wheelleg_core::protocol, ::remote_map).

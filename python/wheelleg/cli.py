@@ -15,6 +15,8 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+from wheelleg.robot_dir import RobotDirError
+from wheelleg.robot_params import ParamError
 from wheelleg.sim import Scenario, ScenarioError, ScenarioResult, load_scenario, scenario_paths
 from wheelleg.sim.results import RunSummary, replace_readme_figures, results_markdown, summarize
 
@@ -90,7 +92,12 @@ def _need(module: str, option: str, package: str) -> None:
 def _write_outputs(
     result: ScenarioResult, plot: Path | None, video: Path | None, frames: Path | None, log: Path | None, rrd: Path | None
 ) -> None:
+    from wheelleg import robot_dir
+
     sc = result.scenario
+    robot = robot_dir.active()
+    if robot is not None:  # render the robot that ran (--robot DIR), in its own scene
+        sc = dataclasses.replace(sc, scene=str(robot.scene(sc.scene)))
     if log is not None:
         print(f"log: {result.log.save(log)}")
     if plot is not None:
@@ -378,6 +385,34 @@ def cmd_design(argv: Sequence[str]) -> int:
     return design_main(list(argv))
 
 
+def cmd_robot(args: argparse.Namespace) -> int:
+    """`wheelleg robot init DIR` / `wheelleg robot build DIR` (wheelleg.robot_dir)."""
+    from wheelleg import robot_dir
+
+    path = Path(args.dir)
+    if args.action == "init":
+        for f in robot_dir.init(path):
+            print(f"wrote {f}")
+        print(
+            f"edit {path / robot_dir.PARAMS_FILE} (and the leg range in {path / robot_dir.DESIGN_FILE}), then: wheelleg robot build {path}"
+        )
+        return 0
+    for line in robot_dir.build(path):
+        print(line)
+    print(f"use it: wheelleg suite --robot {path}   (or Simulation(robot_dir=...), wheelleg.Controller(robot=...))")
+    return 0
+
+
+def _use_robot(args: argparse.Namespace) -> None:
+    """`--robot DIR`: this process and its workers (suite, campaign) run that robot (via $WHEELLEG_ROBOT)."""
+    path = getattr(args, "robot", None)
+    if path is None:
+        return
+    from wheelleg import robot_dir
+
+    os.environ[robot_dir.ENV] = str(robot_dir.RobotDir.open(path).path)
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     from wheelleg import bench
 
@@ -385,6 +420,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 # -- parser ------------------------------------------------------------------------------------------------
+def _robot(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--robot", type=Path, metavar="DIR", help="a robot folder made by `wheelleg robot build` (default: the reference robot)")
+
+
 def _outputs(p: argparse.ArgumentParser) -> None:
     p.add_argument("--plot", type=Path, metavar="PNG", help="multi-panel figure of the run")
     p.add_argument("--video", type=Path, metavar="MP4", help="offscreen rendering, tracking camera, real time")
@@ -392,6 +431,7 @@ def _outputs(p: argparse.ArgumentParser) -> None:
     p.add_argument("--log", type=Path, metavar="NPZ", help="every logged array (wheelleg.sim.Log.load reads it)")
     p.add_argument("--rrd", type=Path, metavar="RRD", help="rerun recording: 3-D robot and time series (extra [rerun])")
     p.add_argument("--seed", type=int, default=0, help="IMU noise seed (default 0)")
+    _robot(p)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -413,6 +453,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seeds", type=int, default=1, metavar="N", help="run every scenario at N seeds from --seed (CI: 4)")
     p.add_argument("--markdown", type=Path, metavar="MD", help="also write the results table (results/scenarios.md)")
     p.add_argument("--readme", type=Path, metavar="README", help="and rewrite its marked figures section from the table")
+    _robot(p)
     p = sub.add_parser("sweep", help="the drop sweep: s12 heights x roll-off speeds x 6 seeds, landed counts")
     p.add_argument("--markdown", type=Path, metavar="MD", help="also write the table (results/drop_sweep.md)")
     p = sub.add_parser("view", help="MuJoCo viewer in real time, driven through the emulated DT7 remote (keys, gamepad, DR16)")
@@ -424,6 +465,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--remote-serial", metavar="PORT", help="a real DR16 receiver on a serial adapter (e.g. /dev/ttyUSB0; extra [view])")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--no-noise", action="store_true")
+    _robot(p)
     p = sub.add_parser(
         "campaign",
         help="robustness campaign: randomized robots and pushes over scenarios (or: campaign report DIR)",
@@ -440,6 +482,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--jobs", "-j", type=int, default=os.cpu_count() or 1, help="processes / Ray CPUs (default: all cores)")
     p.add_argument("--out", type=Path, metavar="DIR", help="results folder (default ./campaign-NAME)")
     p.add_argument("--resume", action="store_true", help="continue the campaign in --out: skip the runs already written")
+    _robot(p)
+    p = sub.add_parser("robot", help="your own robot as a folder: `robot init DIR` (copy the reference files), `robot build DIR`")
+    p.add_argument("action", choices=("init", "build"), help="init: params.toml and design.toml to edit; build: model, gains, data file")
+    p.add_argument("dir", type=Path, metavar="DIR", help="the robot folder")
     sub.add_parser("design", help="the LQR gain design (python -m lqr_design; arguments are forwarded)", add_help=False)
     p = sub.add_parser("bench", help="benchmarks, each as a ratio to a baseline of the same run")
     p.add_argument("--quick", action="store_true", help="fewer repetitions (the figures get noisier)")
@@ -450,7 +496,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 COMMANDS = {"list": cmd_list, "run": cmd_run, "demo": cmd_demo, "suite": cmd_suite, "sweep": cmd_sweep, "view": cmd_view,
-            "bench": cmd_bench, "campaign": cmd_campaign}  # fmt: skip
+            "bench": cmd_bench, "campaign": cmd_campaign, "robot": cmd_robot}  # fmt: skip
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -459,8 +505,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         if argv[:1] == ["design"]:
             return cmd_design(argv[1:])  # argparse of lqr_design sees its own options, --help included
         args = build_parser().parse_args(argv)
+        _use_robot(args)
         return COMMANDS[args.command](args)
-    except (ScenarioError, UsageError) as e:
+    except (ScenarioError, UsageError, RobotDirError, ParamError) as e:
         print(f"wheelleg: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

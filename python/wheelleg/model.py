@@ -13,8 +13,10 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from wheelleg.robot_params import load_params
+from wheelleg.robot_params import ParamError, load_params
 
+#: The robot's MJCF file in a models folder (the package's, or a robot folder: wheelleg.robot_dir).
+ROBOT_MODEL = "wheelleg.xml"
 SIDES = ("left", "right")
 #: Hip joints and the wheel joint of each side: the six motor joints.
 MOTOR_JOINTS = tuple(f"{s}_{j}" for s in SIDES for j in ("hip_a", "hip_e", "wheel"))
@@ -39,7 +41,7 @@ def models_dir() -> Path:
     """Folder holding wheelleg.xml: the package's `models/` first, else the repo's top-level one."""
     here = Path(__file__).resolve().parent
     for candidate in (here / "models", here.parents[1] / "models"):
-        if (candidate / "wheelleg.xml").is_file():
+        if (candidate / ROBOT_MODEL).is_file():
             return candidate
     raise FileNotFoundError(f"wheelleg models not found: looked for wheelleg.xml in {here / 'models'} and {here.parents[1] / 'models'}")
 
@@ -69,8 +71,12 @@ def params() -> dict:
     return load_params(models_dir() / "params.toml")
 
 
-#: Hip encoder zero: thigh angle below the AE line at the mechanical stop, rad (params.toml).
-HIP_STOP_RAD: float = float(params()["geometry"]["thigh_stop_rad"])
+try:
+    #: Hip encoder zero: thigh angle below the AE line at the mechanical stop, rad (params.toml).
+    HIP_STOP_RAD: float = float(params()["geometry"]["thigh_stop_rad"])
+except ParamError as e:
+    # the installed parameter file is bad: one line, not a traceback from deep inside an import
+    raise SystemExit(f"wheelleg: error: {e} (the installed robot parameter file; fix it and reinstall)") from None
 
 
 @dataclass(frozen=True)

@@ -76,12 +76,12 @@ M3508_NO_LOAD_SPEED_RAD_S = M3508.no_load_speed_rad_s
 M3508_TORQUE_CONSTANT_NM_PER_A = 0.3
 C620_MAX_CURRENT_A = 20.0
 
+
+def actuator_motors(p: dict) -> dict[str, MotorSpec]:
+    """Motor type of every actuator of the robot whose params.toml is `p` (hips: [motor.hip], wheels: [motor.wheel])."""
+    hip, wheel = MotorSpec.from_params(CYBERGEAR.name, p["motor"]["hip"]), MotorSpec.from_params(M3508.name, p["motor"]["wheel"])
+    return {f"{s}_{j}": (wheel if j == "wheel" else hip) for s in ("left", "right") for j in ("hip_a", "hip_e", "wheel")}
+
+
 #: Motor type of every actuator in models/wheelleg.xml.
-ACTUATOR_MOTORS = {
-    "left_hip_a": CYBERGEAR,
-    "left_hip_e": CYBERGEAR,
-    "left_wheel": M3508,
-    "right_hip_a": CYBERGEAR,
-    "right_hip_e": CYBERGEAR,
-    "right_wheel": M3508,
-}
+ACTUATOR_MOTORS = actuator_motors(params())

@@ -698,10 +698,12 @@ def run_scenario(
     controller: Any = None,
     progress: Callable[[float, float], None] | None = None,
     slice_s: float = 0.25,
+    robot_dir: Any = None,
 ) -> ScenarioResult:
     """Run a scenario (file, shipped name, or a loaded Scenario) and judge it.
 
     controller: injected controller (default wheelleg.Controller()).
+    robot_dir: a robot folder (wheelleg.robot_dir; default $WHEELLEG_ROBOT, else the reference robot).
     progress: called as progress(simulated_s, duration_s) at least every `slice_s`
     of simulated time (for progress bars); stopping between control periods
     changes nothing in the run.
@@ -722,6 +724,7 @@ def run_scenario(
         envelope=sc.envelope,
         robot=sc.robot,
         plant=sc.plant_model,
+        robot_dir=robot_dir,
     )
     sim.reset(sc.keyframe)
     hz = sc.control_hz

@@ -14,6 +14,7 @@ import numpy as np
 import wheelleg
 from wheelleg import model as wm
 from wheelleg import motors
+from wheelleg import robot_dir as rdir
 from wheelleg.sim.log import COMMAND_PREFIX, TELEMETRY_PREFIX, Log, LogStream
 from wheelleg.sim.plant import ATTITUDE_SOURCES, BUS_MODES, CAN_BUSES, IMU_DEVICE, MOTOR_JOINTS, N_MOTORS, ImuNoise, RandomStreams
 from wheelleg.sim.plant_model import PlantModel, as_plant_model
@@ -149,6 +150,11 @@ class Simulation:
     robot: a RobotVariant (or a dict of its keys, wheelleg.sim.variant) applied to the
     model at load; the controller keeps its nominal parameters. None: the nominal robot.
 
+    robot_dir: a robot folder built by `wheelleg robot build` (wheelleg.robot_dir): a bare
+    scene name is its scene, its motors' envelopes and standing leg length apply, and the
+    default controller is wheelleg.Controller(robot=robot_dir). None: $WHEELLEG_ROBOT
+    (`--robot DIR`), else the reference robot of the package.
+
     plant: a PlantModel (or a dict of its keys, wheelleg.sim.plant_model): the actuator,
     sensor and timing imperfections — current loops, motor strength, torque reading error,
     latency as a time (its `latency_s` replaces `latency`), encoder zero offsets, IMU
@@ -171,6 +177,7 @@ class Simulation:
         attitude: str = "ahrs",
         robot: RobotVariant | dict[str, Any] | None = None,
         plant: PlantModel | dict[str, Any] | None = None,
+        robot_dir: str | Path | rdir.RobotDir | None = None,
     ) -> None:
         if bus not in BUS_MODES:
             raise ValueError(f"bus must be one of {', '.join(BUS_MODES)}, got {bus!r}")
@@ -178,6 +185,13 @@ class Simulation:
             raise ValueError(f"command_source must be one of {', '.join(COMMAND_SOURCES)}, got {command_source!r}")
         if attitude not in ATTITUDE_SOURCES:
             raise ValueError(f"attitude must be one of {', '.join(ATTITUDE_SOURCES)}, got {attitude!r}")
+        self.robot_dir = rdir.active(robot_dir)
+        if self.robot_dir is not None:
+            scene = self.robot_dir.scene(scene)
+        #: the command in force after reset: COMMAND_FIELDS, with the robot folder's standing leg
+        self.command_defaults = dict(COMMAND_FIELDS)
+        if self.robot_dir is not None:
+            self.command_defaults["leg_length_m"] = self.robot_dir.standing_l0_m
         self.scene = str(scene)
         self.variant = as_variant(robot)
         self.plant_model = as_plant_model(plant)
@@ -209,7 +223,7 @@ class Simulation:
         self.attitude = attitude
 
         if controller is None:
-            controller = wheelleg.Controller()
+            controller = wheelleg.Controller(robot=self.robot_dir)
         self.controller = controller
         names = getattr(controller, "telemetry_names", None)
         self.telemetry_names = tuple(str(n) for n in (wheelleg.TELEMETRY_NAMES if names is None else names))
@@ -231,7 +245,8 @@ class Simulation:
         return RandomStreams(self.seed, self.noise, walk, self.period_s)
 
     def _plant_config(self, quantise: bool, envelope: bool) -> dict:
-        specs = [motors.ACTUATOR_MOTORS[j] for j in MOTOR_JOINTS]
+        table = motors.ACTUATOR_MOTORS if self.robot_dir is None else motors.actuator_motors(self.robot_dir.params)
+        specs = [table[j] for j in MOTOR_JOINTS]
         models = {} if self.plant_model.ideal else self.plant_model.config(float(self.model.opt.timestep))
         return {
             **models,
@@ -259,7 +274,7 @@ class Simulation:
         self.robot.reset(self.data, keyframe)
         self.data.xfrc_applied[:] = 0.0
         self._streams = self._new_streams()
-        self.plant.reset(self._streams.biases, [float(v) for v in COMMAND_FIELDS.values()])
+        self.plant.reset(self._streams.biases, [float(v) for v in self.command_defaults.values()])
         reset = getattr(self.controller, "reset", None)
         if reset is not None:
             reset()
@@ -293,7 +308,7 @@ class Simulation:
                 raise ValueError(f"command field {k!r} is a bool, got {v!r}")
             if k in FLOAT_FIELDS and (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)):
                 raise ValueError(f"command field {k!r} must be a finite number, got {v!r}")
-            if k not in self._command_accepts and v != COMMAND_FIELDS[k]:
+            if k not in self._command_accepts and v != self.command_defaults[k]:
                 raise ValueError(f"the controller's Command has no field {k!r} (it has {', '.join(sorted(self._command_accepts))})")
         if ramp_s < 0.0:
             raise ValueError(f"ramp_s must be >= 0, got {ramp_s!r}")
@@ -451,6 +466,7 @@ class Simulation:
             "bus": self.bus,
             **({"plant": json.dumps(self.plant_model.to_dict())} if not self.plant_model.ideal else {}),
             "command_source": self.command_source,
+            **({"robot_dir": str(self.robot_dir)} if self.robot_dir is not None else {}),
         }
         return Log(a, meta)
 

@@ -3,7 +3,7 @@
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::PyTuple;
+use pyo3::types::{PyDict, PyTuple};
 use wheelleg_core::controller::{
     ChassisTelemetry, Command, Controller, ControllerConfig, ImuReading, LegTelemetry, MotorFeedback, SensorFrame,
     Telemetry, DEVICES, MOTORS,
@@ -249,10 +249,12 @@ fn finite(name: &str, v: f32) -> PyResult<f32> {
 impl PyController {
     /// The default configuration, changed by the knobs (robustness studies, the suite's mutants).
     #[new]
-    #[pyo3(signature = (*, gain_scale=1.0, roll_gain_scale=1.0, split_gain_scale=1.0, turn_compensation_scale=1.0,
+    #[pyo3(signature = (*, robot=None, gain_scale=1.0, roll_gain_scale=1.0, split_gain_scale=1.0, turn_compensation_scale=1.0,
         gravity_feedforward_scale=1.0, support_mass_scale=1.0, liftoff_n=None, velocity_process_var_scale=1.0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
+        py: Python<'_>,
+        robot: Option<&Bound<'_, PyAny>>,
         gain_scale: f32,
         roll_gain_scale: f32,
         split_gain_scale: f32,
@@ -262,7 +264,14 @@ impl PyController {
         liftoff_n: Option<f32>,
         velocity_process_var_scale: f32,
     ) -> PyResult<Self> {
-        let mut cfg = ControllerConfig::default();
+        // The robot's constants and gains: a robot folder's (run time), else the compiled-in ones.
+        let mut cfg = match robot {
+            Some(r) if !r.is_none() => {
+                let (params, gains) = crate::gains::load_robot(py, r)?;
+                ControllerConfig::for_robot(params, gains)
+            }
+            _ => ControllerConfig::default(),
+        };
         cfg.gains = cfg.gains.scaled(finite("gain_scale", gain_scale)?);
         cfg.roll_pid = cfg.roll_pid.scaled(finite("roll_gain_scale", roll_gain_scale)?);
         cfg.split_pid = cfg.split_pid.scaled(finite("split_gain_scale", split_gain_scale)?);
@@ -307,6 +316,19 @@ impl PyController {
     /// Back to `Disabled` with fresh filters and integrators.
     fn reset(&mut self) {
         self.inner.reset();
+    }
+
+    /// The robot constants this controller runs with (the keys of `ROBOT`).
+    #[getter]
+    fn robot<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        crate::gains::robot_dict(py, &self.inner.config().robot)
+    }
+
+    /// The leg-length range of its gain schedule (m): (shortest, longest).
+    #[getter]
+    fn l0_range_m(&self) -> (f32, f32) {
+        let g = self.inner.config().gains;
+        (g.l0_min_m, g.l0_max_m)
     }
 
     /// Current mode name: Disabled, StandUp, Balance, Fallen or Fault.

@@ -108,12 +108,19 @@ pub struct MotorMap {
     pub sign: [f32; MOTORS],
     /// Reading at q = 0 (rad).
     pub zero_rad: [f32; MOTORS],
+    /// Thigh angle below the AE line at the mechanical stop, where q = 0 (rad):
+    /// the robot's `hip_stop_rad` ([`HIP_STOP_RAD`] for the compiled-in robot).
+    pub hip_stop_rad: f32,
 }
 
 impl Default for MotorMap {
     /// The seed robot's calibration (docs/conventions.md table).
     fn default() -> Self {
-        MotorMap { sign: [1.0, 1.0, -1.0, -1.0, 1.0, -1.0], zero_rad: [0.0, 0.0, 0.3, -0.3, 0.0, 0.0] }
+        MotorMap {
+            sign: [1.0, 1.0, -1.0, -1.0, 1.0, -1.0],
+            zero_rad: [0.0, 0.0, 0.3, -0.3, 0.0, 0.0],
+            hip_stop_rad: HIP_STOP_RAD,
+        }
     }
 }
 
@@ -150,8 +157,8 @@ impl MotorMap {
         let (qa, wa, ta) = self.q(a, &fb(a));
         let (qe, we, te) = self.q(a + 1, &fb(a + 1));
         LegJoints {
-            phi1_rad: PI - (HIP_STOP_RAD + qa),
-            phi4_rad: HIP_STOP_RAD + qe,
+            phi1_rad: PI - (self.hip_stop_rad + qa),
+            phi4_rad: self.hip_stop_rad + qe,
             dphi1_rad_s: -wa,
             dphi4_rad_s: we,
             t1_nm: -ta,

@@ -195,23 +195,69 @@ pub struct JumpConfig {
     pub flight_kd: f32,
 }
 
+/// Where the jump's leg lengths sit in the gain schedule's leg-length range,
+/// as fractions of it (0: the shortest leg, 1: the longest). They were tuned on
+/// the reference robot (range 0.11-0.27 m) as lengths, and are written as
+/// those lengths' places in its range, so that the reference robot gets its
+/// tuned lengths back to the bit (in f32). On another robot the same fractions
+/// keep the crouch at its shortest leg (so the crouch's exit test, 5 mm above
+/// the crouch length, can be met) and the thrust, flight and landing lengths
+/// the same share of its stroke short of full extension.
+pub mod leg_fraction {
+    /// The reference robot's gain-schedule range the lengths were tuned in (m).
+    const TUNED_MIN_M: f32 = 0.11;
+    /// See `TUNED_MIN_M`.
+    const TUNED_MAX_M: f32 = 0.27;
+    /// Where `l0_m` sits in the tuned range.
+    const fn of(l0_m: f32) -> f32 {
+        (l0_m - TUNED_MIN_M) / (TUNED_MAX_M - TUNED_MIN_M)
+    }
+    /// Crouch: the shortest leg the gains were designed for (0.11 m).
+    pub const CROUCH: f32 = 0.0;
+    /// End of the thrust stroke (0.265 m): ~3 % of the range short of the longest leg.
+    pub const THRUST_END: f32 = of(0.265);
+    /// In flight after the thrust (0.26 m).
+    pub const RETRACT: f32 = of(0.26);
+    /// At touchdown (0.24 m): stroke left to cushion the landing.
+    pub const LAND: f32 = of(0.24);
+    /// Falling off an edge (0.26 m): long legs steepen the rear shanks so they clear it.
+    pub const FALL: f32 = of(0.26);
+}
+
+/// `fraction` of the way from `l0_min_m` to `l0_max_m` (m).
+fn in_range(l0_min_m: f32, l0_max_m: f32, fraction: f32) -> f32 {
+    l0_min_m + fraction * (l0_max_m - l0_min_m)
+}
+
 impl Default for JumpConfig {
+    /// The compiled-in robot's jump ([`JumpConfig::for_leg_range`] over its gain table).
     fn default() -> Self {
+        let g = crate::gains::GAINS;
+        JumpConfig::for_leg_range(g.l0_min_m, g.l0_max_m)
+    }
+}
+
+impl JumpConfig {
+    /// The jump of a robot whose gain schedule covers `l0_min_m..=l0_max_m` (m):
+    /// the leg lengths from [`leg_fraction`], the rest as tuned on the reference
+    /// robot. The edge push/tuck hip angles are still the reference robot's.
+    pub fn for_leg_range(l0_min_m: f32, l0_max_m: f32) -> Self {
+        let at = |f: f32| in_range(l0_min_m, l0_max_m, f);
         JumpConfig {
-            crouch_l0_m: 0.11,
+            crouch_l0_m: at(leg_fraction::CROUCH),
             settle_theta_rad: 0.008,
             crouch_timeout_s: 0.8,
-            thrust_end_l0_m: 0.265,
+            thrust_end_l0_m: at(leg_fraction::THRUST_END),
             thrust_force_n: 120.0,
             thrust_timeout_s: 0.3,
-            retract_l0_m: 0.26,
+            retract_l0_m: at(leg_fraction::RETRACT),
             retract_s: 0.12,
-            land_l0_m: 0.24,
+            land_l0_m: at(leg_fraction::LAND),
             land_timeout_s: 1.0,
             recover_s: 0.3,
             cooldown_s: 0.8,
             fall_theta_rad: -0.6,
-            fall_l0_m: 0.26,
+            fall_l0_m: at(leg_fraction::FALL),
             push_min_speed_m_s: 0.2,
             push_min_ground_s: 0.3,
             push_max_speed_m_s: 0.72,
@@ -231,9 +277,7 @@ impl Default for JumpConfig {
             flight_kd: 30.0,
         }
     }
-}
 
-impl JumpConfig {
     /// Whether an edge lift-off at `speed_m_s` (forward), `ground_s` after the
     /// wheels were last airborne, calls for the push.
     pub fn push_wanted(&self, speed_m_s: f32, ground_s: f32) -> bool {
@@ -289,6 +333,37 @@ mod tests {
     use super::JumpEvent::*;
     use super::JumpState::*;
     use super::*;
+
+    #[test]
+    fn leg_lengths_follow_the_leg_range() {
+        let g = crate::gains::GAINS;
+        let c = JumpConfig::default();
+        let span = g.l0_max_m - g.l0_min_m;
+        // The crouch is the shortest leg, so the controller's clamp leaves it as it is.
+        assert!((c.crouch_l0_m - g.l0_min_m).abs() < 1e-7);
+        for (l, f) in [(c.thrust_end_l0_m, leg_fraction::THRUST_END), (c.land_l0_m, leg_fraction::LAND)] {
+            assert!((l - (g.l0_min_m + f * span)).abs() < 1e-6, "{l}");
+        }
+        assert!(c.crouch_l0_m < c.land_l0_m && c.land_l0_m < c.retract_l0_m && c.retract_l0_m < c.thrust_end_l0_m);
+        assert!(c.thrust_end_l0_m < g.l0_max_m);
+        // A robot with legs 25 % shorter: every length inside its own range, same order.
+        let (lo, hi) = (0.75 * g.l0_min_m, 0.75 * g.l0_max_m);
+        let s = JumpConfig::for_leg_range(lo, hi);
+        for l in [s.crouch_l0_m, s.thrust_end_l0_m, s.retract_l0_m, s.land_l0_m, s.fall_l0_m] {
+            assert!((lo..=hi).contains(&l), "{l} outside [{lo}, {hi}]");
+        }
+        assert!((s.thrust_end_l0_m - 0.75 * c.thrust_end_l0_m).abs() < 1e-6);
+    }
+
+    #[test]
+    #[allow(clippy::float_cmp)] // the point: the reference robot's tuned lengths, bit for bit
+    fn the_reference_robot_gets_its_tuned_lengths_back() {
+        let c = JumpConfig::for_leg_range(0.11, 0.27);
+        assert_eq!(
+            [c.crouch_l0_m, c.thrust_end_l0_m, c.retract_l0_m, c.land_l0_m, c.fall_l0_m],
+            [0.11, 0.265, 0.26, 0.24, 0.26]
+        );
+    }
 
     #[test]
     fn a_whole_jump() {

@@ -1,0 +1,167 @@
+"""A robot is a folder: its parameter file, its design config, and what `wheelleg robot build`
+makes from them (the MJCF robot and scenes, the gains and robot constants as Rust source for
+the firmware and as the data file the bindings load at run time).
+
+    DIR/params.toml    the robot (models/params.toml's keys)          you edit
+    DIR/design.toml    the LQR design (lqr_design/config.toml's keys) you edit
+    DIR/wheelleg.xml, DIR/scene*.xml                                   generated (models/generate.py)
+    DIR/gains.rs       GAINS and ROBOT for the firmware                generated (python -m lqr_design)
+    DIR/robot.json     the same numbers for wheelleg.Controller(robot=DIR)
+
+`--robot DIR` on the command line sets WHEELLEG_ROBOT=DIR for the process and its workers, so
+every Simulation, Controller and scenario of the run uses that robot.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import os
+import shutil
+import sys
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+from wheelleg import _native
+from wheelleg import model as wm
+from wheelleg.robot_params import load_design_config, load_params
+
+PARAMS_FILE = "params.toml"
+DESIGN_FILE = "design.toml"
+GAINS_FILE = "gains.rs"
+#: The data file the bindings load (rust/py/src/gains.rs names it).
+DATA_FILE: str = _native.ROBOT_DATA_FILE
+#: Environment variable naming the robot folder of this process (`--robot DIR`).
+ENV = "WHEELLEG_ROBOT"
+
+
+class RobotDirError(ValueError):
+    """A robot folder that is missing, incomplete or not built: one line naming the path."""
+
+
+def repo_root() -> Path | None:
+    """The checkout holding lqr_design/ (the design pipeline ships with a clone, not the package)."""
+    here = Path.cwd().resolve()
+    for c in (here, *here.parents, Path(__file__).resolve().parents[2]):
+        if (c / "lqr_design" / "__main__.py").is_file():
+            return c
+    return None
+
+
+def reference_design_config() -> Path:
+    root = repo_root()
+    if root is None:
+        raise RobotDirError("the design config (lqr_design/config.toml) ships with a checkout of the repository: run from a clone")
+    return root / "lqr_design" / "config.toml"
+
+
+@dataclass(frozen=True)
+class RobotDir:
+    """One robot folder. `controller_data` is what wheelleg.Controller(robot=...) takes."""
+
+    path: Path
+
+    @classmethod
+    def open(cls, path: str | os.PathLike[str]) -> RobotDir:
+        """A built robot folder (raises RobotDirError naming what is missing)."""
+        d = cls(Path(path).resolve())
+        if not d.path.is_dir():
+            raise RobotDirError(f"{d.path}: no such robot folder (make one with `wheelleg robot init {path}`)")
+        for name in (PARAMS_FILE, wm.ROBOT_MODEL, DATA_FILE):
+            if not (d.path / name).is_file():
+                raise RobotDirError(f"{d.path / name}: missing; run `wheelleg robot build {path}`")
+        return d
+
+    def __str__(self) -> str:
+        return str(self.path)
+
+    @cached_property
+    def params(self) -> dict:
+        """Its params.toml, validated (ParamError names the file and the key)."""
+        return load_params(self.path / PARAMS_FILE)
+
+    @cached_property
+    def controller_data(self) -> dict[str, Any]:
+        """The generated gains and robot constants (robot.json)."""
+        data: dict[str, Any] = json.loads((self.path / DATA_FILE).read_text())
+        return data
+
+    @property
+    def standing_l0_m(self) -> float:
+        return float(self.params["keyframe"]["standing_l0_m"])
+
+    @property
+    def l0_range_m(self) -> tuple[float, float]:
+        g = self.controller_data["gains"]
+        return float(g["l0_min_m"]), float(g["l0_max_m"])
+
+    def scene(self, name: str | Path) -> Path:
+        """A scene: a bare name is this robot's (DIR/name), a path is taken as is."""
+        p = Path(name)
+        return self.path / p if not p.is_absolute() and p.parent == Path(".") else p
+
+
+def active(robot_dir: str | os.PathLike[str] | RobotDir | None = None) -> RobotDir | None:
+    """The robot folder to use: `robot_dir`, else $WHEELLEG_ROBOT, else None (the reference robot)."""
+    if isinstance(robot_dir, RobotDir):
+        return robot_dir
+    if robot_dir is None:
+        robot_dir = os.environ.get(ENV) or None
+    return None if robot_dir is None else RobotDir.open(robot_dir)
+
+
+# -- init and build -------------------------------------------------------------------------------
+def init(path: Path) -> list[Path]:
+    """A new robot folder with copies of the reference robot's params.toml and design config."""
+    if path.exists() and any(path.iterdir()):
+        raise RobotDirError(f"{path}: exists and is not empty; `wheelleg robot init` makes a new folder")
+    path.mkdir(parents=True, exist_ok=True)
+    out = [path / PARAMS_FILE, path / DESIGN_FILE]
+    shutil.copyfile(wm.models_dir() / PARAMS_FILE, out[0])
+    shutil.copyfile(reference_design_config(), out[1])
+    return out
+
+
+def _generate_module():
+    """models/generate.py (shipped in the package's models folder, not an importable module)."""
+    name = "wheelleg_models_generate"
+    if name in sys.modules:
+        return sys.modules[name]
+    spec = importlib.util.spec_from_file_location(name, wm.models_dir() / "generate.py")
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod  # dataclasses look their module up there
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def build(path: Path) -> list[str]:
+    """Validate, generate the MJCF and scenes into `path`, run the design pipeline, write gains.rs
+    and robot.json. Returns the lines to print; raises ParamError / RobotDirError / DesignError."""
+    params, design = path / PARAMS_FILE, path / DESIGN_FILE
+    for f in (params, design):
+        if not f.is_file():
+            raise RobotDirError(f"{f}: missing; `wheelleg robot init {path}` writes it")
+    load_params(params)
+    load_design_config(design)
+    lines = [f"generated {p}" for p in _generate_module().generate(path, params)]
+    root = repo_root()
+    if root is None:
+        raise RobotDirError("the design pipeline (lqr_design/) ships with a checkout of the repository: run from a clone")
+    if str(root) not in sys.path:
+        sys.path.insert(0, str(root))
+    from lqr_design.errors import DesignError
+    from lqr_design.pipeline import run_design
+
+    try:
+        d = run_design(path / wm.ROBOT_MODEL, design)
+    except DesignError as e:
+        raise RobotDirError(f"{design}: the design failed: {e}") from None
+    (path / GAINS_FILE).write_text(d.rust)
+    (path / DATA_FILE).write_text(d.data)
+    lines += [f"designed {len(d.sweep.l0_m)} leg lengths [{d.config.l0_min_m}, {d.config.l0_max_m}] m in {d.seconds:.1f} s",
+              f"wrote {path / GAINS_FILE} (firmware: copy it to rust/core/src/gains.rs and build, see README)",
+              f"wrote {path / DATA_FILE} (wheelleg.Controller(robot=DIR), --robot DIR)"]  # fmt: skip
+    return lines
