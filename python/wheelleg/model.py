@@ -6,6 +6,7 @@ to know the joint order. Frames, signs and names: docs/conventions.md.
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -75,8 +76,9 @@ try:
     #: Hip encoder zero: thigh angle below the AE line at the mechanical stop, rad (params.toml).
     HIP_STOP_RAD: float = float(params()["geometry"]["thigh_stop_rad"])
 except ParamError as e:
-    # the installed parameter file is bad: one line, not a traceback from deep inside an import
-    raise SystemExit(f"wheelleg: error: {e} (the installed robot parameter file; fix it and reinstall)") from None
+    # the installed parameter file is bad: one line (exit 2, bad input), not a traceback from deep inside an import
+    print(f"wheelleg: error: {e} (the installed robot parameter file; fix it and reinstall)", file=sys.stderr)
+    raise SystemExit(2) from None
 
 
 @dataclass(frozen=True)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import json
+import shutil
 import sys
 from pathlib import Path
 
@@ -128,3 +129,17 @@ def test_a_smaller_robot_builds_and_balances(tmp_path: Path) -> None:
     assert c.robot["total_mass_kg"] == pytest.approx(0.75 * wheelleg.ROBOT["total_mass_kg"], rel=0.01)
     result = wheelleg.sim.run_scenario("s02_balance_rest", seed=0, robot_dir=d)
     assert result.passed, result.report()
+
+
+def test_a_bad_installed_parameter_file_is_one_line_at_import(tmp_path: Path) -> None:
+    """A copy of the installed package with a five-bar that cannot close: `import wheelleg` says so in one line, exit 2."""
+    import subprocess
+
+    pkg = Path(wheelleg.__file__).resolve().parent
+    shutil.copytree(pkg, tmp_path / "wheelleg")
+    params = tmp_path / "wheelleg" / "models" / "params.toml"
+    params.write_text(params.read_text().replace(f"l2_m = {wm.params()['geometry']['l2_m']}", "l2_m = 0.05", 1))
+    proc = subprocess.run([sys.executable, "-c", "import wheelleg"], cwd=tmp_path, capture_output=True, text=True, check=False)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "params.toml: [geometry] l1_m..l5_m = [" in lines[0] and "does not close" in lines[0], proc.stderr

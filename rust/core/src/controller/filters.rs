@@ -44,6 +44,12 @@ impl Pid {
         Pid { kp: self.kp * factor, ki: self.ki * factor, kd: self.kd * factor, ..self }
     }
 
+    /// The PID with its gains and both bounds multiplied by `factor`: the same
+    /// loop on a plant whose output is `factor` times larger (a heavier robot).
+    pub fn scaled_all(self, factor: f32) -> Pid {
+        Pid { i_limit: self.i_limit * factor, out_limit: self.out_limit * factor, ..self.scaled(factor) }
+    }
+
     /// Advances the integrator by `dt_s` and returns the terms. `error` is
     /// set point − measurement, `error_rate` its time derivative.
     pub fn update(&self, state: &mut PidState, error: f32, error_rate: f32, dt_s: f32) -> PidTerms {
