@@ -272,29 +272,52 @@ def run_suite(paths: Sequence[str], jobs: int, seeds: Sequence[int] = (0,)) -> t
     return results, time.perf_counter() - t0
 
 
-def _verdict(r: RunSummary) -> str:
+def _verdict(r: RunSummary, beyond: dict[str, str] | None = None) -> str:
     """PASS / FAIL; a scenario with a known_failure note is KNOWN when it fails as expected and
-    XPASS when it passes (the note must then go: it counts as a failure, like pytest's strict xfail)."""
+    XPASS when it passes (the note must then go: it counts as a failure, like pytest's strict xfail).
+    On a robot folder, a failure of a scenario `beyond` explains (wheelleg.robot_dir.explain) is BEYOND."""
+    if beyond and r.name in beyond and not r.passed:
+        return "BEYOND"
     if r.known_failure:
         return "XPASS" if r.passed else "KNOWN"
     return "PASS" if r.passed else "FAIL"
 
 
-def suite_ok(results: Sequence[RunSummary]) -> bool:
-    return all(_verdict(r) in ("PASS", "KNOWN") for r in results)
+def suite_ok(results: Sequence[RunSummary], beyond: dict[str, str] | None = None) -> bool:
+    return all(_verdict(r, beyond) in ("PASS", "KNOWN", "BEYOND") for r in results)
 
 
-def suite_table(results: Sequence[RunSummary], wall_s: float, jobs: int) -> str:
+def suite_table(results: Sequence[RunSummary], wall_s: float, jobs: int, beyond: dict[str, str] | None = None) -> str:
     lines = [f"{'scenario':24s} {'seed':>4s} {'result':6s} {'sim s':>6s} {'wall s':>7s}  failed criteria", "-" * 83]
     for r in results:
-        lines.append(f"{r.name:24s} {r.seed:4d} {_verdict(r):6s} {r.sim_s:6.1f} {r.wall_s:7.2f}  {'; '.join(r.failures)}")
-    verdicts = [_verdict(r) for r in results]
+        lines.append(f"{r.name:24s} {r.seed:4d} {_verdict(r, beyond):6s} {r.sim_s:6.1f} {r.wall_s:7.2f}  {'; '.join(r.failures)}")
+    verdicts = [_verdict(r, beyond) for r in results]
     lines.append("-" * 83)
     lines.append(
         f"{verdicts.count('PASS')} of {len(results)} runs pass, {verdicts.count('KNOWN')} known failures "
         f"(see their known_failure notes); {wall_s:.1f} s wall with {jobs} job(s)"
     )
+    if beyond:
+        failed = sorted({r.name for r in results if _verdict(r, beyond) == "BEYOND"})
+        lines.append(f"{len(failed)} scenario(s) BEYOND this robot (not counted as failures); why each may not hold on it:")
+        lines += [f"  {name}{'' if name in failed else ' (passed anyway)'}: {why}" for name, why in sorted(beyond.items())]
     return "\n".join(lines)
+
+
+def _beyond(paths: Sequence[str]) -> dict[str, str]:
+    """On a robot folder (--robot DIR): scenario name -> why it is sized for the reference robot."""
+    from wheelleg import robot_dir
+
+    robot = robot_dir.active()
+    if robot is None:
+        return {}
+    out = {}
+    for p in paths:
+        sc = load_scenario(p)
+        why = robot_dir.explain(robot, sc)
+        if why is not None:
+            out[sc.name] = why
+    return out
 
 
 def cmd_suite(args: argparse.Namespace) -> int:
@@ -309,7 +332,8 @@ def cmd_suite(args: argparse.Namespace) -> int:
     seeds = range(args.seed, args.seed + args.seeds)
     print(f"running {len(paths)} scenarios x {len(seeds)} seed(s) in {args.jobs} process(es)...", flush=True)
     results, wall = run_suite(paths, args.jobs, seeds)
-    print(suite_table(results, wall, args.jobs))
+    beyond = _beyond(paths)
+    print(suite_table(results, wall, args.jobs, beyond))
     if args.markdown is not None:
         command = f"wheelleg suite --seeds {args.seeds} --markdown {args.markdown}"
         args.markdown.parent.mkdir(parents=True, exist_ok=True)
@@ -319,7 +343,7 @@ def cmd_suite(args: argparse.Namespace) -> int:
         if args.readme is not None:
             args.readme.write_text(replace_readme_figures(args.readme.read_text(), md))
             print(f"rewrote the figures section of {args.readme}")
-    return 0 if suite_ok(results) else 1
+    return 0 if suite_ok(results, beyond) else 1
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:

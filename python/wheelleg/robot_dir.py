@@ -165,3 +165,60 @@ def build(path: Path) -> list[str]:
               f"wrote {path / GAINS_FILE} (firmware: copy it to rust/core/src/gains.rs and build, see README)",
               f"wrote {path / DATA_FILE} (wheelleg.Controller(robot=DIR), --robot DIR)"]  # fmt: skip
     return lines
+
+
+# -- what a scenario asks of a robot that is not the reference one --------------------------------
+#: Relative difference (in mass, or in a length) from the reference robot below which a
+#: scenario sized for the reference robot is taken as sized for this one too.
+SIZE_TOLERANCE = 0.1
+#: Scenes with a step the robot jumps onto, and the scenes the edge push drops off at 0.5 m/s.
+STEP_SCENES = frozenset({"scene_step.xml"})
+
+
+def _hip_height_m(p: dict) -> float:
+    """Standing hip height above the floor (m): the standing leg plus the wheel radius."""
+    return float(p["keyframe"]["standing_l0_m"] + p["geometry"]["wheel_radius_m"])
+
+
+def _total_mass_kg(p: dict) -> float:
+    leg = p["leg"]
+    per_leg = 2 * leg["thigh_mass_kg"] + 2 * leg["shank_mass_kg"] + leg["wheel_motor_mass_kg"] + p["wheel"]["mass_kg"]
+    return float(p["body"]["mass_kg"] + 2 * per_leg)
+
+
+def _differs(a: float, b: float) -> bool:
+    return abs(a / b - 1.0) > SIZE_TOLERANCE
+
+
+def explain(robot: RobotDir, scenario: Any) -> str | None:
+    """Why `scenario` (a wheelleg.sim.Scenario) may not hold on `robot` although the controller
+    follows it: the scenario is sized for the reference robot (pushes in N, a step of fixed
+    height, criteria the reference robot's motion sets), or it needs a tunable that does not
+    follow the robot yet. None when the scenario applies as it is. The suite prints the reason
+    next to a failure (verdict BEYOND) instead of counting it."""
+    ref, own = wm.params(), robot.params
+    m_ref, m_own = _total_mass_kg(ref), _total_mass_kg(own)
+    h_ref, h_own = _hip_height_m(ref), _hip_height_m(own)
+    reasons = []
+    if any(d.kind in ("push", "force") for d in scenario.disturbances) and _differs(m_own, m_ref):
+        reasons.append(
+            f"its pushes (N, N·s) and their pitch bounds are sized for the reference robot's {m_ref:.2f} kg; "
+            f"this robot weighs {m_own:.2f} kg ({m_own / m_ref:.0%})"
+        )
+    if Path(scenario.scene).name in STEP_SCENES:
+        step = float(ref["terrain"]["step_height_m"])
+        if step / h_own > (1.0 + SIZE_TOLERANCE) * step / h_ref:
+            reasons.append(
+                f"the {step:.2f} m step is {step / h_own:.0%} of this robot's standing hip height {h_own:.3f} m "
+                f"(the reference robot's jump onto it: {step / h_ref:.0%} of {h_ref:.3f} m); a smaller robot jumps lower"
+            )
+    slow_edge = Path(scenario.scene).name.startswith("scene_platform") and any(
+        c.fields.get("speed_m_s", 1.0) == 0.5 for c in scenario.commands
+    )
+    geometry_differs = _differs(h_own, h_ref) or _differs(m_own, m_ref)
+    if slow_edge and geometry_differs:
+        reasons.append(
+            "rolling off an edge at 0.5 m/s the controller pushes off it with hip angles tuned for the reference "
+            "robot's legs and mass (JumpConfig push_phi_rad / tuck_phi_rad, not derived from the robot yet)"
+        )
+    return "; ".join(reasons) or None
