@@ -143,3 +143,33 @@ def test_a_bad_installed_parameter_file_is_one_line_at_import(tmp_path: Path) ->
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "params.toml: [geometry] l1_m..l5_m = [" in lines[0] and "does not close" in lines[0], proc.stderr
+
+
+def test_robot_init_and_build_on_the_command_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from wheelleg import cli
+
+    monkeypatch.setenv(robot_dir.ENV, "")  # `--robot` sets it for the process: restored after the test
+
+    d = tmp_path / "mine"
+    assert cli.main(["robot", "init", str(d)]) == 0
+    assert (d / "params.toml").read_text() == (wm.models_dir() / "params.toml").read_text()
+    assert "[sweep]" in (d / "design.toml").read_text() and "#" in (d / "design.toml").read_text()  # comments kept
+    assert cli.main(["robot", "init", str(d)]) == 2  # not over an existing robot
+    assert "exists and is not empty" in capsys.readouterr().err
+    assert cli.main(["run", "s02_balance_rest", "--robot", str(d)]) == 2  # not built yet
+    assert "robot build" in capsys.readouterr().err
+    # a bad value: one line naming the file, the key, the value
+    params = d / "params.toml"
+    good = params.read_text()
+    params.write_text(good.replace(f"standing_l0_m = {wm.params()['keyframe']['standing_l0_m']}", "standing_l0_m = 0.40"))
+    assert cli.main(["robot", "build", str(d)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"{params}: [keyframe] standing_l0_m = 0.4: must lie in the reachable" in err[0]
+    params.write_text(good)
+    assert cli.main(["robot", "build", str(d)]) == 0
+    out = capsys.readouterr().out
+    assert "robot.json" in out and "gains.rs" in out
+    assert cli.main(["run", "s02_balance_rest", "--robot", str(d)]) == 0
+    assert "PASS" in capsys.readouterr().out
