@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import wheelleg
+from wheelleg import model as wm
 
 _TICK = iter(range(10**9))
 
@@ -15,7 +16,7 @@ _TICK = iter(range(10**9))
 def standing_frame() -> wheelleg.SensorFrame:
     """Standing still, level. The gyro carries last-bit noise that changes on every call, as
     a live IMU's does: the controller takes bit-identical samples for a stuck IMU."""
-    q = 0.6 - 0.10472  # thigh 0.6 rad below AE on both hips: L0 = 0.180 m
+    q = 0.6 - wheelleg.ROBOT["hip_stop_rad"]  # thigh 0.6 rad below AE on both hips: L0 = 0.180 m
     sign = np.array([1, 1, -1, -1])
     zero = np.array([0.0, 0.0, 0.3, -0.3])
     jitter = 1e-6 * (next(_TICK) % 5)
@@ -33,11 +34,22 @@ def test_gain_schedule_is_the_generated_cubic() -> None:
         wheelleg.lqr_gain(0.5, strict=True)
 
 
-def test_robot_constants_are_the_seed_robot() -> None:
-    r = wheelleg.ROBOT
-    assert r["total_mass_kg"] == pytest.approx(4.635, abs=1e-4)
+def test_robot_constants_are_the_parameter_files() -> None:
+    """The compiled-in constants are the reference robot's parameter file (models/params.toml)."""
+    r, p = wheelleg.ROBOT, wm.params()
+    g, leg = p["geometry"], p["leg"]
+    total = p["body"]["mass_kg"] + 2 * (
+        2 * leg["thigh_mass_kg"] + 2 * leg["shank_mass_kg"] + leg["wheel_motor_mass_kg"] + p["wheel"]["mass_kg"]
+    )
+    assert r["total_mass_kg"] == pytest.approx(total, abs=1e-4)
     assert r["body_mass_kg"] + 2 * (r["leg_mass_kg"] + r["wheel_mass_kg"]) == pytest.approx(r["total_mass_kg"], abs=1e-4)
-    assert (r["l1_m"], r["l5_m"], r["wheel_radius_m"], r["half_track_m"]) == pytest.approx((0.11, 0.09, 0.05, 0.1577), abs=1e-6)
+    keys = ("l1_m", "l2_m", "l3_m", "l4_m", "l5_m", "wheel_radius_m", "half_track_m")
+    assert [r[k] for k in keys] == pytest.approx([g[k] for k in keys], abs=1e-6)
+    assert r["hip_stop_rad"] == pytest.approx(g["thigh_stop_rad"], abs=1e-6)
+    assert r["standing_l0_m"] == pytest.approx(p["keyframe"]["standing_l0_m"], abs=1e-6)
+    assert (r["hip_torque_max_nm"], r["wheel_torque_max_nm"]) == pytest.approx(
+        (p["motor"]["hip"]["peak_torque_nm"], p["motor"]["wheel"]["peak_torque_nm"])
+    )
 
 
 def test_controller_balances_a_standing_frame() -> None:
