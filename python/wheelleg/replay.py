@@ -16,6 +16,7 @@ import mujoco
 import numpy as np
 
 from wheelleg import model as wm
+from wheelleg import robot_dir
 from wheelleg._native import FiveBar
 from wheelleg.sim.log import Log
 from wheelleg.sim.plant import MOTOR_JOINTS, MOTOR_SIGN, MOTOR_ZERO_RAD
@@ -27,15 +28,18 @@ class Replayer:
     def __init__(self, model: mujoco.MjModel):
         self.model = model
         self.robot = wm.Robot(model)
-        g = wm.params()["geometry"]
+        # the robot that ran: a robot folder's (--robot DIR) or the reference one
+        active = robot_dir.active()
+        g = (wm.params() if active is None else active.params)["geometry"]
         self.leg = FiveBar(*(g[f"l{i}_m"] for i in range(1, 6)))
+        self.hip_stop_rad = float(g["thigh_stop_rad"])
         # knee q = (shank angle − thigh angle) − its value in the pose where every joint is 0
         self._knee0_b, self._knee0_d = self._relative_angles(0.0, 0.0)
 
     def _relative_angles(self, q_a: np.ndarray | float, q_e: np.ndarray | float):
         """(φ2 − φ1, φ3 − φ4) in rad for hip joint coordinates q_a, q_e (rad, arrays or scalars)."""
-        phi1 = math.pi - (wm.HIP_STOP_RAD + np.asarray(q_a, dtype=float))
-        phi4 = wm.HIP_STOP_RAD + np.asarray(q_e, dtype=float)
+        phi1 = math.pi - (self.hip_stop_rad + np.asarray(q_a, dtype=float))
+        phi4 = self.hip_stop_rad + np.asarray(q_e, dtype=float)
         fk = self.leg.forward_many(np.atleast_1d(phi1), np.atleast_1d(phi4), strict=False)
         rel_b = np.unwrap(fk["phi2"] - np.atleast_1d(phi1))
         rel_d = np.unwrap(fk["phi3"] - np.atleast_1d(phi4))

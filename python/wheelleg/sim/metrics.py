@@ -352,11 +352,19 @@ def hip_torque_chatter_nm(log: Log, t0_s: float, t1_s: float) -> float:
 
 
 # -- ground contact (issue: support force, off-ground detection, drops, jumps) --------------------
-def _static_wheel_load_n() -> float:
-    """Half the robot's weight: what each wheel carries standing still, N."""
-    from wheelleg import ROBOT  # the generated constants, read from the MJCF
+def _robot(log: Log) -> dict[str, float]:
+    """The constants of the robot that ran: its robot folder's (the Log's `robot_dir`), else the
+    compiled-in reference robot's (generated from the MJCF)."""
+    from wheelleg import ROBOT, robot_dir
 
-    return 0.5 * ROBOT["total_mass_kg"] * ROBOT["gravity_m_s2"]
+    path = log.meta.get("robot_dir")
+    return ROBOT if not path else robot_dir.RobotDir.open(str(path)).controller_data["robot"]
+
+
+def _static_wheel_load_n(log: Log) -> float:
+    """Half the robot's weight: what each wheel carries standing still, N."""
+    r = _robot(log)
+    return 0.5 * r["total_mass_kg"] * r["gravity_m_s2"]
 
 
 @metric("1")
@@ -366,7 +374,7 @@ def support_rms_err_frac(log: Log, t0_s: float, t1_s: float) -> float:
     w = _rows(log, t0_s, t1_s)
     est = np.stack([_telemetry(log, "support_n_l")[w], _telemetry(log, "support_n_r")[w]], axis=1)
     err = est - log["truth_normal_force_n"][w]
-    return float(np.sqrt(np.mean(err**2)) / _static_wheel_load_n())
+    return float(np.sqrt(np.mean(err**2)) / _static_wheel_load_n(log))
 
 
 def _liftoffs(log: Log, w: np.ndarray, side: int, clear_s: float) -> list[int]:
@@ -444,10 +452,8 @@ def peak_support_estimate_n(log: Log, t0_s: float, t1_s: float) -> float:
 @metric("m")
 def max_wheel_clearance_m(log: Log, t0_s: float, t1_s: float, floor_z_m: float = 0.0) -> float:
     """Largest height of the lower wheel's bottom above the floor (floor_z_m) in the window."""
-    from wheelleg import ROBOT
-
     w = _rows(log, t0_s, t1_s)
-    bottom = np.min(log["truth_wheel_z_m"][w], axis=1) - ROBOT["wheel_radius_m"]
+    bottom = np.min(log["truth_wheel_z_m"][w], axis=1) - _robot(log)["wheel_radius_m"]
     return float(np.max(bottom) - floor_z_m)
 
 
@@ -505,9 +511,7 @@ def _device_bit(metric_name: str, device: str) -> int:
 
 def _wheel_spin_rad_s(log: Log, w: np.ndarray) -> np.ndarray:
     """Truth spin rate of each wheel about its axle (rad/s, (n, 2)): (centre speed − slip) / radius."""
-    from wheelleg import ROBOT
-
-    return (log["truth_wheel_forward_vel_m_s"][w] - log["truth_wheel_slip_m_s"][w]) / ROBOT["wheel_radius_m"]
+    return (log["truth_wheel_forward_vel_m_s"][w] - log["truth_wheel_slip_m_s"][w]) / _robot(log)["wheel_radius_m"]
 
 
 @metric("s")
