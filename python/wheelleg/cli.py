@@ -15,6 +15,8 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+from wheelleg.robot_dir import RobotDirError
+from wheelleg.robot_params import ParamError
 from wheelleg.sim import Scenario, ScenarioError, ScenarioResult, load_scenario, scenario_paths
 from wheelleg.sim.results import RunSummary, replace_readme_figures, results_markdown, summarize
 
@@ -90,7 +92,12 @@ def _need(module: str, option: str, package: str) -> None:
 def _write_outputs(
     result: ScenarioResult, plot: Path | None, video: Path | None, frames: Path | None, log: Path | None, rrd: Path | None
 ) -> None:
+    from wheelleg import robot_dir
+
     sc = result.scenario
+    robot = robot_dir.active()
+    if robot is not None:  # render the robot that ran (--robot DIR), in its own scene
+        sc = dataclasses.replace(sc, scene=str(robot.scene(sc.scene)))
     if log is not None:
         print(f"log: {result.log.save(log)}")
     if plot is not None:
@@ -265,29 +272,52 @@ def run_suite(paths: Sequence[str], jobs: int, seeds: Sequence[int] = (0,)) -> t
     return results, time.perf_counter() - t0
 
 
-def _verdict(r: RunSummary) -> str:
+def _verdict(r: RunSummary, beyond: dict[str, str] | None = None) -> str:
     """PASS / FAIL; a scenario with a known_failure note is KNOWN when it fails as expected and
-    XPASS when it passes (the note must then go: it counts as a failure, like pytest's strict xfail)."""
+    XPASS when it passes (the note must then go: it counts as a failure, like pytest's strict xfail).
+    On a robot folder, a failure of a scenario `beyond` explains (wheelleg.robot_dir.explain) is BEYOND."""
+    if beyond and r.name in beyond and not r.passed:
+        return "BEYOND"
     if r.known_failure:
         return "XPASS" if r.passed else "KNOWN"
     return "PASS" if r.passed else "FAIL"
 
 
-def suite_ok(results: Sequence[RunSummary]) -> bool:
-    return all(_verdict(r) in ("PASS", "KNOWN") for r in results)
+def suite_ok(results: Sequence[RunSummary], beyond: dict[str, str] | None = None) -> bool:
+    return all(_verdict(r, beyond) in ("PASS", "KNOWN", "BEYOND") for r in results)
 
 
-def suite_table(results: Sequence[RunSummary], wall_s: float, jobs: int) -> str:
+def suite_table(results: Sequence[RunSummary], wall_s: float, jobs: int, beyond: dict[str, str] | None = None) -> str:
     lines = [f"{'scenario':24s} {'seed':>4s} {'result':6s} {'sim s':>6s} {'wall s':>7s}  failed criteria", "-" * 83]
     for r in results:
-        lines.append(f"{r.name:24s} {r.seed:4d} {_verdict(r):6s} {r.sim_s:6.1f} {r.wall_s:7.2f}  {'; '.join(r.failures)}")
-    verdicts = [_verdict(r) for r in results]
+        lines.append(f"{r.name:24s} {r.seed:4d} {_verdict(r, beyond):6s} {r.sim_s:6.1f} {r.wall_s:7.2f}  {'; '.join(r.failures)}")
+    verdicts = [_verdict(r, beyond) for r in results]
     lines.append("-" * 83)
     lines.append(
         f"{verdicts.count('PASS')} of {len(results)} runs pass, {verdicts.count('KNOWN')} known failures "
         f"(see their known_failure notes); {wall_s:.1f} s wall with {jobs} job(s)"
     )
+    if beyond:
+        failed = sorted({r.name for r in results if _verdict(r, beyond) == "BEYOND"})
+        lines.append(f"{len(failed)} scenario(s) BEYOND this robot (not counted as failures); why each may not hold on it:")
+        lines += [f"  {name}{'' if name in failed else ' (passed anyway)'}: {why}" for name, why in sorted(beyond.items())]
     return "\n".join(lines)
+
+
+def _beyond(paths: Sequence[str]) -> dict[str, str]:
+    """On a robot folder (--robot DIR): scenario name -> why it is sized for the reference robot."""
+    from wheelleg import robot_dir
+
+    robot = robot_dir.active()
+    if robot is None:
+        return {}
+    out = {}
+    for p in paths:
+        sc = load_scenario(p)
+        why = robot_dir.explain(robot, sc)
+        if why is not None:
+            out[sc.name] = why
+    return out
 
 
 def cmd_suite(args: argparse.Namespace) -> int:
@@ -302,7 +332,8 @@ def cmd_suite(args: argparse.Namespace) -> int:
     seeds = range(args.seed, args.seed + args.seeds)
     print(f"running {len(paths)} scenarios x {len(seeds)} seed(s) in {args.jobs} process(es)...", flush=True)
     results, wall = run_suite(paths, args.jobs, seeds)
-    print(suite_table(results, wall, args.jobs))
+    beyond = _beyond(paths)
+    print(suite_table(results, wall, args.jobs, beyond))
     if args.markdown is not None:
         command = f"wheelleg suite --seeds {args.seeds} --markdown {args.markdown}"
         args.markdown.parent.mkdir(parents=True, exist_ok=True)
@@ -312,7 +343,7 @@ def cmd_suite(args: argparse.Namespace) -> int:
         if args.readme is not None:
             args.readme.write_text(replace_readme_figures(args.readme.read_text(), md))
             print(f"rewrote the figures section of {args.readme}")
-    return 0 if suite_ok(results) else 1
+    return 0 if suite_ok(results, beyond) else 1
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
@@ -378,6 +409,34 @@ def cmd_design(argv: Sequence[str]) -> int:
     return design_main(list(argv))
 
 
+def cmd_robot(args: argparse.Namespace) -> int:
+    """`wheelleg robot init DIR` / `wheelleg robot build DIR` (wheelleg.robot_dir)."""
+    from wheelleg import robot_dir
+
+    path = Path(args.dir)
+    if args.action == "init":
+        for f in robot_dir.init(path):
+            print(f"wrote {f}")
+        print(
+            f"edit {path / robot_dir.PARAMS_FILE} (and the leg range in {path / robot_dir.DESIGN_FILE}), then: wheelleg robot build {path}"
+        )
+        return 0
+    for line in robot_dir.build(path):
+        print(line)
+    print(f"use it: wheelleg suite --robot {path}   (or Simulation(robot_dir=...), wheelleg.Controller(robot=...))")
+    return 0
+
+
+def _use_robot(args: argparse.Namespace) -> None:
+    """`--robot DIR`: this process and its workers (suite, campaign) run that robot (via $WHEELLEG_ROBOT)."""
+    path = getattr(args, "robot", None)
+    if path is None:
+        return
+    from wheelleg import robot_dir
+
+    os.environ[robot_dir.ENV] = str(robot_dir.RobotDir.open(path).path)
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     from wheelleg import bench
 
@@ -385,6 +444,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 # -- parser ------------------------------------------------------------------------------------------------
+def _robot(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--robot", type=Path, metavar="DIR", help="a robot folder made by `wheelleg robot build` (default: the reference robot)")
+
+
 def _outputs(p: argparse.ArgumentParser) -> None:
     p.add_argument("--plot", type=Path, metavar="PNG", help="multi-panel figure of the run")
     p.add_argument("--video", type=Path, metavar="MP4", help="offscreen rendering, tracking camera, real time")
@@ -392,6 +455,7 @@ def _outputs(p: argparse.ArgumentParser) -> None:
     p.add_argument("--log", type=Path, metavar="NPZ", help="every logged array (wheelleg.sim.Log.load reads it)")
     p.add_argument("--rrd", type=Path, metavar="RRD", help="rerun recording: 3-D robot and time series (extra [rerun])")
     p.add_argument("--seed", type=int, default=0, help="IMU noise seed (default 0)")
+    _robot(p)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -413,6 +477,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seeds", type=int, default=1, metavar="N", help="run every scenario at N seeds from --seed (CI: 4)")
     p.add_argument("--markdown", type=Path, metavar="MD", help="also write the results table (results/scenarios.md)")
     p.add_argument("--readme", type=Path, metavar="README", help="and rewrite its marked figures section from the table")
+    _robot(p)
     p = sub.add_parser("sweep", help="the drop sweep: s12 heights x roll-off speeds x 6 seeds, landed counts")
     p.add_argument("--markdown", type=Path, metavar="MD", help="also write the table (results/drop_sweep.md)")
     p = sub.add_parser("view", help="MuJoCo viewer in real time, driven through the emulated DT7 remote (keys, gamepad, DR16)")
@@ -424,6 +489,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--remote-serial", metavar="PORT", help="a real DR16 receiver on a serial adapter (e.g. /dev/ttyUSB0; extra [view])")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--no-noise", action="store_true")
+    _robot(p)
     p = sub.add_parser(
         "campaign",
         help="robustness campaign: randomized robots and pushes over scenarios (or: campaign report DIR)",
@@ -440,6 +506,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--jobs", "-j", type=int, default=os.cpu_count() or 1, help="processes / Ray CPUs (default: all cores)")
     p.add_argument("--out", type=Path, metavar="DIR", help="results folder (default ./campaign-NAME)")
     p.add_argument("--resume", action="store_true", help="continue the campaign in --out: skip the runs already written")
+    _robot(p)
+    p = sub.add_parser("robot", help="your own robot as a folder: `robot init DIR` (copy the reference files), `robot build DIR`")
+    p.add_argument("action", choices=("init", "build"), help="init: params.toml and design.toml to edit; build: model, gains, data file")
+    p.add_argument("dir", type=Path, metavar="DIR", help="the robot folder")
     sub.add_parser("design", help="the LQR gain design (python -m lqr_design; arguments are forwarded)", add_help=False)
     p = sub.add_parser("bench", help="benchmarks, each as a ratio to a baseline of the same run")
     p.add_argument("--quick", action="store_true", help="fewer repetitions (the figures get noisier)")
@@ -450,7 +520,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 COMMANDS = {"list": cmd_list, "run": cmd_run, "demo": cmd_demo, "suite": cmd_suite, "sweep": cmd_sweep, "view": cmd_view,
-            "bench": cmd_bench, "campaign": cmd_campaign}  # fmt: skip
+            "bench": cmd_bench, "campaign": cmd_campaign, "robot": cmd_robot}  # fmt: skip
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -459,8 +529,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         if argv[:1] == ["design"]:
             return cmd_design(argv[1:])  # argparse of lqr_design sees its own options, --help included
         args = build_parser().parse_args(argv)
+        _use_robot(args)
         return COMMANDS[args.command](args)
-    except (ScenarioError, UsageError) as e:
+    except (ScenarioError, UsageError, RobotDirError, ParamError) as e:
         print(f"wheelleg: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

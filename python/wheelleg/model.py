@@ -6,6 +6,7 @@ to know the joint order. Frames, signs and names: docs/conventions.md.
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -13,8 +14,10 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from wheelleg.robot_params import load_params
+from wheelleg.robot_params import ParamError, load_params
 
+#: The robot's MJCF file in a models folder (the package's, or a robot folder: wheelleg.robot_dir).
+ROBOT_MODEL = "wheelleg.xml"
 SIDES = ("left", "right")
 #: Hip joints and the wheel joint of each side: the six motor joints.
 MOTOR_JOINTS = tuple(f"{s}_{j}" for s in SIDES for j in ("hip_a", "hip_e", "wheel"))
@@ -41,7 +44,7 @@ def models_dir() -> Path:
     """Folder holding wheelleg.xml: the package's `models/` first, else the repo's top-level one."""
     here = Path(__file__).resolve().parent
     for candidate in (here / "models", here.parents[1] / "models"):
-        if (candidate / "wheelleg.xml").is_file():
+        if (candidate / ROBOT_MODEL).is_file():
             return candidate
     raise FileNotFoundError(f"wheelleg models not found: looked for wheelleg.xml in {here / 'models'} and {here.parents[1] / 'models'}")
 
@@ -71,8 +74,13 @@ def params() -> dict:
     return load_params(models_dir() / "params.toml")
 
 
-#: Hip encoder zero: thigh angle below the AE line at the mechanical stop, rad (params.toml).
-HIP_STOP_RAD: float = float(params()["geometry"]["thigh_stop_rad"])
+try:
+    #: Hip encoder zero: thigh angle below the AE line at the mechanical stop, rad (params.toml).
+    HIP_STOP_RAD: float = float(params()["geometry"]["thigh_stop_rad"])
+except ParamError as e:
+    # the installed parameter file is bad: one line (exit 2, bad input), not a traceback from deep inside an import
+    print(f"wheelleg: error: {e} (the installed robot parameter file; fix it and reinstall)", file=sys.stderr)
+    raise SystemExit(2) from None
 
 
 @dataclass(frozen=True)

@@ -737,17 +737,19 @@ def run_scenario(
     controller: Any = None,
     progress: Callable[[float, float], None] | None = None,
     slice_s: float = 0.25,
+    robot_dir: Any = None,
 ) -> ScenarioResult:
     """Run a scenario (file, shipped name, or a loaded Scenario) and judge it.
 
     controller: injected controller (default wheelleg.Controller()).
+    robot_dir: a robot folder (wheelleg.robot_dir; default $WHEELLEG_ROBOT, else the reference robot).
     progress: called as progress(simulated_s, duration_s) at least every `slice_s`
     of simulated time (for progress bars); stopping between control periods
     changes nothing in the run.
     """
     sc = path_or_name if isinstance(path_or_name, Scenario) else load_scenario(path_or_name)
     wall0 = time.perf_counter()
-    sim = scenario_simulation(sc, seed, controller)
+    sim = scenario_simulation(sc, seed, controller, robot_dir)
     hz = sc.control_hz
     end = round(sc.duration_s * hz)
     events = scenario_events(sim, sc)
@@ -777,8 +779,9 @@ def run_scenario(
     return result
 
 
-def scenario_simulation(sc: Scenario, seed: int = 0, controller: Any = None) -> Simulation:
-    """The Simulation a scenario runs in (its scene, plant and robot), reset to its keyframe."""
+def scenario_simulation(sc: Scenario, seed: int = 0, controller: Any = None, robot_dir: Any = None) -> Simulation:
+    """The Simulation a scenario runs in (its scene, plant and robot), reset to its keyframe;
+    robot_dir as in `run_scenario`."""
     sim = Simulation(
         sc.scene,
         control_hz=sc.control_hz,
@@ -793,6 +796,7 @@ def scenario_simulation(sc: Scenario, seed: int = 0, controller: Any = None) -> 
         envelope=sc.envelope,
         robot=sc.robot,
         plant=sc.plant_model,
+        robot_dir=robot_dir,
     )
     sim.reset(sc.keyframe)
     return sim
