@@ -17,9 +17,9 @@ import wheelleg
 from wheelleg.sim import load_scenario, run_scenario
 
 CASES = (
-    ("s20a_governor_speed_step", {"governor": False}, "no fall"),
-    ("s20b_governor_yaw_step", {"governor": False}, "no fall"),
-    ("s20c_governor_combined_step", {"governor": False}, "no fall"),
+    ("s22a_governor_speed_step", {"governor": False}, "no fall"),
+    ("s22b_governor_yaw_step", {"governor": False}, "no fall"),
+    ("s22c_governor_combined_step", {"governor": False}, "no fall"),
     ("s21a_sitdown_standing", {"sit_down": False}, "body lowered onto its bumper, not dropped (bumper speed)"),
     ("s21a_sitdown_standing", {"sit_down": False}, "peak body acceleration of the sit-down"),
     ("s21b_sitdown_driving", {"sit_down": False}, "body lowered onto its bumper, not dropped (bumper speed)"),
@@ -41,7 +41,7 @@ def test_without_the_feature_the_scenario_fails(scenario: str, knobs: dict, crit
 def test_the_governor_publishes_its_limits_from_the_robot():
     """The telemetry carries the envelope; its speed bound comes from the wheel's no-load speed
     and radius (wheelleg.ROBOT), below the no-load rim speed and above the remote's 1.5 m/s."""
-    result = run_scenario("s20a_governor_speed_step", seed=0)
+    result = run_scenario("s22a_governor_speed_step", seed=0)
     log = result.log
     rim_m_s = wheelleg.ROBOT["wheel_no_load_speed_rad_s"] * wheelleg.ROBOT["wheel_radius_m"]
     v_max = log.telemetry("gov_speed_max_m_s")[-1]
