@@ -38,20 +38,17 @@ MUTANTS = (
     Mutant("no turning compensation", {"turn_compensation_scale": 0.0}, "s04d_turn_comp_vs_nocomp",
            "peak roll with compensation / without"),
     Mutant("no gravity feed-forward", {"gravity_feedforward_scale": 0.0}, "s11a_support_standing",
-           "off-ground false positives"),
+           "leg length error standing"),
     Mutant("support-force mass 20 % high", {"support_mass_scale": 1.2}, "s11a_support_standing",
            "F_N RMS error / static load"),
     Mutant("off-ground threshold 10 N", {"liftoff_n": 10.0}, "s11c_support_bumps", "off-ground false positives"),
     Mutant("no anti-split", {"split_gain_scale": 0.0}, "s04a_turn_90", "90 deg reached"),
     Mutant("one period more latency", {}, "s05_leg_length", "hip torque chatter at 0.11 m", extra_latency_periods=1),
     Mutant("roll term off", {"roll_gain_scale": 0.0}, "s07a_roll_slope", "body roll on the slope"),
-    Mutant("velocity process noise x 100", {"velocity_process_var_scale": 100.0}, "s09_low_friction",
-           "velocity estimate error RMS",
-           survives="an equivalent mutant of this estimator: x100 raises the Kalman gain to ~0.9, so the estimate "
-                    "follows the leg-corrected odometry, and while the wheels slip the filter is bypassed anyway. "
-                    "Measured at seeds 0-3 (x1 -> x100): s09 velocity RMS error 0.019-0.026 -> 0.030-0.036 m/s, "
-                    "s02 0.0004-0.0008 -> 0.0008-0.0010 m/s, s03 0.0060-0.0069 -> 0.0064-0.0070 m/s; every "
-                    "scenario passes at seeds 0-1. No criterion at 1.5x the design's worst seed can separate it."),
+    # x100 raises the Kalman gain from ~0.3 to ~0.9: the estimate follows the odometry's noise into the
+    # speed loop (s02 at seeds 0-3: 0.00027 -> 0.00113 m/s per period); its velocity error barely moves.
+    Mutant("velocity process noise x 100", {"velocity_process_var_scale": 100.0}, "s02_balance_rest",
+           "velocity estimate roughness"),
 )  # fmt: skip
 
 

@@ -288,6 +288,26 @@ def vel_est_rms_err_m_s(log: Log, t0_s: float, t1_s: float, telemetry: str = "v_
     return float(np.sqrt(np.mean(err**2)))
 
 
+@metric("m/s")
+def vel_est_roughness_m_s(log: Log, t0_s: float, t1_s: float, telemetry: str = "v_est_m_s") -> float:
+    """RMS of the controller's velocity estimate's change from one control period to the next:
+    the sensor noise the estimator passes into the speed loop (a body at rest moves its speed
+    by far less than this per period; an estimator that trusts its odometry too much shows it)."""
+    w = _rows(log, t0_s, t1_s)
+    v = _telemetry(log, telemetry)[w]
+    if len(v) < 2:
+        raise MetricError(f"vel_est_roughness_m_s needs two samples in [{t0_s}, {t1_s}] s")
+    return float(np.sqrt(np.mean(np.diff(v) ** 2)))
+
+
+@metric("m")
+def max_leg_length_error_m(log: Log, t0_s: float, t1_s: float) -> float:
+    """Largest |L0 − L0 reference| of either leg in the window (the controller's own five-bar
+    kinematics and reference, from telemetry): how well the length loop carries the body."""
+    w = _rows(log, t0_s, t1_s)
+    return max(float(np.max(np.abs(_telemetry(log, f"l0_m_{s}")[w] - _telemetry(log, f"l0_ref_m_{s}")[w]))) for s in "lr")
+
+
 @metric("bool", boolean=True)
 def slip_flagged(log: Log, t0_s: float, t1_s: float, telemetry: str = "slip") -> float:
     """True if the controller's slip flag (telemetry, nonzero = slipping) was raised in the window."""

@@ -1,7 +1,7 @@
 //! Every tunable of the chassis controller, with the seed robot's defaults.
 
 use super::contact::ContactConfig;
-use super::estimator::VelocityEstimatorConfig;
+use super::estimator::{TravelBiasConfig, VelocityEstimatorConfig};
 use super::filters::Pid;
 use super::io::MotorMap;
 use super::jump::JumpConfig;
@@ -109,6 +109,9 @@ pub struct ControllerConfig {
     pub contact: ContactConfig,
     /// Jumping.
     pub jump: JumpConfig,
+    // -- delay (#17): robustness to the robot it is on --
+    /// The speed loop's integral on the steady travel error (CoM offset, mass error).
+    pub travel_bias: TravelBiasConfig,
 }
 
 impl Default for ControllerConfig {
@@ -153,6 +156,8 @@ impl Default for ControllerConfig {
             },
             contact: ContactConfig::default(),
             jump: JumpConfig::default(),
+            // -- delay (#17) --
+            travel_bias: TravelBiasConfig::default(),
         }
     }
 }

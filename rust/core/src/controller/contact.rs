@@ -23,6 +23,10 @@ pub struct ContactConfig {
     /// the gap to `liftoff_n` is the hysteresis.
     pub touchdown_n: f32,
     /// F_N must stay below `liftoff_n` this long to declare lift-off (s).
+    /// With the F_N filter's lag it must be shorter than the briefest flight
+    /// worth telling (a wheel over a bump's edge, 12 ms in the campaign): at
+    /// 6 ms such flights were declared just after the wheel had landed again,
+    /// a false positive on the loaded wheel.
     pub liftoff_debounce_s: f32,
     /// F_N must stay above `touchdown_n` this long to declare touchdown (s).
     pub touchdown_debounce_s: f32,
@@ -47,7 +51,7 @@ impl Default for ContactConfig {
         ContactConfig {
             liftoff_n: 3.0,
             touchdown_n: 12.0,
-            liftoff_debounce_s: 0.006,
+            liftoff_debounce_s: 0.004,
             touchdown_debounce_s: 0.008,
             accel_tau_s: 0.002,
             force_tau_s: 0.004,
@@ -256,6 +260,20 @@ mod tests {
         for _ in 0..10 {
             assert!(c.update(&cfg, &falling, 0.002).grounded);
         }
+    }
+
+    #[test]
+    fn a_brief_flight_is_declared_while_it_lasts() {
+        // A wheel off a bump's edge for 12 ms (6 periods), then loaded again:
+        // the lift-off must be declared within the flight, not after it.
+        let cfg = ContactConfig::default();
+        let mut c = LegContact::default();
+        for _ in 0..50 {
+            c.update(&cfg, &standing(20.0), 0.002);
+        }
+        let unloaded = standing(-0.183 * 9.81);
+        let declared = (0..6).any(|_| !c.update(&cfg, &unloaded, 0.002).grounded);
+        assert!(declared, "a 12 ms flight was not declared while it lasted");
     }
 
     fn standing(force_n: f32) -> ContactInput {

@@ -185,6 +185,70 @@ impl VelocityEstimator {
     }
 }
 
+/// Tuning of [`TravelBias`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TravelBiasConfig {
+    /// Integral gain on the steady speed error (1/s): the bias follows an
+    /// unmodelled offset with this rate (0: off, the mutants' and studies' knob).
+    pub ki_per_s: f32,
+    /// Learns only while driving at least this fast (m/s): standing, a steady
+    /// lean is what holds the robot against a sustained push, not an offset
+    /// to learn away (s08b), and the position term already holds it.
+    pub min_speed_m_s: f32,
+    /// Learns only while the speed reference changes slower than this (m/s²),
+    /// and from `settle_s` after it last did: a ramp's tracking lag and the
+    /// catching-up after it are the law's transient, not an offset (learnt,
+    /// they wound the bias up into a 7 % overshoot after each ramp).
+    pub steady_accel_m_s2: f32,
+    /// See `steady_accel_m_s2` (s).
+    pub settle_s: f32,
+    /// |bias| bound (m/s).
+    pub limit_m_s: f32,
+}
+
+impl Default for TravelBiasConfig {
+    fn default() -> Self {
+        TravelBiasConfig { ki_per_s: 2.0, min_speed_m_s: 0.2, steady_accel_m_s2: 0.3, settle_s: 0.4, limit_m_s: 0.5 }
+    }
+}
+
+/// The speed loop's integral: a steady speed bias (m/s) added to the balance
+/// law's speed error. A robot whose centre of mass is not where the gains
+/// assume (CoM offset, payload, mass error, hip friction) balances only with a
+/// steady offset in some LQR state; the pitch trim pins the pitch error to 0,
+/// so without this the offset lands on the speed (driving: 5–25 % of the
+/// command on the campaign's robots). Integrating the speed error while
+/// driving moves it onto this bias instead, the offset's estimate in the speed
+/// loop's units, which it keeps when the robot stops.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TravelBias {
+    /// The bias (m/s): positive reads as "faster than the reference".
+    pub bias_m_s: f32,
+    prev_v_ref_m_s: f32,
+    steady_s: f32,
+}
+
+impl TravelBias {
+    /// One period: `v_err_m_s` = v − v_ref; `learn` false (in the air,
+    /// slipping, jumping) holds the bias.
+    pub fn update(&mut self, cfg: &TravelBiasConfig, v_err_m_s: f32, v_ref_m_s: f32, learn: bool, dt_s: f32) -> f32 {
+        let ref_accel = (v_ref_m_s - self.prev_v_ref_m_s) / dt_s;
+        self.prev_v_ref_m_s = v_ref_m_s;
+        let steady = ref_accel.abs() <= cfg.steady_accel_m_s2 && v_ref_m_s.abs() >= cfg.min_speed_m_s;
+        self.steady_s = if steady { (self.steady_s + dt_s).min(cfg.settle_s) } else { 0.0 };
+        if learn && self.steady_s >= cfg.settle_s && v_err_m_s.is_finite() {
+            let limit = cfg.limit_m_s.max(0.0);
+            self.bias_m_s = (self.bias_m_s + cfg.ki_per_s * v_err_m_s * dt_s).clamp(-limit, limit);
+        }
+        self.bias_m_s
+    }
+
+    /// Forgets the bias (a new stand-up).
+    pub fn reset(&mut self) {
+        *self = TravelBias::default();
+    }
+}
+
 #[cfg(test)]
 #[allow(clippy::float_cmp)]
 mod tests {
@@ -235,5 +299,30 @@ mod tests {
         }
         assert!(!kf.slip);
         assert!((kf.v_m_s - 1.2).abs() < 0.01, "{}", kf.v_m_s);
+    }
+
+    #[test]
+    fn travel_bias_learns_a_steady_offset_and_not_a_ramp() {
+        let cfg = TravelBiasConfig::default();
+        let dt = 0.002;
+        // A plant whose speed settles at the reference minus the bias plus an
+        // unmodelled offset of 0.2 m/s (what a CoM offset does to the law).
+        let mut tb = TravelBias::default();
+        let mut v = 0.0f32;
+        for _ in 0..2500 {
+            let b = tb.update(&cfg, v - 1.0, 1.0, true, dt);
+            v += (1.0 + 0.2 - b - v) * dt / 0.2;
+        }
+        assert!((v - 1.0).abs() < 0.01, "steady speed {v}");
+        // Standing (a push held against), a ramp of the reference, or held: nothing is learnt.
+        let mut still = TravelBias::default();
+        let mut ramp = TravelBias::default();
+        let mut held = TravelBias::default();
+        for k in 1..500 {
+            still.update(&cfg, 0.3, 0.0, true, dt);
+            ramp.update(&cfg, -0.3, 2.5 * dt * k as f32, true, dt);
+            held.update(&cfg, 0.3, 1.0, false, dt);
+        }
+        assert_eq!((still.bias_m_s, ramp.bias_m_s, held.bias_m_s), (0.0, 0.0, 0.0));
     }
 }

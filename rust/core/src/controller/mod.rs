@@ -28,7 +28,7 @@ use crate::fivebar::{Jacobian, LegPose};
 use crate::math::{sincos, sqrt};
 use contact::{ContactEstimate, ContactInput, LegContact};
 use core::f32::consts::FRAC_PI_2;
-use estimator::{attitude, Attitude, VelocityEstimator};
+use estimator::{attitude, Attitude, TravelBias, VelocityEstimator};
 use filters::{clamp, ramp, wrap_pi, Pid, PidState};
 
 /// Largest accepted control period (s); anything longer is a stalled loop.
@@ -112,6 +112,7 @@ pub struct Controller {
     yaw_pid: PidState,
     split_pid: PidState,
     pitch_trim: PidState,
+    travel_bias: TravelBias, // delay (#17): the speed loop's integral
     contact: [LegContact; 2],
     contact_est: [ContactEstimate; 2],
     jump: JumpState,
@@ -157,6 +158,7 @@ impl Controller {
             yaw_pid: PidState::default(),
             split_pid: PidState::default(),
             pitch_trim: PidState::default(),
+            travel_bias: TravelBias::default(), // delay (#17)
             contact: [LegContact::default(); 2],
             contact_est: [ContactEstimate::default(); 2],
             jump: JumpState::Idle,
@@ -520,6 +522,7 @@ impl Controller {
         self.yaw_pid = PidState::default();
         self.split_pid = PidState::default();
         self.pitch_trim = PidState::default();
+        self.travel_bias.reset(); // delay (#17)
     }
 
     /// Stand-up from any pose (lying: legs folded, body on its bumper): the
@@ -576,9 +579,12 @@ impl Controller {
         } else {
             0.0
         };
+        // delay (#17): the speed loop's integral (estimator::TravelBias) — learns on the ground only.
+        let learn = self.mode == Mode::Balance && on_ground && !self.velocity.slip;
+        let bias = self.travel_bias.update(&cfg.travel_bias, v_est - self.v_ref_m_s, self.v_ref_m_s, learn, dt_s);
         let refs = Refs {
             x_err_m: clamp(self.x_m - self.x_ref_m, MAX_X_ERROR_M),
-            v_ref_m_s: self.v_ref_m_s,
+            v_ref_m_s: self.v_ref_m_s - bias, // delay (#17)
             v_est_m_s: v_est,
             pitch_ref_rad: self.pitch_ref_rad + trim,
         };
