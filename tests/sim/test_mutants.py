@@ -46,7 +46,7 @@ MUTANTS = (
     Mutant("one period more latency", {}, "s05_leg_length", "hip torque chatter at 0.11 m", extra_latency_periods=1),
     Mutant("roll term off", {"roll_gain_scale": 0.0}, "s07a_roll_slope", "body roll on the slope"),
     # x100 raises the Kalman gain from ~0.3 to ~0.9: the estimate follows the odometry's noise into the
-    # speed loop (s02 at seeds 0-3: 0.00027 -> 0.00113 m/s per period); its velocity error barely moves.
+    # speed loop (s02, the error's change per period at seeds 0-3: 0.00027 -> 0.00113 m/s); its RMS barely moves.
     Mutant("velocity process noise x 100", {"velocity_process_var_scale": 100.0}, "s02_balance_rest",
            "velocity estimate roughness"),
 )  # fmt: skip

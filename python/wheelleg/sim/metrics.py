@@ -289,15 +289,16 @@ def vel_est_rms_err_m_s(log: Log, t0_s: float, t1_s: float, telemetry: str = "v_
 
 
 @metric("m/s")
-def vel_est_roughness_m_s(log: Log, t0_s: float, t1_s: float, telemetry: str = "v_est_m_s") -> float:
-    """RMS of the controller's velocity estimate's change from one control period to the next:
-    the sensor noise the estimator passes into the speed loop (a body at rest moves its speed
-    by far less than this per period; an estimator that trusts its odometry too much shows it)."""
+def vel_est_roughness_m_s(log: Log, t0_s: float, t1_s: float, telemetry: str = "v_est_m_s", truth: str = "truth_forward_vel_m_s") -> float:
+    """RMS of the velocity estimate's error (estimate − truth forward velocity) changing from one
+    control period to the next: the sensor noise the estimator passes into the speed loop, apart
+    from the body's own motion (a robot that shakes moves its speed and its estimate together; an
+    estimator that trusts its odometry too much shows the odometry's noise here)."""
     w = _rows(log, t0_s, t1_s)
-    v = _telemetry(log, telemetry)[w]
-    if len(v) < 2:
+    err = _telemetry(log, telemetry)[w] - log[truth][w]
+    if len(err) < 2:
         raise MetricError(f"vel_est_roughness_m_s needs two samples in [{t0_s}, {t1_s}] s")
-    return float(np.sqrt(np.mean(np.diff(v) ** 2)))
+    return float(np.sqrt(np.mean(np.diff(err) ** 2)))
 
 
 @metric("m")
