@@ -199,7 +199,10 @@ impl Default for JumpConfig {
     fn default() -> Self {
         JumpConfig {
             crouch_l0_m: 0.11,
-            settle_theta_rad: 0.008,
+            // 0.57°: wider than the attitude estimate's error on s14's run-up (≤ 0.55°,
+            // seeds 0-3), which θ carries: at 0.008 rad an estimate 0.5° off held the
+            // thrust back until the wheels met the step (s14, seed 2)
+            settle_theta_rad: 0.010,
             crouch_timeout_s: 0.8,
             thrust_end_l0_m: 0.265,
             thrust_force_n: 120.0,
