@@ -248,7 +248,10 @@ impl JumpConfig {
         let at = |f: f32| in_range(l0_min_m, l0_max_m, f);
         JumpConfig {
             crouch_l0_m: at(leg_fraction::CROUCH),
-            settle_theta_rad: 0.008,
+            // 0.57°: wider than the attitude estimate's error on s14's run-up (≤ 0.55°,
+            // seeds 0-3), which θ carries: at 0.008 rad an estimate 0.5° off held the
+            // thrust back until the wheels met the step (s14, seed 2)
+            settle_theta_rad: 0.010,
             crouch_timeout_s: 0.8,
             thrust_end_l0_m: at(leg_fraction::THRUST_END),
             thrust_force_n: 120.0,
