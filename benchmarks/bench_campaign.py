@@ -19,7 +19,7 @@ import resource
 import time
 from pathlib import Path
 
-from wheelleg.bench import machine
+from wheelleg.bench import machine, write_section
 from wheelleg.campaign import load_campaign, runner
 from wheelleg.campaign.runner import run_ids
 
@@ -106,10 +106,7 @@ def main() -> None:
     )
     print(text)
     if args.markdown is not None:
-        old = args.markdown.read_text() if args.markdown.is_file() else ""
-        keep = old.split(SECTION)[0].rstrip("\n")
-        args.markdown.write_text(keep + "\n\n" + text)
-        print(f"written: {args.markdown}")
+        write_section(args.markdown, SECTION, text)
 
 
 if __name__ == "__main__":

@@ -32,14 +32,13 @@ import numpy as np
 from mujoco import rollout
 
 import wheelleg.gym  # noqa: F401  (registers the envs)
-from wheelleg.bench import machine
+from wheelleg.bench import machine, write_section
 from wheelleg.gym import WheellegEnv, WheellegVectorEnv
 from wheelleg.sim.plant import MOTOR_JOINTS, MOTOR_SIGN
 
 ROOT = Path(__file__).resolve().parents[1]
 CAMPAIGN = ROOT / "benchmarks" / "gym_nominal.toml"
 SECTION = "<!-- appended: benchmarks/bench_gym.py -->"
-APPENDED = "<!-- appended: "
 
 
 def vector_run(n: int, k: int, threads: int) -> tuple[Callable[[], None], Callable[[], None], WheellegVectorEnv]:
@@ -214,21 +213,7 @@ def main() -> None:
     )
     print(text)
     if args.markdown is not None:
-        write_section(args.markdown, text)
-
-
-def write_section(path: Path, text: str) -> None:
-    """Replace this script's section of `path` (up to the next appended section), or append it."""
-    old = path.read_text() if path.is_file() else ""
-    if SECTION in old:
-        head, tail = old.split(SECTION, 1)
-        rest = tail.split(APPENDED, 1)
-        after = APPENDED + rest[1] if len(rest) == 2 else ""
-        new = head + text + ("\n" + after if after else "")
-    else:
-        new = old.rstrip("\n") + "\n\n" + text
-    path.write_text(new)
-    print(f"written: {path}")
+        write_section(args.markdown, SECTION, text)
 
 
 if __name__ == "__main__":

@@ -51,6 +51,21 @@ class Figure:
 APPENDED = "<!-- appended: "
 
 
+def write_section(path: Path, marker: str, text: str) -> None:
+    """Replace the section of `path` that starts with `marker` (up to the next appended section) by
+    `text` (which starts with `marker`), or append it: each benchmark script owns one section."""
+    old = path.read_text() if path.is_file() else ""
+    if marker in old:
+        head, tail = old.split(marker, 1)
+        rest = tail.split(APPENDED, 1)
+        after = APPENDED + rest[1] if len(rest) == 2 else ""
+        new = head + text + ("\n" + after if after else "")
+    else:
+        new = old.rstrip("\n") + "\n\n" + text
+    path.write_text(new)
+    print(f"written: {path}")
+
+
 def checkout_root() -> Path | None:
     """The repository root (holds benchmarks/ and lqr_design/), if this runs from or inside a checkout."""
     candidates = [Path(__file__).resolve().parents[2], *[Path.cwd(), *Path.cwd().parents]]

@@ -91,6 +91,12 @@ impl PeriodController for ActionController<'_> {
         }
         Ok(())
     }
+
+    /// The core controller's known body acceleration feeds the attitude filter as on the
+    /// robot (torque mode has no controller, so no aid).
+    fn attitude_aid_m_s2(&self) -> [f32; 3] {
+        self.core.as_deref().map_or([0.0; 3], Controller::attitude_aid_m_s2)
+    }
 }
 
 /// One robot's share of a batch step.
