@@ -54,9 +54,3 @@ def test_slow_roll_offs_drive_long_enough_to_reach_the_edge_at_speed():
         fast = drop_sweep.at_speed(drop_sweep.BASES["015"], v)
         assert fast.duration_s == base.duration_s
         assert [c.t_s for c in fast.commands] == [c.t_s for c in base.commands]
-
-
-def test_the_table_reads_back_every_height_and_speed():
-    cells = {(h, v): (i + len(h)) % 7 for i, (h, v) in enumerate((h, v) for h in drop_sweep.HEIGHTS for v in drop_sweep.SPEEDS_M_S)}
-    cells = {k: min(n, 6) for k, n in cells.items()}
-    assert drop_sweep.parse_markdown(drop_sweep.markdown(cells, 6, "test")) == cells
