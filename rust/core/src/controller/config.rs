@@ -66,7 +66,8 @@ pub struct ProtectConfig {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LawConfig {
     /// Largest position error the LQR sees (m): a long push must not saturate
-    /// the wheels (the x gain times this is ~1 N·m per wheel).
+    /// the wheels (K's x gain, ~10 N·m/m at standing height, times this is
+    /// ~4 N·m per wheel of the motors' 6 N·m).
     pub max_x_error_m: f32,
     /// A speed command above this (m/s) is driving: the hold point follows the
     /// body, so stopping holds where the command ends, not where it began.
