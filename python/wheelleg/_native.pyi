@@ -5,7 +5,8 @@ rear hip A at the origin, front hip E at (l5, 0), x forward, y down (toward the
 wheel). Errors are raised as ``ValueError`` with a message naming the bad value.
 """
 
-from typing import TypedDict, final
+import os
+from typing import Any, TypedDict, final
 
 import numpy as np
 import numpy.typing as npt
@@ -25,6 +26,8 @@ __all__ = [
     "REMOTE_TIMEOUT_S",
     "SENSOR_COLUMNS",
     "TRUTH_COLUMNS",
+    "PLANT_COLUMNS",
+    "TIMING_COLS",
     "Command",
     "Controller",
     "FiveBar",
@@ -33,6 +36,7 @@ __all__ = [
     "L0_MIN_M",
     "LegPose",
     "ROBOT",
+    "ROBOT_DATA_FILE",
     "RemoteMapper",
     "SENSOR_LAYOUT",
     "SensorFrame",
@@ -50,6 +54,7 @@ __all__ = [
     "encode_motion",
     "lqr_gain",
     "parse_dbus",
+    "step_batch",
 ]
 
 __version__: str
@@ -172,6 +177,9 @@ ROBOT: dict[str, float]
 """Robot constants read from the MJCF: l1_m..l5_m, wheel_radius_m, half_track_m,
 body_mass_kg, leg_mass_kg, wheel_mass_kg, leg_mass_at_wheel_kg, total_mass_kg, gravity_m_s2,
 hip_stop_rad, standing_l0_m, hip_torque_max_nm, wheel_torque_max_nm."""
+ROBOT_DATA_FILE: str
+"""Name of a robot folder's data file (``robot.json``): the gains and robot constants
+``python -m lqr_design --data`` writes and ``Controller(robot=DIR)`` loads."""
 
 def lqr_gain(l0: float, strict: bool = False) -> npt.NDArray[np.float64]:
     """K(L0) as a 2x6 array: rows wheel torque T and hip torque Tp (N m), columns
@@ -264,6 +272,7 @@ class Controller:
     def __new__(
         cls,
         *,
+        robot: str | os.PathLike[str] | Any | None = None,  # or a RobotDir, or its controller_data dict
         gain_scale: float = 1.0,
         roll_gain_scale: float = 1.0,
         split_gain_scale: float = 1.0,
@@ -272,10 +281,20 @@ class Controller:
         support_mass_scale: float = 1.0,
         liftoff_n: float | None = None,
         velocity_process_var_scale: float = 1.0,
+        attitude_aid: bool = True,
+        governor: bool = True,
+        sit_down: bool = True,
     ) -> Controller:
         """The default configuration, changed by knobs for robustness studies and
         the scenario suite's mutants (tests/sim/test_mutants.py); all default to
         the controller as designed.
+
+        ``robot``: the robot's gain table and constants, taken at construction — a robot
+        folder built by ``wheelleg robot build`` (or its ``robot.json``), an object with a
+        ``controller_data`` attribute (``wheelleg.robot_dir.RobotDir``), or that data
+        (``{"gains": {"l0_min_m", "l0_max_m", "coeffs"}, "robot": {ROBOT's keys}}``);
+        None: the compiled-in reference robot (``GAIN_COEFFS``, ``ROBOT``). A missing or
+        bad entry raises ``ValueError`` naming the file and the key.
 
         ``gain_scale`` multiplies every LQR gain; ``roll_gain_scale`` and
         ``split_gain_scale`` the roll and anti-split PIDs' kp, ki, kd (negative:
@@ -285,7 +304,12 @@ class Controller:
         mass in the support-force estimate; ``liftoff_n`` the off-ground
         threshold (N, below the 12 N touchdown threshold; None: 3 N);
         ``velocity_process_var_scale`` the velocity estimator's process noise
-        (> 0). Non-finite or out-of-range values raise ``ValueError``.
+        (> 0); ``attitude_aid`` False stops feeding the body acceleration known
+        from odometry (forward, centripetal v·ψ̇) to the SIL's and the firmware's
+        attitude filter (the unaided AHRS); ``governor=False`` passes commands ungoverned (only the speed ramp
+        and the old |v w| bound), ``sit_down=False`` cuts the torque at once on
+        disable or a fault instead of sitting down. Non-finite or out-of-range
+        values raise ``ValueError``.
         """
     def step(self, sensors: SensorFrame, command: Command, dt: float) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float32]]:
         """One control period of ``dt`` seconds.
@@ -307,6 +331,12 @@ class Controller:
     @property
     def jump_state(self) -> str:
         """Idle, Crouch, Thrust, Retract, Land, Recover or Cooldown."""
+    @property
+    def robot(self) -> dict[str, float]:
+        """The robot constants it runs with (the keys of ``ROBOT``)."""
+    @property
+    def l0_range_m(self) -> tuple[float, float]:
+        """Shortest and longest leg length of its gain schedule (m)."""
 
 # ---------------------------------------------------------------------------
 # Bus codecs and the remote mapper (wheelleg_core::protocol, ::remote_map).
@@ -562,6 +592,8 @@ MOTOR_SIGN: tuple[float, ...]
 MOTOR_ZERO_RAD: tuple[float, ...]
 SENSOR_COLUMNS: tuple[tuple[str, int], ...]
 TRUTH_COLUMNS: tuple[tuple[str, int], ...]
+PLANT_COLUMNS: tuple[tuple[str, int], ...]
+TIMING_COLS: int
 COMMAND_FIELDS: tuple[str, ...]
 CAN_FRAMES: int
 IMU_NOISE_COLS: int
@@ -597,7 +629,7 @@ class Plant:
         ntel: int,
     ) -> dict[str, npt.NDArray[np.float64] | npt.NDArray[np.float32]]:
         """``n`` control periods; the log's arrays by group (time_s, truth, sensor, sensor_fresh,
-        telemetry, command, torque_cmd_nm, torque_applied_nm, remote_link)."""
+        telemetry, command, torque_cmd_nm, torque_applied_nm, remote_link, plant)."""
     @property
     def period(self) -> int: ...
     @property
@@ -607,8 +639,27 @@ class Plant:
     @property
     def frames_lost(self) -> list[int]: ...
     @property
+    def frames_dropped(self) -> list[int]: ...
+    @property
+    def bus_load(self) -> list[float]: ...
+    @property
     def diverged(self) -> bool: ...
     @property
     def period_s(self) -> float: ...
     @property
     def envelopes(self) -> list[list[float]]: ...
+
+def step_batch(
+    plants: list[Plant],
+    randoms: list[object],
+    controllers: list[Controller | None],
+    actions: npt.NDArray[np.float64],
+    mode: str,
+    threads: int = 1,
+) -> dict[str, npt.NDArray[np.float64] | npt.NDArray[np.float32]]:
+    """One control period of each robot (wheelleg.gym): ``plants[i]`` with its random streams
+    ``randoms[i]`` and, in modes "residual" and "command", its controller ``controllers[i]``;
+    ``actions``: (N, 6) motor-frame N·m ("torque": the torques; "residual": added to the
+    controller's) or (N, 8) Command vectors ("command"). GIL released, ``threads`` OS threads.
+    Returns (N, width) blocks: sensor, sensor_fresh, command (in force), telemetry (zeros without
+    a controller), truth, torque_cmd_nm, torque_applied_nm, and time_s (N,)."""

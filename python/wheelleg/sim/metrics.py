@@ -80,9 +80,15 @@ def _telemetry(log: Log, name: str) -> np.ndarray:
         raise MetricError(str(e.args[0])) from None
 
 
-def _fall_flags(log: Log, w: np.ndarray) -> np.ndarray:
+def fallen(body_ground_contact: np.ndarray, phi_rad: np.ndarray, roll_rad: np.ndarray) -> np.ndarray:
+    """The scenarios' fall, per sample (truth columns of the same names): a non-wheel robot geom
+    touches the ground, or |φ| or |roll| > FALL_ANGLE_DEG. The gym environments terminate on it."""
     lim = math.radians(FALL_ANGLE_DEG)
-    return (log["truth_body_ground_contact"][w] > 0.5) | (np.abs(log["truth_phi_rad"][w]) > lim) | (np.abs(log["truth_roll_rad"][w]) > lim)
+    return (np.asarray(body_ground_contact) > 0.5) | (np.abs(phi_rad) > lim) | (np.abs(roll_rad) > lim)
+
+
+def _fall_flags(log: Log, w: np.ndarray) -> np.ndarray:
+    return fallen(log["truth_body_ground_contact"][w], log["truth_phi_rad"][w], log["truth_roll_rad"][w])
 
 
 def _settle_index(ok: np.ndarray) -> int | None:
@@ -132,6 +138,24 @@ def pitch_excursion_deg(log: Log, t0_s: float, t1_s: float, before_s: float = 0.
     phi = log["truth_phi_rad"]
     rest = float(np.mean(phi[_rows(log, t0_s - before_s, t0_s)]))
     return math.degrees(float(np.max(np.abs(phi[_rows(log, t0_s, t1_s)] - rest))))
+
+
+def _roll_pitch_of(quat_wxyz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Z-Y-X roll and pitch (about +y, nose down positive, as the log's truth) of (n, 4) wxyz quaternions, rad."""
+    w, x, y, z = quat_wxyz.T
+    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
+    return roll, pitch
+
+
+@metric("deg")
+def max_attitude_err_deg(log: Log, t0_s: float, t1_s: float) -> float:
+    """Largest error of the on-board attitude estimate (the IMU quaternion the controller gets:
+    the AHRS output with attitude = "ahrs") against the truth, roll or pitch, in the window."""
+    w = _rows(log, t0_s, t1_s)
+    roll, pitch = _roll_pitch_of(log["sensor_imu_quat_wxyz"][w])
+    err = np.maximum(np.abs(roll - log["truth_roll_rad"][w]), np.abs(pitch - log["truth_pitch_rad"][w]))
+    return math.degrees(float(np.max(err)))
 
 
 @metric("deg")
@@ -352,11 +376,19 @@ def hip_torque_chatter_nm(log: Log, t0_s: float, t1_s: float) -> float:
 
 
 # -- ground contact (issue: support force, off-ground detection, drops, jumps) --------------------
-def _static_wheel_load_n() -> float:
-    """Half the robot's weight: what each wheel carries standing still, N."""
-    from wheelleg import ROBOT  # the generated constants, read from the MJCF
+def _robot(log: Log) -> dict[str, float]:
+    """The constants of the robot that ran: its robot folder's (the Log's `robot_dir`), else the
+    compiled-in reference robot's (generated from the MJCF)."""
+    from wheelleg import ROBOT, robot_dir
 
-    return 0.5 * ROBOT["total_mass_kg"] * ROBOT["gravity_m_s2"]
+    path = log.meta.get("robot_dir")
+    return ROBOT if not path else robot_dir.RobotDir.open(str(path)).controller_data["robot"]
+
+
+def _static_wheel_load_n(log: Log) -> float:
+    """Half the robot's weight: what each wheel carries standing still, N."""
+    r = _robot(log)
+    return 0.5 * r["total_mass_kg"] * r["gravity_m_s2"]
 
 
 @metric("1")
@@ -366,7 +398,7 @@ def support_rms_err_frac(log: Log, t0_s: float, t1_s: float) -> float:
     w = _rows(log, t0_s, t1_s)
     est = np.stack([_telemetry(log, "support_n_l")[w], _telemetry(log, "support_n_r")[w]], axis=1)
     err = est - log["truth_normal_force_n"][w]
-    return float(np.sqrt(np.mean(err**2)) / _static_wheel_load_n())
+    return float(np.sqrt(np.mean(err**2)) / _static_wheel_load_n(log))
 
 
 def _liftoffs(log: Log, w: np.ndarray, side: int, clear_s: float) -> list[int]:
@@ -444,10 +476,8 @@ def peak_support_estimate_n(log: Log, t0_s: float, t1_s: float) -> float:
 @metric("m")
 def max_wheel_clearance_m(log: Log, t0_s: float, t1_s: float, floor_z_m: float = 0.0) -> float:
     """Largest height of the lower wheel's bottom above the floor (floor_z_m) in the window."""
-    from wheelleg import ROBOT
-
     w = _rows(log, t0_s, t1_s)
-    bottom = np.min(log["truth_wheel_z_m"][w], axis=1) - ROBOT["wheel_radius_m"]
+    bottom = np.min(log["truth_wheel_z_m"][w], axis=1) - _robot(log)["wheel_radius_m"]
     return float(np.max(bottom) - floor_z_m)
 
 
@@ -505,9 +535,7 @@ def _device_bit(metric_name: str, device: str) -> int:
 
 def _wheel_spin_rad_s(log: Log, w: np.ndarray) -> np.ndarray:
     """Truth spin rate of each wheel about its axle (rad/s, (n, 2)): (centre speed − slip) / radius."""
-    from wheelleg import ROBOT
-
-    return (log["truth_wheel_forward_vel_m_s"][w] - log["truth_wheel_slip_m_s"][w]) / ROBOT["wheel_radius_m"]
+    return (log["truth_wheel_forward_vel_m_s"][w] - log["truth_wheel_slip_m_s"][w]) / _robot(log)["wheel_radius_m"]
 
 
 @metric("s")
@@ -600,3 +628,66 @@ def longest_stale_s(log: Log, t0_s: float, t1_s: float, device: str = "left_hip_
         run = run + 1 if s else 0
         best = max(best, run)
     return best * period
+
+
+# -- sit-down (issue 17) ------------------------------------------------------------------------
+@metric("s")
+def torque_off_time_s(log: Log, t0_s: float, t1_s: float, threshold_nm: float = 0.001) -> float:
+    """Time from t0 until every motor's applied torque (Log `torque_applied_nm`) stays at or
+    below threshold_nm to the end of the window (default one CyberGear LSB); inf if it does not."""
+    w = _rows(log, t0_s, t1_s)
+    on = np.any(np.abs(log["torque_applied_nm"][w]) > threshold_nm, axis=1)
+    t = log.time_s[w]
+    if on[-1]:
+        return math.inf
+    last_on = np.flatnonzero(on)
+    return 0.0 if last_on.size == 0 else float(t[last_on[-1] + 1] - t0_s)
+
+
+def _bumper_down_speed_m_s(log: Log, w: np.ndarray) -> np.ndarray:
+    """Downward speed of the front and rear bumper axes (n, 2), m/s, from the base's truth twist
+    and the bumper positions of the model's parameter table."""
+    from wheelleg import model
+
+    b = model.params()["body"]
+    r_body = np.array([[sx * b["bumper_x_m"], 0.0, b["bumper_z_m"]] for sx in (1.0, -1.0)])
+    q = log["truth_quat_wxyz"][w]
+    omega = log["truth_ang_vel_rad_s"][w]
+    v = log["truth_vel_m_s"][w]
+    out = np.empty((len(q), 2))
+    for k, r in enumerate(r_body):
+        u = np.cross(omega, r)  # body frame
+        qw, qv = q[:, :1], q[:, 1:]
+        t = 2.0 * np.cross(qv, u)
+        u_world = u + qw * t + np.cross(qv, t)  # rotate body → world by q
+        out[:, k] = -(v[:, 2] + u_world[:, 2])
+    return out
+
+
+@metric("m/s")
+def body_impact_speed_m_s(log: Log, t0_s: float, t1_s: float) -> float:
+    """Largest downward speed of a bumper (front or rear, from the truth twist) at the moments a
+    robot geom other than a wheel comes down on an upward-facing surface (the period before the
+    contact and the first one of it); 0 when the body does not come down in the window."""
+    w = _rows(log, t0_s, t1_s)
+    touch = log["truth_body_ground_contact"][w] > 0.5
+    onsets = np.flatnonzero(touch[1:] & ~touch[:-1]) + 1
+    if onsets.size == 0:
+        return 0.0
+    speed = _bumper_down_speed_m_s(log, w)
+    rows = np.concatenate([onsets - 1, onsets])
+    return float(max(0.0, np.max(speed[rows])))
+
+
+@metric("g")
+def peak_body_accel_g(log: Log, t0_s: float, t1_s: float) -> float:
+    """Largest magnitude of the base's acceleration (truth velocity differenced over one control
+    period) in the window, in units of g: the shock of a body impact."""
+    from wheelleg import ROBOT
+
+    w = _rows(log, t0_s, t1_s)
+    v = log["truth_vel_m_s"][w]
+    if len(v) < 2:
+        raise MetricError("peak_body_accel_g needs two samples in the window")
+    a = np.linalg.norm(np.diff(v, axis=0), axis=1) / _period_s(log)
+    return float(np.max(a) / ROBOT["gravity_m_s2"])

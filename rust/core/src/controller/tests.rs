@@ -281,17 +281,15 @@ fn rolling_off_an_edge_slowly_pushes_off_it_then_tucks() {
     let ec = EdgeConfig::DEFAULT;
     for (speed_m_s, push) in [(0.5f32, true), (1.0, false)] {
         let mut c = Controller::default();
-        let mut f = standing_frame();
-        let map = MotorMap::default();
-        for m in 4..6 {
-            f.motors[m].velocity_rad_s = map.sign[m] * speed_m_s / 0.05;
-        }
-        let (_, t) = run(&mut c, &f, &enabled(), 500);
-        assert_eq!(c.mode(), Mode::Balance);
+        let f = rolling(&mut c, speed_m_s);
+        let (_, t) = run(&mut c, &f, &enabled(), 1);
         assert!((t.chassis.v_est_m_s - speed_m_s).abs() < 0.05, "v_est {}", t.chassis.v_est_m_s);
         // Free fall: the accelerometer reads nothing and the hips carry no load.
         let mut g = f;
         g.imu.accel_m_s2 = [0.0; 3];
+        for m in 0..4 {
+            g.motors[m].torque_nm = 0.0;
+        }
         let (_, t) = run(&mut c, &g, &enabled(), 10);
         assert_eq!(t.chassis.airborne, 1.0);
         assert_eq!(c.fall_pushing(), push, "{speed_m_s} m/s");
@@ -320,14 +318,20 @@ fn rolling_off_an_edge_slowly_pushes_off_it_then_tucks() {
     }
 }
 
-/// Balancing, rolling at `speed_m_s` for 1 s; returns the frame (on the ground).
+/// Balancing, rolling at `speed_m_s` for 1 s; returns the frame (on the ground,
+/// the hips carrying the body: their torques as measured).
 fn rolling(c: &mut Controller, speed_m_s: f32) -> SensorFrame {
     let mut f = standing_frame();
     let map = MotorMap::default();
     for m in 4..6 {
         f.motors[m].velocity_rad_s = map.sign[m] * speed_m_s / 0.05;
     }
-    run(c, &f, &enabled(), 500);
+    run(c, &f, &enabled(), 450);
+    let (a, _) = run(c, &f, &enabled(), 1);
+    for m in 0..4 {
+        f.motors[m].torque_nm = a.torque_nm[m];
+    }
+    run(c, &f, &enabled(), 50);
     assert_eq!(c.mode(), Mode::Balance);
     f
 }
@@ -337,12 +341,7 @@ fn a_bounce_soon_after_a_landing_is_no_edge_to_push_off() {
     let jc = jump::JumpConfig::default();
     let ec = EdgeConfig::DEFAULT;
     let mut c = Controller::default();
-    let mut f = rolling(&mut c, 0.5);
-    // On the ground the hips carry the body: their torques as measured.
-    let (a, _) = run(&mut c, &f, &enabled(), 1);
-    for m in 0..4 {
-        f.motors[m].torque_nm = a.torque_nm[m];
-    }
+    let f = rolling(&mut c, 0.5);
     let mut air = f;
     air.imu.accel_m_s2 = [0.0; 3];
     for m in 0..4 {
@@ -384,6 +383,11 @@ fn the_pitch_trim_learns_nothing_in_the_air() {
     // Falling 0.5 s, the body turned 0.3 rad nose-up (the IMU's pitch about +y is nose-down).
     let mut air = f;
     air.imu.accel_m_s2 = [0.0; 3];
+    for m in 0..4 {
+        air.motors[m].torque_nm = 0.0;
+    }
+    // Lift-off is declared within a few periods of level free fall; then the body turns.
+    run(&mut c, &air, &enabled(), 10);
     air.imu.quat_wxyz = [libm::cosf(-0.15), 0.0, libm::sinf(-0.15), 0.0];
     let (_, t) = run(&mut c, &air, &enabled(), 250);
     assert_eq!(t.chassis.airborne, 1.0);
@@ -457,4 +461,68 @@ fn the_set_point_and_travel_bounds_come_from_the_config() {
             assert!((x_err.abs() - law.max_x_error_m).abs() < 1e-4, "{x_err}");
         }
     }
+}
+// ---- governor block (issue 17): the sit-down and the governor through `step` ----
+
+#[test]
+fn disabled_from_balance_it_sits_down_then_goes_limp_within_the_deadline() {
+    let mut c = Controller::default();
+    let f = standing_frame();
+    run(&mut c, &f, &enabled(), 50);
+    assert_eq!(c.mode(), Mode::Balance);
+    let (a, t) = step(&mut c, &f, &Command::default(), DT);
+    assert_eq!(c.mode(), Mode::Disabled);
+    assert_eq!(c.sitdown_state(), SitDownState::Lower);
+    assert_eq!(t.chassis.sitdown_state, f32::from(SitDownState::Lower.code()));
+    assert!(a.torque_nm.iter().any(|v| *v != 0.0), "still holding the body up");
+    // The synthetic frame never tips, so only the deadline ends it.
+    let max_s = c.config().sitdown.max_s;
+    let n = (max_s / DT) as usize + 2;
+    let (a, t) = run(&mut c, &f, &Command::default(), n);
+    assert_eq!(c.sitdown_state(), SitDownState::Off);
+    assert_eq!(a.torque_nm, [0.0; MOTORS]);
+    assert!(t.chassis.sitdown_time_s <= max_s + 3.0 * DT);
+    // Re-enabled, it stands up again.
+    run(&mut c, &f, &enabled(), 50);
+    assert_eq!(c.mode(), Mode::Balance);
+    assert_eq!(c.sitdown_state(), SitDownState::Idle);
+}
+
+#[test]
+fn a_lost_hip_cuts_the_torque_at_once_a_lost_wheel_sits_down() {
+    for (device, sits) in [(2usize, false), (4usize, true)] {
+        let mut c = Controller::default();
+        let mut f = standing_frame();
+        run(&mut c, &f, &enabled(), 50);
+        f.fresh[device] = false;
+        let (a, _) = run(&mut c, &f, &enabled(), 15);
+        assert_eq!(c.mode(), Mode::Fault);
+        assert_eq!(c.sitdown_state().drives_motors(), sits, "device {device}");
+        assert_eq!(a.torque_nm.iter().any(|v| *v != 0.0), sits, "device {device}");
+    }
+}
+
+#[test]
+fn without_the_knob_disable_cuts_the_torque_at_once() {
+    let mut cfg = ControllerConfig::default();
+    cfg.sitdown.enabled = false;
+    let mut c = Controller::new(cfg);
+    let f = standing_frame();
+    run(&mut c, &f, &enabled(), 50);
+    let (a, _) = step(&mut c, &f, &Command::default(), DT);
+    assert_eq!(a.torque_nm, [0.0; MOTORS]);
+}
+
+#[test]
+fn a_huge_command_is_governed_in_the_telemetry() {
+    let mut c = Controller::default();
+    let f = standing_frame();
+    run(&mut c, &f, &enabled(), 50);
+    let cmd = Command { speed_m_s: 1.0e6, yaw_rate_rad_s: -1.0e6, ..enabled() };
+    let (_, t) = run(&mut c, &f, &cmd, 20);
+    let ch = t.chassis;
+    assert_eq!(ch.gov_limited, 1.0);
+    let b = c.config().robot.half_track_m;
+    assert!(ch.gov_speed_cmd_m_s.abs() + b * ch.yaw_rate_ref_rad_s.abs() <= ch.gov_speed_max_m_s * 1.0001);
+    assert!(ch.gov_speed_max_m_s > 0.0 && ch.gov_accel_max_m_s2 > 0.0 && ch.gov_lateral_max_m_s2 > 0.0);
 }
