@@ -1,6 +1,6 @@
 """Platform drops and curbs beyond the scenario files (wheelleg.sim.drop_sweep): every height
 (curbs 0.10 and 0.15 m, platforms 0.3, 0.5 and 1.0 m) at roll-off speeds 0.2-1.5 m/s, six
-IMU-noise seeds each, judged by the criteria of the height's scenario file (s22 curbs: also no
+IMU-noise seeds each, judged by the criteria of the height's scenario file (s20 curbs: also no
 body contact).
 
 The committed table results/drop_sweep.md (`wheelleg sweep --markdown results/drop_sweep.md`)

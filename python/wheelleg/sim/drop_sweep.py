@@ -1,6 +1,6 @@
-"""Platform drops and curbs beyond the scenario files: every s12 platform height and every s22
+"""Platform drops and curbs beyond the scenario files: every s12 platform height and every s20
 curb height at roll-off speeds 0.2-1.5 m/s, several IMU-noise seeds each, judged by the criteria
-of the height's scenario file (s12: lands and recovers; s22: also no body contact)
+of the height's scenario file (s12: lands and recovers; s20: also no body contact)
 (`wheelleg sweep --markdown results/drop_sweep.md`)."""
 
 from __future__ import annotations
@@ -12,8 +12,8 @@ from wheelleg.sim.scenario import Check, CommandEvent, Scenario, load_scenario, 
 
 #: height (cm, as in the scene names) -> the scenario file whose criteria judge it
 BASES = {
-    "010": "s22a_curb_010_v05",
-    "015": "s22b_curb_015_v05",
+    "010": "s20a_curb_010_v05",
+    "015": "s20b_curb_015_v05",
     "030": "s12_drop_030_v05",
     "050": "s12_drop_050_v05",
     "100": "s12_drop_100_v05",
@@ -71,7 +71,7 @@ def markdown(landed: dict[tuple[str, float], int], n_seeds: int, command: str) -
     lines = [
         "# Platform drops and curbs: roll-off speed x height x seed",
         "",
-        f"Written by `{command}`. Runs of the s12 (platform) and s22 (curb, no body contact)",
+        f"Written by `{command}`. Runs of the s12 (platform) and s20 (curb, no body contact)",
         f"scenarios that pass all their criteria, of {n_seeds} IMU-noise seeds, per roll-off speed.",
         "",
         "| platform | " + " | ".join(f"{v:g} m/s" for v in speeds) + " |",
