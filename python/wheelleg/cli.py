@@ -478,7 +478,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--markdown", type=Path, metavar="MD", help="also write the results table (results/scenarios.md)")
     p.add_argument("--readme", type=Path, metavar="README", help="and rewrite its marked figures section from the table")
     _robot(p)
-    p = sub.add_parser("sweep", help="the drop sweep: s12 heights x roll-off speeds x 6 seeds, landed counts")
+    p = sub.add_parser("sweep", help="the drop sweep: platform and curb heights x roll-off speeds x 6 seeds, landed counts")
     p.add_argument("--markdown", type=Path, metavar="MD", help="also write the table (results/drop_sweep.md)")
     p = sub.add_parser("view", help="MuJoCo viewer in real time, driven through the emulated DT7 remote (keys, gamepad, DR16)")
     p.add_argument("scenario", nargs="?", metavar="SCENARIO|FILE", help="take its scene and start pose (commands are yours)")
