@@ -3,7 +3,7 @@
 use super::attitude_aid::AttitudeAidConfig; // attitude aid
 use super::contact::ContactConfig;
 use super::edge::EdgeConfig;
-use super::estimator::VelocityEstimatorConfig;
+use super::estimator::{TravelBiasConfig, VelocityEstimatorConfig};
 use super::filters::Pid;
 use super::governor::GovernorConfig;
 use super::io::MotorMap;
@@ -187,6 +187,9 @@ pub struct ControllerConfig {
     /// Controlled sit-down before the torque goes off (`sitdown.rs`).
     pub sitdown: SitDownConfig,
     // ---- end of the governor block ----
+    // -- delay (#17): robustness to the robot it is on --
+    /// The speed loop's integral on the steady travel error (CoM offset, mass error).
+    pub travel_bias: TravelBiasConfig,
 }
 
 /// The robot the mass-dependent PIDs were tuned on (the reference robot), and
@@ -347,6 +350,8 @@ impl ControllerConfig {
                 // command latency and the motors' current loops.
                 max_s: 1.4,
             },
+            // -- delay (#17) --
+            travel_bias: TravelBiasConfig::default(),
         }
     }
 }

@@ -35,7 +35,7 @@ use crate::math::sincos;
 use contact::{ContactEstimate, ContactInput, LegContact};
 use core::f32::consts::FRAC_PI_2;
 use edge::{EdgeInput, EdgeMachine};
-use estimator::{attitude, Attitude, VelocityEstimator};
+use estimator::{attitude, Attitude, TravelBias, VelocityEstimator};
 use filters::{clamp, ramp, wrap_pi, Pid, PidState};
 
 /// Largest accepted control period (s); anything longer is a stalled loop.
@@ -148,6 +148,7 @@ pub struct Controller {
     yaw_pid: PidState,
     split_pid: PidState,
     pitch_trim: PidState,
+    travel_bias: TravelBias, // delay (#17): the speed loop's integral
     contact: [LegContact; 2],
     contact_est: [ContactEstimate; 2],
     jump: JumpState,
@@ -194,6 +195,7 @@ impl Controller {
             yaw_pid: PidState::default(),
             split_pid: PidState::default(),
             pitch_trim: PidState::default(),
+            travel_bias: TravelBias::default(), // delay (#17)
             contact: [LegContact::default(); 2],
             contact_est: [ContactEstimate::default(); 2],
             jump: JumpState::Idle,
@@ -685,6 +687,7 @@ impl Controller {
         self.yaw_pid = PidState::default();
         self.split_pid = PidState::default();
         self.pitch_trim = PidState::default();
+        self.travel_bias.reset(); // delay (#17)
         self.governor.reset(0.0); // governor hook
     }
 
@@ -748,6 +751,10 @@ impl Controller {
         let LawInput { cmd, att, legs, v_est_m_s: v_est, dt_s } = *input;
         let w_cmd = self.speed_reference(cmd, v_est, dt_s);
         let pitch_ref_rad = self.pitch_reference(cmd, att, dt_s);
+        // delay (#17): the speed loop's integral (estimator::TravelBias) — learns on the ground only.
+        let on_ground = self.contact_est.iter().all(|e| e.grounded) && !self.jump.in_flight();
+        let learn = self.mode == Mode::Balance && on_ground && !self.velocity.slip;
+        let bias = self.travel_bias.update(&cfg.travel_bias, v_est - self.v_ref_m_s, self.v_ref_m_s, learn, dt_s);
         let x_err_m = clamp(self.x_m - self.x_ref_m, cfg.law.max_x_error_m);
         // Yaw: hold the integrated heading; differential wheel torque (right +).
         self.yaw_ref_rad = wrap_pi(self.yaw_ref_rad + w_cmd * dt_s);
@@ -772,7 +779,7 @@ impl Controller {
         }
         Refs {
             x_err_m,
-            v_ref_m_s: self.v_ref_m_s,
+            v_ref_m_s: self.v_ref_m_s - bias, // delay (#17)
             v_est_m_s: v_est,
             pitch_ref_rad,
             yaw_rate_ref_rad_s: w_cmd,
