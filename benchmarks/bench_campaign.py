@@ -28,10 +28,12 @@ SECTION = "<!-- appended: benchmarks/bench_campaign.py -->"
 
 
 NOTE = (
-    "On the shared development machine (2 cores for five sessions, CFS autogroup on) a figure moves up to 2× "
-    "from one round to the next — in a busy round a second local worker gets no more CPU than one — so the best "
-    "round of each configuration counts. The Ray wall time includes starting and stopping a local instance "
-    "(5–9 s here): that is Ray's cost for a small campaign; once it runs, a run costs what it costs in the pool."
+    "The first row is the machine's own limit: the same CPU-bound loop run by two processes at once against one "
+    "alone. On this kind of machine it measured 1.0–1.6× with nothing else of ours running (the host shares its "
+    "cores): no pool of two can beat it, and the pool's figure is judged against it. "
+    "A figure moves from one round to the next on a shared machine, so the best round of each configuration counts. "
+    "The Ray wall time includes starting and stopping a local instance: that is Ray's cost for a small campaign; once "
+    "it runs, a run costs what it costs in the pool."
 )
 
 
@@ -54,6 +56,30 @@ def timed_stream(campaign, todo, backend: str, jobs: int) -> tuple[float, float,
     return wall, (arrivals[-1] - arrivals[0]) / (len(arrivals) - 1), _cpu_s() - cpu0
 
 
+def _spin(n: int) -> float:
+    """A fixed CPU-bound pure-Python loop; its own wall time (s)."""
+    t0 = time.perf_counter()
+    x = 0
+    for i in range(n):
+        x += i
+    return time.perf_counter() - t0
+
+
+def parallel_capacity(n: int = 20_000_000) -> tuple[float, float]:
+    """What two processes get from this machine: (s for one loop alone, s for each of two at once).
+    On two free cores the second is the first; where the two CPUs share one core's throughput (a
+    hyperthread pair, an overcommitted host) it is twice the first, and no pool can go faster."""
+    import concurrent.futures
+    import multiprocessing
+
+    ctx = multiprocessing.get_context("spawn")
+    with concurrent.futures.ProcessPoolExecutor(max_workers=2, mp_context=ctx) as pool:
+        list(pool.map(_spin, [1000, 1000]))  # both workers started
+        alone = pool.submit(_spin, n).result()
+        both = max(pool.map(_spin, [n, n]))
+    return alone, both
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--campaign", type=Path, default=ROOT / "campaigns" / "default.toml")
@@ -68,7 +94,11 @@ def main() -> None:
     wall = {k: float("inf") for k in configs}
     per_run = {k: float("inf") for k in configs}
     cpu = {k: float("inf") for k in configs}
+    capacity = 0.0
     for r in range(args.rounds):
+        alone, both = parallel_capacity()
+        capacity = max(capacity, 2 * alone / both)
+        print(f"round {r + 1}: a CPU-bound loop: {alone:.2f} s alone, {both:.2f} s each for two at once", flush=True)
         for name, (backend, jobs) in configs.items():
             w, p, u = timed_stream(c, todo, backend, jobs)
             wall[name], per_run[name], cpu[name] = min(wall[name], w), min(per_run[name], p), min(cpu[name], u)
@@ -76,8 +106,11 @@ def main() -> None:
     one, two, ray = configs
     n = len(todo)
     rows = [
+        ("machine: 2 processes of a CPU-bound loop", f"{capacity:.2f}× one", "1 process", "1.00×", f"{capacity:.2f}× throughput",
+         "the most any 2-process pool can gain here (best round); 2.00× on two free cores"),
         ("campaign, 2 local workers: wall", f"{wall[two]:.2f} s", "1 local worker", f"{wall[one]:.2f} s", f"{wall[one] / wall[two]:.2f}× speed-up",
-         f"{n} runs ({args.samples} robots × {len(c.scenarios)} scenarios of {args.campaign.name}); worker start-up included"),
+         f"{n} runs ({args.samples} robots × {len(c.scenarios)} scenarios of {args.campaign.name}); worker start-up included; "
+         f"{wall[one] / wall[two] / capacity:.0%} of what the machine gives 2 processes"),
         ("campaign, 2 local workers: per run, steady", f"{per_run[two] * 1e3:.0f} ms", "1 local worker", f"{per_run[one] * 1e3:.0f} ms",
          f"{per_run[one] / per_run[two]:.2f}× speed-up", "between the first and the last run to finish"),
         ("campaign, 2 local workers: CPU time", f"{cpu[two]:.2f} s", "1 local worker", f"{cpu[one]:.2f} s", f"{cpu[two] / cpu[one]:.2f}×",
