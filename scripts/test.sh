@@ -43,11 +43,11 @@ if [ -n "${CI:-}" ]; then
   done
 fi
 
-step "ruff check (python, lqr_design, tests, benchmarks, scripts, rust/pil)"
-"$PY" -m ruff check python lqr_design tests benchmarks scripts rust/pil
+step "ruff check (python, lqr_design, tests, benchmarks, scripts, rust/pil, examples)"
+"$PY" -m ruff check python lqr_design tests benchmarks scripts rust/pil examples
 
 step "ruff format --check"
-"$PY" -m ruff format --check python lqr_design tests benchmarks scripts rust/pil
+"$PY" -m ruff format --check python lqr_design tests benchmarks scripts rust/pil examples
 
 step "mypy (python/wheelleg, lqr_design; pyproject.toml [tool.mypy])"
 "$PY" -m mypy
