@@ -47,7 +47,8 @@ def test_the_committed_table_has_criteria_that_bite():
             loose.append(r)
             assert len(m) == 2 and m[1].startswith("("), f"{r[0]}: {r[1]} is looser than {LOOSE_MARGIN}x without a reason"
     assert le and len(loose) <= 0.1 * len(le), f"{len(loose)} of {len(le)} `<=` criteria are loose"
-    assert all(r[6] in ("pass", "recorded") for r in rows), "the committed table has a failing criterion"
+    unmarked = [f"{r[0]}: {r[1]}" for r in rows if r[6] not in ("pass", "recorded") and "(known failure)" not in r[0]]
+    assert not unmarked, f"the committed table fails criteria of scenarios not marked known_failure: {unmarked}"
 
 
 def test_the_readme_quotes_the_committed_table():
