@@ -325,6 +325,9 @@ class Controller:
         """:meth:`step` from a flat sensor vector (the harness's fast path)."""
     def reset(self) -> None:
         """Back to ``Disabled`` with fresh filters and integrators."""
+    def attitude_aid_m_s2(self) -> tuple[float, float, float]:
+        """The body acceleration this period's estimates know (m/s², gravity excluded, level
+        heading frame: forward, left, up), for the next sample's attitude filter."""
     @property
     def mode(self) -> str:
         """Disabled, StandUp, Balance, Fallen or Fault."""

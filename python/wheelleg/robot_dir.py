@@ -221,4 +221,19 @@ def explain(robot: RobotDir, scenario: Any) -> str | None:
             "rolling off an edge at 0.5 m/s the controller pushes off it with hip angles tuned for the reference "
             "robot's legs and mass (JumpConfig push_phi_rad / tuck_phi_rad, not derived from the robot yet)"
         )
+    top_speed = governed_top_speed_m_s(robot)
+    asked = max((abs(c.fields.get("speed_m_s", 0.0)) for c in scenario.commands), default=0.0)
+    if asked > top_speed:
+        reasons.append(
+            f"it commands {asked:.2f} m/s, beyond the {top_speed:.2f} m/s the command governor allows this robot "
+            "(its wheels' no-load rim speed less the balance's headroom): the robot drives at that limit"
+        )
     return "; ".join(reasons) or None
+
+
+def governed_top_speed_m_s(robot: RobotDir) -> float:
+    """The speed the controller's command governor allows `robot` driving straight (m/s): the
+    controller's own figure (telemetry `gov_speed_max_m_s`, from its robot constants)."""
+    ctrl = _native.Controller(robot=robot.controller_data)
+    _, tel = ctrl.step(_native.SensorFrame(), _native.Command(), 0.002)
+    return float(tel[list(_native.TELEMETRY_NAMES).index("gov_speed_max_m_s")])

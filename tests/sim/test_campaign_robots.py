@@ -1,6 +1,6 @@
 """The controller on robots of the default campaign (issue 17, "estimation robust to the robot it is on").
 
-Each case is one campaign run, exactly as `wheelleg run SCENARIO --campaign campaigns/default.toml
+Each case is one campaign run, exactly as `wheelleg run SCENARIO --campaign tests/sim/campaign_robots.toml
 --sample K` runs it (robot variant, latency, pushes, IMU seed), chosen because it failed the named
 criterion before the fix that the test guards.
 """
@@ -15,7 +15,7 @@ import pytest
 from wheelleg.campaign import load_campaign, make_run
 from wheelleg.sim import load_scenario, run_scenario
 
-CAMPAIGN = Path(__file__).resolve().parents[2] / "campaigns" / "default.toml"
+CAMPAIGN = Path(__file__).resolve().parent / "campaign_robots.toml"  # the robots as the fix found them
 
 
 @pytest.mark.parametrize("latency_periods", [2, 3])

@@ -205,6 +205,9 @@ class _CoreThroughPython:
     def reset(self):
         self.inner.reset()
 
+    def attitude_aid_m_s2(self):
+        return self.inner.attitude_aid_m_s2()
+
 
 def test_python_controller_path_equals_the_in_loop_core_controller():
     """The core controller inside the Rust loop and the same controller called from Python

@@ -69,6 +69,10 @@ class Controller(Protocol):
 
     def reset(self) -> None: ...
 
+    # Optional: `attitude_aid_m_s2() -> (3,)` m/s², the body acceleration the controller knows
+    # (level heading frame: forward, left, up), which the plant feeds to the next IMU sample's
+    # attitude filter as the firmware does; without it the filter runs unaided.
+
 
 class PySensorFrame:
     """Python stand-in for `wheelleg.SensorFrame` (same keyword fields), for Python controllers."""

@@ -325,6 +325,14 @@ impl PyController {
         self.inner.reset();
     }
 
+    /// The body acceleration this period's estimates know (m/s², gravity excluded, level
+    /// heading frame: forward, left, up), for the next sample's attitude filter; the SIL
+    /// asks a Python controller for it after each step.
+    fn attitude_aid_m_s2(&self) -> (f32, f32, f32) {
+        let [x, y, z] = self.inner.attitude_aid_m_s2();
+        (x, y, z)
+    }
+
     /// The robot constants this controller runs with (the keys of `ROBOT`).
     #[getter]
     fn robot<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {

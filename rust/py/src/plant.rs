@@ -273,6 +273,16 @@ impl PeriodController for PyPeriodController<'_> {
             SilError::Controller(msg)
         })
     }
+
+    /// A Python controller that knows the body's acceleration says so through an optional
+    /// `attitude_aid_m_s2()` (level heading frame, m/s²; `wheelleg.Controller` has it); one
+    /// without the method, or whose method does not return three numbers, gives no aid.
+    fn attitude_aid_m_s2(&self) -> [f32; 3] {
+        if !self.obj.hasattr("attitude_aid_m_s2").unwrap_or(false) {
+            return [0.0; 3];
+        }
+        self.obj.call_method0("attitude_aid_m_s2").and_then(|a| a.extract::<[f32; 3]>()).unwrap_or([0.0; 3])
+    }
 }
 
 /// The emulated robot around one MjModel / MjData (see wheelleg.sim.Simulation).
