@@ -188,6 +188,18 @@ def test_liftoff_latency_and_false_positives():
     assert m("false_liftoffs", _contact_log(truth, wrong)) == 1.0
 
 
+def test_liftoff_latency_counts_control_periods():
+    # Detected 10 periods (20 ms) after a lift-off at 2 s: the difference of the two float time
+    # stamps is 0.020000000000000018 s, which a criterion of <= 0.02 s failed (s12, s13); the
+    # metric counts the periods, so it reads the 20 ms it is, and 11 periods still read more.
+    truth = np.where((T >= 2.0) & (T < 2.5), 0.0, 20.0)
+    assert T[1010] - T[1000] > 0.02  # the float artefact the metric must not carry
+    at_bound = ~((T >= 2.0 + 10 * 0.002 - 1e-9) & (T < 2.51))
+    assert m("liftoff_latency_s", _contact_log(truth, at_bound)) <= 0.02
+    beyond = ~((T >= 2.0 + 11 * 0.002 - 1e-9) & (T < 2.51))
+    assert m("liftoff_latency_s", _contact_log(truth, beyond)) == pytest.approx(0.022, abs=1e-12)
+
+
 def test_support_error_is_relative_to_the_static_wheel_load():
     import wheelleg
 

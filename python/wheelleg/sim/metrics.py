@@ -442,9 +442,13 @@ def _liftoffs(log: Log, w: np.ndarray, side: int, clear_s: float) -> list[int]:
 def liftoff_latency_s(log: Log, t0_s: float, t1_s: float, clear_s: float = 0.04) -> float:
     """Worst delay, over every true lift-off of either wheel (off the ground for ≥ clear_s), from
     the lift-off to the controller's leg detector saying off-ground; inf if one is never detected
-    while the wheel is in the air, or if no wheel leaves the ground in the window."""
+    while the wheel is in the air, or if no wheel leaves the ground in the window.
+
+    Counted in control periods (the log's rows) times the period rounded to the microsecond (the
+    controller's clock), so that 10 periods of 2 ms read 0.02 s and not 0.020000000000000018 (a
+    difference of two float time stamps), which a bound of 0.02 s would fail."""
     w = _rows(log, t0_s, t1_s)
-    t = log.time_s[w]
+    period_s = round(_period_s(log), 6)
     worst, events = 0.0, 0
     for side, name in ((0, "grounded_l"), (1, "grounded_r")):
         grounded = _telemetry(log, name)[w] > 0.5
@@ -456,7 +460,7 @@ def liftoff_latency_s(log: Log, t0_s: float, t1_s: float, clear_s: float = 0.04)
                 j += 1
             if j >= len(air) or not air[j]:
                 return math.inf
-            worst = max(worst, float(t[j] - t[i]))
+            worst = max(worst, round((j - i) * period_s, 9))
     return worst if events else math.inf
 
 
