@@ -37,3 +37,30 @@ def test_drive_holds_its_speed_on_a_campaign_robot(sample: int):
     result = run_scenario(run.scenario, seed=run.imu_seed)
     speed = next(f for f in result.figures if f.label == "steady speed error")
     assert speed.passed, f"sample {sample}: steady speed error {speed.value_text()} ({run.params})"
+
+
+DEFAULT_CAMPAIGN = Path(__file__).resolve().parent / "campaign_robots_default.toml"  # the default campaign, frozen
+
+
+def test_a_payload_off_centre_is_no_drift_at_rest():
+    """Robot 2 (payload 0.2 kg at the plate's rear edge, CoM 2 cm back, 3.7 ms of latency, no pushes) stands
+    only with its leg tilted ~7°, which the law got from a 0.2 m position error: the robot rolled there and
+    was still creeping after 1 s (s02 drift 0.053 m). The speed loop's integral at rest takes the offset
+    over (estimator::TravelBias, rest_ki_per_s): 0.0095 m."""
+    run = make_run(load_campaign(DEFAULT_CAMPAIGN), 2, "s02_balance_rest")
+    assert not run.pushes
+    result = run_scenario(run.scenario, seed=run.imu_seed)
+    drift = next(f for f in result.figures if f.label == "drift")
+    assert drift.passed, f"drift {drift.value_text()} ({run.params})"
+
+
+def test_bounces_on_bumps_are_no_liftoffs():
+    """Robot 23 (4.6 ms of latency, no pushes) on the bumps: its wheels bounce off for 2-8 ms while the other
+    wheel carries the body, and the lagging support estimate declared 10 of those bounces 2-4 ms after the
+    wheel had landed again (MuJoCo's force 11-93 N). Beside a loaded wheel a lift-off now needs 12 ms
+    (ContactConfig::single_liftoff_debounce_s): none."""
+    run = make_run(load_campaign(DEFAULT_CAMPAIGN), 23, "s07b_roll_bumps")
+    assert not run.pushes
+    result = run_scenario(run.scenario, seed=run.imu_seed)
+    fp = next(f for f in result.figures if f.label == "off-ground false positives")
+    assert fp.value == 0, f"{fp.value} false lift-offs ({run.params})"

@@ -42,7 +42,10 @@ MUTANTS = (
            "leg length error standing"),
     Mutant("support-force mass 20 % high", {"support_mass_scale": 1.2}, "s11a_support_standing",
            "F_N RMS error / static load"),
-    Mutant("off-ground threshold 10 N", {"liftoff_n": 10.0}, "s11c_support_bumps", "off-ground false positives"),
+    # on bumps a wheel beside a loaded one must stay unloaded 12 ms to lift off (ContactConfig::
+    # single_liftoff_debounce_s), which hides a 10 N threshold there too (s11c: 0 false positives
+    # either way); a jump's crouch and landings unload both wheels: 11 false positives at seed 0
+    Mutant("off-ground threshold 10 N", {"liftoff_n": 10.0}, "s13_jump_in_place", "off-ground false positives"),
     Mutant("no anti-split", {"split_gain_scale": 0.0}, "s04a_turn_90", "90 deg reached"),
     Mutant("one period more latency", {}, "s05_leg_length", "hip torque chatter at 0.11 m", extra_latency_periods=1),
     Mutant("roll term off", {"roll_gain_scale": 0.0}, "s07a_roll_slope", "body roll on the slope"),

@@ -30,6 +30,19 @@ pub struct ContactConfig {
     pub liftoff_debounce_s: f32,
     /// F_N must stay above `touchdown_n` this long to declare touchdown (s).
     pub touchdown_debounce_s: f32,
+    /// `liftoff_debounce_s` for a leg whose other wheel is loaded (its support
+    /// above `touchdown_n`; off an edge both estimates fall together) (s). On
+    /// bumps a wheel bounces off for 2-8 ms (MuJoCo's contact force at 0) while
+    /// the estimate, which lags the truth by several ms, dips under `liftoff_n`
+    /// around it: in 32 campaign runs of s07b, 30 of the 31 off-ground false
+    /// positives were such real flights declared 2-12 ms after they had ended,
+    /// the other wheel down. A bounce that short cannot be told while it lasts
+    /// and is harmless (the other wheel holds the body); a longer flight still is
+    /// declared, and a body in free fall declares it at once. The controller counts
+    /// the other wheel as loaded only while rolling settled on the ground: after a
+    /// landing (a drop's, a jump's) a wheel bounces off for 40-100 ms, which must be
+    /// told within 20 ms (s12_drop_030_v05: 28 ms late with this debounce there).
+    pub single_liftoff_debounce_s: f32,
     /// Time constant of the derivative filters for L̈0 and θ̈ (s).
     pub accel_tau_s: f32,
     /// Time constant of the F_N low-pass (s).
@@ -53,6 +66,7 @@ impl Default for ContactConfig {
             touchdown_n: 12.0,
             liftoff_debounce_s: 0.004,
             touchdown_debounce_s: 0.008,
+            single_liftoff_debounce_s: 0.012,
             accel_tau_s: 0.002,
             force_tau_s: 0.004,
             free_fall_fraction: 0.6,
@@ -84,6 +98,9 @@ pub struct ContactInput {
     pub wheel_mass_kg: f32,
     /// g (m/s²).
     pub gravity_m_s2: f32,
+    /// The other leg's support estimate of the last period, 0 while it is
+    /// declared off the ground (N).
+    pub other_support_n: f32,
 }
 
 /// One leg's contact estimate.
@@ -197,6 +214,7 @@ impl LegContact {
         // An unloaded wheel under a body in free fall is off the ground: no need to wait.
         let debounce = match (self.grounded, falling) {
             (true, true) => 0.0,
+            (true, false) if x.other_support_n > cfg.touchdown_n => cfg.single_liftoff_debounce_s,
             (true, false) => cfg.liftoff_debounce_s,
             (false, _) => cfg.touchdown_debounce_s,
         };
@@ -276,6 +294,27 @@ mod tests {
         assert!(declared, "a 12 ms flight was not declared while it lasted");
     }
 
+    #[test]
+    fn a_bounce_beside_a_loaded_wheel_is_no_liftoff_a_flight_is() {
+        // The wheel unloaded for 12 ms (6 periods, a bounce off a bump) while the
+        // other wheel is loaded: no lift-off, where a leg whose partner is in the air
+        // too declares it within the flight. 24 ms beside a loaded wheel: declared.
+        let cfg = ContactConfig::default();
+        let beside = |n: usize, other_n: f32| {
+            let mut c = LegContact::default();
+            for _ in 0..50 {
+                c.update(&cfg, &standing(20.0), 0.002);
+            }
+            let dip = ContactInput { other_support_n: other_n, ..standing(-1.8) };
+            (0..n).any(|_| !c.update(&cfg, &dip, 0.002).grounded)
+        };
+        assert!(!beside(6, 25.0), "a 12 ms bounce beside a loaded wheel was declared");
+        assert!(beside(6, 0.0), "a 12 ms flight with the other wheel up was not declared");
+        // Off an edge the other wheel unloads too: the short debounce.
+        assert!(beside(6, 8.0), "a 12 ms flight beside an unloading wheel was not declared");
+        assert!(beside(12, 25.0), "a 24 ms flight beside a loaded wheel was not declared");
+    }
+
     fn standing(force_n: f32) -> ContactInput {
         ContactInput {
             force_n,
@@ -287,6 +326,7 @@ mod tests {
             body_accel_up_m_s2: 0.0,
             wheel_mass_kg: 0.183,
             gravity_m_s2: 9.81,
+            other_support_n: 0.0,
         }
     }
 

@@ -191,9 +191,8 @@ pub struct TravelBiasConfig {
     /// Integral gain on the steady speed error (1/s): the bias follows an
     /// unmodelled offset with this rate (0: off, the mutants' and studies' knob).
     pub ki_per_s: f32,
-    /// Learns only while driving at least this fast (m/s): standing, a steady
-    /// lean is what holds the robot against a sustained push, not an offset
-    /// to learn away (s08b), and the position term already holds it.
+    /// Driving is a speed reference at least this fast (m/s); below it the bias
+    /// learns only at rest, with `rest_ki_per_s` and `rest_creep_m_s`.
     pub min_speed_m_s: f32,
     /// Learns only while the speed reference changes slower than this (m/s²),
     /// and from `settle_s` after it last did: a ramp's tracking lag and the
@@ -204,11 +203,31 @@ pub struct TravelBiasConfig {
     pub settle_s: f32,
     /// |bias| bound (m/s).
     pub limit_m_s: f32,
+    /// At rest (v_ref exactly 0, from `settle_s` after it got there) the bias
+    /// integrates the speed error with this gain instead (1/s; 0: off). Standing,
+    /// a CoM offset or a payload is balanced by a leg tilt that the law otherwise
+    /// gets only from a steady position error (0.06-0.2 m on the campaign's
+    /// robots), so the robot rolled that far and was still creeping after 1 s
+    /// (s02's drift, median 0.05 m). Learnt here, the offset lands on the bias.
+    pub rest_ki_per_s: f32,
+    /// ... and only while |v − v_ref| is below this (m/s): a CoM offset makes the
+    /// robot creep (≤ ~0.2 m/s while it settles), a push makes it run (10 N for
+    /// 3 s: ~0.5 m/s, s08b), and against a push the lean is the answer, not a
+    /// bias (learnt, it tipped s08b's body 2.7° instead of 1.8°).
+    pub rest_creep_m_s: f32,
 }
 
 impl Default for TravelBiasConfig {
     fn default() -> Self {
-        TravelBiasConfig { ki_per_s: 2.0, min_speed_m_s: 0.2, steady_accel_m_s2: 0.3, settle_s: 0.4, limit_m_s: 0.5 }
+        TravelBiasConfig {
+            ki_per_s: 2.0,
+            min_speed_m_s: 0.2,
+            steady_accel_m_s2: 0.3,
+            settle_s: 0.4,
+            limit_m_s: 0.5,
+            rest_ki_per_s: 1.0,
+            rest_creep_m_s: 0.2,
+        }
     }
 }
 
@@ -219,13 +238,16 @@ impl Default for TravelBiasConfig {
 /// so without this the offset lands on the speed (driving: 5–25 % of the
 /// command on the campaign's robots). Integrating the speed error while
 /// driving moves it onto this bias instead, the offset's estimate in the speed
-/// loop's units, which it keeps when the robot stops.
+/// loop's units, which it keeps when the robot stops. Standing, the offset would
+/// land on the position (the robot rolls until the position error balances it):
+/// integrating the slow creep at rest moves it onto the bias too.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct TravelBias {
     /// The bias (m/s): positive reads as "faster than the reference".
     pub bias_m_s: f32,
     prev_v_ref_m_s: f32,
     steady_s: f32,
+    was_driving: bool,
 }
 
 impl TravelBias {
@@ -234,11 +256,23 @@ impl TravelBias {
     pub fn update(&mut self, cfg: &TravelBiasConfig, v_err_m_s: f32, v_ref_m_s: f32, learn: bool, dt_s: f32) -> f32 {
         let ref_accel = (v_ref_m_s - self.prev_v_ref_m_s) / dt_s;
         self.prev_v_ref_m_s = v_ref_m_s;
-        let steady = ref_accel.abs() <= cfg.steady_accel_m_s2 && v_ref_m_s.abs() >= cfg.min_speed_m_s;
-        self.steady_s = if steady { (self.steady_s + dt_s).min(cfg.settle_s) } else { 0.0 };
+        let driving = v_ref_m_s.abs() >= cfg.min_speed_m_s;
+        // Rest is a reference exactly at 0: a ramp down through the low speeds is neither.
+        let steady = ref_accel.abs() <= cfg.steady_accel_m_s2 && (driving || v_ref_m_s == 0.0);
+        // A switch between driving and rest restarts the settling time.
+        let same_kind = driving == self.was_driving;
+        self.was_driving = driving;
+        self.steady_s = if steady && same_kind { (self.steady_s + dt_s).min(cfg.settle_s) } else { 0.0 };
+        let ki = if driving {
+            cfg.ki_per_s
+        } else if v_err_m_s.abs() <= cfg.rest_creep_m_s {
+            cfg.rest_ki_per_s
+        } else {
+            0.0
+        };
         if learn && self.steady_s >= cfg.settle_s && v_err_m_s.is_finite() {
             let limit = cfg.limit_m_s.max(0.0);
-            self.bias_m_s = (self.bias_m_s + cfg.ki_per_s * v_err_m_s * dt_s).clamp(-limit, limit);
+            self.bias_m_s = (self.bias_m_s + ki * v_err_m_s * dt_s).clamp(-limit, limit);
         }
         self.bias_m_s
     }
@@ -324,5 +358,34 @@ mod tests {
             held.update(&cfg, 0.3, 1.0, false, dt);
         }
         assert_eq!((still.bias_m_s, ramp.bias_m_s, held.bias_m_s), (0.0, 0.0, 0.0));
+    }
+
+    #[test]
+    fn travel_bias_takes_a_standing_offset_over_from_the_position() {
+        // Standing: a law whose position term holds an unmodelled offset (what a CoM
+        // offset asks of it, in metres of position error) together with the bias; the
+        // robot creeps until x + b equals it. Learning the creep, it stops closer.
+        let cfg = TravelBiasConfig::default();
+        let dt = 0.002;
+        let settle = |cfg: &TravelBiasConfig| {
+            let (mut tb, mut x) = (TravelBias::default(), 0.0f32);
+            let mut v = 0.0f32;
+            for _ in 0..5000 {
+                let b = tb.update(cfg, v, 0.0, true, dt);
+                // creeps toward that equilibrium at ≤ 0.1 m/s (1/s per metre left)
+                v = (0.15 - x - b).clamp(-0.1, 0.1);
+                x += v * dt;
+            }
+            x
+        };
+        let (learnt, without) = (settle(&cfg), settle(&TravelBiasConfig { rest_ki_per_s: 0.0, ..cfg }));
+        assert!((without - 0.15).abs() < 1e-3, "{without}");
+        assert!(learnt < 0.75 * without, "standing offset not taken over: {learnt} m vs {without} m");
+        // A push makes the robot run, not creep: nothing is learnt from it.
+        let mut pushed = TravelBias::default();
+        for _ in 0..1000 {
+            pushed.update(&cfg, 0.5, 0.0, true, dt);
+        }
+        assert_eq!(pushed.bias_m_s, 0.0);
     }
 }

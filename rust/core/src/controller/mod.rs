@@ -337,7 +337,15 @@ impl Controller {
     /// Support force and off-ground per leg, from the hip torques.
     fn update_contact(&mut self, att: &Attitude, legs: &[Option<LegState>; 2], dt_s: f32) {
         let pushing = self.edge.at_corner(&self.cfg.edge);
-        for ((c, est), l) in self.contact.iter_mut().zip(&mut self.contact_est).zip(legs) {
+        // estimation (#17): each leg's detector knows how loaded the other wheel was, while
+        // rolling settled on the ground (a jump's flight or a landing's bounces may be long)
+        let rolling = self.edge.state() == EdgeState::Ground
+            && !matches!(self.jump, JumpState::Thrust | JumpState::Retract | JumpState::Land);
+        let load = |e: &ContactEstimate| if e.grounded && rolling { e.support_n } else { 0.0 };
+        let other_n = [load(&self.contact_est[1]), load(&self.contact_est[0])];
+        for (((c, est), l), other_support_n) in
+            self.contact.iter_mut().zip(&mut self.contact_est).zip(legs).zip(other_n)
+        {
             if let Some(l) = l {
                 let input = ContactInput {
                     force_n: l.force_meas_n,
@@ -350,6 +358,7 @@ impl Controller {
                     wheel_mass_kg: self.cfg.contact.mass_scale
                         * (self.cfg.robot.wheel_mass_kg + self.cfg.robot.leg_mass_at_wheel_kg),
                     gravity_m_s2: self.cfg.robot.gravity_m_s2,
+                    other_support_n,
                 };
                 *est = c.update(&self.cfg.contact, &input, dt_s);
             }
@@ -753,7 +762,8 @@ impl Controller {
         let pitch_ref_rad = self.pitch_reference(cmd, att, dt_s);
         // delay (#17): the speed loop's integral (estimator::TravelBias) — learns on the ground only.
         let on_ground = self.contact_est.iter().all(|e| e.grounded) && !self.jump.in_flight();
-        let learn = self.mode == Mode::Balance && on_ground && !self.velocity.slip;
+        // estimation (#17): and not in a jump (its crouch and landing are no offset to learn)
+        let learn = self.mode == Mode::Balance && on_ground && !self.velocity.slip && self.jump == JumpState::Idle;
         let bias = self.travel_bias.update(&cfg.travel_bias, v_est - self.v_ref_m_s, self.v_ref_m_s, learn, dt_s);
         let x_err_m = clamp(self.x_m - self.x_ref_m, cfg.law.max_x_error_m);
         // Yaw: hold the integrated heading; differential wheel torque (right +).
