@@ -28,7 +28,7 @@ def _inputs(tel: dict) -> ref.Inputs:
     return ref.Inputs(
         x_err_m=tel["x_m"] - tel["x_ref_m"],
         v_est_m_s=tel["v_est_m_s"],
-        v_ref_m_s=tel["v_ref_m_s"],
+        v_ref_m_s=tel["v_ref_m_s"] - tel["travel_bias_m_s"],  # the speed loop's integral is part of it
         pitch_ref_rad=tel["pitch_ref_rad"],
         l0_ref_m=(tel["l0_ref_m_l"], tel["l0_ref_m_r"]),
         f_integral_n=(tel["f_i_l"], tel["f_i_r"]),

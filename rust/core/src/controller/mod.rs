@@ -529,6 +529,7 @@ impl Controller {
         self.governor.write_telemetry(c); // governor hook
         c.sitdown_state = f32::from(self.sitdown.state().code()); // sitdown hook
         c.sitdown_time_s = self.sitdown.time_s(); // sitdown hook
+        c.travel_bias_m_s = self.travel_bias.bias_m_s; // estimation (#17)
         for (((t, l), h), e) in tel.legs.iter_mut().zip(&est.legs).zip(hip).zip(&self.contact_est) {
             t.support_n = e.support_n;
             t.wheel_accel_up_m_s2 = e.wheel_accel_up_m_s2;

@@ -103,6 +103,9 @@ record! {
         sitdown_state,
         /// Time since the sit-down began, 0 when idle (s).
         sitdown_time_s,
+        /// The speed loop's integral (`estimator::TravelBias`): the law's speed
+        /// reference is `v_ref_m_s` minus this (m/s).
+        travel_bias_m_s,
     }
 }
 
