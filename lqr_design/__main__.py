@@ -41,11 +41,21 @@ def main(argv: list[str] | None = None) -> int:
             args.data.write_text(design.data)
             print(f"wrote {args.data}")
         f = design.fit
+        bad = design.latency.unstable_s
+        if len(bad):
+            shown = ", ".join(f"{1e3 * t[0]:.2f}/{1e3 * t[1]:.2f}" for t in bad[:8])
+            print(
+                f"lqr_design: warning: the loop is unstable at {len(bad)} of the checked latencies "
+                f"(wheel/hips, ms): {shown}{' …' if len(bad) > 8 else ''}; lower [lqr.q] or raise [lqr.r] "
+                f"in {design.config.path} for a robot that holds them all",
+                file=sys.stderr,
+            )
         print(
             f"wrote {args.out} in {design.seconds:.2f} s: {len(design.sweep.l0_m)} leg lengths "
             f"[{design.config.l0_min_m}, {design.config.l0_max_m}] m, worst fit error "
             f"{100 * f.worst_error_fraction:.2f}% of range (K{f.worst_index}), fitted closed loop stable at "
-            f"{len(f.check_l0_m)} points (max Re {f.check_max_real.max():.3f} rad/s)"
+            f"{len(f.check_l0_m)} points (max |z| {f.check_radius.max():.4f} at {1e3 * design.config.delay.control_period_s:g} ms); "
+            f"latency 0-{1e3 * design.config.delay.check_latency_max_s:g} ms: worst |z| {design.latency.worst[0]:.4f}"
         )
         return 0
     except (DesignError, ParamError) as e:

@@ -1,4 +1,4 @@
-"""Design configuration (lqr_design/config.toml): sweep range and LQR weights."""
+"""Design configuration (lqr_design/config.toml): sweep range, LQR weights, the loop's period and latency."""
 
 from __future__ import annotations
 
@@ -16,6 +16,35 @@ INPUT_NAMES = ("t", "tp")
 
 
 @dataclass(frozen=True)
+class DelayConfig:
+    """The sampled loop (config.toml [delay]): period, design latency per input, checked range (s)."""
+
+    control_period_s: float
+    latency_s: float  # the typical plant's command latency
+    wheel_frame_s: float  # end of the wheel command's CAN frame after the tick
+    hip_frame_s: float  # mean end of the hip commands' CAN frames after the tick
+    check_latency_max_s: float
+    check_latency_step_s: float
+
+    @property
+    def frames_s(self) -> np.ndarray:
+        """Per input (T, Tp): the CAN frame's end after the tick (s)."""
+        return np.array([self.wheel_frame_s, self.hip_frame_s])
+
+    @property
+    def design_latency_s(self) -> np.ndarray:
+        """Per input (T, Tp): the latency the gains are designed for (s)."""
+        return self.latency_s + self.frames_s
+
+    @property
+    def check_latencies_s(self) -> np.ndarray:
+        """(k, 2) per-input latencies the loop must be stable at: none at all, then every
+        latency_s step 0 … check_latency_max_s with the frames on top."""
+        steps = np.arange(0.0, self.check_latency_max_s + 0.5 * self.check_latency_step_s, self.check_latency_step_s)
+        return np.vstack([np.zeros(2), steps[:, None] + self.frames_s])
+
+
+@dataclass(frozen=True)
 class DesignConfig:
     l0_min_m: float
     l0_max_m: float
@@ -24,6 +53,7 @@ class DesignConfig:
     q: np.ndarray  # 6x6 state weight, state order STATE_NAMES
     r: np.ndarray  # 2x2 input weight, input order INPUT_NAMES
     hip_rotor_inertia: bool  # include the hip rotors in the design model
+    delay: DelayConfig  # the sampled loop the gains are designed for
     raw: bytes  # file bytes, hashed into the generated header
     path: Path  # where it was read, for error messages
 
@@ -67,6 +97,7 @@ def load_config(path: Path) -> DesignConfig:
         q=_weights(lqr["q"], STATE_NAMES),
         r=_weights(lqr["r"], INPUT_NAMES),
         hip_rotor_inertia=bool(doc.get("model", {}).get("hip_rotor_inertia", False)),
+        delay=DelayConfig(**{k: float(v) for k, v in doc["delay"].items()}),
         raw=path.read_bytes(),
         path=path,
     )

@@ -91,8 +91,9 @@ def _settle(model, data, robot, l0_m, q_hip_star, hips, acts, wheel_acts, second
         mujoco.mj_step(model, data)
 
 
-def mujoco_pitch_pole(robot: MjcfRobot, l0_m: float) -> tuple[float, float]:
-    """(unstable pitch pole in rad/s, max |qacc| at the equilibrium used)."""
+def _mujoco_linearization(robot: MjcfRobot, l0_m: float):
+    """(A − B·K_pd, B, model, data at rest, max |qacc|): `mjd_transitionFD` of the whole robot at
+    its rest state with the hip PD folded in (discrete, one MuJoCo timestep)."""
     model = _with_floor(robot)
     data = mujoco.MjData(model)
     c = robot.constants
@@ -121,7 +122,13 @@ def mujoco_pitch_pole(robot: MjcfRobot, l0_m: float) -> tuple[float, float]:
     for act, dof in zip(acts, hips):
         k[act, dof] = HIP_KP_NM_RAD
         k[act, nv + dof] = HIP_KD_NM_S_RAD
-    z = np.linalg.eigvals(a - b @ k)
+    return a - b @ k, b, model, data, qacc, wheel_acts
+
+
+def mujoco_pitch_pole(robot: MjcfRobot, l0_m: float) -> tuple[float, float]:
+    """(unstable pitch pole in rad/s, max |qacc| at the equilibrium used)."""
+    a, _, model, _, qacc, _ = _mujoco_linearization(robot, l0_m)
+    z = np.linalg.eigvals(a)
     s = np.log(z.astype(complex)) / model.opt.timestep
     real = s[(np.abs(s.imag) < 1e-6) & (s.real > 0.5) & (s.real < 100.0)].real
     if real.size == 0:
@@ -144,4 +151,121 @@ def cross_check(robot: MjcfRobot, l0s_m) -> list[CrossCheck]:
     for l0 in l0s_m:
         mj, qacc = mujoco_pitch_pole(robot, float(l0))
         out.append(CrossCheck(float(l0), mj, hand_pitch_pole(robot, float(l0)), hand_pitch_pole(robot, float(l0), None), qacc))
+    return out
+
+
+# ---- the cross-check with the delay (dlqr, #17) ----
+
+#: Latencies of the delayed cross-check (s): whole MuJoCo timesteps (the plant's latency resolution),
+#: about the design latency and the end of the checked range.
+DELAYED_LATENCIES_S = (0.002, 0.006)
+#: A closed-loop mode faster than this (rad/s) is one of the balance's, not the slow travel modes.
+FAST_RAD_S = 5.0
+#: The wheel-only LQR of the delayed cross-check: stiff on pitch, so that 6 ms of latency shows.
+DELAYED_Q = (10.0, 0.1, 10.0, 1.0, 1000.0, 0.1)
+
+
+@dataclass(frozen=True)
+class DelayedCrossCheck:
+    l0_m: float
+    latency_s: float
+    mujoco_rate_rad_s: float  # Re s of the least damped fast mode (the one the delay moves), rad/s
+    hand_rate_rad_s: float
+    mujoco_radius: float  # largest |z| among the matched modes
+    hand_radius: float
+
+    @property
+    def rel_error(self) -> float:
+        return abs(self.mujoco_rate_rad_s - self.hand_rate_rad_s) / abs(self.hand_rate_rad_s)
+
+
+def _lqr_state_map(model, data, robot: MjcfRobot) -> np.ndarray:
+    """(6, 2·nv): [θ, θ̇, x, ẋ, φ, φ̇] of the hand model from MuJoCo's tangent state (dq, dv), by
+    finite differences of the mean leg angle, the mean axle x and the body pitch."""
+    nv = model.nv
+    q0 = data.qpos.copy()
+    work = mujoco.MjData(model)
+
+    def pose(qpos):
+        work.qpos[:] = qpos
+        mujoco.mj_kinematics(model, work)
+        qw, qy = qpos[3], qpos[5]
+        phi = -2.0 * math.atan2(qy, qw)  # seed pitch, nose up positive
+        th, x = 0.0, 0.0
+        for side in SIDES:
+            hip = 0.5 * (work.xanchor[robot.jnt[f"{side}_hip_a"]] + work.xanchor[robot.jnt[f"{side}_hip_e"]])
+            axle = work.xanchor[robot.jnt[f"{side}_wheel"]]
+            th += 0.5 * math.atan2(hip[0] - axle[0], hip[2] - axle[2])
+            x += 0.5 * axle[0]
+        return np.array([th, x, phi])
+
+    eps = 1e-6
+    jac = np.zeros((3, nv))
+    for i in range(nv):
+        dq = np.zeros(nv)
+        dq[i] = eps
+        qp, qm = q0.copy(), q0.copy()
+        mujoco.mj_integratePos(model, qp, dq, 1.0)
+        mujoco.mj_integratePos(model, qm, -dq, 1.0)
+        jac[:, i] = (pose(qp) - pose(qm)) / (2 * eps)
+    c = np.zeros((6, 2 * nv))
+    for row, (k, vel) in enumerate([(0, 0), (0, 1), (1, 0), (1, 1), (2, 0), (2, 1)]):
+        c[row, vel * nv : (vel + 1) * nv] = jac[k]
+    return c
+
+
+def _matched_modes(z_full: np.ndarray, z_hand: np.ndarray) -> np.ndarray:
+    """The eigenvalues of the full model nearest to each of the hand model's (one each)."""
+    left = list(z_full)
+    out = []
+    for zh in z_hand:
+        i = int(np.argmin([abs(zf - zh) for zf in left]))
+        out.append(left.pop(i))
+    return np.array(out)
+
+
+def delayed_cross_check(design, l0s_m, latencies_s=DELAYED_LATENCIES_S) -> list[DelayedCrossCheck]:
+    """The delay on both models: a wheel-only LQR designed on the hand model (hip PD as in
+    `cross_check`) sampled at MuJoCo's timestep with the first latency (lqr_design/delay.py), then
+    closed at each latency on the hand model and on MuJoCo's `mjd_transitionFD` with the same
+    delay line: the least damped fast mode (the one the latency moves) agrees."""
+    from .delay import DelayedPlant, augment, discretize
+
+    robot = design.robot
+    out = []
+    for l0 in l0s_m:
+        a_mj, b_mj, model, data, _, wheel_acts = _mujoco_linearization(robot, float(l0))
+        h = model.opt.timestep
+        c = _lqr_state_map(model, data, robot)
+        bw = b_mj[:, wheel_acts].sum(axis=1, keepdims=True)  # both wheels the same torque T
+        a_h, b_h = _hand_pd_model(robot, float(l0), HIP_KP_NM_RAD, HIP_KD_NM_S_RAD)
+        # one design, at the first latency; closed at every latency on both models
+        design_plant = discretize(a_h, b_h[:, :1], h, [latencies_s[0]])
+        aa, ba = augment(design_plant, design_plant.history)
+        qa = np.zeros(aa.shape)
+        qa[:6, :6] = np.diag(DELAYED_Q) * h
+        k, _, _ = control.dlqr(aa, ba, qa, np.eye(1) * h)
+        for tau in latencies_s:
+            hand = discretize(a_h, b_h[:, :1], h, [tau])
+            hist = max(hand.history, design_plant.history)
+            ah, bh = augment(hand, hist)
+            kh = np.zeros((1, ah.shape[0]))
+            kh[:, : k.shape[1]] = k
+            z_hand = np.linalg.eigvals(ah - bh @ kh)
+            # MuJoCo with the same delay line: z = [full state; u_{k−1}; …], u = −K [C·x; history]
+            am, bm = augment(DelayedPlant(a_mj, {int(round(tau / h)): bw}), hist)
+            km = np.zeros((1, am.shape[0]))
+            km[:, : c.shape[1]] = k[:, :6] @ c
+            km[:, c.shape[1] : c.shape[1] + k.shape[1] - 6] = k[:, 6:]
+            z_mj = np.linalg.eigvals(am - bm @ km)
+            keep = np.abs(z_hand) > 0.5  # the delay-line poles near the origin say nothing of the model
+            zh = z_hand[keep]
+            zm = _matched_modes(z_mj, zh)
+            # Where the delay shows: the least damped of the fast modes (|s| > FAST_RAD_S, not the
+            # slow travel modes), on each model (the full model's modes matched to the hand's).
+            sh = np.log(zh.astype(complex)) / h
+            fast = np.flatnonzero(np.abs(sh) > FAST_RAD_S)
+            sm = np.log(zm[fast].astype(complex)) / h
+            out.append(DelayedCrossCheck(float(l0), float(tau), float(sm.real.max()), float(sh[fast].real.max()),
+                                         float(np.abs(zm).max()), float(np.abs(zh).max())))  # fmt: skip
     return out

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .delay import closed_loop_radius
 from .errors import DesignError
 
 MAX_FIT_ERROR_FRACTION = 0.01  # of each gain's range over the sweep (issue 4)
@@ -36,11 +37,11 @@ def eval_f32(coeffs32: np.ndarray, l0_m: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class FitResult:
-    coeffs32: np.ndarray  # (2, 6, 4) float32, what gains.rs holds
-    error_fraction: np.ndarray  # (2, 6) max |K_fit − K| over the sweep / range of K
-    gain_range: np.ndarray  # (2, 6) max − min of K over the sweep
+    coeffs32: np.ndarray  # (2, 6 + 2·history, 4) float32, what gains.rs holds
+    error_fraction: np.ndarray  # (2, 6 + 2·history) max |K_fit − K| over the sweep / range of K
+    gain_range: np.ndarray  # (2, 6 + 2·history) max − min of K over the sweep
     check_l0_m: np.ndarray  # (m,) leg lengths of the fitted closed-loop check
-    check_max_real: np.ndarray  # (m,) largest real part of eig(A − B K_fit), rad/s
+    check_radius: np.ndarray  # (m,) spectral radius of the sampled loop with the fitted gains, design latency
 
     @property
     def worst_error_fraction(self) -> float:
@@ -52,7 +53,9 @@ class FitResult:
         return int(i), int(j)
 
 
-def fit_and_check(l0_m, k, check_l0_m, check_a, check_b) -> FitResult:
+def fit_and_check(l0_m, k, check_l0_m, check_a, check_b, delay) -> FitResult:
+    """Cubic fits of every gain (state and input-history columns alike), judged in f32; the fitted
+    schedule must hold the sampled loop at the design latency stable at every check leg length."""
     coeffs32 = fit_cubics(l0_m, k).astype(np.float32)
     k_fit = eval_f32(coeffs32, l0_m)
     rng = k.max(axis=0) - k.min(axis=0)
@@ -63,8 +66,9 @@ def fit_and_check(l0_m, k, check_l0_m, check_a, check_b) -> FitResult:
         i, j = np.unravel_index(np.argmax(err), err.shape)
         raise DesignError(f"cubic fit of K[{i}][{j}] misses by {100 * err.max():.2f}% of its range (limit 1%)")
     kc = eval_f32(coeffs32, check_l0_m)
-    max_real = np.array([np.linalg.eigvals(a - b @ kk).real.max() for a, b, kk in zip(check_a, check_b, kc)])
-    if max_real.max() >= 0.0:
-        bad = check_l0_m[np.argmax(max_real)]
-        raise DesignError(f"fitted gains leave the closed loop unstable at L0 = {bad:.4f} m (pole {max_real.max():.3g} rad/s)")
-    return FitResult(coeffs32, err, rng, np.asarray(check_l0_m), max_real)
+    h, lat = delay.control_period_s, delay.design_latency_s
+    radius = np.array([closed_loop_radius(a, b, kk, h, lat) for a, b, kk in zip(check_a, check_b, kc)])
+    if radius.max() >= 1.0:
+        bad = check_l0_m[np.argmax(radius)]
+        raise DesignError(f"fitted gains leave the sampled loop unstable at L0 = {bad:.4f} m (|z| {radius.max():.4f})")
+    return FitResult(coeffs32, err, rng, np.asarray(check_l0_m), radius)

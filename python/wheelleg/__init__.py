@@ -8,6 +8,8 @@ MuJoCo harness around it. All quantities are SI (m, rad, s, kg, N, N·m).
 from wheelleg import sim
 from wheelleg._native import (
     GAIN_COEFFS,
+    GAIN_HISTORY_COEFFS,
+    GAIN_PERIOD_S,
     L0_MAX_M,
     L0_MIN_M,
     ROBOT,
@@ -37,6 +39,8 @@ from wheelleg._native import (
 
 __all__ = [
     "GAIN_COEFFS",
+    "GAIN_HISTORY_COEFFS",
+    "GAIN_PERIOD_S",
     "L0_MAX_M",
     "L0_MIN_M",
     "ROBOT",

@@ -32,6 +32,8 @@ __all__ = [
     "Controller",
     "FiveBar",
     "GAIN_COEFFS",
+    "GAIN_HISTORY_COEFFS",
+    "GAIN_PERIOD_S",
     "L0_MAX_M",
     "L0_MIN_M",
     "LegPose",
@@ -173,6 +175,11 @@ L0_MAX_M: float
 """Longest leg length the LQR gains were designed for (m)."""
 GAIN_COEFFS: npt.NDArray[np.float64]
 """(2, 6, 4) cubic coefficients: K[i, j](L0) = sum_p GAIN_COEFFS[i, j, p] * L0**p, L0 in m."""
+GAIN_HISTORY_COEFFS: npt.NDArray[np.float64]
+"""(2, 4, 4) cubic coefficients of the gains on the controller's own past commands
+u_{k-1}[T], u_{k-1}[Tp], u_{k-2}[T], u_{k-2}[Tp] (the delay-aware design, lqr_design/delay.py)."""
+GAIN_PERIOD_S: float
+"""Control period the discrete gains were designed at (s); the history gains apply only at it."""
 ROBOT: dict[str, float]
 """Robot constants read from the MJCF: l1_m..l5_m, wheel_radius_m, half_track_m,
 body_mass_kg, leg_mass_kg, wheel_mass_kg, leg_mass_at_wheel_kg, total_mass_kg, gravity_m_s2,
@@ -292,7 +299,7 @@ class Controller:
         ``robot``: the robot's gain table and constants, taken at construction — a robot
         folder built by ``wheelleg robot build`` (or its ``robot.json``), an object with a
         ``controller_data`` attribute (``wheelleg.robot_dir.RobotDir``), or that data
-        (``{"gains": {"l0_min_m", "l0_max_m", "coeffs"}, "robot": {ROBOT's keys}}``);
+        (``{"gains": {"l0_min_m", "l0_max_m", "period_s", "coeffs", "history_coeffs"}, "robot": {ROBOT's keys}}``);
         None: the compiled-in reference robot (``GAIN_COEFFS``, ``ROBOT``). A missing or
         bad entry raises ``ValueError`` naming the file and the key.
 

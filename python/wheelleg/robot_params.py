@@ -149,6 +149,15 @@ CONFIG_SCHEMA: dict[str, dict[str, Spec]] = {
     "lqr.q": {k: Spec(lo=0.0) for k in ("theta", "theta_dot", "x", "x_dot", "phi", "phi_dot")},
     "lqr.r": {k: POS for k in ("t", "tp")},
     "model": {"hip_rotor_inertia": Spec("bool")},
+    # dlqr (#17 delay-aware gains): the loop's period and latencies, s
+    "delay": {
+        "control_period_s": Spec(lo=1e-4, hi=0.02),
+        "latency_s": Spec(lo=0.0, hi=0.02),
+        "wheel_frame_s": Spec(lo=0.0, hi=0.01),
+        "hip_frame_s": Spec(lo=0.0, hi=0.01),
+        "check_latency_max_s": Spec(lo=0.0, hi=0.02),
+        "check_latency_step_s": Spec(lo=1e-5, hi=0.01),
+    },
 }
 OPTIONAL_TABLES = frozenset({"model"})
 

@@ -47,7 +47,7 @@ def test_check_fails_after_config_change(copy):
     args = ("--model", copy / "wheelleg.xml", "--config", copy / "config.toml", "--out", copy / "gains.rs")
     assert run(*args, "--check").returncode == 0
     cfg = copy / "config.toml"
-    cfg.write_text(cfg.read_text().replace("phi = 1000.0", "phi = 1200.0"))
+    cfg.write_text(cfg.read_text().replace("phi = 2000.0", "phi = 2400.0"))
     r = run(*args, "--check")
     assert r.returncode == 1
     assert "inputs changed" in r.stderr and "stale" in r.stderr
@@ -114,4 +114,4 @@ def test_uncontrollable_point(design):
     a2[3, :] = 0.0
     b2[3, :] = 0.0
     with pytest.raises(DesignError, match="not controllable"):
-        lqr_sweep(np.array([0.11]), a2[None], b2[None], np.eye(6), np.eye(2))
+        lqr_sweep(np.array([0.11]), a2[None], b2[None], np.eye(6), np.eye(2), design.config.delay)

@@ -12,14 +12,15 @@ def test_sweep_grid(design):
     assert len(sw.l0_m) == 50
     assert sw.l0_m[0] == pytest.approx(0.11) and sw.l0_m[-1] == pytest.approx(0.27)
     assert (sw.ctrb_margin > 1e-4).all()
-    assert sw.closed_poles.real.max() < -1.5  # rad/s
+    assert sw.closed_poles.real.max() < -1.5  # rad/s (discrete poles as ln z / h)
+    assert (sw.closed_radius < 1.0).all() and sw.history == 1
     assert (sw.open_poles.real.max(axis=1) > 9.0).all()  # the upright robot is unstable
 
 
 def test_fitted_gains_stable_and_close(design):
     fit = design.fit
     assert len(fit.check_l0_m) == 500
-    assert fit.check_max_real.max() < -1.5
+    assert np.log(fit.check_radius.max()) / design.config.delay.control_period_s < -1.5  # rad/s
     assert fit.worst_error_fraction < 0.01
     print(f"worst fit error {100 * fit.worst_error_fraction:.3f}% at K{fit.worst_index}")
 
@@ -32,6 +33,8 @@ def test_gains_sane_for_motors(design):
     assert np.abs(k[:, 1, 4]).max() * 0.1 < 12.0
     # Signs: θ > 0 (robot leaning forward over the wheel) drives the wheel forward.
     assert (k[:, 0, 0] < 0).all() and (k[:, 1, 4] > 0).all()
+    # The history gains are a fraction of a command: the law leans on the state, not on its past.
+    assert np.abs(k[:, :, 6:]).max() < 1.0
 
 
 def test_fit_in_metres(design):

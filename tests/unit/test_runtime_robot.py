@@ -24,7 +24,13 @@ pytest.importorskip("casadi")  # the design pipeline (robot build)
 def compiled_in_data() -> dict:
     """The compiled-in robot as the data file's structure."""
     return {
-        "gains": {"l0_min_m": wheelleg.L0_MIN_M, "l0_max_m": wheelleg.L0_MAX_M, "coeffs": wheelleg.GAIN_COEFFS.tolist()},
+        "gains": {
+            "l0_min_m": wheelleg.L0_MIN_M,
+            "l0_max_m": wheelleg.L0_MAX_M,
+            "period_s": wheelleg.GAIN_PERIOD_S,
+            "coeffs": wheelleg.GAIN_COEFFS.tolist(),
+            "history_coeffs": wheelleg.GAIN_HISTORY_COEFFS.tolist(),
+        },
         "robot": dict(wheelleg.ROBOT),
     }
 
@@ -71,6 +77,9 @@ def test_another_robots_constants_reach_the_controller() -> None:
         (lambda d: d["gains"].update(l0_max_m=0.05), "l0_max_m: must exceed l0_min_m"),
         (lambda d: d["gains"]["coeffs"][0].pop(), "coeffs: must be 2×6×4 numbers"),
         (lambda d: d["gains"]["coeffs"][1][2].__setitem__(0, float("nan")), "coeffs: must be finite"),
+        (lambda d: d["gains"].pop("history_coeffs"), "history_coeffs: missing"),
+        (lambda d: d["gains"]["history_coeffs"][0].pop(), "history_coeffs: must be 2×4×4 numbers"),
+        (lambda d: d["gains"].update(period_s=0.0), "period_s: must be > 0"),
     ],
 )
 def test_bad_robot_data_names_the_key(edit, match: str) -> None:
@@ -99,6 +108,8 @@ def reference_dir(tmp_path_factory: pytest.TempPathFactory) -> robot_dir.RobotDi
 def test_building_the_reference_robot_gives_the_compiled_in_one(reference_dir: robot_dir.RobotDir) -> None:
     data = reference_dir.controller_data
     np.testing.assert_allclose(np.array(data["gains"]["coeffs"]), wheelleg.GAIN_COEFFS, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(np.array(data["gains"]["history_coeffs"]), wheelleg.GAIN_HISTORY_COEFFS, rtol=1e-5, atol=1e-6)
+    assert data["gains"]["period_s"] == pytest.approx(wheelleg.GAIN_PERIOD_S)
     assert data["robot"] == pytest.approx(wheelleg.ROBOT, rel=1e-6)
     # the Rust source for the firmware is the committed one (same numbers, same shape)
     committed = (Path(__file__).resolve().parents[2] / "rust" / "core" / "src" / "gains.rs").read_text()

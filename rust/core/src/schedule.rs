@@ -8,6 +8,10 @@
 pub const STATES: usize = 6;
 /// Number of LQR inputs: wheel torque T, hip torque Tp.
 pub const INPUTS: usize = 2;
+/// Past control periods whose inputs the law may use (the delay-aware design's input history).
+pub const HISTORY: usize = 2;
+/// Input-history columns: u_{k−1}[T], u_{k−1}[Tp], u_{k−2}[T], u_{k−2}[Tp].
+pub const HISTORY_COLUMNS: usize = INPUTS * HISTORY;
 
 /// Cubic fits of every gain in the virtual leg length L0 (m).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -16,8 +20,14 @@ pub struct GainTable {
     pub l0_min_m: f32,
     /// Longest leg the gains were designed for (m).
     pub l0_max_m: f32,
+    /// Control period the discrete gains were designed at (s); the input-history
+    /// terms hold only at this period.
+    pub period_s: f32,
     /// `coeffs[i][j] = [c0, c1, c2, c3]`: K_ij(L0) = c0 + c1·L0 + c2·L0² + c3·L0³.
     pub coeffs: [[[f32; 4]; STATES]; INPUTS],
+    /// The same for the gains on the controller's own past inputs, columns
+    /// [`HISTORY_COLUMNS`] (N·m per N·m).
+    pub history_coeffs: [[[f32; 4]; HISTORY_COLUMNS]; INPUTS],
 }
 
 /// K at one leg length: `k[i][j]` maps state j to input i, u = −K (x − x_ref).
@@ -25,6 +35,8 @@ pub struct GainTable {
 pub struct Gains {
     /// The gain matrix (row 0 → T (N·m), row 1 → Tp (N·m)).
     pub k: [[f32; STATES]; INPUTS],
+    /// Gains on the past inputs (columns: [`HISTORY_COLUMNS`]), u = −K x − K_h u_hist.
+    pub k_history: [[f32; HISTORY_COLUMNS]; INPUTS],
     /// The leg length the gains were evaluated at, after clamping (m).
     pub l0_used_m: f32,
     /// True when the requested L0 was outside the table's range (or not finite).
@@ -36,7 +48,7 @@ impl GainTable {
     /// coefficients); for robustness studies and the suite's mutants.
     pub fn scaled(self, factor: f32) -> GainTable {
         let mut t = self;
-        for c in t.coeffs.iter_mut().flatten().flatten() {
+        for c in t.coeffs.iter_mut().flatten().flatten().chain(t.history_coeffs.iter_mut().flatten().flatten()) {
             *c *= factor;
         }
         t
@@ -55,13 +67,22 @@ impl GainTable {
         };
         let mut k = [[0.0; STATES]; INPUTS];
         for (row, coeff_row) in k.iter_mut().zip(&self.coeffs) {
-            for (kij, c) in row.iter_mut().zip(coeff_row) {
-                // Horner: ((c3·L + c2)·L + c1)·L + c0, unfused (libm's fmaf
-                // is software f64 on the M4F; Rust never contracts this)
-                *kij = ((c[3] * l0 + c[2]) * l0 + c[1]) * l0 + c[0];
-            }
+            horner_row(row, coeff_row, l0);
         }
-        Gains { k, l0_used_m: l0, clamped }
+        let mut k_history = [[0.0; HISTORY_COLUMNS]; INPUTS];
+        for (row, coeff_row) in k_history.iter_mut().zip(&self.history_coeffs) {
+            horner_row(row, coeff_row, l0);
+        }
+        Gains { k, k_history, l0_used_m: l0, clamped }
+    }
+}
+
+/// One row of gains at `l0` (m) from its cubics.
+fn horner_row(row: &mut [f32], coeffs: &[[f32; 4]], l0: f32) {
+    for (kij, c) in row.iter_mut().zip(coeffs) {
+        // Horner: ((c3·L + c2)·L + c1)·L + c0, unfused (libm's fmaf
+        // is software f64 on the M4F; Rust never contracts this)
+        *kij = ((c[3] * l0 + c[2]) * l0 + c[1]) * l0 + c[0];
     }
 }
 

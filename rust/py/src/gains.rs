@@ -9,7 +9,7 @@ use pyo3::types::{PyDict, PyString};
 use wheelleg_core::fivebar::FiveBar;
 use wheelleg_core::gains::{GAINS, ROBOT};
 use wheelleg_core::robot::RobotParams;
-use wheelleg_core::schedule::{GainTable, INPUTS, STATES};
+use wheelleg_core::schedule::{GainTable, HISTORY_COLUMNS, INPUTS, STATES};
 
 /// Name of the data file in a robot folder.
 pub const DATA_FILE: &str = "robot.json";
@@ -101,21 +101,32 @@ fn gain_table(source: &str, g: &Bound<'_, PyAny>) -> PyResult<GainTable> {
     if l0_max_m <= l0_min_m {
         return Err(bad(source, "gains.l0_max_m", format!("must exceed l0_min_m = {l0_min_m}, got {l0_max_m}")));
     }
-    let rows: Vec<Vec<Vec<f32>>> = entry(source, g, "coeffs")?
-        .extract()
-        .map_err(|_| bad(source, "gains.coeffs", format!("must be {INPUTS}×{STATES}×4 numbers")))?;
+    // dlqr: the discrete design's period and its gains on the controller's past inputs
+    let period_s = positive(source, g, "period_s")?;
     let mut coeffs = [[[0.0f32; 4]; STATES]; INPUTS];
-    let shape_ok = rows.len() == INPUTS && rows.iter().all(|r| r.len() == STATES && r.iter().all(|c| c.len() == 4));
+    cubic_rows(source, g, "coeffs", coeffs.as_flattened_mut())?;
+    let mut history_coeffs = [[[0.0f32; 4]; HISTORY_COLUMNS]; INPUTS];
+    cubic_rows(source, g, "history_coeffs", history_coeffs.as_flattened_mut())?;
+    Ok(GainTable { l0_min_m, l0_max_m, period_s, coeffs, history_coeffs })
+}
+
+/// `INPUTS` rows of cubic coefficients `[c0, c1, c2, c3]`, `dst.len() / INPUTS` columns each.
+fn cubic_rows(source: &str, g: &Bound<'_, PyAny>, key: &str, dst: &mut [[f32; 4]]) -> PyResult<()> {
+    let cols = dst.len() / INPUTS;
+    let what = format!("must be {INPUTS}×{cols}×4 numbers");
+    let full = format!("gains.{key}");
+    let rows: Vec<Vec<Vec<f32>>> = entry(source, g, key)?.extract().map_err(|_| bad(source, &full, &what))?;
+    let shape_ok = rows.len() == INPUTS && rows.iter().all(|r| r.len() == cols && r.iter().all(|c| c.len() == 4));
     if !shape_ok {
-        return Err(bad(source, "gains.coeffs", format!("must be {INPUTS}×{STATES}×4 numbers")));
+        return Err(bad(source, &full, &what));
     }
-    for (dst, src) in coeffs.iter_mut().flatten().flatten().zip(rows.iter().flatten().flatten()) {
+    for (d, src) in dst.iter_mut().flatten().zip(rows.iter().flatten().flatten()) {
         if !src.is_finite() {
-            return Err(bad(source, "gains.coeffs", format!("must be finite, got {src}")));
+            return Err(bad(source, &full, format!("must be finite, got {src}")));
         }
-        *dst = *src;
+        *d = *src;
     }
-    Ok(GainTable { l0_min_m, l0_max_m, coeffs })
+    Ok(())
 }
 
 fn robot_params(source: &str, r: &Bound<'_, PyAny>) -> PyResult<RobotParams> {
@@ -141,7 +152,7 @@ fn robot_params(source: &str, r: &Bound<'_, PyAny>) -> PyResult<RobotParams> {
 /// A robot's constants and gain table from `robot`: a robot folder (or its
 /// `robot.json`) as a str or os.PathLike, an object with a `controller_data`
 /// attribute (a loaded robot, wheelleg.robot_dir.RobotDir), or that data itself:
-/// `{"gains": {"l0_min_m", "l0_max_m", "coeffs"}, "robot": {the keys of ROBOT}}`.
+/// `{"gains": {"l0_min_m", "l0_max_m", "period_s", "coeffs", "history_coeffs"}, "robot": {the keys of ROBOT}}`.
 pub fn load_robot(py: Python<'_>, robot: &Bound<'_, PyAny>) -> PyResult<(RobotParams, GainTable)> {
     let (source, data) = if robot.is_instance_of::<PyDict>() {
         ("robot data".to_string(), robot.clone())
@@ -176,6 +187,11 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let flat: Vec<f64> = GAINS.coeffs.iter().flatten().flatten().map(|v| f64::from(*v)).collect();
     let coeffs: Bound<'_, PyArray3<f64>> = flat.into_pyarray(py).reshape([2, 6, 4])?;
     m.add("GAIN_COEFFS", coeffs)?;
+    // dlqr: the gains on the controller's past inputs and the period they were designed at
+    let flat: Vec<f64> = GAINS.history_coeffs.iter().flatten().flatten().map(|v| f64::from(*v)).collect();
+    let history: Bound<'_, PyArray3<f64>> = flat.into_pyarray(py).reshape([INPUTS, HISTORY_COLUMNS, 4])?;
+    m.add("GAIN_HISTORY_COEFFS", history)?;
+    m.add("GAIN_PERIOD_S", GAINS.period_s)?;
     m.add("ROBOT", robot_dict(py, &ROBOT)?)?;
     m.add("ROBOT_DATA_FILE", DATA_FILE)?;
     Ok(())

@@ -260,7 +260,12 @@ impl ControllerConfig {
                 .scaled_all(tuned::body_mass_ratio(&robot)),
             roll_pid: Pid { kp: 0.5, ki: 2.0, kd: 0.03, i_limit: 0.06, out_limit: 0.08 },
             yaw_pid: Pid { kp: 3.0, ki: 0.0, kd: 0.4, i_limit: 0.0, out_limit: 3.0 },
-            split_pid: Pid { kp: 40.0, ki: 0.0, kd: 3.0, i_limit: 0.0, out_limit: 6.0 }
+            // dlqr (#17 latency): 0.6x of the 40 / 3 it had. The split mode is the fastest loop
+            // the law closes outside the delay-aware LQR; at 5.5 ms of command latency the old
+            // gains rang at 31 Hz (5 N·m RMS of split torque: a rocking robot, late stand-ups).
+            // With these the balance at 6 ms is as still as at 1 ms (they ring from 6.5 ms; 0.75x
+            // rang at 6 ms); 0.4x would hold to 7.5 ms but lets five jumps see a false lift-off.
+            split_pid: Pid { kp: 24.0, ki: 0.0, kd: 1.8, i_limit: 0.0, out_limit: 6.0 }
                 .scaled(tuned::swing_inertia_ratio(&robot)),
             split_ref_l0_m: robot.standing_l0_m,
             pitch_trim_pid: Pid { kp: 0.0, ki: 0.5, kd: 0.0, i_limit: 0.2, out_limit: 0.2 },
@@ -400,6 +405,6 @@ mod for_robot_tests {
         );
         assert_eq!(h.split_pid.out_limit, r.split_pid.out_limit, "a torque bound, not a gain");
         // the reference robot: exactly the tuned numbers
-        assert_eq!((r.leg_pid.kp, r.leg_pid.i_limit, r.split_pid.kp), (600.0, 20.0, 40.0));
+        assert_eq!((r.leg_pid.kp, r.leg_pid.i_limit, r.split_pid.kp), (600.0, 20.0, 24.0));
     }
 }

@@ -15,6 +15,7 @@ pub mod edge;
 pub mod estimator;
 pub mod filters;
 pub mod governor;
+pub mod input_history; // dlqr hook: the delay-aware law's input history
 pub mod io;
 pub mod jump;
 pub mod mode;
@@ -120,6 +121,8 @@ struct Refs {
 #[derive(Clone, Copy, Debug)]
 struct LegSide<'a> {
     leg: &'a LegState,
+    /// 0 left, 1 right (dlqr hook: the leg's input history).
+    index: usize,
     /// −1 left, +1 right.
     side: f32,
     on_ground: bool,
@@ -163,6 +166,8 @@ pub struct Controller {
     governor: governor::Governor,
     /// sitdown hook: the controlled sit-down (sitdown.rs).
     sitdown: sitdown::SitDown,
+    /// dlqr hook: the commands of the last periods, the delay-aware LQR's state (input_history.rs).
+    input_history: input_history::InputHistory,
 }
 
 impl Default for Controller {
@@ -212,7 +217,8 @@ impl Controller {
                 cfg.accel_limit_m_s2,
                 cfg.lateral_accel_limit_m_s2,
             )),
-            sitdown: sitdown::SitDown::default(), // sitdown hook
+            sitdown: sitdown::SitDown::default(),                  // sitdown hook
+            input_history: input_history::InputHistory::default(), // dlqr hook
         }
     }
 
@@ -291,6 +297,9 @@ impl Controller {
         let cmd = self.update_sitdown(before, &cmd, &est, &offline, dt_s);
         let (hip, wheel) = self.law(&cmd, &est, dt_s, &mut tel);
         let (hip, torque_nm) = self.limit_and_map(hip, wheel);
+        // dlqr hook: what was commanded is next period's input history (input_history.rs)
+        let jacobians = est.legs.each_ref().map(|l| l.as_ref().map(|l| &l.jacobian));
+        self.input_history.record(jacobians, &hip, &wheel, self.cfg.limits.wheel_torque_nm);
 
         self.report(&mut tel, &est, &offline, &hip, bad_frame || bad_cmd, dt_s);
         (ActuatorCommand { torque_nm }, tel)
@@ -731,7 +740,7 @@ impl Controller {
             if let (Some(l), Some(h), Some(w), Some(t)) =
                 (input.legs.get(i), hip.get_mut(i), wheel.get_mut(i), tel.legs.get_mut(i))
             {
-                (*h, *w) = self.leg_law(input, &refs, LegSide { leg: l, side, on_ground }, pid, t);
+                (*h, *w) = self.leg_law(input, &refs, LegSide { leg: l, index: i, side, on_ground }, pid, t);
             }
         }
         self.leg_pid = pids;
@@ -883,7 +892,7 @@ impl Controller {
         t: &mut LegTelemetry,
     ) -> ([f32; 2], f32) {
         let cfg = &self.cfg;
-        let LegSide { leg: l, side, on_ground } = leg;
+        let LegSide { leg: l, index, side, on_ground } = leg;
         let att = input.att;
         // In the air only the leg-angle terms act (the leg is set for landing)
         // and the wheel is off; the thrust replaces the length loop.
@@ -903,9 +912,12 @@ impl Controller {
                 *c = -k * ej;
             }
         }
-        let t_lqr: f32 = terms[0].iter().sum();
+        // dlqr hook: the terms on this leg's own past commands (the latency's state, input_history.rs)
+        let period_ok = input_history::InputHistory::period_matches(input.dt_s, cfg.gains.period_s);
+        let [t_hist, tp_hist] = self.input_history.feedback(index, &g, period_ok);
+        let t_lqr: f32 = terms[0].iter().sum::<f32>() + t_hist;
         let tp_split = side * refs.split_nm; // left: −split, right: +split
-        let tp_lqr = if air { self.air_leg_torque(l, att, &g.k) } else { terms[1].iter().sum::<f32>() };
+        let tp_lqr = if air { self.air_leg_torque(l, att, &g.k) } else { terms[1].iter().sum::<f32>() + tp_hist };
         let tp = clamp(tp_lqr + tp_split, cfg.limits.leg_torque_nm);
         let l0_ref = if air {
             self.l0_ref_m
@@ -949,6 +961,7 @@ impl Controller {
         };
 
         t.l0_ref_m = l0_ref;
+        (t.t_history_nm, t.tp_history_nm) = (t_hist, if air { 0.0 } else { tp_hist }); // dlqr hook
         t.k_clamped = f32::from(u8::from(g.clamped));
         t.t_wheel_nm = wheel;
         t.tp_nm = tp;

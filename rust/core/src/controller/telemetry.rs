@@ -197,6 +197,11 @@ record! {
         k_tp_phi,
         /// Gain used, hip row, φ̇ column.
         k_tp_dphi,
+        // dlqr (#17 delay-aware gains): the law's terms on its own past commands
+        /// Wheel torque from the input history, −K_h[T]·[u_{k−1}; …] (N·m).
+        t_history_nm,
+        /// Virtual hip torque from the input history, −K_h[Tp]·[u_{k−1}; …] (N·m).
+        tp_history_nm,
     }
 }
 

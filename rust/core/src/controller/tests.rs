@@ -184,7 +184,8 @@ fn telemetry_names_match_values() {
     assert_eq!(t.write_to(&mut buf), Telemetry::LEN);
     let slip = ChassisTelemetry::NAMES.iter().position(|n| *n == "slip").unwrap();
     assert_eq!(buf[slip], 1.0);
-    assert_eq!(buf[Telemetry::LEN - 1], 7.0);
+    let k_tp_dphi = LegTelemetry::NAMES.iter().position(|n| *n == "k_tp_dphi").unwrap();
+    assert_eq!(buf[ChassisTelemetry::LEN + LegTelemetry::LEN + k_tp_dphi], 7.0);
 }
 
 fn any_f32() -> impl Strategy<Value = f32> {
@@ -422,7 +423,8 @@ fn thrusting_the_wheels_ignore_travel_and_speed() {
     assert_eq!(c.jump_state(), JumpState::Thrust);
     for (leg, side) in t.legs.iter().zip([-1.0f32, 1.0]) {
         assert!(leg.t_dx.abs() > 0.1, "the speed term would act: {}", leg.t_dx);
-        let attitude_only = leg.t_theta + leg.t_dtheta + leg.t_phi + leg.t_dphi + side * t.chassis.t_yaw_nm;
+        let attitude_only =
+            leg.t_theta + leg.t_dtheta + leg.t_phi + leg.t_dphi + leg.t_history_nm + side * t.chassis.t_yaw_nm;
         assert!((leg.t_wheel_nm - attitude_only).abs() < 1e-4, "{} vs {}", leg.t_wheel_nm, attitude_only);
     }
 }
@@ -525,4 +527,28 @@ fn a_huge_command_is_governed_in_the_telemetry() {
     let b = c.config().robot.half_track_m;
     assert!(ch.gov_speed_cmd_m_s.abs() + b * ch.yaw_rate_ref_rad_s.abs() <= ch.gov_speed_max_m_s * 1.0001);
     assert!(ch.gov_speed_max_m_s > 0.0 && ch.gov_accel_max_m_s2 > 0.0 && ch.gov_lateral_max_m_s2 > 0.0);
+}
+
+#[test]
+fn the_law_feeds_back_its_own_last_commands_with_the_history_gains() {
+    // dlqr (#17): the delay-aware design's terms on u_{k−1} are −K_h·(last wheel torque, last
+    // virtual hip torque) of the same leg, at the design's period — and nothing at another.
+    let mut c = Controller::default();
+    let mut f = standing_frame();
+    f.imu.gyro_rad_s[1] = -0.2; // a pitch rate, so that the law commands something
+    let mut prev = step(&mut c, &f, &enabled(), DT).1;
+    for _ in 0..5 {
+        let t = step(&mut c, &f, &enabled(), DT).1;
+        let k = c.config().gains.eval(t.legs[0].l0_m).k_history;
+        for (leg, was) in t.legs.iter().zip(&prev.legs) {
+            let want_t = -(k[0][0] * was.t_wheel_nm + k[0][1] * was.tp_nm);
+            let want_tp = -(k[1][0] * was.t_wheel_nm + k[1][1] * was.tp_nm);
+            assert!(was.t_wheel_nm.abs() > 0.01, "the law commanded nothing: {}", was.t_wheel_nm);
+            assert!((leg.t_history_nm - want_t).abs() < 1e-3, "{} vs {want_t}", leg.t_history_nm);
+            assert!((leg.tp_history_nm - want_tp).abs() < 1e-3, "{} vs {want_tp}", leg.tp_history_nm);
+        }
+        prev = t;
+    }
+    let t = step(&mut c, &f, &enabled(), 0.5 * DT).1;
+    assert_eq!((t.legs[0].t_history_nm, t.legs[1].tp_history_nm), (0.0, 0.0), "not at the design period");
 }
