@@ -158,7 +158,7 @@ def write_report(design, out_dir: Path) -> Path:
         f"- worst fit error: {100 * fit.worst_error_fraction:.3f}% of the range of K[{INPUT_NAMES[wi]}][{names[wj]}] (limit 1%)",
         f"- latency 0 and latency_s 0 … {1e3 * dl.check_latency_max_s:g} ms (+ frames), every sweep leg length: "
         f"worst |z| {r_worst:.5f} (L0 {l0_worst:.3f} m, {1e3 * tau_worst[0]:.3f} / {1e3 * tau_worst[1]:.3f} ms); "
-        f"the continuous gains of before: worst |z| {cont.worst_radius.max():.4f}, unstable from latency_s = {first_bad}",
+        f"the continuous design of before (same Q, R): worst |z| {cont.worst_radius.max():.4f}, unstable from latency_s = {first_bad}",
         "",
         f"## Gains at the standing L0 = {l0_st:.3f} m (fitted, f32), u = −K [x − x_ref; u_(k−1); …]",
         "",
@@ -179,7 +179,7 @@ def write_report(design, out_dir: Path) -> Path:
         "",
         "## Cross-check with the delay: wheel-only delayed dlqr on the hand model, closed on both models",
         "",
-        "| L0 (m) | latency (ms) | MuJoCo slowest rate (rad/s) | CasADi (rad/s) | MuJoCo max abs(z) | CasADi max abs(z) |",
+        "| L0 (m) | latency (ms) | MuJoCo: least damped fast mode, Re s (rad/s) | CasADi (rad/s) | MuJoCo max abs(z) | CasADi max abs(z) |",
         "|---|---|---|---|---|---|",
     ]
     lines += [
