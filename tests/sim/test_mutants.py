@@ -34,7 +34,7 @@ class Mutant:
 
 MUTANTS = (
     Mutant("gains x 0.6", {"gain_scale": 0.6}, "s08b_sustained_push", "the push tips the body 2.3 deg or less"),
-    Mutant("gains x 1.6", {"gain_scale": 1.6}, "s08b_sustained_push", "the push tips the body 1.4 deg or more"),
+    Mutant("gains x 1.6", {"gain_scale": 1.6}, "s08b_sustained_push", "the push tips the body 1.75 deg or more"),
     Mutant("roll term's sign flipped", {"roll_gain_scale": -1.0}, "s07a_roll_slope", "body roll on the slope"),
     Mutant("no turning compensation", {"turn_compensation_scale": 0.0}, "s04d_turn_comp_vs_nocomp",
            "peak roll with compensation / without"),
@@ -44,7 +44,10 @@ MUTANTS = (
            "F_N RMS error / static load"),
     Mutant("off-ground threshold 10 N", {"liftoff_n": 10.0}, "s11c_support_bumps", "off-ground false positives"),
     Mutant("no anti-split", {"split_gain_scale": 0.0}, "s04a_turn_90", "90 deg reached"),
-    Mutant("one period more latency", {}, "s05_leg_length", "hip torque chatter at 0.11 m", extra_latency_periods=1),
+    # dlqr (#17): the delay-aware gains hold the loop to 6.75 ms of latency, so 2 ms more (a period) is
+    # no defect any more: the chatter at 0.11 m stays 0.0062 N·m (bound and nominal: the scenario file)
+    Mutant("one period more latency", {}, "s05_leg_length", "hip torque chatter at 0.11 m", extra_latency_periods=1,
+           survives="the delay-aware gains are designed for latency: one period more changes no criterion"),
     Mutant("roll term off", {"roll_gain_scale": 0.0}, "s07a_roll_slope", "body roll on the slope"),
     # x100 raises the Kalman gain from ~0.3 to ~0.9: the estimate follows the odometry's noise into the
     # speed loop (s02, the error's change per period at seeds 0-3: 0.00027 -> 0.00113 m/s); its RMS barely moves.

@@ -184,7 +184,7 @@ README_ROWS = (
      "compensation, {s04d_turn_comp_vs_nocomp|body roll, turn without compensation} without (ratio at worst "
      "{s04d_turn_comp_vs_nocomp|peak roll with compensation / without})"),
     ("pushes", "5.5 N·s forward and back (70 % of the largest survived): moved {s08a_push|the forward push moves it 0.5 m or more (0.79-0.80 m)}, "
-     "recovers; 10 N for 3 s: tips {s08b_sustained_push|the push tips the body 1.4 deg or more}, back within "
+     "recovers; 10 N for 3 s: tips {s08b_sustained_push|the push tips the body 1.75 deg or more}, back within "
      "{s08b_sustained_push|back within 0.14 m of the start}"),
     ("low friction (μ = 0.2), 1.5 m/s step", "velocity estimate RMS error {s09_low_friction|velocity estimate error RMS} against truth, "
      "slip flagged, stays up"),
