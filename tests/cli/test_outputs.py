@@ -16,7 +16,7 @@ from wheelleg.sim import Log, Simulation
 @pytest.fixture(scope="module")
 def stand_up():
     """0.5 s of the stand-up from lying, and the true qpos at 0.1 s intervals."""
-    sim = Simulation("scene.xml", noise=False)
+    sim = Simulation("scene.xml", plant="ideal", noise=False)
     sim.reset("lying")
     sim.set_command(enable=True)
     logs, qpos = [], []

@@ -123,9 +123,11 @@ class Probe(ScriptedController):
 
 
 def probed(**kwargs):
-    """A Simulation around a Probe (torques_at: optional script), and the probe."""
+    """A Simulation around a Probe (torques_at: optional script), and the probe; on the ideal plant
+    unless `plant` says otherwise (the probes check the harness's own mechanics)."""
     from wheelleg.sim import Simulation
 
+    kwargs.setdefault("plant", "ideal")
     probe = Probe(kwargs.pop("torques_at", lambda k: np.zeros(6)))
     sim = Simulation(controller=probe, **kwargs)
     probe.sim = sim

@@ -6,6 +6,7 @@ where both are the bus quantisation only."""
 from __future__ import annotations
 
 import dataclasses
+import tomllib
 
 import numpy as np
 import pytest
@@ -19,9 +20,11 @@ def test_every_shipped_scenario_runs_on_the_typical_parts():
     for path in scenario_paths():
         pm = load_scenario(path).plant_model
         assert not pm.ideal, path
-        # a scenario may set its own keys over the preset; the rest are the typical values
-        same = [f.name for f in dataclasses.fields(pm) if getattr(pm, f.name) == getattr(typical, f.name)]
-        assert len(same) >= len(dataclasses.fields(pm)) - 3, (path, pm.to_dict())
+        # a scenario may set its own keys over the preset (the s40 files: their one imperfection at its
+        # typical-worst value); every other key is the typical value
+        own = set(tomllib.loads(path.read_text()).get("plant", {}))
+        moved = {f.name for f in dataclasses.fields(pm) if getattr(pm, f.name) != getattr(typical, f.name)}
+        assert moved <= own | ({"latency_s"} if "latency_periods" in own else set()), (path, moved - own)
 
 
 @pytest.fixture(scope="module")

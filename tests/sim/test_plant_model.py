@@ -15,6 +15,7 @@ from wheelleg.sim import ScenarioError, load_scenario
 from wheelleg.sim.plant import RandomStreams
 from wheelleg.sim.plant_model import PlantModel, PlantModelError
 from wheelleg.sim.simulation import Simulation, ZeroController
+from wheelleg.sim.variant import VariantError
 
 BASE = 'description = "x"\nscene = "scene.xml"\nduration_s = 1.0\n[[criterion]]\nmetric = "fell"\nop = "=="\nthreshold = false\n'
 
@@ -61,6 +62,8 @@ def test_scenario_plant_table_takes_the_models_and_names_file_key_and_value(tmp_
 
 
 def _balance(plant: dict | None, duration_s: float = 1.0, **kw) -> dict[str, np.ndarray]:
+    # one model at a time on the ideal plant (None: the ideal plant itself)
+    plant = "ideal" if plant is None else {"preset": "ideal", **plant} if isinstance(plant, dict) else plant
     sim = Simulation(plant=plant, **kw)
     sim.set_command(enable=True)
     log = sim.run(duration_s)
@@ -100,6 +103,8 @@ def test_latency_as_a_time_at_physics_step_resolution():
 
 def _open_loop(plant: dict | None, duration_s: float = 0.3):
     """No feedback (the robot falls the same way whatever the sensors say): readings differ only by the models."""
+    # one model at a time on the ideal plant (None: the ideal plant itself)
+    plant = "ideal" if plant is None else {"preset": "ideal", **plant} if isinstance(plant, dict) else plant
     sim = Simulation(plant=plant, controller=ZeroController(), noise=False, attitude="imu", seed=3)
     return sim, sim.run(duration_s)
 
@@ -134,15 +139,47 @@ def test_imu_bias_random_walk_follows_its_seeded_stream():
 
 
 def test_a_sagging_battery_narrows_the_envelopes_in_the_plant():
-    ideal = Simulation().plant.envelopes
-    sag = Simulation(plant={"battery_voltage_scale": 22.0 / 24.0}).plant.envelopes
+    ideal = Simulation(plant="ideal").plant.envelopes
+    sag = Simulation(plant={"preset": "ideal", "battery_voltage_scale": 22.0 / 24.0}).plant.envelopes
     for e, s in zip(ideal, sag):
         assert s[:2] == e[:2] and s[2] == pytest.approx(e[2] * 22.0 / 24.0, rel=1e-12)
 
 
-def test_the_default_plant_is_the_ideal_one():
+def test_the_default_plant_is_the_typical_one_and_ideal_is_asked_for():
+    assert Simulation().plant_model == PlantModel.typical()
     assert Simulation(plant=PlantModel()).plant_model.ideal
     a, b = _balance(None, 0.3), _balance(PlantModel(), 0.3)  # type: ignore[arg-type]
     assert all(np.array_equal(a[k], b[k]) for k in a)
+    # a dict reads as a scenario's [plant] table: the typical preset unless it names one
+    over = Simulation(plant={"hip_backlash_rad": 0.01}).plant_model
+    assert over == dataclasses.replace(PlantModel.typical(), hip_backlash_rad=0.01)
+    assert Simulation(plant={"preset": "ideal", "hip_backlash_rad": 0.01}).plant_model == PlantModel(hip_backlash_rad=0.01)
     with pytest.raises(PlantModelError, match=r"hip_strength: must lie in .*\(got 2.0\)"):
         Simulation(plant={"hip_strength": 2.0})
+    with pytest.raises(PlantModelError, match=r"preset: must be one of ideal, typical \(got 'real'\)"):
+        Simulation(plant={"preset": "real"})
+    with pytest.raises(PlantModelError, match=r"hip_strenght: unknown plant model key"):
+        Simulation(plant={"hip_strenght": 1.0})
+    # whole periods of latency replace the preset's time, as latency_periods does in a scenario
+    two = Simulation(latency=2)
+    assert two.latency_periods == 2 and two.plant_model.latency_s is None and two.plant_model.can_timing
+    with pytest.raises(PlantModelError, match=r"latency_s: replaces the latency in whole periods"):
+        Simulation(latency=2, plant={"latency_s": 0.003})
+
+
+def test_simulation_and_a_scenario_build_the_same_plant_and_robot(tmp_path):
+    table = {"hip_backlash_rad": 0.0175, "latency_s": 0.006, "wheel_winding_start_c": 120.0}
+    robot = {"hip_friction_nm": 0.2, "body_mass_scale": 1.1}
+    f = tmp_path / "same.toml"
+    plant_lines = "".join(f"{k} = {v}\n" for k, v in table.items())
+    robot_lines = "".join(f"{k} = {v}\n" for k, v in robot.items())
+    f.write_text(BASE + "[plant]\n" + plant_lines + "[robot]\n" + robot_lines)
+    sc = load_scenario(f)
+    sim = Simulation(plant=table, robot=robot)
+    assert sim.plant_model == sc.plant_model and sim.variant == sc.robot
+    # and the same errors, naming the key and the value
+    f.write_text(BASE + "[robot]\nhip_friction_nm = -1.0\n")
+    with pytest.raises(ScenarioError, match=r"robot.hip_friction_nm: must (?:be|lie) in .*\(got -1.0\)"):
+        load_scenario(f)
+    with pytest.raises(VariantError, match=r"hip_friction_nm: must (?:be|lie) in .*\(got -1.0\)"):
+        Simulation(robot={"hip_friction_nm": -1.0})

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from sim_helpers import ScriptedController
 
 from wheelleg.sim import ScenarioError, load_scenario
 from wheelleg.sim.plant_model import TYPICAL, PlantModel, PlantModelError
@@ -53,13 +54,15 @@ def test_presets_and_the_scenario_plant_table(tmp_path):
 
 
 def _run(plant, duration_s=0.5, **kw):
+    # one model at a time on the ideal plant (None: the ideal plant itself)
+    plant = "ideal" if plant is None else {"preset": "ideal", **plant} if isinstance(plant, dict) else plant
     sim = Simulation(plant=plant, **kw)
     sim.set_command(enable=True)
     return sim, sim.run(duration_s)
 
 
 def test_the_battery_sags_under_the_motors_summed_current():
-    sim = Simulation(plant={"battery_open_circuit_v": 24.0, "battery_resistance_ohm": 0.5})
+    sim = Simulation(plant={"preset": "ideal", "battery_open_circuit_v": 24.0, "battery_resistance_ohm": 0.5})
     sim.set_command(enable=True, speed_m_s=1.5)  # accelerating: the wheels draw
     log = sim.run(1.0)
     v, i = log["plant_battery_voltage_v"], log["plant_battery_current_a"]
@@ -82,6 +85,19 @@ def test_a_hot_hip_faults_at_its_limit_and_stops_driving():
     assert np.all(log["torque_applied_nm"][k + 1 :, 0] == 0.0)  # the faulted motor stops driving
 
 
+def test_a_wheel_motor_at_the_c620_limit_is_cut_and_reports_its_temperature():
+    # (the heating to the limit under current: rust/sil/tests/plant.rs; a balancing robot's wheels
+    # draw too little current to heat measurably in a second)
+    _, log = _run({"wheel_winding_start_c": 125.0}, 0.3, bus="codec", controller=ZeroController(), noise=False)
+    hot, temp = log["plant_wheel_over_temperature"], log["plant_wheel_temperature_c"]
+    assert hot.shape == (len(log["time_s"]), 2) and np.all(hot == 1.0) and np.all(temp <= 125.0) and np.all(temp > 124.9)
+    assert np.all(log["plant_hip_temperature_c"] != log["plant_hip_temperature_c"])  # NaN: no hip model asked for
+    _, cold = _run({"wheel_winding_start_c": 25.0}, 0.3, bus="codec", controller=ScriptedController(lambda k: np.full(6, 1.0)))
+    _, cut = _run({"wheel_winding_start_c": 125.0}, 0.3, bus="codec", controller=ScriptedController(lambda k: np.full(6, 1.0)))
+    assert np.all(cut["torque_applied_nm"][:, 4:] == 0.0) and np.all(cold["torque_applied_nm"][3:12, 4:] != 0.0)
+    assert np.all(cut["torque_applied_nm"][3:12, :4] != 0.0)  # the hips drive on
+
+
 def test_backlash_puts_play_between_the_encoder_and_the_joint():
     _, free = _run({"hip_backlash_rad": 0.02}, 0.3, controller=ZeroController(), noise=False)
     _, rigid = _run(None, 0.3, controller=ZeroController(), noise=False)
@@ -98,6 +114,9 @@ def test_the_can_buses_report_their_load_and_drop_past_capacity():
     fast, flog = _run({"can_timing": True}, 0.3, control_hz=1000.0)
     assert fast.plant.bus_load[1] > 0.95 and sum(fast.plant.frames_dropped[:4]) > 100
     assert np.mean(flog["sensor_fresh"][:, :4]) < 0.9
+    # the frames' expected stuff bits instead of the worst case: 15 % less bus time
+    avg, _ = _run({"can_timing": True, "can_expected_stuffing": True})
+    assert avg.plant.bus_load == pytest.approx([0.3375 * 114.27 / 135.0, 0.64 * 134.93 / 160.0], abs=0.005)
 
 
 def test_imu_sample_jitter_reads_between_the_ticks():

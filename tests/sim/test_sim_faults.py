@@ -81,7 +81,7 @@ def test_codec_commands_apply_what_the_motor_decodes():
 
 # -- CAN frame loss -------------------------------------------------------------------------------
 def test_feedback_loss_rate_is_the_probability_within_3_sigma():
-    sim = Simulation(controller=ZeroController(), bus="codec", seed=4)
+    sim = Simulation(plant="ideal", controller=ZeroController(), bus="codec", seed=4)
     sim.set_can_loss(0.2, "both")
     n = 10_000
     stale = sim.run(n * sim.period_s)["sensor_fresh"] == 0.0
@@ -151,7 +151,7 @@ def test_offline_motor_sends_nothing_and_applies_no_torque():
 
 # -- the remote -----------------------------------------------------------------------------------
 def test_remote_events_become_dbus_bytes_then_the_mappers_command():
-    sim = Simulation(controller=ZeroController(), command_source="remote")
+    sim = Simulation(plant="ideal", controller=ZeroController(), command_source="remote")
     with pytest.raises(ValueError, match="remote"):
         sim.set_command(enable=True)
     log = sim.run(0.1)  # S2 down from the start: armed, disabled
@@ -180,12 +180,12 @@ def test_remote_events_become_dbus_bytes_then_the_mappers_command():
 
 
 def test_remote_validation():
-    sim = Simulation(controller=ZeroController(), command_source="remote")
+    sim = Simulation(plant="ideal", controller=ZeroController(), command_source="remote")
     for bad in ({"right_y": 1.5}, {"switch_left": "centre"}, {"keys": ["W", "Enter"]}, {"throttle": 0.1}):
         with pytest.raises(ValueError):
             sim.set_remote(**bad)
     with pytest.raises(ValueError, match="remote"):
-        Simulation(controller=ZeroController()).set_remote_online(False)
+        Simulation(plant="ideal", controller=ZeroController()).set_remote_online(False)
 
 
 # -- scenario format ------------------------------------------------------------------------------
@@ -268,7 +268,7 @@ def test_fault_metrics_on_a_synthetic_log():
 def test_the_codec_bus_drives_the_robot_like_the_ideal_one():
     figures = {}
     for bus in ("ideal", "codec"):
-        sim = Simulation(bus=bus)
+        sim = Simulation(plant="ideal", bus=bus)
         sim.set_command(enable=True)
         log = sim.run(1.5)
         figures[bus] = (log["truth_phi_rad"][-250:], log["tel_mode"][-1])

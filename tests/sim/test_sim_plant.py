@@ -46,7 +46,7 @@ def _frame_motors(frame) -> np.ndarray:
 def test_layouts_come_from_the_plant_by_name():
     assert pl.MOTOR_JOINTS == ("left_hip_a", "left_hip_e", "right_hip_a", "right_hip_e", "left_wheel", "right_wheel")
     assert [n for n, _ in wheelleg._native.SENSOR_COLUMNS][:3] == ["motor_angle_rad", "motor_velocity_rad_s", "motor_torque_nm"]
-    log = Simulation(controller=ZeroController()).run(0.004)
+    log = Simulation(plant="ideal", controller=ZeroController()).run(0.004)
     for name, width in wheelleg._native.TRUTH_COLUMNS:
         assert log[name].shape == ((2,) if width == 1 else (2, width)), name
     for name, width in wheelleg._native.SENSOR_COLUMNS:
@@ -135,7 +135,7 @@ def test_imu_noise_statistics_and_seeded_bias():
 
 def test_imu_follows_the_body_attitude_when_lying_at_rest():
     # the lying key, controller off: the robot settles on its rear bumper, nose up ~38 deg
-    sim = Simulation(controller=ZeroController(), noise=False, latency=False, attitude="imu")
+    sim = Simulation(plant="ideal", controller=ZeroController(), noise=False, latency=False, attitude="imu")
     sim.reset("lying")
     log = sim.run(1.5)
     quat = log["truth_quat_wxyz"][-1]
@@ -152,7 +152,7 @@ def test_imu_follows_the_body_attitude_when_lying_at_rest():
 def test_attitude_from_the_core_ahrs_tracks_truth_and_bad_sources_are_refused():
     """attitude="ahrs": the quaternion the controller sees is the core's filter on the noisy
     gyro and accelerometer (as on the robot); it stays within a degree of the truth here."""
-    sim = Simulation(seed=0, attitude="ahrs")
+    sim = Simulation(plant="ideal", seed=0, attitude="ahrs")
     sim.reset("standing")
     sim.set_command(enable=True, speed_m_s=0.5)
     log = sim.run(3.0)
@@ -161,12 +161,12 @@ def test_attitude_from_the_core_ahrs_tracks_truth_and_bad_sources_are_refused():
     err_deg = np.degrees(np.abs(pitch_seen - log["truth_phi_rad"]))
     assert err_deg[log.time_s > 0.5].max() < 1.0, err_deg.max()
     # the filter's gyro-bias estimate is removed: the seen rate is not the raw noisy one
-    imu = Simulation(seed=0, attitude="imu")
+    imu = Simulation(plant="ideal", seed=0, attitude="imu")
     imu.set_command(enable=True, speed_m_s=0.5)
     raw = imu.run(3.0)["sensor_imu_gyro_rad_s"]
     assert not np.array_equal(raw[-100:], log["sensor_imu_gyro_rad_s"][-100:])
     with pytest.raises(ValueError, match="attitude must be one of"):
-        Simulation(attitude="magic")
+        Simulation(plant="ideal", attitude="magic")
 
 
 def test_offline_device_holds_its_reading_and_clears_fresh():
@@ -204,7 +204,7 @@ def test_latency_delays_commands_by_exactly_the_periods(periods):
     applied = sim.run(0.010)["torque_applied_nm"][:, 0]
     assert applied.tolist() == [0.0] * periods + [float(k + 1) for k in range(5 - periods)]
     with pytest.raises(ValueError, match="latency"):
-        Simulation(latency=-1)
+        Simulation(plant="ideal", latency=-1)
 
 
 def test_envelope_matches_motor_specs():
@@ -241,7 +241,7 @@ def test_envelope_cuts_motoring_torque_near_no_load_speed():
 
 def test_model_edits_before_the_first_step_reach_the_plant():
     """The plant works on the Simulation's own MjModel: an edit after construction is seen."""
-    sim = Simulation(controller=ZeroController(), noise=False)
+    sim = Simulation(plant="ideal", controller=ZeroController(), noise=False)
     sim.model.opt.gravity[:] = 0.0
     log = sim.run(0.2)
     assert abs(log["truth_pos_m"][-1, 2] - log["truth_pos_m"][0, 2]) < 1e-3  # nothing falls without gravity

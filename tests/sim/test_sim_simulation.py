@@ -17,7 +17,7 @@ from wheelleg.sim.plant import MOTOR_SIGN
 # -- timing -------------------------------------------------------------------------------------
 @pytest.mark.parametrize(("hz", "substeps"), [(500.0, 2), (1000.0, 1), (250.0, 4)])
 def test_control_period_is_whole_physics_steps(hz, substeps):
-    sim = Simulation(controller=ZeroController(), control_hz=hz)
+    sim = Simulation(plant="ideal", controller=ZeroController(), control_hz=hz)
     assert sim.substeps == substeps and sim.period_s == pytest.approx(1.0 / hz)
     log = sim.run(0.1)
     assert len(log) == round(0.1 * hz)
@@ -28,7 +28,7 @@ def test_control_period_is_whole_physics_steps(hz, substeps):
 @pytest.mark.parametrize("hz", [400.0, 333.0, 2000.0, 0.0])
 def test_control_period_not_a_multiple_is_a_clear_error(hz):
     with pytest.raises(ValueError, match="control_hz|whole multiple"):
-        Simulation(controller=ZeroController(), control_hz=hz)
+        Simulation(plant="ideal", controller=ZeroController(), control_hz=hz)
 
 
 # -- command path -------------------------------------------------------------------------------
@@ -36,7 +36,7 @@ def test_control_period_not_a_multiple_is_a_clear_error(hz):
 def test_closed_loop_latency_in_periods(latency):
     step_at = 10
     ctrl = ScriptedController(lambda k: np.r_[np.zeros(4), 1.0, 1.0] if k >= step_at else np.zeros(6))
-    sim = Simulation(controller=ctrl, latency=latency, noise=False)
+    sim = Simulation(plant="ideal", controller=ctrl, latency=latency, noise=False)
     log = sim.run(0.1)
     delay = {False: 0, True: 1, 2: 2}[latency]
     applied = log["torque_applied_nm"][:, 4]
@@ -50,7 +50,7 @@ def test_closed_loop_latency_in_periods(latency):
 
 def test_controller_sees_readings_not_truth():
     ctrl = ScriptedController(lambda k: np.zeros(6))
-    sim = Simulation(controller=ctrl, noise=True)
+    sim = Simulation(plant="ideal", controller=ctrl, noise=True)
     sim.run(0.02)
     frame = ctrl.frames[0]  # at the keyframe
     assert set(frame.__slots__) == {
@@ -62,7 +62,7 @@ def test_controller_sees_readings_not_truth():
 
 
 def test_command_ramps_linearly_and_logs():
-    sim = Simulation(controller=ZeroController())
+    sim = Simulation(plant="ideal", controller=ZeroController())
     sim.set_command(enable=True)
     sim.set_command(ramp_s=1.0, speed_m_s=1.0, turn_compensation=False)
     log = sim.run(1.5)
@@ -80,7 +80,7 @@ def test_command_ramps_linearly_and_logs():
 
 # -- disturbances -------------------------------------------------------------------------------
 def test_impulse_changes_momentum_by_the_impulse():
-    sim = Simulation(controller=ZeroController(), noise=False)
+    sim = Simulation(plant="ideal", controller=ZeroController(), noise=False)
     sim.model.opt.gravity[:] = 0.0
     sim.data.qpos[2] += 0.5  # float clear of the floor
     mujoco.mj_forward(sim.model, sim.data)
@@ -94,7 +94,7 @@ def test_impulse_changes_momentum_by_the_impulse():
 
 
 def test_force_lasts_its_duration():
-    sim = Simulation(controller=ZeroController(), noise=False)
+    sim = Simulation(plant="ideal", controller=ZeroController(), noise=False)
     sim.model.opt.gravity[:] = 0.0
     sim.data.qpos[2] += 0.5
     mujoco.mj_forward(sim.model, sim.data)
@@ -107,7 +107,7 @@ def test_force_lasts_its_duration():
 
 
 def test_friction_patch_switches_with_wheel_position():
-    sim = Simulation(controller=ZeroController(), noise=False)
+    sim = Simulation(plant="ideal", controller=ZeroController(), noise=False)
     wheel = sim.model.geom("left_wheel").id
     sim.set_friction_patch(2.0, 3.0, 0.2)
     sim.run(0.01)
@@ -122,7 +122,7 @@ def test_friction_patch_switches_with_wheel_position():
 
 # -- the Log ------------------------------------------------------------------------------------
 def test_log_names_shapes_and_npz_round_trip(tmp_path):
-    sim = Simulation(controller=ScriptedController(lambda k: np.zeros(6)), seed=3)
+    sim = Simulation(plant="ideal", controller=ScriptedController(lambda k: np.zeros(6)), seed=3)
     log = sim.run(0.2)
     n = len(log)
     assert n == 100
@@ -154,7 +154,7 @@ def test_log_names_shapes_and_npz_round_trip(tmp_path):
 
 
 def test_log_concat_and_window():
-    sim = Simulation(controller=ZeroController())
+    sim = Simulation(plant="ideal", controller=ZeroController())
     a, b = sim.run(0.1), sim.run(0.1)
     both = Log.concat([a, b])
     assert len(both) == 100
@@ -163,7 +163,7 @@ def test_log_concat_and_window():
 
 
 def test_zero_controller_falls():
-    sim = Simulation(controller=ZeroController(), noise=False)
+    sim = Simulation(plant="ideal", controller=ZeroController(), noise=False)
     log = sim.run(2.0)
     assert log["truth_body_ground_contact"].max() == 1.0
     # any contact includes the ground-like ones
@@ -183,7 +183,7 @@ def test_body_any_contact_sees_the_edge_face_that_fell_ignores():
 
 
 def test_bad_keyframe_is_named():
-    sim = Simulation(controller=ZeroController())
+    sim = Simulation(plant="ideal", controller=ZeroController())
     with pytest.raises(ValueError, match="no keyframe 'sitting'"):
         sim.reset("sitting")
 
@@ -214,7 +214,7 @@ def test_python_controller_path_equals_the_in_loop_core_controller():
     per period (Python frames and commands) give the same log, value for value."""
     logs = []
     for controller in (None, _CoreThroughPython()):
-        sim = Simulation(noise=True, controller=controller, seed=3)
+        sim = Simulation(plant="ideal", noise=True, controller=controller, seed=3)
         sim.set_command(enable=True)
         first = sim.run(0.5)
         sim.set_command(ramp_s=0.2, speed_m_s=0.4)
@@ -228,7 +228,7 @@ def test_python_controller_path_equals_the_in_loop_core_controller():
 
 def test_plant_and_controller_agree_on_motor_frames():
     """The controller's leg state from the plant's readings equals the truth of the MJCF (MotorMap vs plant table)."""
-    sim = Simulation(noise=False, latency=False)
+    sim = Simulation(plant="ideal", noise=False, latency=False)
     log = sim.run(0.004)
     fb = wheelleg.FiveBar()
     r = sim.robot
@@ -244,7 +244,7 @@ def test_plant_and_controller_agree_on_motor_frames():
 
 def test_wheel_sign_agreement_when_driving():
     """Commanded forward speed moves the robot forward in the world and the estimate agrees in sign."""
-    sim = Simulation(seed=1)
+    sim = Simulation(plant="ideal", seed=1)
     sim.set_command(enable=True)
     sim.run(0.5)
     sim.set_command(ramp_s=0.5, speed_m_s=0.5)
@@ -265,7 +265,7 @@ def test_harness_command_fields_are_the_rust_commands():
     for k, v in COMMAND_FIELDS.items():
         assert getattr(probe, k) == pytest.approx(v), k
     with pytest.raises(ValueError):
-        Simulation().set_command(no_such_field=1.0)
+        Simulation(plant="ideal").set_command(no_such_field=1.0)
 
 
 def test_truth_row_matches_the_model_accessors():
@@ -288,7 +288,7 @@ def test_truth_row_matches_the_model_accessors():
 
 
 def _jump_log(envelope: bool) -> Log:
-    sim = Simulation(seed=0, envelope=envelope)
+    sim = Simulation(plant="ideal", seed=0, envelope=envelope)
     sim.reset("standing")
     sim.set_command(enable=True)
     first = sim.run(1.0)
@@ -327,7 +327,7 @@ def test_a_simulation_made_in_one_thread_runs_in_another():
     """A viewer may step the simulation from a worker thread: the plant is not bound to the thread that made it."""
     import threading
 
-    sim = Simulation()
+    sim = Simulation(plant="ideal")
     sim.set_command(enable=True)
     out: dict[str, Log] = {}
     worker = threading.Thread(target=lambda: out.setdefault("log", sim.run(0.2)))
@@ -342,7 +342,7 @@ def test_the_core_controller_loop_lets_other_python_threads_run():
     import threading
     import time
 
-    sim = Simulation()
+    sim = Simulation(plant="ideal")
     sim.set_command(enable=True)
     sim.run(0.1)
     span: dict[str, float] = {}

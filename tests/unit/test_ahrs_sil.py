@@ -35,7 +35,7 @@ def _euler_zyx(q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def _scenario(seed: int) -> Log:
-    sim = Simulation(seed=seed, attitude="imu")  # noise on; the raw gyro and accelerometer (no in-loop filter)
+    sim = Simulation(plant="ideal", seed=seed, attitude="imu")  # noise on; the raw gyro and accelerometer (no in-loop filter)
     sim.reset("standing")
     logs = []
     sim.set_command(enable=True)

@@ -54,7 +54,8 @@ class Log:
     - ``plant_<name>``: the modelled parts' state (`wheelleg._native.PLANT_COLUMNS`; NaN where a model is
       off): ``plant_battery_voltage_v``, ``plant_battery_current_a``, ``plant_battery_soc`` (n,),
       ``plant_motor_current_a`` (n, 6), ``plant_hip_temperature_c`` and ``plant_hip_over_temperature``
-      (n, 4), ``plant_can_load`` (n, 2: CAN1, CAN2, measured since reset)
+      (n, 4), ``plant_can_load`` (n, 2: CAN1, CAN2, measured since reset), ``plant_wheel_temperature_c``
+      and ``plant_wheel_over_temperature`` (n, 2)
     - ``tel_<name>`` (n,): controller telemetry, one array per `wheelleg.TELEMETRY_NAMES` entry
     - ``cmd_<field>`` (n,): the command in force (booleans as 0.0/1.0), one per Command field
 

@@ -712,3 +712,29 @@ def peak_body_accel_g(log: Log, t0_s: float, t1_s: float) -> float:
         raise MetricError("peak_body_accel_g needs two samples in the window")
     a = np.linalg.norm(np.diff(v, axis=0), axis=1) / _period_s(log)
     return float(np.max(a) / ROBOT["gravity_m_s2"])
+
+
+# -- the plant's modelled parts (plant_* columns, #15) ---------------------------------------------
+def _plant_columns(log: Log, w: np.ndarray, names: tuple[str, ...], metric_name: str) -> np.ndarray:
+    """The named plant_* columns over the window, side by side; MetricError when the model was off (NaN)."""
+    cols = [np.asarray(log[n])[w].reshape(int(w.sum()), -1) for n in names if n in log]
+    if not cols or all(np.all(np.isnan(c)) for c in cols):
+        raise MetricError(f"{metric_name}: the log has no {' or '.join(names)} (the thermal model was off)")
+    return np.concatenate(cols, axis=1)
+
+
+@metric("count")
+def over_temperature_motors(log: Log, t0_s: float, t1_s: float) -> float:
+    """Number of motors (hips: the CyberGear's fault; wheels: the C620's cut-off) that went over
+    temperature in the window (Log plant_hip_over_temperature, plant_wheel_over_temperature)."""
+    w = _rows(log, t0_s, t1_s)
+    hot = _plant_columns(log, w, ("plant_hip_over_temperature", "plant_wheel_over_temperature"), "over_temperature_motors")
+    return float(np.sum(np.nanmax(hot, axis=0) > 0.5))
+
+
+@metric("°C")
+def max_winding_rise_c(log: Log, t0_s: float, t1_s: float) -> float:
+    """Largest rise of any modelled motor winding's temperature over its value at t0, °C."""
+    w = _rows(log, t0_s, t1_s)
+    temp = _plant_columns(log, w, ("plant_hip_temperature_c", "plant_wheel_temperature_c"), "max_winding_rise_c")
+    return float(np.nanmax(temp - temp[:1]))

@@ -3,10 +3,11 @@
 `PlantModel()` is the ideal plant of before, bit for bit; `PlantModel.typical()` (preset
 ``"typical"``, `TYPICAL`) holds the typical values of the real parts, and every shipped
 scenario runs on it unless its ``[plant]`` table says ``preset = "ideal"``; further keys of the
-table override the preset's. `Simulation(plant=...)` takes a PlantModel, a dict of its keys, or
-a preset's name (None: ideal). The models run in the Rust plant (rust/sil: actuator.rs,
-battery.rs, thermal.rs, timing.rs, imu.rs, plant.rs); their random streams are numpy's
-(`wheelleg.sim.plant.RandomStreams`). Sources and typical values: models/README.md.
+table override the preset's. `Simulation(plant=...)` takes a PlantModel, a preset's name, or a
+dict of keys read as a [plant] table is (its ``preset``, default "typical", with the other keys
+over it); None is the typical plant too, ``plant="ideal"`` the plant without imperfections.
+The models run in the Rust plant (rust/sil: actuator.rs, battery.rs, thermal.rs, timing.rs,
+imu.rs, plant.rs); their random streams are numpy's (`wheelleg.sim.plant.RandomStreams`). Sources and typical values: models/README.md.
 
 ========================  =======  ===============================================================
 key                       default  meaning
@@ -52,6 +53,10 @@ hip_winding_start_c       none     the hips' thermal model (winding and housing,
                                    CyberGear overload curve): temperature at the start, °C; the
                                    temperature rides in the feedback frame and at 80 °C the motor
                                    raises its over-temperature fault and stops driving (latched)
+wheel_winding_start_c     none     the wheels' thermal model (M3508 winding and housing, holding
+                                   its 10 A continuous rating at 125 °C): temperature at the
+                                   start, °C; in the C620 feedback frame, and at 125 °C the C620
+                                   cuts the motor's current (latched)
 ambient_temperature_c     25.0     ambient temperature the motors cool to, °C
 hip_backlash_rad          0.0      hip gearbox backlash, total play, rad: a dead band between the
                                    motor (and its encoder) and the joint
@@ -62,11 +67,15 @@ can_timing                false    the CAN frames serialised at 1 Mbit/s (worst-
                                    core's protocol::bus_load): a command acts after its frame's end,
                                    a reply that misses the next tick is not fresh there, past
                                    capacity frames drop; Log plant_can_load, Plant.bus_load
+can_expected_stuffing     false    frame lengths with the stuff bits expected of random data (one
+                                   per 30 stuffed bits: 114 / 135 bits standard / extended) instead
+                                   of the worst case (135 / 160; the typical and typical-worst)
 ========================  =======  ===============================================================
 
 The state of the modelled parts is in the Log as ``plant_*`` columns (`PLANT_COLUMNS`: battery
 voltage, current and state of charge, each motor's current, the hips' temperature and
-over-temperature fault, the measured CAN load), NaN where a model is off.
+over-temperature fault, the measured CAN load, the wheels' temperature and over-temperature
+cut-off), NaN where a model is off.
 """
 
 from __future__ import annotations
@@ -128,11 +137,13 @@ RULES: dict[str, Rule] = {
     "hip_torque_constant_nm_per_a": Rule(0.3, 2.0, "hip torque constant at the output, N·m/A"),
     "wheel_resistance_ohm": Rule(0.01, 2.0, "wheel winding resistance, Ω"),
     "hip_winding_start_c": Rule(-20.0, 80.0, "hip winding temperature at the start, °C (the thermal model)", optional=True),
+    "wheel_winding_start_c": Rule(-20.0, 125.0, "wheel winding temperature at the start, °C (the thermal model)", optional=True),
     "ambient_temperature_c": Rule(-20.0, 50.0, "ambient temperature, °C"),
     "hip_backlash_rad": Rule(0.0, 0.05, "hip gearbox backlash (total play), rad"),
     "control_jitter_s": Rule(0.0, 0.002, "control-period jitter (command send delay), s"),
     "imu_sample_jitter_s": Rule(0.0, 0.002, "IMU sample-time jitter (sample age), s"),
     "can_timing": Rule(0.0, 1.0, "CAN frames serialised at the bus bit rate (true/false)", boolean=True),
+    "can_expected_stuffing": Rule(0.0, 1.0, "CAN frames with the expected, not the worst-case, stuff bits (true/false)", boolean=True),
 }
 
 #: The motors' rated voltage, V: their envelopes in models/params.toml hold there (CyberGear
@@ -194,11 +205,13 @@ class PlantModel:
     hip_torque_constant_nm_per_a: float = 0.87
     wheel_resistance_ohm: float = 0.194
     hip_winding_start_c: float | None = None
+    wheel_winding_start_c: float | None = None
     ambient_temperature_c: float = 25.0
     hip_backlash_rad: float = 0.0
     control_jitter_s: float = 0.0
     imu_sample_jitter_s: float = 0.0
     can_timing: bool = False
+    can_expected_stuffing: bool = False
 
     def __post_init__(self) -> None:
         for key in RULES:
@@ -261,7 +274,10 @@ class PlantModel:
                 self.battery_capacity_ah,
                 MOTOR_RATED_V,
             ]
-        thermal = None if self.hip_winding_start_c is None else [self.hip_winding_start_c, self.ambient_temperature_c]
+
+        def thermal(start_c: float | None) -> list[float] | None:
+            return None if start_c is None else [start_c, self.ambient_temperature_c]
+
         return {
             "motor_models": rows,
             "motor_constants": [[*e, j] for e, j in zip(electric, rotor_inertia_kgm2)],
@@ -272,10 +288,12 @@ class PlantModel:
             "imu_bias_walk": self.bias_walk,
             "voltage_scale": self.battery_voltage_scale,
             "battery": battery,
-            "hip_thermal": thermal,
+            "hip_thermal": thermal(self.hip_winding_start_c),
+            "wheel_thermal": thermal(self.wheel_winding_start_c),
             "control_jitter_s": self.control_jitter_s,
             "imu_jitter_s": self.imu_sample_jitter_s,
             "can_timing": self.can_timing,
+            "can_expected_stuffing": self.can_expected_stuffing,
         }
 
     @property
@@ -299,6 +317,7 @@ TYPICAL: dict[str, Any] = {
     "accel_bias_walk_m_s2_sqrt_s": 3e-3,
     "battery_open_circuit_v": 24.0,  # a 6S pack at 80 % charge
     "hip_winding_start_c": 25.0,
+    "wheel_winding_start_c": 25.0,
     "hip_backlash_rad": 0.005,  # ~0.3° of planetary play
     "control_jitter_s": 5e-5,
     "imu_sample_jitter_s": 5e-4,  # BMI088 gyro at 2 kHz, not synchronised to the loop
@@ -310,14 +329,30 @@ PRESETS: dict[str, dict[str, Any]] = {"ideal": {}, "typical": TYPICAL}
 DEFAULT_PRESET = "typical"
 
 
-def as_plant_model(plant: PlantModel | dict[str, Any] | str | None) -> PlantModel:
-    """Simulation's `plant` argument as a PlantModel (None: the ideal plant; a string: a preset)."""
+def as_plant_model(plant: PlantModel | dict[str, Any] | str | None, whole_periods: bool = False) -> PlantModel:
+    """Simulation's `plant` argument as a PlantModel, as a scenario's [plant] table reads: None is
+    the DEFAULT_PRESET (the typical real parts), a string a preset, a dict its ``preset`` (default
+    DEFAULT_PRESET) with its other keys over it. `whole_periods`: the caller gives the latency in
+    control periods, so a preset's latency_s gives way and one set in the dict is refused (a
+    PlantModel's own latency_s replaces the periods, as a scenario's checked [plant] does)."""
     if plant is None:
-        return PlantModel()
+        plant = DEFAULT_PRESET
     if isinstance(plant, PlantModel):
         return plant
     if isinstance(plant, str):
-        return PlantModel.preset(plant)
-    if isinstance(plant, dict):
-        return PlantModel.from_dict(plant)
-    raise PlantModelError("plant", "must be a PlantModel, a dict of its keys, a preset name or None", plant)
+        plant = {"preset": plant}
+    if not isinstance(plant, dict):
+        raise PlantModelError("plant", "must be a PlantModel, a dict of its keys, a preset name or None", plant)
+    table = dict(plant)
+    name = table.pop("preset", DEFAULT_PRESET)
+    if not isinstance(name, str) or name not in PRESETS:
+        raise PlantModelError("preset", f"must be one of {', '.join(PRESETS)}", name)
+    if whole_periods and table.get("latency_s") is not None:
+        raise PlantModelError("latency_s", "replaces the latency in whole periods; set one", table["latency_s"])
+    base = dict(PRESETS[name])
+    if whole_periods:
+        base.pop("latency_s", None)  # whole periods asked for: the preset's time gives way
+    for k, v in table.items():
+        if k not in RULES:
+            check_model_value(k, v)  # raises: unknown key
+    return PlantModel(**{**base, **table})

@@ -133,7 +133,10 @@ class Simulation:
     scene: a shipped scene name (models/) or a path. control_hz: control rate,
     Hz; the period must be a whole number of physics timesteps. seed: seeds the
     IMU noise and biases and the CAN loss. noise: True (ImuNoise defaults), False, or an ImuNoise.
-    latency: True (one period), False, or a number of periods of command delay.
+    latency: None (the plant model's `latency_s`, else one period), True (one period), False,
+    or a number of periods of command delay; whole periods replace a preset's latency_s (as a
+    scenario's latency_periods does), a latency_s in a `plant` dict with them is an error, and
+    a PlantModel's latency_s replaces them.
     controller: any object with step(frame, command, dt) → (torques (6,), telemetry)
     and reset(), called per period from the loop; default wheelleg.Controller() (runs
     inside the loop, no Python per period). Its telemetry names come from its
@@ -163,8 +166,10 @@ class Simulation:
     wheelleg.sim.plant_model): the actuator, sensor and timing imperfections — current
     loops, motor strength, torque reading error, latency as a time (its `latency_s` replaces
     `latency`), encoder zero offsets, IMU misalignment, scale errors and bias random walk,
-    battery sag, winding temperature, backlash, jitter, CAN serialisation. None: the ideal
-    plant (scenarios default to "typical").
+    battery sag, winding temperature, backlash, jitter, CAN serialisation. A dict may name
+    its starting preset (`{"preset": "ideal", "hip_backlash_rad": 0.01}`; default "typical"),
+    as a scenario's [plant] table does. None: the typical real parts, as every scenario;
+    plant="ideal" for the plant without imperfections (comparisons, ideal physics).
     """
 
     def __init__(
@@ -174,7 +179,7 @@ class Simulation:
         control_hz: float = DEFAULT_CONTROL_HZ,
         seed: int = 0,
         noise: bool | ImuNoise = True,
-        latency: bool | int = True,
+        latency: bool | int | None = None,
         controller: Controller | None = None,
         quantise: bool = True,
         envelope: bool = True,
@@ -200,7 +205,7 @@ class Simulation:
             self.command_defaults["leg_length_m"] = self.robot_dir.standing_l0_m
         self.scene = str(scene)
         self.variant = as_variant(robot)
-        self.plant_model = as_plant_model(plant)
+        self.plant_model = as_plant_model(plant, whole_periods=latency is not None)
         self.model = load_variant(scene, self.variant)
         self.data = mujoco.MjData(self.model)
         self.robot = wm.Robot(self.model)
@@ -219,8 +224,8 @@ class Simulation:
         self.period_s = substeps * timestep_s
         self.seed = seed
         self.noise = ImuNoise() if noise is True else ImuNoise.off() if noise is False else noise
-        self.latency_periods = 1 if latency is True else 0 if latency is False else int(latency)
-        if self.latency_periods < 0 or (not isinstance(latency, bool) and int(latency) != latency):
+        self.latency_periods = 1 if latency is None or latency is True else 0 if latency is False else int(latency)
+        if self.latency_periods < 0 or (not isinstance(latency, (bool, type(None))) and int(latency) != latency):
             raise ValueError(f"latency must be a whole number of periods >= 0, got {latency!r}")
         if self.plant_model.latency_s is not None:
             self.latency_periods = 0  # the latency is the model's time, in physics steps

@@ -24,7 +24,7 @@ use wheelleg_sil::imu::{ImuBiases, ImuModel};
 use wheelleg_sil::layout::{self, COMMAND_LEN, DEVICES, IMU_OFFSET, MOTORS, PLANT_COLS, READINGS, TRUTH_COLS};
 use wheelleg_sil::mujoco::{library_in, Mujoco, Physics};
 use wheelleg_sil::plant::{
-    HipThermal, LogRows, PeriodController, Plant, PlantConfig, PlantModels, Randomness, Readings,
+    LogRows, PeriodController, Plant, PlantConfig, PlantModels, Randomness, Readings, ThermalStart,
 };
 use wheelleg_sil::timing::TimingModel;
 use wheelleg_sil::SilError;
@@ -94,12 +94,14 @@ fn models_of(config: &Bound<'_, PyDict>) -> PyResult<PlantModels> {
         capacity_ah: b[3],
         rated_v: b[4],
     });
-    let thermal: Option<[f64; 2]> = get_or(config, "hip_thermal", None)?;
-    let hip_thermal = thermal.map(|t| HipThermal { start_c: t[0], ambient_c: t[1] });
+    let start = |t: [f64; 2]| ThermalStart { start_c: t[0], ambient_c: t[1] };
+    let hip_thermal = get_or::<Option<[f64; 2]>>(config, "hip_thermal", None)?.map(start);
+    let wheel_thermal = get_or::<Option<[f64; 2]>>(config, "wheel_thermal", None)?.map(start);
     let timing = TimingModel {
         control_jitter_s: get_or(config, "control_jitter_s", 0.0)?,
         imu_jitter_s: get_or(config, "imu_jitter_s", 0.0)?,
         can_timing: get_or(config, "can_timing", false)?,
+        expected_stuffing: get_or(config, "can_expected_stuffing", false)?,
     };
     let imu = ImuModel {
         misalignment_rad: get_or(config, "imu_misalignment_rad", [0.0; 3])?,
@@ -114,6 +116,7 @@ fn models_of(config: &Bound<'_, PyDict>) -> PyResult<PlantModels> {
         imu,
         battery,
         hip_thermal,
+        wheel_thermal,
         timing,
     })
 }
@@ -305,8 +308,8 @@ impl PyPlant {
     /// motor_constants (6 rows of torque_constant_nm_per_a, resistance_ohm,
     /// rotor_inertia_kgm2), latency_s, imu_misalignment_rad, gyro_scale_error,
     /// accel_scale_error, imu_bias_walk, voltage_scale, battery (cells, open_circuit_v,
-    /// resistance_ohm, capacity_ah, rated_v), hip_thermal (start_c, ambient_c),
-    /// control_jitter_s, imu_jitter_s, can_timing);
+    /// resistance_ohm, capacity_ah, rated_v), hip_thermal and wheel_thermal (start_c, ambient_c),
+    /// control_jitter_s, imu_jitter_s, can_timing, can_expected_stuffing);
     /// `biases`: gyro (3), accel (3), tilt (2).
     #[new]
     fn new(

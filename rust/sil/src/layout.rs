@@ -66,7 +66,7 @@ pub const KINEMATIC_COLS: usize = 26;
 pub const TRUTH_COLS: usize = KINEMATIC_COLS + 4;
 
 /// The modelled parts' state per period (Log names `plant_<name>`; NaN where a model is off).
-pub const PLANT_COLUMNS: [(&str, usize); 7] = [
+pub const PLANT_COLUMNS: [(&str, usize); 9] = [
     ("battery_voltage_v", 1),
     ("battery_current_a", 1),
     ("battery_soc", 1),
@@ -74,9 +74,11 @@ pub const PLANT_COLUMNS: [(&str, usize); 7] = [
     ("hip_temperature_c", HIPS),
     ("hip_over_temperature", HIPS),
     ("can_load", 2),
+    ("wheel_temperature_c", MOTORS - HIPS),
+    ("wheel_over_temperature", MOTORS - HIPS),
 ];
 /// Values in one period's plant state.
-pub const PLANT_COLS: usize = 3 + MOTORS + 2 * HIPS + 2;
+pub const PLANT_COLS: usize = 3 + MOTORS + 2 * HIPS + 2 + 2 * (MOTORS - HIPS);
 
 #[cfg(test)]
 #[allow(clippy::float_cmp, clippy::unwrap_used)] // exact values are what these tests check

@@ -198,6 +198,13 @@ impl Physics {
         num_set(m.geom_friction, 3 * size(m.ngeom), 3 * g, mu);
     }
 
+    /// Sets the Coulomb friction of a degree of freedom (MuJoCo's frictionloss), N·m: a
+    /// joint friction of the model before the first step.
+    pub fn set_dof_frictionloss(&mut self, dof: usize, friction_nm: f64) {
+        let m = self.model();
+        num_set(m.dof_frictionloss, size(m.nv), dof, friction_nm);
+    }
+
     /// Number of geoms, bodies, sites.
     pub fn counts(&self) -> (usize, usize, usize) {
         let m = self.model();

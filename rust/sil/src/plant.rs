@@ -34,7 +34,7 @@ use crate::layout::{
 use crate::mujoco::Physics;
 use crate::mujoco_sys::mjtObj;
 use crate::remote::{link_code, RemoteLink};
-use crate::thermal::{Winding, CYBERGEAR};
+use crate::thermal::{ThermalModel, Winding, CYBERGEAR, M3508};
 use crate::timing::{jitters_s, CanSchedule, TimingModel, TIMING_COLS};
 use crate::truth::TruthIds;
 
@@ -228,14 +228,16 @@ pub struct PlantModels {
     /// The battery (None: the bus voltage is the envelopes' fixed one).
     pub battery: Option<BatteryModel>,
     /// The hips' winding temperature (CyberGear network, thermal::CYBERGEAR).
-    pub hip_thermal: Option<HipThermal>,
+    pub hip_thermal: Option<ThermalStart>,
+    /// The wheels' winding temperature (M3508 network, thermal::M3508).
+    pub wheel_thermal: Option<ThermalStart>,
     /// Control and IMU jitter, CAN serialisation.
     pub timing: TimingModel,
 }
 
-/// Where the hips' thermal model starts.
+/// Where a thermal model (the hips' or the wheels') starts.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct HipThermal {
+pub struct ThermalStart {
     /// Winding and housing temperature at reset, °C.
     pub start_c: f64,
     /// Ambient temperature, °C.
@@ -245,7 +247,19 @@ pub struct HipThermal {
 impl PlantModels {
     /// The actuator path runs the models (else the ideal path, bit for bit as before).
     pub fn actuators_modelled(&self) -> bool {
-        !self.motors.iter().all(MotorModel::ideal) || self.battery.is_some() || self.hip_thermal.is_some()
+        !self.motors.iter().all(MotorModel::ideal)
+            || self.battery.is_some()
+            || self.hip_thermal.is_some()
+            || self.wheel_thermal.is_some()
+    }
+
+    /// Motor `m`'s thermal network and where it starts (None: no thermal model for it).
+    pub fn thermal(&self, m: usize) -> Option<(&'static ThermalModel, ThermalStart)> {
+        if m < HIPS {
+            self.hip_thermal.map(|t| (&CYBERGEAR, t))
+        } else {
+            self.wheel_thermal.map(|t| (&M3508, t))
+        }
     }
 
     /// Commands travel the timed line (a latency as a time, jitter or bus timing).
@@ -388,7 +402,7 @@ pub struct Plant {
     motor_current_a: [f64; MOTORS],
     backlash: [Backlash; MOTORS],
     battery: Option<Battery>,
-    windings: [Winding; HIPS],
+    windings: [Winding; MOTORS],
     can: CanSchedule,
     /// feedback frames of the last period that missed this tick (bus timing)
     late_feedback: [bool; MOTORS],
@@ -449,7 +463,7 @@ impl Plant {
             motor_current_a: [0.0; MOTORS],
             backlash: [Backlash::default(); MOTORS],
             battery: None,
-            windings: [Winding::at(25.0); HIPS],
+            windings: [Winding::at(&CYBERGEAR, 25.0); MOTORS],
             can: CanSchedule::default(),
             late_feedback: [false; MOTORS],
             control_jitter_s: 0.0,
@@ -518,8 +532,10 @@ impl Plant {
         self.motor_current_a = [0.0; MOTORS];
         self.backlash = [Backlash::default(); MOTORS];
         self.battery = self.cfg.models.battery.map(Battery::new);
-        self.windings = [Winding::at(self.cfg.models.hip_thermal.map_or(25.0, |t| t.start_c)); HIPS];
-        self.can = CanSchedule::default();
+        self.windings = core::array::from_fn(|m| {
+            self.cfg.models.thermal(m).map_or(Winding::at(&CYBERGEAR, 25.0), |(net, t)| Winding::at(net, t.start_c))
+        });
+        self.can = CanSchedule::new(self.cfg.models.timing.expected_stuffing);
         self.late_feedback = [false; MOTORS];
         self.control_jitter_s = 0.0;
         self.imu_jitter_s = 0.0;
@@ -885,10 +901,10 @@ impl Plant {
         Ok(())
     }
 
-    /// Motor `m`'s winding temperature, °C, and its over-temperature fault (the hips with
-    /// the thermal model; else 25 °C, no fault).
+    /// Motor `m`'s winding temperature, °C, and its over-temperature fault (with its
+    /// thermal model; else 25 °C, no fault).
     fn motor_temperature(&self, m: usize) -> (f64, bool) {
-        match (self.cfg.models.hip_thermal, self.windings.get(m)) {
+        match (self.cfg.models.thermal(m), self.windings.get(m)) {
             (Some(_), Some(w)) => (w.winding_c, w.fault),
             _ => (25.0, false),
         }
@@ -916,6 +932,14 @@ impl Plant {
             let load = self.can.load();
             v[3 + MOTORS + 2 * HIPS] = load[0];
             v[4 + MOTORS + 2 * HIPS] = load[1];
+        }
+        if self.cfg.models.wheel_thermal.is_some() {
+            let wheels = MOTORS - HIPS;
+            for w in 0..wheels {
+                let (t, hot) = self.motor_temperature(HIPS + w);
+                v[5 + MOTORS + 2 * HIPS + w] = t;
+                v[5 + MOTORS + 2 * HIPS + wheels + w] = if hot { 1.0 } else { 0.0 };
+            }
         }
         out.copy_from_slice(&v);
     }
@@ -1026,8 +1050,8 @@ impl Plant {
                 None => self.cfg.envelopes[m],
             };
             let mut limited = if self.cfg.envelope { env.limit(shaped, w) } else { shaped };
-            if m < HIPS && self.motor_temperature(m).1 {
-                limited = 0.0;
+            if self.motor_temperature(m).1 {
+                limited = 0.0; // the CyberGear's fault, the C620's over-temperature cut-off
             }
             let motor_nm = model.strength * limited;
             let out = self.backlash[m].step(motor_nm, model.backlash_rad, k.rotor_inertia_kgm2, dt);
@@ -1044,9 +1068,9 @@ impl Plant {
         if let Some(b) = self.battery.as_mut() {
             b.step(bus_a, dt);
         }
-        if let Some(t) = self.cfg.models.hip_thermal {
-            for (w, &i) in self.windings.iter_mut().zip(&self.motor_current_a) {
-                w.step(&CYBERGEAR, i, t.ambient_c, dt);
+        for m in 0..MOTORS {
+            if let Some((net, t)) = self.cfg.models.thermal(m) {
+                self.windings[m].step(net, self.motor_current_a[m], t.ambient_c, dt);
             }
         }
     }

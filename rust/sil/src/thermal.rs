@@ -8,6 +8,12 @@
 //! fault at a constant torque) with the loss P = (τ/k_t)²·R, k_t = 0.87 N·m/A, R = 0.45 Ω
 //! and the fault at 80 °C (the core's cybergear codec); the fit is least squares on the log
 //! of the times (`the_fit_follows_the_cybergear_overload_curve` shows it, within 9 %).
+//!
+//! The wheels' M3508 P19 has no published overload curve: its network ([`M3508`]) holds the
+//! datasheet's continuous rating (3 N·m, 10 A at 25 °C) at the C620's protection limit in
+//! steady state, with the loss (τ/k_t)²·R, k_t = 0.3 N·m/A (the C620's current scale),
+//! R = 0.194 Ω (the datasheet's phase resistance); the limit and the split into heat
+//! capacities and resistances are assumptions (models/README.md).
 
 /// The thermal network of one motor.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -36,6 +42,21 @@ pub const CYBERGEAR: ThermalModel = ThermalModel {
     limit_c: 80.0,
 };
 
+/// The M3508 P19's network: continuous rating at the limit in steady state (module docs).
+/// Winding: ~40 g of copper (0.385 J/g·K); housing: the 365 g motor with its gearbox (~0.45
+/// J/g·K); the two resistances add to (125 − 25) K / (10 A)²·0.194 Ω = 5.155 K/W.
+pub const M3508: ThermalModel = ThermalModel {
+    winding_j_per_k: 15.4,
+    winding_to_housing_k_per_w: 1.5,
+    housing_j_per_k: 164.0,
+    housing_to_ambient_k_per_w: 3.655,
+    resistance_ohm: 0.194,
+    limit_c: 125.0,
+};
+
+/// The M3508 P19's continuous current (datasheet: 3 N·m rated at 0.3 N·m/A), A.
+pub const M3508_CONTINUOUS_A: f64 = 10.0;
+
 /// The CyberGear's torque constant the curve is read with, N·m/A.
 pub const CYBERGEAR_TORQUE_CONSTANT_NM_PER_A: f64 = 0.87;
 
@@ -51,9 +72,9 @@ pub struct Winding {
 }
 
 impl Winding {
-    /// A motor at `start_c` throughout.
-    pub fn at(start_c: f64) -> Winding {
-        Winding { winding_c: start_c, housing_c: start_c, fault: start_c >= CYBERGEAR.limit_c }
+    /// A motor of network `m` at `start_c` throughout.
+    pub fn at(m: &ThermalModel, start_c: f64) -> Winding {
+        Winding { winding_c: start_c, housing_c: start_c, fault: start_c >= m.limit_c }
     }
 
     /// `dt_s` carrying `current_a` at `ambient_c` (explicit Euler: the fastest time
@@ -77,11 +98,15 @@ mod tests {
 
     /// Seconds from 25 °C to the fault at a constant torque (None: never within 2 h).
     fn time_to_fault_s(torque_nm: f64) -> Option<f64> {
-        let mut w = Winding::at(25.0);
-        let i = torque_nm / CYBERGEAR_TORQUE_CONSTANT_NM_PER_A;
+        time_to_fault_of_s(&CYBERGEAR, torque_nm / CYBERGEAR_TORQUE_CONSTANT_NM_PER_A)
+    }
+
+    /// Seconds from 25 °C to network `m`'s fault at a constant current (None: never within 2 h).
+    fn time_to_fault_of_s(m: &ThermalModel, i: f64) -> Option<f64> {
+        let mut w = Winding::at(m, 25.0);
         let dt = 0.01;
         for k in 0..720_000 {
-            w.step(&CYBERGEAR, i, 25.0, dt);
+            w.step(m, i, 25.0, dt);
             if w.fault {
                 return Some(f64::from(k + 1) * dt);
             }
@@ -109,9 +134,32 @@ mod tests {
             w.step(&CYBERGEAR, 0.0, 25.0, 0.1); // 10 000 s
         }
         assert!((w.winding_c - 25.0).abs() < 0.1 && (w.housing_c - 25.0).abs() < 0.1);
-        let mut idle = Winding::at(25.0);
+        let mut idle = Winding::at(&CYBERGEAR, 25.0);
         idle.step(&CYBERGEAR, 0.0, 25.0, 1.0);
-        assert_eq!(idle, Winding::at(25.0));
-        assert!(Winding::at(80.0).fault);
+        assert_eq!(idle, Winding::at(&CYBERGEAR, 25.0));
+        assert!(Winding::at(&CYBERGEAR, 80.0).fault);
+        assert!(!Winding::at(&M3508, 80.0).fault && Winding::at(&M3508, 125.0).fault);
+    }
+
+    #[test]
+    fn the_m3508_holds_its_continuous_rating_and_faults_at_the_c620_peak_in_tens_of_seconds() {
+        // steady state at the continuous current: just at the limit (the rating's definition)
+        let rise_k = M3508_CONTINUOUS_A.powi(2)
+            * M3508.resistance_ohm
+            * (M3508.winding_to_housing_k_per_w + M3508.housing_to_ambient_k_per_w);
+        assert!((25.0 + rise_k - M3508.limit_c).abs() < 0.05, "{rise_k} K");
+        assert_eq!(time_to_fault_of_s(&M3508, 0.97 * M3508_CONTINUOUS_A), None);
+        // the C620's 20 A (6 N·m, twice the rating) for a few tens of seconds, 15 A for minutes
+        let peak = time_to_fault_of_s(&M3508, 20.0).unwrap();
+        let high = time_to_fault_of_s(&M3508, 15.0).unwrap();
+        println!("M3508 from 25 °C: 20 A faults after {peak:.1} s, 15 A after {high:.1} s");
+        assert!((20.0..60.0).contains(&peak), "{peak} s at 20 A");
+        assert!((90.0..900.0).contains(&high) && high > 3.0 * peak, "{high} s at 15 A");
+        // the winding leads the housing: the fault comes long before the housing is warm
+        let mut w = Winding::at(&M3508, 25.0);
+        while !w.fault {
+            w.step(&M3508, 20.0, 25.0, 0.01);
+        }
+        assert!(w.housing_c < 60.0, "housing {} °C at the fault", w.housing_c);
     }
 }

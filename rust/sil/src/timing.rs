@@ -5,9 +5,10 @@
 //!
 //! Frame lengths are the core's (`wheelleg_core::protocol::bus_load`: worst-case bit
 //! stuffing, classic CAN 2.0 at 1 Mbit/s), the one implementation the firmware's
-//! compile-time bus check uses too.
+//! compile-time bus check uses too; or, as an option, the stuff bits expected of random
+//! data (one per 30 stuffed bits, below), the length an average frame has.
 
-use wheelleg_core::protocol::bus_load::{frame_bits_worst_case, BITRATE_BIT_S, C620_FEEDBACK_HZ};
+use wheelleg_core::protocol::bus_load::{frame_bits_nominal, frame_bits_worst_case, BITRATE_BIT_S, C620_FEEDBACK_HZ};
 
 use crate::bus::FRAMES;
 use crate::layout::{HIPS, MOTORS};
@@ -24,6 +25,8 @@ pub struct TimingModel {
     pub imu_jitter_s: f64,
     /// Serialise the CAN frames at the bus bit rate.
     pub can_timing: bool,
+    /// Frame lengths with the stuff bits expected of random data instead of the worst case.
+    pub expected_stuffing: bool,
 }
 
 impl TimingModel {
@@ -39,9 +42,21 @@ pub fn jitters_s(m: &TimingModel, u: &[f64]) -> (f64, f64) {
     (m.control_jitter_s * at(0), m.imu_jitter_s * at(1))
 }
 
-/// One frame's time on the wire, s (worst-case stuffing, 8 data bytes).
-pub fn frame_time_s(extended: bool) -> f64 {
-    f64::from(frame_bits_worst_case(extended, 8)) / f64::from(BITRATE_BIT_S)
+/// Data bits between stuff bits, expected, for independent fair bits: after a stuff bit
+/// (a run of one) four more equal bits end the run of five, 2⁵ − 2 = 30 bits on average.
+pub const EXPECTED_BITS_PER_STUFF_BIT: f64 = 30.0;
+
+/// One frame's time on the wire, s (8 data bytes): worst-case stuffing, or the stuff bits
+/// expected of random data (`expected_stuffing`).
+pub fn frame_time_s(extended: bool, expected_stuffing: bool) -> f64 {
+    let nominal = f64::from(frame_bits_nominal(extended, 8));
+    let bits = if expected_stuffing {
+        let stuffed = if extended { 54.0 + 64.0 } else { 34.0 + 64.0 }; // the stuffed span, as the core's
+        nominal + stuffed / EXPECTED_BITS_PER_STUFF_BIT
+    } else {
+        f64::from(frame_bits_worst_case(extended, 8))
+    };
+    bits / f64::from(BITRATE_BIT_S)
 }
 
 /// What the buses did in one period.
@@ -68,9 +83,16 @@ pub struct CanSchedule {
     pub elapsed_s: f64,
     /// Frames dropped for want of bus time, per frame (bus::FRAMES order).
     pub dropped: [u64; FRAMES],
+    /// Frame lengths with the expected stuffing (else the worst case).
+    pub expected_stuffing: bool,
 }
 
 impl CanSchedule {
+    /// An idle schedule with the frame lengths of `expected_stuffing` (see [`frame_time_s`]).
+    pub fn new(expected_stuffing: bool) -> CanSchedule {
+        CanSchedule { expected_stuffing, ..CanSchedule::default() }
+    }
+
     /// Sends `len_s` on `bus` from `ready_s` unless it could not start before `deadline_s`;
     /// the end time, or None (dropped).
     fn send(&mut self, bus: usize, ready_s: f64, len_s: f64, deadline_s: f64) -> Option<f64> {
@@ -87,7 +109,7 @@ impl CanSchedule {
     /// the tick.
     pub fn period(&mut self, tick_s: f64, period_s: f64, send_at_s: f64) -> PeriodFrames {
         let next = tick_s + period_s;
-        let (std, ext) = (frame_time_s(false), frame_time_s(true));
+        let (std, ext) = (frame_time_s(false, self.expected_stuffing), frame_time_s(true, self.expected_stuffing));
         let mut out = PeriodFrames::default();
         // CAN1: the C620s answer at 1 kHz whatever the loop; the command frame in between
         let fb_period = 1.0 / f64::from(C620_FEEDBACK_HZ);
@@ -149,7 +171,7 @@ mod tests {
 
     #[test]
     fn jitter_is_uniform_over_its_range() {
-        let m = TimingModel { control_jitter_s: 2e-4, imu_jitter_s: 5e-4, can_timing: false };
+        let m = TimingModel { control_jitter_s: 2e-4, imu_jitter_s: 5e-4, ..TimingModel::default() };
         // a low-discrepancy sequence stands for the uniform stream here
         let n = 10_000;
         let draws: Vec<(f64, f64)> = (0..n)
@@ -190,6 +212,30 @@ mod tests {
         let load = s.load();
         assert!((load[0] * 1000.0 - f64::from(core.can1_load_permille())).abs() < 1.0, "{load:?}");
         assert!((load[1] * 1000.0 - f64::from(core.can2_load_permille())).abs() < 1.0, "{load:?}");
+    }
+
+    #[test]
+    fn expected_stuffing_shortens_the_frames_and_the_load_against_the_worst_case() {
+        // 8-byte frames: 111 / 131 bits unstuffed, 135 / 160 worst case, 114.3 / 134.9 expected
+        assert!((frame_time_s(false, true) * 1e6 - (111.0 + 98.0 / 30.0)).abs() < 1e-9);
+        assert!((frame_time_s(true, true) * 1e6 - (131.0 + 118.0 / 30.0)).abs() < 1e-9);
+        assert!((frame_time_s(true, false) * 1e6 - 160.0).abs() < 1e-9);
+        let load = |expected: bool, period: f64| {
+            let mut s = CanSchedule::new(expected);
+            let mut dropped = 0;
+            for k in 0..1000 {
+                dropped += s.period(f64::from(k) * period, period, 0.0).dropped.iter().filter(|&&d| d).count();
+            }
+            (s.load(), dropped)
+        };
+        let ((worst, _), (avg, _)) = (load(false, 0.002), load(true, 0.002));
+        for bus in 0..2 {
+            let ratio = avg[bus] / worst[bus];
+            assert!((0.83..0.87).contains(&ratio), "bus {bus}: {ratio}");
+        }
+        // at 1 kHz four hips need 4 × 2 × 134.9 µs = 1.08 ms of every 1 ms even so: still past capacity
+        let (_, dropped) = load(true, 0.001);
+        assert!(dropped > 100, "{dropped}");
     }
 
     #[test]

@@ -18,9 +18,10 @@ use wheelleg_sil::battery::BatteryModel;
 use wheelleg_sil::bus::WheelDrive;
 use wheelleg_sil::imu::ImuBiases;
 use wheelleg_sil::layout::{COMMAND_LEN, MOTORS, READINGS, TRUTH_COLUMNS};
-use wheelleg_sil::layout::{HIPS, PLANT_COLS, PLANT_COLUMNS};
+use wheelleg_sil::layout::{HIPS, MOTOR_JOINTS, PLANT_COLS, PLANT_COLUMNS};
 use wheelleg_sil::mujoco::{library_in, Mujoco, Physics};
-use wheelleg_sil::plant::HipThermal;
+use wheelleg_sil::mujoco_sys::mjtObj;
+use wheelleg_sil::plant::ThermalStart;
 use wheelleg_sil::plant::{PeriodController, Plant, PlantConfig, PlantModels, Randomness, Readings};
 use wheelleg_sil::timing::TimingModel;
 use wheelleg_sil::SilError;
@@ -238,7 +239,7 @@ fn the_battery_sags_by_its_resistance_times_the_motors_summed_current() {
 
 #[test]
 fn a_hot_hip_raises_its_over_temperature_fault_and_stops_driving() {
-    let thermal = HipThermal { start_c: 79.999, ambient_c: 25.0 };
+    let thermal = ThermalStart { start_c: 79.999, ambient_c: 25.0 };
     let models =
         PlantModels { constants: [HIP_CONSTANTS; MOTORS], hip_thermal: Some(thermal), ..PlantModels::default() };
     for codec_bus in [false, true] {
@@ -255,6 +256,69 @@ fn a_hot_hip_raises_its_over_temperature_fault_and_stops_driving() {
         assert!((log.torque_applied_nm[(hot + 1) * MOTORS + HIPS] - 1.0).abs() < 1e-3);
         // the wheels drive on
     }
+}
+
+#[test]
+fn a_hot_wheel_motor_reports_its_temperature_and_its_c620_cuts_the_current_at_the_limit() {
+    let wheel = MotorConstants { torque_constant_nm_per_a: 0.3, resistance_ohm: 0.194, rotor_inertia_kgm2: 7e-4 };
+    let mut constants = [HIP_CONSTANTS; MOTORS];
+    constants[HIPS..].fill(wheel);
+    let thermal = ThermalStart { start_c: 124.995, ambient_c: 25.0 };
+    let models = PlantModels { constants, wheel_thermal: Some(thermal), ..PlantModels::default() };
+    let log = open_loop(PlantConfig { latency_periods: 0, quantise: false, models, ..config() }, 40);
+    let hot = (0..40).find(|&k| plant_col(&log, k, "wheel_over_temperature", 0) == 1.0).expect("a fault");
+    assert!(hot > 3, "the fault came at period {hot}, before the torque");
+    assert!(plant_col(&log, hot, "wheel_temperature_c", 0) >= 125.0);
+    assert!(plant_col(&log, 2, "wheel_temperature_c", 1) < 125.0); // idle: no heating before the step
+    for k in hot + 1..40 {
+        assert_eq!(log.torque_applied_nm[k * MOTORS + HIPS], 0.0, "period {k}");
+    }
+    // the hips drive on, and have no thermal model here
+    assert!((log.torque_applied_nm[(hot + 1) * MOTORS] - 1.0).abs() < 1e-3);
+    assert!(plant_col(&log, hot, "hip_temperature_c", 0).is_nan());
+}
+
+/// How far the left hip_a turns, rad, in 0.1 s of a constant hip torque on the robot floating
+/// without gravity (a scene of its own around the shipped robot), its hips' Coulomb friction
+/// (MuJoCo's frictionloss, the `[robot] hip_friction_nm` variant) set before the first step.
+fn hip_travel_rad(friction_nm: f64, torque_nm: f64) -> f64 {
+    let dir = std::env::temp_dir().join(format!("wheelleg_friction_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let robot = root().join("models/wheelleg.xml");
+    let scene = dir.join("floating.xml");
+    let xml = format!(
+        "<mujoco><include file=\"{}\"/><option gravity=\"0 0 0\"/></mujoco>",
+        robot.canonicalize().unwrap().display()
+    );
+    std::fs::write(&scene, xml).unwrap();
+    let mut p = Physics::load_xml(mujoco(), &scene).unwrap();
+    std::fs::remove_file(&scene).ok();
+    p.reset_keyframe("standing").unwrap();
+    for hip in &MOTOR_JOINTS[..HIPS] {
+        let dof = p.jnt_dofadr(p.id(mjtObj::mjOBJ_JOINT, hip).unwrap());
+        p.set_dof_frictionloss(dof, friction_nm);
+    }
+    let cfg = PlantConfig { latency_periods: 0, quantise: false, envelope: false, ..config() };
+    let mut plant = Plant::new(p, cfg, ImuBiases::default()).unwrap();
+    let log = plant.run(50, &mut StepTorque { at: 0, k: 0, torque_nm }, &mut Silent).unwrap();
+    log.sensor[49 * READINGS] - log.sensor[0]
+}
+
+#[test]
+fn hip_coulomb_friction_breaks_away_only_above_its_torque() {
+    let (friction, below, above) = (0.2, 0.1, 0.4);
+    let stuck = hip_travel_rad(friction, below);
+    let free = hip_travel_rad(0.0, below);
+    let broke = hip_travel_rad(friction, above);
+    let free_above = hip_travel_rad(0.0, above);
+    println!("hip travel in 0.1 s: {stuck:.2e} rad (0.1 N·m, 0.2 N·m friction), {free:.3} (no friction), {broke:.3} (0.4 N·m), {free_above:.3} (0.4 N·m, no friction)");
+    // below the break-away torque the joint holds (MuJoCo's frictionloss is a soft constraint: it
+    // creeps, measured 4 % of the frictionless travel)
+    assert!(free.abs() > 0.05, "frictionless: {free} rad");
+    assert!(stuck.abs() < 0.1 * free.abs(), "held: {stuck} rad");
+    // above it the joint turns under the excess torque: 0.2 of 0.4 N·m, about half the free travel
+    let share = broke.abs() / free_above.abs();
+    assert!((0.4..0.65).contains(&share), "broke away: {broke} rad, {share} of the free travel");
 }
 
 #[test]
