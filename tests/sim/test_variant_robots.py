@@ -54,7 +54,9 @@ def test_the_suite_on_a_variant_robot(tmp_path: Path, monkeypatch: pytest.Monkey
         known = KNOWN.get((name, r.name))
         if known is not None:
             assert verdict == "FAIL", f"{r.name} passes on the {name} robot now: drop it from KNOWN ({known})"
-        elif verdict not in ("PASS", "BEYOND", "KNOWN"):  # KNOWN: the reference robot's own known_failure
+        # KNOWN / XPASS: the reference robot's own known_failure, which this robot fails too / passes
+        # (a heavier robot drives through s40i's 6 ms of latency)
+        elif verdict not in ("PASS", "BEYOND", "KNOWN", "XPASS"):
             unexplained[r.name] = r.failures
     assert not unexplained, f"unexplained failures on the {name} robot: {unexplained}\n{table}"
     # every BEYOND is explained in the output, with the robot's own numbers
