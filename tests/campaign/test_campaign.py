@@ -15,6 +15,7 @@ from wheelleg import cli
 from wheelleg.campaign import CampaignError, ResultsDir, load_campaign, make_run, run_campaign, wilson_interval
 from wheelleg.campaign.results import VOLATILE_COLUMNS, compare
 from wheelleg.campaign.stats import separation, stratified_separation
+from wheelleg.sim.scenario import SCENARIO_DIR, ScenarioError, load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 SMOKE = ROOT / "campaigns" / "smoke.toml"
@@ -183,6 +184,26 @@ def test_pushes_reach_about_half_of_the_runs_and_commands_stay_in_range(tmp_path
     assert len(run.commands) >= 4
     for cmd in run.commands:
         assert -1.0 <= cmd.fields["speed_m_s"] <= 1.0 and -1.0 <= cmd.fields["yaw_rate_rad_s"] <= 1.0
+
+
+def test_a_pushed_run_records_the_criteria_about_the_undisturbed_robot():
+    c = load_campaign(DEFAULT)
+    runs = [make_run(c, k, "s02_balance_rest") for k in range(8)]
+    pushed = next(r for r in runs if r.pushes)
+    calm = next(r for r in runs if not r.pushes)
+    marked = {x.label for x in calm.scenario.criteria if x.when_pushed == "recorded"}
+    assert "drift" in marked and "no fall" not in marked
+    assert {x.label for x in pushed.scenario.criteria} == {x.label for x in calm.scenario.criteria} - marked
+    recorded = {x.label: x for x in pushed.scenario.figures if x.label in marked}
+    assert set(recorded) == marked and all(x.op is None for x in recorded.values())
+
+
+def test_bad_when_pushed_names_file_key_and_value(tmp_path):
+    text = (SCENARIO_DIR / "s02_balance_rest.toml").read_text().replace('when_pushed = "recorded"', 'when_pushed = "skipped"', 1)
+    path = tmp_path / "s02.toml"
+    path.write_text(text)
+    with pytest.raises(ScenarioError, match=rf"{re.escape(str(path))}: criterion\[\d\]\.when_pushed: .*'skipped'"):
+        load_scenario(path)
 
 
 # -- backends, resume, errors -----------------------------------------------------------------------

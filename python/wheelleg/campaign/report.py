@@ -110,20 +110,27 @@ def _rates(rows: list[dict], folder: Path) -> list[str]:
 
 
 def _criteria(rows: list[dict]) -> list[str]:
-    out = ["## Failed criteria", "", "How often each criterion fails, per scenario (a run can fail several).", "",
-           "| scenario | criterion | failed | of runs |", "|---|---|---:|---:|"]  # fmt: skip
-    by: dict[str, Counter] = defaultdict(Counter)
+    out = ["## Failed criteria", "",
+           "How often each criterion fails, per scenario (a run can fail several), of the runs that judged it: a criterion "
+           'about the undisturbed robot (`when_pushed = "recorded"` in its scenario file) is recorded, not judged, on a '
+           "pushed run.", "",
+           "| scenario | criterion | failed | of judged runs | judged in |", "|---|---|---:|---:|---:|"]  # fmt: skip
+    failed: dict[str, Counter] = defaultdict(Counter)
+    judged: dict[str, Counter] = defaultdict(Counter)
     runs: Counter = Counter()
     for r in rows:
         runs[r["scenario"]] += 1
         for c in r["criteria"] or []:
+            judged[r["scenario"]][c["label"]] += 1
             if not c["passed"]:
-                by[r["scenario"]][c["label"]] += 1
+                failed[r["scenario"]][c["label"]] += 1
         if r["status"] == "error":
-            by[r["scenario"]]["(error: the run raised)"] += 1
-    for name in sorted(by):
-        for label, k in by[name].most_common():
-            out.append(f"| {name} | {label} | {k} | {k / runs[name]:.0%} |")
+            failed[r["scenario"]]["(error: the run raised)"] += 1
+            judged[r["scenario"]]["(error: the run raised)"] += 1
+    for name in sorted(failed):
+        for label, k in failed[name].most_common():
+            n = judged[name][label]
+            out.append(f"| {name} | {label} | {k} | {k / n:.0%} | {n} of {runs[name]} |")
     return out + [""]
 
 

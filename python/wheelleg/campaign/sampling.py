@@ -87,6 +87,7 @@ def make_run(campaign: Campaign, sample: int, scenario_name: str) -> Run:
         models.setdefault("latency_s", None)  # whole periods drawn: the scenario's latency as a time gives way
     scenario = dataclasses.replace(
         base,
+        **(_pushed_criteria(base) if pushes else {}),
         robot=RobotVariant(**robot) if robot else None,
         disturbances=base.disturbances + pushes,
         commands=tuple(sorted(base.commands + commands, key=lambda c: c.t_s)),
@@ -94,6 +95,12 @@ def make_run(campaign: Campaign, sample: int, scenario_name: str) -> Run:
         **{k: v for k, v in plant.items() if k not in MODEL_RULES},
     )
     return Run(sample, scenario, imu_seed, params, pushes, commands)
+
+
+def _pushed_criteria(sc: Scenario) -> dict[str, tuple]:
+    """A pushed run's criteria and figures: those marked when_pushed = "recorded" become figures."""
+    recorded = tuple(c.recorded() for c in sc.criteria if c.when_pushed == "recorded")
+    return {"criteria": tuple(c for c in sc.criteria if c.when_pushed != "recorded"), "figures": sc.figures + recorded}
 
 
 def _draw_key(campaign: Campaign, sample: int, name: str, d: Distribution, params: dict[str, Any]) -> Any:

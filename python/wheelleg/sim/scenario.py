@@ -87,6 +87,10 @@ File format (SI units; every key not listed here is an error)::
     params = { band_deg = 2.0 }                      # optional metric parameters
     loose_because = "why"                            # optional: why the threshold sits more than 4x
                                                      # from the worst seed (results.LOOSE_MARGIN)
+    when_pushed = "recorded"                         # optional ("judged" default): a criterion about the
+                                                     # undisturbed robot (drift at rest, a steady speed)
+                                                     # that a campaign's random pushes make meaningless
+                                                     # is recorded, not judged, on a pushed run
 
     [[figure]]                                       # measured and reported, not judged
     metric = "settle_time_s"                         # label, window_s, params as for criteria
@@ -170,6 +174,10 @@ class Disturbance:
     can_bus: str = "both"  # can_loss
 
 
+#: What a campaign run with random pushes does with a criterion (Check.when_pushed).
+WHEN_PUSHED = ("judged", "recorded")
+
+
 @dataclass(frozen=True)
 class Check:
     """A criterion (op and threshold set) or a recorded figure (op None)."""
@@ -182,6 +190,12 @@ class Check:
     threshold: float | bool | None = None
     #: why a criterion is looser than 4x the worst seed's value (shown in the results table)
     loose_because: str | None = None
+    #: "judged" or "recorded": what a campaign run with random pushes does with this criterion
+    when_pushed: str = "judged"
+
+    def recorded(self) -> Check:
+        """This criterion as a recorded (unjudged) figure."""
+        return dataclasses.replace(self, op=None, threshold=None, when_pushed="judged")
 
 
 @dataclass(frozen=True)
@@ -600,7 +614,7 @@ def _disturbance(ck: _Checker, t: dict, where: str, duration_s: float, bodies: s
 
 def _check(ck: _Checker, t: dict, where: str, duration_s: float, judged: bool) -> Check:
     required = {"metric", "op", "threshold"} if judged else {"metric"}
-    ck.keys(t, where, required, {"window_s", "params", "label"} | ({"loose_because"} if judged else set()))
+    ck.keys(t, where, required, {"window_s", "params", "label"} | ({"loose_because", "when_pushed"} if judged else set()))
     name = t["metric"]
     if name not in METRICS:
         raise ck.fail(f"{where}metric", f"unknown metric; known: {', '.join(sorted(METRICS))}", name)
@@ -637,7 +651,10 @@ def _check(ck: _Checker, t: dict, where: str, duration_s: float, judged: bool) -
             threshold = ck.number(t["threshold"], f"{where}threshold")
     label = ck.string(t.get("label", name), f"{where}label")
     loose = ck.string(t["loose_because"], f"{where}loose_because") if "loose_because" in t else None
-    return Check(name, (t0, t1), dict(params), label, op, threshold, loose)
+    when_pushed = ck.string(t.get("when_pushed", "judged"), f"{where}when_pushed")
+    if when_pushed not in WHEN_PUSHED:
+        raise ck.fail(f"{where}when_pushed", f"must be one of {', '.join(WHEN_PUSHED)}", when_pushed)
+    return Check(name, (t0, t1), dict(params), label, op, threshold, loose, when_pushed)
 
 
 def scenario_paths() -> list[Path]:
