@@ -9,6 +9,7 @@ plots of where the failures sit; the worst runs; and for every failing run the c
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from collections import Counter, defaultdict
 from pathlib import Path
@@ -199,7 +200,7 @@ def _parameter_plots(rows: list[dict], params: list[str], folder: Path) -> list[
            f"{BINS} equal-width bins of the parameter (per value for a parameter of ≤ 10 values) with its 95 % "
            "Wilson interval, all scenarios pooled.", ""]  # fmt: skip
     for p in params:
-        name = f"param_{p.replace('.', '_')}.png"
+        name = "param_" + re.sub(r"[^A-Za-z0-9]+", "_", p).strip("_") + ".png"  # [i] would break Markdown links
         _plot_parameter(rows, p, folder / name)
         out.append(f"![{p}]({name})")
     return out + [""]
