@@ -238,7 +238,9 @@ class Command:
 
     enable: torque on; off always disables, on (from Disabled) starts the stand-up.
     speed_m_s: forward speed. yaw_rate_rad_s: counter-clockwise seen from above.
-    leg_length_m: virtual leg length set point, clamped to [L0_MIN_M, L0_MAX_M]; default the standing pose.
+    leg_length_m: virtual leg length set point, clamped to the gain table's [l0_min_m, l0_max_m];
+        None (the default): the standing leg length of the robot whose Controller steps it
+        (``Controller(robot=...)``'s, else the compiled-in ``ROBOT["standing_l0_m"]``).
     pitch_rad: body pitch set point, nose up positive. roll_rad: left side up positive.
     turn_compensation: centrifugal feed-forward on fast turns.
     jump: a rising edge starts a jump while balancing with both wheels down.
@@ -247,7 +249,7 @@ class Command:
     enable: bool
     speed_m_s: float
     yaw_rate_rad_s: float
-    leg_length_m: float
+    leg_length_m: float | None
     pitch_rad: float
     roll_rad: float
     turn_compensation: bool
@@ -257,7 +259,7 @@ class Command:
         enable: bool = False,
         speed_m_s: float = 0.0,
         yaw_rate_rad_s: float = 0.0,
-        leg_length_m: float = ...,  # ROBOT["standing_l0_m"]
+        leg_length_m: float | None = None,  # None: the stepping controller's robot's standing leg
         pitch_rad: float = 0.0,
         roll_rad: float = 0.0,
         turn_compensation: bool = True,
@@ -396,14 +398,17 @@ class RemoteMapper:
     ``enable`` goes false after 2 s and the mapper disarms.
     """
 
-    def __new__(cls) -> RemoteMapper: ...
+    def __new__(cls, robot: str | os.PathLike[str] | Any | None = None) -> RemoteMapper:
+        """The mapper of ``robot`` (a robot folder, as ``Controller(robot=...)``): the leg
+        height moves within its gain table's leg range and starts at its standing leg;
+        None: the compiled-in robot's."""
     def update(self, frame: bytes | None, dt: float) -> Command:
         """One period of ``dt`` s. ``frame``: the latest DBUS frame while the remote
         is online, ``None`` while offline. A malformed frame raises ``ValueError``
         and leaves the mapper unchanged."""
     @staticmethod
-    def config_dict() -> dict[str, float]:
-        """The mapper's settings (SI units): deadband, max_speed_m_s, max_yaw_rate_rad_s,
+    def config_dict(robot: str | os.PathLike[str] | Any | None = None) -> dict[str, float]:
+        """``robot``'s mapper's settings (None: the compiled-in robot's) (SI units): deadband, max_speed_m_s, max_yaw_rate_rad_s,
         leg_rate_m_s, leg_min_m, leg_max_m, leg_start_m, max_pitch_rad, max_roll_rad."""
     def reset(self) -> None:
         """Back to the power-up state: released and disarmed."""
@@ -621,6 +626,9 @@ class Plant:
     def set_can_loss(self, probability: float, bus: str) -> None: ...
     def set_remote(self, state: dict[str, object]) -> None: ...
     def set_remote_online(self, online: bool) -> None: ...
+    def set_remote_robot(self, robot: str | os.PathLike[str] | Any) -> None:
+        """The firmware's remote mapper for ``robot`` (a robot folder): its leg range and
+        standing leg; the compiled-in robot's until called."""
     def run(
         self,
         n: int,

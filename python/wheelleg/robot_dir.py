@@ -212,15 +212,8 @@ def explain(robot: RobotDir, scenario: Any) -> str | None:
                 f"the {step:.2f} m step is {step / h_own:.0%} of this robot's standing hip height {h_own:.3f} m "
                 f"(the reference robot's jump onto it: {step / h_ref:.0%} of {h_ref:.3f} m); a smaller robot jumps lower"
             )
-    slow_edge = Path(scenario.scene).name.startswith("scene_platform") and any(
-        c.fields.get("speed_m_s", 1.0) == 0.5 for c in scenario.commands
-    )
-    geometry_differs = _differs(h_own, h_ref) or _differs(m_own, m_ref)
-    if slow_edge and geometry_differs:
-        reasons.append(
-            "rolling off an edge at 0.5 m/s the controller pushes off it with hip angles tuned for the reference "
-            "robot's legs and mass (JumpConfig push_phi_rad / tuck_phi_rad, not derived from the robot yet)"
-        )
+    reasons += _edge_reasons(scenario, ref, own)
+    reasons += _support_reasons(scenario, ref, own)
     top_speed = governed_top_speed_m_s(robot)
     asked = max((abs(c.fields.get("speed_m_s", 0.0)) for c in scenario.commands), default=0.0)
     if asked > top_speed:
@@ -229,6 +222,72 @@ def explain(robot: RobotDir, scenario: Any) -> str | None:
             "(its wheels' no-load rim speed less the balance's headroom): the robot drives at that limit"
         )
     return "; ".join(reasons) or None
+
+
+def _platform_height_m(scene: str) -> float | None:
+    """The height (m) of a generated platform scene (scene_platform_010.xml: 0.10 m), else None."""
+    stem = Path(scene).stem
+    if not stem.startswith("scene_platform_"):
+        return None
+    return int(stem.rsplit("_", 1)[1]) / 100.0
+
+
+def _pitch_inertia_ratio(ref: dict, own: dict) -> float:
+    """This robot's pitch inertia about the axles over the reference robot's, as M·h² (h: hip height)."""
+    return (_total_mass_kg(own) * _hip_height_m(own) ** 2) / (_total_mass_kg(ref) * _hip_height_m(ref) ** 2)
+
+
+def _edge_reasons(scenario: Any, ref: dict, own: dict) -> list[str]:
+    """Rolling off a curb or a platform: what of it is sized for the reference robot."""
+    height = _platform_height_m(scenario.scene)
+    if height is None:
+        return []
+    speed = max((c.fields.get("speed_m_s", 0.0) for c in scenario.commands), default=0.0)
+    h_ref, h_own = _hip_height_m(ref), _hip_height_m(own)
+    out = []
+    if height < h_ref and height / h_own > (1.0 + SIZE_TOLERANCE) * height / h_ref:
+        # a curb: the rear shanks and bumper reach below the hips; the reference robot's own
+        # limit is s20c (0.15 m at 0.2 m/s, 65 % of its hip height: shanks on the corner)
+        out.append(
+            f"the {height:.2f} m curb is {height / h_own:.0%} of this robot's standing hip height {h_own:.3f} m "
+            f"({height / h_ref:.0%} of the reference robot's {h_ref:.3f} m, which already touches a curb of "
+            f"{0.15 / h_ref:.0%} at 0.2 m/s, s20c): its rear shanks and bumper meet the corner"
+        )
+    inertia = _pitch_inertia_ratio(ref, own)
+    if height >= h_ref and 0.45 <= speed < 0.72 and abs(inertia - 1.0) > SIZE_TOLERANCE:
+        # measured on the variants of tests/robot_variants.py (seed 0, off 0.3 / 0.5 / 1 m): the bigger
+        # one falls off 0.5 and 1 m (|pitch| peaks 44 / 54 deg), the smaller one off all three (48-86 deg)
+        out.append(
+            f"rolling off the {height:.2f} m edge at {speed:.1f} m/s the edge push (hip poses from this robot's legs) "
+            "keeps the reference robot's timing, speed window and brace gains (JumpConfig push_s, push_min/max_speed_m_s, "
+            f"air_pitch_kp/kd), tuned on its pitch inertia; this robot's is {inertia:.2f}x that (M·h²), "
+            "(measured on the variants of tests/robot_variants.py, seed 0: they land nose-up and fall, |pitch| peaks "
+            "44-86 deg, where the reference robot peaks at 44 deg and stays up)"
+        )
+    return out
+
+
+#: Criteria that judge the support-force estimate against the static wheel load.
+SUPPORT_METRICS = frozenset({"support_rms_err_frac", "false_liftoffs"})
+
+
+def _support_reasons(scenario: Any, ref: dict, own: dict) -> list[str]:
+    """The F_N estimate's error is the hip motors' torque-reading error over the leg's lever: the
+    same motors on a lighter robot with shorter legs weigh more against its wheel load."""
+    if not any(c.metric in SUPPORT_METRICS for c in scenario.criteria):
+        return []
+    share = (_total_mass_kg(ref) * float(ref["keyframe"]["standing_l0_m"])) / (
+        _total_mass_kg(own) * float(own["keyframe"]["standing_l0_m"])
+    )
+    if share <= 1.0 + SIZE_TOLERANCE:
+        return []
+    return [
+        f"its support-force criteria are relative to the static wheel load, and the F_N estimate's error comes from the "
+        f"hip motors' torque readings (the same motors, the typical plant's offsets in N·m) over the leg's lever: on this "
+        f"robot's load x standing leg that error weighs {share:.2f}x what it does on the reference robot "
+        "(measured on the smaller variant, seed 0: F_N RMS error 0.053 of the load against the reference's 0.048; "
+        "one false lift-off on the bumps)"
+    ]
 
 
 def governed_top_speed_m_s(robot: RobotDir) -> float:

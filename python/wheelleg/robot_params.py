@@ -12,6 +12,7 @@ readers print it and exit 2.
 from __future__ import annotations
 
 import math
+import numbers
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -37,7 +38,11 @@ class ParamError(ValueError):
 
 @dataclass(frozen=True)
 class Spec:
-    """Type and range of one key: kind 'float', 'int', 'bool', 'str' or 'floats' (a list)."""
+    """Type and range of one key: kind 'float', 'int', 'bool', 'str' or 'floats' (a list).
+
+    The one key checker of the project: params.toml and the design config (here), a robot
+    variant's keys (wheelleg.sim.variant) and the plant model's (wheelleg.sim.plant_model)
+    are all `Spec`s checked by `check_value`."""
 
     kind: str = "float"
     lo: float = -math.inf
@@ -45,8 +50,15 @@ class Spec:
     lo_open: bool = False  # lo itself excluded
     length: int | None = None  # 'floats': exact length (None: at least one)
     choices: tuple[str, ...] = ()
+    optional: bool = False  # None allowed (a default decided elsewhere)
+    doc: str = ""  # what the key means (units), appended to the error
+
+    @property
+    def boolean(self) -> bool:
+        return self.kind == "bool"
 
     def describe(self) -> str:
+        """What a valid value is, as the error message says it ("a number in [0.1, 10]")."""
         if self.kind == "str":
             return f"one of {', '.join(self.choices)}"
         if self.kind == "bool":
@@ -55,10 +67,17 @@ class Spec:
         what = "an integer" if self.kind == "int" else "a number"
         if self.kind == "floats":
             what = ""
-        lo = "" if self.lo == -math.inf else f"{'>' if self.lo_open else '>='} {self.lo:g}"
-        hi = "" if self.hi == math.inf else f"<= {self.hi:g}"
-        rng = " and ".join(s for s in (lo, hi) if s)
+        if not self.lo_open and math.isfinite(self.lo) and math.isfinite(self.hi):
+            rng = f"in [{self.lo:g}, {self.hi:g}]"
+        else:
+            lo = "" if self.lo == -math.inf else f"{'>' if self.lo_open else '>='} {self.lo:g}"
+            hi = "" if self.hi == math.inf else f"<= {self.hi:g}"
+            rng = " and ".join(s for s in (lo, hi) if s)
         return (n + (what + " " if what else "") + rng).strip() or "a number"
+
+    def valid(self) -> str:
+        """The error's "must be ..." text, with the key's meaning."""
+        return f"must be {self.describe()}" + (f" ({self.doc})" if self.doc else "") + (" or absent" if self.optional else "")
 
 
 POS = Spec(lo=0.0, lo_open=True)
@@ -175,27 +194,35 @@ def _table(doc: dict, dotted: str) -> Any:
 
 
 def _is_number(v: object) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+    """A finite real number, not a bool (numpy scalars count: campaigns draw them)."""
+    return isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v)
 
 
-def _check_value(path: Path, key: str, v: object, spec: Spec) -> None:
-    bad = ParamError(path, key, v, f"must be {spec.describe()}")
+def check_value(path: Path | str, key: str, v: object, spec: Spec) -> Any:
+    """`v` checked against `spec` (ParamError naming `path`, `key`, `v` and the valid range);
+    returns it normalised: a float, an int, a tuple of floats ('floats'), a bool, a str or None."""
+    bad = ParamError(path, key, v, spec.valid())
+    if v is None and spec.optional:
+        return None
     if spec.kind == "bool":
         if not isinstance(v, bool):
             raise bad
-        return
+        return v
     if spec.kind == "str":
         if v not in spec.choices:
             raise bad
-        return
-    if spec.kind == "int" and (not isinstance(v, int) or isinstance(v, bool)):
+        return v
+    if spec.kind == "int" and (not isinstance(v, numbers.Integral) or isinstance(v, bool)):
         raise bad
-    if spec.kind == "floats" and (not isinstance(v, list) or (len(v) != spec.length if spec.length else not v)):
+    if spec.kind == "floats" and (not isinstance(v, (list, tuple)) or (len(v) != spec.length if spec.length else not v)):
         raise bad
-    values: list = cast(list, v) if spec.kind == "floats" else [v]
-    for x in values:
+    values: list = list(cast(list, v)) if spec.kind == "floats" else [v]
+    for i, x in enumerate(values):
         if not _is_number(x) or x > spec.hi or x < spec.lo or (spec.lo_open and x == spec.lo):
-            raise bad
+            raise bad if spec.kind != "floats" else ParamError(path, f"{key}[{i}]", x, spec.valid())
+    if spec.kind == "floats":
+        return tuple(float(x) for x in values)
+    return int(cast(int, v)) if spec.kind == "int" else float(cast(float, v))
 
 
 def check_schema(doc: dict, path: Path | str, schema: dict[str, dict[str, Spec]], optional: frozenset[str] = frozenset()) -> None:
@@ -219,7 +246,7 @@ def check_schema(doc: dict, path: Path | str, schema: dict[str, dict[str, Spec]]
                 if name in optional:
                     continue
                 raise ParamError(path, f"[{name}] {k}", NO_VALUE, f"missing; must be {spec.describe()}")
-            _check_value(path, f"[{name}] {k}", table[k], spec)
+            check_value(path, f"[{name}] {k}", table[k], spec)
 
 
 # ---------------------------------------------------------------------------

@@ -166,7 +166,7 @@ def test_a_vector_key_distribution_draws_each_element_alone(tmp_path):
         assert off == tuple(run.params[f"plant.hip_encoder_offset_rad[{i}]"] for i in range(4))
         assert run.scenario.robot is not None and all(abs(v) <= 0.005 for v in run.scenario.robot.imu_offset_m)
     path.write_text(GOOD + '[plant]\nhip_encoder_offset_rad = { dist = "uniform", low = -0.5, high = 0.0 }\n')
-    with pytest.raises(CampaignError, match=r"plant.hip_encoder_offset_rad: must lie in \[-0.2, 0.2\]"):
+    with pytest.raises(CampaignError, match=r"plant.hip_encoder_offset_rad: must be 4 numbers, each in \[-0.2, 0.2\]"):
         load_campaign(path)
 
 

@@ -39,7 +39,7 @@ def test_the_accelerometer_carries_the_lever_arm():
 
 
 def test_a_bad_imu_offset_is_named():
-    with pytest.raises(VariantError, match=r"imu_offset_m: must be in \[-0.2, 0.2\] \(got 0.5\)"):
+    with pytest.raises(VariantError, match=r"RobotVariant: imu_offset_m\[0\] = 0.5: must be 3 numbers, each in \[-0.2, 0.2\]"):
         RobotVariant(imu_offset_m=(0.5, 0.0, 0.0))
-    with pytest.raises(VariantError, match=r"imu_offset_m: must be a list of 3 numbers"):
+    with pytest.raises(VariantError, match=r"imu_offset_m = 0.05: must be 3 numbers"):
         RobotVariant.from_dict({"imu_offset_m": 0.05})

@@ -32,7 +32,7 @@ BASE = 'description = "x"\nscene = "scene.xml"\nduration_s = 1.0\n[[criterion]]\
     ],
 )
 def test_bad_plant_model_keys_are_named(table, key, value):
-    with pytest.raises(PlantModelError, match=rf"{key}: .*\(got {value}\)"):
+    with pytest.raises(PlantModelError, match=rf"PlantModel: {key} = {value}: "):
         PlantModel.from_dict(table)
 
 
@@ -49,7 +49,7 @@ def test_scenario_plant_table_takes_the_models_and_names_file_key_and_value(tmp_
     good.write_text(BASE + '[plant]\npreset = "ideal"\nhip_current_tau_s = 0.0005\n')
     assert load_scenario(good).plant_model == PlantModel(hip_current_tau_s=0.0005)
     for extra, match in (
-        ("[plant]\nhip_strength = 0.1\n", r"plant.hip_strength: must lie in \[0.5, 1.5\].*\(got 0.1\)"),
+        ("[plant]\nhip_strength = 0.1\n", r"plant.hip_strength: must be a number in \[0.5, 1.5\].*\(got 0.1\)"),
         ("[plant]\nimu_misalignment_rad = 0.02\n", r"plant.imu_misalignment_rad: must be a list of 3 numbers \(got 0.02\)"),
         ("[plant]\nlatency_s = 0.003\nlatency_periods = 2\n", r"plant.latency_s: latency_s replaces latency_periods"),
         ("[plant]\nlatency_ms = 3\n", r"plant.latency_ms: unknown plant key"),
@@ -144,5 +144,5 @@ def test_the_default_plant_is_the_ideal_one():
     assert Simulation(plant=PlantModel()).plant_model.ideal
     a, b = _balance(None, 0.3), _balance(PlantModel(), 0.3)  # type: ignore[arg-type]
     assert all(np.array_equal(a[k], b[k]) for k in a)
-    with pytest.raises(PlantModelError, match=r"hip_strength: must lie in .*\(got 2.0\)"):
+    with pytest.raises(PlantModelError, match=r"PlantModel: hip_strength = 2.0: must be a number in \[0.5, 1.5\]"):
         Simulation(plant={"hip_strength": 2.0})

@@ -28,13 +28,13 @@ BASE = 'description = "x"\nscene = "scene.xml"\nduration_s = 1.0\n[[criterion]]\
     ],
 )
 def test_bad_part_model_keys_are_named(table, key, value):
-    with pytest.raises(PlantModelError, match=rf"{key}: .*\(got {value}\)"):
+    with pytest.raises(PlantModelError, match=rf"PlantModel: {key} = {value}: "):
         PlantModel.from_dict(table)
 
 
 def test_presets_and_the_scenario_plant_table(tmp_path):
     assert PlantModel.preset("ideal").ideal and PlantModel.preset("typical") == PlantModel(**TYPICAL)
-    with pytest.raises(PlantModelError, match=r"preset: must be one of ideal, typical \(got 'real'\)"):
+    with pytest.raises(PlantModelError, match=r"PlantModel: preset = 'real': must be one of ideal, typical"):
         Simulation(plant="real")
     f = tmp_path / "p.toml"
     f.write_text(BASE + '[plant]\npreset = "typical"\nhip_backlash_rad = 0.01\n')
@@ -44,7 +44,7 @@ def test_presets_and_the_scenario_plant_table(tmp_path):
     assert load_scenario(f).plant_model.latency_s is None  # whole periods asked for
     for extra, match in (
         ('[plant]\npreset = "real"\n', r"plant.preset: must be one of ideal, typical \(got 'real'\)"),
-        ("[plant]\ncan_timing = 1\n", r"plant.can_timing: must be true or false \(got 1\)"),
+        ("[plant]\ncan_timing = 1\n", r"plant.can_timing: must be true or false .*\(got 1\)"),
         ("[plant]\nbattery_open_circuit_v = 24.0\nbattery_voltage_scale = 0.9\n", r"plant.battery_voltage_scale: the battery model"),
     ):
         f.write_text(BASE + extra)

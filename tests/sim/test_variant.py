@@ -171,7 +171,7 @@ def test_wheel_radius_error_changes_tyre_inertia_and_standing_height(nominal):
     ],
 )
 def test_bad_robot_keys_are_named(table, key, value):
-    with pytest.raises(VariantError, match=rf"{key}: .*\(got {value}\)"):
+    with pytest.raises(VariantError, match=rf"RobotVariant: {key} = {value}: "):
         RobotVariant.from_dict(table)
 
 
@@ -182,7 +182,7 @@ def test_scenario_robot_table_errors_name_file_key_and_value(tmp_path):
         "[robot]\nfloor_friction = -0.3\n"
         '[[criterion]]\nmetric = "fell"\nop = "=="\nthreshold = false\n'
     )
-    with pytest.raises(ScenarioError, match=rf"{path}: robot.floor_friction: must be in .*\(got -0.3\)"):
+    with pytest.raises(ScenarioError, match=rf"{path}: robot.floor_friction: must be a number in \[0.01, 5\] .*\(got -0.3\)"):
         load_scenario(path)
 
 

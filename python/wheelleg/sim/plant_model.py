@@ -72,38 +72,43 @@ over-temperature fault, the measured CAN load), NaN where a model is off.
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 from typing import Any
+
+from wheelleg.robot_params import NO_VALUE, ParamError, Spec
+from wheelleg.robot_params import check_value as check_key
 
 #: hips are motors 0..4, wheels 4..6 (MOTOR_JOINTS order)
 N_HIPS = 4
 N_WHEELS = 2
 
 
-class PlantModelError(ValueError):
-    """A bad plant-model key or value; `key` and `value` name them."""
-
-    def __init__(self, key: str, msg: str, value: Any = None):
-        self.key, self.value, self.msg = key, value, msg
-        got = "" if value is None else f" (got {value!r})"
-        super().__init__(f"{key}: {msg}{got}")
+#: What a PlantModel's errors name as their source when no file holds the keys (a scenario's or
+#: a campaign's loader names its file instead).
+SOURCE = "PlantModel"
 
 
-@dataclass(frozen=True)
-class Rule:
-    """A key's sane range (outside it a value is a typo, not a robot) and its one-line meaning."""
+class PlantModelError(ParamError):
+    """A bad plant-model key or value; `key`, `value` and `msg` (what is valid) name them."""
 
-    lo: float
-    hi: float
-    doc: str
-    length: int = 0  # > 0: a list of that many numbers
-    optional: bool = False  # None allowed (latency_s: whole periods instead)
-    boolean: bool = False  # true / false, not a number
+    def __init__(self, key: str, msg: str, value: Any = None, path: str = SOURCE):
+        super().__init__(path, key, NO_VALUE if value is None else value, msg)
+        self.value, self.msg = value, msg
+
+
+def Rule(lo: float, hi: float, doc: str, length: int = 0, optional: bool = False, boolean: bool = False) -> Spec:  # noqa: N802
+    """A key's sane range (outside it a value is a typo, not a robot) and its one-line meaning, as
+    the project's one key checker's Spec (wheelleg.robot_params): `length` > 0 a list of that
+    many numbers, `optional` None allowed (latency_s: whole periods instead), `boolean` true/false."""
+    if boolean:
+        return Spec("bool", doc=doc)
+    if length:
+        return Spec("floats", lo, hi, length=length, doc=doc, optional=optional)
+    return Spec(lo=lo, hi=hi, doc=doc, optional=optional)
 
 
 #: Every PlantModel key: range, meaning (units in the name).
-RULES: dict[str, Rule] = {
+RULES: dict[str, Spec] = {
     "hip_current_tau_s": Rule(0.0, 0.01, "hip current loop time constant, s"),
     "wheel_current_tau_s": Rule(0.0, 0.01, "wheel current loop time constant, s"),
     "hip_strength": Rule(0.5, 1.5, "hip applied per commanded torque"),
@@ -141,29 +146,15 @@ MOTOR_RATED_V = 24.0
 
 
 def check_model_value(key: str, value: Any) -> Any:
-    """One PlantModel value, checked (PlantModelError names the key and the value)."""
+    """One PlantModel value, checked (PlantModelError, a ParamError, names the key, the value and
+    the valid range); lists come back as tuples."""
     rule = RULES.get(key)
     if rule is None:
         raise PlantModelError(key, f"unknown plant model key; allowed: {', '.join(RULES)}", value)
-    if value is None and rule.optional:
-        return None
-    if rule.boolean:
-        if not isinstance(value, bool):
-            raise PlantModelError(key, "must be true or false", value)
-        return value
-    if rule.length:
-        if not isinstance(value, (list, tuple)) or len(value) != rule.length:
-            raise PlantModelError(key, f"must be a list of {rule.length} numbers", value)
-        return tuple(_number(f"{key}[{i}]", v, rule) for i, v in enumerate(value))
-    return _number(key, value, rule)
-
-
-def _number(key: str, value: Any, rule: Rule) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise PlantModelError(key, "must be a finite number", value)
-    if not rule.lo <= value <= rule.hi:
-        raise PlantModelError(key, f"must lie in [{rule.lo:g}, {rule.hi:g}] ({rule.doc})", value)
-    return float(value)
+    try:
+        return check_key(SOURCE, key, value, rule)
+    except ParamError as e:
+        raise PlantModelError(e.key, e.valid, e.value) from None
 
 
 @dataclass(frozen=True)

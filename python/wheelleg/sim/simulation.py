@@ -243,6 +243,8 @@ class Simulation:
         self._streams = self._new_streams()
         #: the emulated robot and its loop (rust/sil)
         self.plant = wheelleg._native.Plant(self.model, self.data, self._plant_config(quantise, envelope), self._streams.biases)
+        if command_source == "remote" and self.robot_dir is not None:
+            self.plant.set_remote_robot(self.robot_dir)  # the firmware's mapper: this robot's leg range
         self.reset()
 
     def _new_streams(self) -> RandomStreams:

@@ -41,7 +41,6 @@ imu_offset_m           [0, 0, 0]  the IMU's position off the hip-line midpoint (
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -50,6 +49,8 @@ import mujoco
 import numpy as np
 
 from wheelleg import model as wm
+from wheelleg.robot_params import NO_VALUE, ParamError, Spec
+from wheelleg.robot_params import check_value as check_key
 
 #: Bodies whose mass link_mass_scale scales: the bodies of the hip and knee joints (thighs and
 #: shanks; the wheel-motor housing rides on the rear shank).
@@ -63,45 +64,45 @@ PAYLOAD_BODY = "payload"
 IMU_SITE = "imu"
 
 
-class VariantError(ValueError):
-    """A bad variant key or value; `key` and `value` name them."""
-
-    def __init__(self, key: str, msg: str, value: Any = None):
-        self.key, self.value, self.msg = key, value, msg
-        got = "" if value is None else f" (got {value!r})"
-        super().__init__(f"{key}: {msg}{got}")
+#: What a RobotVariant's errors name as their source when no file holds the keys (a scenario's or
+#: a campaign's loader names its file instead).
+SOURCE = "RobotVariant"
 
 
-@dataclass(frozen=True)
-class _Rule:
-    lo: float
-    hi: float
-    doc: str
-    optional: bool = False  # None allowed (floor_friction, tyre_friction: the scene's value)
+class VariantError(ParamError):
+    """A bad variant key or value; `key`, `value` and `msg` (what is valid) name them."""
+
+    def __init__(self, key: str, msg: str, value: Any = None, path: str = SOURCE):
+        super().__init__(path, key, NO_VALUE if value is None else value, msg)
+        self.value, self.msg = value, msg
+
+
+def _range(lo: float, hi: float, doc: str, optional: bool = False) -> Spec:
+    return Spec(lo=lo, hi=hi, doc=doc, optional=optional)
 
 
 #: Scalar keys: the sane range of each (a variant outside it is a typo, not a robot).
-SCALAR_KEYS: dict[str, _Rule] = {
-    "body_mass_scale": _Rule(0.1, 10.0, "base body mass and inertia ×"),
-    "com_x_m": _Rule(-0.1, 0.1, "base CoM shift x, m"),
-    "com_y_m": _Rule(-0.1, 0.1, "base CoM shift y, m"),
-    "com_z_m": _Rule(-0.1, 0.1, "base CoM shift z, m"),
-    "payload_kg": _Rule(0.0, 20.0, "payload mass, kg"),
-    "payload_x_m": _Rule(-1.0, 1.0, "payload centre x over the plate, m"),
-    "payload_y_m": _Rule(-1.0, 1.0, "payload centre y over the plate, m"),
-    "payload_height_m": _Rule(0.0, 1.0, "gap plate top → payload bottom, m"),
-    "link_mass_scale": _Rule(0.1, 10.0, "leg link mass and inertia ×"),
-    "floor_friction": _Rule(0.01, 5.0, "sliding μ of contacts with the world", optional=True),
-    "tyre_friction": _Rule(0.01, 5.0, "sliding μ of the tyres' contacts", optional=True),
-    "hip_friction_nm": _Rule(0.0, 12.0, "hip Coulomb friction, N·m"),
-    "hip_damping_nm_s": _Rule(0.0, 10.0, "hip viscous damping, N·m·s/rad"),
-    "wheel_friction_nm": _Rule(0.0, 6.0, "wheel bearing Coulomb friction, N·m"),
-    "wheel_radius_error_m": _Rule(-0.01, 0.01, "tyre radius error, m"),
+SCALAR_KEYS: dict[str, Spec] = {
+    "body_mass_scale": _range(0.1, 10.0, "base body mass and inertia ×"),
+    "com_x_m": _range(-0.1, 0.1, "base CoM shift x, m"),
+    "com_y_m": _range(-0.1, 0.1, "base CoM shift y, m"),
+    "com_z_m": _range(-0.1, 0.1, "base CoM shift z, m"),
+    "payload_kg": _range(0.0, 20.0, "payload mass, kg"),
+    "payload_x_m": _range(-1.0, 1.0, "payload centre x over the plate, m"),
+    "payload_y_m": _range(-1.0, 1.0, "payload centre y over the plate, m"),
+    "payload_height_m": _range(0.0, 1.0, "gap plate top → payload bottom, m"),
+    "link_mass_scale": _range(0.1, 10.0, "leg link mass and inertia ×"),
+    "floor_friction": _range(0.01, 5.0, "sliding μ of contacts with the world", optional=True),
+    "tyre_friction": _range(0.01, 5.0, "sliding μ of the tyres' contacts", optional=True),
+    "hip_friction_nm": _range(0.0, 12.0, "hip Coulomb friction, N·m"),
+    "hip_damping_nm_s": _range(0.0, 10.0, "hip viscous damping, N·m·s/rad"),
+    "wheel_friction_nm": _range(0.0, 6.0, "wheel bearing Coulomb friction, N·m"),
+    "wheel_radius_error_m": _range(-0.01, 0.01, "tyre radius error, m"),
 }
 #: 3-vector keys: each component's sane range and the meaning.
-VECTOR_KEYS: dict[str, _Rule] = {
-    "payload_size_m": _Rule(1e-3, 1.0, "box edges x, y, z, m"),
-    "imu_offset_m": _Rule(-0.2, 0.2, "IMU position off the hip-line midpoint x, y, z, m"),
+VECTOR_KEYS: dict[str, Spec] = {
+    "payload_size_m": Spec("floats", 1e-3, 1.0, length=3, doc="box edges x, y, z, m"),
+    "imu_offset_m": Spec("floats", -0.2, 0.2, length=3, doc="IMU position off the hip-line midpoint x, y, z, m"),
 }
 
 
@@ -149,27 +150,16 @@ class RobotVariant:
         return self == RobotVariant()
 
 
-def check_value(key: str, value: Any) -> Any:
-    """A robot key's value, checked (floats as float, payload_size_m as a 3-tuple); VariantError if bad."""
-    if key in VECTOR_KEYS:
-        vr = VECTOR_KEYS[key]
-        if not isinstance(value, (list, tuple)) or len(value) != 3:
-            raise VariantError(key, f"must be a list of 3 numbers ({vr.doc})", value)
-        return tuple(_number(key, v, vr.lo, vr.hi) for v in value)
-    rule = SCALAR_KEYS.get(key)
-    if rule is None:
-        raise VariantError(key, f"unknown robot key; allowed: {', '.join(sorted([*SCALAR_KEYS, *VECTOR_KEYS]))}", value)
-    if value is None and rule.optional:
-        return None
-    return _number(key, value, rule.lo, rule.hi)
-
-
-def _number(key: str, value: Any, lo: float, hi: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) or not math.isfinite(value):
-        raise VariantError(key, "must be a finite number", value)
-    if not lo <= float(value) <= hi:
-        raise VariantError(key, f"must be in [{lo:g}, {hi:g}]", value)
-    return float(value)
+def check_value(key: str, value: Any, path: str = SOURCE) -> Any:
+    """A robot key's value, checked (floats as float, payload_size_m as a 3-tuple); VariantError
+    (a ParamError: source, key, value and the valid range) if bad."""
+    spec = SCALAR_KEYS.get(key) or VECTOR_KEYS.get(key)
+    if spec is None:
+        raise VariantError(key, f"unknown robot key; allowed: {', '.join(sorted([*SCALAR_KEYS, *VECTOR_KEYS]))}", value, path)
+    try:
+        return check_key(path, key, value, spec)
+    except ParamError as e:
+        raise VariantError(e.key, e.valid, e.value, path) from None
 
 
 def as_variant(robot: RobotVariant | dict[str, Any] | None) -> RobotVariant | None:

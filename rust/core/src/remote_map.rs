@@ -33,6 +33,8 @@
 use crate::controller::Command;
 use crate::gains::{GAINS, ROBOT};
 use crate::protocol::dbus::{keys, RemoteState, Switch};
+use crate::robot::RobotParams;
+use crate::schedule::GainTable;
 
 /// Largest period the mapper integrates over (s); longer calls count as this.
 pub const MAX_DT_S: f32 = 0.1;
@@ -75,24 +77,31 @@ pub struct RemoteMapConfig {
 }
 
 impl RemoteMapConfig {
-    /// The defaults of the table in the module docs.
-    pub const DEFAULT: RemoteMapConfig = RemoteMapConfig {
-        deadband: 0.05,
-        max_speed_m_s: 1.5,
-        max_yaw_rate_rad_s: 3.0,
-        leg_rate_m_s: 0.2,
-        leg_min_m: GAINS.l0_min_m,
-        leg_max_m: GAINS.l0_max_m,
-        leg_start_m: ROBOT.standing_l0_m,
-        max_pitch_rad: 0.25,
-        max_roll_rad: 0.15,
-        key_pitch_rate_rad_s: 0.5,
-        posture_rate_rad_s: 1.0,
-        offline_speed_decel_m_s2: 1.5,
-        offline_yaw_decel_rad_s2: 6.0,
-        offline_disable_s: 2.0,
-        turn_compensation: true,
-    };
+    /// The defaults of the table in the module docs, for the compiled-in robot.
+    pub const DEFAULT: RemoteMapConfig = RemoteMapConfig::for_robot(&ROBOT, &GAINS);
+
+    /// The mapper of the robot described by `robot` and `gains`: the leg-height
+    /// set point moves within its gain table's leg range and starts at its
+    /// standing leg; the rest (the operator's feel of the sticks) is the table's.
+    pub const fn for_robot(robot: &RobotParams, gains: &GainTable) -> RemoteMapConfig {
+        RemoteMapConfig {
+            deadband: 0.05,
+            max_speed_m_s: 1.5,
+            max_yaw_rate_rad_s: 3.0,
+            leg_rate_m_s: 0.2,
+            leg_min_m: gains.l0_min_m,
+            leg_max_m: gains.l0_max_m,
+            leg_start_m: robot.standing_l0_m,
+            max_pitch_rad: 0.25,
+            max_roll_rad: 0.15,
+            key_pitch_rate_rad_s: 0.5,
+            posture_rate_rad_s: 1.0,
+            offline_speed_decel_m_s2: 1.5,
+            offline_yaw_decel_rad_s2: 6.0,
+            offline_disable_s: 2.0,
+            turn_compensation: true,
+        }
+    }
 }
 
 impl Default for RemoteMapConfig {

@@ -30,7 +30,7 @@ fn starts_released_disarmed_with_default_leg() {
     let c = m.command();
     assert!(!c.enable && !c.jump && c.turn_compensation);
     assert_eq!((c.speed_m_s, c.yaw_rate_rad_s, c.pitch_rad, c.roll_rad), (0.0, 0.0, 0.0, 0.0));
-    assert_eq!(c.leg_length_m, 0.18);
+    assert_eq!(c.leg_length_m, ROBOT.standing_l0_m);
     assert_eq!(Link::Holding.name(), "holding");
 }
 
@@ -95,12 +95,12 @@ fn right_stick_x_right_turns_right_with_negative_yaw_rate() {
 fn left_stick_y_integrates_leg_length_at_0_2_m_s_within_the_gain_range() {
     let up = RemoteState { left_y: 1.0, ..remote(Switch::Down, Switch::Middle) };
     let (mut m, c) = armed_with(&up);
-    assert!(close(c.leg_length_m, 0.18 + 0.2 * DT));
+    assert!(close(c.leg_length_m, ROBOT.standing_l0_m + 0.2 * DT));
     // 0.25 s at full deflection: +0.05 m (one more period already ran).
     for _ in 0..124 {
         m.update(Some(&up), DT);
     }
-    assert!(close(m.command().leg_length_m, 0.23), "{}", m.command().leg_length_m);
+    assert!(close(m.command().leg_length_m, ROBOT.standing_l0_m + 0.05), "{}", m.command().leg_length_m);
     // Saturates at the table's maximum.
     for _ in 0..1000 {
         m.update(Some(&up), DT);
@@ -120,6 +120,26 @@ fn left_stick_y_integrates_leg_length_at_0_2_m_s_within_the_gain_range() {
     let before = m.command().leg_length_m;
     m.update(Some(&posture), 0.05);
     assert_eq!(m.command().leg_length_m, before);
+}
+
+#[test]
+fn another_robot_gets_its_own_leg_range_and_standing_leg() {
+    let robot = RobotParams { standing_l0_m: 0.15, ..ROBOT };
+    let gains = GainTable { l0_min_m: 0.09, l0_max_m: 0.2, ..GAINS };
+    let cfg = RemoteMapConfig::for_robot(&robot, &gains);
+    assert_eq!((cfg.leg_min_m, cfg.leg_max_m, cfg.leg_start_m), (0.09, 0.2, 0.15));
+    assert_eq!(
+        RemoteMapConfig { leg_min_m: 0.0, leg_max_m: 0.0, leg_start_m: 0.0, ..cfg },
+        RemoteMapConfig { leg_min_m: 0.0, leg_max_m: 0.0, leg_start_m: 0.0, ..RemoteMapConfig::DEFAULT }
+    );
+    let mut m = RemoteMapper::new(cfg);
+    assert_eq!(m.command().leg_length_m, 0.15);
+    m.update(Some(&remote(Switch::Down, Switch::Down)), DT);
+    let up = RemoteState { left_y: 1.0, ..remote(Switch::Down, Switch::Middle) };
+    for _ in 0..1000 {
+        m.update(Some(&up), DT);
+    }
+    assert_eq!(m.command().leg_length_m, 0.2);
 }
 
 #[test]

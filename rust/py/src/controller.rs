@@ -154,7 +154,8 @@ pub struct PyCommand {
     enable: bool,
     speed_m_s: f32,
     yaw_rate_rad_s: f32,
-    leg_length_m: f32,
+    /// None: the standing leg length of the robot the controller stepping it is built for.
+    leg_length_m: Option<f32>,
     pitch_rad: f32,
     roll_rad: f32,
     turn_compensation: bool,
@@ -168,7 +169,7 @@ impl PyCommand {
             enable: c.enable,
             speed_m_s: c.speed_m_s,
             yaw_rate_rad_s: c.yaw_rate_rad_s,
-            leg_length_m: c.leg_length_m,
+            leg_length_m: Some(c.leg_length_m),
             pitch_rad: c.pitch_rad,
             roll_rad: c.roll_rad,
             turn_compensation: c.turn_compensation,
@@ -176,12 +177,13 @@ impl PyCommand {
         }
     }
 
-    fn core(&self) -> Command {
+    /// The core command, a leg length of None being `standing_l0_m` (m), the robot's.
+    fn core(&self, standing_l0_m: f32) -> Command {
         Command {
             enable: self.enable,
             speed_m_s: self.speed_m_s,
             yaw_rate_rad_s: self.yaw_rate_rad_s,
-            leg_length_m: self.leg_length_m,
+            leg_length_m: self.leg_length_m.unwrap_or(standing_l0_m),
             pitch_rad: self.pitch_rad,
             roll_rad: self.roll_rad,
             turn_compensation: self.turn_compensation,
@@ -193,13 +195,13 @@ impl PyCommand {
 #[pymethods]
 impl PyCommand {
     #[new]
-    #[pyo3(signature = (enable=false, speed_m_s=0.0, yaw_rate_rad_s=0.0, leg_length_m=wheelleg_core::gains::ROBOT.standing_l0_m, pitch_rad=0.0, roll_rad=0.0, turn_compensation=true, jump=false))]
+    #[pyo3(signature = (enable=false, speed_m_s=0.0, yaw_rate_rad_s=0.0, leg_length_m=None, pitch_rad=0.0, roll_rad=0.0, turn_compensation=true, jump=false))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         enable: bool,
         speed_m_s: f32,
         yaw_rate_rad_s: f32,
-        leg_length_m: f32,
+        leg_length_m: Option<f32>,
         pitch_rad: f32,
         roll_rad: f32,
         turn_compensation: bool,
@@ -211,7 +213,7 @@ impl PyCommand {
     fn __repr__(&self) -> String {
         format!(
             "Command(enable={}, speed_m_s={}, yaw_rate_rad_s={}, leg_length_m={}, pitch_rad={}, roll_rad={}, turn_compensation={}, jump={})",
-            self.enable, self.speed_m_s, self.yaw_rate_rad_s, self.leg_length_m, self.pitch_rad, self.roll_rad,
+            self.enable, self.speed_m_s, self.yaw_rate_rad_s, self.leg_length_m.map_or("None".to_string(), |l| l.to_string()), self.pitch_rad, self.roll_rad,
             self.turn_compensation, self.jump
         )
     }
@@ -229,7 +231,8 @@ type StepOut<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f32>>);
 
 impl PyController {
     fn run<'py>(&mut self, py: Python<'py>, frame: &SensorFrame, command: &PyCommand, dt: f32) -> StepOut<'py> {
-        let (act, tel) = self.inner.step(frame, &command.core(), dt);
+        let standing_l0_m = self.inner.config().robot.standing_l0_m;
+        let (act, tel) = self.inner.step(frame, &command.core(standing_l0_m), dt);
         tel.write_to(&mut self.telemetry);
         let torques: [f64; MOTORS] = act.torque_nm.map(f64::from);
         (torques.to_vec().into_pyarray(py), self.telemetry.to_vec().into_pyarray(py))

@@ -411,6 +411,14 @@ impl PyPlant {
         self.inner.set_remote_state(s).map_err(to_py)
     }
 
+    /// The firmware's remote mapper for `robot` (a robot folder, as `Controller(robot=...)`):
+    /// its leg range and standing leg (issue 20); the compiled-in robot's until called.
+    fn set_remote_robot(&mut self, py: Python<'_>, robot: &Bound<'_, PyAny>) -> PyResult<()> {
+        let cfg = crate::protocol::mapper_config(py, Some(robot))?;
+        self.inner.remote_mut().map_err(to_py)?.set_mapper_config(cfg);
+        Ok(())
+    }
+
     /// The remote's receiver sends frames (True) or not.
     fn set_remote_online(&mut self, online: bool) -> PyResult<()> {
         self.inner.remote_mut().map_err(to_py)?.online = online;

@@ -139,6 +139,17 @@ fn parse_dbus<'py>(py: Python<'py>, frame: &[u8]) -> PyResult<Bound<'py, PyDict>
     state_to_dict(py, &s)
 }
 
+/// The remote mapper's settings for `robot` (see `crate::gains::load_robot`), None: the compiled-in robot.
+pub(crate) fn mapper_config(py: Python<'_>, robot: Option<&Bound<'_, PyAny>>) -> PyResult<RemoteMapConfig> {
+    match robot {
+        Some(r) if !r.is_none() => {
+            let (params, gains) = crate::gains::load_robot(py, r)?;
+            Ok(RemoteMapConfig::for_robot(&params, &gains))
+        }
+        _ => Ok(RemoteMapConfig::DEFAULT),
+    }
+}
+
 /// Remote → Command, one `update` per control period (docs/remote.md).
 #[pyclass(name = "RemoteMapper", module = "wheelleg._native")]
 pub struct PyRemoteMapper {
@@ -147,9 +158,12 @@ pub struct PyRemoteMapper {
 
 #[pymethods]
 impl PyRemoteMapper {
+    /// The mapper of `robot` (a robot folder, as `Controller(robot=...)`): its leg range and
+    /// standing leg; None: the compiled-in robot's.
     #[new]
-    fn new() -> Self {
-        PyRemoteMapper { inner: RemoteMapper::new(RemoteMapConfig::DEFAULT) }
+    #[pyo3(signature = (robot=None))]
+    fn new(py: Python<'_>, robot: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        Ok(PyRemoteMapper { inner: RemoteMapper::new(mapper_config(py, robot)?) })
     }
 
     /// One period of `dt` s: `frame` is the latest DBUS frame while the
@@ -162,11 +176,12 @@ impl PyRemoteMapper {
         Ok(PyCommand::from_core(&c))
     }
 
-    /// The mapper's settings (`RemoteMapConfig::DEFAULT`, SI units) as a dict: the set-point
-    /// ranges a campaign's random commands must stay within.
+    /// The settings of `robot`'s mapper (None: the compiled-in robot's, `RemoteMapConfig::DEFAULT`;
+    /// SI units) as a dict: the set-point ranges a campaign's random commands must stay within.
     #[staticmethod]
-    fn config_dict(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
-        let c = RemoteMapConfig::DEFAULT;
+    #[pyo3(signature = (robot=None))]
+    fn config_dict<'py>(py: Python<'py>, robot: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyDict>> {
+        let c = mapper_config(py, robot)?;
         let d = PyDict::new(py);
         d.set_item("deadband", c.deadband)?;
         d.set_item("max_speed_m_s", c.max_speed_m_s)?;

@@ -52,6 +52,11 @@ impl RemoteLink {
         }
     }
 
+    /// The firmware's mapper set up for another robot (`RemoteMapConfig::for_robot`), back at power-up.
+    pub fn set_mapper_config(&mut self, cfg: RemoteMapConfig) {
+        self.mapper = RemoteMapper::new(cfg);
+    }
+
     /// Back to power-up: no frame, mapper released and disarmed, sticks neutral.
     pub fn reset(&mut self) {
         self.mapper = RemoteMapper::new(*self.mapper.config());

@@ -2,7 +2,7 @@
 
 use super::attitude_aid::AttitudeAidConfig; // attitude aid
 use super::contact::ContactConfig;
-use super::edge::EdgeConfig;
+use super::edge::{edge_hip_poses, EdgeConfig};
 use super::estimator::{TravelBiasConfig, VelocityEstimatorConfig};
 use super::filters::Pid;
 use super::governor::GovernorConfig;
@@ -221,6 +221,47 @@ mod tuned {
         positive_or_one(robot.leg_mass_kg / LEG_MASS_KG * l * l)
     }
 
+    // -- ownrobot (#20): the roll loop's lever and the wheels' load --
+    /// Half track the roll loop was tuned with (m).
+    const HALF_TRACK_M: f32 = 0.1577;
+    /// Whole robot the support-force thresholds were set on (kg).
+    const TOTAL_MASS_KG: f32 = 4.635;
+
+    /// The roll loop (roll rad → leg-length difference m) tilts the body by
+    /// the difference over the track, 2·b: the same roll per radian of error
+    /// takes a difference (gains, integral and output bounds) ∝ b.
+    pub fn half_track_ratio(robot: &RobotParams) -> f32 {
+        positive_or_one(robot.half_track_m / HALF_TRACK_M)
+    }
+
+    /// The lift-off and touchdown thresholds on the support force (N) are
+    /// fractions of the static wheel load (3 N and 12 N of the reference
+    /// robot's 22.7 N per wheel): they scale with the robot's weight.
+    pub fn wheel_load_ratio(robot: &RobotParams) -> f32 {
+        positive_or_one(robot.total_mass_kg / TOTAL_MASS_KG)
+    }
+
+    /// Wheel radius the yaw loop was tuned with (m).
+    const WHEEL_RADIUS_M: f32 = 0.05;
+
+    /// The yaw loop (heading error rad → differential wheel torque N·m) turns
+    /// the robot's yaw inertia, ∝ M·b², through the lever b/r of a wheel
+    /// torque: the same yaw bandwidth takes gains ∝ M·b·r.
+    pub fn yaw_inertia_ratio(robot: &RobotParams) -> f32 {
+        positive_or_one(wheel_load_ratio(robot) * half_track_ratio(robot) * wheel_radius_ratio(robot))
+    }
+
+    /// What a wheel's grip allows in torque, μ·M·g·r / 2: the yaw loop's torque
+    /// bound scales with M·r, so a turn stopping hard does not spin the wheels
+    /// of a lighter robot on smaller wheels (s22b: 47 rad/s at the stop).
+    pub fn traction_torque_ratio(robot: &RobotParams) -> f32 {
+        positive_or_one(wheel_load_ratio(robot) * wheel_radius_ratio(robot))
+    }
+
+    fn wheel_radius_ratio(robot: &RobotParams) -> f32 {
+        positive_or_one(robot.wheel_radius_m / WHEEL_RADIUS_M)
+    }
+
     /// A ratio that is not finite and positive (bad constants) changes nothing.
     fn positive_or_one(r: f32) -> f32 {
         if r.is_finite() && r > 0.0 {
@@ -244,7 +285,8 @@ impl ControllerConfig {
     /// uses the compiled-in ones ([`Default`]), the Python bindings take a
     /// robot's at run time. What follows the robot: its constants and gains,
     /// the hip stop of the motor map, the torque limits, the anti-split
-    /// reference length and the jump's leg lengths ([`JumpConfig::for_leg_range`]).
+    /// reference length, the jump's leg lengths ([`JumpConfig::for_leg_range`]) and the
+    /// edge push's and tuck's hip angles ([`edge_hip_poses`]).
     pub fn for_robot(robot: RobotParams, gains: GainTable) -> Self {
         ControllerConfig {
             robot,
@@ -258,8 +300,14 @@ impl ControllerConfig {
             },
             leg_pid: Pid { kp: 600.0, ki: 300.0, kd: 40.0, i_limit: 20.0, out_limit: 120.0 }
                 .scaled_all(tuned::body_mass_ratio(&robot)),
-            roll_pid: Pid { kp: 0.5, ki: 2.0, kd: 0.03, i_limit: 0.06, out_limit: 0.08 },
-            yaw_pid: Pid { kp: 3.0, ki: 0.0, kd: 0.4, i_limit: 0.0, out_limit: 3.0 },
+            roll_pid: Pid { kp: 0.5, ki: 2.0, kd: 0.03, i_limit: 0.06, out_limit: 0.08 }
+                .scaled_all(tuned::half_track_ratio(&robot)), // ownrobot (#20)
+            // ownrobot (#20): the yaw loop on this robot's yaw inertia and grip
+            yaw_pid: Pid {
+                out_limit: 3.0 * tuned::traction_torque_ratio(&robot),
+                ..Pid { kp: 3.0, ki: 0.0, kd: 0.4, i_limit: 0.0, out_limit: 3.0 }
+                    .scaled(tuned::yaw_inertia_ratio(&robot))
+            },
             split_pid: Pid { kp: 40.0, ki: 0.0, kd: 3.0, i_limit: 0.0, out_limit: 6.0 }
                 .scaled(tuned::swing_inertia_ratio(&robot)),
             split_ref_l0_m: robot.standing_l0_m,
@@ -286,8 +334,16 @@ impl ControllerConfig {
                 ),
                 imu_stuck_s: 0.006,
             },
-            contact: ContactConfig::default(),
-            jump: JumpConfig::for_leg_range(gains.l0_min_m, gains.l0_max_m),
+            // ownrobot (#20): the support-force thresholds as fractions of the wheel load
+            contact: {
+                let (c, r) = (ContactConfig::default(), tuned::wheel_load_ratio(&robot));
+                ContactConfig { liftoff_n: c.liftoff_n * r, touchdown_n: c.touchdown_n * r, ..c }
+            },
+            // -- ownrobot (#20): the edge push/tuck hip angles from the robot's five-bar --
+            jump: {
+                let (push_phi_rad, tuck_phi_rad) = edge_hip_poses(&robot.five_bar, gains.l0_min_m, gains.l0_max_m);
+                JumpConfig { push_phi_rad, tuck_phi_rad, ..JumpConfig::for_leg_range(gains.l0_min_m, gains.l0_max_m) }
+            },
             law: LawConfig::DEFAULT,
             edge: EdgeConfig::DEFAULT,
             attitude_aid: AttitudeAidConfig::default(),
@@ -381,7 +437,12 @@ mod for_robot_tests {
         assert_eq!(c.motors.hip_stop_rad, 0.2);
         assert_eq!((c.limits.hip_torque_nm, c.limits.wheel_torque_nm), (9.0, 4.0));
         assert_eq!(c.split_ref_l0_m, 0.15);
-        assert_eq!(c.jump, JumpConfig::for_leg_range(0.09, 0.21));
+        let (push, tuck) = edge_hip_poses(&robot.five_bar, 0.09, 0.21);
+        assert_eq!(
+            c.jump,
+            JumpConfig { push_phi_rad: push, tuck_phi_rad: tuck, ..JumpConfig::for_leg_range(0.09, 0.21) }
+        );
+        assert_ne!(push, JumpConfig::default().push_phi_rad, "the push follows the leg range");
         assert_eq!(c.jump.crouch_l0_m, 0.09);
     }
 
@@ -401,5 +462,27 @@ mod for_robot_tests {
         assert_eq!(h.split_pid.out_limit, r.split_pid.out_limit, "a torque bound, not a gain");
         // the reference robot: exactly the tuned numbers
         assert_eq!((r.leg_pid.kp, r.leg_pid.i_limit, r.split_pid.kp), (600.0, 20.0, 40.0));
+    }
+
+    #[test]
+    fn roll_yaw_and_contact_follow_the_robot_and_the_reference_keeps_its_tuning() {
+        let r = ControllerConfig::default();
+        // the reference robot: exactly the tuned numbers (every ratio is 1 in f32)
+        assert_eq!((r.roll_pid.kp, r.roll_pid.out_limit, r.yaw_pid.kp, r.yaw_pid.out_limit), (0.5, 0.08, 3.0, 3.0));
+        assert_eq!((r.contact.liftoff_n, r.contact.touchdown_n), (3.0, 12.0));
+        assert_eq!(r.jump.push_phi_rad, JumpConfig::default().push_phi_rad);
+        // smaller: 0.75 x the track, the wheel and the mass
+        let small = RobotParams {
+            half_track_m: 0.75 * ROBOT.half_track_m,
+            wheel_radius_m: 0.75 * ROBOT.wheel_radius_m,
+            total_mass_kg: 0.75 * ROBOT.total_mass_kg,
+            ..ROBOT
+        };
+        let s = ControllerConfig::for_robot(small, GAINS);
+        let close = |a: f32, b: f32| (a - b).abs() < 1e-5 * b.abs().max(1.0);
+        assert!(close(s.roll_pid.kp, 0.75 * 0.5) && close(s.roll_pid.out_limit, 0.75 * 0.08));
+        assert!(close(s.yaw_pid.kp, 0.75 * 0.75 * 0.75 * 3.0) && close(s.yaw_pid.kd, 0.421875 * 0.4));
+        assert!(close(s.yaw_pid.out_limit, 0.75 * 0.75 * 3.0), "the grip bound: M·r");
+        assert!(close(s.contact.liftoff_n, 0.75 * 3.0) && close(s.contact.touchdown_n, 0.75 * 12.0));
     }
 }

@@ -5,6 +5,8 @@
 //! accelerometer, integrated twice), the body's pitch rate and the legs' swing
 //! — not by time since lift-off.
 
+use crate::fivebar::FiveBar;
+
 /// Phase of an unplanned flight (a wheel rolled off something).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum EdgeState {
@@ -167,6 +169,64 @@ impl EdgeConfig {
         settle_leg_length_rate_m_s: 0.1,
         settle_s: 0.1,
     };
+}
+
+/// The edge push's and tuck's hip angles (φ1, φ4) on a robot, derived from its
+/// five-bar and its gain schedule's leg-length range.
+///
+/// They were tuned on the reference robot as hip angles ([`pose::TUNED_PUSH_PHI_RAD`],
+/// [`pose::TUNED_TUCK_PHI_RAD`]); what they mean is a leg pose: the push holds the
+/// virtual leg at L0 0.212 m (64 % of the way up the 0.11-0.27 m range) and
+/// φ0 2.052 rad (0.48 rad behind the body's vertical, the rear thigh near its
+/// stop), the tuck at 0.237 m (80 %) and φ0 1.257 rad (0.31 rad ahead). A robot
+/// gets the same leg poses — the leg length at the same place in its own range,
+/// the same angle to the body — through its own inverse kinematics. Written as
+/// the tuned angles moved by the difference between the robot's and the
+/// reference five-bar's inverse kinematics of that pose, the reference robot
+/// gets its tuned angles back to the bit (the difference is exactly 0), any
+/// other robot the same pose up to the tuned angles' 3-decimal rounding (1e-6 rad).
+/// A pose the robot's legs cannot reach keeps the tuned angles (robot build
+/// checks the leg range against the workspace, so this does not happen for a
+/// validated robot).
+pub fn edge_hip_poses(five_bar: &FiveBar, l0_min_m: f32, l0_max_m: f32) -> ([f32; 2], [f32; 2]) {
+    let moved = |tuned: [f32; 2], l0_fraction: f32, phi0_rad: f32| {
+        let l0_m = l0_min_m + l0_fraction * (l0_max_m - l0_min_m);
+        let tuned_l0_m = pose::TUNED_L0_MIN_M + l0_fraction * (pose::TUNED_L0_MAX_M - pose::TUNED_L0_MIN_M);
+        match (five_bar.inverse(l0_m, phi0_rad), pose::TUNED_FIVE_BAR.inverse(tuned_l0_m, phi0_rad)) {
+            (Ok((p1, p4)), Ok((t1, t4))) => [tuned[0] + (p1 - t1), tuned[1] + (p4 - t4)],
+            _ => tuned,
+        }
+    };
+    (
+        moved(pose::TUNED_PUSH_PHI_RAD, pose::PUSH_L0_FRACTION, pose::PUSH_PHI0_RAD),
+        moved(pose::TUNED_TUCK_PHI_RAD, pose::TUCK_L0_FRACTION, pose::TUCK_PHI0_RAD),
+    )
+}
+
+/// The reference robot the push and tuck were tuned on, and the leg poses its
+/// tuned hip angles give (its forward kinematics of them, f32).
+pub mod pose {
+    use crate::fivebar::FiveBar;
+
+    /// The reference robot's legs as its robot constants hold them (m).
+    pub const TUNED_FIVE_BAR: FiveBar =
+        FiveBar { l1_m: 0.10999958, l2_m: 0.17999962, l3_m: 0.17999962, l4_m: 0.10999958, l5_m: 0.09 };
+    /// The reference robot's gain-schedule leg range (m).
+    pub const TUNED_L0_MIN_M: f32 = 0.11;
+    /// See `TUNED_L0_MIN_M`.
+    pub const TUNED_L0_MAX_M: f32 = 0.27;
+    /// Push hip angles as tuned (rad): rear thigh back near its stop, front thigh down.
+    pub const TUNED_PUSH_PHI_RAD: [f32; 2] = [2.987, 1.405];
+    /// Tuck hip angles as tuned (rad): legs swung forward.
+    pub const TUNED_TUCK_PHI_RAD: [f32; 2] = [1.737, 0.555];
+    /// The push's L0 (0.212285 m) as a place in the tuned range.
+    pub const PUSH_L0_FRACTION: f32 = (0.212_285 - TUNED_L0_MIN_M) / (TUNED_L0_MAX_M - TUNED_L0_MIN_M);
+    /// The push's virtual-leg angle φ0 (rad; π/2 is square to the hip line).
+    pub const PUSH_PHI0_RAD: f32 = 2.051_929;
+    /// The tuck's L0 (0.237380 m) as a place in the tuned range.
+    pub const TUCK_L0_FRACTION: f32 = (0.237_380 - TUNED_L0_MIN_M) / (TUNED_L0_MAX_M - TUNED_L0_MIN_M);
+    /// The tuck's φ0 (rad).
+    pub const TUCK_PHI0_RAD: f32 = 1.256_658;
 }
 
 /// What the edge machine reads in one period.
@@ -337,9 +397,42 @@ impl EdgeMachine {
 
 #[cfg(test)]
 mod tests {
+    #![allow(clippy::float_cmp, clippy::unwrap_used)] // tuned angles are copies, not computations; fixed valid poses
     use super::EdgeEvent::*;
     use super::EdgeState::*;
     use super::*;
+
+    #[test]
+    fn the_reference_robot_gets_its_tuned_push_and_tuck_back_to_the_bit() {
+        let (push, tuck) = edge_hip_poses(&pose::TUNED_FIVE_BAR, pose::TUNED_L0_MIN_M, pose::TUNED_L0_MAX_M);
+        assert_eq!((push, tuck), (pose::TUNED_PUSH_PHI_RAD, pose::TUNED_TUCK_PHI_RAD));
+        // the recorded poses are what the tuned angles give
+        for (phi, frac, phi0) in [
+            (pose::TUNED_PUSH_PHI_RAD, pose::PUSH_L0_FRACTION, pose::PUSH_PHI0_RAD),
+            (pose::TUNED_TUCK_PHI_RAD, pose::TUCK_L0_FRACTION, pose::TUCK_PHI0_RAD),
+        ] {
+            let p = pose::TUNED_FIVE_BAR.forward(phi[0], phi[1]).unwrap();
+            let l0 = pose::TUNED_L0_MIN_M + frac * (pose::TUNED_L0_MAX_M - pose::TUNED_L0_MIN_M);
+            assert!((p.l0_m - l0).abs() < 1e-5 && (p.phi0_rad - phi0).abs() < 1e-5, "{p:?}");
+        }
+    }
+
+    #[test]
+    fn another_robot_gets_the_same_leg_poses_in_its_own_range() {
+        let fb = FiveBar::new(0.12, 0.20, 0.20, 0.12, 0.10).unwrap();
+        let (lo, hi) = (0.13, 0.30);
+        let (push, tuck) = edge_hip_poses(&fb, lo, hi);
+        assert_ne!(push, pose::TUNED_PUSH_PHI_RAD);
+        for (phi, frac, phi0) in
+            [(push, pose::PUSH_L0_FRACTION, pose::PUSH_PHI0_RAD), (tuck, pose::TUCK_L0_FRACTION, pose::TUCK_PHI0_RAD)]
+        {
+            let p = fb.forward(phi[0], phi[1]).unwrap();
+            assert!((p.l0_m - (lo + frac * (hi - lo))).abs() < 2e-4, "L0 {} at {frac}", p.l0_m);
+            assert!((p.phi0_rad - phi0).abs() < 2e-3, "phi0 {}", p.phi0_rad);
+        }
+        // a leg range the legs cannot reach keeps the tuned angles
+        assert_eq!(edge_hip_poses(&fb, 5.0, 6.0), (pose::TUNED_PUSH_PHI_RAD, pose::TUNED_TUCK_PHI_RAD));
+    }
 
     #[test]
     fn a_push_and_a_bounce() {

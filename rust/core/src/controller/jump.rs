@@ -243,7 +243,8 @@ impl Default for JumpConfig {
 impl JumpConfig {
     /// The jump of a robot whose gain schedule covers `l0_min_m..=l0_max_m` (m):
     /// the leg lengths from [`leg_fraction`], the rest as tuned on the reference
-    /// robot. The edge push/tuck hip angles are still the reference robot's.
+    /// robot; `ControllerConfig::for_robot` sets the edge push/tuck hip angles
+    /// from the robot's five-bar (`edge::edge_hip_poses`).
     pub fn for_leg_range(l0_min_m: f32, l0_max_m: f32) -> Self {
         let at = |f: f32| in_range(l0_min_m, l0_max_m, f);
         JumpConfig {
