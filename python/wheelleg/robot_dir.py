@@ -267,14 +267,14 @@ def _edge_reasons(scenario: Any, ref: dict, own: dict) -> list[str]:
     return out
 
 
-#: Criteria that judge the support-force estimate against the static wheel load.
-SUPPORT_METRICS = frozenset({"support_rms_err_frac", "false_liftoffs"})
+#: The support-force scenarios (s11a-c) judge the estimate by its error relative to the static wheel load.
+SUPPORT_METRIC = "support_rms_err_frac"
 
 
 def _support_reasons(scenario: Any, ref: dict, own: dict) -> list[str]:
     """The F_N estimate's error is the hip motors' torque-reading error over the leg's lever: the
     same motors on a lighter robot with shorter legs weigh more against its wheel load."""
-    if not any(c.metric in SUPPORT_METRICS for c in scenario.criteria):
+    if not any(c.metric == SUPPORT_METRIC for c in scenario.criteria):
         return []
     share = (_total_mass_kg(ref) * float(ref["keyframe"]["standing_l0_m"])) / (
         _total_mass_kg(own) * float(own["keyframe"]["standing_l0_m"])
