@@ -51,7 +51,7 @@ def test_scenario_plant_table_takes_the_models_and_names_file_key_and_value(tmp_
     assert load_scenario(good).plant_model == PlantModel(hip_current_tau_s=0.0005)
     for extra, match in (
         ("[plant]\nhip_strength = 0.1\n", r"plant.hip_strength: must be a number in \[0.5, 1.5\].*\(got 0.1\)"),
-        ("[plant]\nimu_misalignment_rad = 0.02\n", r"plant.imu_misalignment_rad: must be a list of 3 numbers \(got 0.02\)"),
+        ("[plant]\nimu_misalignment_rad = 0.02\n", r"plant.imu_misalignment_rad: must be 3 numbers, each in \[-0.2, 0.2\].*\(got 0.02\)"),
         ("[plant]\nlatency_s = 0.003\nlatency_periods = 2\n", r"plant.latency_s: latency_s replaces latency_periods"),
         ("[plant]\nlatency_ms = 3\n", r"plant.latency_ms: unknown plant key"),
     ):
@@ -156,14 +156,14 @@ def test_the_default_plant_is_the_typical_one_and_ideal_is_asked_for():
     assert Simulation(plant={"preset": "ideal", "hip_backlash_rad": 0.01}).plant_model == PlantModel(hip_backlash_rad=0.01)
     with pytest.raises(PlantModelError, match=r"PlantModel: hip_strength = 2.0: must be a number in \[0.5, 1.5\]"):
         Simulation(plant={"hip_strength": 2.0})
-    with pytest.raises(PlantModelError, match=r"preset: must be one of ideal, typical \(got 'real'\)"):
+    with pytest.raises(PlantModelError, match=r"preset = 'real': must be one of ideal, typical"):
         Simulation(plant={"preset": "real"})
-    with pytest.raises(PlantModelError, match=r"hip_strenght: unknown plant model key"):
+    with pytest.raises(PlantModelError, match=r"hip_strenght = 1.0: unknown plant model key"):
         Simulation(plant={"hip_strenght": 1.0})
     # whole periods of latency replace the preset's time, as latency_periods does in a scenario
     two = Simulation(latency=2)
     assert two.latency_periods == 2 and two.plant_model.latency_s is None and two.plant_model.can_timing
-    with pytest.raises(PlantModelError, match=r"latency_s: replaces the latency in whole periods"):
+    with pytest.raises(PlantModelError, match=r"latency_s = 0.003: replaces the latency in whole periods"):
         Simulation(latency=2, plant={"latency_s": 0.003})
 
 
@@ -179,7 +179,7 @@ def test_simulation_and_a_scenario_build_the_same_plant_and_robot(tmp_path):
     assert sim.plant_model == sc.plant_model and sim.variant == sc.robot
     # and the same errors, naming the key and the value
     f.write_text(BASE + "[robot]\nhip_friction_nm = -1.0\n")
-    with pytest.raises(ScenarioError, match=r"robot.hip_friction_nm: must (?:be|lie) in .*\(got -1.0\)"):
+    with pytest.raises(ScenarioError, match=r"robot.hip_friction_nm: must be a number in \[0, 12\].*\(got -1.0\)"):
         load_scenario(f)
-    with pytest.raises(VariantError, match=r"hip_friction_nm: must (?:be|lie) in .*\(got -1.0\)"):
+    with pytest.raises(VariantError, match=r"hip_friction_nm = -1.0: must be a number in \[0, 12\]"):
         Simulation(robot={"hip_friction_nm": -1.0})
