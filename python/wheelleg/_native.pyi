@@ -28,6 +28,7 @@ __all__ = [
     "TRUTH_COLUMNS",
     "PLANT_COLUMNS",
     "TIMING_COLS",
+    "BatchStepper",
     "Command",
     "Controller",
     "FiveBar",
@@ -54,7 +55,6 @@ __all__ = [
     "encode_motion",
     "lqr_gain",
     "parse_dbus",
-    "step_batch",
 ]
 
 __version__: str
@@ -652,17 +652,29 @@ class Plant:
     @property
     def envelopes(self) -> list[list[float]]: ...
 
-def step_batch(
-    plants: list[Plant],
-    randoms: list[object],
-    controllers: list[Controller | None],
-    actions: npt.NDArray[np.float64],
-    mode: str,
-    threads: int = 1,
-) -> dict[str, npt.NDArray[np.float64] | npt.NDArray[np.float32]]:
-    """One control period of each robot (wheelleg.gym): ``plants[i]`` with its random streams
-    ``randoms[i]`` and, in modes "residual" and "command", its controller ``controllers[i]``;
-    ``actions``: (N, 6) motor-frame N·m ("torque": the torques; "residual": added to the
-    controller's) or (N, 8) Command vectors ("command"). GIL released, ``threads`` OS threads.
-    Returns (N, width) blocks: sensor, sensor_fresh, command (in force), telemetry (zeros without
-    a controller), truth, torque_cmd_nm, torque_applied_nm, and time_s (N,)."""
+@final
+class BatchStepper:
+    """Steps a batch of robots one control period per call (wheelleg.gym): a persistent pool of
+    ``threads`` workers (1: the calling thread alone) shares the robots, the GIL released."""
+
+    def __init__(self, threads: int = 1) -> None: ...
+    @property
+    def threads(self) -> int: ...
+    @staticmethod
+    def observation_len(telemetry: bool) -> int:
+        """Width of an observation row: sensor, freshness, command, and the telemetry if asked for."""
+    def step(
+        self,
+        plants: list[Plant],
+        randoms: list[object],
+        controllers: list[Controller | None],
+        actions: npt.NDArray[np.float64],
+        mode: str,
+        telemetry: bool = False,
+    ) -> dict[str, npt.NDArray[np.float64] | npt.NDArray[np.float32] | npt.NDArray[np.bool_] | npt.NDArray[np.int64]]:
+        """One control period of each robot: ``plants[i]`` with its random streams ``randoms[i]``
+        and, in modes "residual" and "command", its controller ``controllers[i]``; ``actions``:
+        (N, 6) motor-frame N·m ("torque": the torques; "residual": added to the controller's) or
+        (N, 8) Command vectors ("command"). Returns obs (N, observation_len) float32 (non-finite
+        elements read 0), finite (N,), and (N, width) blocks command (in force), truth,
+        torque_cmd_nm, torque_applied_nm; time_s, period, diverged (N,)."""

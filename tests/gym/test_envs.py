@@ -182,15 +182,21 @@ def test_vector_env_gives_the_single_envs_trajectories(mode: str) -> None:
         np.testing.assert_array_equal(np.array(v_sample)[:, i], np.array(s_sample))
 
 
-def test_step_batch_refuses_mismatched_input() -> None:
+def test_batch_stepper_refuses_mismatched_input() -> None:
     from wheelleg import _native
 
     env = WheellegEnv(action_mode="residual", episode_s=0.1)
     env.reset(seed=0)
     r = env._robots
+    stepper = _native.BatchStepper(2)
+    assert stepper.threads == 2
+    with pytest.raises(ValueError, match="threads must be at least 1"):
+        _native.BatchStepper(0)
     with pytest.raises(ValueError, match="mode must be torque, residual or command"):
-        _native.step_batch(r._plants, r._streams, r._controllers, np.zeros((1, 6)), "torques")
+        stepper.step(r._plants, r._streams, r._controllers, np.zeros((1, 6)), "torques")
     with pytest.raises(ValueError, match=r"need 1 randoms, 1 controllers and actions of shape \(1, 8\)"):
-        _native.step_batch(r._plants, r._streams, r._controllers, np.zeros((1, 6)), "command")
+        stepper.step(r._plants, r._streams, r._controllers, np.zeros((1, 6)), "command")
     with pytest.raises(ValueError, match="needs a controller per robot"):
-        _native.step_batch(r._plants, r._streams, [None], np.zeros((1, 6)), "residual")
+        stepper.step(r._plants, r._streams, [None], np.zeros((1, 6)), "residual")
+    with pytest.raises(ValueError, match="telemetry needs a controller"):
+        stepper.step(r._plants, r._streams, [None], np.zeros((1, 6)), "torque", True)

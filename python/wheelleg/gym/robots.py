@@ -4,8 +4,9 @@ Each robot is a `wheelleg.sim.Simulation` of one campaign run (`make_run(campaig
 scenario)`: its robot variant, plant knobs, IMU seed, pushes and set points), built by the
 scenario code (`scenario_simulation`, `scenario_events`), so an episode is the run
 `wheelleg run SCENARIO --campaign FILE --sample K` makes. A step applies the scenario
-events due, then `wheelleg._native.step_batch` runs one period of every robot (GIL released,
-threads across robots) around the action.
+events due, then `wheelleg._native.BatchStepper.step` runs one period of every robot (GIL
+released, a persistent pool of threads across the robots) around the action and writes the
+observations as one float32 array.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import wheelleg
 from wheelleg import _native, motors
 from wheelleg.campaign.sampling import make_run
 from wheelleg.campaign.spec import Campaign, load_campaign, remote_ranges
-from wheelleg.gym.tasks import COMMAND_INDEX, TRUTH_SLICES, Task, truth_column
+from wheelleg.gym.tasks import COMMAND_INDEX, TRUTH_SLICES, Task
 from wheelleg.sim.metrics import fallen
 from wheelleg.sim.plant import MOTOR_JOINTS
 from wheelleg.sim.scenario import scenario_events, scenario_simulation
@@ -35,10 +36,7 @@ ACTION_MODES = ("torque", "residual", "command")
 COMMAND_ACTION_FIELDS = ("speed_m_s", "yaw_rate_rad_s", "leg_length_m", "pitch_rad", "roll_rad", "jump")
 #: each motor's peak torque (models/params.toml via wheelleg.motors), N·m: a normalised torque of 1
 PEAK_TORQUE_NM = np.array([motors.ACTUATOR_MOTORS[j].peak_torque_nm for j in MOTOR_JOINTS])
-N_SENSOR = sum(w for _, w in _native.SENSOR_COLUMNS)
-N_FRESH = len(MOTOR_JOINTS) + 1
 N_COMMAND = len(COMMAND_FIELDS)
-N_TELEMETRY = len(wheelleg.TELEMETRY_NAMES)
 
 
 def observation_names(telemetry: bool) -> tuple[str, ...]:
@@ -114,7 +112,7 @@ class RobotBatch:
         self.telemetry = telemetry
         self.threads = max(1, int(threads))
         self.episodes: list[Episode | None] = [None] * n
-        # per robot, for step_batch and the vectorised checks (set by `start`)
+        # per robot, for the stepper and the vectorised checks (set by `start`)
         self._plants: list[Any] = [None] * n
         self._streams: list[Any] = [None] * n
         self._controllers: list[wheelleg.Controller | None] = [None] * n
@@ -123,6 +121,17 @@ class RobotBatch:
         self._end = np.zeros(n, dtype=np.int64)
         self._sample = np.zeros(n, dtype=np.int64)
         self._lo, self._default, self._hi = _command_scale()
+        self._unstarted = True
+        if _native.BatchStepper.observation_len(telemetry) != len(observation_names(telemetry)):
+            raise RuntimeError(
+                f"wheelleg._native.BatchStepper writes observations of {_native.BatchStepper.observation_len(telemetry)} "
+                f"values, observation_names has {len(observation_names(telemetry))}: rebuild the extension"
+            )
+        #: the batch's worker threads (a persistent pool in Rust, GIL released while stepping)
+        self._stepper = _native.BatchStepper(self.threads)
+        self._contact, self._phi, self._roll = (
+            TRUTH_SLICES[k].start for k in ("truth_body_ground_contact", "truth_phi_rad", "truth_roll_rad")
+        )
 
     # -- episodes ------------------------------------------------------------------------------
     def start(self, i: int, sample: int) -> None:
@@ -154,7 +163,8 @@ class RobotBatch:
         return np.zeros((n, len(COMMAND_ACTION_FIELDS) if self.mode == "command" else len(MOTOR_JOINTS)), dtype=np.float32)
 
     def _physical(self, actions: np.ndarray) -> np.ndarray:
-        a = np.clip(np.asarray(actions, dtype=float), -1.0, 1.0)
+        a = np.asarray(actions, dtype=float)
+        a = np.minimum(np.maximum(a, -1.0), 1.0)  # np.clip, without its Python-level dispatch per step
         if self.mode == "torque":
             return a * PEAK_TORQUE_NM
         if self.mode == "residual":
@@ -173,30 +183,22 @@ class RobotBatch:
     # -- the period ----------------------------------------------------------------------------
     def step(self, actions: np.ndarray) -> dict[str, np.ndarray]:
         """One control period of every robot with `actions` (N, action size); returns the period's
-        blocks (sensor, sensor_fresh, command, telemetry, truth, torques, time_s), the observations,
-        rewards, terminated and truncated flags and campaign samples, one row per robot."""
-        if any(ep is None for ep in self.episodes):
-            raise RuntimeError("step before reset: call reset() first")
-        for i in np.flatnonzero(self._next_due <= self._period):
-            self._apply_events(int(i))
-        physical = self._physical(actions)
-        out: dict[str, np.ndarray] = dict(
-            _native.step_batch(self._plants, self._streams, self._controllers, physical, self.mode, self.threads)
+        blocks (obs, command, truth, torques, time_s), the rewards, terminated and truncated
+        flags and campaign samples, one row per robot."""
+        if self._unstarted:
+            if any(ep is None for ep in self.episodes):
+                raise RuntimeError("step before reset: call reset() first")
+            self._unstarted = False
+        if self._next_due.min() <= self._period.max():
+            for i in np.flatnonzero(self._next_due <= self._period):
+                self._apply_events(int(i))
+        out: dict[str, np.ndarray] = self._stepper.step(
+            self._plants, self._streams, self._controllers, self._physical(actions), self.mode, self.telemetry
         )
-        parts = [out["sensor"], out["sensor_fresh"], out["command"]]
-        if self.telemetry:
-            parts.append(out["telemetry"])
-        obs = np.concatenate(parts, axis=1).astype(np.float32)
-        finite = np.isfinite(obs).all(axis=1)
-        if not finite.all():
-            obs[~finite] = np.nan_to_num(obs[~finite], nan=0.0, posinf=0.0, neginf=0.0)
-        out["obs"] = obs
         truth = out["truth"]
-        fell = fallen(
-            truth_column(truth, "truth_body_ground_contact"), truth_column(truth, "truth_phi_rad"), truth_column(truth, "truth_roll_rad")
-        )
+        fell = fallen(truth[:, self._contact], truth[:, self._phi], truth[:, self._roll])
         self._period = out["period"]
-        out["terminated"] = fell | out["diverged"] | ~finite
+        out["terminated"] = fell | out["diverged"] | ~out["finite"]
         out["truncated"] = self._period >= self._end
         out["reward"] = self.task.rewards(truth, out["command"], out["torque_applied_nm"], PEAK_TORQUE_NM)
         out["sample"] = self._sample.copy()

@@ -1,7 +1,8 @@
 """`WheellegVectorEnv`: N robots of a task stepped in Rust in one call (`gymnasium.vector.VectorEnv`).
 
-One `step` runs one control period of every robot through `wheelleg._native.step_batch` (GIL
-released, `threads` OS threads across the robots). Autoreset follows gymnasium 1.x's default,
+One `step` runs one control period of every robot through `wheelleg._native.BatchStepper` (GIL
+released, a persistent pool of `threads` worker threads sharing the robots; the observations
+written by Rust into one float32 array). Autoreset follows gymnasium 1.x's default,
 ``AutoresetMode.NEXT_STEP``: the step after a robot's episode ended starts its next episode (a
 new campaign sample from that robot's generator) and returns its first observation, reward 0,
 terminated and truncated False; its action is ignored. `reset(seed=s)` seeds robot i with s + i,

@@ -1,15 +1,17 @@
-//! `wheelleg._native.step_batch`: one control period of N robots in one call, for the
+//! `wheelleg._native.BatchStepper`: one control period of N robots in one call, for the
 //! Gymnasium environments (python/wheelleg/gym). Each robot is a `wheelleg._native.Plant`
 //! (the one plant of `wheelleg.sim.Simulation`, crate wheelleg-sil) with its numpy random
 //! streams and, in the "residual" and "command" modes, its core controller. The GIL is
-//! released while the robots step, spread over `threads` OS threads (std::thread::scope);
-//! each robot's period is exactly `Plant::run(1, ..)`, so a batch gives the trajectories of
-//! the same robots stepped one by one.
+//! released while the robots step, shared by a persistent rayon pool of `threads` workers;
+//! each robot's period is exactly `Plant::run(1, ..)` (`run_into` a log the stepper keeps),
+//! so a batch gives the trajectories of the same robots stepped one by one. The observations
+//! are written as one float32 array.
 
 // Fixed-size rows (the layouts' lengths) indexed within their own lengths.
 #![allow(clippy::indexing_slicing)]
 
 use numpy::{IntoPyArray, PyArrayMethods, PyReadonlyArray2};
+use rayon::prelude::*;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -99,42 +101,46 @@ impl PeriodController for ActionController<'_> {
     }
 }
 
-/// One robot's share of a batch step.
+/// One robot's share of a batch step: its period runs into its own log (kept by the
+/// stepper, so nothing is allocated per period).
 struct Job<'a> {
     plant: &'a mut Plant,
     random: PyRandom,
     controller: ActionController<'a>,
-    out: Result<LogRows, SilError>,
+    log: &'a mut LogRows,
+    out: Result<(), SilError>,
 }
 
 impl Job<'_> {
     fn run(&mut self) {
-        self.out = self.plant.run(1, &mut self.controller, &mut self.random);
+        self.out = self.plant.run_into(self.log, &mut self.controller, &mut self.random);
     }
 }
 
-/// Steps every job once, on up to `threads` threads (the calling one included).
-fn run_all(jobs: &mut [Job<'_>], threads: usize) {
-    let per = jobs.len().div_ceil(threads.max(1)).max(1);
-    std::thread::scope(|s| {
-        let mut chunks = jobs.chunks_mut(per);
-        let first = chunks.next();
-        for chunk in chunks {
-            s.spawn(move || chunk.iter_mut().for_each(Job::run));
-        }
-        if let Some(chunk) = first {
-            chunk.iter_mut().for_each(Job::run);
-        }
-    });
+/// The observation of one robot as the gym defines it (wheelleg.gym.observation_names):
+/// sensor, freshness, command in force, and the telemetry if asked for, as float32. A
+/// non-finite element reads 0; returns whether all were finite.
+fn write_observation(log: &LogRows, telemetry: bool, out: &mut [f32]) -> bool {
+    let tel: &[f32] = if telemetry { &log.telemetry } else { &[] };
+    let parts = log.sensor.iter().chain(&log.fresh).chain(&log.command).map(|&v| v as f32).chain(tel.iter().copied());
+    let mut finite = true;
+    for (o, v) in out.iter_mut().zip(parts) {
+        finite &= v.is_finite();
+        *o = if v.is_finite() { v } else { 0.0 };
+    }
+    finite
 }
 
-/// The outputs of a batch step, one row per robot.
-#[derive(Default)]
+/// Observation length: sensor, freshness, command, and the telemetry if asked for.
+fn observation_len(telemetry: bool) -> usize {
+    READINGS + DEVICES + COMMAND_LEN + if telemetry { Telemetry::LEN } else { 0 }
+}
+
+/// The outputs of a batch step, one row per robot, filled from the robots' logs.
 struct Rows {
-    sensor: Vec<f64>,
-    fresh: Vec<f64>,
+    obs: Vec<f32>,
+    finite: Vec<bool>,
     command: Vec<f64>,
-    telemetry: Vec<f32>,
     truth: Vec<f64>,
     torque_cmd_nm: Vec<f64>,
     torque_applied_nm: Vec<f64>,
@@ -144,28 +150,39 @@ struct Rows {
 }
 
 impl Rows {
-    fn push(&mut self, log: &LogRows, plant: &Plant) {
-        self.period.push(plant.period());
-        self.diverged.push(plant.diverged());
-        self.sensor.extend_from_slice(&log.sensor);
-        self.fresh.extend_from_slice(&log.fresh);
-        self.command.extend_from_slice(&log.command);
-        let mut tel = [0.0; Telemetry::LEN];
-        let n = log.telemetry.len().min(Telemetry::LEN);
-        tel[..n].copy_from_slice(&log.telemetry[..n]);
-        self.telemetry.extend_from_slice(&tel);
-        self.truth.extend_from_slice(&log.truth);
-        self.torque_cmd_nm.extend_from_slice(&log.torque_cmd_nm);
-        self.torque_applied_nm.extend_from_slice(&log.torque_applied_nm);
-        self.time_s.extend_from_slice(&log.time_s);
+    fn of(jobs: &[Job<'_>], telemetry: bool) -> Rows {
+        let n = jobs.len();
+        let width = observation_len(telemetry);
+        let mut r = Rows {
+            obs: vec![0.0; n * width],
+            finite: Vec::with_capacity(n),
+            command: Vec::with_capacity(n * COMMAND_LEN),
+            truth: Vec::with_capacity(n * TRUTH_COLS),
+            torque_cmd_nm: Vec::with_capacity(n * MOTORS),
+            torque_applied_nm: Vec::with_capacity(n * MOTORS),
+            time_s: Vec::with_capacity(n),
+            period: Vec::with_capacity(n),
+            diverged: Vec::with_capacity(n),
+        };
+        for (job, obs) in jobs.iter().zip(r.obs.chunks_exact_mut(width.max(1))) {
+            let log = &*job.log;
+            r.finite.push(write_observation(log, telemetry, obs));
+            r.command.extend_from_slice(&log.command);
+            r.truth.extend_from_slice(&log.truth);
+            r.torque_cmd_nm.extend_from_slice(&log.torque_cmd_nm);
+            r.torque_applied_nm.extend_from_slice(&log.torque_applied_nm);
+            r.time_s.extend_from_slice(&log.time_s);
+            r.period.push(job.plant.period());
+            r.diverged.push(job.plant.diverged());
+        }
+        r
     }
 
-    fn into_dict(self, py: Python<'_>, n: usize) -> PyResult<Bound<'_, PyDict>> {
+    fn into_dict(self, py: Python<'_>, n: usize, width: usize) -> PyResult<Bound<'_, PyDict>> {
         let d = PyDict::new(py);
-        d.set_item("sensor", self.sensor.into_pyarray(py).reshape([n, READINGS])?)?;
-        d.set_item("sensor_fresh", self.fresh.into_pyarray(py).reshape([n, DEVICES])?)?;
+        d.set_item("obs", self.obs.into_pyarray(py).reshape([n, width])?)?;
+        d.set_item("finite", self.finite.into_pyarray(py))?;
         d.set_item("command", self.command.into_pyarray(py).reshape([n, COMMAND_LEN])?)?;
-        d.set_item("telemetry", self.telemetry.into_pyarray(py).reshape([n, Telemetry::LEN])?)?;
         d.set_item("truth", self.truth.into_pyarray(py).reshape([n, TRUTH_COLS])?)?;
         d.set_item("torque_cmd_nm", self.torque_cmd_nm.into_pyarray(py).reshape([n, MOTORS])?)?;
         d.set_item("torque_applied_nm", self.torque_applied_nm.into_pyarray(py).reshape([n, MOTORS])?)?;
@@ -176,74 +193,134 @@ impl Rows {
     }
 }
 
-/// One control period of each robot: `plants[i]` (wheelleg._native.Plant) with its random
-/// streams `randoms[i]` and, for "residual"/"command", its core controller
-/// `controllers[i]` (None in "torque" mode). `actions`: (N, 6) motor-frame N·m for
-/// "torque" and "residual", (N, 8) Command vectors for "command". Returns the period's
-/// rows by group (sensor, sensor_fresh, command in force, telemetry (zeros without a
-/// controller), truth, torque_cmd_nm, torque_applied_nm, time_s, period (periods since reset after
-/// this one), diverged (MuJoCo flagged a bad qacc since reset)), each (N, width) or (N,).
-#[pyfunction]
-#[pyo3(signature = (plants, randoms, controllers, actions, mode, threads=1))]
-fn step_batch<'py>(
-    py: Python<'py>,
-    plants: Vec<Bound<'py, PyPlant>>,
-    randoms: Vec<Bound<'py, PyAny>>,
-    controllers: Vec<Option<Bound<'py, PyController>>>,
-    actions: PyReadonlyArray2<'py, f64>,
-    mode: &str,
+/// Steps a batch of robots one control period per call: `threads` persistent worker threads
+/// (a rayon pool made once; 1: the calling thread alone) share the robots dynamically, so a
+/// worker the shared machine has descheduled leaves its robots to the other; each robot's
+/// period runs into a log kept here between calls.
+#[pyclass(module = "wheelleg._native")]
+pub struct BatchStepper {
+    pool: Option<rayon::ThreadPool>,
     threads: usize,
-) -> PyResult<Bound<'py, PyDict>> {
-    let mode = Mode::parse(mode)?;
-    let n = plants.len();
-    let a = actions.as_array();
-    if randoms.len() != n || controllers.len() != n || a.nrows() != n || a.ncols() != mode.width() {
-        return Err(PyValueError::new_err(format!(
-            "step_batch: {n} plants need {n} randoms, {n} controllers and actions of shape ({n}, {}); got {}, {} and {:?}",
-            mode.width(),
-            randoms.len(),
-            controllers.len(),
-            a.shape()
-        )));
+    logs: Vec<LogRows>,
+}
+
+#[pymethods]
+impl BatchStepper {
+    #[new]
+    #[pyo3(signature = (threads=1))]
+    fn new(threads: usize) -> PyResult<Self> {
+        if threads == 0 {
+            return Err(PyValueError::new_err("BatchStepper: threads must be at least 1, got 0"));
+        }
+        let pool = if threads > 1 {
+            let built = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .thread_name(|i| format!("wheelleg-gym-{i}"))
+                .build()
+                .map_err(|e| PyValueError::new_err(format!("BatchStepper: no pool of {threads} threads: {e}")))?;
+            Some(built)
+        } else {
+            None
+        };
+        Ok(BatchStepper { pool, threads, logs: vec![] })
     }
-    let mut plant_refs = plants.iter().map(|p| p.try_borrow_mut()).collect::<Result<Vec<_>, _>>()?;
-    let mut ctrl_refs = Vec::with_capacity(n);
-    for c in &controllers {
-        match (mode, c) {
-            (Mode::Torque, _) => ctrl_refs.push(None),
-            (_, Some(c)) => ctrl_refs.push(Some(c.try_borrow_mut()?)),
-            (_, None) => {
-                return Err(PyValueError::new_err(format!("step_batch: mode {mode:?} needs a controller per robot")))
+
+    /// Worker threads.
+    #[getter]
+    fn threads(&self) -> usize {
+        self.threads
+    }
+
+    /// Width of an observation row (with or without the telemetry).
+    #[staticmethod]
+    fn observation_len(telemetry: bool) -> usize {
+        observation_len(telemetry)
+    }
+
+    /// One control period of each robot: `plants[i]` (wheelleg._native.Plant) with its random
+    /// streams `randoms[i]` and, for "residual"/"command", its core controller
+    /// `controllers[i]` (None in "torque" mode). `actions`: (N, 6) motor-frame N·m for
+    /// "torque" and "residual", (N, 8) Command vectors for "command". Returns the period's
+    /// rows: obs (N, observation_len) float32 (sensor, freshness, command in force, the
+    /// controller's telemetry if `telemetry`; non-finite elements read 0), finite (N,) (no
+    /// element was replaced), command, truth, torque_cmd_nm, torque_applied_nm (N, width),
+    /// time_s, period (periods since reset after this one), diverged (MuJoCo flagged a bad
+    /// qacc since reset), each (N,).
+    #[pyo3(signature = (plants, randoms, controllers, actions, mode, telemetry=false))]
+    #[allow(clippy::too_many_arguments)]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        plants: Vec<Bound<'py, PyPlant>>,
+        randoms: Vec<Bound<'py, PyAny>>,
+        controllers: Vec<Option<Bound<'py, PyController>>>,
+        actions: PyReadonlyArray2<'py, f64>,
+        mode: &str,
+        telemetry: bool,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let mode = Mode::parse(mode)?;
+        let n = plants.len();
+        let a = actions.as_array();
+        if randoms.len() != n || controllers.len() != n || a.nrows() != n || a.ncols() != mode.width() {
+            return Err(PyValueError::new_err(format!(
+                "BatchStepper.step: {n} plants need {n} randoms, {n} controllers and actions of shape ({n}, {}); got {}, {} and {:?}",
+                mode.width(),
+                randoms.len(),
+                controllers.len(),
+                a.shape()
+            )));
+        }
+        if telemetry && mode == Mode::Torque {
+            return Err(PyValueError::new_err("BatchStepper.step: telemetry needs a controller (mode residual or command)"));
+        }
+        let mut plant_refs = plants.iter().map(|p| p.try_borrow_mut()).collect::<Result<Vec<_>, _>>()?;
+        let mut ctrl_refs = Vec::with_capacity(n);
+        for c in &controllers {
+            match (mode, c) {
+                (Mode::Torque, _) => ctrl_refs.push(None),
+                (_, Some(c)) => ctrl_refs.push(Some(c.try_borrow_mut()?)),
+                (_, None) => {
+                    return Err(PyValueError::new_err(format!(
+                        "BatchStepper.step: mode {mode:?} needs a controller per robot"
+                    )))
+                }
             }
         }
-    }
-    let mut jobs = Vec::with_capacity(n);
-    for (i, (p, c)) in plant_refs.iter_mut().zip(ctrl_refs.iter_mut()).enumerate() {
-        let mut action = [0.0; COMMAND_LEN];
-        for (j, v) in action.iter_mut().take(mode.width()).enumerate() {
-            *v = a[[i, j]];
+        let ntel = if mode == Mode::Torque { 0 } else { Telemetry::LEN };
+        self.logs.resize_with(n, || LogRows::with_rows(1, ntel));
+        let mut jobs = Vec::with_capacity(n);
+        let robots = plant_refs.iter_mut().zip(ctrl_refs.iter_mut()).zip(self.logs.iter_mut());
+        for (i, ((p, c), log)) in robots.enumerate() {
+            let mut action = [0.0; COMMAND_LEN];
+            for (j, v) in action.iter_mut().take(mode.width()).enumerate() {
+                *v = a[[i, j]];
+            }
+            jobs.push(Job {
+                plant: &mut p.inner,
+                random: PyRandom::new(&randoms[i]),
+                controller: ActionController { mode, core: c.as_mut().map(|c| &mut c.inner), action },
+                log,
+                out: Ok(()),
+            });
         }
-        jobs.push(Job {
-            plant: &mut p.inner,
-            random: PyRandom::new(&randoms[i]),
-            controller: ActionController { mode, core: c.as_mut().map(|c| &mut c.inner), action },
-            out: Ok(LogRows::default()),
+        let pool = &self.pool;
+        let rows = py.allow_threads(|| {
+            match pool {
+                Some(pool) => pool.install(|| jobs.par_iter_mut().with_max_len(1).for_each(Job::run)),
+                None => jobs.iter_mut().for_each(Job::run),
+            }
+            Rows::of(&jobs, telemetry)
         });
-    }
-    py.allow_threads(|| run_all(&mut jobs, threads));
-    let mut rows = Rows::default();
-    for job in &mut jobs {
-        match std::mem::replace(&mut job.out, Ok(LogRows::default())) {
-            Ok(log) => rows.push(&log, job.plant),
-            Err(e) => {
+        for job in &mut jobs {
+            if let Err(e) = std::mem::replace(&mut job.out, Ok(())) {
                 return Err(job.random.err.take().unwrap_or_else(|| to_py(e)));
             }
         }
+        rows.into_dict(py, n, observation_len(telemetry))
     }
-    rows.into_dict(py, n)
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_function(wrap_pyfunction!(step_batch, m)?)?;
+    m.add_class::<BatchStepper>()?;
     Ok(())
 }

@@ -333,7 +333,8 @@ pub struct LogRows {
 }
 
 impl LogRows {
-    fn with_rows(n: usize, ntel: usize) -> LogRows {
+    /// A log of `n` periods with `ntel` telemetry values each (what `Plant::run_into` fills).
+    pub fn with_rows(n: usize, ntel: usize) -> LogRows {
         LogRows {
             n,
             time_s: vec![0.0; n],
@@ -660,8 +661,24 @@ impl Plant {
         controller: &mut dyn PeriodController,
         random: &mut dyn Randomness,
     ) -> Result<LogRows, SilError> {
-        let ntel = controller.telemetry_len();
-        let mut log = LogRows::with_rows(n, ntel);
+        let mut log = LogRows::with_rows(n, controller.telemetry_len());
+        self.run_into(&mut log, controller, random)?;
+        Ok(log)
+    }
+
+    /// `run` into a log the caller keeps: `log.n` periods, every row overwritten (a caller
+    /// that steps one period at a time, the gym's batches, allocates nothing per period).
+    /// A log of another telemetry width is resized first.
+    pub fn run_into(
+        &mut self,
+        log: &mut LogRows,
+        controller: &mut dyn PeriodController,
+        random: &mut dyn Randomness,
+    ) -> Result<(), SilError> {
+        let (n, ntel) = (log.n, controller.telemetry_len());
+        if log.telemetry.len() != n * ntel || log.time_s.len() != n {
+            *log = LogRows::with_rows(n, ntel);
+        }
         let mut torques = [0.0; MOTORS];
         for k in 0..n {
             self.p.step1();
@@ -709,7 +726,7 @@ impl Plant {
             }
             self.period += 1;
         }
-        Ok(log)
+        Ok(())
     }
 
     /// MuJoCo has flagged a bad qacc since the last reset (the run diverged).
