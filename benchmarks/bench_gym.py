@@ -11,8 +11,13 @@ no pushes) run K periods from reset. Baselines on the same N models from the sam
   `mujoco.rollout` (MuJoCo's C loop of `mj_step`) with as many threads as the vector env;
 - bare `mj_step` called from a Python loop over the N robots (one thread).
 
-Beside them: the vector env on one thread, one `WheellegEnv` stepped alone (`gymnasium.make`), and
-N `WheellegEnv` in a Python loop (`gymnasium.vector.SyncVectorEnv`). Every configuration runs once per
+Beside them, to take the vector env's cost apart: each robot's plant run alone (`Simulation.run`
+for K periods in turn: the plant's models and the controller, no env), the env's
+`wheelleg._native.BatchStepper` alone (one period of all robots per call, none of the env's
+Python), the vector env on one thread; one `WheellegEnv` stepped alone (`gymnasium.make`), and N
+`WheellegEnv` in a Python loop (`gymnasium.vector.SyncVectorEnv`). Each round also measures the
+machine's 2-process capacity as benchmarks/bench_campaign.py does (a CPU-bound loop, two at once
+against one): on a shared machine it bounds what any 2 threads can gain. Every configuration runs once per
 round, in turn; a ratio is the median over the rounds of the two rates measured in the same round
 (the load of a shared machine moves between rounds more than within one).
 Resets are outside the timings.
@@ -22,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -37,6 +43,9 @@ from wheelleg.gym import WheellegEnv, WheellegVectorEnv
 from wheelleg.sim.plant import MOTOR_JOINTS, MOTOR_SIGN
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from bench_campaign import parallel_capacity  # noqa: E402  (the machine's 2-process capacity, measured as there)
+
 CAMPAIGN = ROOT / "benchmarks" / "gym_nominal.toml"
 SECTION = "<!-- appended: benchmarks/bench_gym.py -->"
 
@@ -111,6 +120,20 @@ def sil_loop_run(env: WheellegVectorEnv, k: int) -> tuple[Callable[[], None], Ca
     return prepare, run
 
 
+def stepper_run(env: WheellegVectorEnv, k: int) -> tuple[Callable[[], None], Callable[[], None]]:
+    """The vector env's robots through its `wheelleg._native.BatchStepper` alone: one period of all
+    per call as the env steps them, without the env's Python around the call (actions, rewards,
+    terminations, info)."""
+    r = env._robots
+    zero = np.zeros((r.n, 6))
+
+    def run() -> None:
+        for _ in range(k):
+            r._stepper.step(r._plants, r._streams, r._controllers, zero, r.mode, r.telemetry)
+
+    return lambda: env.reset(seed=0), run
+
+
 def single_run(k: int) -> tuple[Callable[[], None], Callable[[], None]]:
     env = gymnasium.make("wheelleg/Balance-v0", action_mode="residual", campaign=CAMPAIGN)
     zero = np.zeros(6, dtype=np.float32)
@@ -144,9 +167,10 @@ def main() -> None:
     n, k, th = args.robots, args.periods, args.threads
     where = machine()
     prep_v, run_v, env_v = vector_run(n, k, th)
-    prep_1, run_1, _ = vector_run(n, k, 1)
+    prep_1, run_1, env_1 = vector_run(n, k, 1)
     bare_threaded, bare_one, bare_python = replay(env_v, k, th)
-    prep_l, run_l = sil_loop_run(env_v, k)
+    prep_l, run_l = sil_loop_run(env_1, k)
+    prep_b, run_b = stepper_run(env_1, k)
     prep_s, run_s = single_run(k)
     prep_p, run_p = python_loop_run(n, k)
     nothing = lambda: None  # noqa: E731
@@ -157,11 +181,16 @@ def main() -> None:
         "bare physics: mujoco.rollout, 1 thread": (nothing, bare_one, n * k),
         "bare mj_step from a Python loop": (nothing, bare_python, n * k),
         "SIL loop alone: Simulation.run of each robot in turn": (prep_l, run_l, n * k),
+        "BatchStepper.step alone, 1 thread": (prep_b, run_b, n * k),
         "single env (gymnasium.make)": (prep_s, run_s, k),
         f"{n} single envs in a Python loop (SyncVectorEnv)": (prep_p, run_p, n * k),
     }
     rates: dict[str, list[float]] = {name: [] for name in configs}
+    capacity: list[float] = []
     for r in range(args.rounds):
+        alone, both = parallel_capacity()
+        capacity.append(2 * alone / both)
+        print(f"round {r + 1}: a CPU-bound loop: {alone:.2f} s alone, {both:.2f} s each for two at once", flush=True)
         for name, (prepare, run, steps) in configs.items():
             prepare()
             t0 = time.perf_counter()
@@ -177,15 +206,19 @@ def main() -> None:
         """The median over rounds of a / b measured in the same round (the load moves between rounds)."""
         return float(np.median(np.array(rates[a]) / np.array(rates[b])))
 
-    vec, bare, vec1, bare1, bare_py, sil, single, loop = configs
-    plant_note = "the plant's own cost per period (readings, AHRS, controller, envelopes, truth), each robot's run in turn, one thread"
-    env_note = "what the env adds to the plant: the robots interleaved period by period (one call for all), observations, rewards, info"
+    vec, bare, vec1, bare1, bare_py, sil, stepper, single, loop = configs
+    cap = float(np.median(capacity))
+    plant_note = "the plant's own cost per period (readings, AHRS, controller, actuator/sensor/timing models, truth), each robot's run in turn, one thread"
+    stepper_note = "one period of all robots per call (the robots interleaved, each robot's log and the observations written per call)"
+    env_note = "what the env's Python adds per step: actions, rewards, terminations, info"
     rows = [
         (vec, best[vec], bare, best[bare], "goal ≥ 0.8×"),
-        (vec1, best[vec1], bare1, best[bare1], f"{th} threads give the vector env {ratio(vec, vec1):.2f}×, rollout {ratio(bare, bare1):.2f}×"),
+        (vec1, best[vec1], bare1, best[bare1],
+         f"{th} threads give the vector env {ratio(vec, vec1):.2f}×, rollout {ratio(bare, bare1):.2f}×; the machine gives 2 processes {cap:.2f}×"),
         (bare_py, best[bare_py], bare1, best[bare1], "MuJoCo called per physics step from Python"),
         (sil, best[sil], bare1, best[bare1], plant_note),
-        (vec1, best[vec1], sil, best[sil], env_note),
+        (stepper, best[stepper], sil, best[sil], stepper_note),
+        (vec1, best[vec1], stepper, best[stepper], env_note),
         (single, best[single], vec, best[vec], "one robot per call: the env's Python per step dominates"),
         (loop, best[loop], vec, best[vec], "what batching in Rust saves"),
     ]  # fmt: skip
@@ -207,7 +240,8 @@ def main() -> None:
             "",
             "The ratios of each round (the machine's load moves them more than any change of code): vector env / rollout, "
             f"{th} threads: {per_round(vec, bare)}; 1 thread: {per_round(vec1, bare1)}; SIL loop alone / rollout, 1 thread: "
-            f"{per_round(sil, bare1)}.",
+            f"{per_round(sil, bare1)}. The machine's 2-process capacity (bench_campaign's CPU-bound loop, two at once "
+            f"against one, each round): {', '.join(f'{c:.2f}' for c in capacity)}.",
             "",
         ]
     )

@@ -102,12 +102,18 @@ class WheellegVectorEnv(VectorEnv):
         return out["obs"], out["reward"], out["terminated"], out["truncated"], self._infos(out)
 
     def _infos(self, out: dict[str, np.ndarray]) -> dict[str, Any]:
+        truth = out["truth"]
         info: dict[str, Any] = {"time_s": out["time_s"], "campaign_sample": out["sample"]}
-        for name, s in TRUTH_SLICES.items():
-            block = out["truth"][:, s]
-            info[name] = block[:, 0] if s.stop - s.start == 1 else block
+        info.update((name, truth[:, col]) for name, col in _TRUTH_COLUMNS)
         info["torque_applied_nm"] = out["torque_applied_nm"]
         info["torque_cmd_nm"] = out["torque_cmd_nm"]
         info["diverged"] = out["diverged"]
         everyone = np.ones(self.num_envs, dtype=bool)
-        return {**info, **{f"_{k}": everyone for k in list(info)}}
+        info.update((mask, everyone) for mask in _INFO_MASKS)
+        return info
+
+
+#: each truth column's index in a truth block: an int for a width-1 column (an (N,) view), else its slice
+_TRUTH_COLUMNS = tuple((name, s.start if s.stop - s.start == 1 else s) for name, s in TRUTH_SLICES.items())
+#: gymnasium's per-key masks of a vector env's info ("_key": which robots have "key")
+_INFO_MASKS = tuple(f"_{k}" for k in ("time_s", "campaign_sample", *TRUTH_SLICES, "torque_applied_nm", "torque_cmd_nm", "diverged"))

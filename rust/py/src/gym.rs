@@ -11,10 +11,10 @@
 #![allow(clippy::indexing_slicing)]
 
 use numpy::{IntoPyArray, PyArrayMethods, PyReadonlyArray2};
-use rayon::prelude::*;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use rayon::prelude::*;
 use wheelleg_core::controller::{Controller, Telemetry};
 use wheelleg_sil::layout::{COMMAND_LEN, DEVICES, MOTORS, READINGS, TRUTH_COLS};
 use wheelleg_sil::plant::{command_of, LogRows, PeriodController, Plant, Readings};
@@ -271,7 +271,9 @@ impl BatchStepper {
             )));
         }
         if telemetry && mode == Mode::Torque {
-            return Err(PyValueError::new_err("BatchStepper.step: telemetry needs a controller (mode residual or command)"));
+            return Err(PyValueError::new_err(
+                "BatchStepper.step: telemetry needs a controller (mode residual or command)",
+            ));
         }
         let mut plant_refs = plants.iter().map(|p| p.try_borrow_mut()).collect::<Result<Vec<_>, _>>()?;
         let mut ctrl_refs = Vec::with_capacity(n);
