@@ -48,6 +48,27 @@ from bench_campaign import parallel_capacity  # noqa: E402  (the machine's 2-pro
 
 CAMPAIGN = ROOT / "benchmarks" / "gym_nominal.toml"
 SECTION = "<!-- appended: benchmarks/bench_gym.py -->"
+#: where a vector-env robot-step's time goes, from a profile (not re-measured by this script)
+NOTE = """Where a robot-step of the vector env goes (`perf record -F 1000 -p PID` for 30 s on the steady
+state of 64 robots, 1 thread, mode residual with zero action; 6,749 samples, measured 2026-12-15):
+MuJoCo's `mj_step1`/`mj_step2`/`mj_step` 70.3 %, MuJoCo's own profiling timers (`clock_gettime`
+through the bindings' timer callback, paid by `mujoco.rollout` as well) 4.9 %; the plant's models,
+the AHRS, the core controller, truth and the observations (`_native`) 9.6 %, spread thin (the
+loop body 1.5 %, the actuator models per physics step 1.1 %, IMU 1.0 %, controller 0.9 %, nothing
+else above 0.5 %); the env's Python and numpy (arguments, actions, rewards, terminations, info)
+8.7 %; libc (MuJoCo's copies and zeroing, allocation) 5 %, libm 1 %. So with every model on, the
+physics is at most ~0.8 of a robot-step's cost, before the robots' interleaving: a vector env steps
+every robot once per period, so each robot's MuJoCo data (a 300 kB model and 24 kB of data per
+robot, 64 robots past the 4 MB L2) comes back cold, where `mujoco.rollout` runs each robot's whole
+replay in turn with its data hot; the lockstep row measures that on bare `mj_step`. The ≥ 0.8×
+of the issue is out of reach against that baseline with the models on; against bare physics
+stepped in lockstep as a vector env must step it, the vector env is at the physics' share of its
+own profile. What the batch no longer pays: a thread start per call (a persistent rayon pool,
+robots handed out one at a time so a descheduled worker's share goes to the other), allocations
+per robot per period (each robot's log is kept between calls, `Plant::run_into`), the
+observations' concatenation and float32 cast in numpy (Rust writes one float32 array). On this
+machine the second thread gains nothing measurable while six other sessions load it (the
+capacity figures: 2 processes get 0.8–1.4× of one; the previous table, at load ~10, had rollout gain 1.40× from 2 threads and the vector env of then 1.06×)."""
 
 
 def vector_run(n: int, k: int, threads: int) -> tuple[Callable[[], None], Callable[[], None], WheellegVectorEnv]:
@@ -64,10 +85,11 @@ def vector_run(n: int, k: int, threads: int) -> tuple[Callable[[], None], Callab
     return prepare, run, env
 
 
-def replay(env: WheellegVectorEnv, k: int, threads: int) -> tuple[Callable[[], None], Callable[[], None], Callable[[], None]]:
+def replay(env: WheellegVectorEnv, k: int, threads: int) -> tuple[Callable[[], None], ...]:
     """Physics alone on the vector env's own trajectories: each robot's applied torques, held over
     the period's substeps, from the state after reset: `mujoco.rollout` with `threads` MjData, with
-    one, and `mj_step` from a Python loop."""
+    one, and `mj_step` from a Python loop, each robot's run in turn and the robots in lockstep (one
+    physics step of every robot before the next, as a vector env steps them)."""
     env.reset(seed=0)
     sims = [ep.sim for ep in env._robots.episodes if ep is not None]
     models = [s.model for s in sims]
@@ -102,7 +124,15 @@ def replay(env: WheellegVectorEnv, k: int, threads: int) -> tuple[Callable[[], N
                 d.ctrl[act] = ctrl[i, t, act]
                 mujoco.mj_step(mm, d)
 
-    return rollout_with(threads), rollout_with(1), run_python
+    def run_lockstep() -> None:
+        for i, (mm, d) in enumerate(steppers):
+            mujoco.mj_setState(mm, d, state0[i], spec)
+        for t in range(k * sub):
+            for i, (mm, d) in enumerate(steppers):
+                d.ctrl[act] = ctrl[i, t, act]
+                mujoco.mj_step(mm, d)
+
+    return rollout_with(threads), rollout_with(1), run_python, run_lockstep
 
 
 def sil_loop_run(env: WheellegVectorEnv, k: int) -> tuple[Callable[[], None], Callable[[], None]]:
@@ -168,7 +198,7 @@ def main() -> None:
     where = machine()
     prep_v, run_v, env_v = vector_run(n, k, th)
     prep_1, run_1, env_1 = vector_run(n, k, 1)
-    bare_threaded, bare_one, bare_python = replay(env_v, k, th)
+    bare_threaded, bare_one, bare_python, bare_lockstep = replay(env_v, k, th)
     prep_l, run_l = sil_loop_run(env_1, k)
     prep_b, run_b = stepper_run(env_1, k)
     prep_s, run_s = single_run(k)
@@ -180,12 +210,16 @@ def main() -> None:
         "vector env, 1 thread": (prep_1, run_1, n * k),
         "bare physics: mujoco.rollout, 1 thread": (nothing, bare_one, n * k),
         "bare mj_step from a Python loop": (nothing, bare_python, n * k),
+        "bare mj_step from a Python loop, robots in lockstep": (nothing, bare_lockstep, n * k),
         "SIL loop alone: Simulation.run of each robot in turn": (prep_l, run_l, n * k),
         "BatchStepper.step alone, 1 thread": (prep_b, run_b, n * k),
         "single env (gymnasium.make)": (prep_s, run_s, k),
         f"{n} single envs in a Python loop (SyncVectorEnv)": (prep_p, run_p, n * k),
     }
     rates: dict[str, list[float]] = {name: [] for name in configs}
+    #: robot-steps per CPU-second of the process (all its threads): the work per robot-step, which the
+    #: other processes of a shared machine move far less than the wall time
+    cpu_rates: dict[str, list[float]] = {name: [] for name in configs}
     capacity: list[float] = []
     for r in range(args.rounds):
         alone, both = parallel_capacity()
@@ -193,20 +227,21 @@ def main() -> None:
         print(f"round {r + 1}: a CPU-bound loop: {alone:.2f} s alone, {both:.2f} s each for two at once", flush=True)
         for name, (prepare, run, steps) in configs.items():
             prepare()
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             run()
             rates[name].append(steps / (time.perf_counter() - t0))
-            print(f"round {r + 1}: {name}: {rates[name][-1]:,.0f} robot-steps/s", flush=True)
+            cpu_rates[name].append(steps / (time.process_time() - c0))
+            print(f"round {r + 1}: {name}: {rates[name][-1]:,.0f} robot-steps/s, {cpu_rates[name][-1]:,.0f} per CPU-s", flush=True)
     best = {name: float(np.median(v)) for name, v in rates.items()}
 
     def per_round(a: str, b: str) -> str:
         return ", ".join(f"{x / y:.2f}" for x, y in zip(rates[a], rates[b]))
 
-    def ratio(a: str, b: str) -> float:
+    def ratio(a: str, b: str, of: dict[str, list[float]] = rates) -> float:
         """The median over rounds of a / b measured in the same round (the load moves between rounds)."""
-        return float(np.median(np.array(rates[a]) / np.array(rates[b])))
+        return float(np.median(np.array(of[a]) / np.array(of[b])))
 
-    vec, bare, vec1, bare1, bare_py, sil, stepper, single, loop = configs
+    vec, bare, vec1, bare1, bare_py, lockstep, sil, stepper, single, loop = configs
     cap = float(np.median(capacity))
     plant_note = "the plant's own cost per period (readings, AHRS, controller, actuator/sensor/timing models, truth), each robot's run in turn, one thread"
     stepper_note = "one period of all robots per call (the robots interleaved, each robot's log and the observations written per call)"
@@ -216,14 +251,21 @@ def main() -> None:
         (vec1, best[vec1], bare1, best[bare1],
          f"{th} threads give the vector env {ratio(vec, vec1):.2f}×, rollout {ratio(bare, bare1):.2f}×; the machine gives 2 processes {cap:.2f}×"),
         (bare_py, best[bare_py], bare1, best[bare1], "MuJoCo called per physics step from Python"),
+        (lockstep, best[lockstep], bare_py, best[bare_py], "the physics' own cost of stepping the robots in lockstep (each robot's MuJoCo data cold in cache)"),
         (sil, best[sil], bare1, best[bare1], plant_note),
         (stepper, best[stepper], sil, best[sil], stepper_note),
         (vec1, best[vec1], stepper, best[stepper], env_note),
         (single, best[single], vec, best[vec], "one robot per call: the env's Python per step dominates"),
         (loop, best[loop], vec, best[vec], "what batching in Rust saves"),
     ]  # fmt: skip
-    table = ["| figure | robot-steps/s | baseline | baseline robot-steps/s | ratio | note |", "|---|---|---|---|---|---|"]
-    table += [f"| {a} | {va:,.0f} | {b} | {vb:,.0f} | {ratio(a, b):.2f}× | {note} |" for a, va, b, vb, note in rows]
+    table = [
+        "| figure | robot-steps/s | baseline | baseline robot-steps/s | ratio | ratio per CPU-s | note |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    table += [
+        f"| {a} | {va:,.0f} | {b} | {vb:,.0f} | {ratio(a, b):.2f}× | {ratio(a, b, cpu_rates):.2f}× | {note} |"
+        for a, va, b, vb, note in rows
+    ]
     text = "\n".join(
         [
             SECTION,
@@ -231,7 +273,8 @@ def main() -> None:
             "",
             f"Measured {time.strftime('%Y-%m-%d')} on {where}; load average at the end {' '.join(f'{x:.2f}' for x in os.getloadavg())}; "
             f"`python benchmarks/bench_gym.py --robots {n} --periods {k} --rounds {args.rounds}` ({args.rounds} rounds, the "
-            "configurations taken in turn; rates are medians over the rounds, ratios the medians of the ratios within a round). "
+            "configurations taken in turn; rates are medians over the rounds, ratios the medians of the ratios within a round; "
+            "'ratio per CPU-s' compares robot-steps per CPU-second of the process, all its threads: the work per robot-step). "
             f"A robot-step is one 2 ms control period of one robot (two 1 ms physics steps); {n} robots of "
             "wheelleg/Balance-v0, mode residual with zero action (the shipped controller), the nominal robot "
             "(benchmarks/gym_nominal.toml); the bare-physics baselines replay the torques the vector env applied from the same states.",
@@ -242,6 +285,8 @@ def main() -> None:
             f"{th} threads: {per_round(vec, bare)}; 1 thread: {per_round(vec1, bare1)}; SIL loop alone / rollout, 1 thread: "
             f"{per_round(sil, bare1)}. The machine's 2-process capacity (bench_campaign's CPU-bound loop, two at once "
             f"against one, each round): {', '.join(f'{c:.2f}' for c in capacity)}.",
+            "",
+            NOTE,
             "",
         ]
     )
