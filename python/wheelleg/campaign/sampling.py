@@ -97,7 +97,7 @@ def make_run(campaign: Campaign, sample: int, scenario_name: str) -> Run:
     return Run(sample, scenario, imu_seed, params, pushes, commands)
 
 
-def _pushed_criteria(sc: Scenario) -> dict[str, tuple]:
+def _pushed_criteria(sc: Scenario) -> dict[str, Any]:
     """A pushed run's criteria and figures: those marked when_pushed = "recorded" become figures."""
     recorded = tuple(c.recorded() for c in sc.criteria if c.when_pushed == "recorded")
     return {"criteria": tuple(c for c in sc.criteria if c.when_pushed != "recorded"), "figures": sc.figures + recorded}
