@@ -200,3 +200,25 @@ def test_batch_stepper_refuses_mismatched_input() -> None:
         stepper.step(r._plants, r._streams, [None], np.zeros((1, 6)), "residual")
     with pytest.raises(ValueError, match="telemetry needs a controller"):
         stepper.step(r._plants, r._streams, [None], np.zeros((1, 6)), "torque", True)
+
+
+def _gym_worker_threads() -> int:
+    """OS threads of this process named by BatchStepper's pool (/proc/self/task/*/comm)."""
+    from pathlib import Path
+
+    return sum((t / "comm").read_text().startswith("wheelleg-gym-") for t in Path("/proc/self/task").iterdir())
+
+
+def test_vector_env_close_ends_its_worker_threads() -> None:
+    import time
+
+    before = _gym_worker_threads()
+    vec = WheellegVectorEnv(2, threads=2, episode_s=0.1)
+    vec.reset(seed=0)
+    vec.step(np.zeros((2, 6), dtype=np.float32))
+    assert _gym_worker_threads() == before + 2
+    vec.close()
+    deadline = time.monotonic() + 5.0  # a dropped rayon pool's threads end asynchronously
+    while _gym_worker_threads() > before and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert _gym_worker_threads() == before

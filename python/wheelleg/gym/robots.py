@@ -133,6 +133,10 @@ class RobotBatch:
             TRUTH_SLICES[k].start for k in ("truth_body_ground_contact", "truth_phi_rad", "truth_roll_rad")
         )
 
+    def close(self) -> None:
+        """Ends the worker threads (a stepper on the calling thread alone stays, so nothing dangles)."""
+        self._stepper = _native.BatchStepper(1)
+
     # -- episodes ------------------------------------------------------------------------------
     def start(self, i: int, sample: int) -> None:
         """Robot i begins the campaign run `sample` (its first period is run by the next `step`)."""

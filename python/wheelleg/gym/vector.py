@@ -101,6 +101,10 @@ class WheellegVectorEnv(VectorEnv):
         self._autoreset = out["terminated"] | out["truncated"]
         return out["obs"], out["reward"], out["terminated"], out["truncated"], self._infos(out)
 
+    def close_extras(self, **kwargs: Any) -> None:
+        """Ends the batch's worker threads (gymnasium's `close`)."""
+        self._robots.close()
+
     def _infos(self, out: dict[str, np.ndarray]) -> dict[str, Any]:
         truth = out["truth"]
         info: dict[str, Any] = {"time_s": out["time_s"], "campaign_sample": out["sample"]}
