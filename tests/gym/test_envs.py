@@ -203,16 +203,40 @@ def test_batch_stepper_refuses_mismatched_input() -> None:
 
 
 def _gym_worker_threads() -> int:
-    """OS threads of this process named by BatchStepper's pool (/proc/self/task/*/comm)."""
+    """OS threads of this process named by BatchStepper's pool (/proc/self/task/*/comm); a thread
+    that ends while they are read is not counted."""
     from pathlib import Path
 
-    return sum((t / "comm").read_text().startswith("wheelleg-gym-") for t in Path("/proc/self/task").iterdir())
+    n = 0
+    for t in Path("/proc/self/task").iterdir():
+        try:
+            n += (t / "comm").read_text().startswith("wheelleg-gym-")
+        except FileNotFoundError:
+            pass
+    return n
+
+
+def _settled_gym_worker_threads(timeout_s: float = 5.0) -> int:
+    """The count once the earlier tests' pools, dropped asynchronously, have ended."""
+    import gc
+    import time
+
+    gc.collect()
+    deadline = time.monotonic() + timeout_s
+    last = _gym_worker_threads()
+    while time.monotonic() < deadline:
+        time.sleep(0.05)
+        now = _gym_worker_threads()
+        if now == last:
+            return now
+        last = now
+    return last
 
 
 def test_vector_env_close_ends_its_worker_threads() -> None:
     import time
 
-    before = _gym_worker_threads()
+    before = _settled_gym_worker_threads()
     vec = WheellegVectorEnv(2, threads=2, episode_s=0.1)
     vec.reset(seed=0)
     vec.step(np.zeros((2, 6), dtype=np.float32))
