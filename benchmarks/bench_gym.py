@@ -60,9 +60,9 @@ else above 0.5 %); the env's Python and numpy (arguments, actions, rewards, term
 physics is at most ~0.8 of a robot-step's cost, before the robots' interleaving: a vector env steps
 every robot once per period, so each robot's MuJoCo data (a 300 kB model and 24 kB of data per
 robot, 64 robots past the 4 MB L2) comes back cold, where `mujoco.rollout` runs each robot's whole
-replay in turn with its data hot; the lockstep row measures that on bare `mj_step` (0.88× per
-CPU-s). The issue's ≥ 0.8× is out of reach with the models on: at most ~0.8 from the profile, times
-~0.9 for the lockstep, gives the ~0.6–0.7 measured (the per-round ratios scatter ±30 % on this
+replay in turn with its data hot; the lockstep row measures that on bare `mj_step` (0.75× and
+0.88× per CPU-s in two runs). The issue's ≥ 0.8× is out of reach with the models on: at most ~0.8
+from the profile, times ~0.75–0.9 for the lockstep, gives the ~0.55–0.7 measured (the per-round ratios scatter ±30 % on this
 loaded machine; the CPU-s ratios less). What the batch no longer pays: a thread start per call (a persistent rayon pool,
 robots handed out one at a time so a descheduled worker's share goes to the other), allocations
 per robot per period (each robot's log is kept between calls, `Plant::run_into`), the
