@@ -1,5 +1,16 @@
 //! The jump as an explicit state machine: crouch → thrust → retract in
 //! flight → land → recover → cooldown.
+//!
+//! A robot whose centre of mass is not over its hips (a payload, a CoM
+//! offset) balances with its legs leaning (wheels under the centre of mass,
+//! |θ| up to ~0.3 rad at the crouch). The thrust therefore pushes the ground
+//! vertically, through the centre of mass, not along the leaning leg (which
+//! threw such robots forward at 0.2 m/s spinning at 300-460 deg/s, 13-20 deg
+//! at touchdown); the flight holds the legs at the angle they will balance at
+//! when they land ([`Takeoff`]).
+
+use crate::fivebar::Jacobian;
+use crate::math::{asin, cos, sin};
 
 /// Phase of a jump.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -196,6 +207,95 @@ pub struct JumpConfig {
     pub flight_kp: f32,
     /// See `flight_kp`.
     pub flight_kd: f32,
+    // ---- jump (#17): thrust through the centre of mass, landing at the balanced lean ----
+    /// The thrust makes the ground force vertical for a leg leaning up to this
+    /// far (rad, from the world vertical); beyond, it leans with the leg by the
+    /// excess. 0.35 rad: the campaign's worst lean at the crouch (0.8 kg on the
+    /// plate's edge plus 2 cm of CoM offset: ~3.5 cm over a 0.11 m leg, 0.32 rad),
+    /// while tan θ (the hip torque it costs per newton) stays below 0.37.
+    pub thrust_max_theta_rad: f32,
+    /// The crouch ends once the legs lean no more than this (rad, from the
+    /// world vertical) besides being still (`settle_theta_rad`): the lean is
+    /// where the robot balances, not an error, as long as the thrust can push
+    /// vertically from it (`thrust_max_theta_rad`).
+    pub settle_max_lean_rad: f32,
+    /// The landing lean is the crouch's horizontal wheel offset over the
+    /// landing leg length, at most this fraction of it (dimensionless): asin
+    /// stays well inside its domain for any measurement.
+    pub land_max_lean_ratio: f32,
+    /// A crouch that stalls short of `crouch_l0_m` by less than this (m) is
+    /// done once the legs stop shortening (`crouch_stalled_rate_m_s`): a leaning
+    /// robot's thigh meets its stop at 0.126 m instead of 0.11 m, and waited
+    /// the whole `crouch_timeout_s` (0.8 s of creeping) for a length it cannot reach.
+    pub crouch_stall_band_m: f32,
+    /// "Stopped shortening" (m/s) for `crouch_stall_band_m`.
+    pub crouch_stalled_rate_m_s: f32,
+    /// The thrust waits for the speed to be within this of its reference (m/s):
+    /// the take-off keeps the ground speed, and a robot still running from a
+    /// bad landing (0.45 m/s at 5.5 ms latency) took off into a fall.
+    pub settle_speed_m_s: f32,
+}
+
+/// What the jump keeps from the settled crouch (at the thrust's start) for the
+/// flight and the landing.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Takeoff {
+    /// Horizontal offset of the wheels from the hips, L0·sin θ, mean of both
+    /// legs (m): balanced, the wheels are under the centre of mass, so this is
+    /// the centre of mass's offset from the hips (body-fixed, it holds in flight).
+    pub lean_m: f32,
+    /// Body pitch (rad, nose up +) when the thrust began.
+    pub pitch_rad: f32,
+    /// θ + φ (rad) of the legs when the thrust ended: the flight's target walks
+    /// from here to the landing's during the retraction, as a step would jerk
+    /// the leg round while the wheels still touch the ground (−8 N·m at once on
+    /// a leaning robot threw it forward at 0.35 m/s, spinning at 600 deg/s).
+    pub thrust_end_rad: f32,
+    /// Forward speed estimate when the thrust began (m/s): the thrust is
+    /// vertical, so it is the flight's speed too (the estimate coasting through
+    /// the thrust and flight was 0.05-0.09 m/s off, which held as travel).
+    pub speed_m_s: f32,
+}
+
+impl Takeoff {
+    /// From the legs' lengths (m) and angles (rad, from the world vertical) and the body pitch (rad).
+    pub fn new(legs: &[(f32, f32)], pitch_rad: f32, speed_m_s: f32) -> Takeoff {
+        let n = legs.len().max(1) as f32;
+        let lean_m = legs.iter().map(|(l0, th)| l0 * sin(*th)).sum::<f32>() / n;
+        if lean_m.is_finite() && pitch_rad.is_finite() && speed_m_s.is_finite() {
+            Takeoff { lean_m, pitch_rad, thrust_end_rad: 0.0, speed_m_s }
+        } else {
+            Takeoff::default()
+        }
+    }
+
+    /// The leg angle (rad, from the world vertical) that puts the wheels under
+    /// the centre of mass at leg length `l0_m` (m), with the lean bounded by
+    /// `max_ratio` of the length.
+    pub fn theta_at(&self, l0_m: f32, max_ratio: f32) -> f32 {
+        let r = self.lean_m / l0_m.max(1e-3);
+        if r.is_finite() {
+            asin(r.clamp(-max_ratio, max_ratio))
+        } else {
+            0.0
+        }
+    }
+
+    /// The flight's target for θ + φ (rad): the leg held to the body, at the
+    /// angle that lands it at the balanced lean if the body's pitch is the
+    /// take-off's.
+    pub fn landing_target_rad(&self, land_l0_m: f32, max_ratio: f32) -> f32 {
+        self.theta_at(land_l0_m, max_ratio) + self.pitch_rad
+    }
+
+    /// The flight's target for θ + φ (rad) `t_s` into a phase that walks it
+    /// over `ramp_s` from the thrust's end to the landing's (a phase after it:
+    /// `t_s` ≥ `ramp_s`).
+    pub fn flight_target_rad(&self, t_s: f32, ramp_s: f32, land_l0_m: f32, max_ratio: f32) -> f32 {
+        let k = if t_s.is_finite() { (t_s / ramp_s.max(1e-3)).clamp(0.0, 1.0) } else { 1.0 };
+        let end = if self.thrust_end_rad.is_finite() { self.thrust_end_rad } else { 0.0 };
+        end + k * (self.landing_target_rad(land_l0_m, max_ratio) - end)
+    }
 }
 
 /// Where the jump's leg lengths sit in the gain schedule's leg-length range,
@@ -281,7 +381,47 @@ impl JumpConfig {
             tuck_theta_rad: -0.31,
             flight_kp: 900.0,
             flight_kd: 30.0,
+            thrust_max_theta_rad: 0.35,
+            settle_max_lean_rad: 0.35,
+            land_max_lean_ratio: 0.6,
+            crouch_stall_band_m: 0.25 * (l0_max_m - l0_min_m),
+            crouch_stalled_rate_m_s: 0.02,
+            settle_speed_m_s: 0.1,
         }
+    }
+
+    /// The thrust on one leg at angle `theta_rad` (rad, from the world vertical),
+    /// length `l0_m` (m), VMC Jacobian `j`: (F (N), Tp (N·m)). Tp = −F·L0·tan θ
+    /// turns the leg's push, which runs along the leaning leg, into a vertical
+    /// one: the perpendicular force Tp/L0 at the wheel cancels F's horizontal
+    /// part, so the wheel does not roll out from under the centre of mass and
+    /// the ground pushes straight up through it. (The sign is the one measured
+    /// in the SIL: with +F·L0·tan θ a robot leaning 8.6° left the ground at
+    /// 0.33 m/s instead of 0.04 m/s.) F is as large as the hips give with that
+    /// Tp (`torque_margin` × `hip_limit_nm` on the busier hip), at most
+    /// `thrust_force_n`.
+    pub fn thrust(&self, j: &Jacobian, l0_m: f32, theta_rad: f32, hip_limit_nm: f32, torque_margin: f32) -> (f32, f32) {
+        let th = if theta_rad.is_finite() {
+            theta_rad.clamp(-self.thrust_max_theta_rad, self.thrust_max_theta_rad)
+        } else {
+            0.0
+        };
+        let lever_m = l0_m * sin(th) / cos(th);
+        let per_newton = match j.joint_torques(1.0, lever_m) {
+            Ok((t1, t4)) => t1.abs().max(t4.abs()),
+            Err(_) => return (0.0, 0.0),
+        };
+        let f = (torque_margin * hip_limit_nm / per_newton.max(1e-3)).min(self.thrust_force_n);
+        (f, -f * lever_m)
+    }
+
+    /// Whether the crouch has gone as far as it will: the mean leg length
+    /// `l0_m` (m) within `tol_m` of the crouch length, or stalled (every leg
+    /// slower than `crouch_stalled_rate_m_s`, `leg_rates_m_s`) within
+    /// `crouch_stall_band_m` of it.
+    pub fn crouch_done(&self, l0_m: f32, tol_m: f32, leg_rates_m_s: &[f32]) -> bool {
+        let stalled = leg_rates_m_s.iter().all(|r| r.abs() < self.crouch_stalled_rate_m_s);
+        l0_m <= self.crouch_l0_m + tol_m || (stalled && l0_m <= self.crouch_l0_m + self.crouch_stall_band_m)
     }
 
     /// Whether an edge lift-off at `speed_m_s` (forward), `ground_s` after the
@@ -335,6 +475,7 @@ impl JumpConfig {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::float_cmp)]
 mod tests {
     use super::JumpEvent::*;
     use super::JumpState::*;
@@ -369,6 +510,74 @@ mod tests {
             [c.crouch_l0_m, c.thrust_end_l0_m, c.retract_l0_m, c.land_l0_m, c.fall_l0_m],
             [0.11, 0.265, 0.26, 0.24, 0.26]
         );
+    }
+
+    /// A leg of the compiled-in robot at `a` (rad) from its fully folded pose
+    /// (φ1 = π − a, φ4 = a: vertical in the body): its length and Jacobian.
+    fn leg_at(a: f32) -> (f32, Jacobian) {
+        let fb = crate::controller::ControllerConfig::default().robot.five_bar;
+        let pose = fb.forward(core::f32::consts::PI - a, a).unwrap();
+        (pose.l0_m, fb.jacobian(&pose).unwrap())
+    }
+
+    #[test]
+    fn the_thrust_turns_a_leaning_push_vertical_within_the_hip_limit() {
+        let c = JumpConfig::default();
+        let (limit, margin) = (9.0, 0.95);
+        let (l0, j) = leg_at(0.4);
+        // Upright: all of it along the leg.
+        let (f0, tp0) = c.thrust(&j, l0, 0.0, limit, margin);
+        assert!(f0 > 0.0 && tp0.abs() < 1e-6, "{f0} {tp0}");
+        for theta in [-0.2f32, 0.15, 0.3] {
+            let (f, tp) = c.thrust(&j, l0, theta, limit, margin);
+            // Tp/L0 cancels F's horizontal part F·sin θ (per cos θ): Tp = −F·L0·tan θ.
+            assert!((tp + f * l0 * theta.tan()).abs() < 1e-3 * f, "θ {theta}: F {f} Tp {tp}");
+            // Both hips within the margin, the busier one at it (or F at its cap).
+            let (t1, t4) = j.joint_torques(f, tp).unwrap();
+            let busier = t1.abs().max(t4.abs());
+            assert!(busier <= margin * limit + 1e-3, "{busier}");
+            assert!((busier - margin * limit).abs() < 1e-3 || (f - c.thrust_force_n).abs() < 1e-3);
+        }
+        // Beyond the bound the lean is the bound's; bad input gives no thrust.
+        let far = c.thrust(&j, l0, 1.0, limit, margin);
+        let bound = c.thrust(&j, l0, c.thrust_max_theta_rad, limit, margin);
+        assert!((far.0 - bound.0).abs() < 1e-4 && (far.1 - bound.1).abs() < 1e-4);
+        assert_eq!(c.thrust(&j, l0, f32::NAN, limit, margin).1, 0.0);
+    }
+
+    #[test]
+    fn the_landing_puts_the_wheels_under_the_centre_of_mass() {
+        let c = JumpConfig::default();
+        // Crouched at 0.11 m leaning 0.15 rad (wheels 16 mm behind the hips).
+        let t = Takeoff::new(&[(0.11, 0.15), (0.11, 0.15)], 0.02, 0.05);
+        assert!((t.lean_m - 0.11 * 0.15f32.sin()).abs() < 1e-6);
+        assert!((t.theta_at(0.11, c.land_max_lean_ratio) - 0.15).abs() < 1e-4);
+        // The same offset under a longer leg is a smaller angle.
+        let land = t.theta_at(c.land_l0_m, c.land_max_lean_ratio);
+        assert!((c.land_l0_m * land.sin() - t.lean_m).abs() < 1e-5 && land < 0.15 && land > 0.0);
+        // Flight: from the thrust's end to the landing's θ + φ over the ramp.
+        let t = Takeoff { thrust_end_rad: 0.1, ..t };
+        let target = t.landing_target_rad(c.land_l0_m, c.land_max_lean_ratio);
+        assert!((target - (land + 0.02)).abs() < 1e-6);
+        assert!((t.flight_target_rad(0.0, c.retract_s, c.land_l0_m, c.land_max_lean_ratio) - 0.1).abs() < 1e-6);
+        let end = t.flight_target_rad(c.retract_s, c.retract_s, c.land_l0_m, c.land_max_lean_ratio);
+        assert!((end - target).abs() < 1e-6);
+        // An impossible lean is bounded; bad measurements give the upright default.
+        let wide = Takeoff::new(&[(0.2, 1.5)], 0.0, 0.0).theta_at(0.11, c.land_max_lean_ratio);
+        assert!((wide - c.land_max_lean_ratio.asin()).abs() < 1e-4);
+        assert_eq!(Takeoff::new(&[(0.11, f32::NAN)], 0.0, 0.0), Takeoff::default());
+        assert_eq!(Takeoff::new(&[(0.11, 0.1)], 0.0, f32::INFINITY), Takeoff::default());
+    }
+
+    #[test]
+    fn a_crouch_that_stalls_near_its_length_is_done() {
+        let c = JumpConfig::default();
+        let tol = 0.005;
+        assert!(c.crouch_done(c.crouch_l0_m + 0.5 * tol, tol, &[-0.3, -0.3]), "reached");
+        let stuck = c.crouch_l0_m + 0.5 * c.crouch_stall_band_m;
+        assert!(!c.crouch_done(stuck, tol, &[-0.3, -0.001]), "still shortening");
+        assert!(c.crouch_done(stuck, tol, &[0.001, -0.001]), "stalled at a stop");
+        assert!(!c.crouch_done(c.crouch_l0_m + 2.0 * c.crouch_stall_band_m, tol, &[0.0, 0.0]), "not crouched at all");
     }
 
     #[test]

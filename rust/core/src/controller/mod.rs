@@ -155,6 +155,8 @@ pub struct Controller {
     jump_time_s: f32,
     jump_left_ground: bool,
     prev_jump: bool,
+    /// jump (#17): the crouch's lean and pitch, kept for the flight and landing (jump.rs).
+    takeoff: jump::Takeoff,
     /// Unplanned flight: rolling off an edge or a curb.
     edge: EdgeMachine,
     /// attitude aid: the known body acceleration for the next AHRS update (attitude_aid.rs)
@@ -202,6 +204,7 @@ impl Controller {
             jump_time_s: 0.0,
             jump_left_ground: false,
             prev_jump: false,
+            takeoff: jump::Takeoff::default(),
             edge: EdgeMachine::default(),
             attitude_aid_m_s2: [0.0; 3], // attitude aid
             // governor hook
@@ -317,10 +320,19 @@ impl Controller {
         }
         self.update_contact(&att, &legs, dt_s);
         let airborne = !self.contact_est.iter().any(|e| e.grounded);
-        // In the air the wheels say nothing about the body: the estimate coasts.
-        let odometry = if airborne { self.velocity.v_m_s } else { odometry };
+        // In the air the wheels say nothing about the body: the estimate coasts
+        // (jump #17: in a jump's flight, at the take-off speed, see jump::Takeoff).
+        let jump_flight = airborne && self.jump.in_flight();
+        let odometry = if jump_flight {
+            self.takeoff.speed_m_s
+        } else if airborne {
+            self.velocity.v_m_s
+        } else {
+            odometry
+        };
         let v_est = self.velocity.update(&self.cfg.estimator, att.accel_forward_m_s2, odometry, dt_s);
-        self.x_m += (v_est - hip_rel) * dt_s;
+        // jump (#17): a jump's flight travels at the take-off speed (jump::Takeoff).
+        self.x_m += if jump_flight { self.takeoff.speed_m_s } else { v_est - hip_rel } * dt_s;
         // attitude aid (attitude_aid.rs): what the wheels say the body's acceleration is
         let aid = attitude_aid::AidInput {
             forward_accel_m_s2: self.velocity.wheel_accel_m_s2,
@@ -419,7 +431,7 @@ impl Controller {
         if self.update_tip(&est.att, &est.legs, dt_s) {
             self.mode = self.mode.on(Event::Tipped);
         }
-        self.update_jump(cmd.jump, &est.legs, dt_s);
+        self.update_jump(cmd.jump, &est.legs, (est.att.pitch_rad, est.v_est_m_s), dt_s);
     }
 
     /// sitdown hook: leaving StandUp/Balance for Disabled or a Fault that leaves
@@ -619,7 +631,9 @@ impl Controller {
 
     /// Advances the jump machine: a request is honoured only when balancing
     /// with both wheels down; leaving balance aborts the jump.
-    fn update_jump(&mut self, request: bool, legs: &[Option<LegState>; 2], dt_s: f32) {
+    /// `pitch_speed`: body pitch (rad) and forward speed estimate (m/s).
+    fn update_jump(&mut self, request: bool, legs: &[Option<LegState>; 2], pitch_speed: (f32, f32), dt_s: f32) {
+        let (pitch_rad, speed_m_s) = pitch_speed;
         let edge = request && !self.prev_jump;
         self.prev_jump = request;
         let (jc, law) = (self.cfg.jump, self.cfg.law);
@@ -643,11 +657,17 @@ impl Controller {
                 // Thrust only from a settled crouch: with ~300 N through the legs,
                 // a leg angle of 0.03 rad is enough to tumble the robot in flight.
                 JumpState::Crouch
-                    if (l0 <= jc.crouch_l0_m + law.crouch_done_tol_m
-                        && settled(legs, jc.settle_theta_rad, law.settle_horizon_s))
+                    if (jc.crouch_done(l0, law.crouch_done_tol_m, &legs.map(|l| l.map_or(0.0, |l| l.dl0_m_s)))
+                        && settled(legs, jc.settle_theta_rad, law.settle_horizon_s, jc.settle_max_lean_rad)
+                        && (speed_m_s - self.v_ref_m_s).abs() < jc.settle_speed_m_s)
                         || t > jc.crouch_timeout_s =>
                 {
-                    Some(JumpEvent::Crouched)
+                    // jump (#17): a crouch that timed out thrusts only from a pose
+                    // it can push vertically from; else the jump is dropped (a
+                    // campaign robot still rocking at -38 deg thrust into a fall).
+                    let upright = pitch_rad.abs() < jc.settle_max_lean_rad
+                        && legs.iter().all(|l| l.is_some_and(|l| l.theta_rad.abs() < jc.settle_max_lean_rad));
+                    Some(if upright { JumpEvent::Crouched } else { JumpEvent::Abort })
                 }
                 JumpState::Thrust if l0 >= jc.thrust_end_l0_m || t > jc.thrust_timeout_s => Some(JumpEvent::Extended),
                 // Touchdown counts once the wheels were seen in the air; a jump
@@ -666,6 +686,15 @@ impl Controller {
         };
         if let Some(e) = event {
             let next = self.jump.on(e);
+            if next == JumpState::Thrust && self.jump != JumpState::Thrust {
+                // jump (#17): where the wheels stand under the centre of mass, for the landing
+                let poses = legs.map(|l| l.map_or((1.0, 0.0), |l| (l.pose.l0_m, l.theta_rad)));
+                self.takeoff = jump::Takeoff::new(&poses, pitch_rad, speed_m_s);
+            }
+            if next == JumpState::Retract && self.jump == JumpState::Thrust {
+                let n = legs.iter().flatten().count().max(1) as f32;
+                self.takeoff.thrust_end_rad = legs.iter().flatten().map(|l| l.theta_rad + pitch_rad).sum::<f32>() / n;
+            }
             if next != self.jump {
                 self.jump = next;
                 self.jump_time_s = 0.0;
@@ -678,6 +707,7 @@ impl Controller {
         self.standup_time_s = 0.0;
         self.tip_time_s = 0.0;
         self.x_ref_m = self.x_m;
+        self.takeoff = jump::Takeoff::default(); // jump (#17)
         self.v_ref_m_s = 0.0;
         self.yaw_ref_rad = att.yaw_rad;
         self.pitch_ref_rad = att.pitch_rad;
@@ -775,6 +805,10 @@ impl Controller {
         self.leg_length_reference(cmd, dt_s);
         if !self.contact_est.iter().all(|e| e.grounded) {
             // A wheel in the air: travel is meaningless, hold where we land.
+            // (jump #17: holding the take-off's point through a jump halved the
+            // campaign's drift but the way back after a hard landing at 5-6 ms
+            // latency more than doubled its falls, 3 -> 7 of 24; walking back at
+            // 0.05-0.1 m/s after the landing cost the nominal robot false lift-offs.)
             self.x_ref_m = self.x_m;
         }
         Refs {
@@ -889,6 +923,7 @@ impl Controller {
         // and the wheel is off; the thrust replaces the length loop.
         let air = !on_ground || self.jump.in_flight();
         let g = cfg.gains.eval(l.pose.l0_m);
+        let thrust = self.jump == JumpState::Thrust;
         let e = [
             l.theta_rad,
             l.dtheta_rad_s,
@@ -905,15 +940,35 @@ impl Controller {
         }
         let t_lqr: f32 = terms[0].iter().sum();
         let tp_split = side * refs.split_nm; // left: −split, right: +split
-        let tp_lqr = if air { self.air_leg_torque(l, att, &g.k) } else { terms[1].iter().sum::<f32>() };
+
+        // jump (#17): the thrust pushes the ground vertically (jump::JumpConfig::thrust)
+        // on top of the leg-angle and pitch terms (the travel terms left out, as for the wheel).
+        let (f_thrust, tp_thrust) = if thrust {
+            cfg.jump.thrust(
+                &l.jacobian,
+                l.pose.l0_m,
+                l.theta_rad,
+                cfg.limits.hip_torque_nm,
+                cfg.law.thrust_torque_margin,
+            )
+        } else {
+            (0.0, 0.0)
+        };
+        let tp_lqr = if air {
+            self.air_leg_torque(l, att, &g.k)
+        } else if thrust {
+            tp_thrust + terms[1].iter().sum::<f32>() - terms[1][2] - terms[1][3]
+        } else {
+            terms[1].iter().sum::<f32>()
+        };
         let tp = clamp(tp_lqr + tp_split, cfg.limits.leg_torque_nm);
         let l0_ref = if air {
             self.l0_ref_m
         } else {
             (self.l0_ref_m + side * refs.roll_dl_m).clamp(cfg.gains.l0_min_m, cfg.gains.l0_max_m)
         };
-        let f = if self.jump == JumpState::Thrust {
-            thrust_force(cfg, &l.jacobian)
+        let f = if thrust {
+            f_thrust
         } else if air {
             *pid = PidState::default();
             clamp(cfg.jump.flight_kp * (l0_ref - l.pose.l0_m) - cfg.jump.flight_kd * l.dl0_m_s, cfg.limits.leg_force_n)
@@ -983,7 +1038,13 @@ impl Controller {
             -k[1][0] * (l.theta_rad - target) - k[1][1] * (l.dtheta_rad_s - rate)
         } else {
             let body = if self.jump.in_flight() { 1.0 } else { 0.0 };
-            let theta_air = if self.jump.in_flight() { 0.0 } else { jc.fall_theta_rad };
+            // jump (#17): held to the body at the angle that lands at the balanced lean
+            let theta_air = if self.jump.in_flight() {
+                let t_s = if self.jump == JumpState::Retract { self.jump_time_s } else { jc.retract_s };
+                self.takeoff.flight_target_rad(t_s, jc.retract_s, jc.land_l0_m, jc.land_max_lean_ratio)
+            } else {
+                jc.fall_theta_rad
+            };
             -k[1][0] * (l.theta_rad + body * att.pitch_rad - theta_air)
                 - k[1][1] * (l.dtheta_rad_s + body * att.pitch_rate_rad_s)
         }
@@ -1026,17 +1087,12 @@ fn leg_force(
     clamp(terms.out + ff + extra_n, cfg.limits.leg_force_n)
 }
 
-/// Both legs near vertical and still (|θ| and |θ̇|·`horizon_s` below `tol_rad`).
-fn settled(legs: &[Option<LegState>; 2], tol_rad: f32, horizon_s: f32) -> bool {
-    legs.iter().all(|l| l.is_some_and(|l| l.theta_rad.abs() < tol_rad && (horizon_s * l.dtheta_rad_s).abs() < tol_rad))
-}
-
-/// The jump's leg force: as much as the hip motors give at this pose (the
-/// larger of |∂L0/∂φ1|, |∂L0/∂φ4| sets which hip saturates first).
-fn thrust_force(cfg: &ControllerConfig, j: &Jacobian) -> f32 {
-    let lever = j.dl0_dphi1.abs().max(j.dl0_dphi4.abs());
-    let by_motor = cfg.law.thrust_torque_margin * cfg.limits.hip_torque_nm / lever.max(1e-3);
-    by_motor.min(cfg.jump.thrust_force_n)
+/// Both legs still (|θ̇|·`horizon_s` below `tol_rad`) and leaning less than
+/// `max_lean_rad` (jump #17: a leaning robot balances leaning; the thrust
+/// pushes vertically from there).
+fn settled(legs: &[Option<LegState>; 2], tol_rad: f32, horizon_s: f32, max_lean_rad: f32) -> bool {
+    legs.iter()
+        .all(|l| l.is_some_and(|l| l.theta_rad.abs() < max_lean_rad && (horizon_s * l.dtheta_rad_s).abs() < tol_rad))
 }
 
 /// (T1, T4) = Jᵀ (F, Tp); zero for a non-finite force or torque rather than anything wild.
