@@ -1,0 +1,41 @@
+"""The jump on a robot whose centre of mass is not over its hips (issue 17: a campaign robot, 2 cm of
+CoM offset). Such a robot balances with its legs leaning; before the thrust pushed vertically
+(jump::JumpConfig::thrust) it pushed along the leaning legs and left the ground at 0.26 m/s,
+spinning, and landed 15 deg nose-up."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from wheelleg.campaign import load_campaign, make_run
+from wheelleg.sim import run_scenario
+
+THRUST, RETRACT = 2, 3  # JumpState::code() of Thrust and Retract (rust/core/src/controller/jump.rs)
+
+
+def _leaning_run(tmp_path: Path):
+    f = tmp_path / "leaning.toml"
+    f.write_text(
+        'description = "one robot, CoM 2 cm ahead of the hips"\nscenarios = ["s13_jump_in_place"]\nsamples = 1\nseed = 1\n'
+        '[robot]\ncom_x_m = { dist = "choice", values = [0.02] }\n'
+    )
+    run = make_run(load_campaign(f), 0, "s13_jump_in_place")
+    return run_scenario(run.scenario, seed=run.imu_seed)
+
+
+def test_a_leaning_robot_takes_off_vertically_and_lands_flatter(tmp_path: Path):
+    result = _leaning_run(tmp_path)
+    log = result.log
+    state = log.telemetry("jump_state")
+    ends = np.flatnonzero((state[:-1] == THRUST) & (state[1:] == RETRACT)) + 1
+    assert len(ends) == 5, f"{len(ends)} thrusts"
+    speed = np.abs(log["truth_forward_vel_m_s"][ends])
+    # pushed along the leaning legs: 0.17-0.26 m/s; vertically: ~0.05 m/s
+    assert np.max(speed) < 0.12, f"take-off speeds {np.round(speed, 3)} m/s"
+    pitch = next(f for f in result.criteria if f.label == "landings: |pitch| peak")
+    # along the legs 15.1 deg; vertically 11.1 deg (the nominal robot: ~2 deg)
+    assert pitch.value < 13.5, f"landing |pitch| peak {pitch.value:.1f} deg"
+    assert not math.isnan(pitch.value)
