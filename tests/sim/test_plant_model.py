@@ -50,7 +50,7 @@ def test_scenario_plant_table_takes_the_models_and_names_file_key_and_value(tmp_
     assert load_scenario(good).plant_model == PlantModel(hip_current_tau_s=0.0005)
     for extra, match in (
         ("[plant]\nhip_strength = 0.1\n", r"plant.hip_strength: must be a number in \[0.5, 1.5\].*\(got 0.1\)"),
-        ("[plant]\nimu_misalignment_rad = 0.02\n", r"plant.imu_misalignment_rad: must be a list of 3 numbers \(got 0.02\)"),
+        ("[plant]\nimu_misalignment_rad = 0.02\n", r"plant.imu_misalignment_rad: must be 3 numbers, each in \[-0.2, 0.2\].*\(got 0.02\)"),
         ("[plant]\nlatency_s = 0.003\nlatency_periods = 2\n", r"plant.latency_s: latency_s replaces latency_periods"),
         ("[plant]\nlatency_ms = 3\n", r"plant.latency_ms: unknown plant key"),
     ):

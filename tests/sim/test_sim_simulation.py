@@ -263,6 +263,9 @@ def test_harness_command_fields_are_the_rust_commands():
     fields = {k for k in dir(probe) if not k.startswith("_")}
     assert set(COMMAND_FIELDS) == fields
     for k, v in COMMAND_FIELDS.items():
+        if k == "leg_length_m":  # None: the standing leg of the robot whose controller steps it
+            assert probe.leg_length_m is None and v == pytest.approx(wheelleg.ROBOT["standing_l0_m"])
+            continue
         assert getattr(probe, k) == pytest.approx(v), k
     with pytest.raises(ValueError):
         Simulation().set_command(no_such_field=1.0)

@@ -63,6 +63,26 @@ def test_another_robots_constants_reach_the_controller() -> None:
     np.testing.assert_allclose(run(wheelleg.Controller(robot=compiled_in_data()), stop, 1), run(wheelleg.Controller(), stop, 1))
 
 
+def test_the_remote_and_the_command_default_follow_the_robot() -> None:
+    data = compiled_in_data()
+    data["robot"]["standing_l0_m"] = 0.15
+    data["gains"]["l0_min_m"], data["gains"]["l0_max_m"] = 0.09, 0.2
+    cfg = wheelleg.RemoteMapper.config_dict(data)
+    assert (cfg["leg_min_m"], cfg["leg_max_m"], cfg["leg_start_m"]) == pytest.approx((0.09, 0.2, 0.15))
+    ref = wheelleg.RemoteMapper.config_dict()
+    assert (ref["leg_min_m"], ref["leg_start_m"]) == pytest.approx((wheelleg.L0_MIN_M, wheelleg.ROBOT["standing_l0_m"]))
+    assert wheelleg.RemoteMapper(data).update(None, 0.002).leg_length_m == pytest.approx(0.15)
+    # Command()'s leg length None is the stepping controller's robot's standing leg
+    c, stop = wheelleg.Controller(robot=data), wheelleg.ROBOT["hip_stop_rad"]
+    by_default = [c.step(standing_frame(stop), wheelleg.Command(enable=True), 0.002)[1] for _ in range(50)]
+    c.reset()
+    explicit = [c.step(standing_frame(stop), wheelleg.Command(enable=True, leg_length_m=0.15), 0.002)[1] for _ in range(50)]
+    np.testing.assert_array_equal(by_default, explicit)
+    c.reset()
+    other = [c.step(standing_frame(stop), wheelleg.Command(enable=True, leg_length_m=0.18), 0.002)[1] for _ in range(50)]
+    assert not np.array_equal(by_default, other)
+
+
 @pytest.mark.parametrize(
     ("edit", "match"),
     [
