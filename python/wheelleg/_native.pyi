@@ -55,6 +55,11 @@ __all__ = [
     "lqr_gain",
     "parse_dbus",
     "step_batch",
+    "CONFIG_RECORD_LEN",
+    "HipCalibration",
+    "LevelCalibration",
+    "decode_config_record",
+    "encode_config_record",
 ]
 
 __version__: str
@@ -328,6 +333,13 @@ class Controller:
     def attitude_aid_m_s2(self) -> tuple[float, float, float]:
         """The body acceleration this period's estimates know (m/s², gravity excluded, level
         heading frame: forward, left, up), for the next sample's attitude filter."""
+    def apply_config_record(self, record: bytes) -> None:
+        """Loads a calibration record (the firmware's flash record, ``config_store``) as the
+        firmware does at boot: its hip zero offsets become the motor map's; the controller
+        restarts (``Disabled``). ValueError for a record the firmware would reject."""
+    @property
+    def hip_zero_rad(self) -> list[float]:
+        """The hips' zero offsets in force (rad, motor frames: the reading on the "lying" stop)."""
     @property
     def mode(self) -> str:
         """Disabled, StandUp, Balance, Fallen or Fault."""
@@ -618,6 +630,8 @@ class Plant:
     def set_powered(self, motor: int, powered: bool) -> None: ...
     def set_offline(self, device: int, offline: bool) -> None: ...
     def set_imu_stuck(self, stuck: bool) -> None: ...
+    def set_imu_correction(self, rotvec_rad: list[float]) -> None:
+        """The firmware's IMU mounting correction (rotation vector, rad), from the next ``reset``."""
     def set_can_loss(self, probability: float, bus: str) -> None: ...
     def set_remote(self, state: dict[str, object]) -> None: ...
     def set_remote_online(self, online: bool) -> None: ...
@@ -666,3 +680,66 @@ def step_batch(
     controller's) or (N, 8) Command vectors ("command"). GIL released, ``threads`` OS threads.
     Returns (N, width) blocks: sensor, sensor_fresh, command (in force), telemetry (zeros without
     a controller), truth, torque_cmd_nm, torque_applied_nm, and time_s (N,)."""
+
+
+CONFIG_RECORD_LEN: int
+
+@final
+class HipCalibration:
+    """Hip zero calibration on the mechanical stops (rust/core/src/calibration.rs). ``set_zero``:
+    the CyberGear set-zero frame and a read-back of ≈ 0 (the firmware), else the mean reading on
+    the stop is the zero."""
+
+    def __new__(cls, sign: list[float], *, set_zero: bool = False) -> HipCalibration: ...
+    def update(
+        self,
+        remote: dict[str, object] | None,
+        angle_rad: list[float],
+        speed_rad_s: list[float],
+        fresh: list[bool],
+        chassis_idle: bool,
+        dt_s: float,
+    ) -> tuple[list[float] | None, bool, list[float] | None]:
+        """One period: (hip torques (4,) N·m motor frames or None, set_zero, zero offsets (4,)
+        rad once when finished or None)."""
+    @property
+    def state(self) -> str:
+        """idle, armed, pushing, zeroing, verifying, done or failed."""
+    @property
+    def error(self) -> str | None:
+        """Why it failed, or None."""
+
+@final
+class LevelCalibration:
+    """The IMU mounting's level calibration (rust/core/src/imu_mounting.rs); the samples are
+    corrected by ``current_rotvec_rad`` already."""
+
+    def __new__(cls, current_rotvec_rad: list[float] = ...) -> LevelCalibration: ...
+    def update(
+        self,
+        remote: dict[str, object] | None,
+        gyro_rad_s: list[float] | None,
+        accel_m_s2: list[float] | None,
+        chassis_idle: bool,
+        dt_s: float,
+    ) -> list[float] | None:
+        """One period: the mounting's rotation vector (3,) rad once, when accepted, else None."""
+    @property
+    def state(self) -> str:
+        """idle, armed, settling, averaging, done or failed."""
+    @property
+    def error(self) -> str | None:
+        """Why it failed, or None."""
+    @property
+    def average(self) -> tuple[int, list[float], list[float], float] | None:
+        """(samples, mean specific force (3) m/s², mean rate (3) rad/s, largest accelerometer std
+        m/s²) once done."""
+
+def encode_config_record(
+    *, hip_zero_rad: list[float], hips_calibrated: bool, imu_rotvec_rad: list[float], imu_calibrated: bool, control_hz: int = 500
+) -> bytes:
+    """The flash record (``config_store::encode``) of a calibration."""
+
+def decode_config_record(record: bytes) -> dict[str, object]:
+    """The config in a record as the firmware loads it: hip_zero_rad, hips_calibrated,
+    imu_rotvec_rad, imu_calibrated, control_hz; ValueError for a rejected record."""

@@ -85,8 +85,11 @@ def make_run(campaign: Campaign, sample: int, scenario_name: str) -> Run:
     models = {k: v for k, v in plant.items() if k in MODEL_RULES}
     if "latency_periods" in plant:
         models.setdefault("latency_s", None)  # whole periods drawn: the scenario's latency as a time gives way
+    calibration_seed = int(rng(campaign, sample, name_hash("calibration")).integers(IMU_SEED_MAX, endpoint=True))
     scenario = dataclasses.replace(
         base,
+        calibration=campaign.calibration or base.calibration,
+        calibration_seed=calibration_seed,
         robot=RobotVariant(**robot) if robot else None,
         disturbances=base.disturbances + pushes,
         commands=tuple(sorted(base.commands + commands, key=lambda c: c.t_s)),

@@ -6,6 +6,10 @@ File format (TOML, SI units; every key not listed here is an error)::
     scenarios = ["s02_balance_rest", "s03_drive"]    # required: shipped names or paths (relative to this file)
     samples = 200                                    # required: robots drawn (sample indices 0 .. samples-1)
     seed = 20261215                                  # required: master seed (an integer >= 0)
+    calibration = "factory"                          # optional: "factory" (default: each robot is calibrated
+                                                     # as after assembly before its runs, once per sample,
+                                                     # wheelleg.sim.calibration) or "none" (uncalibrated);
+                                                     # overrides the scenarios' own key
 
     [robot]                                          # any key of a scenario's [robot] table
     body_mass_scale = { dist = "uniform", low = 0.85, high = 1.15 }
@@ -48,7 +52,9 @@ master seed as entropy and a spawn key of small integers (never Python's salted 
 
 - the robot and plant keys of sample k: spawn key (k, h(key)) — sample k is **one robot**, the same in
   every scenario of the campaign, so "robot k passes all scenarios" is a measurable thing;
-- the IMU seed, the pushes and the commands of sample k in scenario s: spawn key (k, h(s), h(what)).
+- the IMU seed, the pushes and the commands of sample k in scenario s: spawn key (k, h(s), h(what));
+- the factory calibration's IMU seed of sample k: spawn key (k, h("calibration")) — one calibration
+  per robot, whatever the scenario.
 
 h is the first 4 bytes of the SHA-256 of the name. A run is therefore a pure function of (campaign
 file, sample index, scenario) and is reproduced bit for bit on any machine and backend; adding a key
@@ -64,6 +70,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from wheelleg.sim.calibration import CALIBRATIONS
 from wheelleg.sim.scenario import PLANT_KEYS, Scenario, ScenarioError, _Checker, check_plant_value, load_scenario
 from wheelleg.sim.simulation import FLOAT_FIELDS
 from wheelleg.sim.variant import SCALAR_KEYS, VECTOR_KEYS, RobotVariant, VariantError, check_value
@@ -123,6 +130,8 @@ class Campaign:
     imu_seed: Distribution | None = None
     pushes: Pushes | None = None
     commands: Commands | None = None
+    #: "factory" or "none" for every run; None: each scenario's own (its default "factory")
+    calibration: str | None = None
 
     @property
     def name(self) -> str:
@@ -164,7 +173,7 @@ def load_campaign(path: str | Path) -> Campaign:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise CampaignError(f"{path}: not valid TOML: {e}") from None
-    ck.keys(doc, "", {"description", "scenarios", "samples", "seed"}, {"robot", "plant", "imu_seed", "pushes", "commands"})
+    ck.keys(doc, "", {"description", "scenarios", "samples", "seed"}, {"robot", "plant", "imu_seed", "pushes", "commands", "calibration"})
     description = ck.string(doc["description"], "description")
     scenarios = _scenarios(ck, doc["scenarios"], path)
     samples = _whole(ck, doc["samples"], "samples", 1)
@@ -183,7 +192,10 @@ def load_campaign(path: str | Path) -> Campaign:
     names = [s.name for s in scenarios]
     pushes = _pushes(ck, doc["pushes"], names) if "pushes" in doc else None
     commands = _commands(ck, doc["commands"], scenarios) if "commands" in doc else None
-    return Campaign(path, text, description, scenarios, samples, seed, robot, plant, imu_seed, pushes, commands)
+    calibration = doc.get("calibration")
+    if calibration is not None and calibration not in CALIBRATIONS:
+        raise ck.fail("calibration", f"must be one of {', '.join(CALIBRATIONS)}", calibration)
+    return Campaign(path, text, description, scenarios, samples, seed, robot, plant, imu_seed, pushes, commands, calibration)
 
 
 class _CampaignChecker(_Checker):

@@ -19,6 +19,11 @@ File format (SI units; every key not listed here is an error)::
     attitude = "ahrs"                                # default: the IMU quaternion comes from the core's Mahony
                                                      # filter on the noisy gyro/accel, as on the robot;
                                                      # "imu": an ideal attitude sensor (small noise and bias)
+    calibration = "factory"                          # default: the robot (its [robot] and [plant]) is first
+                                                     # calibrated as after assembly — hip zeros on the stops,
+                                                     # IMU mounting on a level stand (wheelleg.sim.calibration,
+                                                     # the core's routines through the plant); "none": it is
+                                                     # not (hip encoder offsets and IMU misalignment uncorrected)
 
     [plant]                                          # the plant's models (PLANT_KEYS); the five keys above
     latency_periods = 2                              # may stand here instead (not in both places). Keys:
@@ -109,6 +114,8 @@ from typing import Any
 import mujoco
 
 from wheelleg import model as wm
+from wheelleg import robot_dir as rdir
+from wheelleg.sim.calibration import CALIBRATIONS, DEFAULT_CALIBRATION, FACTORY_SEED, RobotCalibration, factory_calibration
 from wheelleg.sim.log import Log
 from wheelleg.sim.metrics import METRICS, MetricError
 from wheelleg.sim.plant import ATTITUDE_SOURCES, BUS_MODES, CAN_BUSES, MOTOR_JOINTS
@@ -218,6 +225,10 @@ class Scenario:
     robot: RobotVariant | None = None
     #: the [plant] table's imperfection models (load_scenario: the "typical" preset with the table's keys)
     plant_model: PlantModel = PlantModel()
+    #: "factory" (the robot is calibrated before the run) or "none" (wheelleg.sim.calibration)
+    calibration: str = "factory"
+    #: the calibration's own IMU seed (a campaign gives each sample its own)
+    calibration_seed: int = FACTORY_SEED
 
     def known_failure_at(self, seed: int) -> str | None:
         """The known_failure note if it holds at IMU-noise seed `seed`, else None."""
@@ -403,7 +414,7 @@ def load_scenario(path_or_name: str | Path) -> Scenario:
         "",
         {"description", "scene", "duration_s", "criterion"},
         {"keyframe", "control_hz", "noise", "latency_periods", "command", "disturbance", "figure", "known_failure",
-         "known_failure_seeds", "bus", "command_source", "remote", "attitude", "plant", "robot"},
+         "known_failure_seeds", "bus", "command_source", "remote", "attitude", "plant", "robot", "calibration"},
     )  # fmt: skip
     description = ck.string(doc["description"], "description")
     known_failure = ck.string(doc["known_failure"], "known_failure") if "known_failure" in doc else None
@@ -425,6 +436,9 @@ def load_scenario(path_or_name: str | Path) -> Scenario:
         keys = ", ".join(model.key(i).name for i in range(model.nkey))
         raise ck.fail("keyframe", f"no such keyframe in {scene} (has {keys})", keyframe)
     duration_s = ck.number(doc["duration_s"], "duration_s", positive=True)
+    calibration = doc.get("calibration", DEFAULT_CALIBRATION)
+    if calibration not in CALIBRATIONS:
+        raise ck.fail("calibration", f"must be one of {', '.join(CALIBRATIONS)}", calibration)
     plant = _plant_table(ck, doc, float(model.opt.timestep))
     robot = robot_table(ck, doc["robot"]) if "robot" in doc else None
     source = doc.get("command_source", "command")
@@ -474,6 +488,7 @@ def load_scenario(path_or_name: str | Path) -> Scenario:
         envelope=plant["envelope"],
         robot=robot,
         plant_model=plant_model_of(plant, ck),
+        calibration=calibration,
     )
 
 
@@ -797,9 +812,20 @@ def scenario_simulation(sc: Scenario, seed: int = 0, controller: Any = None, rob
         robot=sc.robot,
         plant=sc.plant_model,
         robot_dir=robot_dir,
+        calibration=scenario_calibration(sc, robot_dir),
     )
     sim.reset(sc.keyframe)
     return sim
+
+
+def scenario_calibration(sc: Scenario, robot_dir: Any = None) -> RobotCalibration | None:
+    """The robot's factory calibration (cached per robot in this process), or None for "none"."""
+    if sc.calibration == "none":
+        return None
+    folder = rdir.active(robot_dir)
+    return factory_calibration(
+        sc.robot, sc.plant_model, sc.calibration_seed, None if folder is None else str(folder.path), sc.control_hz, sc.noise
+    )
 
 
 def scenario_events(sim: Simulation, sc: Scenario) -> list[tuple[int, Callable[[], None]]]:

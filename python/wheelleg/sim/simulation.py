@@ -165,6 +165,11 @@ class Simulation:
     `latency`), encoder zero offsets, IMU misalignment, scale errors and bias random walk,
     battery sag, winding temperature, backlash, jitter, CAN serialisation. None: the ideal
     plant (scenarios default to "typical").
+
+    calibration: the robot's flash record (bytes, or a `wheelleg.sim.calibration.RobotCalibration`
+    made by its factory calibration), loaded as the firmware does at boot: the hip zero offsets
+    into the controller's motor map (`apply_config_record`, for a controller that has it), the IMU
+    mounting into the plant's IMU frontend. None: an uncalibrated robot.
     """
 
     def __init__(
@@ -184,6 +189,7 @@ class Simulation:
         robot: RobotVariant | dict[str, Any] | None = None,
         plant: PlantModel | dict[str, Any] | str | None = None,
         robot_dir: str | Path | rdir.RobotDir | None = None,
+        calibration: Any = None,
     ) -> None:
         if bus not in BUS_MODES:
             raise ValueError(f"bus must be one of {', '.join(BUS_MODES)}, got {bus!r}")
@@ -243,7 +249,19 @@ class Simulation:
         self._streams = self._new_streams()
         #: the emulated robot and its loop (rust/sil)
         self.plant = wheelleg._native.Plant(self.model, self.data, self._plant_config(quantise, envelope), self._streams.biases)
+        self.calibration = calibration
+        self._load_calibration(getattr(calibration, "record", calibration))
         self.reset()
+
+    def _load_calibration(self, record: bytes | None) -> None:
+        """The robot's flash record at boot (`calibration`): hip zeros to the controller, IMU mounting to the frontend."""
+        if record is None:
+            return
+        stored = wheelleg._native.decode_config_record(record)
+        self.plant.set_imu_correction([float(r) for r in stored["imu_rotvec_rad"]])  # type: ignore[attr-defined]
+        apply = getattr(self.controller, "apply_config_record", None)
+        if apply is not None:
+            apply(record)
 
     def _new_streams(self) -> RandomStreams:
         pm = self.plant_model

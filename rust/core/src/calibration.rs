@@ -17,6 +17,12 @@
 //!    zero offsets (`config_store::calibrated`), which the firmware writes
 //!    to flash.
 //!
+//! With [`CalibrationConfig::set_zero`] off (motors without a set-zero
+//! command, and the SIL's CyberGear, which emulates none) steps 2–3 are
+//! replaced by the mean reading of each hip over the still time: the reading
+//! on the stop is the zero offset, the same zero the set-zero path reads
+//! back as 0.
+//!
 //! Releasing the right switch from down, losing the remote or a hip, or a
 //! timeout aborts with [`CalibrationError`]; the torques stop at once.
 //! `Done` and `Failed` are held (for the indicator) for 3 s and then until
@@ -47,6 +53,8 @@ pub struct CalibrationConfig {
     pub verify_timeout_s: f32,
     /// `Done` / `Failed` are shown at least this long (s), then until the gesture is released.
     pub show_result_s: f32,
+    /// Zero the motors (type-6 frame, read back ≈ 0); off: record the reading on the stop.
+    pub set_zero: bool,
 }
 
 impl CalibrationConfig {
@@ -63,6 +71,7 @@ impl CalibrationConfig {
         verify_skip_periods: 2,
         verify_timeout_s: 0.2,
         show_result_s: 3.0,
+        set_zero: true,
     };
 }
 
@@ -112,6 +121,10 @@ pub enum CalibrationState {
         elapsed_s: f32,
         /// Time all four have been still (s).
         still_s: f32,
+        /// Sum of each hip's readings while still (rad).
+        sum_rad: [f32; 4],
+        /// Readings summed.
+        n: u32,
     },
     /// Set-zero frames go out this period.
     Zeroing,
@@ -207,13 +220,15 @@ impl HipCalibration {
         self.state = match self.state {
             Idle | Armed { .. } if !(gesture && chassis_idle && offline.is_none()) => Idle,
             Idle => Armed { held_s: 0.0 },
-            Armed { held_s } if held_s + dt >= self.cfg.hold_s => Pushing { elapsed_s: 0.0, still_s: 0.0 },
+            Armed { held_s } if held_s + dt >= self.cfg.hold_s => {
+                Pushing { elapsed_s: 0.0, still_s: 0.0, sum_rad: [0.0; 4], n: 0 }
+            }
             Armed { held_s } => Armed { held_s: held_s + dt },
             Pushing { .. } | Zeroing | Verifying { .. } if !switch_down => Failed(CalibrationError::Aborted),
             Pushing { .. } | Zeroing | Verifying { .. } if offline.is_some() => {
                 Failed(CalibrationError::HipOffline(offline.unwrap_or(0)))
             }
-            Pushing { elapsed_s, still_s } => self.push(elapsed_s, still_s, hips, dt),
+            Pushing { elapsed_s, still_s, sum_rad, n } => self.push(elapsed_s, still_s, sum_rad, n, hips, dt),
             Zeroing => {
                 out.set_zero = true;
                 Verifying { elapsed_s: 0.0, periods: 0, verified: [false; 4], angle_rad: [0.0; 4] }
@@ -236,15 +251,33 @@ impl HipCalibration {
         out
     }
 
-    fn push(&self, elapsed_s: f32, still_s: f32, hips: &[Option<HipReading>; 4], dt: f32) -> CalibrationState {
+    fn push(
+        &self,
+        elapsed_s: f32,
+        still_s: f32,
+        mut sum_rad: [f32; 4],
+        mut n: u32,
+        hips: &[Option<HipReading>; 4],
+        dt: f32,
+    ) -> CalibrationState {
         let still = hips.iter().all(|h| h.is_some_and(|h| h.speed_rad_s.abs() < self.cfg.still_speed_rad_s));
         let still_s = if still { still_s + dt } else { 0.0 };
-        if still_s >= self.cfg.still_s {
+        if still {
+            for (s, h) in sum_rad.iter_mut().zip(hips) {
+                *s += h.map_or(0.0, |h| h.angle_rad);
+            }
+            n += 1;
+        } else {
+            (sum_rad, n) = ([0.0; 4], 0);
+        }
+        if still_s >= self.cfg.still_s && self.cfg.set_zero {
             CalibrationState::Zeroing
+        } else if still_s >= self.cfg.still_s {
+            CalibrationState::Done { zero_rad: sum_rad.map(|s| s / n.max(1) as f32) }
         } else if elapsed_s + dt > self.cfg.push_timeout_s {
             CalibrationState::Failed(CalibrationError::NotStill)
         } else {
-            CalibrationState::Pushing { elapsed_s: elapsed_s + dt, still_s }
+            CalibrationState::Pushing { elapsed_s: elapsed_s + dt, still_s, sum_rad, n }
         }
     }
 

@@ -186,3 +186,22 @@ fn hips_that_never_rest_time_out() {
     assert_eq!(cal.state(), CalibrationState::Failed(CalibrationError::NotStill));
     assert!(last.hip_torque_nm.is_none());
 }
+
+#[test]
+fn without_set_zero_the_mean_reading_on_the_stop_is_the_zero() {
+    // Encoders 0.02 rad off their nominal zero: the routine records the reading on
+    // the stop (no set-zero frame goes out), and q = sign·(reading − zero) is 0 there.
+    let cfg = CalibrationConfig { set_zero: false, ..CalibrationConfig::DEFAULT };
+    let (mut cal, mut bench) = (HipCalibration::new(cfg, sign()), Bench::new());
+    for z in bench.zero.iter_mut() {
+        *z += 0.02;
+    }
+    let outs = run(&mut cal, &mut bench, Some(&gesture()), 2000);
+    assert_eq!(outs.iter().filter(|o| o.set_zero).count(), 0);
+    let finished: Vec<_> = outs.iter().filter_map(|o| o.finished).collect();
+    assert_eq!(finished.len(), 1);
+    for k in 0..4 {
+        assert!((finished[0][k] - bench.zero[k]).abs() < 1e-6, "{k}: {:?} vs {:?}", finished[0], bench.zero);
+    }
+    assert!(bench.q.iter().all(|&q| q == 0.0));
+}

@@ -21,6 +21,7 @@ pub mod fivebar;
 #[rustfmt::skip]
 pub mod gains;
 pub mod imu_frame;
+pub mod imu_mounting;
 pub mod indicator;
 pub mod math;
 pub mod protocol;

@@ -18,8 +18,10 @@
 //!   sequence, scaling and axis mapping are the core's
 //!   [`wheelleg_core::protocol::bmi088`]; every period both chip ids are
 //!   checked, both data blocks read, and the core's IMU pipeline
-//!   ([`ImuFrontend`]: the Mahony filter aided by the controller's known
-//!   acceleration, gyro-bias removal) turns them into the frame's reading. A
+//!   ([`ImuFrontend`]: the stored mounting correction, the Mahony filter aided
+//!   by the controller's known acceleration, gyro-bias removal) turns them into
+//!   the frame's reading; the level calibration ([`LevelCalibration`], its own
+//!   remote gesture) measures the mounting and stores it with the hip zeros. A
 //!   chip-id or SPI error leaves the IMU stale for that period; the device
 //!   monitor times it out after 10 ms (controller `Fault`, motors limp).
 #![no_std]
@@ -45,12 +47,13 @@ use embassy_sync::blocking_mutex::Mutex;
 use embassy_time::{Duration, Instant, Ticker, Timer};
 use panic_halt as _;
 use wheelleg_core::ahrs::AhrsConfig;
-use wheelleg_core::calibration::{CalibrationConfig, HipCalibration, HipReading};
+use wheelleg_core::calibration::{CalibrationConfig, CalibrationError, CalibrationState, HipCalibration, HipReading};
 use wheelleg_core::config_store::{self, StoreStatus, StoredConfig};
 use wheelleg_core::controller::io::IMU_DEVICE;
 use wheelleg_core::controller::{Controller, ControllerConfig, ImuReading, Mode, SensorFrame, MOTORS};
 use wheelleg_core::devices::{Device, DeviceMonitor, MonitorConfig, WarningLevel};
 use wheelleg_core::imu_frame::ImuFrontend;
+use wheelleg_core::imu_mounting::{ImuMounting, LevelCalibration, LevelConfig, LevelState};
 use wheelleg_core::indicator::{self, BuzzerTone};
 use wheelleg_core::protocol::bmi088::{self, Bmi088Error, Chip, ImuSample, InitOp};
 use wheelleg_core::protocol::bus_load::ChassisBuses;
@@ -400,6 +403,16 @@ fn controller_config(stored: &StoredConfig) -> ControllerConfig {
     cfg
 }
 
+/// The calibration the indicator shows: the level calibration's while it runs.
+fn shown_calibration(hips: CalibrationState, level: LevelState) -> CalibrationState {
+    match level {
+        LevelState::Idle | LevelState::Armed { .. } => hips,
+        LevelState::Settling { .. } | LevelState::Averaging { .. } => CalibrationState::Zeroing,
+        LevelState::Done { .. } => CalibrationState::Done { zero_rad: [0.0; 4] },
+        LevelState::Failed(_) => CalibrationState::Failed(CalibrationError::NotStill),
+    }
+}
+
 /// Erases the config sector and writes `stored` (blocking, ~1–2 s for the
 /// 128 KiB sector: only called with the chassis disabled).
 fn store_config(flash: &mut Flash<'static, FlashBlocking>, stored: &StoredConfig) -> bool {
@@ -585,7 +598,7 @@ async fn main(spawner: Spawner) {
             cs_accel: Output::new(p.PA4, Level::High, Speed::VeryHigh),
             cs_gyro: Output::new(p.PB0, Level::High, Speed::VeryHigh),
         },
-        frontend: ImuFrontend::new(AhrsConfig::DEFAULT),
+        frontend: ImuFrontend::new(AhrsConfig::DEFAULT, ImuMounting::IDENTITY),
         ready: false,
         last_us: None,
         errors: 0,
@@ -610,7 +623,7 @@ async fn main(spawner: Spawner) {
     // defaults and plays the corrupt-configuration reminder.
     let mut flash = Flash::new_blocking(p.FLASH);
     let mut record = [0xFFu8; CONFIG_IO_LEN];
-    let (stored, mut store_status) = match flash.blocking_read(CONFIG_OFFSET, &mut record) {
+    let (mut stored, mut store_status) = match flash.blocking_read(CONFIG_OFFSET, &mut record) {
         Ok(()) => config_store::load(&record),
         Err(_) => (StoredConfig::default(), StoreStatus::Corrupt(config_store::StoreError::Short)),
     };
@@ -621,6 +634,8 @@ async fn main(spawner: Spawner) {
     };
     let sign = ControllerConfig::default().motors.sign;
     let mut calibration = HipCalibration::new(CalibrationConfig::DEFAULT, [sign[0], sign[1], sign[2], sign[3]]);
+    imu.frontend = ImuFrontend::new(AhrsConfig::DEFAULT, stored.imu_mounting);
+    let mut level = LevelCalibration::new(LevelConfig::DEFAULT, stored.imu_mounting);
     let mut buzzer_hz = BEEP_HZ;
     let mut ticker = Ticker::every(Duration::from_hz(u64::from(CONTROL_HZ)));
     let mut period: u32 = 0;
@@ -628,10 +643,10 @@ async fn main(spawner: Spawner) {
         ticker.next().await;
         period = period.wrapping_add(1);
         let t = now_us();
-        let imu = imu.read(t, chassis.controller.attitude_aid_m_s2());
+        let imu_reading = imu.read(t, chassis.controller.attitude_aid_m_s2());
         let (inputs, report) = SHARED.lock(|s| {
             let mut s = s.borrow_mut();
-            if imu.is_some() {
+            if imu_reading.is_some() {
                 s.monitor.mark_seen(Device::Imu, t);
             }
             let report = s.monitor.update(t);
@@ -642,7 +657,7 @@ async fn main(spawner: Spawner) {
         let remote = if report.is_offline(Device::Remote) { None } else { inputs.remote };
         let mut out = control_step(
             &mut chassis,
-            &ControlInputs { hips: &inputs.hips, wheels: &inputs.wheels, fresh: inputs.fresh, remote, imu, dt_s: DT_S },
+            &ControlInputs { hips: &inputs.hips, wheels: &inputs.wheels, fresh: inputs.fresh, remote, imu: imu_reading, dt_s: DT_S },
         );
         // Hip zero calibration (chassis disabled only): it drives the hips,
         // sends the set-zero frames, and stores the verified offsets.
@@ -660,9 +675,22 @@ async fn main(spawner: Spawner) {
             }
         }
         if let Some(zero_rad) = cal.finished {
-            let stored = config_store::calibrated(zero_rad, CONTROL_HZ as u16);
+            stored = config_store::calibrated(&stored, zero_rad, CONTROL_HZ as u16);
             store_status = if store_config(&mut flash, &stored) {
                 chassis.controller = Controller::new(controller_config(&stored));
+                StoreStatus::Loaded
+            } else {
+                StoreStatus::Corrupt(config_store::StoreError::Crc { stored: 0, computed: 0 })
+            };
+        }
+
+        // IMU level calibration (chassis disabled, lying level): the mounting goes to
+        // flash with the hip zeros and into the frontend from the next sample.
+        let sample = imu_reading.map(|r| (r.gyro_rad_s, r.accel_m_s2));
+        if let Some(mounting) = level.update(remote.as_ref(), sample, idle, DT_S) {
+            stored = config_store::level_calibrated(&stored, mounting, CONTROL_HZ as u16);
+            store_status = if store_config(&mut flash, &stored) {
+                imu.frontend = ImuFrontend::new(AhrsConfig::DEFAULT, mounting);
                 StoreStatus::Loaded
             } else {
                 StoreStatus::Corrupt(config_store::StoreError::Crc { stored: 0, computed: 0 })
@@ -711,7 +739,7 @@ async fn main(spawner: Spawner) {
         let ind = indicator::indicate(&indicator::Inputs {
             offline: report,
             store: store_status,
-            calibration: calibration.state(),
+            calibration: shown_calibration(calibration.state(), level.state()),
             leg_off_ground: out.leg_off_ground,
         });
         let r = ind.output_at(t);

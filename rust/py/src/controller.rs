@@ -325,6 +325,25 @@ impl PyController {
         self.inner.reset();
     }
 
+    /// Loads a calibration record (the flash record `config_store`, e.g.
+    /// `wheelleg.sim.calibration.RobotCalibration.record`) as the firmware does at boot:
+    /// its hip zero offsets become the motor map's; the controller restarts (`Disabled`).
+    /// ValueError for a record the firmware would reject.
+    fn apply_config_record(&mut self, record: &[u8]) -> PyResult<()> {
+        let stored = crate::calibration::load_record(record)?;
+        let mut cfg = *self.inner.config();
+        cfg.motors = stored.apply(cfg.motors);
+        self.inner = Controller::new(cfg);
+        Ok(())
+    }
+
+    /// The hips' zero offsets in force (rad, motor frames: the reading on the "lying" stop).
+    #[getter]
+    fn hip_zero_rad(&self) -> [f32; 4] {
+        let z = self.inner.config().motors.zero_rad;
+        [z[0], z[1], z[2], z[3]]
+    }
+
     /// The body acceleration this period's estimates know (m/s², gravity excluded, level
     /// heading frame: forward, left, up), for the next sample's attitude filter; the SIL
     /// asks a Python controller for it after each step.

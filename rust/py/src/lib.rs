@@ -8,6 +8,7 @@
 use pyo3::prelude::*;
 
 mod ahrs;
+mod calibration;
 mod controller;
 mod errors;
 mod fivebar;
@@ -27,5 +28,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     protocol::register(m)?;
     plant::register(m)?;
     gym::register(m)?;
+    calibration::register(m)?;
     Ok(())
 }

@@ -389,6 +389,12 @@ impl PyPlant {
         self.inner.set_offline(device, offline);
     }
 
+    /// The firmware's IMU mounting correction (rotation vector, rad: the level calibration
+    /// of its config record), in force from the next `reset`.
+    fn set_imu_correction(&mut self, rotvec_rad: [f32; 3]) {
+        self.inner.set_imu_correction(wheelleg_core::imu_mounting::ImuMounting::from_rotvec(rotvec_rad));
+    }
+
     /// The IMU repeats its last reading but reports it as fresh.
     fn set_imu_stuck(&mut self, stuck: bool) {
         self.inner.set_imu_stuck(stuck);

@@ -7,6 +7,7 @@
 
 use wheelleg_core::ahrs::AhrsConfig;
 use wheelleg_core::imu_frame::ImuFrontend;
+use wheelleg_core::imu_mounting::ImuMounting;
 
 /// Constant IMU errors drawn once per seed.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -97,6 +98,8 @@ pub struct Imu {
     ahrs: Option<ImuFrontend>,
     /// time since the filter's last sample, s (a long outage is a gap it restarts after)
     elapsed_s: f64,
+    /// the firmware's stored mounting correction (its level calibration), applied in the frontend
+    correction: ImuMounting,
 }
 
 impl Imu {
@@ -116,18 +119,26 @@ impl Imu {
             model,
             mount: small_rotation(mx, my, mz),
             walk: [0.0; WALK_COLS],
-            ahrs: ahrs.then(|| ImuFrontend::new(AhrsConfig::DEFAULT)),
+            ahrs: ahrs.then(|| ImuFrontend::new(AhrsConfig::DEFAULT, ImuMounting::IDENTITY)),
             elapsed_s: 0.0,
+            correction: ImuMounting::IDENTITY,
         }
     }
 
+    /// This IMU with the firmware's mounting correction `correction` (its calibration record).
+    pub fn with_correction(mut self, correction: ImuMounting) -> Imu {
+        self.correction = correction;
+        self.ahrs = self.ahrs.map(|_| ImuFrontend::new(AhrsConfig::DEFAULT, correction));
+        self
+    }
+
     /// Starts the filter where a robot powered and still for a while would have it: at the
-    /// true attitude tilted by the mounting bias, converged (no warm-up).
+    /// true attitude tilted by the mounting bias (less the firmware's correction), converged.
     pub fn settle(&mut self, true_quat_wxyz: [f64; 4]) {
         if self.ahrs.is_some() {
             let tilted = quat_mul(true_quat_wxyz, self.quat_bias);
             let q = if self.model.ideal() { tilted } else { quat_mul(tilted, self.mount) }.map(|v| v as f32);
-            self.ahrs = Some(ImuFrontend::settled(AhrsConfig::DEFAULT, q));
+            self.ahrs = Some(ImuFrontend::settled(AhrsConfig::DEFAULT, self.correction, q));
         }
         self.elapsed_s = 0.0;
     }

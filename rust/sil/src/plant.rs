@@ -37,6 +37,7 @@ use crate::remote::{link_code, RemoteLink};
 use crate::thermal::{Winding, CYBERGEAR};
 use crate::timing::{jitters_s, CanSchedule, TimingModel, TIMING_COLS};
 use crate::truth::TruthIds;
+use wheelleg_core::imu_mounting::ImuMounting;
 
 /// The readings of one period as the controller gets them.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -367,6 +368,8 @@ pub struct Plant {
     default_wheel_friction: [f64; 2],
     quantiser: Quantiser,
     codec: Option<CodecBus>,
+    /// the firmware's IMU mounting correction (its calibration record), from the next reset
+    imu_correction: ImuMounting,
     // -- state since reset
     readings: Readings,
     imu: Imu,
@@ -440,6 +443,7 @@ impl Plant {
             codec: cfg.codec_bus.then(|| CodecBus::new(cfg.wheel, period_s)),
             readings: Readings { values: [0.0; READINGS], fresh: [true; DEVICES] },
             imu: Imu::new(biases, cfg.ahrs),
+            imu_correction: ImuMounting::IDENTITY,
             timed: TimedLine::default(),
             current: [CurrentLoop::default(); MOTORS],
             motors_ideal: !cfg.models.actuators_modelled(),
@@ -498,7 +502,7 @@ impl Plant {
     /// reset mjData to a keyframe): actuator path and latency zero, new IMU biases, the
     /// AHRS settled at the true attitude, no faults, no disturbances, `command`.
     pub fn reset(&mut self, biases: ImuBiases, command: [f64; COMMAND_LEN]) {
-        self.imu = Imu::with_model(biases, self.cfg.ahrs, self.cfg.models.imu);
+        self.imu = Imu::with_model(biases, self.cfg.ahrs, self.cfg.models.imu).with_correction(self.imu_correction);
         let a = self.imu_adr[0];
         self.imu.settle(core::array::from_fn(|i| self.p.sensordata(a + i)));
         self.readings = Readings { values: [0.0; READINGS], fresh: [true; DEVICES] };
@@ -625,6 +629,12 @@ impl Plant {
             *o = offline;
         }
         self.faults_changed();
+    }
+
+    /// The firmware's IMU mounting correction (the level calibration in its flash record),
+    /// in force from the next `reset` (the firmware reads its record at power-up).
+    pub fn set_imu_correction(&mut self, correction: ImuMounting) {
+        self.imu_correction = correction;
     }
 
     /// The IMU repeats its last reading while reporting fresh data.

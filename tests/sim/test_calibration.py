@@ -1,0 +1,85 @@
+"""The factory calibration (issue 17): hip zeros on the stops and the IMU mounting on a level stand,
+run by the core's routines through the plant (wheelleg.sim.calibration), and what it does for a run."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import wheelleg
+from wheelleg.sim import ScenarioError, load_scenario, run_scenario
+from wheelleg.sim.calibration import FACTORY_SEED, calibrate
+from wheelleg.sim.plant import MOTOR_ZERO_RAD
+from wheelleg.sim.plant_model import PlantModel
+
+#: a campaign-sized robot: hip zeros and IMU mounting up to 2° off
+OFFSETS_RAD = (0.02, -0.03, 0.01, 0.034)
+MISALIGNMENT_RAD = (0.03, -0.025, 0.01)
+
+
+def _plant() -> PlantModel:
+    return dataclasses.replace(PlantModel.typical(), hip_encoder_offset_rad=OFFSETS_RAD, imu_misalignment_rad=MISALIGNMENT_RAD)
+
+
+def _tilt_rad(rotvec) -> np.ndarray:
+    """The body's z axis seen through rotation `rotvec` (the tilt part of a mounting)."""
+    r = np.asarray(rotvec, dtype=float)
+    a = np.linalg.norm(r)
+    k = r / a
+    z = np.array([0.0, 0.0, 1.0])
+    return z * math.cos(a) + np.cross(k, z) * math.sin(a) + k * np.dot(k, z) * (1 - math.cos(a))
+
+
+def test_the_calibration_recovers_the_robots_offsets_to_its_residuals():
+    """The routines never see the plant's offsets; what they find differs from them by the backlash
+    and stop compliance (hips, < 0.3°) and the accelerometer's bias at that power-up (IMU, < 0.5°)."""
+    cal = calibrate(None, _plant(), seed=FACTORY_SEED)
+    found = np.array(cal.hip_zero_rad) - MOTOR_ZERO_RAD[:4]
+    err = found - np.array(OFFSETS_RAD)
+    print("hip zero residuals, deg:", np.degrees(err).round(3))
+    assert np.all(np.abs(err) < math.radians(0.3)), np.degrees(err)
+    # the board's z axis in the body frame, truth vs found: the tilt is what gravity can show
+    angle = math.acos(np.clip(np.dot(_tilt_rad(MISALIGNMENT_RAD), _tilt_rad(cal.imu_rotvec_rad)), -1, 1))
+    print(f"IMU tilt residual {math.degrees(angle):.3f} deg, accelerometer spread {cal.accel_std_m_s2:.3f} m/s²")
+    assert math.degrees(angle) < 0.5
+    stored = wheelleg._native.decode_config_record(cal.record)
+    assert stored["hips_calibrated"] and stored["imu_calibrated"]
+    assert np.allclose(stored["hip_zero_rad"], cal.hip_zero_rad) and np.allclose(stored["imu_rotvec_rad"], cal.imu_rotvec_rad)
+
+
+def test_the_record_reaches_the_controller_and_a_bad_one_is_refused():
+    cal = calibrate(None, _plant())
+    c = wheelleg.Controller()
+    c.apply_config_record(cal.record)
+    assert np.allclose(c.hip_zero_rad, cal.hip_zero_rad)
+    torn = cal.record[:20] + b"\xff" * (len(cal.record) - 20)
+    with pytest.raises(ValueError, match="config record rejected: Crc"):
+        c.apply_config_record(torn)
+
+
+def test_a_robot_that_needs_calibration_fails_without_it():
+    """2° of IMU mounting: uncalibrated the controller levels the IMU, and the body stands ~2° off
+    (s02's |pitch| ≤ 1° fails); calibrated it passes."""
+    base = load_scenario("s02_balance_rest")
+    sc = dataclasses.replace(base, duration_s=6.0, plant_model=_plant())
+    results = {c: run_scenario(dataclasses.replace(sc, calibration=c), seed=0) for c in ("none", "factory")}
+    pitch = {c: next(f for f in r.criteria if f.label == "|pitch|") for c, r in results.items()}
+    print({c: p.value_text() for c, p in pitch.items()})
+    assert not pitch["none"].passed and pitch["factory"].passed
+    assert pitch["factory"].value < 0.5 * pitch["none"].value
+
+
+def test_the_calibration_key_is_validated(tmp_path: Path):
+    text = load_scenario("s02_balance_rest").path.read_text()
+    bad = tmp_path / "bad.toml"
+    bad.write_text('calibration = "workshop"\n' + text)
+    with pytest.raises(ScenarioError, match=r"bad.toml: calibration: must be one of factory, none \(got 'workshop'\)"):
+        load_scenario(bad)
+    good = tmp_path / "good.toml"
+    good.write_text('calibration = "none"\n' + text)
+    assert load_scenario(good).calibration == "none"
+    assert load_scenario("s02_balance_rest").calibration == "factory"
