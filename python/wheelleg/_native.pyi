@@ -681,7 +681,6 @@ def step_batch(
     Returns (N, width) blocks: sensor, sensor_fresh, command (in force), telemetry (zeros without
     a controller), truth, torque_cmd_nm, torque_applied_nm, and time_s (N,)."""
 
-
 CONFIG_RECORD_LEN: int
 
 @final

@@ -83,3 +83,23 @@ def test_the_calibration_key_is_validated(tmp_path: Path):
     good.write_text('calibration = "none"\n' + text)
     assert load_scenario(good).calibration == "none"
     assert load_scenario("s02_balance_rest").calibration == "factory"
+
+
+def test_a_campaign_calibrates_each_robot_once_with_its_own_seed(tmp_path: Path):
+    from wheelleg.campaign import load_campaign, make_run
+    from wheelleg.campaign.spec import CampaignError
+
+    text = (Path(__file__).resolve().parents[2] / "campaigns" / "default.toml").read_text()
+    f = tmp_path / "c.toml"
+    f.write_text(text.replace("seed = 20261215", 'seed = 20261215\ncalibration = "none"'))
+    c = load_campaign(f)
+    assert make_run(c, 0, "s02_balance_rest").scenario.calibration == "none"
+    f.write_text(text.replace("seed = 20261215", 'seed = 20261215\ncalibration = "never"'))
+    with pytest.raises(CampaignError, match=r"calibration: must be one of factory, none \(got 'never'\)"):
+        load_campaign(f)
+    c = load_campaign(Path(__file__).resolve().parents[2] / "campaigns" / "default.toml")
+    runs = [make_run(c, k, s) for k in (0, 1) for s in ("s02_balance_rest", "s13_jump_in_place")]
+    assert all(r.scenario.calibration == "factory" for r in runs)
+    seeds = [r.scenario.calibration_seed for r in runs]
+    assert seeds[0] == seeds[1] and seeds[2] == seeds[3] and seeds[0] != seeds[2]
+    assert seeds[0] not in (r.imu_seed for r in runs)

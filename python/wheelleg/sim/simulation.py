@@ -6,7 +6,7 @@ import json
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any, Protocol, cast
 
 import mujoco
 import numpy as np
@@ -258,7 +258,7 @@ class Simulation:
         if record is None:
             return
         stored = wheelleg._native.decode_config_record(record)
-        self.plant.set_imu_correction([float(r) for r in stored["imu_rotvec_rad"]])  # type: ignore[attr-defined]
+        self.plant.set_imu_correction(cast("list[float]", stored["imu_rotvec_rad"]))
         apply = getattr(self.controller, "apply_config_record", None)
         if apply is not None:
             apply(record)

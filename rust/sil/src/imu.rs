@@ -301,4 +301,21 @@ mod tests {
         assert_eq!(imu.walked_biases(), [0.002, 0.0, 0.0, 0.0, 0.0, 0.004]);
         assert!(ImuModel::default().ideal());
     }
+
+    #[test]
+    fn the_firmwares_mounting_correction_gives_the_body_attitude() {
+        // A board pitched 0.02 rad on a level body: the filter reads 0.02 rad, corrected ~0.
+        let model = ImuModel { misalignment_rad: [0.0, 0.02, 0.0], ..ImuModel::default() };
+        let s = ImuSample { quat_wxyz: [1.0, 0.0, 0.0, 0.0], gyro_rad_s: [0.0; 3], accel_m_s2: [0.0, 0.0, 9.81] };
+        for (correction, want) in [(ImuMounting::IDENTITY, 0.02), (ImuMounting::from_rotvec([0.0, 0.02, 0.0]), 0.0)] {
+            let mut imu = Imu::with_model(ImuBiases::default(), true, model).with_correction(correction);
+            imu.settle([1.0, 0.0, 0.0, 0.0]);
+            let mut q = [0.0; 4];
+            for _ in 0..500 {
+                imu.tick(0.002);
+                q = imu.read(s, None).unwrap().0;
+            }
+            assert!((2.0 * q[2] - want).abs() < 1e-4, "{q:?}");
+        }
+    }
 }
