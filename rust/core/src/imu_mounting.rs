@@ -64,8 +64,12 @@ impl ImuMounting {
         ImuMounting { rotvec_rad, matrix: matrix_of(quat_of_rotvec(rotvec_rad)) }
     }
 
-    /// A sensor-frame vector in the body frame.
+    /// A sensor-frame vector in the body frame (the identity passes it through bit for bit).
+    #[allow(clippy::float_cmp)] // exactly the identity: the uncalibrated robot's samples unchanged
     pub fn to_body(&self, v: [f32; 3]) -> [f32; 3] {
+        if self.rotvec_rad == [0.0; 3] {
+            return v;
+        }
         self.matrix.map(|row| dot(row, v))
     }
 
