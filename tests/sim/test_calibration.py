@@ -12,7 +12,7 @@ import pytest
 
 import wheelleg
 from wheelleg.sim import ScenarioError, load_scenario, run_scenario
-from wheelleg.sim.calibration import FACTORY_SEED, calibrate
+from wheelleg.sim.calibration import FACTORY_SEED, CalibrationFailed, calibrate
 from wheelleg.sim.plant import MOTOR_ZERO_RAD
 from wheelleg.sim.plant_model import PlantModel
 
@@ -103,3 +103,11 @@ def test_a_campaign_calibrates_each_robot_once_with_its_own_seed(tmp_path: Path)
     seeds = [r.scenario.calibration_seed for r in runs]
     assert seeds[0] == seeds[1] and seeds[2] == seeds[3] and seeds[0] != seeds[2]
     assert seeds[0] not in (r.imu_seed for r in runs)
+
+
+def test_a_board_mounted_far_off_is_refused():
+    """8.6° of IMU tilt is not a mounting error the level routine accepts (it bounds 5.7°): the
+    factory calibration stops with the core's reason instead of storing it."""
+    plant = dataclasses.replace(PlantModel.typical(), imu_misalignment_rad=(0.0, 0.15, 0.0))
+    with pytest.raises(CalibrationFailed, match=r"level calibration: NotLevel\(0\.1[45]\d*\)"):
+        calibrate(None, plant)

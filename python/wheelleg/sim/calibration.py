@@ -110,6 +110,10 @@ class _Bench:
         return torques, np.zeros(0, dtype=np.float32)
 
     @property
+    def failed(self) -> bool:
+        return (self.hips if self.routine == "hips" else self.level).state == "failed"
+
+    @property
     def error(self) -> str:
         r = self.hips if self.routine == "hips" else self.level
         return str(r.error or r.state)
@@ -153,11 +157,11 @@ def calibrate(
 def _run_until(sim: Simulation, bench: _Bench, limit_s: float, slice_s: float = 0.25) -> None:
     """Runs until the bench's routine has its result; CalibrationFailed after limit_s."""
     t = 0.0
-    while bench.result is None and t < limit_s:
+    while bench.result is None and t < limit_s and not bench.failed:
         sim.run(slice_s)
         t += slice_s
     if bench.result is None:
-        raise CalibrationFailed(f"{bench.routine} calibration: {bench.error} after {limit_s} s")
+        raise CalibrationFailed(f"{bench.routine} calibration: {bench.error} after {t:g} s")
 
 
 @functools.lru_cache(maxsize=64)
