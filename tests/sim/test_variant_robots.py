@@ -26,12 +26,9 @@ pytest.importorskip("casadi")  # robot build runs the design pipeline
 KNOWN = {
     ("smaller", "s13_jump_in_place"): "lift-off detected after 20 ms (10 periods) against the 16 ms of the reference robot: "
     "the support-force thresholds (contact.rs, 3 N / 12 N) are absolute, not fractions of the wheel load",
-    ("bigger", "s13_jump_in_place"): "one off-ground false positive on the typical plant at seed 0 (the reference robot: none); "
-    "the lift-off thresholds are absolute, as above",
     ("bigger", "s22b_governor_yaw_step"): "|roll| through the 50 rad/s yaw step 2.2 deg against the 1.5 deg bound set on the reference "
     "robot (0.88 deg there); not yet isolated",
     ("smaller", "s11b_support_driving"): "F_N RMS error 0.053 of the static load against 0.05 on the typical plant (reference: 0.048)",
-    ("smaller", "s11c_support_bumps"): "one off-ground false positive on the bumps (the absolute 3 N / 12 N thresholds, as s13)",
     ("smaller", "s20e_curb_010_v02"): "body contact 0.04 s at the 0.10 m curb at 0.2 m/s: the curb is a third taller against this robot's "
     "hip height, like the 0.15 m curb the reference robot also touches at that speed (s20c)",
 }
