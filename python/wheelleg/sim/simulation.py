@@ -6,7 +6,7 @@ import json
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any, Protocol, cast
 
 import mujoco
 import numpy as np
@@ -170,6 +170,11 @@ class Simulation:
     its starting preset (`{"preset": "ideal", "hip_backlash_rad": 0.01}`; default "typical"),
     as a scenario's [plant] table does. None: the typical real parts, as every scenario;
     plant="ideal" for the plant without imperfections (comparisons, ideal physics).
+
+    calibration: the robot's flash record (bytes, or a `wheelleg.sim.calibration.RobotCalibration`
+    made by its factory calibration), loaded as the firmware does at boot: the hip zero offsets
+    into the controller's motor map (`apply_config_record`, for a controller that has it), the IMU
+    mounting into the plant's IMU frontend. None: an uncalibrated robot.
     """
 
     def __init__(
@@ -189,6 +194,7 @@ class Simulation:
         robot: RobotVariant | dict[str, Any] | None = None,
         plant: PlantModel | dict[str, Any] | str | None = None,
         robot_dir: str | Path | rdir.RobotDir | None = None,
+        calibration: Any = None,
     ) -> None:
         if bus not in BUS_MODES:
             raise ValueError(f"bus must be one of {', '.join(BUS_MODES)}, got {bus!r}")
@@ -250,7 +256,19 @@ class Simulation:
         self.plant = wheelleg._native.Plant(self.model, self.data, self._plant_config(quantise, envelope), self._streams.biases)
         if command_source == "remote" and self.robot_dir is not None:
             self.plant.set_remote_robot(self.robot_dir)  # the firmware's mapper: this robot's leg range
+        self.calibration = calibration
+        self._load_calibration(getattr(calibration, "record", calibration))
         self.reset()
+
+    def _load_calibration(self, record: bytes | None) -> None:
+        """The robot's flash record at boot (`calibration`): hip zeros to the controller, IMU mounting to the frontend."""
+        if record is None:
+            return
+        stored = wheelleg._native.decode_config_record(record)
+        self.plant.set_imu_correction(cast("list[float]", stored["imu_rotvec_rad"]))
+        apply = getattr(self.controller, "apply_config_record", None)
+        if apply is not None:
+            apply(record)
 
     def _new_streams(self) -> RandomStreams:
         pm = self.plant_model
