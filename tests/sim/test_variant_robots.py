@@ -24,8 +24,6 @@ pytest.importorskip("casadi")  # robot build runs the design pipeline
 
 #: (variant, scenario) -> why it fails on that robot, not explained by the suite yet.
 KNOWN = {
-    ("smaller", "s13_jump_in_place"): "lift-off detected after 20 ms against the 16 ms of the reference robot (the lift-off "
-    "threshold scales with the wheel load now, config.rs; the jump's own tunables are jump.rs's)",
     ("bigger", "s13_jump_in_place"): "one off-ground false positive on the typical plant at seed 0 (the reference robot: none)",
 }
 
