@@ -19,6 +19,11 @@ File format (SI units; every key not listed here is an error)::
     attitude = "ahrs"                                # default: the IMU quaternion comes from the core's Mahony
                                                      # filter on the noisy gyro/accel, as on the robot;
                                                      # "imu": an ideal attitude sensor (small noise and bias)
+    calibration = "factory"                          # default: the robot (its [robot] and [plant]) is first
+                                                     # calibrated as after assembly — hip zeros on the stops,
+                                                     # IMU mounting on a level stand (wheelleg.sim.calibration,
+                                                     # the core's routines through the plant); "none": it is
+                                                     # not (hip encoder offsets and IMU misalignment uncorrected)
 
     [plant]                                          # the plant's models (PLANT_KEYS); the five keys above
     latency_periods = 2                              # may stand here instead (not in both places). Keys:
@@ -87,6 +92,10 @@ File format (SI units; every key not listed here is an error)::
     params = { band_deg = 2.0 }                      # optional metric parameters
     loose_because = "why"                            # optional: why the threshold sits more than 4x
                                                      # from the worst seed (results.LOOSE_MARGIN)
+    when_pushed = "recorded"                         # optional ("judged" default): a criterion about the
+                                                     # undisturbed robot (drift at rest, a steady speed)
+                                                     # that a campaign's random pushes make meaningless
+                                                     # is recorded, not judged, on a pushed run
 
     [[figure]]                                       # measured and reported, not judged
     metric = "settle_time_s"                         # label, window_s, params as for criteria
@@ -109,6 +118,8 @@ from typing import Any
 import mujoco
 
 from wheelleg import model as wm
+from wheelleg import robot_dir as rdir
+from wheelleg.sim.calibration import CALIBRATIONS, DEFAULT_CALIBRATION, FACTORY_SEED, RobotCalibration, factory_calibration
 from wheelleg.sim.log import Log
 from wheelleg.sim.metrics import METRICS, MetricError
 from wheelleg.sim.plant import ATTITUDE_SOURCES, BUS_MODES, CAN_BUSES, MOTOR_JOINTS
@@ -170,6 +181,10 @@ class Disturbance:
     can_bus: str = "both"  # can_loss
 
 
+#: What a campaign run with random pushes does with a criterion (Check.when_pushed).
+WHEN_PUSHED = ("judged", "recorded")
+
+
 @dataclass(frozen=True)
 class Check:
     """A criterion (op and threshold set) or a recorded figure (op None)."""
@@ -182,6 +197,12 @@ class Check:
     threshold: float | bool | None = None
     #: why a criterion is looser than 4x the worst seed's value (shown in the results table)
     loose_because: str | None = None
+    #: "judged" or "recorded": what a campaign run with random pushes does with this criterion
+    when_pushed: str = "judged"
+
+    def recorded(self) -> Check:
+        """This criterion as a recorded (unjudged) figure."""
+        return dataclasses.replace(self, op=None, threshold=None, when_pushed="judged")
 
 
 @dataclass(frozen=True)
@@ -218,6 +239,10 @@ class Scenario:
     robot: RobotVariant | None = None
     #: the [plant] table's imperfection models (load_scenario: the "typical" preset with the table's keys)
     plant_model: PlantModel = PlantModel()
+    #: "factory" (the robot is calibrated before the run) or "none" (wheelleg.sim.calibration)
+    calibration: str = "factory"
+    #: the calibration's own IMU seed (a campaign gives each sample its own)
+    calibration_seed: int = FACTORY_SEED
 
     def known_failure_at(self, seed: int) -> str | None:
         """The known_failure note if it holds at IMU-noise seed `seed`, else None."""
@@ -403,7 +428,7 @@ def load_scenario(path_or_name: str | Path) -> Scenario:
         "",
         {"description", "scene", "duration_s", "criterion"},
         {"keyframe", "control_hz", "noise", "latency_periods", "command", "disturbance", "figure", "known_failure",
-         "known_failure_seeds", "bus", "command_source", "remote", "attitude", "plant", "robot"},
+         "known_failure_seeds", "bus", "command_source", "remote", "attitude", "plant", "robot", "calibration"},
     )  # fmt: skip
     description = ck.string(doc["description"], "description")
     known_failure = ck.string(doc["known_failure"], "known_failure") if "known_failure" in doc else None
@@ -425,6 +450,9 @@ def load_scenario(path_or_name: str | Path) -> Scenario:
         keys = ", ".join(model.key(i).name for i in range(model.nkey))
         raise ck.fail("keyframe", f"no such keyframe in {scene} (has {keys})", keyframe)
     duration_s = ck.number(doc["duration_s"], "duration_s", positive=True)
+    calibration = doc.get("calibration", DEFAULT_CALIBRATION)
+    if calibration not in CALIBRATIONS:
+        raise ck.fail("calibration", f"must be one of {', '.join(CALIBRATIONS)}", calibration)
     plant = _plant_table(ck, doc, float(model.opt.timestep))
     robot = robot_table(ck, doc["robot"]) if "robot" in doc else None
     source = doc.get("command_source", "command")
@@ -474,6 +502,7 @@ def load_scenario(path_or_name: str | Path) -> Scenario:
         envelope=plant["envelope"],
         robot=robot,
         plant_model=plant_model_of(plant, ck),
+        calibration=calibration,
     )
 
 
@@ -600,7 +629,7 @@ def _disturbance(ck: _Checker, t: dict, where: str, duration_s: float, bodies: s
 
 def _check(ck: _Checker, t: dict, where: str, duration_s: float, judged: bool) -> Check:
     required = {"metric", "op", "threshold"} if judged else {"metric"}
-    ck.keys(t, where, required, {"window_s", "params", "label"} | ({"loose_because"} if judged else set()))
+    ck.keys(t, where, required, {"window_s", "params", "label"} | ({"loose_because", "when_pushed"} if judged else set()))
     name = t["metric"]
     if name not in METRICS:
         raise ck.fail(f"{where}metric", f"unknown metric; known: {', '.join(sorted(METRICS))}", name)
@@ -637,7 +666,10 @@ def _check(ck: _Checker, t: dict, where: str, duration_s: float, judged: bool) -
             threshold = ck.number(t["threshold"], f"{where}threshold")
     label = ck.string(t.get("label", name), f"{where}label")
     loose = ck.string(t["loose_because"], f"{where}loose_because") if "loose_because" in t else None
-    return Check(name, (t0, t1), dict(params), label, op, threshold, loose)
+    when_pushed = ck.string(t.get("when_pushed", "judged"), f"{where}when_pushed")
+    if when_pushed not in WHEN_PUSHED:
+        raise ck.fail(f"{where}when_pushed", f"must be one of {', '.join(WHEN_PUSHED)}", when_pushed)
+    return Check(name, (t0, t1), dict(params), label, op, threshold, loose, when_pushed)
 
 
 def scenario_paths() -> list[Path]:
@@ -797,9 +829,20 @@ def scenario_simulation(sc: Scenario, seed: int = 0, controller: Any = None, rob
         robot=sc.robot,
         plant=sc.plant_model,
         robot_dir=robot_dir,
+        calibration=scenario_calibration(sc, robot_dir),
     )
     sim.reset(sc.keyframe)
     return sim
+
+
+def scenario_calibration(sc: Scenario, robot_dir: Any = None) -> RobotCalibration | None:
+    """The robot's factory calibration (cached per robot in this process), or None for "none"."""
+    if sc.calibration == "none":
+        return None
+    folder = rdir.active(robot_dir)
+    return factory_calibration(
+        sc.robot, sc.plant_model, sc.calibration_seed, None if folder is None else str(folder.path), sc.control_hz, sc.noise
+    )
 
 
 def scenario_events(sim: Simulation, sc: Scenario) -> list[tuple[int, Callable[[], None]]]:

@@ -34,9 +34,10 @@ use crate::layout::{
 use crate::mujoco::Physics;
 use crate::mujoco_sys::mjtObj;
 use crate::remote::{link_code, RemoteLink};
-use crate::thermal::{Winding, CYBERGEAR};
+use crate::thermal::{ThermalModel, Winding, CYBERGEAR, M3508};
 use crate::timing::{jitters_s, CanSchedule, TimingModel, TIMING_COLS};
 use crate::truth::TruthIds;
+use wheelleg_core::imu_mounting::ImuMounting;
 
 /// The readings of one period as the controller gets them.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -228,14 +229,16 @@ pub struct PlantModels {
     /// The battery (None: the bus voltage is the envelopes' fixed one).
     pub battery: Option<BatteryModel>,
     /// The hips' winding temperature (CyberGear network, thermal::CYBERGEAR).
-    pub hip_thermal: Option<HipThermal>,
+    pub hip_thermal: Option<ThermalStart>,
+    /// The wheels' winding temperature (M3508 network, thermal::M3508).
+    pub wheel_thermal: Option<ThermalStart>,
     /// Control and IMU jitter, CAN serialisation.
     pub timing: TimingModel,
 }
 
-/// Where the hips' thermal model starts.
+/// Where a thermal model (the hips' or the wheels') starts.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct HipThermal {
+pub struct ThermalStart {
     /// Winding and housing temperature at reset, °C.
     pub start_c: f64,
     /// Ambient temperature, °C.
@@ -245,7 +248,19 @@ pub struct HipThermal {
 impl PlantModels {
     /// The actuator path runs the models (else the ideal path, bit for bit as before).
     pub fn actuators_modelled(&self) -> bool {
-        !self.motors.iter().all(MotorModel::ideal) || self.battery.is_some() || self.hip_thermal.is_some()
+        !self.motors.iter().all(MotorModel::ideal)
+            || self.battery.is_some()
+            || self.hip_thermal.is_some()
+            || self.wheel_thermal.is_some()
+    }
+
+    /// Motor `m`'s thermal network and where it starts (None: no thermal model for it).
+    pub fn thermal(&self, m: usize) -> Option<(&'static ThermalModel, ThermalStart)> {
+        if m < HIPS {
+            self.hip_thermal.map(|t| (&CYBERGEAR, t))
+        } else {
+            self.wheel_thermal.map(|t| (&M3508, t))
+        }
     }
 
     /// Commands travel the timed line (a latency as a time, jitter or bus timing).
@@ -333,7 +348,8 @@ pub struct LogRows {
 }
 
 impl LogRows {
-    fn with_rows(n: usize, ntel: usize) -> LogRows {
+    /// A log of `n` periods with `ntel` telemetry values each (what `Plant::run_into` fills).
+    pub fn with_rows(n: usize, ntel: usize) -> LogRows {
         LogRows {
             n,
             time_s: vec![0.0; n],
@@ -367,6 +383,8 @@ pub struct Plant {
     default_wheel_friction: [f64; 2],
     quantiser: Quantiser,
     codec: Option<CodecBus>,
+    /// the firmware's IMU mounting correction (its calibration record), from the next reset
+    imu_correction: ImuMounting,
     // -- state since reset
     readings: Readings,
     imu: Imu,
@@ -388,7 +406,7 @@ pub struct Plant {
     motor_current_a: [f64; MOTORS],
     backlash: [Backlash; MOTORS],
     battery: Option<Battery>,
-    windings: [Winding; HIPS],
+    windings: [Winding; MOTORS],
     can: CanSchedule,
     /// feedback frames of the last period that missed this tick (bus timing)
     late_feedback: [bool; MOTORS],
@@ -440,6 +458,7 @@ impl Plant {
             codec: cfg.codec_bus.then(|| CodecBus::new(cfg.wheel, period_s)),
             readings: Readings { values: [0.0; READINGS], fresh: [true; DEVICES] },
             imu: Imu::new(biases, cfg.ahrs),
+            imu_correction: ImuMounting::IDENTITY,
             timed: TimedLine::default(),
             current: [CurrentLoop::default(); MOTORS],
             motors_ideal: !cfg.models.actuators_modelled(),
@@ -449,7 +468,7 @@ impl Plant {
             motor_current_a: [0.0; MOTORS],
             backlash: [Backlash::default(); MOTORS],
             battery: None,
-            windings: [Winding::at(25.0); HIPS],
+            windings: [Winding::at(&CYBERGEAR, 25.0); MOTORS],
             can: CanSchedule::default(),
             late_feedback: [false; MOTORS],
             control_jitter_s: 0.0,
@@ -498,7 +517,7 @@ impl Plant {
     /// reset mjData to a keyframe): actuator path and latency zero, new IMU biases, the
     /// AHRS settled at the true attitude, no faults, no disturbances, `command`.
     pub fn reset(&mut self, biases: ImuBiases, command: [f64; COMMAND_LEN]) {
-        self.imu = Imu::with_model(biases, self.cfg.ahrs, self.cfg.models.imu);
+        self.imu = Imu::with_model(biases, self.cfg.ahrs, self.cfg.models.imu).with_correction(self.imu_correction);
         let a = self.imu_adr[0];
         self.imu.settle(core::array::from_fn(|i| self.p.sensordata(a + i)));
         self.readings = Readings { values: [0.0; READINGS], fresh: [true; DEVICES] };
@@ -518,8 +537,10 @@ impl Plant {
         self.motor_current_a = [0.0; MOTORS];
         self.backlash = [Backlash::default(); MOTORS];
         self.battery = self.cfg.models.battery.map(Battery::new);
-        self.windings = [Winding::at(self.cfg.models.hip_thermal.map_or(25.0, |t| t.start_c)); HIPS];
-        self.can = CanSchedule::default();
+        self.windings = core::array::from_fn(|m| {
+            self.cfg.models.thermal(m).map_or(Winding::at(&CYBERGEAR, 25.0), |(net, t)| Winding::at(net, t.start_c))
+        });
+        self.can = CanSchedule::new(self.cfg.models.timing.expected_stuffing);
         self.late_feedback = [false; MOTORS];
         self.control_jitter_s = 0.0;
         self.imu_jitter_s = 0.0;
@@ -627,6 +648,12 @@ impl Plant {
         self.faults_changed();
     }
 
+    /// The firmware's IMU mounting correction (the level calibration in its flash record),
+    /// in force from the next `reset` (the firmware reads its record at power-up).
+    pub fn set_imu_correction(&mut self, correction: ImuMounting) {
+        self.imu_correction = correction;
+    }
+
     /// The IMU repeats its last reading while reporting fresh data.
     pub fn set_imu_stuck(&mut self, stuck: bool) {
         self.faults.imu_stuck = stuck;
@@ -660,8 +687,24 @@ impl Plant {
         controller: &mut dyn PeriodController,
         random: &mut dyn Randomness,
     ) -> Result<LogRows, SilError> {
-        let ntel = controller.telemetry_len();
-        let mut log = LogRows::with_rows(n, ntel);
+        let mut log = LogRows::with_rows(n, controller.telemetry_len());
+        self.run_into(&mut log, controller, random)?;
+        Ok(log)
+    }
+
+    /// `run` into a log the caller keeps: `log.n` periods, every row overwritten (a caller
+    /// that steps one period at a time, the gym's batches, allocates nothing per period).
+    /// A log of another telemetry width is resized first.
+    pub fn run_into(
+        &mut self,
+        log: &mut LogRows,
+        controller: &mut dyn PeriodController,
+        random: &mut dyn Randomness,
+    ) -> Result<(), SilError> {
+        let (n, ntel) = (log.n, controller.telemetry_len());
+        if log.telemetry.len() != n * ntel || log.time_s.len() != n {
+            *log = LogRows::with_rows(n, ntel);
+        }
         let mut torques = [0.0; MOTORS];
         for k in 0..n {
             self.p.step1();
@@ -709,7 +752,7 @@ impl Plant {
             }
             self.period += 1;
         }
-        Ok(log)
+        Ok(())
     }
 
     /// MuJoCo has flagged a bad qacc since the last reset (the run diverged).
@@ -885,10 +928,10 @@ impl Plant {
         Ok(())
     }
 
-    /// Motor `m`'s winding temperature, °C, and its over-temperature fault (the hips with
-    /// the thermal model; else 25 °C, no fault).
+    /// Motor `m`'s winding temperature, °C, and its over-temperature fault (with its
+    /// thermal model; else 25 °C, no fault).
     fn motor_temperature(&self, m: usize) -> (f64, bool) {
-        match (self.cfg.models.hip_thermal, self.windings.get(m)) {
+        match (self.cfg.models.thermal(m), self.windings.get(m)) {
             (Some(_), Some(w)) => (w.winding_c, w.fault),
             _ => (25.0, false),
         }
@@ -916,6 +959,14 @@ impl Plant {
             let load = self.can.load();
             v[3 + MOTORS + 2 * HIPS] = load[0];
             v[4 + MOTORS + 2 * HIPS] = load[1];
+        }
+        if self.cfg.models.wheel_thermal.is_some() {
+            let wheels = MOTORS - HIPS;
+            for w in 0..wheels {
+                let (t, hot) = self.motor_temperature(HIPS + w);
+                v[5 + MOTORS + 2 * HIPS + w] = t;
+                v[5 + MOTORS + 2 * HIPS + wheels + w] = if hot { 1.0 } else { 0.0 };
+            }
         }
         out.copy_from_slice(&v);
     }
@@ -1026,8 +1077,8 @@ impl Plant {
                 None => self.cfg.envelopes[m],
             };
             let mut limited = if self.cfg.envelope { env.limit(shaped, w) } else { shaped };
-            if m < HIPS && self.motor_temperature(m).1 {
-                limited = 0.0;
+            if self.motor_temperature(m).1 {
+                limited = 0.0; // the CyberGear's fault, the C620's over-temperature cut-off
             }
             let motor_nm = model.strength * limited;
             let out = self.backlash[m].step(motor_nm, model.backlash_rad, k.rotor_inertia_kgm2, dt);
@@ -1044,9 +1095,9 @@ impl Plant {
         if let Some(b) = self.battery.as_mut() {
             b.step(bus_a, dt);
         }
-        if let Some(t) = self.cfg.models.hip_thermal {
-            for (w, &i) in self.windings.iter_mut().zip(&self.motor_current_a) {
-                w.step(&CYBERGEAR, i, t.ambient_c, dt);
+        for m in 0..MOTORS {
+            if let Some((net, t)) = self.cfg.models.thermal(m) {
+                self.windings[m].step(net, self.motor_current_a[m], t.ambient_c, dt);
             }
         }
     }
