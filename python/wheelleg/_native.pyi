@@ -28,10 +28,13 @@ __all__ = [
     "TRUTH_COLUMNS",
     "PLANT_COLUMNS",
     "TIMING_COLS",
+    "BatchStepper",
     "Command",
     "Controller",
     "FiveBar",
     "GAIN_COEFFS",
+    "GAIN_HISTORY_COEFFS",
+    "GAIN_PERIOD_S",
     "L0_MAX_M",
     "L0_MIN_M",
     "LegPose",
@@ -54,7 +57,11 @@ __all__ = [
     "encode_motion",
     "lqr_gain",
     "parse_dbus",
-    "step_batch",
+    "CONFIG_RECORD_LEN",
+    "HipCalibration",
+    "LevelCalibration",
+    "decode_config_record",
+    "encode_config_record",
 ]
 
 __version__: str
@@ -173,6 +180,11 @@ L0_MAX_M: float
 """Longest leg length the LQR gains were designed for (m)."""
 GAIN_COEFFS: npt.NDArray[np.float64]
 """(2, 6, 4) cubic coefficients: K[i, j](L0) = sum_p GAIN_COEFFS[i, j, p] * L0**p, L0 in m."""
+GAIN_HISTORY_COEFFS: npt.NDArray[np.float64]
+"""(2, 4, 4) cubic coefficients of the gains on the controller's own past commands
+u_{k-1}[T], u_{k-1}[Tp], u_{k-2}[T], u_{k-2}[Tp] (the delay-aware design, lqr_design/delay.py)."""
+GAIN_PERIOD_S: float
+"""Control period the discrete gains were designed at (s); the history gains apply only at it."""
 ROBOT: dict[str, float]
 """Robot constants read from the MJCF: l1_m..l5_m, wheel_radius_m, half_track_m,
 body_mass_kg, leg_mass_kg, wheel_mass_kg, leg_mass_at_wheel_kg, total_mass_kg, gravity_m_s2,
@@ -238,7 +250,9 @@ class Command:
 
     enable: torque on; off always disables, on (from Disabled) starts the stand-up.
     speed_m_s: forward speed. yaw_rate_rad_s: counter-clockwise seen from above.
-    leg_length_m: virtual leg length set point, clamped to [L0_MIN_M, L0_MAX_M]; default the standing pose.
+    leg_length_m: virtual leg length set point, clamped to the gain table's [l0_min_m, l0_max_m];
+        None (the default): the standing leg length of the robot whose Controller steps it
+        (``Controller(robot=...)``'s, else the compiled-in ``ROBOT["standing_l0_m"]``).
     pitch_rad: body pitch set point, nose up positive. roll_rad: left side up positive.
     turn_compensation: centrifugal feed-forward on fast turns.
     jump: a rising edge starts a jump while balancing with both wheels down.
@@ -247,7 +261,7 @@ class Command:
     enable: bool
     speed_m_s: float
     yaw_rate_rad_s: float
-    leg_length_m: float
+    leg_length_m: float | None
     pitch_rad: float
     roll_rad: float
     turn_compensation: bool
@@ -257,7 +271,7 @@ class Command:
         enable: bool = False,
         speed_m_s: float = 0.0,
         yaw_rate_rad_s: float = 0.0,
-        leg_length_m: float = ...,  # ROBOT["standing_l0_m"]
+        leg_length_m: float | None = None,  # None: the stepping controller's robot's standing leg
         pitch_rad: float = 0.0,
         roll_rad: float = 0.0,
         turn_compensation: bool = True,
@@ -292,7 +306,7 @@ class Controller:
         ``robot``: the robot's gain table and constants, taken at construction — a robot
         folder built by ``wheelleg robot build`` (or its ``robot.json``), an object with a
         ``controller_data`` attribute (``wheelleg.robot_dir.RobotDir``), or that data
-        (``{"gains": {"l0_min_m", "l0_max_m", "coeffs"}, "robot": {ROBOT's keys}}``);
+        (``{"gains": {"l0_min_m", "l0_max_m", "period_s", "coeffs", "history_coeffs"}, "robot": {ROBOT's keys}}``);
         None: the compiled-in reference robot (``GAIN_COEFFS``, ``ROBOT``). A missing or
         bad entry raises ``ValueError`` naming the file and the key.
 
@@ -328,6 +342,13 @@ class Controller:
     def attitude_aid_m_s2(self) -> tuple[float, float, float]:
         """The body acceleration this period's estimates know (m/s², gravity excluded, level
         heading frame: forward, left, up), for the next sample's attitude filter."""
+    def apply_config_record(self, record: bytes) -> None:
+        """Loads a calibration record (the firmware's flash record, ``config_store``) as the
+        firmware does at boot: its hip zero offsets become the motor map's; the controller
+        restarts (``Disabled``). ValueError for a record the firmware would reject."""
+    @property
+    def hip_zero_rad(self) -> list[float]:
+        """The hips' zero offsets in force (rad, motor frames: the reading on the "lying" stop)."""
     @property
     def mode(self) -> str:
         """Disabled, StandUp, Balance, Fallen or Fault."""
@@ -396,14 +417,17 @@ class RemoteMapper:
     ``enable`` goes false after 2 s and the mapper disarms.
     """
 
-    def __new__(cls) -> RemoteMapper: ...
+    def __new__(cls, robot: str | os.PathLike[str] | Any | None = None) -> RemoteMapper:
+        """The mapper of ``robot`` (a robot folder, as ``Controller(robot=...)``): the leg
+        height moves within its gain table's leg range and starts at its standing leg;
+        None: the compiled-in robot's."""
     def update(self, frame: bytes | None, dt: float) -> Command:
         """One period of ``dt`` s. ``frame``: the latest DBUS frame while the remote
         is online, ``None`` while offline. A malformed frame raises ``ValueError``
         and leaves the mapper unchanged."""
     @staticmethod
-    def config_dict() -> dict[str, float]:
-        """The mapper's settings (SI units): deadband, max_speed_m_s, max_yaw_rate_rad_s,
+    def config_dict(robot: str | os.PathLike[str] | Any | None = None) -> dict[str, float]:
+        """``robot``'s mapper's settings (None: the compiled-in robot's) (SI units): deadband, max_speed_m_s, max_yaw_rate_rad_s,
         leg_rate_m_s, leg_min_m, leg_max_m, leg_start_m, max_pitch_rad, max_roll_rad."""
     def reset(self) -> None:
         """Back to the power-up state: released and disarmed."""
@@ -618,9 +642,14 @@ class Plant:
     def set_powered(self, motor: int, powered: bool) -> None: ...
     def set_offline(self, device: int, offline: bool) -> None: ...
     def set_imu_stuck(self, stuck: bool) -> None: ...
+    def set_imu_correction(self, rotvec_rad: list[float]) -> None:
+        """The firmware's IMU mounting correction (rotation vector, rad), from the next ``reset``."""
     def set_can_loss(self, probability: float, bus: str) -> None: ...
     def set_remote(self, state: dict[str, object]) -> None: ...
     def set_remote_online(self, online: bool) -> None: ...
+    def set_remote_robot(self, robot: str | os.PathLike[str] | Any) -> None:
+        """The firmware's remote mapper for ``robot`` (a robot folder): its leg range and
+        standing leg; the compiled-in robot's until called."""
     def run(
         self,
         n: int,
@@ -652,17 +681,91 @@ class Plant:
     @property
     def envelopes(self) -> list[list[float]]: ...
 
-def step_batch(
-    plants: list[Plant],
-    randoms: list[object],
-    controllers: list[Controller | None],
-    actions: npt.NDArray[np.float64],
-    mode: str,
-    threads: int = 1,
-) -> dict[str, npt.NDArray[np.float64] | npt.NDArray[np.float32]]:
-    """One control period of each robot (wheelleg.gym): ``plants[i]`` with its random streams
-    ``randoms[i]`` and, in modes "residual" and "command", its controller ``controllers[i]``;
-    ``actions``: (N, 6) motor-frame N·m ("torque": the torques; "residual": added to the
-    controller's) or (N, 8) Command vectors ("command"). GIL released, ``threads`` OS threads.
-    Returns (N, width) blocks: sensor, sensor_fresh, command (in force), telemetry (zeros without
-    a controller), truth, torque_cmd_nm, torque_applied_nm, and time_s (N,)."""
+@final
+class BatchStepper:
+    """Steps a batch of robots one control period per call (wheelleg.gym): a persistent pool of
+    ``threads`` workers (1: the calling thread alone) shares the robots, the GIL released."""
+
+    def __new__(cls, threads: int = ...) -> BatchStepper: ...
+    @property
+    def threads(self) -> int: ...
+    @staticmethod
+    def observation_len(telemetry: bool) -> int:
+        """Width of an observation row: sensor, freshness, command, and the telemetry if asked for."""
+    def step(
+        self,
+        plants: list[Plant],
+        randoms: list[object],
+        controllers: list[Controller | None],
+        actions: npt.NDArray[np.float64],
+        mode: str,
+        telemetry: bool = False,
+    ) -> dict[str, npt.NDArray[np.float64] | npt.NDArray[np.float32] | npt.NDArray[np.bool_] | npt.NDArray[np.int64]]:
+        """One control period of each robot: ``plants[i]`` with its random streams ``randoms[i]``
+        and, in modes "residual" and "command", its controller ``controllers[i]``; ``actions``:
+        (N, 6) motor-frame N·m ("torque": the torques; "residual": added to the controller's) or
+        (N, 8) Command vectors ("command"). Returns obs (N, observation_len) float32 (non-finite
+        elements read 0), finite (N,), and (N, width) blocks command (in force), truth,
+        torque_cmd_nm, torque_applied_nm; time_s, period, diverged (N,)."""
+
+CONFIG_RECORD_LEN: int
+
+@final
+class HipCalibration:
+    """Hip zero calibration on the mechanical stops (rust/core/src/calibration.rs). ``set_zero``:
+    the CyberGear set-zero frame and a read-back of ≈ 0 (the firmware), else the mean reading on
+    the stop is the zero."""
+
+    def __new__(cls, sign: list[float], *, set_zero: bool = False) -> HipCalibration: ...
+    def update(
+        self,
+        remote: dict[str, object] | None,
+        angle_rad: list[float],
+        speed_rad_s: list[float],
+        fresh: list[bool],
+        chassis_idle: bool,
+        dt_s: float,
+    ) -> tuple[list[float] | None, bool, list[float] | None]:
+        """One period: (hip torques (4,) N·m motor frames or None, set_zero, zero offsets (4,)
+        rad once when finished or None)."""
+    @property
+    def state(self) -> str:
+        """idle, armed, pushing, zeroing, verifying, done or failed."""
+    @property
+    def error(self) -> str | None:
+        """Why it failed, or None."""
+
+@final
+class LevelCalibration:
+    """The IMU mounting's level calibration (rust/core/src/imu_mounting.rs); the samples are
+    corrected by ``current_rotvec_rad`` already."""
+
+    def __new__(cls, current_rotvec_rad: list[float] = ...) -> LevelCalibration: ...
+    def update(
+        self,
+        remote: dict[str, object] | None,
+        gyro_rad_s: list[float] | None,
+        accel_m_s2: list[float] | None,
+        chassis_idle: bool,
+        dt_s: float,
+    ) -> list[float] | None:
+        """One period: the mounting's rotation vector (3,) rad once, when accepted, else None."""
+    @property
+    def state(self) -> str:
+        """idle, armed, settling, averaging, done or failed."""
+    @property
+    def error(self) -> str | None:
+        """Why it failed, or None."""
+    @property
+    def average(self) -> tuple[int, list[float], list[float], float] | None:
+        """(samples, mean specific force (3) m/s², mean rate (3) rad/s, largest accelerometer std
+        m/s²) once done."""
+
+def encode_config_record(
+    *, hip_zero_rad: list[float], hips_calibrated: bool, imu_rotvec_rad: list[float], imu_calibrated: bool, control_hz: int = 500
+) -> bytes:
+    """The flash record (``config_store::encode``) of a calibration."""
+
+def decode_config_record(record: bytes) -> dict[str, object]:
+    """The config in a record as the firmware loads it: hip_zero_rad, hips_calibrated,
+    imu_rotvec_rad, imu_calibrated, control_hz; ValueError for a rejected record."""

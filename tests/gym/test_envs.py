@@ -182,15 +182,67 @@ def test_vector_env_gives_the_single_envs_trajectories(mode: str) -> None:
         np.testing.assert_array_equal(np.array(v_sample)[:, i], np.array(s_sample))
 
 
-def test_step_batch_refuses_mismatched_input() -> None:
+def test_batch_stepper_refuses_mismatched_input() -> None:
     from wheelleg import _native
 
     env = WheellegEnv(action_mode="residual", episode_s=0.1)
     env.reset(seed=0)
     r = env._robots
+    stepper = _native.BatchStepper(2)
+    assert stepper.threads == 2
+    with pytest.raises(ValueError, match="threads must be at least 1"):
+        _native.BatchStepper(0)
     with pytest.raises(ValueError, match="mode must be torque, residual or command"):
-        _native.step_batch(r._plants, r._streams, r._controllers, np.zeros((1, 6)), "torques")
+        stepper.step(r._plants, r._streams, r._controllers, np.zeros((1, 6)), "torques")
     with pytest.raises(ValueError, match=r"need 1 randoms, 1 controllers and actions of shape \(1, 8\)"):
-        _native.step_batch(r._plants, r._streams, r._controllers, np.zeros((1, 6)), "command")
+        stepper.step(r._plants, r._streams, r._controllers, np.zeros((1, 6)), "command")
     with pytest.raises(ValueError, match="needs a controller per robot"):
-        _native.step_batch(r._plants, r._streams, [None], np.zeros((1, 6)), "residual")
+        stepper.step(r._plants, r._streams, [None], np.zeros((1, 6)), "residual")
+    with pytest.raises(ValueError, match="telemetry needs a controller"):
+        stepper.step(r._plants, r._streams, [None], np.zeros((1, 6)), "torque", True)
+
+
+def _gym_worker_threads() -> int:
+    """OS threads of this process named by BatchStepper's pool (/proc/self/task/*/comm); a thread
+    that ends while they are read is not counted."""
+    from pathlib import Path
+
+    n = 0
+    for t in Path("/proc/self/task").iterdir():
+        try:
+            n += (t / "comm").read_text().startswith("wheelleg-gym-")
+        except FileNotFoundError:
+            pass
+    return n
+
+
+def _settled_gym_worker_threads(timeout_s: float = 5.0) -> int:
+    """The count once the earlier tests' pools, dropped asynchronously, have ended."""
+    import gc
+    import time
+
+    gc.collect()
+    deadline = time.monotonic() + timeout_s
+    last = _gym_worker_threads()
+    while time.monotonic() < deadline:
+        time.sleep(0.05)
+        now = _gym_worker_threads()
+        if now == last:
+            return now
+        last = now
+    return last
+
+
+def test_vector_env_close_ends_its_worker_threads() -> None:
+    import time
+
+    before = _settled_gym_worker_threads()
+    vec = WheellegVectorEnv(2, threads=2, episode_s=0.1)
+    vec.reset(seed=0)
+    vec.step(np.zeros((2, 6), dtype=np.float32))
+    assert _gym_worker_threads() == before + 2
+    vec.close()
+    deadline = time.monotonic() + 5.0  # a dropped rayon pool's threads end asynchronously
+    while _gym_worker_threads() > before and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert _gym_worker_threads() == before
