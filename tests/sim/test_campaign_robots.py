@@ -36,7 +36,9 @@ def test_drive_holds_its_speed_on_a_campaign_robot(sample: int):
     run = make_run(load_campaign(CAMPAIGN), sample, "s03_drive")
     result = run_scenario(run.scenario, seed=run.imu_seed)
     speed = next(f for f in result.figures if f.label == "steady speed error")
-    assert speed.passed, f"sample {sample}: steady speed error {speed.value_text()} ({run.params})"
+    # on a run the campaign pushes (sample 9: 4 pushes) the criterion is recorded, not judged: the bound holds
+    bound = next(c.threshold for c in load_scenario("s03_drive").criteria if c.label == "steady speed error")
+    assert speed.value <= bound, f"sample {sample}: steady speed error {speed.value_text()} ({run.params})"
 
 
 DEFAULT_CAMPAIGN = Path(__file__).resolve().parent / "campaign_robots_default.toml"  # the default campaign, frozen
