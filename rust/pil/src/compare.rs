@@ -169,6 +169,7 @@ pub fn main() -> ExitCode {
     };
     let mut rows: Vec<(String, Row)> = required_rows().into_iter().map(|r| (r, Row::default())).collect();
     for (k, (r, (ticks, got))) in records.iter().zip(&target.steps).enumerate() {
+        frames::begin(&mut controller, r);
         let want = frames::step(&mut controller, r);
         for name in rows_of(&want) {
             if let Some((_, row)) = rows.iter_mut().find(|(n, _)| *n == name) {

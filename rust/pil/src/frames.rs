@@ -114,12 +114,17 @@ fn parse(r: &[u8]) -> Record {
 /// Outputs of one step: six motor torques (N·m), then the telemetry vector.
 pub const OUTPUTS: usize = 6 + Telemetry::LEN;
 
-/// One controller step of a record (after a reset if the record starts a
-/// segment), flattened into [`OUTPUTS`] values.
-pub fn step(controller: &mut Controller, r: &Record) -> [f32; OUTPUTS] {
+/// A fresh controller if the record starts a segment (the robot's boot: not a
+/// control period, so the instruction count leaves it out).
+pub fn begin(controller: &mut Controller, r: &Record) {
     if r.reset {
         *controller = Controller::default();
     }
+}
+
+/// One controller step of a record (after [`begin`]), flattened into
+/// [`OUTPUTS`] values.
+pub fn step(controller: &mut Controller, r: &Record) -> [f32; OUTPUTS] {
     let (ActuatorCommand { torque_nm }, tel) = controller.step(&r.frame, &r.command, r.dt_s);
     let mut out = [0.0f32; OUTPUTS];
     for (o, t) in out.iter_mut().zip(torque_nm) {

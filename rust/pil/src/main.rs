@@ -198,6 +198,7 @@ mod target {
         let mut controller = Controller::default();
         let mut n = 0u32;
         for r in records {
+            frames::begin(&mut controller, &r);
             let t0 = SYST::get_current();
             let y: [f32; OUTPUTS] = frames::step(&mut controller, &r);
             let ticks = ticks_since(t0);
