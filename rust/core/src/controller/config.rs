@@ -39,6 +39,15 @@ pub struct StandUpConfig {
     pub done_rate_rad_s: f32,
     /// Give up (Fallen) after this long (s).
     pub timeout_s: f32,
+    // ---- standup (#17 campaign robots): the wheels wait for the legs ----
+    /// While a leg is further than this from under the body (|θ|, rad)...
+    pub rise_lying_theta_rad: f32,
+    /// ...its wheel torque is bounded to this (N·m). Lying, the LQR's θ term
+    /// asks ~9 N·m of the wheels; on a nominal robot the legs swing under the
+    /// body within 0.05 s and their θ̇ term cancels it, but legs slowed by hip
+    /// friction (≥ 0.12 N·m) or a load behind the axle let the wheels' reaction
+    /// tip the body further back, and the robot never got up.
+    pub rise_lying_wheel_max_nm: f32,
 }
 
 /// Protection: when to stop trying.
@@ -328,6 +337,8 @@ impl ControllerConfig {
                 done_angle_rad: 0.05,
                 done_rate_rad_s: 0.3,
                 timeout_s: 4.0,
+                rise_lying_theta_rad: 0.35,
+                rise_lying_wheel_max_nm: 1.5,
             },
             protect: ProtectConfig {
                 max_pitch_rad: 0.7,

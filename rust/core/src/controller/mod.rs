@@ -749,7 +749,13 @@ impl Controller {
         let su = self.cfg.standup;
         let LawInput { cmd, att, legs, dt_s, .. } = *input;
         self.standup_time_s += dt_s;
-        self.balance(input, out);
+        self.balance(input, LawOutput { hip: &mut *out.hip, wheel: &mut *out.wheel, tel: &mut *out.tel });
+        // standup (#17): a leg not yet under the body gets little wheel torque.
+        for (w, l) in out.wheel.iter_mut().zip(legs.iter()) {
+            if l.theta_rad.abs() > su.rise_lying_theta_rad {
+                *w = clamp(*w, su.rise_lying_wheel_max_nm);
+            }
+        }
         let done = (att.pitch_rad - cmd.pitch_rad).abs() < su.done_angle_rad
             && att.pitch_rate_rad_s.abs() < su.done_rate_rad_s
             && legs.iter().all(|l| l.theta_rad.abs() < su.done_angle_rad);
