@@ -66,3 +66,21 @@ def test_bounces_on_bumps_are_no_liftoffs():
     result = run_scenario(run.scenario, seed=run.imu_seed)
     fp = next(f for f in result.figures if f.label == "off-ground false positives")
     assert fp.value == 0, f"{fp.value} false lift-offs ({run.params})"
+
+
+# sample: s01 before the stand-up's wheel bound while lying (StandUpConfig::rise_lying_*) -> after
+#   12 (hip friction 0.16 N·m, CoM 1.7 cm back):  balanced after 2.87 s -> 0.89 s (bound 1.5 s)
+#   35:                                            balanced after 3.86 s -> 0.78 s
+#    8 (payload 0.18 kg at the plate's rear edge): pitch overshoot 1.41 deg -> 0.2 deg (bound 1 deg)
+#   17:                                            pitch overshoot 1.70 deg -> 0.5 deg
+@pytest.mark.parametrize(
+    ("sample", "label"), [(12, "balanced within 1.5 s"), (35, "balanced within 1.5 s"), (8, "pitch overshoot"), (17, "pitch overshoot")]
+)
+def test_a_campaign_robot_stands_up(sample: int, label: str):
+    """Lying, the LQR's θ term asks ~9 N·m of the wheels; legs slowed by hip friction or a load behind the
+    axle let the wheels' reaction tip the body back (late or never up) or overshoot the set point: a leg not
+    yet under the body now gets little wheel torque."""
+    run = make_run(load_campaign(DEFAULT_CAMPAIGN), sample, "s01_stand_up")
+    result = run_scenario(run.scenario, seed=run.imu_seed)
+    crit = next(c for c in result.criteria if c.label == label)
+    assert crit.passed, f"sample {sample}: {label} {crit.value_text()} ({run.params})"
