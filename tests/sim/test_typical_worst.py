@@ -36,9 +36,9 @@ def test_there_is_one_typical_worst_scenario_per_imperfection():
 @pytest.mark.parametrize(
     ("scenario", "knobs", "criterion"),
     [
-        # the roll loop off: the turn's load transfer makes an off-ground false positive
-        ("s40h_worst_jitter", {"roll_gain_scale": 0.0}, "off-ground false positives"),
-        ("s40a_worst_current_loop", {"roll_gain_scale": 0.0}, "off-ground false positives"),
+        # no anti-split: the legs scissor in the turn and a wheel unloads (an off-ground false positive)
+        ("s40h_worst_jitter", {"split_gain_scale": 0.0}, "off-ground false positives"),
+        ("s40a_worst_current_loop", {"split_gain_scale": 0.0}, "off-ground false positives"),
         # the support model's mass 20 % low adds to the readings' 10 % gain error (0.144)
         ("s40b_worst_torque_reading", {"support_mass_scale": 0.8},
          "F_N RMS error / static load, standing and driving (0.083-0.084; typical parts 0.042)"),

@@ -986,7 +986,8 @@ impl Controller {
         let tp_lqr = if air {
             self.air_leg_torque(l, att, &g.k)
         } else if thrust {
-            tp_thrust + terms[1].iter().sum::<f32>() - terms[1][2] - terms[1][3] + tp_hist
+            // no history term: the thrust replaces the LQR's leg torque, whose past it describes
+            tp_thrust + terms[1].iter().sum::<f32>() - terms[1][2] - terms[1][3]
         } else {
             terms[1].iter().sum::<f32>() + tp_hist
         };
