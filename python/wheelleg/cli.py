@@ -350,9 +350,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from wheelleg.sim import drop_sweep
 
     _writable(args.markdown, "drop sweep table")
-    landed = drop_sweep.sweep()
+    cells = drop_sweep.sweep_cells()
     command = "wheelleg sweep" + (f" --markdown {args.markdown}" if args.markdown else "")
-    text = drop_sweep.markdown(landed, len(drop_sweep.SEEDS), command)
+    text = drop_sweep.markdown(drop_sweep.landed(cells), len(drop_sweep.SEEDS), command, cells)
     print(text)
     if args.markdown is not None:
         args.markdown.parent.mkdir(parents=True, exist_ok=True)

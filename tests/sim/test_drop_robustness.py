@@ -19,7 +19,7 @@ import pytest
 from wheelleg.sim import drop_sweep
 
 #: a cell that lands at this many seeds or more is a claim the sweep holds
-LANDS = 5
+LANDS = drop_sweep.LANDS
 
 
 @pytest.mark.slow
@@ -54,3 +54,18 @@ def test_slow_roll_offs_drive_long_enough_to_reach_the_edge_at_speed():
         fast = drop_sweep.at_speed(drop_sweep.BASES["015"], v)
         assert fast.duration_s == base.duration_s
         assert [c.t_s for c in fast.commands] == [c.t_s for c in base.commands]
+
+
+def test_a_cell_below_five_of_six_says_what_fails_and_how_close_the_robot_gets():
+    # The 0.15 m curb at 0.2 m/s: the rear shanks meet the corner (s20c, a known failure), so
+    # the table's notes name the criterion and the contact time the robot gets down to.
+    cells = drop_sweep.sweep_cells(heights=("015",), speeds_m_s=(0.2,), seeds=(0,))
+    cell = cells["015", 0.2]
+    assert cell.passed == 0
+    assert cell.failed.get("no body contact (curb edge or road)") == 1
+    label, unit, lo, hi = cell.figures["body_contact_s"]
+    assert unit == "s" and 0.0 < lo <= hi
+    text = drop_sweep.markdown(drop_sweep.landed(cells), 1, "test", cells)
+    assert "- 0.15 m at 0.2 m/s (0/1): fails: no body contact (curb edge or road) 1/1" in text
+    assert f"{label} {lo:.3g} s" in text
+    assert drop_sweep.parse_markdown(text) == {("015", 0.2): 0}, "the notes do not disturb the table"

@@ -8,7 +8,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Sequence
 
-from wheelleg.sim.scenario import Check, CommandEvent, Scenario, load_scenario, run_scenario
+from wheelleg.sim.scenario import Check, CommandEvent, Scenario, ScenarioResult, load_scenario, run_scenario
 
 #: height (cm, as in the scene names) -> the scenario file whose criteria judge it
 BASES = {
@@ -58,14 +58,68 @@ def at_speed(name: str, speed_m_s: float) -> Scenario:
     )
 
 
+#: A cell lands when at least this many of its seeds pass (the issue's 5 of 6).
+LANDS = 5
+#: Figures every cell below LANDS reports, the seeds' range of each: how close the robot gets.
+CLOSEST = ("max_abs_pitch_deg", "body_contact_s")
+
+
+@dataclasses.dataclass(frozen=True)
+class Cell:
+    """One (height, speed) of the sweep over its seeds: how many passed, which criteria failed
+    on how many seeds, and each figure's (metric → label, unit, lowest, highest) over the seeds."""
+
+    passed: int
+    failed: dict[str, int]
+    figures: dict[str, tuple[str, str, float, float]]
+
+    @staticmethod
+    def of(results: Sequence[ScenarioResult]) -> Cell:
+        failed: dict[str, int] = {}
+        for r in results:
+            for f in r.failures:
+                failed[f.label] = failed.get(f.label, 0) + 1
+        figures: dict[str, tuple[str, str, float, float]] = {}
+        for r in results:
+            for f in r.figures:
+                if f.error is None and f.unit != "bool":
+                    label, unit, lo, hi = figures.get(f.check.metric, (f.label, f.unit, f.value, f.value))
+                    figures[f.check.metric] = (label, unit, min(lo, f.value), max(hi, f.value))
+        return Cell(sum(r.passed for r in results), failed, figures)
+
+    def explanation(self, n_seeds: int) -> str:
+        """What fails, on how many seeds, and the closest the robot gets (the seeds' range)."""
+        fails = ", ".join(f"{label} {n}/{n_seeds}" for label, n in sorted(self.failed.items(), key=lambda kv: -kv[1]))
+        shown = [m for m in CLOSEST if m in self.figures]
+        near = "; ".join(f"{self.figures[m][0]} {_span(*self.figures[m][1:])}" for m in shown)
+        return f"fails: {fails or 'nothing'}" + (f"; {near}" if near else "")
+
+
+def _span(unit: str, lo: float, hi: float) -> str:
+    u = "" if unit == "1" else f" {unit}"
+    return f"{lo:.3g}{u}" if lo == hi else f"{lo:.3g}-{hi:.3g}{u}"
+
+
+def sweep_cells(
+    heights: Sequence[str] = HEIGHTS, speeds_m_s: Sequence[float] = SPEEDS_M_S, seeds: Sequence[int] = SEEDS
+) -> dict[tuple[str, float], Cell]:
+    """(height, speed) → the cell's runs over `seeds`, judged by the height's scenario file."""
+    return {(h, v): Cell.of([run_scenario(at_speed(BASES[h], v), seed=s) for s in seeds]) for h in heights for v in speeds_m_s}
+
+
+def landed(cells: dict[tuple[str, float], Cell]) -> dict[tuple[str, float], int]:
+    """(height, speed) → how many seeds passed."""
+    return {k: c.passed for k, c in cells.items()}
+
+
 def sweep(
     heights: Sequence[str] = HEIGHTS, speeds_m_s: Sequence[float] = SPEEDS_M_S, seeds: Sequence[int] = SEEDS
 ) -> dict[tuple[str, float], int]:
     """(height, speed) → how many of the seeds pass every criterion of the height's scenario."""
-    return {(h, v): sum(run_scenario(at_speed(BASES[h], v), seed=s).passed for s in seeds) for h in heights for v in speeds_m_s}
+    return landed(sweep_cells(heights, speeds_m_s, seeds))
 
 
-def markdown(landed: dict[tuple[str, float], int], n_seeds: int, command: str) -> str:
+def markdown(landed: dict[tuple[str, float], int], n_seeds: int, command: str, cells: dict[tuple[str, float], Cell] | None = None) -> str:
     heights = sorted({h for h, _ in landed})
     speeds = sorted({v for _, v in landed})
     lines = [
@@ -79,6 +133,14 @@ def markdown(landed: dict[tuple[str, float], int], n_seeds: int, command: str) -
     ]
     for h in heights:
         lines.append(f"| {int(h) / 100:.2f} m | " + " | ".join(f"{landed[h, v]}/{n_seeds}" for v in speeds) + " |")
+    short = sorted(k for k in (cells or {}) if landed[k] * len(SEEDS) < LANDS * n_seeds)
+    if cells and short:
+        lines += [
+            "",
+            f"Cells below {LANDS}/{len(SEEDS)}: the criteria that fail (seeds) and the closest the robot gets (range over the seeds).",
+            "",
+        ]
+        lines += [f"- {int(h) / 100:.2f} m at {v:g} m/s ({landed[h, v]}/{n_seeds}): {cells[h, v].explanation(n_seeds)}" for h, v in short]
     return "\n".join(lines) + "\n"
 
 

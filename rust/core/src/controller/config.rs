@@ -2,7 +2,7 @@
 
 use super::attitude_aid::AttitudeAidConfig; // attitude aid
 use super::contact::ContactConfig;
-use super::edge::{edge_hip_poses, EdgeConfig};
+use super::edge::{edge_hip_poses, EdgeConfig, EdgeScale};
 use super::estimator::{TravelBiasConfig, VelocityEstimatorConfig};
 use super::filters::Pid;
 use super::governor::GovernorConfig;
@@ -358,10 +358,16 @@ impl ControllerConfig {
             // -- ownrobot (#20): the edge push/tuck hip angles from the robot's five-bar --
             jump: {
                 let (push_phi_rad, tuck_phi_rad) = edge_hip_poses(&robot.five_bar, gains.l0_min_m, gains.l0_max_m);
-                JumpConfig { push_phi_rad, tuck_phi_rad, ..JumpConfig::for_leg_range(gains.l0_min_m, gains.l0_max_m) }
+                let jc = JumpConfig {
+                    push_phi_rad,
+                    tuck_phi_rad,
+                    ..JumpConfig::for_leg_range(gains.l0_min_m, gains.l0_max_m)
+                };
+                // edges (#20): the push's timing, speed window and gains on this robot's scale
+                EdgeScale::of(&robot).push(jc)
             },
             law: LawConfig::DEFAULT,
-            edge: EdgeConfig::DEFAULT,
+            edge: EdgeScale::of(&robot).machine(EdgeConfig::DEFAULT), // edges (#20)
             attitude_aid: AttitudeAidConfig::default(),
             // ---- governor block ----
             governor: GovernorConfig {
@@ -454,10 +460,8 @@ mod for_robot_tests {
         assert_eq!((c.limits.hip_torque_nm, c.limits.wheel_torque_nm), (9.0, 4.0));
         assert_eq!(c.split_ref_l0_m, 0.15);
         let (push, tuck) = edge_hip_poses(&robot.five_bar, 0.09, 0.21);
-        assert_eq!(
-            c.jump,
-            JumpConfig { push_phi_rad: push, tuck_phi_rad: tuck, ..JumpConfig::for_leg_range(0.09, 0.21) }
-        );
+        let jc = JumpConfig { push_phi_rad: push, tuck_phi_rad: tuck, ..JumpConfig::for_leg_range(0.09, 0.21) };
+        assert_eq!(c.jump, EdgeScale::of(&robot).push(jc), "edges (#20): the push's timing and gains too");
         assert_ne!(push, JumpConfig::default().push_phi_rad, "the push follows the leg range");
         assert_eq!(c.jump.crouch_l0_m, 0.09);
     }

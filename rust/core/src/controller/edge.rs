@@ -5,7 +5,10 @@
 //! accelerometer, integrated twice), the body's pitch rate and the legs' swing
 //! — not by time since lift-off.
 
+use super::jump::JumpConfig;
 use crate::fivebar::FiveBar;
+use crate::math::sqrt;
+use crate::robot::RobotParams;
 
 /// Phase of an unplanned flight (a wheel rolled off something).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -211,6 +214,16 @@ pub mod pose {
     /// The reference robot's legs as its robot constants hold them (m).
     pub const TUNED_FIVE_BAR: FiveBar =
         FiveBar { l1_m: 0.10999958, l2_m: 0.17999962, l3_m: 0.17999962, l4_m: 0.10999958, l5_m: 0.09 };
+    /// The reference robot's standing leg (m), as its robot constants hold it.
+    pub const TUNED_STANDING_L0_M: f32 = 0.18;
+    /// The reference robot's wheel radius (m).
+    pub const TUNED_WHEEL_RADIUS_M: f32 = 0.05;
+    /// The reference robot's whole mass (kg).
+    pub const TUNED_TOTAL_MASS_KG: f32 = 4.635;
+    /// The gravity the push was tuned in (m/s²).
+    pub const TUNED_GRAVITY_M_S2: f32 = 9.81;
+    /// The reference robot's wheel motor no-load speed at the wheel (rad/s).
+    pub const TUNED_WHEEL_NO_LOAD_SPEED_RAD_S: f32 = 50.474_922;
     /// The reference robot's gain-schedule leg range (m).
     pub const TUNED_L0_MIN_M: f32 = 0.11;
     /// See `TUNED_L0_MIN_M`.
@@ -227,6 +240,105 @@ pub mod pose {
     pub const TUCK_L0_FRACTION: f32 = (0.237_380 - TUNED_L0_MIN_M) / (TUNED_L0_MAX_M - TUNED_L0_MIN_M);
     /// The tuck's φ0 (rad).
     pub const TUCK_PHI0_RAD: f32 = 1.256_658;
+}
+
+/// How the edge push's timing, speed window and gains follow the robot: the
+/// reference robot's tuning ([`JumpConfig`]'s push fields, [`EdgeConfig`]'s
+/// bounds) rescaled by the fall's time and the body's pitch inertia, so a
+/// geometrically similar robot makes the same motion on its own scale.
+///
+/// - Time: what the push and tuck must meet is the fall of the body to the
+///   edge's height, i.e. through its hip height h = standing L0 + wheel radius,
+///   which takes t_f = √(2h/g) (0.217 s on the reference robot: the push's
+///   0.15 s is 0.69 t_f). Every phase time scales with t_f.
+/// - Speed: the push is for roll-off speeds at which the rear overhang (∝ h)
+///   does not pass the edge within t_f on its own: the window scales as h / t_f
+///   (∝ √(g·h), a Froude scaling).
+/// - Hip stiffness: pushing, the legs hold the body's weight on the corner
+///   (torque ∝ M·g·h per rad of pose error), and their swing to the tuck pose in
+///   a time ∝ t_f asks torque ∝ I/t_f² with I ∝ M·h², again ∝ M·g·h: stiffness ∝
+///   M·g·h, damping ∝ stiffness × t_f.
+/// - Brace (reaction wheels on pitch): I·θ̈ = −2·τ with I ∝ M·h²; the same
+///   pitch motion on the time scale t_f takes kp ∝ I/t_f² (∝ M·g·h, as the hips)
+///   and kd ∝ I/t_f.
+/// - The wheel-speed bound of the reaction torque is a fraction of the wheel
+///   motor's no-load speed.
+///
+/// Every ratio is exactly 1 for the reference robot (its constants are the
+/// `pose::TUNED_*` ones), so its behaviour is as tuned to the bit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EdgeScale {
+    /// Phase times' ratio, t_f / t_f of the reference robot.
+    pub time: f32,
+    /// Roll-off speeds' ratio, (h / t_f) / (h / t_f) of the reference robot.
+    pub speed: f32,
+    /// Hip stiffness and brace kp ratio, M·g·h / (M·g·h) of the reference robot.
+    pub stiffness: f32,
+    /// Hip damping and brace kd ratio: `stiffness` × `time`.
+    pub damping: f32,
+    /// Wheel-speed bound ratio: the wheel motors' no-load speeds.
+    pub wheel_speed: f32,
+}
+
+impl EdgeScale {
+    /// The ratios of `robot` against the reference robot the push was tuned on
+    /// (1 where a constant is not finite and positive).
+    pub fn of(robot: &RobotParams) -> EdgeScale {
+        let ratio = |own: f32, tuned: f32| {
+            let r = own / tuned;
+            if r.is_finite() && r > 0.0 {
+                r
+            } else {
+                1.0
+            }
+        };
+        let height =
+            ratio(robot.standing_l0_m + robot.wheel_radius_m, pose::TUNED_STANDING_L0_M + pose::TUNED_WHEEL_RADIUS_M);
+        let gravity = ratio(robot.gravity_m_s2, pose::TUNED_GRAVITY_M_S2);
+        let mass = ratio(robot.total_mass_kg, pose::TUNED_TOTAL_MASS_KG);
+        // t_f = √(2h/g)
+        let time = sqrt(height / gravity);
+        let stiffness = mass * gravity * height;
+        EdgeScale {
+            time,
+            speed: height / time,
+            stiffness,
+            damping: stiffness * time,
+            wheel_speed: ratio(robot.wheel_no_load_speed_rad_s, pose::TUNED_WHEEL_NO_LOAD_SPEED_RAD_S),
+        }
+    }
+
+    /// `jc` (the reference robot's push tuning) with its edge push's timing,
+    /// speed window, hip gains and brace gains on this scale; the poses (hip
+    /// angles, leg angles) are set elsewhere ([`edge_hip_poses`]) or are angles.
+    pub fn push(&self, jc: JumpConfig) -> JumpConfig {
+        JumpConfig {
+            push_min_speed_m_s: jc.push_min_speed_m_s * self.speed,
+            push_max_speed_m_s: jc.push_max_speed_m_s * self.speed,
+            push_min_ground_s: jc.push_min_ground_s * self.time,
+            push_s: jc.push_s * self.time,
+            tuck_ramp_s: jc.tuck_ramp_s * self.time,
+            air_pitch_start_s: jc.air_pitch_start_s * self.time,
+            push_kp: jc.push_kp * self.stiffness,
+            push_kd: jc.push_kd * self.damping,
+            air_pitch_kp_nm_rad: jc.air_pitch_kp_nm_rad * self.stiffness,
+            air_pitch_kd_nm_s_rad: jc.air_pitch_kd_nm_s_rad * self.damping,
+            air_wheel_max_rad_s: jc.air_wheel_max_rad_s * self.wheel_speed,
+            ..jc
+        }
+    }
+
+    /// `cfg` with its safety bounds on time and its corner depth on this scale
+    /// (the pose tolerances are angles, the stillness thresholds stay).
+    pub fn machine(&self, cfg: EdgeConfig) -> EdgeConfig {
+        let height = self.speed * self.time;
+        EdgeConfig {
+            corner_depth_m: cfg.corner_depth_m * height,
+            push_max_s: cfg.push_max_s * self.time,
+            tuck_max_s: cfg.tuck_max_s * self.time,
+            ..cfg
+        }
+    }
 }
 
 /// What the edge machine reads in one period.
@@ -432,6 +544,48 @@ mod tests {
         }
         // a leg range the legs cannot reach keeps the tuned angles
         assert_eq!(edge_hip_poses(&fb, 5.0, 6.0), (pose::TUNED_PUSH_PHI_RAD, pose::TUNED_TUCK_PHI_RAD));
+    }
+
+    #[test]
+    fn the_reference_robot_keeps_its_tuned_push_timing_window_and_gains_to_the_bit() {
+        let s = EdgeScale::of(&crate::gains::ROBOT);
+        assert_eq!(s, EdgeScale { time: 1.0, speed: 1.0, stiffness: 1.0, damping: 1.0, wheel_speed: 1.0 });
+        let jc = crate::controller::ControllerConfig::default().jump;
+        assert_eq!(
+            [jc.push_s, jc.tuck_ramp_s, jc.air_pitch_start_s, jc.push_min_ground_s],
+            [0.15, 0.03, 0.2, 0.3],
+            "phase times (s)"
+        );
+        assert_eq!([jc.push_min_speed_m_s, jc.push_max_speed_m_s], [0.45, 0.72]);
+        assert_eq!([jc.push_kp, jc.push_kd, jc.air_pitch_kp_nm_rad, jc.air_pitch_kd_nm_s_rad], [40.0, 0.5, 3.0, 0.6]);
+        assert_eq!(jc.air_wheel_max_rad_s, 45.0);
+        assert_eq!(crate::controller::ControllerConfig::default().edge, EdgeConfig::DEFAULT);
+    }
+
+    #[test]
+    fn a_smaller_robot_pushes_sooner_slower_and_softer() {
+        // every length and mass 0.75x (tests/robot_variants.py's smaller robot)
+        let r = crate::gains::ROBOT;
+        let small = RobotParams {
+            standing_l0_m: 0.75 * r.standing_l0_m,
+            wheel_radius_m: 0.75 * r.wheel_radius_m,
+            total_mass_kg: 0.75 * r.total_mass_kg,
+            ..r
+        };
+        let s = EdgeScale::of(&small);
+        let close = |a: f32, b: f32| (a - b).abs() < 1e-5 * b.abs();
+        let t = sqrt(0.75); // the fall through 0.75x the hip height
+        assert!(close(s.time, t) && close(s.speed, 0.75 / t), "{s:?}");
+        assert!(close(s.stiffness, 0.75 * 0.75) && close(s.damping, 0.75 * 0.75 * t), "{s:?}");
+        let c = crate::controller::ControllerConfig::for_robot(small, crate::gains::GAINS);
+        assert!(close(c.jump.push_s, 0.15 * t) && close(c.jump.push_max_speed_m_s, 0.72 * 0.75 / t));
+        assert!(close(c.jump.air_pitch_kp_nm_rad, 3.0 * 0.5625) && close(c.jump.push_kd, 0.5 * 0.5625 * t));
+        assert!(close(c.edge.push_max_s, 0.25 * t) && close(c.edge.corner_depth_m, 0.02 * 0.75));
+        // the reference robot's 0.5 m/s roll-off is still inside the smaller robot's window
+        assert!(c.jump.push_min_speed_m_s < 0.5 && 0.5 < c.jump.push_max_speed_m_s);
+        // bad constants change nothing
+        let bad = RobotParams { total_mass_kg: f32::NAN, standing_l0_m: -1.0, wheel_radius_m: 0.0, ..r };
+        assert_eq!(EdgeScale::of(&bad).stiffness, 1.0);
     }
 
     #[test]
