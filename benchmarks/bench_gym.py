@@ -1,11 +1,14 @@
 """Vector-env throughput: robot-steps per second of `WheellegVectorEnv` against bare physics of the same robots.
 
-Usage:  python benchmarks/bench_gym.py [--robots N] [--periods K] [--rounds R] [--markdown BENCHMARKS.md]
+Usage:  python benchmarks/bench_gym.py [--robots N] [--periods K] [--frame-skip F] [--rounds R] [--markdown BENCHMARKS.md]
 
 One robot-step is one control period of one robot (2 ms: two 1 ms physics steps, the plant's
-readings, the core controller, the envelopes, truth). N robots of wheelleg/Balance-v0 in mode
-"residual" with zero action (the shipped controller; benchmarks/gym_nominal.toml: the nominal robot,
-no pushes) run K periods from reset. Baselines on the same N models from the same initial states:
+readings, the core controller, the envelopes, truth), whatever the env's frame_skip (a step of
+frame_skip F is F robot-steps). N robots of wheelleg/Balance-v0 in mode "residual" with zero
+action (the shipped controller; benchmarks/gym_nominal.toml: the nominal robot, no pushes) run K
+periods from reset, one period per step (frame_skip 1) and F per step (frame_skip F, the action
+held: each robot's F periods in one go on a worker). Baselines on the same N models from the same
+initial states, the same K periods of two physics steps:
 
 - bare physics, threaded: the torques the vector env applied, replayed open loop by
   `mujoco.rollout` (MuJoCo's C loop of `mj_step`) with as many threads as the vector env;
@@ -71,15 +74,15 @@ machine the second thread gains nothing measurable while six other sessions load
 capacity figures: 2 processes get 0.8–1.4× of one; the previous table, at load ~10, had rollout gain 1.40× from 2 threads and the vector env of then 1.06×)."""
 
 
-def vector_run(n: int, k: int, threads: int) -> tuple[Callable[[], None], Callable[[], None], WheellegVectorEnv]:
-    env = WheellegVectorEnv(n, action_mode="residual", campaign=CAMPAIGN, threads=threads)
+def vector_run(n: int, k: int, threads: int, frame_skip: int = 1) -> tuple[Callable[[], None], Callable[[], None], WheellegVectorEnv]:
+    env = WheellegVectorEnv(n, action_mode="residual", campaign=CAMPAIGN, threads=threads, frame_skip=frame_skip)
     zero = np.zeros((n, 6), dtype=np.float32)
 
     def prepare() -> None:
         env.reset(seed=0)
 
     def run() -> None:
-        for _ in range(k):
+        for _ in range(k // frame_skip):
             env.step(zero)
 
     return prepare, run, env
@@ -164,12 +167,12 @@ def stepper_run(env: WheellegVectorEnv, k: int) -> tuple[Callable[[], None], Cal
     return lambda: env.reset(seed=0), run
 
 
-def single_run(k: int) -> tuple[Callable[[], None], Callable[[], None]]:
-    env = gymnasium.make("wheelleg/Balance-v0", action_mode="residual", campaign=CAMPAIGN)
+def single_run(k: int, frame_skip: int = 1) -> tuple[Callable[[], None], Callable[[], None]]:
+    env = gymnasium.make("wheelleg/Balance-v0", action_mode="residual", campaign=CAMPAIGN, frame_skip=frame_skip)
     zero = np.zeros(6, dtype=np.float32)
 
     def run() -> None:
-        for _ in range(k):
+        for _ in range(k // frame_skip):
             env.step(zero)
 
     return lambda: env.reset(seed=0), run
@@ -190,21 +193,29 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--robots", type=int, default=64)
     ap.add_argument("--periods", type=int, default=250)
+    ap.add_argument("--frame-skip", type=int, default=10, help="control periods per step of the frame-skip rows")
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--threads", type=int, default=len(os.sched_getaffinity(0)))
     ap.add_argument("--markdown", type=Path, help="replace this file's gym section (or append it)")
     args = ap.parse_args()
-    n, k, th = args.robots, args.periods, args.threads
+    n, k, th, fs = args.robots, args.periods, args.threads, args.frame_skip
+    if k % fs:
+        ap.error(f"--periods {k} must be a multiple of --frame-skip {fs}")
     where = machine()
+    prep_f, run_f, _ = vector_run(n, k, th, fs)
+    prep_f1, run_f1, _ = vector_run(n, k, 1, fs)
     prep_v, run_v, env_v = vector_run(n, k, th)
     prep_1, run_1, env_1 = vector_run(n, k, 1)
     bare_threaded, bare_one, bare_python, bare_lockstep = replay(env_v, k, th)
     prep_l, run_l = sil_loop_run(env_1, k)
     prep_b, run_b = stepper_run(env_1, k)
     prep_s, run_s = single_run(k)
+    prep_sf, run_sf = single_run(k, fs)
     prep_p, run_p = python_loop_run(n, k)
     nothing = lambda: None  # noqa: E731
     configs: dict[str, tuple[Callable[[], None], Callable[[], None], int]] = {
+        f"vector env, frame_skip {fs}, {th} threads": (prep_f, run_f, n * k),
+        f"vector env, frame_skip {fs}, 1 thread": (prep_f1, run_f1, n * k),
         f"vector env, {th} threads": (prep_v, run_v, n * k),
         f"bare physics: mujoco.rollout, {th} threads": (nothing, bare_threaded, n * k),
         "vector env, 1 thread": (prep_1, run_1, n * k),
@@ -214,6 +225,7 @@ def main() -> None:
         "SIL loop alone: Simulation.run of each robot in turn": (prep_l, run_l, n * k),
         "BatchStepper.step alone, 1 thread": (prep_b, run_b, n * k),
         "single env (gymnasium.make)": (prep_s, run_s, k),
+        f"single env, frame_skip {fs}": (prep_sf, run_sf, k),
         f"{n} single envs in a Python loop (SyncVectorEnv)": (prep_p, run_p, n * k),
     }
     rates: dict[str, list[float]] = {name: [] for name in configs}
@@ -241,13 +253,15 @@ def main() -> None:
         """The median over rounds of a / b measured in the same round (the load moves between rounds)."""
         return float(np.median(np.array(of[a]) / np.array(of[b])))
 
-    vec, bare, vec1, bare1, bare_py, lockstep, sil, stepper, single, loop = configs
+    vecf, vecf1, vec, bare, vec1, bare1, bare_py, lockstep, sil, stepper, single, singlef, loop = configs
     cap = float(np.median(capacity))
     plant_note = "the plant's own cost per period (readings, AHRS, controller, actuator/sensor/timing models, truth), each robot's run in turn, one thread"
     stepper_note = "one period of all robots per call (the robots interleaved, each robot's log and the observations written per call)"
     env_note = "what the env's Python adds per step: actions, rewards, terminations, info"
     rows = [
-        (vec, best[vec], bare, best[bare], "goal ≥ 0.8×"),
+        (vecf, best[vecf], bare, best[bare], f"goal ≥ 0.8×: {fs} periods per step, the action held"),
+        (vecf1, best[vecf1], bare1, best[bare1], f"{th} threads give the frame-skip env {ratio(vecf, vecf1):.2f}×"),
+        (vec, best[vec], bare, best[bare], "one period per step (frame_skip 1, the default)"),
         (vec1, best[vec1], bare1, best[bare1],
          f"{th} threads give the vector env {ratio(vec, vec1):.2f}×, rollout {ratio(bare, bare1):.2f}×; the machine gives 2 processes {cap:.2f}×"),
         (bare_py, best[bare_py], bare1, best[bare1], "MuJoCo called per physics step from Python"),
@@ -255,7 +269,9 @@ def main() -> None:
         (sil, best[sil], bare1, best[bare1], plant_note),
         (stepper, best[stepper], sil, best[sil], stepper_note),
         (vec1, best[vec1], stepper, best[stepper], env_note),
+        (vecf1, best[vecf1], vec1, best[vec1], "what frame_skip saves on one thread (the env's Python per step, the robots' interleaving)"),
         (single, best[single], vec, best[vec], "one robot per call: the env's Python per step dominates"),
+        (singlef, best[singlef], single, best[single], f"one robot, {fs} periods per call"),
         (loop, best[loop], vec, best[vec], "what batching in Rust saves"),
     ]  # fmt: skip
     table = [
@@ -272,7 +288,7 @@ def main() -> None:
             "## Gym vector env",
             "",
             f"Measured {time.strftime('%Y-%m-%d')} on {where}; load average at the end {' '.join(f'{x:.2f}' for x in os.getloadavg())}; "
-            f"`python benchmarks/bench_gym.py --robots {n} --periods {k} --rounds {args.rounds}` ({args.rounds} rounds, the "
+            f"`python benchmarks/bench_gym.py --robots {n} --periods {k} --frame-skip {fs} --rounds {args.rounds}` ({args.rounds} rounds, the "
             "configurations taken in turn; rates are medians over the rounds, ratios the medians of the ratios within a round; "
             "'ratio per CPU-s' compares robot-steps per CPU-second of the process, all its threads: the work per robot-step). "
             f"A robot-step is one 2 ms control period of one robot (two 1 ms physics steps); {n} robots of "
@@ -282,7 +298,8 @@ def main() -> None:
             *table,
             "",
             "The ratios of each round (the machine's load moves them more than any change of code): vector env / rollout, "
-            f"{th} threads: {per_round(vec, bare)}; 1 thread: {per_round(vec1, bare1)}; SIL loop alone / rollout, 1 thread: "
+            f"frame_skip {fs}, {th} threads: {per_round(vecf, bare)}; 1 thread: {per_round(vecf1, bare1)}; "
+            f"frame_skip 1, {th} threads: {per_round(vec, bare)}; 1 thread: {per_round(vec1, bare1)}; SIL loop alone / rollout, 1 thread: "
             f"{per_round(sil, bare1)}. The machine's 2-process capacity (bench_campaign's CPU-bound loop, two at once "
             f"against one, each round): {', '.join(f'{c:.2f}' for c in capacity)}.",
             "",

@@ -683,7 +683,7 @@ class Plant:
 
 @final
 class BatchStepper:
-    """Steps a batch of robots one control period per call (wheelleg.gym): a persistent pool of
+    """Steps a batch of robots some control periods per call (wheelleg.gym): a persistent pool of
     ``threads`` workers (1: the calling thread alone) shares the robots, the GIL released."""
 
     def __new__(cls, threads: int = ...) -> BatchStepper: ...
@@ -700,13 +700,18 @@ class BatchStepper:
         actions: npt.NDArray[np.float64],
         mode: str,
         telemetry: bool = False,
+        periods: npt.NDArray[np.int64] | None = None,
     ) -> dict[str, npt.NDArray[np.float64] | npt.NDArray[np.float32] | npt.NDArray[np.bool_] | npt.NDArray[np.int64]]:
-        """One control period of each robot: ``plants[i]`` with its random streams ``randoms[i]``
-        and, in modes "residual" and "command", its controller ``controllers[i]``; ``actions``:
-        (N, 6) motor-frame N·m ("torque": the torques; "residual": added to the controller's) or
-        (N, 8) Command vectors ("command"). Returns obs (N, observation_len) float32 (non-finite
-        elements read 0), finite (N,), and (N, width) blocks command (in force), truth,
-        torque_cmd_nm, torque_applied_nm; time_s, period, diverged (N,)."""
+        """``periods[i]`` control periods (default 1; 0: not stepped) of each robot, its action
+        held, one robot's periods after the other's on a worker: ``plants[i]`` with its random
+        streams ``randoms[i]`` and, in modes "residual" and "command", its controller
+        ``controllers[i]``; ``actions``: (N, 6) motor-frame N·m ("torque": the torques;
+        "residual": added to the controller's) or (N, 8) Command vectors ("command"). With K the
+        most periods of any robot, returns obs (N, observation_len) float32 of each robot's last
+        period (non-finite elements read 0), finite (N,) (over all its periods), the (N, K,
+        width) blocks of every period command (in force), truth, torque_cmd_nm,
+        torque_applied_nm and time_s (N, K) (a robot that ran fewer repeats its last row);
+        period, diverged (N,)."""
 
 CONFIG_RECORD_LEN: int
 

@@ -19,10 +19,11 @@ from wheelleg.sim.metrics import FALL_ANGLE_DEG, MODE_CODES
 from wheelleg.sim.scenario import run_scenario
 
 
+@pytest.mark.parametrize("frame_skip", [1, 5])
 @pytest.mark.parametrize("mode", ACTION_MODES)
 @pytest.mark.parametrize("env_id", sorted(ENV_IDS))
-def test_check_env(env_id: str, mode: str) -> None:
-    env = gymnasium.make(env_id, action_mode=mode, episode_s=0.2)
+def test_check_env(env_id: str, mode: str, frame_skip: int) -> None:
+    env = gymnasium.make(env_id, action_mode=mode, episode_s=0.2, frame_skip=frame_skip)
     check_env(env.unwrapped)
     obs, info = env.reset(seed=1)
     assert obs.shape == env.observation_space.shape == (len(observation_names(False)),)
@@ -144,12 +145,13 @@ def test_registration_and_vector_entry_point() -> None:
     env.close()
 
 
-@pytest.mark.parametrize("mode", ACTION_MODES)
-def test_vector_env_gives_the_single_envs_trajectories(mode: str) -> None:
+@pytest.mark.parametrize(("mode", "frame_skip"), [(m, 1) for m in ACTION_MODES] + [("residual", 4)])
+def test_vector_env_gives_the_single_envs_trajectories(mode: str, frame_skip: int) -> None:
     """Robot i of the vector env (threads=2) with reset(seed=s) runs what WheellegEnv with
     reset(seed=s+i) runs, through autoresets (NEXT_STEP: the step after an end resets)."""
     n, steps, seed = 3, 160, 40
-    kw = dict(task="Balance", action_mode=mode, episode_s=0.2 if mode == "torque" else 0.1)
+    episode_s = (0.2 if mode == "torque" else 0.1) * frame_skip
+    kw = dict(task="Balance", action_mode=mode, episode_s=episode_s, frame_skip=frame_skip)
     actions = np.random.default_rng(1).uniform(-0.2, 0.2, (steps, n, 6)).astype(np.float32)
     vec = WheellegVectorEnv(n, threads=2, **kw)
     obs, info = vec.reset(seed=seed)
@@ -182,6 +184,56 @@ def test_vector_env_gives_the_single_envs_trajectories(mode: str) -> None:
         np.testing.assert_array_equal(np.array(v_sample)[:, i], np.array(s_sample))
 
 
+def _calls(env: WheellegEnv, sample: int, actions: np.ndarray, repeat: int) -> list[tuple[np.ndarray, float, bool, bool, dict]]:
+    """An episode of campaign sample `sample`, each action stepped `repeat` times in a row (the
+    step results of each action's last step, the rewards summed) until it ends."""
+    env.reset(options={"sample": sample})
+    out = []
+    for a in actions:
+        total = 0.0
+        for _ in range(repeat):
+            obs, r, term, trunc, info = env.step(a)
+            total += r
+            if term or trunc:
+                break
+        out.append((obs, total, term, trunc, info))
+        if term or trunc:
+            break
+    return out
+
+
+@pytest.mark.parametrize("mode", ["residual", "torque"])
+def test_frame_skip_is_the_action_held_over_its_periods(mode: str) -> None:
+    """frame_skip=K steps K periods with the action held, exactly as K steps of a frame_skip=1
+    env: the last period's observation and info, the rewards summed up to a fall, termination on
+    a fall inside the K periods (the step's remaining periods run, as in gymnasium's MuJoCo envs),
+    truncation at the episode's end (1499 periods after reset: not a multiple of K, so the last
+    step is shorter) and the campaign's pushes on their own periods."""
+    k, sample = 7, 11
+    fine = WheellegEnv("Balance", action_mode=mode, episode_s=3.0)
+    coarse = WheellegEnv("Balance", action_mode=mode, episode_s=3.0, frame_skip=k)
+    coarse.reset(options={"sample": sample})
+    events = [p for p, _ in coarse._robots.episodes[0].events]
+    assert any((p - 1) % k for p in events), "a push must fall inside a step's periods"
+    scale = 0.2 if mode == "residual" else 0.05
+    actions = np.random.default_rng(3).uniform(-scale, scale, (1500 // k + 1, 6)).astype(np.float32)
+    want = _calls(fine, sample, actions, k)
+    got = _calls(coarse, sample, actions, 1)
+    assert len(got) == len(want)
+    assert want[-1][3] if mode == "residual" else want[-1][2], "the residual episode runs to its end, the torque one falls"
+    fell_inside = mode == "torque" and want[-1][4]["time_s"] != got[-1][4]["time_s"]
+    for c, ((o1, r1, t1, u1, i1), (o2, r2, t2, u2, i2)) in enumerate(zip(want, got)):
+        np.testing.assert_allclose(r2, r1, rtol=1e-12, atol=1e-12)
+        assert (t1, u1) == (t2, u2)
+        if fell_inside and c == len(got) - 1:
+            continue  # the step's periods after the fall ran: its observation is the last period's
+        np.testing.assert_array_equal(o1, o2)
+        assert i1["time_s"] == i2["time_s"] and i1["truth_pos_m"].tolist() == i2["truth_pos_m"].tolist()
+    assert fell_inside == (mode == "torque"), "the torque robot must fall inside a step, not on its last period"
+    with pytest.raises(ValueError, match="frame_skip must be a whole number"):
+        WheellegEnv(frame_skip=0)
+
+
 def test_batch_stepper_refuses_mismatched_input() -> None:
     from wheelleg import _native
 
@@ -200,6 +252,10 @@ def test_batch_stepper_refuses_mismatched_input() -> None:
         stepper.step(r._plants, r._streams, [None], np.zeros((1, 6)), "residual")
     with pytest.raises(ValueError, match="telemetry needs a controller"):
         stepper.step(r._plants, r._streams, [None], np.zeros((1, 6)), "torque", True)
+    with pytest.raises(ValueError, match="periods must be 1 counts >= 0"):
+        stepper.step(r._plants, r._streams, r._controllers, np.zeros((1, 6)), "residual", False, np.array([-1]))
+    with pytest.raises(ValueError, match="periods must be 1 counts >= 0"):
+        stepper.step(r._plants, r._streams, r._controllers, np.zeros((1, 6)), "residual", False, np.array([1, 1]))
 
 
 def _gym_worker_threads() -> int:

@@ -17,7 +17,11 @@ knobs (``[plant]``), IMU seed, pushes and set points of a campaign sample K draw
 ``wheelleg run SCENARIO --campaign FILE --sample K`` replays the episode's robot and events.
 
 One ``step`` is one control period (2 ms at the scenarios' 500 Hz) of the plant of
-``wheelleg.sim.Simulation`` (motor frames, quantisation, IMU noise and AHRS, latency, envelopes).
+``wheelleg.sim.Simulation`` (motor frames, quantisation, IMU noise and AHRS, latency, envelopes),
+or with ``frame_skip=K`` (gymnasium's MuJoCo envs' action repeat) K periods with the action held:
+the observation and ``info`` are the last period's, the reward the sum of the periods' rewards up
+to a fall, ``terminated`` a fall in any of them. A step ends early at the episode's end, and the
+campaign's pushes and set points land on the period they name whatever K.
 
 **Observation** (float32, `observation_names(telemetry)`): what the controller sees in the
 period just run — the sensor frame (motor angle, velocity, torque of the six motors in motor

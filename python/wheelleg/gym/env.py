@@ -50,7 +50,7 @@ def task_of(task: str):
 
 
 class WheellegEnv(gymnasium.Env):
-    """One robot of `task` ("Balance" or "VelocityTracking"), stepped one control period per `step`.
+    """One robot of `task` ("Balance" or "VelocityTracking"), stepped `frame_skip` control periods per `step`.
 
     action_mode: "torque", "residual" (default) or "command". campaign: the campaign file episodes
     are drawn from (default: the task's, python/wheelleg/gym/campaigns/); scenario: which of its
@@ -58,7 +58,10 @@ class WheellegEnv(gymnasium.Env):
     tunables) for the controller of the "residual" and "command" modes. residual_scale: a residual
     action of 1 adds this share of the motor's peak torque. telemetry: append the controller's
     telemetry to the observation. episode_s: truncate episodes here (default: the scenario's
-    duration). `reset(options={"sample": K})` runs campaign sample K instead of a random one.
+    duration). frame_skip: control periods per `step` with the action held (gymnasium's MuJoCo
+    envs' option; default 1); the reward is the sum of the periods' rewards, so an episode's
+    return does not depend on it. `reset(options={"sample": K})` runs campaign sample K instead
+    of a random one.
     """
 
     metadata: dict[str, Any] = {"render_modes": []}
@@ -73,8 +76,11 @@ class WheellegEnv(gymnasium.Env):
         residual_scale: float = 0.1,
         telemetry: bool = False,
         episode_s: float | None = None,
+        frame_skip: int = 1,
     ) -> None:
-        self._robots = RobotBatch(task_of(task), 1, action_mode, campaign, scenario, controller, residual_scale, telemetry, episode_s, 1)
+        self._robots = RobotBatch(
+            task_of(task), 1, action_mode, campaign, scenario, controller, residual_scale, telemetry, episode_s, 1, frame_skip
+        )
         self.observation_space, self.action_space = make_spaces(action_mode, telemetry)
         self.action_mode = action_mode
 
@@ -88,7 +94,7 @@ class WheellegEnv(gymnasium.Env):
         if sample is None:
             sample = int(self.np_random.integers(self._robots.campaign.samples))
         self._robots.start(0, int(sample))
-        out = self._robots.step(self._robots.neutral_actions(1))
+        out = self._robots.step(self._robots.neutral_actions(1), starting=np.ones(1, dtype=bool))
         return out["obs"][0], info_of(out, 0)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:

@@ -1,12 +1,14 @@
-"""N robots stepped one control period at a time in Rust: what the single and the vector env share.
+"""N robots stepped in Rust, `frame_skip` control periods per step: what the single and the vector env share.
 
 Each robot is a `wheelleg.sim.Simulation` of one campaign run (`make_run(campaign, sample,
 scenario)`: its robot variant, plant knobs, IMU seed, pushes and set points), built by the
 scenario code (`scenario_simulation`, `scenario_events`), so an episode is the run
 `wheelleg run SCENARIO --campaign FILE --sample K` makes. A step applies the scenario
-events due, then `wheelleg._native.BatchStepper.step` runs one period of every robot (GIL
-released, a persistent pool of threads across the robots) around the action and writes the
-observations as one float32 array.
+events due, then `wheelleg._native.BatchStepper.step` runs `frame_skip` periods of every robot
+with its action held (GIL released, a persistent pool of threads across the robots, each
+robot's periods in one go) and writes the observations as one float32 array. A scenario event
+due inside a step's periods splits the step there (the events land on the period they name,
+whatever `frame_skip`), and a step never runs past the episode's end.
 """
 
 from __future__ import annotations
@@ -86,11 +88,15 @@ class RobotBatch:
         telemetry: bool,
         episode_s: float | None,
         threads: int,
+        frame_skip: int = 1,
     ) -> None:
         if mode not in ACTION_MODES:
             raise ValueError(f"action mode must be one of {', '.join(ACTION_MODES)}, got {mode!r}")
         if telemetry and mode == "torque":
             raise ValueError('telemetry=True needs a controller in the loop: action mode "residual" or "command"')
+        if not isinstance(frame_skip, (int, np.integer)) or isinstance(frame_skip, bool) or frame_skip < 1:
+            raise ValueError(f"frame_skip must be a whole number of control periods >= 1, got {frame_skip!r}")
+        self.frame_skip = int(frame_skip)
         if not residual_scale > 0.0:
             raise ValueError(f"residual_scale must be > 0 (a share of each motor's peak torque), got {residual_scale!r}")
         self.task = task
@@ -184,29 +190,78 @@ class RobotBatch:
         cmd[:, COMMAND_INDEX["turn_compensation"]] = 1.0
         return cmd
 
-    # -- the period ----------------------------------------------------------------------------
-    def step(self, actions: np.ndarray) -> dict[str, np.ndarray]:
-        """One control period of every robot with `actions` (N, action size); returns the period's
-        blocks (obs, command, truth, torques, time_s), the rewards, terminated and truncated
-        flags and campaign samples, one row per robot."""
+    # -- the periods ---------------------------------------------------------------------------
+    def step(self, actions: np.ndarray, starting: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """`frame_skip` control periods of every robot with `actions` (N, action size) held (fewer
+        where the episode ends sooner; one for the robots `starting` an episode, a bool (N,) mask);
+        returns the blocks of each robot's last period (obs, command, truth, torques, time_s), the
+        rewards summed over the periods run up to the first fall, terminated (a fall in any of
+        them, a divergence, a non-finite observation) and truncated flags and campaign samples,
+        one row per robot."""
         if self._unstarted:
             if any(ep is None for ep in self.episodes):
                 raise RuntimeError("step before reset: call reset() first")
             self._unstarted = False
-        if self._next_due.min() <= self._period.max():
-            for i in np.flatnonzero(self._next_due <= self._period):
-                self._apply_events(int(i))
-        out: dict[str, np.ndarray] = self._stepper.step(
-            self._plants, self._streams, self._controllers, self._physical(actions), self.mode, self.telemetry
-        )
+        counts = np.clip(self._end - self._period, 1, self.frame_skip)
+        if starting is not None:
+            counts[starting] = 1
+        physical = self._physical(actions)
+        if (self._next_due < self._period + counts).any():
+            out = self._segments(physical, counts)
+        else:
+            out = self._run(physical, counts)
         truth = out["truth"]
-        fell = fallen(truth[:, self._contact], truth[:, self._phi], truth[:, self._roll])
-        self._period = out["period"]
-        out["terminated"] = fell | out["diverged"] | ~out["finite"]
+        n, k = truth.shape[:2]
+        ran = np.arange(k) < counts[:, None]
+        fell = fallen(truth[..., self._contact], truth[..., self._phi], truth[..., self._roll]) & ran
+        per_period = self.task.rewards(
+            truth.reshape(n * k, -1), out["command"].reshape(n * k, -1), out["torque_applied_nm"].reshape(n * k, -1), PEAK_TORQUE_NM
+        ).reshape(n, k)
+        upto = np.where(fell.any(axis=1), fell.argmax(axis=1) + 1, counts)  # a fall's period counts, the rest not
+        out["reward"] = np.where(np.arange(k) < upto[:, None], per_period, 0.0).sum(axis=1)
+        for key in ("truth", "command", "torque_applied_nm", "torque_cmd_nm", "time_s"):
+            out[key] = out[key][:, -1]  # each robot's last period (Rust repeats it past a robot's count)
+        out["terminated"] = fell.any(axis=1) | out["diverged"] | ~out["finite"]
         out["truncated"] = self._period >= self._end
-        out["reward"] = self.task.rewards(truth, out["command"], out["torque_applied_nm"], PEAK_TORQUE_NM)
         out["sample"] = self._sample.copy()
         return out
+
+    def _run(self, physical: np.ndarray, counts: np.ndarray) -> dict[str, np.ndarray]:
+        out: dict[str, np.ndarray] = self._stepper.step(
+            self._plants, self._streams, self._controllers, physical, self.mode, self.telemetry, counts
+        )
+        self._period = out["period"]
+        return out
+
+    def _segments(self, physical: np.ndarray, counts: np.ndarray) -> dict[str, np.ndarray]:
+        """`counts` periods per robot in runs cut where scenario events fall due (each applied
+        before the period it names), merged into one call's blocks."""
+        todo = counts.copy()
+        blocks = ("truth", "command", "torque_applied_nm", "torque_cmd_nm", "time_s")
+        merged: dict[str, np.ndarray] = {}
+        done = np.zeros_like(counts)
+        while todo.any():
+            for i in np.flatnonzero((self._next_due <= self._period) & (todo > 0)):
+                self._apply_events(int(i))
+            seg = np.where(todo > 0, np.minimum(todo, self._next_due - self._period), 0)
+            out = self._run(physical, seg)
+            ran = np.flatnonzero(seg > 0)
+            if not merged:
+                merged = {key: np.zeros((len(counts), int(counts.max()), *out[key].shape[2:])) for key in blocks}
+                merged.update(obs=out["obs"], finite=out["finite"], period=out["period"], diverged=out["diverged"])
+            for i in ran:
+                for key in blocks:
+                    merged[key][i, done[i] : done[i] + seg[i]] = out[key][i, : seg[i]]
+            merged["obs"][ran] = out["obs"][ran]
+            merged["finite"][ran] &= out["finite"][ran]
+            merged["diverged"] = out["diverged"]
+            merged["period"] = out["period"]
+            done += seg
+            todo -= seg
+        for i in np.flatnonzero(counts < counts.max()):
+            for key in blocks:
+                merged[key][i, counts[i] :] = merged[key][i, counts[i] - 1]
+        return merged
 
 
 def info_of(out: dict[str, np.ndarray], row: int) -> dict[str, Any]:

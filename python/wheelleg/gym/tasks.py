@@ -1,7 +1,8 @@
 """The tasks: which campaign an episode is drawn from, and the reward.
 
-Rewards are computed from the ground truth of the period just run (the policy never sees
-it: it is in ``info``), vectorised over a batch of robots. Per control period:
+Rewards are computed from the ground truth of each period run (the policy never sees
+it: it is in ``info``), vectorised over a batch of robots; a step of ``frame_skip`` periods
+returns the sum of its periods' rewards up to and including a fall's. Per control period:
 
 - **Balance** (``wheelleg/Balance-v0``): stand still under random pushes.
   ``r = 1 − (φ / 0.3 rad)² − 0.25·(v / 1 m/s)² − 0.1·(ω_z / 1 rad/s)² − 0.05·mean((τ / τ_peak)²)``

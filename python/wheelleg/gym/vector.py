@@ -1,11 +1,13 @@
 """`WheellegVectorEnv`: N robots of a task stepped in Rust in one call (`gymnasium.vector.VectorEnv`).
 
-One `step` runs one control period of every robot through `wheelleg._native.BatchStepper` (GIL
-released, a persistent pool of `threads` worker threads sharing the robots; the observations
-written by Rust into one float32 array). Autoreset follows gymnasium 1.x's default,
+One `step` runs `frame_skip` control periods (default 1) of every robot through
+`wheelleg._native.BatchStepper` (GIL released, a persistent pool of `threads` worker threads
+sharing the robots, each robot's periods run in one go so its MuJoCo data stays in cache; the
+observations written by Rust into one float32 array). Autoreset follows gymnasium 1.x's default,
 ``AutoresetMode.NEXT_STEP``: the step after a robot's episode ended starts its next episode (a
 new campaign sample from that robot's generator) and returns its first observation, reward 0,
-terminated and truncated False; its action is ignored. `reset(seed=s)` seeds robot i with s + i,
+terminated and truncated False; its action is ignored and it runs that one period alone
+(reset's), whatever `frame_skip`. `reset(seed=s)` seeds robot i with s + i,
 as `gymnasium.vector.SyncVectorEnv` seeds its copies, so robot i runs the episodes
 `WheellegEnv.reset(seed=s + i)` runs.
 """
@@ -44,12 +46,13 @@ class WheellegVectorEnv(VectorEnv):
         telemetry: bool = False,
         episode_s: float | None = None,
         threads: int | None = None,
+        frame_skip: int = 1,
     ) -> None:
         if not isinstance(num_envs, int) or num_envs < 1:
             raise ValueError(f"num_envs must be a whole number >= 1, got {num_envs!r}")
         threads = len(os.sched_getaffinity(0)) if threads is None else threads
         self._robots = RobotBatch(
-            task_of(task), num_envs, action_mode, campaign, scenario, controller, residual_scale, telemetry, episode_s, threads
+            task_of(task), num_envs, action_mode, campaign, scenario, controller, residual_scale, telemetry, episode_s, threads, frame_skip
         )
         self.num_envs = num_envs
         self.single_observation_space, self.single_action_space = make_spaces(action_mode, telemetry)
@@ -83,7 +86,7 @@ class WheellegVectorEnv(VectorEnv):
             raise ValueError(f"reset: options['samples'] needs {self.num_envs} sample indices, got {len(samples)}")
         for i in range(self.num_envs):
             self._start(i, None if samples is None else samples[i])
-        out = self._robots.step(self._robots.neutral_actions(self.num_envs))
+        out = self._robots.step(self._robots.neutral_actions(self.num_envs), starting=np.ones(self.num_envs, dtype=bool))
         self._autoreset[:] = False
         return out["obs"], self._infos(out)
 
@@ -94,8 +97,8 @@ class WheellegVectorEnv(VectorEnv):
         restart = np.flatnonzero(self._autoreset)
         for i in restart:
             self._start(int(i))
-        a[restart] = 0.0  # the first period of an episode runs the neutral action, as reset does
-        out = self._robots.step(a)
+        a[restart] = 0.0  # the first period of an episode runs the neutral action, alone, as reset does
+        out = self._robots.step(a, starting=self._autoreset)
         for key in ("reward", "terminated", "truncated"):
             out[key][restart] = 0
         self._autoreset = out["terminated"] | out["truncated"]

@@ -10,7 +10,7 @@
 // Fixed-size rows (the layouts' lengths) indexed within their own lengths.
 #![allow(clippy::indexing_slicing)]
 
-use numpy::{IntoPyArray, PyArrayMethods, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -108,21 +108,31 @@ struct Job<'a> {
     random: PyRandom,
     controller: ActionController<'a>,
     log: &'a mut LogRows,
+    /// control periods to run in this call, the action held (0: the robot sits this call out)
+    periods: usize,
     out: Result<(), SilError>,
 }
 
 impl Job<'_> {
     fn run(&mut self) {
-        self.out = self.plant.run_into(self.log, &mut self.controller, &mut self.random);
+        if self.periods > 0 {
+            self.out = self.plant.run_into(self.log, &mut self.controller, &mut self.random);
+        }
     }
 }
 
-/// The observation of one robot as the gym defines it (wheelleg.gym.observation_names):
-/// sensor, freshness, command in force, and the telemetry if asked for, as float32. A
-/// non-finite element reads 0; returns whether all were finite.
-fn write_observation(log: &LogRows, telemetry: bool, out: &mut [f32]) -> bool {
-    let tel: &[f32] = if telemetry { &log.telemetry } else { &[] };
-    let parts = log.sensor.iter().chain(&log.fresh).chain(&log.command).map(|&v| v as f32).chain(tel.iter().copied());
+/// The observation of one robot's period `k` as the gym defines it
+/// (wheelleg.gym.observation_names): sensor, freshness, command in force, and the telemetry
+/// if asked for, as float32. A non-finite element reads 0; returns whether all were finite.
+fn write_observation(log: &LogRows, k: usize, telemetry: bool, out: &mut [f32]) -> bool {
+    let ntel = if telemetry { log.telemetry.len() / log.n.max(1) } else { 0 };
+    let tel = &log.telemetry[k * ntel..(k + 1) * ntel];
+    let parts = log.sensor[k * READINGS..(k + 1) * READINGS]
+        .iter()
+        .chain(&log.fresh[k * DEVICES..(k + 1) * DEVICES])
+        .chain(&log.command[k * COMMAND_LEN..(k + 1) * COMMAND_LEN])
+        .map(|&v| v as f32)
+        .chain(tel.iter().copied());
     let mut finite = true;
     for (o, v) in out.iter_mut().zip(parts) {
         finite &= v.is_finite();
@@ -131,12 +141,26 @@ fn write_observation(log: &LogRows, telemetry: bool, out: &mut [f32]) -> bool {
     finite
 }
 
+/// Whether every observation element of the log's periods before the last is finite (the
+/// last one is checked as it is written).
+fn earlier_periods_finite(log: &LogRows, telemetry: bool) -> bool {
+    let before = log.n.saturating_sub(1);
+    let ntel = if telemetry { log.telemetry.len() / log.n.max(1) } else { 0 };
+    let mut f64s = log.sensor[..before * READINGS]
+        .iter()
+        .chain(&log.fresh[..before * DEVICES])
+        .chain(&log.command[..before * COMMAND_LEN]);
+    f64s.all(|v| (*v as f32).is_finite()) && log.telemetry[..before * ntel].iter().all(|v| v.is_finite())
+}
+
 /// Observation length: sensor, freshness, command, and the telemetry if asked for.
 fn observation_len(telemetry: bool) -> usize {
     READINGS + DEVICES + COMMAND_LEN + if telemetry { Telemetry::LEN } else { 0 }
 }
 
-/// The outputs of a batch step, one row per robot, filled from the robots' logs.
+/// The outputs of a batch step: the observation of each robot's last period, and the
+/// blocks of every period it ran, `periods` rows per robot (a robot that ran fewer repeats
+/// its last row; one that ran none has zeros).
 struct Rows {
     obs: Vec<f32>,
     finite: Vec<bool>,
@@ -147,31 +171,49 @@ struct Rows {
     time_s: Vec<f64>,
     period: Vec<i64>,
     diverged: Vec<bool>,
+    /// rows per robot in the period blocks (the call's most periods)
+    periods: usize,
+}
+
+/// Copies a log's rows of `width` into `periods` rows of `out`, the last repeated.
+fn fill(out: &mut [f64], rows: &[f64], n: usize, width: usize) {
+    for (k, dst) in out.chunks_exact_mut(width.max(1)).enumerate() {
+        let src = k.min(n.saturating_sub(1));
+        if n > 0 {
+            dst.copy_from_slice(&rows[src * width..(src + 1) * width]);
+        }
+    }
 }
 
 impl Rows {
     fn of(jobs: &[Job<'_>], telemetry: bool) -> Rows {
         let n = jobs.len();
         let width = observation_len(telemetry);
+        let periods = jobs.iter().map(|j| j.periods).max().unwrap_or(0);
         let mut r = Rows {
             obs: vec![0.0; n * width],
-            finite: Vec::with_capacity(n),
-            command: Vec::with_capacity(n * COMMAND_LEN),
-            truth: Vec::with_capacity(n * TRUTH_COLS),
-            torque_cmd_nm: Vec::with_capacity(n * MOTORS),
-            torque_applied_nm: Vec::with_capacity(n * MOTORS),
-            time_s: Vec::with_capacity(n),
+            finite: vec![true; n],
+            command: vec![0.0; n * periods * COMMAND_LEN],
+            truth: vec![0.0; n * periods * TRUTH_COLS],
+            torque_cmd_nm: vec![0.0; n * periods * MOTORS],
+            torque_applied_nm: vec![0.0; n * periods * MOTORS],
+            time_s: vec![0.0; n * periods],
             period: Vec::with_capacity(n),
             diverged: Vec::with_capacity(n),
+            periods,
         };
-        for (job, obs) in jobs.iter().zip(r.obs.chunks_exact_mut(width.max(1))) {
+        for (i, (job, obs)) in jobs.iter().zip(r.obs.chunks_exact_mut(width.max(1))).enumerate() {
             let log = &*job.log;
-            r.finite.push(write_observation(log, telemetry, obs));
-            r.command.extend_from_slice(&log.command);
-            r.truth.extend_from_slice(&log.truth);
-            r.torque_cmd_nm.extend_from_slice(&log.torque_cmd_nm);
-            r.torque_applied_nm.extend_from_slice(&log.torque_applied_nm);
-            r.time_s.extend_from_slice(&log.time_s);
+            let ran = job.periods;
+            if ran > 0 {
+                r.finite[i] = write_observation(log, ran - 1, telemetry, obs) && earlier_periods_finite(log, telemetry);
+            }
+            let block = |w: usize| i * periods * w..(i + 1) * periods * w;
+            fill(&mut r.command[block(COMMAND_LEN)], &log.command, ran, COMMAND_LEN);
+            fill(&mut r.truth[block(TRUTH_COLS)], &log.truth, ran, TRUTH_COLS);
+            fill(&mut r.torque_cmd_nm[block(MOTORS)], &log.torque_cmd_nm, ran, MOTORS);
+            fill(&mut r.torque_applied_nm[block(MOTORS)], &log.torque_applied_nm, ran, MOTORS);
+            fill(&mut r.time_s[block(1)], &log.time_s, ran, 1);
             r.period.push(job.plant.period());
             r.diverged.push(job.plant.diverged());
         }
@@ -180,13 +222,14 @@ impl Rows {
 
     fn into_dict(self, py: Python<'_>, n: usize, width: usize) -> PyResult<Bound<'_, PyDict>> {
         let d = PyDict::new(py);
+        let k = self.periods;
         d.set_item("obs", self.obs.into_pyarray(py).reshape([n, width])?)?;
         d.set_item("finite", self.finite.into_pyarray(py))?;
-        d.set_item("command", self.command.into_pyarray(py).reshape([n, COMMAND_LEN])?)?;
-        d.set_item("truth", self.truth.into_pyarray(py).reshape([n, TRUTH_COLS])?)?;
-        d.set_item("torque_cmd_nm", self.torque_cmd_nm.into_pyarray(py).reshape([n, MOTORS])?)?;
-        d.set_item("torque_applied_nm", self.torque_applied_nm.into_pyarray(py).reshape([n, MOTORS])?)?;
-        d.set_item("time_s", self.time_s.into_pyarray(py))?;
+        d.set_item("command", self.command.into_pyarray(py).reshape([n, k, COMMAND_LEN])?)?;
+        d.set_item("truth", self.truth.into_pyarray(py).reshape([n, k, TRUTH_COLS])?)?;
+        d.set_item("torque_cmd_nm", self.torque_cmd_nm.into_pyarray(py).reshape([n, k, MOTORS])?)?;
+        d.set_item("torque_applied_nm", self.torque_applied_nm.into_pyarray(py).reshape([n, k, MOTORS])?)?;
+        d.set_item("time_s", self.time_s.into_pyarray(py).reshape([n, k])?)?;
         d.set_item("period", self.period.into_pyarray(py))?;
         d.set_item("diverged", self.diverged.into_pyarray(py))?;
         Ok(d)
@@ -237,16 +280,20 @@ impl BatchStepper {
         observation_len(telemetry)
     }
 
-    /// One control period of each robot: `plants[i]` (wheelleg._native.Plant) with its random
-    /// streams `randoms[i]` and, for "residual"/"command", its core controller
-    /// `controllers[i]` (None in "torque" mode). `actions`: (N, 6) motor-frame N·m for
-    /// "torque" and "residual", (N, 8) Command vectors for "command". Returns the period's
-    /// rows: obs (N, observation_len) float32 (sensor, freshness, command in force, the
-    /// controller's telemetry if `telemetry`; non-finite elements read 0), finite (N,) (no
-    /// element was replaced), command, truth, torque_cmd_nm, torque_applied_nm (N, width),
-    /// time_s, period (periods since reset after this one), diverged (MuJoCo flagged a bad
-    /// qacc since reset), each (N,).
-    #[pyo3(signature = (plants, randoms, controllers, actions, mode, telemetry=false))]
+    /// `periods[i]` control periods (default 1) of each robot, one robot's periods after the
+    /// other's on a worker (its MuJoCo data stays in cache), its action held: `plants[i]`
+    /// (wheelleg._native.Plant) with its random streams `randoms[i]` and, for
+    /// "residual"/"command", its core controller `controllers[i]` (None in "torque" mode).
+    /// `actions`: (N, 6) motor-frame N·m for "torque" and "residual", (N, 8) Command vectors
+    /// for "command". A robot with 0 periods is not stepped. With K the most periods of any
+    /// robot, returns obs (N, observation_len) float32 of each robot's last period (sensor,
+    /// freshness, command in force, the controller's telemetry if `telemetry`; non-finite
+    /// elements read 0), finite (N,) (no element of any of its periods' observations was
+    /// replaced), the blocks of every period command, truth, torque_cmd_nm,
+    /// torque_applied_nm (N, K, width) and time_s (N, K) (a robot that ran fewer than K
+    /// repeats its last row), period (periods since reset after this call), diverged (MuJoCo
+    /// flagged a bad qacc since reset), each (N,).
+    #[pyo3(signature = (plants, randoms, controllers, actions, mode, telemetry=false, periods=None))]
     #[allow(clippy::too_many_arguments)]
     fn step<'py>(
         &mut self,
@@ -257,6 +304,7 @@ impl BatchStepper {
         actions: PyReadonlyArray2<'py, f64>,
         mode: &str,
         telemetry: bool,
+        periods: Option<PyReadonlyArray1<'py, i64>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let mode = Mode::parse(mode)?;
         let n = plants.len();
@@ -270,6 +318,22 @@ impl BatchStepper {
                 a.shape()
             )));
         }
+        let periods: Vec<usize> = match &periods {
+            None => vec![1; n],
+            Some(p) => p
+                .as_array()
+                .iter()
+                .map(|&k| usize::try_from(k))
+                .collect::<Result<_, _>>()
+                .ok()
+                .filter(|v: &Vec<usize>| v.len() == n)
+                .ok_or_else(|| {
+                    PyValueError::new_err(format!(
+                        "BatchStepper.step: periods must be {n} counts >= 0, got {:?}",
+                        p.as_array().to_vec()
+                    ))
+                })?,
+        };
         if telemetry && mode == Mode::Torque {
             return Err(PyValueError::new_err(
                 "BatchStepper.step: telemetry needs a controller (mode residual or command)",
@@ -293,6 +357,10 @@ impl BatchStepper {
         let mut jobs = Vec::with_capacity(n);
         let robots = plant_refs.iter_mut().zip(ctrl_refs.iter_mut()).zip(self.logs.iter_mut());
         for (i, ((p, c), log)) in robots.enumerate() {
+            let k = periods[i];
+            if k > 0 && log.n != k {
+                *log = LogRows::with_rows(k, ntel);
+            }
             let mut action = [0.0; COMMAND_LEN];
             for (j, v) in action.iter_mut().take(mode.width()).enumerate() {
                 *v = a[[i, j]];
@@ -302,6 +370,7 @@ impl BatchStepper {
                 random: PyRandom::new(&randoms[i]),
                 controller: ActionController { mode, core: c.as_mut().map(|c| &mut c.inner), action },
                 log,
+                periods: k,
                 out: Ok(()),
             });
         }
