@@ -78,7 +78,8 @@ from wheelleg.sim.variant import SCALAR_KEYS, VECTOR_KEYS, RobotVariant, Variant
 DISTRIBUTIONS = ("uniform", "loguniform", "normal", "choice")
 #: The remote's set-point ranges (rust/core/src/remote_map.rs RemoteMapConfig::DEFAULT: max_speed_m_s,
 #: max_yaw_rate_rad_s, leg_min_m..leg_max_m = the gain schedule's leg range, max_pitch_rad, max_roll_rad).
-REMOTE_RANGES: dict[str, tuple[float, float]] = {}
+#: Cached per robot folder (None: the compiled-in robot).
+REMOTE_RANGES: dict[str | None, dict[str, tuple[float, float]]] = {}
 IMU_SEED_MAX = 2**31 - 1
 
 
@@ -339,7 +340,8 @@ def _pushes(ck: _Checker, t: Any, names: list[str]) -> Pushes:
 def _commands(ck: _Checker, t: Any, scenarios: tuple[Scenario, ...]) -> Commands:
     if not isinstance(t, dict):
         raise ck.fail("commands", "must be a table ([commands])", t)
-    fields = set(remote_ranges())
+    remote = remote_ranges()
+    fields = set(remote)
     ck.keys(t, "commands.", {"scenarios", "interval_s"}, {"start_s", "ramp_s"} | fields)
     names = _names(ck, t["scenarios"], "commands.scenarios", [s.name for s in scenarios])
     for s in scenarios:
@@ -352,7 +354,7 @@ def _commands(ck: _Checker, t: Any, scenarios: tuple[Scenario, ...]) -> Commands
     ranges = {}
     for k in sorted(fields & set(t)):
         lo, hi = _pair(ck, t[k], f"commands.{k}", lo=-math.inf)
-        rlo, rhi = remote_ranges()[k]
+        rlo, rhi = remote[k]
         if lo < rlo - 1e-9 or hi > rhi + 1e-9:
             raise ck.fail(f"commands.{k}", f"must lie within the remote's range [{rlo:g}, {rhi:g}]", t[k])
         ranges[k] = (lo, hi)
@@ -370,24 +372,29 @@ def _commands(ck: _Checker, t: Any, scenarios: tuple[Scenario, ...]) -> Commands
     )
 
 
-def remote_ranges() -> dict[str, tuple[float, float]]:
-    """Set-point ranges of the Command fields the DT7 remote drives (through wheelleg.RemoteMapper)."""
-    if not REMOTE_RANGES:
+def remote_ranges(robot: Any = None) -> dict[str, tuple[float, float]]:
+    """Set-point ranges of the Command fields the DT7 remote drives (through wheelleg.RemoteMapper)
+    on `robot` (a robot folder; None: the active one, `--robot DIR` / $WHEELLEG_ROBOT, else the
+    compiled-in reference robot): the leg range is that robot's gain table's."""
+    from wheelleg import robot_dir
+
+    active = robot_dir.active(robot)
+    key = None if active is None else str(active.path)
+    if key not in REMOTE_RANGES:
         import wheelleg
 
-        cfg = wheelleg.RemoteMapper.config_dict()
+        cfg = wheelleg.RemoteMapper.config_dict(active)
 
-        def r(key: str) -> float:
-            return round(float(cfg[key]), 6)  # f32 settings: 0.27000001 -> 0.27
+        def r(name: str) -> float:
+            return round(float(cfg[name]), 6)  # f32 settings: 0.27000001 -> 0.27
 
-        REMOTE_RANGES.update(
-            {
-                "speed_m_s": (-r("max_speed_m_s"), r("max_speed_m_s")),
-                "yaw_rate_rad_s": (-r("max_yaw_rate_rad_s"), r("max_yaw_rate_rad_s")),
-                "leg_length_m": (r("leg_min_m"), r("leg_max_m")),
-                "pitch_rad": (-r("max_pitch_rad"), r("max_pitch_rad")),
-                "roll_rad": (-r("max_roll_rad"), r("max_roll_rad")),
-            }
-        )
-    assert set(REMOTE_RANGES) <= FLOAT_FIELDS
-    return REMOTE_RANGES
+        REMOTE_RANGES[key] = {
+            "speed_m_s": (-r("max_speed_m_s"), r("max_speed_m_s")),
+            "yaw_rate_rad_s": (-r("max_yaw_rate_rad_s"), r("max_yaw_rate_rad_s")),
+            "leg_length_m": (r("leg_min_m"), r("leg_max_m")),
+            "pitch_rad": (-r("max_pitch_rad"), r("max_pitch_rad")),
+            "roll_rad": (-r("max_roll_rad"), r("max_roll_rad")),
+        }
+    ranges = REMOTE_RANGES[key]
+    assert set(ranges) <= FLOAT_FIELDS
+    return ranges
