@@ -57,6 +57,25 @@ pub struct ContactConfig {
     /// that the F_N estimate adds (dimensionless; 1: the robot's). A knob for
     /// robustness studies and the suite's mutants (a mis-weighed wheel).
     pub mass_scale: f32,
+    /// A hip closer than this to its mechanical stop (reported angle, rad) may be
+    /// pressed into it: the stop then carries load the motor's torque reading does
+    /// not show, and a low support estimate is no lift-off. In 32 campaign runs of
+    /// s13 every off-ground false positive on a wheel loaded beyond 100 N (10 of
+    /// them, 126-271 N, at the landings' compression) came with a hip at 0.021 rad
+    /// or less from its stop as reported (hip zero offsets ±0.035 rad); standing
+    /// legs are ~0.5 rad from it, the shortest designed leg (0.11 m) 0.045 rad.
+    pub stop_margin_rad: f32,
+    /// While a jump thrusts or retracts (lift-off expected), a wheel rising over
+    /// the floor faster than this is off the ground (m/s). The rise is the body's
+    /// vertical speed (the accelerometer integrated from the thrust's start) less
+    /// the hip's over the wheel (L̇0 cos θ − L0 θ̇ sin θ): on a floor it is 0, and
+    /// at a take-off it reaches the body's 2-3 m/s as the legs stop extending. The
+    /// force estimate there is no use: the hips run at their no-load speed (no
+    /// torque) and the legs snap straight (±100 N terms), so it read lift-off
+    /// 22-88 ms late in 59 of 320 take-offs of 32 campaign runs. Offline on the same
+    /// runs the rise of a loaded wheel stayed within 0.36 m/s and at 0.6 m/s every
+    /// take-off was seen within 16 ms.
+    pub rise_speed_m_s: f32,
 }
 
 impl Default for ContactConfig {
@@ -72,6 +91,8 @@ impl Default for ContactConfig {
             free_fall_fraction: 0.6,
             free_fall_confirm_s: 0.004,
             mass_scale: 1.0,
+            stop_margin_rad: 0.03,
+            rise_speed_m_s: 0.6,
         }
     }
 }
@@ -101,6 +122,11 @@ pub struct ContactInput {
     /// The other leg's support estimate of the last period, 0 while it is
     /// declared off the ground (N).
     pub other_support_n: f32,
+    /// Distance of the leg's nearer hip from its mechanical stop, reported angle (rad).
+    pub hip_stop_margin_rad: f32,
+    /// A lift-off is under way by design (a jump's thrust and retraction): the
+    /// wheel's rise over the floor is watched.
+    pub takeoff_expected: bool,
 }
 
 /// One leg's contact estimate.
@@ -131,6 +157,12 @@ pub struct LegContact {
     /// The leg's load has been measured (support above `touchdown_n`) since the
     /// state was last set by assumption (`hold_grounded`, start-up).
     load_seen: bool,
+    /// The wheel's upward speed over the floor since the take-off began (m/s).
+    rise_m_s: f32,
+    /// Last period's L̇0 cos θ − L0 θ̇ sin θ, the hip's rise over the wheel (m/s).
+    prev_hip_rise_m_s: f32,
+    /// `takeoff_expected` of the last period.
+    watching: bool,
 }
 
 impl Default for LegContact {
@@ -146,6 +178,9 @@ impl Default for LegContact {
             support: LowPass::default(),
             primed: false,
             load_seen: false,
+            rise_m_s: 0.0,
+            prev_hip_rise_m_s: 0.0,
+            watching: false,
         }
     }
 }
@@ -193,6 +228,8 @@ impl LegContact {
         let raw = x.force_n * c + x.torque_nm * s / l0 + x.wheel_mass_kg * (x.gravity_m_s2 + wheel_accel);
         let raw = if raw.is_finite() { raw } else { 0.0 };
         let support = self.support.update(raw, cfg.force_tau_s, dt_s);
+        let rising = self.update_rise(cfg, x, (s, c), dt_s);
+        let at_stop = x.hip_stop_margin_rad < cfg.stop_margin_rad;
 
         // Debounced, hysteretic state: the condition to leave the state must
         // hold for its debounce time.
@@ -206,13 +243,13 @@ impl LegContact {
         // pipeline read as a lift-off just after the wheels touched down.
         self.load_seen |= self.grounded && support > cfg.touchdown_n;
         let leaving = if self.grounded {
-            self.load_seen && support < cfg.liftoff_n
+            (self.load_seen && support < cfg.liftoff_n && !at_stop) || rising
         } else {
             support > cfg.touchdown_n && !falling
         };
         self.timer_s = if leaving { self.timer_s + dt_s } else { 0.0 };
         // An unloaded wheel under a body in free fall is off the ground: no need to wait.
-        let debounce = match (self.grounded, falling) {
+        let debounce = match (self.grounded, falling || rising) {
             (true, true) => 0.0,
             (true, false) if x.other_support_n > cfg.touchdown_n => cfg.single_liftoff_debounce_s,
             (true, false) => cfg.liftoff_debounce_s,
@@ -227,6 +264,31 @@ impl LegContact {
         }
         ContactEstimate { support_n: support, wheel_accel_up_m_s2: wheel_accel, grounded: self.grounded, touched_down }
     }
+
+    /// Integrates the wheel's rise over the floor while a take-off is expected
+    /// (from 0 at its start, when the wheel stands on the floor); true once it
+    /// is faster than `rise_speed_m_s`. `sc`: sin θ, cos θ.
+    fn update_rise(&mut self, cfg: &ContactConfig, x: &ContactInput, sc: (f32, f32), dt_s: f32) -> bool {
+        let (s, c) = sc;
+        let hip_rise = x.dl0_m_s * c - x.l0_m * x.dtheta_rad_s * s;
+        self.rise_m_s = if x.takeoff_expected && self.watching {
+            self.rise_m_s + x.body_accel_up_m_s2 * dt_s - (hip_rise - self.prev_hip_rise_m_s)
+        } else {
+            0.0
+        };
+        if !self.rise_m_s.is_finite() {
+            self.rise_m_s = 0.0;
+        }
+        self.watching = x.takeoff_expected;
+        self.prev_hip_rise_m_s = hip_rise;
+        x.takeoff_expected && self.rise_m_s > cfg.rise_speed_m_s
+    }
+}
+
+/// How far the leg's nearer hip is from its mechanical stop (rad): the stops
+/// sit at φ1 = π − `hip_stop_rad` and φ4 = `hip_stop_rad` (io::MotorMap).
+pub fn hip_stop_margin_rad(phi1_rad: f32, phi4_rad: f32, hip_stop_rad: f32) -> f32 {
+    (core::f32::consts::PI - hip_stop_rad - phi1_rad).min(phi4_rad - hip_stop_rad)
 }
 
 #[cfg(test)]
@@ -315,6 +377,66 @@ mod tests {
         assert!(beside(12, 25.0), "a 24 ms flight beside a loaded wheel was not declared");
     }
 
+    #[test]
+    fn a_take_off_is_seen_from_the_wheel_rise_not_the_force() {
+        // A jump's thrust: the body accelerates up at 30 m/s² as fast as the legs
+        // extend (the wheel stays on the floor); then the legs stop extending while
+        // the body flies on at 3 m/s. The force estimate still reads 100 N (the hips
+        // at their no-load speed, the legs snapping straight): only the wheel's rise
+        // tells the lift-off, and only while a take-off is expected.
+        let cfg = ContactConfig::default();
+        let run = |expected: bool| {
+            let mut c = LegContact::default();
+            for _ in 0..50 {
+                c.update(&cfg, &standing(20.0), 0.002);
+            }
+            let mut dl0 = 0.0;
+            for _ in 0..50 {
+                dl0 += 30.0 * 0.002;
+                let thrust = ContactInput {
+                    dl0_m_s: dl0,
+                    body_accel_up_m_s2: 30.0,
+                    takeoff_expected: expected,
+                    ..standing(100.0)
+                };
+                assert!(
+                    c.update(&cfg, &thrust, 0.002).grounded,
+                    "lift-off declared while the wheel stood on the floor"
+                );
+            }
+            (0..5).position(|k| {
+                let dl0 = (3.0 - 1.0 * (k + 1) as f32).max(0.0);
+                let flight = ContactInput { dl0_m_s: dl0, takeoff_expected: expected, ..standing(100.0) };
+                !c.update(&cfg, &flight, 0.002).grounded
+            })
+        };
+        assert_eq!(run(true), Some(0), "the wheel rising at 1 m/s was not a lift-off at once");
+        assert_eq!(run(false), None, "without a take-off expected the rise alone declared a lift-off");
+    }
+
+    #[test]
+    fn a_hip_at_its_stop_is_no_liftoff() {
+        // The stop carries load the torque reading does not show: a leg pressed into
+        // it reads an unloaded wheel (the landings' compression). Away from it the
+        // same reading is a lift-off.
+        let cfg = ContactConfig::default();
+        let run = |margin_rad: f32| {
+            let mut c = LegContact::default();
+            for _ in 0..50 {
+                c.update(&cfg, &standing(20.0), 0.002);
+            }
+            let dip = ContactInput { hip_stop_margin_rad: margin_rad, ..standing(-1.8) };
+            (0..20).any(|_| !c.update(&cfg, &dip, 0.002).grounded)
+        };
+        assert!(!run(0.01), "a leg at its hip stop declared a lift-off");
+        assert!(!run(-0.04), "a leg past its stop as reported (zero offset) declared a lift-off");
+        assert!(run(0.3), "an unloaded leg away from its stops was not declared off the ground");
+        // The margin: the nearer hip's reported distance from its stop.
+        let stop = 0.1;
+        assert!((hip_stop_margin_rad(core::f32::consts::PI - stop - 0.2, stop + 0.5, stop) - 0.2).abs() < 1e-6);
+        assert!((hip_stop_margin_rad(core::f32::consts::PI - stop - 0.5, stop - 0.01, stop) + 0.01).abs() < 1e-6);
+    }
+
     fn standing(force_n: f32) -> ContactInput {
         ContactInput {
             force_n,
@@ -327,6 +449,8 @@ mod tests {
             wheel_mass_kg: 0.183,
             gravity_m_s2: 9.81,
             other_support_n: 0.0,
+            hip_stop_margin_rad: 0.5,
+            takeoff_expected: false,
         }
     }
 

@@ -364,6 +364,8 @@ impl Controller {
             && !matches!(self.jump, JumpState::Thrust | JumpState::Retract | JumpState::Land);
         let load = |e: &ContactEstimate| if e.grounded && rolling { e.support_n } else { 0.0 };
         let other_n = [load(&self.contact_est[1]), load(&self.contact_est[0])];
+        // liftoff (#17): a jump's thrust and retraction are where its lift-off comes
+        let takeoff_expected = matches!(self.jump, JumpState::Thrust | JumpState::Retract);
         for (((c, est), l), other_support_n) in
             self.contact.iter_mut().zip(&mut self.contact_est).zip(legs).zip(other_n)
         {
@@ -380,6 +382,13 @@ impl Controller {
                         * (self.cfg.robot.wheel_mass_kg + self.cfg.robot.leg_mass_at_wheel_kg),
                     gravity_m_s2: self.cfg.robot.gravity_m_s2,
                     other_support_n,
+                    // liftoff (#17): the hip stops' unseen load, a jump's take-off
+                    hip_stop_margin_rad: contact::hip_stop_margin_rad(
+                        l.pose.phi1_rad,
+                        l.pose.phi4_rad,
+                        self.cfg.motors.hip_stop_rad,
+                    ),
+                    takeoff_expected,
                 };
                 *est = c.update(&self.cfg.contact, &input, dt_s);
             }

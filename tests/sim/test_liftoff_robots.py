@@ -1,0 +1,42 @@
+"""The off-ground detector on robots of the default campaign (issue 17, "estimation robust to the robot it is on").
+
+Each case is one run of tests/sim/campaign_robots_default.toml (the default campaign, frozen), exactly as
+`wheelleg run s13_jump_in_place --campaign tests/sim/campaign_robots_default.toml --sample K` runs it,
+chosen because it failed the named criterion before the fix that the test guards (controller/contact.rs).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from wheelleg.campaign import load_campaign, make_run
+from wheelleg.sim import run_scenario
+
+DEFAULT_CAMPAIGN = Path(__file__).resolve().parent / "campaign_robots_default.toml"
+
+
+def _figure(sample: int, label: str):
+    run = make_run(load_campaign(DEFAULT_CAMPAIGN), sample, "s13_jump_in_place")
+    result = run_scenario(run.scenario, seed=run.imu_seed)
+    return next(f for f in result.figures if f.label == label), run
+
+
+# sample: worst lift-off latency of the five take-offs, before the wheel's rise was watched in the
+# thrust (ContactConfig::rise_speed_m_s) -> after (bound 0.02 s):
+#    8 (3.0 ms of latency, no pushes): 0.070 s -> 0.014 s  (the force estimate sat at 4-8 N, above 3 N)
+#   10 (5.5 ms, payload 0.79 kg):      0.086 s -> 0.018 s
+@pytest.mark.parametrize("sample", [8, 10])
+def test_a_jumps_take_off_is_seen_within_20_ms(sample: int):
+    latency, run = _figure(sample, "lift-off detection latency")
+    assert latency.value <= 0.02, f"sample {sample}: lift-off seen after {latency.value_text()} ({run.params})"
+
+
+def test_a_landing_onto_a_hip_stop_is_no_liftoff():
+    """Robot 19 (1.9 ms of latency, hip friction 0.19 N·m): the third landing drives a hip into its stop,
+    which carries load the motor's torque reading does not show, and the support estimate read the wheel
+    unloaded under 144 N of MuJoCo's force (a false lift-off). At a stop a low estimate is no lift-off
+    (ContactConfig::stop_margin_rad): none."""
+    fp, run = _figure(19, "off-ground false positives")
+    assert fp.value == 0, f"{fp.value} false lift-offs ({run.params})"
