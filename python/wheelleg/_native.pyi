@@ -298,6 +298,7 @@ class Controller:
         attitude_aid: bool = True,
         governor: bool = True,
         sit_down: bool = True,
+        traction: bool = True,
     ) -> Controller:
         """The default configuration, changed by knobs for robustness studies and
         the scenario suite's mutants (tests/sim/test_mutants.py); all default to
@@ -322,7 +323,8 @@ class Controller:
         from odometry (forward, centripetal v·ψ̇) to the SIL's and the firmware's
         attitude filter (the unaided AHRS); ``governor=False`` passes commands ungoverned (only the speed ramp
         and the old |v w| bound), ``sit_down=False`` cuts the torque at once on
-        disable or a fault instead of sitting down. Non-finite or out-of-range
+        disable or a fault instead of sitting down; ``traction=False`` leaves the wheel
+        torques uncapped by the floor's friction found from slipping wheels (traction.rs). Non-finite or out-of-range
         values raise ``ValueError``.
         """
     def step(self, sensors: SensorFrame, command: Command, dt: float) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float32]]:

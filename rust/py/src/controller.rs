@@ -254,7 +254,7 @@ impl PyController {
     #[new]
     #[pyo3(signature = (*, robot=None, gain_scale=1.0, roll_gain_scale=1.0, split_gain_scale=1.0, turn_compensation_scale=1.0,
         gravity_feedforward_scale=1.0, support_mass_scale=1.0, liftoff_n=None, velocity_process_var_scale=1.0,
-        attitude_aid=true, governor=true, sit_down=true))]
+        attitude_aid=true, governor=true, sit_down=true, traction=true))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -270,6 +270,7 @@ impl PyController {
         attitude_aid: bool,
         governor: bool,
         sit_down: bool,
+        traction: bool,
     ) -> PyResult<Self> {
         // The robot's constants and gains: a robot folder's (run time), else the compiled-in ones.
         let mut cfg = match robot {
@@ -302,6 +303,7 @@ impl PyController {
         cfg.attitude_aid.enabled = attitude_aid; // attitude aid: off gives the unaided AHRS
         cfg.governor.enabled = governor;
         cfg.sitdown.enabled = sit_down;
+        cfg.traction.enabled = traction; // bumps (#17): off, wheel torques beyond the floor's grip pass
         Ok(PyController { inner: Controller::new(cfg), telemetry: [0.0; Telemetry::LEN] })
     }
 

@@ -9,6 +9,7 @@ use super::governor::GovernorConfig;
 use super::io::MotorMap;
 use super::jump::JumpConfig;
 use super::sitdown::{device_bit, SitDownConfig};
+use super::traction::TractionConfig; // bumps (#17)
 use crate::devices::{Device, DeviceConfig, MonitorConfig, WarningLevel};
 use crate::gains::{GAINS, ROBOT};
 use crate::robot::RobotParams;
@@ -199,6 +200,11 @@ pub struct ControllerConfig {
     // -- delay (#17): robustness to the robot it is on --
     /// The speed loop's integral on the steady travel error (CoM offset, mass error).
     pub travel_bias: TravelBiasConfig,
+    // ---- bumps (#17): traction on low-friction floors ----
+    /// Each wheel's torque within the grip its load allows, once a slip has
+    /// shown what the floor holds (`traction.rs`).
+    pub traction: TractionConfig,
+    // ---- end of the bumps block ----
 }
 
 /// The robot the mass-dependent PIDs were tuned on (the reference robot), and
@@ -424,6 +430,7 @@ impl ControllerConfig {
             },
             // -- delay (#17) --
             travel_bias: TravelBiasConfig::default(),
+            traction: TractionConfig::DEFAULT, // bumps (#17)
         }
     }
 }

@@ -21,6 +21,7 @@ pub mod jump;
 pub mod mode;
 pub mod sitdown;
 pub mod telemetry;
+pub mod traction; // bumps (#17): wheel torque within the floor's grip
 
 pub use config::ControllerConfig;
 pub use edge::{EdgeConfig, EdgeEvent, EdgeState};
@@ -38,6 +39,7 @@ use core::f32::consts::FRAC_PI_2;
 use edge::{EdgeInput, EdgeMachine};
 use estimator::{attitude, Attitude, TravelBias, VelocityEstimator};
 use filters::{clamp, ramp, wrap_pi, Pid, PidState};
+use traction::Traction; // bumps (#17)
 
 /// Largest accepted control period (s); anything longer is a stalled loop.
 pub const MAX_DT_S: f32 = 0.1;
@@ -170,6 +172,8 @@ pub struct Controller {
     sitdown: sitdown::SitDown,
     /// dlqr hook: the commands of the last periods, the delay-aware LQR's state (input_history.rs).
     input_history: input_history::InputHistory,
+    /// bumps (#17): each wheel's slip and the floor's friction as found (traction.rs).
+    traction: Traction,
 }
 
 impl Default for Controller {
@@ -222,6 +226,7 @@ impl Controller {
             )),
             sitdown: sitdown::SitDown::default(),                  // sitdown hook
             input_history: input_history::InputHistory::default(), // dlqr hook
+            traction: Traction::new(&cfg.traction),                // bumps (#17)
         }
     }
 
@@ -551,7 +556,11 @@ impl Controller {
         c.sitdown_state = f32::from(self.sitdown.state().code()); // sitdown hook
         c.sitdown_time_s = self.sitdown.time_s(); // sitdown hook
         c.travel_bias_m_s = self.travel_bias.bias_m_s; // estimation (#17)
-        for (((t, l), h), e) in tel.legs.iter_mut().zip(&est.legs).zip(hip).zip(&self.contact_est) {
+        c.traction_mu = self.traction.mu; // bumps (#17)
+        for ((((t, l), h), e), slip) in
+            tel.legs.iter_mut().zip(&est.legs).zip(hip).zip(&self.contact_est).zip(self.traction.slip_m_s)
+        {
+            t.wheel_slip_m_s = slip; // bumps (#17)
             t.support_n = e.support_n;
             t.wheel_accel_up_m_s2 = e.wheel_accel_up_m_s2;
             t.grounded = f32::from(u8::from(e.grounded));
@@ -738,6 +747,7 @@ impl Controller {
         self.pitch_trim = PidState::default();
         self.travel_bias.reset(); // delay (#17)
         self.governor.reset(0.0); // governor hook
+        self.traction.reset(&self.cfg.traction); // bumps (#17)
     }
 
     /// Stand-up from any pose (lying: legs folded, body on its bumper): the
@@ -779,6 +789,7 @@ impl Controller {
     /// terms, through VMC.
     fn balance(&mut self, input: &LawInput<'_>, out: LawOutput<'_>) {
         let refs = self.references(input);
+        self.update_traction(input); // bumps (#17): slip and the floor's grip (traction.rs)
         let LawOutput { hip, wheel, tel } = out;
         let grounded = self.contact_est.map(|e| e.grounded);
         let mut pids = self.leg_pid;
@@ -790,6 +801,7 @@ impl Controller {
             }
         }
         self.leg_pid = pids;
+        self.traction.record(*wheel); // bumps (#17)
         let c = &mut tel.chassis;
         c.yaw_rate_ref_rad_s = refs.yaw_rate_ref_rad_s;
         c.pitch_ref_rad = refs.pitch_ref_rad;
@@ -849,6 +861,29 @@ impl Controller {
             turn_df_n: turn_df,
             split_nm: split,
         }
+    }
+
+    /// bumps (#17): each wheel's rim speed against its axle's speed from the body, and
+    /// the floor's friction from a loaded wheel that slipped (traction.rs). Learns only
+    /// while balancing with both wheels settled on the ground.
+    fn update_traction(&mut self, input: &LawInput<'_>) {
+        let cfg = &self.cfg;
+        let b = cfg.robot.half_track_m;
+        let mut wheels = [traction::WheelInput::default(); 2];
+        for (((w, l), e), side) in wheels.iter_mut().zip(input.legs).zip(&self.contact_est).zip([-1.0f32, 1.0]) {
+            *w = traction::WheelInput {
+                rim_m_s: l.wheel_m_s,
+                axle_m_s: input.v_est_m_s - l.hip_rel_m_s + side * b * input.att.yaw_rate_rad_s,
+                load_n: e.support_n,
+            };
+        }
+        let active = self.mode == Mode::Balance
+            && self.contact_est.iter().all(|e| e.grounded)
+            && self.jump == JumpState::Idle
+            && self.edge.state() == EdgeState::Ground
+            && !self.sitdown.active();
+        let weight_n = cfg.robot.total_mass_kg * cfg.robot.gravity_m_s2;
+        self.traction.update(&cfg.traction, &wheels, active, weight_n, cfg.robot.wheel_radius_m, input.dt_s);
     }
 
     /// Speed and yaw-rate commands through the friction circle, and the speed
@@ -1027,10 +1062,13 @@ impl Controller {
             // run at up to 1.2 m/s to catch it). 60 ms of thrust is no time to
             // correct travel anyway; the landing holds where it lands.
             t_lqr - terms[0][2] - terms[0][3] + side * refs.t_yaw_nm
-        } else if self.velocity.slip {
-            cfg.slip_torque_scale * (t_lqr + side * refs.t_yaw_nm)
         } else {
-            t_lqr + side * refs.t_yaw_nm
+            // bumps (#17): within the grip this wheel's load allows, the balance first (traction.rs)
+            let scale = if self.velocity.slip { cfg.slip_torque_scale } else { 1.0 };
+            let load_n = self.contact_est.get(index).map_or(0.0, |e| e.support_n);
+            let cap_nm = self.traction.cap_nm(&cfg.traction, load_n, cfg.robot.wheel_radius_m);
+            let spinning = self.traction.spinning.get(index).copied().unwrap_or(false);
+            Traction::wheel_torque(scale, t_lqr, side * refs.t_yaw_nm, cap_nm, spinning)
         };
 
         t.l0_ref_m = l0_ref;

@@ -106,6 +106,9 @@ record! {
         /// The speed loop's integral (`estimator::TravelBias`): the law's speed
         /// reference is `v_ref_m_s` minus this (m/s).
         travel_bias_m_s,
+        // bumps (#17): traction (traction.rs)
+        /// The floor's friction as the slipping wheels found it (≥ `TractionConfig::mu_release`: unknown).
+        traction_mu,
     }
 }
 
@@ -205,6 +208,9 @@ record! {
         t_history_nm,
         /// Virtual hip torque from the input history, −K_h[Tp]·[u_{k−1}; …] (N·m).
         tp_history_nm,
+        // bumps (#17): traction (traction.rs)
+        /// Rim speed − the axle's speed from the body (m/s).
+        wheel_slip_m_s,
     }
 }
 
