@@ -59,11 +59,13 @@ struct ActionController<'a> {
     mode: Mode,
     core: Option<&'a mut Controller>,
     action: [f64; COMMAND_LEN],
+    /// the observation carries the telemetry (else none is written: ~1 % of a period)
+    telemetry: bool,
 }
 
 impl PeriodController for ActionController<'_> {
     fn telemetry_len(&self) -> usize {
-        if self.core.is_some() {
+        if self.core.is_some() && self.telemetry {
             Telemetry::LEN
         } else {
             0
@@ -352,7 +354,7 @@ impl BatchStepper {
                 }
             }
         }
-        let ntel = if mode == Mode::Torque { 0 } else { Telemetry::LEN };
+        let ntel = if telemetry { Telemetry::LEN } else { 0 };
         self.logs.resize_with(n, || LogRows::with_rows(1, ntel));
         let mut jobs = Vec::with_capacity(n);
         let robots = plant_refs.iter_mut().zip(ctrl_refs.iter_mut()).zip(self.logs.iter_mut());
@@ -368,7 +370,7 @@ impl BatchStepper {
             jobs.push(Job {
                 plant: &mut p.inner,
                 random: PyRandom::new(&randoms[i]),
-                controller: ActionController { mode, core: c.as_mut().map(|c| &mut c.inner), action },
+                controller: ActionController { mode, core: c.as_mut().map(|c| &mut c.inner), action, telemetry },
                 log,
                 periods: k,
                 out: Ok(()),
