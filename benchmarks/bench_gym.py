@@ -52,26 +52,28 @@ from bench_campaign import parallel_capacity  # noqa: E402  (the machine's 2-pro
 CAMPAIGN = ROOT / "benchmarks" / "gym_nominal.toml"
 SECTION = "<!-- appended: benchmarks/bench_gym.py -->"
 #: where a vector-env robot-step's time goes, from a profile (not re-measured by this script)
-NOTE = """Where a robot-step of the vector env goes (`perf record -F 1000 -p PID` for 30 s on the steady
-state of 64 robots, 1 thread, mode residual with zero action; 6,749 samples, measured 2026-12-15):
-MuJoCo's `mj_step1`/`mj_step2`/`mj_step` 70.3 %, MuJoCo's own profiling timers (`clock_gettime`
-through the bindings' timer callback, paid by `mujoco.rollout` as well) 4.9 %; the plant's models,
-the AHRS, the core controller, truth and the observations (`_native`) 9.6 %, spread thin (the
-loop body 1.5 %, the actuator models per physics step 1.1 %, IMU 1.0 %, controller 0.9 %, nothing
-else above 0.5 %); the env's Python and numpy (arguments, actions, rewards, terminations, info)
-8.7 %; libc (MuJoCo's copies and zeroing, allocation) 5 %, libm 1 %. So with every model on, the
-physics is at most ~0.8 of a robot-step's cost, before the robots' interleaving: a vector env steps
-every robot once per period, so each robot's MuJoCo data (a 300 kB model and 24 kB of data per
+NOTE = """Where a robot-step goes (`perf record -F 999 -g -p PID` for 20 s on the steady state of 64
+robots, 1 thread, mode residual with zero action, measured 2026-12-15). frame_skip 10 (5,180
+samples): MuJoCo 77.9 %, its profiling timers (`clock_gettime` in the vDSO and the bindings' timer
+callback, paid by `mujoco.rollout` as well) 5.5 %; the plant's models, the AHRS, the core
+controller, truth and the observations (`_native`) 9.7 %, spread thin (the actuator models per
+physics step 1.1 %, the loop body 1.0 %, the controller 0.9 %, the latency line 0.7 %, nothing
+else above 0.5 %); libc 3.0 %, libm 1.4 %; the env's Python and numpy under 2 %. So ~0.83 of a
+robot-step is the physics rollout pays too, and the rest is the plant's models (the robot's
+motors, sensors, latency and controller, which bare physics does not run): the ceiling of the
+ratio, reached within the scatter per CPU-s. frame_skip 1 (session 5's profile, 6,749 samples):
+MuJoCo 70.3 % + timers 4.9 %, `_native` 9.6 %, the env's Python 8.7 %, libc/libm 6 %; and each
+period visits every robot, so each robot's MuJoCo data (a 300 kB model and 24 kB of data per
 robot, 64 robots past the 4 MB L2) comes back cold, where `mujoco.rollout` runs each robot's whole
-replay in turn with its data hot; the lockstep row measures that on bare `mj_step` (0.75× and
-0.88× per CPU-s in two runs). The issue's ≥ 0.8× is out of reach with the models on: at most ~0.8
-from the profile, times ~0.75–0.9 for the lockstep, gives the ~0.55–0.7 measured (the per-round ratios scatter ±30 % on this
-loaded machine; the CPU-s ratios less). What the batch no longer pays: a thread start per call (a persistent rayon pool,
-robots handed out one at a time so a descheduled worker's share goes to the other), allocations
-per robot per period (each robot's log is kept between calls, `Plant::run_into`), the
-observations' concatenation and float32 cast in numpy (Rust writes one float32 array). On this
-machine the second thread gains nothing measurable while six other sessions load it (the
-capacity figures: 2 processes get 0.8–1.4× of one; the previous table, at load ~10, had rollout gain 1.40× from 2 threads and the vector env of then 1.06×)."""
+replay in turn with its data hot (the lockstep row: the same on bare `mj_step`). frame_skip K
+(gymnasium's MuJoCo envs' action repeat; 10 periods = a 50 Hz policy) runs each robot's K periods
+in one go on a worker and pays the env's Python once per K periods: the two costs that keep
+frame_skip 1 near 0.6×. What the batch no longer pays in either: a thread start per call (a
+persistent rayon pool, robots handed out one at a time so a descheduled worker's share goes to the
+other), allocations per robot per period (each robot's log is kept between calls,
+`Plant::run_into`), the observations' concatenation and float32 cast in numpy (Rust writes one
+float32 array), the controller's telemetry when the observation does not carry it. On this shared
+machine a second thread gains little while the other sessions load it (the capacity figures)."""
 
 
 def vector_run(n: int, k: int, threads: int, frame_skip: int = 1) -> tuple[Callable[[], None], Callable[[], None], WheellegVectorEnv]:
@@ -291,7 +293,7 @@ def main() -> None:
             f"`python benchmarks/bench_gym.py --robots {n} --periods {k} --frame-skip {fs} --rounds {args.rounds}` ({args.rounds} rounds, the "
             "configurations taken in turn; rates are medians over the rounds, ratios the medians of the ratios within a round; "
             "'ratio per CPU-s' compares robot-steps per CPU-second of the process, all its threads: the work per robot-step). "
-            f"A robot-step is one 2 ms control period of one robot (two 1 ms physics steps); {n} robots of "
+            f"A robot-step is one 2 ms control period of one robot (two 1 ms physics steps), whatever the frame_skip; {n} robots of "
             "wheelleg/Balance-v0, mode residual with zero action (the shipped controller), the nominal robot "
             "(benchmarks/gym_nominal.toml); the bare-physics baselines replay the torques the vector env applied from the same states.",
             "",
