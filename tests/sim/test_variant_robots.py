@@ -27,10 +27,10 @@ KNOWN = {
     ("bigger", "s13_jump_in_place"): "one off-ground false positive at seed 0 on the merged controller (the jump's thrust without "
     "the input-history term); the reference robot's landing rebounds leave its support estimate 2.3-2.9 N against the 3 N "
     "lift-off threshold, and the bigger robot's threshold scales with its wheel load",
-    ("bigger", "s22b_governor_yaw_step"): "the 50 rad/s yaw step: |roll| 1.59 deg (bound 1.5) and a wheel spinning to 51.5 rad/s past the "
-    "envelope's knee (bound 46), seed 0 on the merged controller of session 5 (passed with the roll and yaw loops scaled "
-    "alone; not isolated among the delay-aware gains, the calibration and the contact changes)",
 }
+# Gone: ("bigger", "s22b_governor_yaw_step") — the 11.2 rad/s spin grew a rocking on the 1.25x robot
+# (roll 1.59 deg, a wheel at 51.5 rad/s); the governor's spin bound (governor.rs spin_gravity_ratio)
+# holds it to 10.1 rad/s.
 
 
 @pytest.mark.slow

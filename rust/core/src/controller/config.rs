@@ -383,6 +383,11 @@ impl ControllerConfig {
                 friction_fraction: 0.7,
                 // A hard turn must still leave some braking: 40 % of the bound.
                 min_accel_fraction: 0.4,
+                // The reference robot spins at its rim-speed bound, 11.2 rad/s, with
+                // Ω²·L0/g = 2.30 at its 0.18 m standing leg and holds; a robot 1.25x
+                // bigger held 10.0 rad/s (2.29) and grew a rocking at 10.5 (2.53) and
+                // 11.2 (2.88). 2.35 leaves the reference's bound as it is.
+                spin_gravity_ratio: 2.35,
             },
             sitdown: SitDownConfig {
                 enabled: true,

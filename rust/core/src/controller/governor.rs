@@ -7,6 +7,13 @@
 //! total horizontal acceleration (the friction circle): the lateral v·ω of a
 //! turn and the speed ramp share μ·g. The wheel torque bounds the acceleration
 //! too (M·a = 2·T/r), but on the reference robot the friction binds first.
+//! A spin in place bounds the yaw rate by the robot's size too: turning at Ω, a
+//! body leaning by φ at height h is flung outward by M·Ω²·h·φ while gravity pulls
+//! it by M·g·φ, so the balance (designed for g) sees a gravity of g + Ω²·h. A
+//! robot of 1.25× the reference's lengths and masses spinning at the reference's
+//! rim-speed-bound 11.2 rad/s grew a forward rocking (wheel ±14 rad/s, roll 1.6°)
+//! until a wheel unloaded at the stop and spun past the motor's knee (s22b);
+//! at 10.0 rad/s it holds, with the same Ω²·h/g as the reference at 11.2.
 //! Every limit comes from the robot constants ([`RobotParams`]) and the tuning
 //! fractions of [`GovernorConfig`]; they are published in the telemetry.
 
@@ -36,6 +43,11 @@ pub struct GovernorConfig {
     /// Braking along the path always gets at least this fraction of the
     /// acceleration bound, however hard the robot turns.
     pub min_accel_fraction: f32,
+    /// Largest Ω²·L0/g of a spin (Ω the yaw rate, L0 the standing leg length,
+    /// the hips' height above the axles): the centrifugal share of the gravity the
+    /// balance sees, which scales with the robot's size where the rim-speed
+    /// bound does not.
+    pub spin_gravity_ratio: f32,
 }
 
 /// The limits the governor derived from the robot (constant for one robot).
@@ -45,7 +57,8 @@ pub struct Envelope {
     pub rim_speed_max_m_s: f32,
     /// Largest speed, driving straight (m/s).
     pub speed_max_m_s: f32,
-    /// Largest yaw rate, turning in place (rad/s).
+    /// Largest yaw rate (rad/s): the rim speed's turning in place, or the
+    /// spin's `spin_gravity_ratio` where that is lower.
     pub yaw_rate_max_rad_s: f32,
     /// Largest horizontal acceleration, the friction circle's radius (m/s²).
     pub friction_accel_m_s2: f32,
@@ -78,10 +91,11 @@ impl Envelope {
         let by_torque = pos(cfg.accel_torque_fraction * 2.0 * wheel_torque_nm / (robot.total_mass_kg * r));
         let friction = pos(cfg.friction_fraction * cfg.friction_coefficient * robot.gravity_m_s2);
         let accel = pos(accel_limit_m_s2).min(by_torque).min(friction);
+        let spin = pos(sqrt(pos(cfg.spin_gravity_ratio * robot.gravity_m_s2 / robot.standing_l0_m)));
         Envelope {
             rim_speed_max_m_s: rim,
             speed_max_m_s: rim,
-            yaw_rate_max_rad_s: pos(rim / b),
+            yaw_rate_max_rad_s: pos(rim / b).min(spin),
             friction_accel_m_s2: friction,
             accel_max_m_s2: accel,
             lateral_max_m_s2: pos(lateral_accel_limit_m_s2).min(friction),
@@ -151,6 +165,13 @@ impl Governor {
                 w *= s;
                 limited = true;
             }
+            // The spin's bound on the yaw rate (the robot's size): both scaled.
+            if w.abs() > env.yaw_rate_max_rad_s {
+                let s = env.yaw_rate_max_rad_s / w.abs();
+                v *= s;
+                w *= s;
+                limited = true;
+            }
         }
         // The friction circle's lateral part: scale both so |v·ω| fits.
         let lateral = (v * w).abs();
@@ -172,7 +193,7 @@ impl Governor {
             (w, env.accel_max_m_s2)
         };
         self.yaw_rate_rad_s = w_ref;
-        let room = (env.rim_speed_max_m_s - v.abs()).max(0.0) / half_track_m.max(1e-3);
+        let room = ((env.rim_speed_max_m_s - v.abs()).max(0.0) / half_track_m.max(1e-3)).min(env.yaw_rate_max_rad_s);
         let w_max = if v.abs() > 1e-3 { room.min(env.lateral_max_m_s2 / v.abs()) } else { room };
         self.last =
             Governed { speed_m_s: v, yaw_rate_rad_s: w_ref, accel_max_m_s2: accel, yaw_rate_max_rad_s: w_max, limited };
@@ -213,7 +234,10 @@ mod tests {
         let r = c.robot;
         let rim = c.governor.wheel_speed_fraction * r.wheel_no_load_speed_rad_s * r.wheel_radius_m;
         assert!((e.speed_max_m_s - rim).abs() < 1e-6);
+        // On the reference robot the rim speed binds the spin, not its size.
         assert!((e.yaw_rate_max_rad_s - rim / r.half_track_m).abs() < 1e-4);
+        let spin = sqrt(c.governor.spin_gravity_ratio * r.gravity_m_s2 / r.standing_l0_m);
+        assert!(spin > e.yaw_rate_max_rad_s);
         // Below the no-load rim speed, above what the remote asks for straight (1.5 m/s).
         assert!(e.speed_max_m_s < r.wheel_no_load_speed_rad_s * r.wheel_radius_m);
         assert!(e.speed_max_m_s > 1.5);
@@ -230,6 +254,35 @@ mod tests {
         let b = Envelope::new(&g, &slow, 0.1 * c.limits.wheel_torque_nm, 100.0, 100.0);
         assert!((b.speed_max_m_s - 0.5 * a.speed_max_m_s).abs() < 1e-5);
         assert!(b.accel_max_m_s2 < a.accel_max_m_s2);
+    }
+
+    #[test]
+    fn a_bigger_robot_spins_slower() {
+        // Every length and mass 1.25x (tests/robot_variants.py): the same rim-speed
+        // bound on the yaw rate (r and b both 1.25x), but the spin's, 1/sqrt(1.25) of
+        // the reference's, binds.
+        let c = ControllerConfig::default();
+        let (g, r) = (c.governor, c.robot);
+        let k = 1.25;
+        let big = RobotParams {
+            wheel_radius_m: k * r.wheel_radius_m,
+            half_track_m: k * r.half_track_m,
+            standing_l0_m: k * r.standing_l0_m,
+            total_mass_kg: k * r.total_mass_kg,
+            ..r
+        };
+        let a = Envelope::new(&g, &r, c.limits.wheel_torque_nm, 100.0, 100.0);
+        let b = Envelope::new(&g, &big, c.limits.wheel_torque_nm, 100.0, 100.0);
+        let spin = sqrt(g.spin_gravity_ratio * r.gravity_m_s2 / big.standing_l0_m);
+        assert!((b.yaw_rate_max_rad_s - spin).abs() < 1e-4 && spin < a.yaw_rate_max_rad_s);
+        assert_eq!(b.rim_speed_max_m_s, k * a.rim_speed_max_m_s);
+        let mut gov = Governor::new(b);
+        let mut out = gov.update(&g, big.half_track_m, 0.0, 50.0, 0.0, 0.002);
+        for _ in 0..500 {
+            out = gov.update(&g, big.half_track_m, 0.0, 50.0, 0.0, 0.002);
+        }
+        assert!(out.limited && (out.yaw_rate_rad_s - spin).abs() < 1e-4);
+        assert!((out.yaw_rate_max_rad_s - spin).abs() < 1e-4);
     }
 
     #[test]
