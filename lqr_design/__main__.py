@@ -41,15 +41,6 @@ def main(argv: list[str] | None = None) -> int:
             args.data.write_text(design.data)
             print(f"wrote {args.data}")
         f = design.fit
-        bad = design.latency.unstable_s
-        if len(bad):
-            shown = ", ".join(f"{1e3 * t[0]:.2f}/{1e3 * t[1]:.2f}" for t in bad[:8])
-            print(
-                f"lqr_design: warning: the loop is unstable at {len(bad)} of the checked latencies "
-                f"(wheel/hips, ms): {shown}{' …' if len(bad) > 8 else ''}; lower [lqr.q] or raise [lqr.r] "
-                f"in {design.config.path} for a robot that holds them all",
-                file=sys.stderr,
-            )
         print(
             f"wrote {args.out} in {design.seconds:.2f} s: {len(design.sweep.l0_m)} leg lengths "
             f"[{design.config.l0_min_m}, {design.config.l0_max_m}] m, worst fit error "

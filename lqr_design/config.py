@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -45,6 +46,30 @@ class DelayConfig:
 
 
 @dataclass(frozen=True)
+class TunedFor:
+    """The robot the weights were tuned on ([lqr.tuned_for])."""
+
+    total_mass_kg: float
+    standing_l0_m: float
+
+
+#: Per state (STATE_NAMES) the power of the length scale k its weight goes with: a weight is
+#: 1 / (acceptable error)^2, and for a robot k times the size an acceptable angle is the same and
+#: a time sqrt(k) times (sqrt(L/g)), so an angular rate 1/sqrt(k) times: weight x k. Position and
+#: speed stay: the operator commands them, and the scenarios judge them, in m and m/s whatever the
+#: robot (scaled as lengths, 1/k^2 and 1/k, the 1.25x robot's speed error at 1.5 m/s was 0.36 %
+#: against s19c's 0.3 %; as written, 0.15 %).
+Q_LENGTH_POWER = np.array([0.0, 1.0, 0.0, 0.0, 0.0, 1.0])
+#: Torques (both inputs): an acceptable torque is m·k times (weight m^-2 k^-2), and one more 1/k
+#: for the latency, which does not scale: the smaller robot's loop, sqrt(1/k) faster, would
+#: otherwise lose the end of the checked latency range (the 25 % smaller variant: |z| 1.0005 at
+#: 6.1 ms with the torque weights m^-2 k^-2 alone; with the extra 1/k it holds them all; with the
+#: reference robot's weights as written it is unstable at 0 ms and from 3.4 ms on).
+R_LENGTH_POWER = -3.0
+R_MASS_POWER = -2.0
+
+
+@dataclass(frozen=True)
 class DesignConfig:
     l0_min_m: float
     l0_max_m: float
@@ -56,6 +81,8 @@ class DesignConfig:
     delay: DelayConfig  # the sampled loop the gains are designed for
     raw: bytes  # file bytes, hashed into the generated header
     path: Path  # where it was read, for error messages
+    tuned_for: TunedFor | None = None  # q, r as written are this robot's; None: any robot's
+    scale: tuple[float, float] = (1.0, 1.0)  # (k, m) q and r were scaled by (scaled_to)
 
     @property
     def l0_grid_m(self) -> np.ndarray:
@@ -64,6 +91,18 @@ class DesignConfig:
     @property
     def l0_check_m(self) -> np.ndarray:
         return np.linspace(self.l0_min_m, self.l0_max_m, self.check_points)
+
+    def scaled_to(self, total_mass_kg: float, standing_l0_m: float) -> DesignConfig:
+        """The weights for a robot of this mass and standing leg (the same design intent as on
+        the robot they were tuned on, see Q_LENGTH_POWER); unchanged without [lqr.tuned_for] or
+        on that robot itself."""
+        t = self.tuned_for
+        if t is None or (total_mass_kg == t.total_mass_kg and standing_l0_m == t.standing_l0_m):
+            return self
+        k, m = standing_l0_m / t.standing_l0_m, total_mass_kg / t.total_mass_kg
+        q = self.q * np.diag(k**Q_LENGTH_POWER)
+        r = self.r * (k**R_LENGTH_POWER * m**R_MASS_POWER)
+        return dataclasses.replace(self, q=q, r=r, scale=(k, m))
 
 
 def _weights(table: dict, names: tuple[str, ...]) -> np.ndarray:
@@ -97,6 +136,7 @@ def load_config(path: Path) -> DesignConfig:
         q=_weights(lqr["q"], STATE_NAMES),
         r=_weights(lqr["r"], INPUT_NAMES),
         hip_rotor_inertia=bool(doc.get("model", {}).get("hip_rotor_inertia", False)),
+        tuned_for=TunedFor(**{k: float(v) for k, v in lqr["tuned_for"].items()}) if "tuned_for" in lqr else None,
         delay=DelayConfig(**{k: float(v) for k, v in doc["delay"].items()}),
         raw=path.read_bytes(),
         path=path,

@@ -12,6 +12,7 @@ from wheelleg.robot_params import check_leg_range
 
 from .config import DesignConfig, load_config
 from .delay import LatencyCheck, latency_check
+from .errors import DesignError
 from .export import format_rust, inputs_digest, render, render_data
 from .fit import FitResult, eval_f32, fit_and_check
 from .model import linearize_many
@@ -52,8 +53,9 @@ def run_design(model_path: Path = DEFAULT_MODEL, config_path: Path = DEFAULT_CON
 
 def _run_design(model_path: Path, config_path: Path) -> Design:
     t0 = time.perf_counter()
-    cfg = load_config(config_path)
     robot = MjcfRobot(model_path)
+    c = robot.constants
+    cfg = load_config(config_path).scaled_to(c.total_mass_kg, c.standing_l0_m)
     check_range(robot, cfg)
     grid, check = cfg.l0_grid_m, cfg.l0_check_m
     hip = cfg.hip_rotor_inertia
@@ -74,8 +76,18 @@ def _run_design(model_path: Path, config_path: Path) -> Design:
 
 def check_latency(grid, a, b, fit: FitResult, cfg: DesignConfig) -> LatencyCheck:
     """The fitted gains at every latency of [delay]'s checked range (the design latency itself is
-    fit_and_check's, which refuses an unstable loop). Outside the design latency an unstable case
-    is reported, not refused: a robot of its own with faster dynamics may hold only part of the
-    range with the reference robot's weights (`LatencyCheck.unstable_s`, printed by __main__); the
-    reference robot must hold all of it (tests/design/test_delay.py)."""
-    return latency_check(grid, a, b, eval_f32(fit.coeffs32, grid), cfg.delay.control_period_s, cfg.delay.check_latencies_s)
+    fit_and_check's): an unstable case is refused (DesignError naming the latencies), for every
+    robot — the campaigns and the real CAN motors give any latency of the range."""
+    lat = latency_check(grid, a, b, eval_f32(fit.coeffs32, grid), cfg.delay.control_period_s, cfg.delay.check_latencies_s)
+    bad = lat.unstable_s
+    if len(bad):
+        shown = ", ".join(f"{1e3 * t[0]:.2f}/{1e3 * t[1]:.2f}" for t in bad[:8])
+        radius, l0, _ = lat.worst
+        k, m = cfg.scale
+        raise DesignError(
+            f"the loop is unstable at {len(bad)} of the checked latencies (wheel/hips, ms): {shown}"
+            f"{' …' if len(bad) > 8 else ''} (worst |z| {radius:.4f} at L0 {l0:.3f} m; weights scaled by "
+            f"length {k:.3f}, mass {m:.3f}); raise [lqr.r] or lower [lqr.q] in {cfg.path}, or narrow [delay] "
+            "check_latency_max_s"
+        )
+    return lat

@@ -161,7 +161,10 @@ def build(path: Path) -> list[str]:
         raise RobotDirError(f"{design}: the design failed: {e}") from None
     (path / GAINS_FILE).write_text(d.rust)
     (path / DATA_FILE).write_text(d.data)
-    lines += [f"designed {len(d.sweep.l0_m)} leg lengths [{d.config.l0_min_m}, {d.config.l0_max_m}] m in {d.seconds:.1f} s",
+    k, m = d.config.scale
+    worst = d.latency.worst[0]
+    lines += [f"designed {len(d.sweep.l0_m)} leg lengths [{d.config.l0_min_m}, {d.config.l0_max_m}] m in {d.seconds:.1f} s "
+              f"(weights scaled to this robot: length x{k:.3f}, mass x{m:.3f}; stable at every checked latency, worst |z| {worst:.4f})",
               f"wrote {path / GAINS_FILE} (firmware: copy it to rust/core/src/gains.rs and build, see README)",
               f"wrote {path / DATA_FILE} (wheelleg.Controller(robot=DIR), --robot DIR)"]  # fmt: skip
     return lines

@@ -167,6 +167,8 @@ CONFIG_SCHEMA: dict[str, dict[str, Spec]] = {
     },
     "lqr.q": {k: Spec(lo=0.0) for k in ("theta", "theta_dot", "x", "x_dot", "phi", "phi_dot")},
     "lqr.r": {k: POS for k in ("t", "tp")},
+    # the robot the weights were tuned on (optional; both keys when present)
+    "lqr.tuned_for": {"total_mass_kg": length(200.0), "standing_l0_m": length(2.0)},
     "model": {"hip_rotor_inertia": Spec("bool")},
     # dlqr (#17 delay-aware gains): the loop's period and latencies, s
     "delay": {
@@ -178,7 +180,7 @@ CONFIG_SCHEMA: dict[str, dict[str, Spec]] = {
         "check_latency_step_s": Spec(lo=1e-5, hi=0.01),
     },
 }
-OPTIONAL_TABLES = frozenset({"model"})
+OPTIONAL_TABLES = frozenset({"model", "lqr.tuned_for"})
 
 
 # ---------------------------------------------------------------------------
@@ -417,6 +419,10 @@ def load_design_config(path: Path | str) -> dict:
     The leg range against the robot's reach is `check_leg_range`, once the robot is known."""
     doc = load_toml(path)
     check_schema(doc, path, CONFIG_SCHEMA, OPTIONAL_TABLES)
+    tuned = doc["lqr"].get("tuned_for")
+    for k, spec in CONFIG_SCHEMA["lqr.tuned_for"].items():
+        if tuned is not None and k not in tuned:
+            raise ParamError(path, f"[lqr.tuned_for] {k}", NO_VALUE, f"missing; must be {spec.describe()} (or remove the table)")
     sweep = doc["sweep"]
     if sweep["l0_min_m"] >= sweep["l0_max_m"]:
         raise ParamError(path, "[sweep] l0_min_m", sweep["l0_min_m"], f"must be < l0_max_m = {sweep['l0_max_m']:g} m")

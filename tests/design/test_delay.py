@@ -2,13 +2,25 @@
 sampled, and the shipped gains hold the loop at every latency of the checked range where the
 continuous gains of before do not."""
 
+import dataclasses
+import re
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from lqr_design import DesignError, run_design
+from lqr_design.config import TunedFor, load_config
 from lqr_design.delay import augment, closed_loop_radius, discretize, latency_check
 from lqr_design.fit import eval_f32
+from lqr_design.pipeline import DEFAULT_CONFIG
 from lqr_design.sweep import continuous_gains
+from wheelleg import robot_dir
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from robot_variants import VARIANTS, make_variant  # noqa: E402
 
 
 def _truth(a, b, x0, inputs, period_s, latency_s, periods):
@@ -75,3 +87,48 @@ def test_the_history_gains_matter(design):
     with_history = closed_loop_radius(a, b, k, dl.control_period_s, tau)
     without = closed_loop_radius(a, b, k[:, :6], dl.control_period_s, tau)
     assert with_history < 0.997 < without, (with_history, without)
+
+
+# -- another robot: the weights scaled to it, the latency range enforced ---------------------------
+def test_the_weights_scale_with_the_robots_size(design):
+    cfg = load_config(DEFAULT_CONFIG)
+    c = design.robot.constants
+    assert cfg.tuned_for == TunedFor(c.total_mass_kg, c.standing_l0_m)  # tuned on the reference robot
+    assert cfg.scaled_to(c.total_mass_kg, c.standing_l0_m) is cfg  # whose gains stay as they were
+    assert design.config.scale == (1.0, 1.0)
+    k, m = 0.75, 0.8
+    other = cfg.scaled_to(m * c.total_mass_kg, k * c.standing_l0_m)
+    assert other.scale == pytest.approx((k, m))
+    # angles, position and speed as they were, angular rates x k; torques x 1/(m k)^2 x 1/k
+    np.testing.assert_allclose(np.diag(other.q) / np.diag(cfg.q), [1, k, 1, 1, 1, k])
+    np.testing.assert_allclose(np.diag(other.r) / np.diag(cfg.r), [m**-2 * k**-3] * 2)
+    untuned = dataclasses.replace(cfg, tuned_for=None)  # no [lqr.tuned_for]: the weights as written
+    assert untuned.scaled_to(m * c.total_mass_kg, k * c.standing_l0_m) is untuned
+
+
+@pytest.fixture(scope="module")
+def smaller(tmp_path_factory):
+    """The 25 % smaller variant robot's model and design config (tests/robot_variants.py)."""
+    _, length_scale, mass_scale, l0_range_m = next(v for v in VARIANTS if v[0] == "smaller")
+    path = make_variant(tmp_path_factory.mktemp("smaller") / "robot", length_scale, mass_scale, l0_range_m)
+    robot_dir._generate_module().generate(path, path / robot_dir.PARAMS_FILE)
+    return path
+
+
+def test_the_smaller_robot_holds_every_latency_with_the_scaled_weights(smaller):
+    d = run_design(smaller / "wheelleg.xml", smaller / robot_dir.DESIGN_FILE)
+    assert d.config.scale == pytest.approx((0.75, 0.75))
+    assert (d.latency.latency_s[0] == 0.0).all() and d.latency.latency_s[-1, 0] >= 0.006
+    assert len(d.latency.unstable_s) == 0 and d.latency.worst[0] < 0.998, d.latency.worst
+
+
+def test_a_design_that_loses_part_of_the_latency_range_is_refused(smaller, tmp_path):
+    """The reference robot's weights unscaled on the smaller robot: its faster loop is unstable
+    with no latency at all and from ~3.4 ms on; the design says so and writes nothing."""
+    text = (smaller / robot_dir.DESIGN_FILE).read_text()
+    unscaled = re.sub(r"(?ms)^\[lqr\.tuned_for\].*?(?=^\[)", "", text)
+    assert "tuned_for" not in unscaled and "[delay]" in unscaled
+    cfg = tmp_path / "design.toml"
+    cfg.write_text(unscaled)
+    with pytest.raises(DesignError, match=r"unstable at \d+ of the checked latencies \(wheel/hips, ms\): 0\.00/0\.00, .*raise \[lqr\.r\]"):
+        run_design(smaller / "wheelleg.xml", cfg)

@@ -79,6 +79,8 @@ def test_missing_model_exits_2(tmp_path):
         ("x_dot = 10.0", "x_dot = -10.0", "[lqr.q] x_dot = -10.0: must be a number >= 0"),
         ("l0_max_m = 0.27", "l0_max_m = 0.29", "[sweep] l0_max_m = 0.29: outside the reachable leg lengths"),
         ("l0_min_m = 0.11", "l0_min_m = 0.10", "[sweep] l0_min_m = 0.1: outside the reachable leg lengths"),
+        ("total_mass_kg = 4.635", "total_mass_kg = 0.0", "[lqr.tuned_for] total_mass_kg = 0.0: must be a number > 0 and <= 200"),
+        ("total_mass_kg = 4.635\n", "", "[lqr.tuned_for] total_mass_kg: missing; must be"),
     ],
 )
 def test_bad_config_exits_2(copy, old, new, msg):

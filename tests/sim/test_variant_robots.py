@@ -23,14 +23,12 @@ from robot_variants import VARIANTS, make_variant  # noqa: E402
 pytest.importorskip("casadi")  # robot build runs the design pipeline
 
 #: (variant, scenario) -> why it fails on that robot, not explained by the suite yet.
-KNOWN = {
-    ("bigger", "s13_jump_in_place"): "one off-ground false positive at seed 0 on the merged controller (the jump's thrust without "
-    "the input-history term); the reference robot's landing rebounds leave its support estimate 2.3-2.9 N against the 3 N "
-    "lift-off threshold, and the bigger robot's threshold scales with its wheel load",
-}
+KNOWN: dict[tuple[str, str], str] = {}
 # Gone: ("bigger", "s22b_governor_yaw_step") — the 11.2 rad/s spin grew a rocking on the 1.25x robot
 # (roll 1.59 deg, a wheel at 51.5 rad/s); the governor's spin bound (governor.rs spin_gravity_ratio)
-# holds it to 10.1 rad/s.
+# holds it to 10.1 rad/s. ("bigger", "s13_jump_in_place") — one false lift-off at seed 0 with the
+# reference robot's weights unscaled; the design's weights scaled to the robot (lqr_design
+# [lqr.tuned_for]) leave none.
 
 
 @pytest.mark.slow
