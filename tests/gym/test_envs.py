@@ -234,6 +234,35 @@ def test_frame_skip_is_the_action_held_over_its_periods(mode: str) -> None:
         WheellegEnv(frame_skip=0)
 
 
+def test_vector_env_frame_skip_splits_steps_at_each_robots_pushes() -> None:
+    """frame_skip=K in the vector env: robots whose pushes fall inside a step at different periods
+    (the batch is run in pieces, a robot sitting out the pieces it has no periods in) give the
+    single envs' trajectories."""
+    n, k, seed = 3, 7, 8
+    kw = dict(task="Balance", action_mode="residual", episode_s=3.0, frame_skip=k)
+    vec = WheellegVectorEnv(n, threads=2, **kw)
+    obs, _ = vec.reset(seed=seed)
+    inside = [{p for p, _ in ep.events if 0 < p < 1500 and (p - 1) % k} for ep in vec._robots.episodes if ep is not None]
+    assert sum(map(bool, inside)) >= 2 and len({min(s) for s in inside if s}) >= 2, "pushes inside steps, at different periods"
+    actions = np.random.default_rng(2).uniform(-0.2, 0.2, (1499 // k + 1, n, 6)).astype(np.float32)
+    v_obs, v_rew = [obs], []
+    for a in actions:
+        obs, rew, term, trunc, _ = vec.step(a)
+        v_obs.append(obs)
+        v_rew.append(rew)
+    assert trunc.all() and not term.any()
+    for i in range(n):
+        env = WheellegEnv(**kw)
+        o, _ = env.reset(seed=seed + i)
+        s_obs, s_rew = [o], []
+        for a in actions[:, i]:
+            o, r, *_ = env.step(a)
+            s_obs.append(o)
+            s_rew.append(r)
+        np.testing.assert_array_equal(np.array(v_obs)[:, i], np.array(s_obs))
+        np.testing.assert_array_equal(np.array(v_rew)[:, i], np.array(s_rew))
+
+
 def test_batch_stepper_refuses_mismatched_input() -> None:
     from wheelleg import _native
 
