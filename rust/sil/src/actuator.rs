@@ -227,17 +227,16 @@ impl TimedLine {
         self.line.push_back((due_step, joint));
     }
 
-    /// The commands due by physics step `step`, in the order they were sent.
-    pub fn due(&mut self, step: i64) -> Vec<[f64; MOTORS]> {
-        let mut out = vec![];
+    /// Hands the commands due by physics step `step` to `apply`, in the order they were sent,
+    /// and drops them (no allocation: this runs every physics step).
+    pub fn take_due(&mut self, step: i64, mut apply: impl FnMut([f64; MOTORS])) {
         self.line.retain(|(s, j)| {
             let now = *s <= step;
             if now {
-                out.push(*j);
+                apply(*j);
             }
             !now
         });
-        out
     }
 
     /// Nothing in flight.
@@ -396,10 +395,15 @@ mod tests {
         l.push_at(3, [1.0; MOTORS]);
         l.push_at(5, [2.0; MOTORS]);
         l.push_at(4, [3.0; MOTORS]); // a motor whose frame came sooner
-        assert!(l.due(2).is_empty());
-        assert_eq!(l.due(3), vec![[1.0; MOTORS]]);
-        assert_eq!(l.due(4), vec![[3.0; MOTORS]]);
-        assert_eq!(l.due(9), vec![[2.0; MOTORS]]);
+        let due = |l: &mut TimedLine, step| {
+            let mut out = vec![];
+            l.take_due(step, |j| out.push(j));
+            out
+        };
+        assert!(due(&mut l, 2).is_empty());
+        assert_eq!(due(&mut l, 3), vec![[1.0; MOTORS]]);
+        assert_eq!(due(&mut l, 4), vec![[3.0; MOTORS]]);
+        assert_eq!(due(&mut l, 9), vec![[2.0; MOTORS]]);
         assert!(l.is_empty());
         assert_eq!(steps_after(0.003, 0.001), 3);
         assert_eq!(steps_after(0.0031, 0.001), 4);

@@ -1043,9 +1043,8 @@ impl Plant {
 
     fn actuate(&mut self) {
         if self.cfg.models.timed() {
-            for arrived in self.timed.due(self.step) {
-                self.joint_command_nm = in_force(arrived, &self.joint_command_nm, &self.faults.powered);
-            }
+            let (command, powered) = (&mut self.joint_command_nm, &self.faults.powered);
+            self.timed.take_due(self.step, |arrived| *command = in_force(arrived, command, powered));
         }
         if !self.motors_ideal {
             return self.actuate_modelled();
