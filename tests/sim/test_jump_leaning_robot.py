@@ -39,3 +39,25 @@ def test_a_leaning_robot_takes_off_vertically_and_lands_flatter(tmp_path: Path):
     # along the legs 15.1 deg; vertically 11.1 deg (the nominal robot: ~2 deg)
     assert pitch.value < 13.5, f"landing |pitch| peak {pitch.value:.1f} deg"
     assert not math.isnan(pitch.value)
+
+
+DEFAULT_CAMPAIGN = Path(__file__).resolve().parent / "campaign_robots_default.toml"  # the default campaign, frozen
+
+
+def test_a_robot_loaded_to_one_side_extends_both_legs_together():
+    """Campaign robot 8 (CoM 1.8 cm and a 0.18 kg payload 8 cm to one side, no pushes) loads one wheel
+    more: with both legs thrusting at the hips' limit the lighter-loaded leg ran ahead (1.8 cm at the
+    stroke's end), rolled the body 3.4 deg and threw the robot sideways at 0.28 m/s, 0.15 m per jump
+    that no wheel can roll back (0.76 m after five). The leg ahead now gives up its thrust
+    (jump::JumpConfig::thrust_sync): the legs stay within 6 mm, and the robot strays 0.45 m at most."""
+    run = make_run(load_campaign(DEFAULT_CAMPAIGN), 8, "s13_jump_in_place")
+    assert not run.pushes, "robot 8 runs without pushes"
+    log = run_scenario(run.scenario, seed=run.imu_seed).log
+    thrust = log.telemetry("jump_state") == THRUST
+    lead = np.abs(log.telemetry("l0_m_l") - log.telemetry("l0_m_r"))[thrust]
+    # both legs at the limit alike: 18 mm apart at the stroke's end; synchronised: 5-6 mm
+    assert np.max(lead) < 0.01, f"legs {np.max(lead) * 1000:.1f} mm apart in the thrust"
+    xy = log["truth_pos_m"][:, :2]
+    moved = float(np.max(np.linalg.norm(xy - xy[0], axis=1)))
+    # before: 0.76 m (mostly sideways), now 0.45 m
+    assert moved < 0.6, f"moved {moved:.2f} m over the five jumps"

@@ -234,6 +234,36 @@ pub struct JumpConfig {
     /// the take-off keeps the ground speed, and a robot still running from a
     /// bad landing (0.45 m/s at 5.5 ms latency) took off into a fall.
     pub settle_speed_m_s: f32,
+    // ---- jump (#17, session 6): a still take-off, the legs held in flight, the legs extending together ----
+    /// The thrust waits for the body's pitch rate to be below this (rad/s): a
+    /// crouch that ends on the thigh's stop leaves the body turning at up to
+    /// 40 deg/s, which the flight keeps (campaign robot 5: 14 deg/s through the
+    /// air, 7.7 deg nose-down at touchdown).
+    pub settle_pitch_rate_rad_s: f32,
+    /// The legs' angle to the body (θ + φ) is taken for the flight while the
+    /// legs are at least this much (m) short of `thrust_end_l0_m`: nearer the
+    /// stroke's end they meet their extension stop, whose jolt (along a leaning
+    /// leg, off the body's centre of mass) spins the body against the legs for
+    /// a few periods (campaign robot 90: 500 deg/s).
+    pub liftoff_margin_m: f32,
+    /// How far (0-1) the flight walks the legs' angle to the body from the
+    /// lift-off's toward the one that would land the wheels under the centre
+    /// of mass (`Takeoff::landing_target_rad`). In the air the body turns by
+    /// ~0.8 of every radian the legs swing against it (the legs are ~3.5 times
+    /// its inertia): campaign robot 90's walk of −0.16 rad turned its body
+    /// ~8 deg nose-down in the air; held (0) (with `settle_pitch_rate_rad_s`)
+    /// its landing peak went from 18.6 to 15.7 deg.
+    pub flight_walk: f32,
+    /// A leg this much (m) longer than the other during the thrust gets none of
+    /// the thrust (linearly from none ahead), and `thrust_sync_m_s` of extension
+    /// speed ahead the same: the legs push at the hips' limit alike, so the one
+    /// the centre of mass loads less (a payload or CoM off to a side) ran ahead,
+    /// ran out of stroke first and rolled the robot off sideways (campaign robot
+    /// 8: 3.4 deg of roll, 0.28 m/s sideways at take-off, 0.15 m per jump that no
+    /// wheel can roll back).
+    pub thrust_sync_m: f32,
+    /// See `thrust_sync_m` (m/s).
+    pub thrust_sync_m_s: f32,
 }
 
 /// What the jump keeps from the settled crouch (at the thrust's start) for the
@@ -292,7 +322,14 @@ impl Takeoff {
     /// over `ramp_s` from the thrust's end to the landing's (a phase after it:
     /// `t_s` ≥ `ramp_s`).
     pub fn flight_target_rad(&self, t_s: f32, ramp_s: f32, land_l0_m: f32, max_ratio: f32) -> f32 {
-        let k = if t_s.is_finite() { (t_s / ramp_s.max(1e-3)).clamp(0.0, 1.0) } else { 1.0 };
+        self.flight_target_walked_rad(t_s, ramp_s, land_l0_m, max_ratio, 1.0)
+    }
+
+    /// [`Takeoff::flight_target_rad`] that walks only `walk` (0-1) of the way
+    /// (`JumpConfig::flight_walk`; 0 holds the lift-off's angle).
+    pub fn flight_target_walked_rad(&self, t_s: f32, ramp_s: f32, land_l0_m: f32, max_ratio: f32, walk: f32) -> f32 {
+        let walk = if walk.is_finite() { walk.clamp(0.0, 1.0) } else { 0.0 };
+        let k = walk * if t_s.is_finite() { (t_s / ramp_s.max(1e-3)).clamp(0.0, 1.0) } else { 1.0 };
         let end = if self.thrust_end_rad.is_finite() { self.thrust_end_rad } else { 0.0 };
         end + k * (self.landing_target_rad(land_l0_m, max_ratio) - end)
     }
@@ -388,6 +425,11 @@ impl JumpConfig {
             crouch_stall_band_m: 0.25 * (l0_max_m - l0_min_m),
             crouch_stalled_rate_m_s: 0.02,
             settle_speed_m_s: 0.1,
+            settle_pitch_rate_rad_s: 0.1,
+            liftoff_margin_m: 0.1 * (l0_max_m - l0_min_m),
+            flight_walk: 0.0,
+            thrust_sync_m: 0.02,
+            thrust_sync_m_s: 0.5,
         }
     }
 
@@ -414,6 +456,18 @@ impl JumpConfig {
         };
         let f = (torque_margin * hip_limit_nm / per_newton.max(1e-3)).min(self.thrust_force_n);
         (f, -f * lever_m)
+    }
+
+    /// A leg's share (0-1) of its thrust when it is `lead_m` (m) longer and
+    /// `lead_m_s` (m/s) faster extending than the other leg: 1 when it is not
+    /// ahead, 0 when it is `thrust_sync_m` (or `thrust_sync_m_s`) ahead.
+    pub fn thrust_sync(&self, lead_m: f32, lead_m_s: f32) -> f32 {
+        let ahead = lead_m / self.thrust_sync_m.max(1e-4) + lead_m_s / self.thrust_sync_m_s.max(1e-3);
+        if ahead.is_finite() {
+            1.0 - ahead.clamp(0.0, 1.0)
+        } else {
+            1.0
+        }
     }
 
     /// Whether the crouch has gone as far as it will: the mean leg length
@@ -568,6 +622,33 @@ mod tests {
         assert!((wide - c.land_max_lean_ratio.asin()).abs() < 1e-4);
         assert_eq!(Takeoff::new(&[(0.11, f32::NAN)], 0.0, 0.0), Takeoff::default());
         assert_eq!(Takeoff::new(&[(0.11, 0.1)], 0.0, f32::INFINITY), Takeoff::default());
+    }
+
+    #[test]
+    #[allow(clippy::float_cmp)] // the shares at the ends are returned, not computed
+    fn the_leg_ahead_gives_up_its_thrust_until_the_other_catches_up() {
+        let c = JumpConfig::default();
+        assert_eq!(c.thrust_sync(0.0, 0.0), 1.0, "level: all of it");
+        assert_eq!(c.thrust_sync(-0.01, -0.2), 1.0, "behind: all of it");
+        assert!((c.thrust_sync(0.5 * c.thrust_sync_m, 0.0) - 0.5).abs() < 1e-6);
+        assert!((c.thrust_sync(0.0, 0.5 * c.thrust_sync_m_s) - 0.5).abs() < 1e-6);
+        assert_eq!(c.thrust_sync(c.thrust_sync_m, 0.0), 0.0, "a full lead: none");
+        assert_eq!(c.thrust_sync(0.0, 2.0 * c.thrust_sync_m_s), 0.0);
+        assert_eq!(c.thrust_sync(f32::NAN, 0.0), 1.0, "bad input: the plain thrust");
+    }
+
+    #[test]
+    #[allow(clippy::float_cmp)] // held: the lift-off's angle is returned as it is
+    fn the_flight_holds_the_lift_off_angle_unless_told_to_walk() {
+        let c = JumpConfig::default();
+        let t = Takeoff { thrust_end_rad: 0.2, ..Takeoff::new(&[(0.11, 0.15)], 0.0, 0.0) };
+        let (land, ramp) = (c.land_l0_m, c.retract_s);
+        assert_eq!(t.flight_target_walked_rad(ramp, ramp, land, c.land_max_lean_ratio, c.flight_walk), 0.2);
+        let walked = t.flight_target_walked_rad(ramp, ramp, land, c.land_max_lean_ratio, 1.0);
+        assert!((walked - t.landing_target_rad(land, c.land_max_lean_ratio)).abs() < 1e-6);
+        let half = t.flight_target_walked_rad(ramp, ramp, land, c.land_max_lean_ratio, 0.5);
+        assert!((half - 0.5 * (0.2 + walked)).abs() < 1e-6);
+        assert_eq!(t.flight_target_walked_rad(ramp, ramp, land, c.land_max_lean_ratio, f32::NAN), 0.2);
     }
 
     #[test]

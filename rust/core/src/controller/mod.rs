@@ -449,7 +449,8 @@ impl Controller {
         if self.update_tip(&est.att, &est.legs, dt_s) {
             self.mode = self.mode.on(Event::Tipped);
         }
-        self.update_jump(cmd.jump, &est.legs, (est.att.pitch_rad, est.v_est_m_s), dt_s);
+        let motion = (est.att.pitch_rad, est.att.pitch_rate_rad_s, est.v_est_m_s);
+        self.update_jump(cmd.jump, &est.legs, motion, dt_s);
     }
 
     /// sitdown hook: leaving StandUp/Balance for Disabled or a Fault that leaves
@@ -650,9 +651,9 @@ impl Controller {
 
     /// Advances the jump machine: a request is honoured only when balancing
     /// with both wheels down; leaving balance aborts the jump.
-    /// `pitch_speed`: body pitch (rad) and forward speed estimate (m/s).
-    fn update_jump(&mut self, request: bool, legs: &[Option<LegState>; 2], pitch_speed: (f32, f32), dt_s: f32) {
-        let (pitch_rad, speed_m_s) = pitch_speed;
+    /// `motion`: body pitch (rad), pitch rate (rad/s) and forward speed estimate (m/s).
+    fn update_jump(&mut self, request: bool, legs: &[Option<LegState>; 2], motion: (f32, f32, f32), dt_s: f32) {
+        let (pitch_rad, pitch_rate_rad_s, speed_m_s) = motion;
         let edge = request && !self.prev_jump;
         self.prev_jump = request;
         let (jc, law) = (self.cfg.jump, self.cfg.law);
@@ -678,7 +679,8 @@ impl Controller {
                 JumpState::Crouch
                     if (jc.crouch_done(l0, law.crouch_done_tol_m, &legs.map(|l| l.map_or(0.0, |l| l.dl0_m_s)))
                         && settled(legs, jc.settle_theta_rad, law.settle_horizon_s, jc.settle_max_lean_rad)
-                        && (speed_m_s - self.v_ref_m_s).abs() < jc.settle_speed_m_s)
+                        && (speed_m_s - self.v_ref_m_s).abs() < jc.settle_speed_m_s
+                        && pitch_rate_rad_s.abs() < jc.settle_pitch_rate_rad_s) // jump (#17)
                         || t > jc.crouch_timeout_s =>
                 {
                     // jump (#17): a crouch that timed out thrusts only from a pose
@@ -703,14 +705,17 @@ impl Controller {
                 _ => None,
             }
         };
+        // jump (#17): the legs' angle to the body at lift-off, before the extension stop's jolt
+        if self.jump == JumpState::Thrust && l0 < jc.thrust_end_l0_m - jc.liftoff_margin_m {
+            let n = legs.iter().flatten().count().max(1) as f32;
+            self.takeoff.thrust_end_rad = legs.iter().flatten().map(|l| l.theta_rad + pitch_rad).sum::<f32>() / n;
+        }
         if let Some(e) = event {
             let next = self.jump.on(e);
             if next == JumpState::Thrust && self.jump != JumpState::Thrust {
                 // jump (#17): where the wheels stand under the centre of mass, for the landing
                 let poses = legs.map(|l| l.map_or((1.0, 0.0), |l| (l.pose.l0_m, l.theta_rad)));
                 self.takeoff = jump::Takeoff::new(&poses, pitch_rad, speed_m_s);
-            }
-            if next == JumpState::Retract && self.jump == JumpState::Thrust {
                 let n = legs.iter().flatten().count().max(1) as f32;
                 self.takeoff.thrust_end_rad = legs.iter().flatten().map(|l| l.theta_rad + pitch_rad).sum::<f32>() / n;
             }
@@ -809,7 +814,9 @@ impl Controller {
         // delay (#17): the speed loop's integral (estimator::TravelBias) — learns on the ground only.
         let on_ground = self.contact_est.iter().all(|e| e.grounded) && !self.jump.in_flight();
         // estimation (#17): and not in a jump (its crouch and landing are no offset to learn)
-        let learn = self.mode == Mode::Balance && on_ground && !self.velocity.slip && self.jump == JumpState::Idle;
+        // (jump #17: its cooldown is balancing as any other, 0.8 of s13's every 2.5 s)
+        let jump_calm = matches!(self.jump, JumpState::Idle | JumpState::Cooldown);
+        let learn = self.mode == Mode::Balance && on_ground && !self.velocity.slip && jump_calm;
         let bias = self.travel_bias.update(&cfg.travel_bias, v_est - self.v_ref_m_s, self.v_ref_m_s, learn, dt_s);
         let x_err_m = clamp(self.x_m - self.x_ref_m, cfg.law.max_x_error_m);
         // Yaw: hold the integrated heading; differential wheel torque (right +).
@@ -973,13 +980,19 @@ impl Controller {
         // jump (#17): the thrust pushes the ground vertically (jump::JumpConfig::thrust)
         // on top of the leg-angle and pitch terms (the travel terms left out, as for the wheel).
         let (f_thrust, tp_thrust) = if thrust {
-            cfg.jump.thrust(
+            let (f, tp) = cfg.jump.thrust(
                 &l.jacobian,
                 l.pose.l0_m,
                 l.theta_rad,
                 cfg.limits.hip_torque_nm,
                 cfg.law.thrust_torque_margin,
-            )
+            );
+            // jump (#17): the legs extend together (JumpConfig::thrust_sync)
+            let sync = input
+                .legs
+                .get(1 - index.min(1))
+                .map_or(1.0, |other| cfg.jump.thrust_sync(l.pose.l0_m - other.pose.l0_m, l.dl0_m_s - other.dl0_m_s));
+            (sync * f, sync * tp)
         } else {
             (0.0, 0.0)
         };
@@ -1072,7 +1085,13 @@ impl Controller {
             // jump (#17): held to the body at the angle that lands at the balanced lean
             let theta_air = if self.jump.in_flight() {
                 let t_s = if self.jump == JumpState::Retract { self.jump_time_s } else { jc.retract_s };
-                self.takeoff.flight_target_rad(t_s, jc.retract_s, jc.land_l0_m, jc.land_max_lean_ratio)
+                self.takeoff.flight_target_walked_rad(
+                    t_s,
+                    jc.retract_s,
+                    jc.land_l0_m,
+                    jc.land_max_lean_ratio,
+                    jc.flight_walk,
+                )
             } else {
                 jc.fall_theta_rad
             };
