@@ -255,14 +255,17 @@ def _edge_reasons(scenario: Any, ref: dict, own: dict) -> list[str]:
         )
     inertia = _pitch_inertia_ratio(ref, own)
     if height >= h_ref and 0.45 <= speed < 0.72 and abs(inertia - 1.0) > SIZE_TOLERANCE:
-        # measured on the variants of tests/robot_variants.py (seed 0, off 0.3 / 0.5 / 1 m): the bigger
-        # one falls off 0.5 and 1 m (|pitch| peaks 44 / 54 deg), the smaller one off all three (48-86 deg)
+        # measured on the variants of tests/robot_variants.py (seed 0, off 0.3 / 0.5 / 1 m) with the push
+        # scaled to the robot (edge::EdgeScale): the smaller one lands off 0.3 m and off 0.5 m (there a
+        # bounce after the landing goes unseen by the off-ground detector), falls off 1 m (52 deg); the
+        # bigger one's rear bumper touches the platform's top at the edge for 50 ms (39 deg) at every height
         out.append(
-            f"rolling off the {height:.2f} m edge at {speed:.1f} m/s the edge push (hip poses from this robot's legs) "
-            "keeps the reference robot's timing, speed window and brace gains (JumpConfig push_s, push_min/max_speed_m_s, "
-            f"air_pitch_kp/kd), tuned on its pitch inertia; this robot's is {inertia:.2f}x that (M·h²), "
-            "(measured on the variants of tests/robot_variants.py, seed 0: they land nose-up and fall, |pitch| peaks "
-            "44-86 deg, where the reference robot peaks at 44 deg and stays up)"
+            f"rolling off the {height:.2f} m edge at {speed:.1f} m/s the edge push follows this robot (hip poses from "
+            "its legs; timing, speed window, hip and brace gains scaled by its fall time and M·g·h, edge::EdgeScale), "
+            f"but its landings were tuned on the reference robot's pitch inertia; this robot's is {inertia:.2f}x that "
+            "(M·h²) (measured on the variants of tests/robot_variants.py, seed 0: the smaller one lands off 0.3 m, "
+            "off 0.5 m a bounce after its landing goes unseen by the off-ground detector, off 1 m it lands 52 deg "
+            "nose-up and falls; the bigger one's rear bumper touches the platform's top at the edge for 50 ms)"
         )
     return out
 

@@ -28,7 +28,8 @@ pub enum EdgeState {
     /// of the centre of mass), the wheels as reaction wheels on pitch.
     Brace,
     /// Rolled off fast enough to clear the edge (or bounced): legs long and
-    /// forward, waiting for touchdown.
+    /// forward, waiting for touchdown; the wheels as reaction wheels on pitch
+    /// from `JumpConfig::air_pitch_start_s` after lift-off.
     Fall,
 }
 
@@ -157,6 +158,26 @@ pub struct EdgeConfig {
     /// ... continuously for this long (s): longer than the legs' rebound after
     /// a touchdown takes to come (its lift-off is a bounce, no edge).
     pub settle_s: f32,
+    /// Braced, the contact estimate is held airborne while the body's
+    /// vertical specific force (accelerometer, low-passed by `free_fall_filter_s`)
+    /// is below this fraction of g: a wheel on the ground holds the body up
+    /// (≥ 1 g standing, several g at a touchdown), while in the air the legs'
+    /// swing and length loops read as support on the hips (the smaller variant
+    /// robot: 34-61 N on one leg in the brace, against its 9 N touchdown
+    /// threshold, 0.12 s before it landed; the body's specific force then
+    /// -0.7 to +1.6 m/s² averaged over 10 ms). With it the smaller variant's
+    /// 0.5 m/s drops off 0.3 and 0.5 m land at seed 0 (before: both fell).
+    pub free_fall_fraction: f32,
+    /// Time constant of that low-pass (s): a touchdown's 9-13 g passes it in a
+    /// period (2 ms), a jolt of up to 2.5 g for a period does not. (0.02 s, which
+    /// also rides out the tuck's ±5 g, lost the smaller variant's seed-0 landings
+    /// again.)
+    pub free_fall_filter_s: f32,
+    /// For this long after an edge lift-off (s) a steep pitch is no fall (the
+    /// tip detector waits for the landing): longer than the fall from 1.5 m
+    /// (0.55 s), short enough that a robot lying with its wheels in the air
+    /// (a flight the contact estimate never ends) is still seen as fallen.
+    pub tip_grace_s: f32,
 }
 
 impl EdgeConfig {
@@ -171,6 +192,9 @@ impl EdgeConfig {
         settle_leg_rate_rad_s: 1.0,
         settle_leg_length_rate_m_s: 0.1,
         settle_s: 0.1,
+        free_fall_fraction: 0.5,
+        free_fall_filter_s: 0.01,
+        tip_grace_s: 0.6,
     };
 }
 
@@ -336,6 +360,7 @@ impl EdgeScale {
             corner_depth_m: cfg.corner_depth_m * height,
             push_max_s: cfg.push_max_s * self.time,
             tuck_max_s: cfg.tuck_max_s * self.time,
+            tip_grace_s: cfg.tip_grace_s * self.time,
             ..cfg
         }
     }
@@ -358,6 +383,8 @@ pub struct EdgeInput {
     pub tuck_pose_err_rad: f32,
     /// Body vertical acceleration, gravity removed (m/s², up +): −g in free fall.
     pub accel_up_m_s2: f32,
+    /// Gravity (m/s²), for the free-fall test.
+    pub gravity_m_s2: f32,
     /// Body pitch rate (rad/s).
     pub pitch_rate_rad_s: f32,
     /// Larger of the two legs' |θ̇| (rad/s).
@@ -383,6 +410,10 @@ pub struct EdgeMachine {
     fall_v_m_s: f32,
     /// How far the body has fallen since lift-off (m, down +).
     fall_m: f32,
+    /// The body's vertical specific force, low-passed (m/s², up +; g at rest).
+    support_accel_m_s2: f32,
+    /// That specific force is below `free_fall_fraction` of g.
+    free_fall: bool,
 }
 
 impl Default for EdgeMachine {
@@ -394,6 +425,8 @@ impl Default for EdgeMachine {
             still_s: 0.0,
             fall_v_m_s: 0.0,
             fall_m: 0.0,
+            support_accel_m_s2: crate::gains::ROBOT.gravity_m_s2,
+            free_fall: false,
         }
     }
 }
@@ -431,6 +464,16 @@ impl EdgeMachine {
         self.state == EdgeState::Push && self.fall_m < cfg.corner_depth_m
     }
 
+    /// Whether the contact estimate is to be held airborne: at the corner
+    /// ([`Self::at_corner`]), or braced while the body is in free fall
+    /// (see [`EdgeConfig::free_fall_fraction`]): support the hips read then is
+    /// the legs' own motion, not ground. Only in Brace: a curb's landing comes
+    /// in Push or Fall, gently (the legs' spring), and the filter's 8-16 ms to
+    /// see it let the body touch the 0.10 m curb at 0.4 m/s (seeds 0-1).
+    pub fn hold_airborne(&self, cfg: &EdgeConfig) -> bool {
+        self.at_corner(cfg) || (self.state == EdgeState::Brace && self.free_fall)
+    }
+
     /// Advances one period of `dt_s`; `push_wanted` decides the push at an
     /// edge lift-off from its speed; the push lasts `push_s` (s, see
     /// [`EdgeConfig::push_reached_rad`]).
@@ -447,6 +490,7 @@ impl EdgeMachine {
             && x.leg_length_rate_m_s < cfg.settle_leg_length_rate_m_s;
         self.still_s = if still && !x.airborne { (self.still_s + dt_s).min(CLOCK_CAP_S) } else { 0.0 };
         self.state_s = (self.state_s + dt_s).min(CLOCK_CAP_S);
+        self.update_free_fall(cfg, x, dt_s);
         let event = self.event(cfg, x, push_wanted, push_s);
         if let Some(e) = event {
             let next = self.state.on(e);
@@ -473,6 +517,22 @@ impl EdgeMachine {
             self.fall_v_m_s = 0.0;
             self.fall_m = 0.0;
         }
+    }
+
+    /// Whether a steep pitch now is part of an edge's flight rather than a fall
+    /// (see [`EdgeConfig::tip_grace_s`]).
+    pub fn tip_grace(&self, cfg: &EdgeConfig) -> bool {
+        self.state.in_flight() && self.flight_s < cfg.tip_grace_s
+    }
+
+    /// Low-passes the body's specific force; a non-finite sample leaves it as it was.
+    fn update_free_fall(&mut self, cfg: &EdgeConfig, x: &EdgeInput, dt_s: f32) {
+        let k = (dt_s / (cfg.free_fall_filter_s + dt_s)).clamp(0.0, 1.0);
+        let a = self.support_accel_m_s2 + k * (x.accel_up_m_s2 + x.gravity_m_s2 - self.support_accel_m_s2);
+        if a.is_finite() {
+            self.support_accel_m_s2 = a.clamp(-FALL_SPEED_CAP_M_S, FALL_SPEED_CAP_M_S);
+        }
+        self.free_fall = self.support_accel_m_s2 < cfg.free_fall_fraction * x.gravity_m_s2;
     }
 
     fn event(
@@ -556,7 +616,7 @@ mod tests {
             [0.15, 0.03, 0.2, 0.3],
             "phase times (s)"
         );
-        assert_eq!([jc.push_min_speed_m_s, jc.push_max_speed_m_s], [0.45, 0.72]);
+        assert_eq!([jc.push_min_speed_m_s, jc.push_max_speed_m_s], [0.45, 0.74]);
         assert_eq!([jc.push_kp, jc.push_kd, jc.air_pitch_kp_nm_rad, jc.air_pitch_kd_nm_s_rad], [40.0, 0.5, 3.0, 0.6]);
         assert_eq!(jc.air_wheel_max_rad_s, 45.0);
         assert_eq!(crate::controller::ControllerConfig::default().edge, EdgeConfig::DEFAULT);
@@ -578,7 +638,7 @@ mod tests {
         assert!(close(s.time, t) && close(s.speed, 0.75 / t), "{s:?}");
         assert!(close(s.stiffness, 0.75 * 0.75) && close(s.damping, 0.75 * 0.75 * t), "{s:?}");
         let c = crate::controller::ControllerConfig::for_robot(small, crate::gains::GAINS);
-        assert!(close(c.jump.push_s, 0.15 * t) && close(c.jump.push_max_speed_m_s, 0.72 * 0.75 / t));
+        assert!(close(c.jump.push_s, 0.15 * t) && close(c.jump.push_max_speed_m_s, 0.74 * 0.75 / t));
         assert!(close(c.jump.air_pitch_kp_nm_rad, 3.0 * 0.5625) && close(c.jump.push_kd, 0.5 * 0.5625 * t));
         assert!(close(c.edge.push_max_s, 0.25 * t) && close(c.edge.corner_depth_m, 0.02 * 0.75));
         // the reference robot's 0.5 m/s roll-off is still inside the smaller robot's window
@@ -625,6 +685,7 @@ mod tests {
             push_pose_err_rad: 1.0,
             tuck_pose_err_rad: 1.0,
             accel_up_m_s2: 0.0,
+            gravity_m_s2: crate::gains::ROBOT.gravity_m_s2,
             pitch_rate_rad_s: 0.0,
             leg_rate_rad_s: 0.0,
             leg_length_rate_m_s: 0.0,
@@ -694,6 +755,49 @@ mod tests {
         assert!(!m.at_corner(&cfg));
         m.update(&cfg, &input(), |_| true, PUSH_S, dt);
         assert_eq!(m.state(), Landed);
+    }
+
+    #[test]
+    fn braced_support_read_in_free_fall_is_no_touchdown() {
+        let cfg = EdgeConfig::DEFAULT;
+        let dt = 0.002;
+        let g = crate::gains::ROBOT.gravity_m_s2;
+        let mut m = EdgeMachine::default();
+        let air =
+            EdgeInput { airborne: true, accel_up_m_s2: -g, push_pose_err_rad: 0.0, tuck_pose_err_rad: 0.0, ..input() };
+        while m.state() != Brace {
+            m.update(&cfg, &air, |_| true, PUSH_S, dt);
+            // pushing past the corner nothing is held: a curb's landing comes there
+            if m.state() == Push && !m.at_corner(&cfg) {
+                assert!(!m.hold_airborne(&cfg));
+            }
+        }
+        assert!(m.hold_airborne(&cfg), "braced, falling freely: the hips' support reading is held off");
+        // a leg swing's jolt (2.5 g for a period) does not end the free fall ...
+        m.update(&cfg, &EdgeInput { accel_up_m_s2: 1.5 * g, ..air }, |_| true, PUSH_S, dt);
+        assert!(m.hold_airborne(&cfg));
+        // ... a touchdown's impact (10 g) does, within a period, and the landing is seen
+        let impact = EdgeInput { airborne: false, accel_up_m_s2: 10.0 * g, ..air };
+        m.update(&cfg, &EdgeInput { airborne: true, ..impact }, |_| true, PUSH_S, dt);
+        assert!(!m.hold_airborne(&cfg));
+        m.update(&cfg, &impact, |_| true, PUSH_S, dt);
+        assert_eq!(m.state(), Landed);
+        assert!(!m.hold_airborne(&cfg), "on the ground nothing is held");
+    }
+
+    #[test]
+    fn a_steep_pitch_in_a_flight_is_no_fall_until_the_grace_ends() {
+        let cfg = EdgeConfig::DEFAULT;
+        let dt = 0.002;
+        let mut m = EdgeMachine::default();
+        assert!(!m.tip_grace(&cfg), "on the ground the tip detector counts");
+        let air = EdgeInput { airborne: true, ..input() };
+        m.update(&cfg, &air, |_| false, PUSH_S, dt);
+        assert!(m.tip_grace(&cfg));
+        for _ in 0..((cfg.tip_grace_s / dt) as usize + 1) {
+            m.update(&cfg, &air, |_| false, PUSH_S, dt);
+        }
+        assert!(!m.tip_grace(&cfg), "a flight that never ends (lying, wheels up) is a fall again");
     }
 
     #[test]

@@ -160,6 +160,11 @@ pub struct JumpConfig {
     /// at 0.5-0.6 m/s; at 0.3-0.4 m/s the bumper still strikes the edge; at
     /// 0.65-0.7 m/s it clears the edge but lands too far nose-up and falls
     /// (without the push the bumper strikes the edge there).
+    /// edges (#17): 0.74, between the speed estimate at lift-off of a 0.7 m/s
+    /// roll-off (0.713-0.721 m/s, seeds 0-2: it overshoots the command) and of
+    /// a 0.75 m/s one (0.759-0.768): at 0.72 the 0.7 m/s roll-offs got the push
+    /// on some seeds and not on others (0.3 / 0.5 m: 1/6, 2/6 → 3/3, 3/3 at
+    /// seeds 0-2 with the push on every seed). Scaled with the robot (`edge::EdgeScale`).
     pub push_max_speed_m_s: f32,
     /// How long after an edge lift-off the legs are swung back (s): the wheels,
     /// just past the edge, press on its corner, which throws the robot forward
@@ -367,7 +372,7 @@ impl JumpConfig {
             fall_l0_m: at(leg_fraction::FALL),
             push_min_speed_m_s: 0.45,
             push_min_ground_s: 0.3,
-            push_max_speed_m_s: 0.72,
+            push_max_speed_m_s: 0.74,
             push_s: 0.15,
             push_phi_rad: [2.987, 1.405],
             tuck_phi_rad: [1.737, 0.555],

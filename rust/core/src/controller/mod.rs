@@ -357,9 +357,9 @@ impl Controller {
 
     /// Support force and off-ground per leg, from the hip torques.
     fn update_contact(&mut self, att: &Attitude, legs: &[Option<LegState>; 2], dt_s: f32) {
-        let pushing = self.edge.at_corner(&self.cfg.edge);
-        // estimation (#17): each leg's detector knows how loaded the other wheel was, while
-        // rolling settled on the ground (a jump's flight or a landing's bounces may be long)
+        let pushing = self.edge.hold_airborne(&self.cfg.edge); // edges (#17): corner or free fall
+                                                               // estimation (#17): each leg's detector knows how loaded the other wheel was, while
+                                                               // rolling settled on the ground (a jump's flight or a landing's bounces may be long)
         let rolling = self.edge.state() == EdgeState::Ground
             && !matches!(self.jump, JumpState::Thrust | JumpState::Retract | JumpState::Land);
         let load = |e: &ContactEstimate| if e.grounded && rolling { e.support_n } else { 0.0 };
@@ -390,7 +390,8 @@ impl Controller {
                 c.hold_grounded();
                 est.grounded = true;
             } else if pushing {
-                // Pushing off an edge: the wheels pressing on its corner are no landing.
+                // Pushing off an edge: the wheels pressing on its corner are no landing;
+                // in a flight, support read while the body is in free fall is none (edges #17).
                 c.hold_airborne();
                 est.grounded = false;
             }
@@ -416,6 +417,7 @@ impl Controller {
             push_pose_err_rad: pose_err(jc.push_phi_rad),
             tuck_pose_err_rad: pose_err(jc.tuck_phi_rad),
             accel_up_m_s2: att.accel_up_m_s2,
+            gravity_m_s2: self.cfg.robot.gravity_m_s2,
             pitch_rate_rad_s: att.pitch_rate_rad_s,
             leg_rate_rad_s: legs_max(|l| l.dtheta_rad_s.abs()),
             leg_length_rate_m_s: legs_max(|l| l.dl0_m_s.abs()),
@@ -643,7 +645,11 @@ impl Controller {
             || legs.iter().flatten().any(|l| !(l.theta_rad.abs() <= p.max_theta_rad));
         // Lying down is where the stand-up starts: there only the time limit counts.
         let standing_up = self.mode == Mode::StandUp;
-        self.tip_time_s = if beyond && !standing_up { self.tip_time_s + dt_s } else { 0.0 };
+        // edges (#17): in an edge's flight the pitch is no fall yet (off 1 m at 0.7 m/s the body
+        // passes 40 deg nose-up for > 0.1 s in the air and was declared Fallen before it landed);
+        // the landing decides: from touchdown (`EdgeState::Landed`) the count runs again.
+        let flying = self.edge.tip_grace(&self.cfg.edge);
+        self.tip_time_s = if beyond && !standing_up && !flying { self.tip_time_s + dt_s } else { 0.0 };
         let timed_out = standing_up && self.standup_time_s > self.cfg.standup.timeout_s;
         self.tip_time_s >= p.debounce_s || timed_out
     }
@@ -1016,6 +1022,11 @@ impl Controller {
                 att.pitch_rate_rad_s,
                 l.wheel_rel_rad_s,
             )
+        } else if air && self.edge.state() == EdgeState::Fall && !self.jump.in_flight() {
+            // edges (#17): falling off an edge without the push, the same reaction wheels from
+            // `air_pitch_start_s` after lift-off: the rear bumper clipping the edge's corner at
+            // 0.65-0.7 m/s sets the body spinning nose-down (-200 deg/s off 1 m, seed 0).
+            cfg.jump.air_pitch_torque(self.edge.flight_s(), att.pitch_rad, att.pitch_rate_rad_s, l.wheel_rel_rad_s)
         } else if air {
             0.0
         } else if self.jump == JumpState::Thrust {
