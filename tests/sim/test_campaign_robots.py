@@ -82,5 +82,8 @@ def test_a_campaign_robot_stands_up(sample: int, label: str):
     yet under the body now gets little wheel torque."""
     run = make_run(load_campaign(DEFAULT_CAMPAIGN), sample, "s01_stand_up")
     result = run_scenario(run.scenario, seed=run.imu_seed)
-    crit = next(c for c in result.criteria if c.label == label)
-    assert crit.passed, f"sample {sample}: {label} {crit.value_text()} ({run.params})"
+    # rise (#17): on a pushed run (12, 35) "balanced within 1.5 s" is recorded, not judged: held to its bound here
+    bound = next(c for c in load_scenario("s01_stand_up").criteria if c.label == label)
+    got = next(c for c in (*result.criteria, *result.figures) if c.label == label)
+    assert bound.op == "<=" and isinstance(bound.threshold, (int, float)), bound
+    assert got.value <= bound.threshold, f"sample {sample}: {label} {got.value_text()} ({run.params})"

@@ -33,7 +33,7 @@ pub struct Limits {
 pub struct StandUpConfig {
     /// Rate at which the pitch reference moves from the lying pitch to the set point (rad/s).
     pub rise_pitch_rate_rad_s: f32,
-    /// The stand-up is done when |φ − φ_ref| and |θ| are below this (rad)…
+    /// The stand-up is done when |φ − φ_ref| is below this (rad)…
     pub done_angle_rad: f32,
     /// …and |φ̇| is below this (rad/s).
     pub done_rate_rad_s: f32,
@@ -48,6 +48,17 @@ pub struct StandUpConfig {
     /// friction (≥ 0.12 N·m) or a load behind the axle let the wheels' reaction
     /// tip the body further back, and the robot never got up.
     pub rise_lying_wheel_max_nm: f32,
+    // ---- rise (#17 campaign robots): the rise follows the measured body (standup.rs) ----
+    /// While a leg is not yet under the body (`rise_lying_theta_rad`) the pitch
+    /// reference leads the measured pitch toward the set point by at most this
+    /// (rad): a reference on a clock ran ahead of bodies slowed by a load behind
+    /// the axle, and the law's pitch term swung the legs forward.
+    pub rise_pitch_lead_rad: f32,
+    /// The hand-over also needs every leg within this of vertical (rad; a load
+    /// behind the axle balances with the legs ~0.16 rad off it)…
+    pub done_leg_theta_rad: f32,
+    /// …and every leg's θ̇ below this (rad/s).
+    pub done_leg_rate_rad_s: f32,
 }
 
 /// Protection: when to stop trying.
@@ -339,6 +350,10 @@ impl ControllerConfig {
                 timeout_s: 4.0,
                 rise_lying_theta_rad: 0.35,
                 rise_lying_wheel_max_nm: 1.5,
+                // rise (#17)
+                rise_pitch_lead_rad: 0.05,
+                done_leg_theta_rad: 0.35,
+                done_leg_rate_rad_s: 0.3,
             },
             protect: ProtectConfig {
                 max_pitch_rad: 0.7,

@@ -20,6 +20,7 @@ pub mod io;
 pub mod jump;
 pub mod mode;
 pub mod sitdown;
+pub mod standup; // rise (#17): the stand-up from measured state
 pub mod telemetry;
 
 pub use config::ControllerConfig;
@@ -170,6 +171,8 @@ pub struct Controller {
     sitdown: sitdown::SitDown,
     /// dlqr hook: the commands of the last periods, the delay-aware LQR's state (input_history.rs).
     input_history: input_history::InputHistory,
+    /// rise (#17): the stand-up's direction (standup.rs).
+    rise: standup::Rise,
 }
 
 impl Default for Controller {
@@ -222,6 +225,7 @@ impl Controller {
             )),
             sitdown: sitdown::SitDown::default(),                  // sitdown hook
             input_history: input_history::InputHistory::default(), // dlqr hook
+            rise: standup::Rise::default(),                        // rise (#17)
         }
     }
 
@@ -445,6 +449,8 @@ impl Controller {
         if self.mode == Mode::StandUp && before != Mode::StandUp {
             let l0 = est.legs.iter().flatten().map(|l| 0.5 * l.pose.l0_m).sum::<f32>();
             self.enter_standup(&est.att, l0);
+            self.rise = standup::Rise::start(est.att.pitch_rad, clamp(cmd.pitch_rad, self.cfg.law.max_pitch_cmd_rad));
+            // rise (#17)
         }
         if self.update_tip(&est.att, &est.legs, dt_s) {
             self.mode = self.mode.on(Event::Tipped);
@@ -742,24 +748,31 @@ impl Controller {
 
     /// Stand-up from any pose (lying: legs folded, body on its bumper): the
     /// balance law with the pitch reference walking from the pitch the robot
-    /// starts at to the set point, and the leg length from where it is to the
-    /// command. Saturated wheel torque rolls the wheels under the body while
-    /// the hips push it up; done when pitch, θ and pitch rate are small.
+    /// starts at to the set point, never far ahead of the body, and the leg
+    /// length from where it is to the command. The wheels of legs not yet under
+    /// the body get a bounded torque while the hips push it up; done when the body is near its set point and body and legs are still
+    /// (standup.rs).
     fn standup(&mut self, input: &LawInput<'_>, out: LawOutput<'_>) {
         let su = self.cfg.standup;
         let LawInput { cmd, att, legs, dt_s, .. } = *input;
         self.standup_time_s += dt_s;
+        // rise (#17): while a leg is not yet under the body the reference follows the
+        // measured body, not a clock (under the body the legs carry it: the ramp's pace).
+        if legs.iter().any(|l| l.theta_rad.abs() > su.rise_lying_theta_rad) {
+            self.pitch_ref_rad = self.rise.reference(self.pitch_ref_rad, att.pitch_rad, su.rise_pitch_lead_rad);
+        }
         self.balance(input, LawOutput { hip: &mut *out.hip, wheel: &mut *out.wheel, tel: &mut *out.tel });
         // standup (#17): a leg not yet under the body gets little wheel torque.
         for (w, l) in out.wheel.iter_mut().zip(legs.iter()) {
-            if l.theta_rad.abs() > su.rise_lying_theta_rad {
-                *w = clamp(*w, su.rise_lying_wheel_max_nm);
-            }
+            *w = standup::bound_wheel(&su, *w, l.theta_rad);
         }
-        let done = (att.pitch_rad - cmd.pitch_rad).abs() < su.done_angle_rad
-            && att.pitch_rate_rad_s.abs() < su.done_rate_rad_s
-            && legs.iter().all(|l| l.theta_rad.abs() < su.done_angle_rad);
-        if done {
+        let rise = standup::RiseState {
+            pitch_err_rad: att.pitch_rad - cmd.pitch_rad,
+            pitch_rate_rad_s: att.pitch_rate_rad_s,
+            theta_rad: legs.map(|l| l.theta_rad),
+            dtheta_rad_s: legs.map(|l| l.dtheta_rad_s),
+        };
+        if standup::stood_up(&su, &rise) {
             self.mode = self.mode.on(Event::StoodUp);
         }
     }

@@ -1,0 +1,137 @@
+//! The stand-up from lying, driven by measured state (#17 campaign robots).
+//!
+//! The stand-up is the balance law with three changes, all read from the
+//! measured body rather than a clock:
+//!
+//! - the pitch reference walks to the set point at the rise rate, and while a
+//!   leg is not yet under the body it never leads the measured pitch by more
+//!   than `rise_pitch_lead_rad`: lying, the law's pitch term (~65 N·m/rad of
+//!   leg torque) opposes the leg-angle term that swings the legs under the
+//!   body, and a reference that ran ahead of a body slowed by a load behind the
+//!   axle or hip friction reversed the swing — the legs went forward, the body
+//!   stayed on its bumper (once the legs are under it, the ramp's pace: held
+//!   to the body all the way up, robots that rose anyway overshot more);
+//! - a leg not yet under the body gets little wheel torque (session 5's
+//!   bound; taking it away while the wheel slipped got no low-μ robot of the
+//!   campaign up and cost others overshoot, so it is not done);
+//! - the hand-over to balance comes when the body is near its set point and
+//!   still, and the legs are under it and still — wherever the robot's own
+//!   centre of mass puts them (a load behind the axle balances with the legs
+//!   several degrees off vertical, which the old `|θ| small` test never saw).
+
+use super::config::StandUpConfig;
+use super::filters::clamp;
+
+/// The rise's direction, fixed when the stand-up starts.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Rise {
+    /// +1 when the set point lies above the pitch the robot started at, −1 below.
+    toward: f32,
+}
+
+impl Rise {
+    /// A rise from `pitch_rad` to `target_rad`.
+    pub fn start(pitch_rad: f32, target_rad: f32) -> Self {
+        Rise { toward: if target_rad >= pitch_rad { 1.0 } else { -1.0 } }
+    }
+
+    /// The pitch reference of the rise (rad): `ref_rad` held to at most
+    /// `lead_rad` ahead of the measured pitch in the rise's direction. Behind
+    /// the body it stays free: a body that falls toward (or past) the set
+    /// point faster than the ramp is held back by the law, not pulled on.
+    pub fn reference(&self, ref_rad: f32, pitch_rad: f32, lead_rad: f32) -> f32 {
+        if self.toward * (ref_rad - pitch_rad) > lead_rad {
+            pitch_rad + self.toward * lead_rad
+        } else {
+            ref_rad
+        }
+    }
+}
+
+/// The wheel torque of a leg during the stand-up (N·m): bounded while the leg
+/// is further than `rise_lying_theta_rad` from under the body.
+pub fn bound_wheel(cfg: &StandUpConfig, torque_nm: f32, theta_rad: f32) -> f32 {
+    if theta_rad.abs() > cfg.rise_lying_theta_rad {
+        clamp(torque_nm, cfg.rise_lying_wheel_max_nm)
+    } else {
+        torque_nm
+    }
+}
+
+/// The measured state the hand-over to balance is judged on.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RiseState {
+    /// Pitch minus its set point (rad).
+    pub pitch_err_rad: f32,
+    /// Pitch rate (rad/s).
+    pub pitch_rate_rad_s: f32,
+    /// Per leg: leg angle (rad) and its rate (rad/s).
+    pub theta_rad: [f32; 2],
+    /// See `theta_rad`.
+    pub dtheta_rad_s: [f32; 2],
+}
+
+/// Stood up: the body near its set point and still, the legs under it and still.
+pub fn stood_up(cfg: &StandUpConfig, s: &RiseState) -> bool {
+    s.pitch_err_rad.abs() < cfg.done_angle_rad
+        && s.pitch_rate_rad_s.abs() < cfg.done_rate_rad_s
+        && s.theta_rad.iter().all(|t| t.abs() < cfg.done_leg_theta_rad)
+        && s.dtheta_rad_s.iter().all(|r| r.abs() < cfg.done_leg_rate_rad_s)
+}
+
+#[cfg(test)]
+#[allow(clippy::float_cmp)]
+mod tests {
+    use super::*;
+    use crate::controller::ControllerConfig;
+
+    fn cfg() -> StandUpConfig {
+        ControllerConfig::default().standup
+    }
+
+    #[test]
+    fn the_reference_never_leads_the_body_by_more_than_the_lead() {
+        // Lying nose-up at 0.66 rad, the set point 0: the reference may be at most 0.03 below the body.
+        let down = Rise::start(0.66, 0.0);
+        assert!((down.reference(0.2, 0.66, 0.03) - 0.63).abs() < 1e-6);
+        // Within the lead it is left alone, and behind the body (above it) too.
+        assert_eq!(down.reference(0.65, 0.66, 0.03), 0.65);
+        assert_eq!(down.reference(0.7, 0.66, 0.03), 0.7);
+        // A body past the set point leaves the reference at the set point (the law brings it back).
+        assert_eq!(down.reference(0.0, -0.1, 0.03), 0.0);
+        // The other way round (lying nose-down, the set point above).
+        let up = Rise::start(-0.5, 0.0);
+        assert!((up.reference(0.0, -0.5, 0.03) + 0.47).abs() < 1e-6);
+        assert_eq!(up.reference(-0.6, -0.5, 0.03), -0.6);
+        assert_eq!(up.reference(0.0, 0.1, 0.03), 0.0);
+    }
+
+    #[test]
+    fn a_leg_out_gets_a_bounded_wheel_torque() {
+        let c = cfg();
+        let out = c.rise_lying_theta_rad + 0.1;
+        assert_eq!(bound_wheel(&c, -9.0, -out), -c.rise_lying_wheel_max_nm);
+        assert_eq!(bound_wheel(&c, 9.0, out), c.rise_lying_wheel_max_nm);
+        assert_eq!(bound_wheel(&c, f32::NAN, out), 0.0);
+        // Under the body the balance law's torque passes unchanged.
+        assert_eq!(bound_wheel(&c, -5.0, 0.5 * c.rise_lying_theta_rad), -5.0);
+    }
+
+    #[test]
+    fn hands_over_when_still_wherever_the_legs_balance() {
+        let c = cfg();
+        // A load behind the axle: legs 9 degrees off vertical, body upright and still.
+        let still = RiseState {
+            pitch_err_rad: 0.01,
+            pitch_rate_rad_s: 0.05,
+            theta_rad: [0.16, 0.16],
+            dtheta_rad_s: [0.02, -0.02],
+        };
+        assert!(stood_up(&c, &still));
+        assert!(!stood_up(&c, &RiseState { pitch_rate_rad_s: 2.0 * c.done_rate_rad_s, ..still }));
+        assert!(!stood_up(&c, &RiseState { pitch_err_rad: 2.0 * c.done_angle_rad, ..still }));
+        assert!(!stood_up(&c, &RiseState { dtheta_rad_s: [0.0, 2.0 * c.done_leg_rate_rad_s], ..still }));
+        assert!(!stood_up(&c, &RiseState { theta_rad: [c.done_leg_theta_rad + 0.01, 0.0], ..still }));
+        assert!(!stood_up(&c, &RiseState { pitch_err_rad: f32::NAN, ..still }));
+    }
+}

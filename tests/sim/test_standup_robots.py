@@ -1,0 +1,55 @@
+"""The stand-up on campaign robots whose load sits behind the axle (issue 17: s01 on the default campaign).
+
+Before the stand-up followed the measured body (rust/core/src/controller/standup.rs) both robots here
+stayed down: with the CoM 2 cm behind the axle the pitch reference, walked on a clock, ran ahead of a body
+that had not moved and the law's pitch term swung the legs forward (never balanced, never in Balance);
+with 0.55 kg on the rear of the top plate the robot rose in 0.68 s but balances with its legs off
+vertical, which the old hand-over test (|theta| < 0.05 rad) waited for until 2.21 s (the default
+campaign's robot 34, legs 9 deg off, never: the stand-up timed out at 4 s and the torque went off).
+Now: balanced in 0.48 / 0.71 s, Balance at 0.66 / 0.49 s.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from wheelleg.campaign import load_campaign, make_run
+from wheelleg.sim import run_scenario
+
+BALANCE = 2  # Mode::Balance.code() (rust/core/src/controller/mode.rs)
+
+ROBOTS = {
+    "CoM 2 cm behind the axle": 'com_x_m = { dist = "choice", values = [-0.02] }\n',
+    "0.55 kg on the rear of the top plate": (
+        'payload_kg = { dist = "choice", values = [0.55] }\npayload_x_m = { dist = "choice", values = [-0.11] }\n'
+    ),
+}
+
+
+def _stand_up(tmp_path: Path, robot_keys: str):
+    f = tmp_path / "robot.toml"
+    f.write_text(
+        'description = "one robot with its load behind the axle"\nscenarios = ["s01_stand_up"]\nsamples = 1\n'
+        f"seed = 1\n[robot]\n{robot_keys}"
+    )
+    run = make_run(load_campaign(f), 0, "s01_stand_up")
+    return run_scenario(run.scenario, seed=run.imu_seed)
+
+
+@pytest.mark.parametrize("robot", list(ROBOTS))
+def test_a_robot_with_its_load_behind_the_axle_stands_up_and_hands_over(tmp_path: Path, robot: str):
+    result = _stand_up(tmp_path, ROBOTS[robot])
+    by_label = {c.label: c for c in result.criteria}
+    settle = by_label["balanced within 1.5 s"]
+    assert settle.passed, f"{robot}: balanced after {settle.value_text()}"
+    assert by_label["standing from 1.5 s on"].passed, f"{robot}: down again after 1.5 s"
+    mode = result.log.telemetry("mode")
+    reached = np.flatnonzero(mode == BALANCE)
+    assert len(reached) > 0, f"{robot}: the stand-up never handed over to Balance"
+    t_balance = float(result.log.time_s[reached[0]])
+    # the hand-over within the stand-up's own 1.5 s (the old test: 2.21 s for the payload, never for the CoM)
+    assert t_balance < 1.5, f"{robot}: Balance only at {t_balance:.2f} s"
+    assert np.all(mode[reached[0] :] == BALANCE), f"{robot}: left Balance after the hand-over"
