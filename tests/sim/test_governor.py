@@ -64,3 +64,57 @@ def test_the_sit_down_is_in_the_telemetry():
     off = np.flatnonzero(state == 4)[0]
     # one period of command latency, then nothing
     assert np.max(np.abs(log["torque_applied_nm"][off + 2 :])) <= 1e-3
+
+
+SPIN_WITH_LONG_LEGS = """
+description = "s22b's 50 rad/s yaw-rate step in place, the legs at the top of the robot's range"
+scene = "scene.xml"
+keyframe = "standing"
+duration_s = 7.0
+
+[[command]]
+t_s = 0.0
+enable = true
+
+[[command]]
+t_s = 0.3
+ramp_s = 0.5
+leg_length_m = {leg_m}
+
+[[command]]
+t_s = 1.5
+yaw_rate_rad_s = 50.0
+
+[[command]]
+t_s = 4.5
+yaw_rate_rad_s = 0.0
+
+[[criterion]]
+label = "no fall"
+metric = "fell"
+window_s = [0.0, 7.0]
+op = "=="
+threshold = false
+"""
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_a_spin_with_the_legs_extended_does_not_fall(tmp_path, seed: int):
+    """The spin's yaw-rate bound at the leg the robot has (governor.rs `yaw_rate_max_at`): bounded
+    at the standing leg only, the reference robot spun at 11.2 rad/s with its legs at the 0.27 m top
+    of its range fell (seed 3; |roll| 47-57 deg at seeds 0 and 3)."""
+    leg_m = wheelleg.RemoteMapper.config_dict(None)["leg_max_m"]  # the gain table's top (lqr_design/config.toml)
+    path = tmp_path / "spin_long_legs.toml"
+    path.write_text(SPIN_WITH_LONG_LEGS.format(leg_m=leg_m))
+    result = run_scenario(load_scenario(path), seed=seed)
+    log = result.log
+    spin = log.window(2.5, 4.5)
+    bound = log.telemetry("gov_yaw_rate_max_rad_s")[spin]
+    standing = run_scenario("s22b_governor_yaw_step", seed=0).log.telemetry("gov_yaw_rate_max_rad_s")
+    print(
+        f"seed {seed}: bound {bound.min():.2f}..{bound.max():.2f} rad/s (standing {standing.max():.2f}), "
+        f"|roll| {np.degrees(np.max(np.abs(log.telemetry('roll_rad')))):.1f} deg"
+    )
+    assert np.max(bound) < 0.8 * np.max(standing)
+    assert np.max(np.abs(log.telemetry("yaw_rate_ref_rad_s")[spin])) <= np.max(bound) * (1 + 1e-6)
+    assert not result.failures, result.report()

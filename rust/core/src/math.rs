@@ -134,6 +134,11 @@ pub fn sqrt(x: f32) -> f32 {
     libm::sqrtf(x)
 }
 
+/// x^y (libm's `powf`; the governor's leg-length fit, off the balance's path).
+pub fn powf(x: f32, y: f32) -> f32 {
+    libm::powf(x, y)
+}
+
 /// √(x² + y²) without intermediate overflow for the controller's magnitudes
 /// (lengths in m, forces in N: far below 1e19).
 pub fn hypot(x: f32, y: f32) -> f32 {

@@ -400,6 +400,14 @@ impl ControllerConfig {
                 // bigger held 10.0 rad/s (2.29) and grew a rocking at 10.5 (2.53) and
                 // 11.2 (2.88). 2.35 leaves the reference's bound as it is.
                 spin_gravity_ratio: 2.35,
+                // Longer legs: the reference robot at 0.25 m held 8 rad/s, fell at 9
+                // (Ω²·L/g 1.63 / 2.06); at 0.225 m fell at 10.1 (2.34); at its 0.27 m
+                // top, spun at 11.2 rad/s, fell (seed 3). (L0/L)² gives 8.1 rad/s at
+                // 0.225 m, 7.0 at 0.25, 6.2 at 0.27 (governor.rs).
+                spin_leg_exponent: 2.0,
+                // Slower than the spin's rocking of the legs (a few Hz), faster than
+                // the leg's ramp (0.2 m/s): 0.1 s.
+                spin_leg_filter_s: 0.1,
             },
             sitdown: SitDownConfig {
                 enabled: true,

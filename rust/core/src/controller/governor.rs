@@ -14,12 +14,19 @@
 //! rim-speed-bound 11.2 rad/s grew a forward rocking (wheel ±14 rad/s, roll 1.6°)
 //! until a wheel unloaded at the stop and spun past the motor's knee (s22b);
 //! at 10.0 rad/s it holds, with the same Ω²·h/g as the reference at 11.2.
+//! Longer legs lower the bound faster than Ω²·L/g alone: the reference robot
+//! at 0.25 m legs held 8 rad/s and fell at 9 (Ω²·L/g 1.63 / 2.06), at 0.225 m
+//! fell at 10.1 (2.34), and spun at its rim-speed bound with the legs at the
+//! 0.27 m top of its range fell (seed 3). So the spin's ratio is the standing
+//! leg's, scaled by (L0/L)^`spin_leg_exponent` for a leg L longer than L0
+//! (the mean of the measured legs, low-passed, or the commanded leg length if
+//! longer, so that extending during a spin slows the spin first).
 //! Every limit comes from the robot constants ([`RobotParams`]) and the tuning
 //! fractions of [`GovernorConfig`]; they are published in the telemetry.
 
-use super::filters::ramp;
+use super::filters::{ramp, LowPass};
 use super::telemetry::ChassisTelemetry;
-use crate::math::sqrt;
+use crate::math::{powf, sqrt};
 use crate::robot::RobotParams;
 
 /// The governor's tuning: fractions of the robot's physical limits (dimensionless
@@ -48,6 +55,13 @@ pub struct GovernorConfig {
     /// balance sees, which scales with the robot's size where the rim-speed
     /// bound does not.
     pub spin_gravity_ratio: f32,
+    /// A leg L longer than the standing L0 allows Ω²·L/g ≤ `spin_gravity_ratio`
+    /// · (L0/L)^`spin_leg_exponent` (dimensionless; 0: the standing bound at
+    /// every leg length).
+    pub spin_leg_exponent: f32,
+    /// Time constant of the low-pass on the measured legs' mean (s): the spin's
+    /// own rocking of the legs (±1 mm at the standing leg) does not cut the bound.
+    pub spin_leg_filter_s: f32,
 }
 
 /// The limits the governor derived from the robot (constant for one robot).
@@ -60,6 +74,14 @@ pub struct Envelope {
     /// Largest yaw rate (rad/s): the rim speed's turning in place, or the
     /// spin's `spin_gravity_ratio` where that is lower.
     pub yaw_rate_max_rad_s: f32,
+    /// The rim speed's yaw rate turning in place, b·ω = rim (rad/s).
+    pub rim_yaw_rate_max_rad_s: f32,
+    /// The spin's yaw-rate bound at the standing leg (rad/s).
+    pub spin_yaw_rate_standing_rad_s: f32,
+    /// The standing leg L0 the spin's bound is anchored at (m).
+    pub standing_l0_m: f32,
+    /// `GovernorConfig::spin_leg_exponent` (dimensionless, ≥ 0).
+    pub spin_leg_exponent: f32,
     /// Largest horizontal acceleration, the friction circle's radius (m/s²).
     pub friction_accel_m_s2: f32,
     /// Largest speed-ramp acceleration (m/s²).
@@ -96,11 +118,30 @@ impl Envelope {
             rim_speed_max_m_s: rim,
             speed_max_m_s: rim,
             yaw_rate_max_rad_s: pos(rim / b).min(spin),
+            rim_yaw_rate_max_rad_s: pos(rim / b),
+            spin_yaw_rate_standing_rad_s: spin,
+            standing_l0_m: pos(robot.standing_l0_m),
+            spin_leg_exponent: pos(cfg.spin_leg_exponent),
             friction_accel_m_s2: friction,
             accel_max_m_s2: accel,
             lateral_max_m_s2: pos(lateral_accel_limit_m_s2).min(friction),
             yaw_accel_max_rad_s2: pos(by_torque / b),
         }
+    }
+}
+
+impl Envelope {
+    /// Largest yaw rate (rad/s) with the legs at `leg_m` (m; non-finite or
+    /// shorter than the standing leg: the standing bound): ≤ `yaw_rate_max_rad_s`,
+    /// falling with the leg as Ω ∝ (L0/L)^((1 + exponent)/2).
+    pub fn yaw_rate_max_at(&self, leg_m: f32) -> f32 {
+        let l0 = self.standing_l0_m;
+        if !(leg_m.is_finite() && leg_m > l0 && l0 > 0.0) {
+            return self.yaw_rate_max_rad_s;
+        }
+        let spin = self.spin_yaw_rate_standing_rad_s * powf(l0 / leg_m, 0.5 * (1.0 + self.spin_leg_exponent));
+        let spin = if spin.is_finite() { spin.max(0.0) } else { 0.0 };
+        self.yaw_rate_max_rad_s.min(spin)
     }
 }
 
@@ -125,24 +166,42 @@ pub struct Governor {
     /// Limits of this robot.
     pub envelope: Envelope,
     yaw_rate_rad_s: f32,
+    /// Low-passed mean of the measured legs (m).
+    leg: LowPass,
     last: Governed,
 }
 
 impl Governor {
     /// A governor for these limits, at rest.
     pub fn new(envelope: Envelope) -> Governor {
-        Governor { envelope, yaw_rate_rad_s: 0.0, last: Governed::default() }
+        Governor { envelope, yaw_rate_rad_s: 0.0, leg: LowPass::default(), last: Governed::default() }
     }
 
     /// Back to rest, starting from the yaw rate `yaw_rate_rad_s` (rad/s).
     pub fn reset(&mut self, yaw_rate_rad_s: f32) {
         self.yaw_rate_rad_s = if yaw_rate_rad_s.is_finite() { yaw_rate_rad_s } else { 0.0 };
+        self.leg = LowPass::default();
+    }
+
+    /// The leg length the spin is bounded at (m): the low-passed `measured_leg_m`
+    /// (the legs' mean) or `commanded_leg_m` if longer; non-finite ones count as 0.
+    fn spin_leg_m(&mut self, cfg: &GovernorConfig, measured_leg_m: f32, commanded_leg_m: f32, dt_s: f32) -> f32 {
+        let finite = |x: f32| if x.is_finite() { x.max(0.0) } else { 0.0 };
+        let tau_s = finite(cfg.spin_leg_filter_s);
+        let measured = self.leg.update(finite(measured_leg_m), tau_s, finite(dt_s));
+        if !measured.is_finite() {
+            self.leg = LowPass::default(); // (τ = dt = 0) a NaN never stays in the filter
+        }
+        finite(measured).max(finite(commanded_leg_m))
     }
 
     /// Governs the operator's `speed_m_s` and `yaw_rate_rad_s` (any f32; a
     /// non-finite one counts as 0) given the speed reference `v_ref_m_s` the ramp
-    /// is at, for one period of `dt_s`. The result's speed and yaw rate keep the
-    /// ratio the operator asked for (the path's curvature) where they are cut.
+    /// is at, for one period of `dt_s`, with the legs measured at `legs_m.0`
+    /// (their mean) and commanded to `legs_m.1` (m). The result's speed and yaw
+    /// rate keep the ratio the operator asked for (the path's curvature) where
+    /// they are cut.
+    #[allow(clippy::too_many_arguments)]
     pub fn update(
         &mut self,
         cfg: &GovernorConfig,
@@ -150,9 +209,12 @@ impl Governor {
         speed_m_s: f32,
         yaw_rate_rad_s: f32,
         v_ref_m_s: f32,
+        legs_m: (f32, f32),
         dt_s: f32,
     ) -> Governed {
-        let env = self.envelope;
+        let mut env = self.envelope;
+        let leg_m = self.spin_leg_m(cfg, legs_m.0, legs_m.1, dt_s);
+        env.yaw_rate_max_rad_s = env.yaw_rate_max_at(leg_m);
         let finite = |x: f32| if x.is_finite() { x } else { 0.0 };
         let (mut v, mut w) = (finite(speed_m_s), finite(yaw_rate_rad_s));
         let mut limited = false;
@@ -219,6 +281,9 @@ mod tests {
     use crate::controller::ControllerConfig;
     use proptest::prelude::*;
 
+    /// The reference robot's legs at its standing length, measured and commanded (m).
+    const STANDING: (f32, f32) = (crate::gains::ROBOT.standing_l0_m, crate::gains::ROBOT.standing_l0_m);
+
     fn governor(enabled: bool) -> (GovernorConfig, Governor, f32) {
         let c = ControllerConfig::default();
         let g = GovernorConfig { enabled, ..c.governor };
@@ -277,23 +342,86 @@ mod tests {
         assert!((b.yaw_rate_max_rad_s - spin).abs() < 1e-4 && spin < a.yaw_rate_max_rad_s);
         assert_eq!(b.rim_speed_max_m_s, k * a.rim_speed_max_m_s);
         let mut gov = Governor::new(b);
-        let mut out = gov.update(&g, big.half_track_m, 0.0, 50.0, 0.0, 0.002);
+        let mut out = gov.update(&g, big.half_track_m, 0.0, 50.0, 0.0, (big.standing_l0_m, big.standing_l0_m), 0.002);
         for _ in 0..500 {
-            out = gov.update(&g, big.half_track_m, 0.0, 50.0, 0.0, 0.002);
+            out = gov.update(&g, big.half_track_m, 0.0, 50.0, 0.0, (big.standing_l0_m, big.standing_l0_m), 0.002);
         }
         assert!(out.limited && (out.yaw_rate_rad_s - spin).abs() < 1e-4);
         assert!((out.yaw_rate_max_rad_s - spin).abs() < 1e-4);
     }
 
     #[test]
+    fn the_spin_bound_falls_with_the_leg_length() {
+        let c = ControllerConfig::default();
+        let (g, r) = (c.governor, c.robot);
+        let (l0, top) = (r.standing_l0_m, c.gains.l0_max_m);
+        let (_, gov, _) = governor(true);
+        let e = gov.envelope;
+        // At the standing leg (and below) the reference robot keeps its rim-speed bound.
+        assert_eq!(e.yaw_rate_max_at(l0), e.yaw_rate_max_rad_s);
+        assert_eq!(e.yaw_rate_max_at(c.gains.l0_min_m), e.yaw_rate_max_rad_s);
+        assert!((e.yaw_rate_max_rad_s - e.rim_yaw_rate_max_rad_s).abs() < 1e-6);
+        // Longer: strictly lower, Ω²·L/g = ratio·(L0/L)^exponent once the spin binds.
+        let mut last = e.yaw_rate_max_rad_s;
+        for i in 1..=16 {
+            let leg = l0 + (top - l0) * i as f32 / 16.0;
+            let w = e.yaw_rate_max_at(leg);
+            assert!(w < last, "{leg} m: {w} rad/s, not below {last}");
+            last = w;
+        }
+        let ratio = last * last * top / r.gravity_m_s2;
+        let fit = g.spin_gravity_ratio * powf(l0 / top, g.spin_leg_exponent);
+        assert!((ratio - fit).abs() < 1e-4 * fit, "{ratio} vs {fit}");
+        // Below what the reference robot fell at with 0.25 m legs (9 rad/s) from 0.25 m on.
+        assert!(e.yaw_rate_max_at(0.25) < 8.0 && last < 8.0);
+        for bad in [f32::NAN, f32::INFINITY, -1.0, 0.0] {
+            assert_eq!(e.yaw_rate_max_at(bad), e.yaw_rate_max_rad_s);
+        }
+    }
+
+    #[test]
+    fn extending_the_legs_slows_the_spin() {
+        let (cfg, mut gov, b) = governor(true);
+        let c = ControllerConfig::default();
+        let (l0, top) = (c.robot.standing_l0_m, c.gains.l0_max_m);
+        let e = gov.envelope;
+        let dt = 0.002;
+        let mut out = gov.update(&cfg, b, 0.0, 50.0, 0.0, (l0, l0), dt);
+        for _ in 0..1000 {
+            out = gov.update(&cfg, b, 0.0, 50.0, 0.0, (l0, l0), dt);
+        }
+        assert!((out.yaw_rate_rad_s - e.yaw_rate_max_rad_s).abs() < 1e-4);
+        // The legs still standing, the command at the top: the spin slows before they move.
+        for _ in 0..1000 {
+            out = gov.update(&cfg, b, 0.0, 50.0, 0.0, (l0, top), dt);
+        }
+        assert!((out.yaw_rate_rad_s - e.yaw_rate_max_at(top)).abs() < 1e-4);
+        assert!((out.yaw_rate_max_rad_s - e.yaw_rate_max_at(top)).abs() < 1e-4);
+        // The legs reach the top; commanded back to standing, they are still there:
+        // still the top's bound.
+        for _ in 0..1000 {
+            gov.update(&cfg, b, 0.0, 50.0, 0.0, (top, top), dt);
+        }
+        out = gov.update(&cfg, b, 0.0, 50.0, 0.0, (top, l0), dt);
+        assert!((out.yaw_rate_rad_s - e.yaw_rate_max_at(top)).abs() < 1e-3);
+        // A measured rocking of ±1 mm about the standing leg, one period each: filtered out.
+        let mut gov = Governor::new(e);
+        for i in 0..2000 {
+            let leg = l0 + if i % 50 < 25 { 0.001 } else { -0.001 };
+            out = gov.update(&cfg, b, 0.0, 50.0, 0.0, (leg, l0), dt);
+        }
+        assert!(out.yaw_rate_rad_s > 0.99 * e.yaw_rate_max_rad_s);
+    }
+
+    #[test]
     fn a_big_step_is_cut_to_the_envelope_keeping_the_curvature() {
         let (cfg, mut gov, b) = governor(true);
-        let out = gov.update(&cfg, b, 3.0, 0.0, 0.0, 0.002);
+        let out = gov.update(&cfg, b, 3.0, 0.0, 0.0, STANDING, 0.002);
         assert!(out.limited);
         assert!((out.speed_m_s - gov.envelope.speed_max_m_s).abs() < 1e-5);
-        let mut out = gov.update(&cfg, b, 2.0, 20.0, 0.0, 0.002);
+        let mut out = gov.update(&cfg, b, 2.0, 20.0, 0.0, STANDING, 0.002);
         for _ in 0..1000 {
-            out = gov.update(&cfg, b, 2.0, 20.0, out.speed_m_s, 0.002);
+            out = gov.update(&cfg, b, 2.0, 20.0, out.speed_m_s, STANDING, 0.002);
         }
         assert!((out.yaw_rate_rad_s / out.speed_m_s - 10.0).abs() < 1e-3);
         assert!(out.speed_m_s.abs() + b * out.yaw_rate_rad_s.abs() <= gov.envelope.rim_speed_max_m_s * 1.0001);
@@ -303,10 +431,10 @@ mod tests {
     fn off_it_is_the_old_friction_circle_and_ramp() {
         let (cfg, mut gov, b) = governor(false);
         let c = ControllerConfig::default();
-        let out = gov.update(&cfg, b, 3.0, 0.0, 0.0, 0.002);
+        let out = gov.update(&cfg, b, 3.0, 0.0, 0.0, STANDING, 0.002);
         assert_eq!((out.speed_m_s, out.yaw_rate_rad_s, out.limited), (3.0, 0.0, false));
         assert_eq!(out.accel_max_m_s2, c.accel_limit_m_s2);
-        let out = gov.update(&cfg, b, 2.0, 8.0, 0.0, 0.002);
+        let out = gov.update(&cfg, b, 2.0, 8.0, 0.0, STANDING, 0.002);
         assert!(((out.speed_m_s * out.yaw_rate_rad_s) - c.lateral_accel_limit_m_s2).abs() < 1e-4);
     }
 
@@ -327,7 +455,7 @@ mod tests {
             let mut w_prev = 0.0f32;
             let dt = 0.002;
             for (v, w) in cmds {
-                let out = gov.update(&cfg, b, v, w, v_ref, dt);
+                let out = gov.update(&cfg, b, v, w, v_ref, STANDING, dt);
                 for x in [out.speed_m_s, out.yaw_rate_rad_s, out.accel_max_m_s2, out.yaw_rate_max_rad_s] {
                     prop_assert!(x.is_finite());
                 }

@@ -825,7 +825,9 @@ impl Controller {
     fn references(&mut self, input: &LawInput<'_>) -> Refs {
         let cfg = self.cfg;
         let LawInput { cmd, att, legs, v_est_m_s: v_est, dt_s } = *input;
-        let w_cmd = self.speed_reference(cmd, v_est, dt_s);
+        // governor hook: the spin's bound at the legs' mean length, or the commanded one if longer.
+        let legs_m = (0.5 * (legs[0].pose.l0_m + legs[1].pose.l0_m), cmd.leg_length_m.min(cfg.gains.l0_max_m));
+        let w_cmd = self.speed_reference(cmd, v_est, legs_m, dt_s);
         let pitch_ref_rad = self.pitch_reference(cmd, att, dt_s);
         // delay (#17): the speed loop's integral (estimator::TravelBias) — learns on the ground only.
         let on_ground = self.contact_est.iter().all(|e| e.grounded) && !self.jump.in_flight();
@@ -898,7 +900,8 @@ impl Controller {
     /// Speed and yaw-rate commands through the friction circle, and the speed
     /// reference's ramp (or, while the wheels slip, the body's speed). Returns
     /// the yaw-rate command after the friction circle (rad/s).
-    fn speed_reference(&mut self, cmd: &Command, v_est_m_s: f32, dt_s: f32) -> f32 {
+    /// `legs_m`: the legs' measured mean and commanded length (m), for the governor.
+    fn speed_reference(&mut self, cmd: &Command, v_est_m_s: f32, legs_m: (f32, f32), dt_s: f32) -> f32 {
         let cfg = &self.cfg;
         // governor hook: speed, yaw rate, v·ω and acceleration cut to the envelope (governor.rs).
         let gov = self.governor.update(
@@ -907,6 +910,7 @@ impl Controller {
             cmd.speed_m_s,
             cmd.yaw_rate_rad_s,
             self.v_ref_m_s,
+            legs_m,
             dt_s,
         );
         let (v_cmd, w_cmd) = (gov.speed_m_s, gov.yaw_rate_rad_s);
