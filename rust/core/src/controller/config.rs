@@ -2,13 +2,14 @@
 
 use super::attitude_aid::AttitudeAidConfig; // attitude aid
 use super::contact::ContactConfig;
-use super::edge::{edge_hip_poses, EdgeConfig};
+use super::edge::{edge_hip_poses, EdgeConfig, EdgeScale};
 use super::estimator::{TravelBiasConfig, VelocityEstimatorConfig};
 use super::filters::Pid;
 use super::governor::GovernorConfig;
 use super::io::MotorMap;
 use super::jump::JumpConfig;
 use super::sitdown::{device_bit, SitDownConfig};
+use super::traction::TractionConfig; // bumps (#17)
 use crate::devices::{Device, DeviceConfig, MonitorConfig, WarningLevel};
 use crate::gains::{GAINS, ROBOT};
 use crate::robot::RobotParams;
@@ -199,6 +200,11 @@ pub struct ControllerConfig {
     // -- delay (#17): robustness to the robot it is on --
     /// The speed loop's integral on the steady travel error (CoM offset, mass error).
     pub travel_bias: TravelBiasConfig,
+    // ---- bumps (#17): traction on low-friction floors ----
+    /// Each wheel's torque within the grip its load allows, once a slip has
+    /// shown what the floor holds (`traction.rs`).
+    pub traction: TractionConfig,
+    // ---- end of the bumps block ----
 }
 
 /// The robot the mass-dependent PIDs were tuned on (the reference robot), and
@@ -358,10 +364,16 @@ impl ControllerConfig {
             // -- ownrobot (#20): the edge push/tuck hip angles from the robot's five-bar --
             jump: {
                 let (push_phi_rad, tuck_phi_rad) = edge_hip_poses(&robot.five_bar, gains.l0_min_m, gains.l0_max_m);
-                JumpConfig { push_phi_rad, tuck_phi_rad, ..JumpConfig::for_leg_range(gains.l0_min_m, gains.l0_max_m) }
+                let jc = JumpConfig {
+                    push_phi_rad,
+                    tuck_phi_rad,
+                    ..JumpConfig::for_leg_range(gains.l0_min_m, gains.l0_max_m)
+                };
+                // edges (#20): the push's timing, speed window and gains on this robot's scale
+                EdgeScale::of(&robot).push(jc)
             },
             law: LawConfig::DEFAULT,
-            edge: EdgeConfig::DEFAULT,
+            edge: EdgeScale::of(&robot).machine(EdgeConfig::DEFAULT), // edges (#20)
             attitude_aid: AttitudeAidConfig::default(),
             // ---- governor block ----
             governor: GovernorConfig {
@@ -383,6 +395,11 @@ impl ControllerConfig {
                 friction_fraction: 0.7,
                 // A hard turn must still leave some braking: 40 % of the bound.
                 min_accel_fraction: 0.4,
+                // The reference robot spins at its rim-speed bound, 11.2 rad/s, with
+                // Ω²·L0/g = 2.30 at its 0.18 m standing leg and holds; a robot 1.25x
+                // bigger held 10.0 rad/s (2.29) and grew a rocking at 10.5 (2.53) and
+                // 11.2 (2.88). 2.35 leaves the reference's bound as it is.
+                spin_gravity_ratio: 2.35,
             },
             sitdown: SitDownConfig {
                 enabled: true,
@@ -424,6 +441,7 @@ impl ControllerConfig {
             },
             // -- delay (#17) --
             travel_bias: TravelBiasConfig::default(),
+            traction: TractionConfig::DEFAULT, // bumps (#17)
         }
     }
 }
@@ -454,10 +472,8 @@ mod for_robot_tests {
         assert_eq!((c.limits.hip_torque_nm, c.limits.wheel_torque_nm), (9.0, 4.0));
         assert_eq!(c.split_ref_l0_m, 0.15);
         let (push, tuck) = edge_hip_poses(&robot.five_bar, 0.09, 0.21);
-        assert_eq!(
-            c.jump,
-            JumpConfig { push_phi_rad: push, tuck_phi_rad: tuck, ..JumpConfig::for_leg_range(0.09, 0.21) }
-        );
+        let jc = JumpConfig { push_phi_rad: push, tuck_phi_rad: tuck, ..JumpConfig::for_leg_range(0.09, 0.21) };
+        assert_eq!(c.jump, EdgeScale::of(&robot).push(jc), "edges (#20): the push's timing and gains too");
         assert_ne!(push, JumpConfig::default().push_phi_rad, "the push follows the leg range");
         assert_eq!(c.jump.crouch_l0_m, 0.09);
     }

@@ -21,6 +21,7 @@ pub mod jump;
 pub mod mode;
 pub mod sitdown;
 pub mod telemetry;
+pub mod traction; // bumps (#17): wheel torque within the floor's grip
 
 pub use config::ControllerConfig;
 pub use edge::{EdgeConfig, EdgeEvent, EdgeState};
@@ -38,6 +39,7 @@ use core::f32::consts::FRAC_PI_2;
 use edge::{EdgeInput, EdgeMachine};
 use estimator::{attitude, Attitude, TravelBias, VelocityEstimator};
 use filters::{clamp, ramp, wrap_pi, Pid, PidState};
+use traction::Traction; // bumps (#17)
 
 /// Largest accepted control period (s); anything longer is a stalled loop.
 pub const MAX_DT_S: f32 = 0.1;
@@ -170,6 +172,8 @@ pub struct Controller {
     sitdown: sitdown::SitDown,
     /// dlqr hook: the commands of the last periods, the delay-aware LQR's state (input_history.rs).
     input_history: input_history::InputHistory,
+    /// bumps (#17): each wheel's slip and the floor's friction as found (traction.rs).
+    traction: Traction,
 }
 
 impl Default for Controller {
@@ -222,6 +226,7 @@ impl Controller {
             )),
             sitdown: sitdown::SitDown::default(),                  // sitdown hook
             input_history: input_history::InputHistory::default(), // dlqr hook
+            traction: Traction::new(&cfg.traction),                // bumps (#17)
         }
     }
 
@@ -458,7 +463,8 @@ impl Controller {
         if self.update_tip(&est.att, &est.legs, dt_s) {
             self.mode = self.mode.on(Event::Tipped);
         }
-        self.update_jump(cmd.jump, &est.legs, (est.att.pitch_rad, est.v_est_m_s), dt_s);
+        let motion = (est.att.pitch_rad, est.att.pitch_rate_rad_s, est.v_est_m_s);
+        self.update_jump(cmd.jump, &est.legs, motion, dt_s);
     }
 
     /// sitdown hook: leaving StandUp/Balance for Disabled or a Fault that leaves
@@ -560,7 +566,11 @@ impl Controller {
         c.sitdown_state = f32::from(self.sitdown.state().code()); // sitdown hook
         c.sitdown_time_s = self.sitdown.time_s(); // sitdown hook
         c.travel_bias_m_s = self.travel_bias.bias_m_s; // estimation (#17)
-        for (((t, l), h), e) in tel.legs.iter_mut().zip(&est.legs).zip(hip).zip(&self.contact_est) {
+        c.traction_mu = self.traction.mu; // bumps (#17)
+        for ((((t, l), h), e), slip) in
+            tel.legs.iter_mut().zip(&est.legs).zip(hip).zip(&self.contact_est).zip(self.traction.slip_m_s)
+        {
+            t.wheel_slip_m_s = slip; // bumps (#17)
             t.support_n = e.support_n;
             t.wheel_accel_up_m_s2 = e.wheel_accel_up_m_s2;
             t.grounded = f32::from(u8::from(e.grounded));
@@ -659,9 +669,9 @@ impl Controller {
 
     /// Advances the jump machine: a request is honoured only when balancing
     /// with both wheels down; leaving balance aborts the jump.
-    /// `pitch_speed`: body pitch (rad) and forward speed estimate (m/s).
-    fn update_jump(&mut self, request: bool, legs: &[Option<LegState>; 2], pitch_speed: (f32, f32), dt_s: f32) {
-        let (pitch_rad, speed_m_s) = pitch_speed;
+    /// `motion`: body pitch (rad), pitch rate (rad/s) and forward speed estimate (m/s).
+    fn update_jump(&mut self, request: bool, legs: &[Option<LegState>; 2], motion: (f32, f32, f32), dt_s: f32) {
+        let (pitch_rad, pitch_rate_rad_s, speed_m_s) = motion;
         let edge = request && !self.prev_jump;
         self.prev_jump = request;
         let (jc, law) = (self.cfg.jump, self.cfg.law);
@@ -687,7 +697,8 @@ impl Controller {
                 JumpState::Crouch
                     if (jc.crouch_done(l0, law.crouch_done_tol_m, &legs.map(|l| l.map_or(0.0, |l| l.dl0_m_s)))
                         && settled(legs, jc.settle_theta_rad, law.settle_horizon_s, jc.settle_max_lean_rad)
-                        && (speed_m_s - self.v_ref_m_s).abs() < jc.settle_speed_m_s)
+                        && (speed_m_s - self.v_ref_m_s).abs() < jc.settle_speed_m_s
+                        && pitch_rate_rad_s.abs() < jc.settle_pitch_rate_rad_s) // jump (#17)
                         || t > jc.crouch_timeout_s =>
                 {
                     // jump (#17): a crouch that timed out thrusts only from a pose
@@ -712,14 +723,17 @@ impl Controller {
                 _ => None,
             }
         };
+        // jump (#17): the legs' angle to the body at lift-off, before the extension stop's jolt
+        if self.jump == JumpState::Thrust && l0 < jc.thrust_end_l0_m - jc.liftoff_margin_m {
+            let n = legs.iter().flatten().count().max(1) as f32;
+            self.takeoff.thrust_end_rad = legs.iter().flatten().map(|l| l.theta_rad + pitch_rad).sum::<f32>() / n;
+        }
         if let Some(e) = event {
             let next = self.jump.on(e);
             if next == JumpState::Thrust && self.jump != JumpState::Thrust {
                 // jump (#17): where the wheels stand under the centre of mass, for the landing
                 let poses = legs.map(|l| l.map_or((1.0, 0.0), |l| (l.pose.l0_m, l.theta_rad)));
                 self.takeoff = jump::Takeoff::new(&poses, pitch_rad, speed_m_s);
-            }
-            if next == JumpState::Retract && self.jump == JumpState::Thrust {
                 let n = legs.iter().flatten().count().max(1) as f32;
                 self.takeoff.thrust_end_rad = legs.iter().flatten().map(|l| l.theta_rad + pitch_rad).sum::<f32>() / n;
             }
@@ -747,6 +761,7 @@ impl Controller {
         self.pitch_trim = PidState::default();
         self.travel_bias.reset(); // delay (#17)
         self.governor.reset(0.0); // governor hook
+        self.traction.reset(&self.cfg.traction); // bumps (#17)
     }
 
     /// Stand-up from any pose (lying: legs folded, body on its bumper): the
@@ -788,6 +803,7 @@ impl Controller {
     /// terms, through VMC.
     fn balance(&mut self, input: &LawInput<'_>, out: LawOutput<'_>) {
         let refs = self.references(input);
+        self.update_traction(input); // bumps (#17): slip and the floor's grip (traction.rs)
         let LawOutput { hip, wheel, tel } = out;
         let grounded = self.contact_est.map(|e| e.grounded);
         let mut pids = self.leg_pid;
@@ -799,6 +815,7 @@ impl Controller {
             }
         }
         self.leg_pid = pids;
+        self.traction.record(*wheel); // bumps (#17)
         let c = &mut tel.chassis;
         c.yaw_rate_ref_rad_s = refs.yaw_rate_ref_rad_s;
         c.pitch_ref_rad = refs.pitch_ref_rad;
@@ -818,7 +835,9 @@ impl Controller {
         // delay (#17): the speed loop's integral (estimator::TravelBias) — learns on the ground only.
         let on_ground = self.contact_est.iter().all(|e| e.grounded) && !self.jump.in_flight();
         // estimation (#17): and not in a jump (its crouch and landing are no offset to learn)
-        let learn = self.mode == Mode::Balance && on_ground && !self.velocity.slip && self.jump == JumpState::Idle;
+        // (jump #17: its cooldown is balancing as any other, 0.8 of s13's every 2.5 s)
+        let jump_calm = matches!(self.jump, JumpState::Idle | JumpState::Cooldown);
+        let learn = self.mode == Mode::Balance && on_ground && !self.velocity.slip && jump_calm;
         let bias = self.travel_bias.update(&cfg.travel_bias, v_est - self.v_ref_m_s, self.v_ref_m_s, learn, dt_s);
         let x_err_m = clamp(self.x_m - self.x_ref_m, cfg.law.max_x_error_m);
         // Yaw: hold the integrated heading; differential wheel torque (right +).
@@ -858,6 +877,29 @@ impl Controller {
             turn_df_n: turn_df,
             split_nm: split,
         }
+    }
+
+    /// bumps (#17): each wheel's rim speed against its axle's speed from the body, and
+    /// the floor's friction from a loaded wheel that slipped (traction.rs). Learns only
+    /// while balancing with both wheels settled on the ground.
+    fn update_traction(&mut self, input: &LawInput<'_>) {
+        let cfg = &self.cfg;
+        let b = cfg.robot.half_track_m;
+        let mut wheels = [traction::WheelInput::default(); 2];
+        for (((w, l), e), side) in wheels.iter_mut().zip(input.legs).zip(&self.contact_est).zip([-1.0f32, 1.0]) {
+            *w = traction::WheelInput {
+                rim_m_s: l.wheel_m_s,
+                axle_m_s: input.v_est_m_s - l.hip_rel_m_s + side * b * input.att.yaw_rate_rad_s,
+                load_n: e.support_n,
+            };
+        }
+        let active = self.mode == Mode::Balance
+            && self.contact_est.iter().all(|e| e.grounded)
+            && self.jump == JumpState::Idle
+            && self.edge.state() == EdgeState::Ground
+            && !self.sitdown.active();
+        let weight_n = cfg.robot.total_mass_kg * cfg.robot.gravity_m_s2;
+        self.traction.update(&cfg.traction, &wheels, active, weight_n, cfg.robot.wheel_radius_m, input.dt_s);
     }
 
     /// Speed and yaw-rate commands through the friction circle, and the speed
@@ -982,13 +1024,19 @@ impl Controller {
         // jump (#17): the thrust pushes the ground vertically (jump::JumpConfig::thrust)
         // on top of the leg-angle and pitch terms (the travel terms left out, as for the wheel).
         let (f_thrust, tp_thrust) = if thrust {
-            cfg.jump.thrust(
+            let (f, tp) = cfg.jump.thrust(
                 &l.jacobian,
                 l.pose.l0_m,
                 l.theta_rad,
                 cfg.limits.hip_torque_nm,
                 cfg.law.thrust_torque_margin,
-            )
+            );
+            // jump (#17): the legs extend together (JumpConfig::thrust_sync)
+            let sync = input
+                .legs
+                .get(1 - index.min(1))
+                .map_or(1.0, |other| cfg.jump.thrust_sync(l.pose.l0_m - other.pose.l0_m, l.dl0_m_s - other.dl0_m_s));
+            (sync * f, sync * tp)
         } else {
             (0.0, 0.0)
         };
@@ -1036,10 +1084,13 @@ impl Controller {
             // run at up to 1.2 m/s to catch it). 60 ms of thrust is no time to
             // correct travel anyway; the landing holds where it lands.
             t_lqr - terms[0][2] - terms[0][3] + side * refs.t_yaw_nm
-        } else if self.velocity.slip {
-            cfg.slip_torque_scale * (t_lqr + side * refs.t_yaw_nm)
         } else {
-            t_lqr + side * refs.t_yaw_nm
+            // bumps (#17): within the grip this wheel's load allows, the balance first (traction.rs)
+            let scale = if self.velocity.slip { cfg.slip_torque_scale } else { 1.0 };
+            let load_n = self.contact_est.get(index).map_or(0.0, |e| e.support_n);
+            let cap_nm = self.traction.cap_nm(&cfg.traction, load_n, cfg.robot.wheel_radius_m);
+            let spinning = self.traction.spinning.get(index).copied().unwrap_or(false);
+            Traction::wheel_torque(scale, t_lqr, side * refs.t_yaw_nm, cap_nm, spinning)
         };
 
         t.l0_ref_m = l0_ref;
@@ -1081,7 +1132,13 @@ impl Controller {
             // jump (#17): held to the body at the angle that lands at the balanced lean
             let theta_air = if self.jump.in_flight() {
                 let t_s = if self.jump == JumpState::Retract { self.jump_time_s } else { jc.retract_s };
-                self.takeoff.flight_target_rad(t_s, jc.retract_s, jc.land_l0_m, jc.land_max_lean_ratio)
+                self.takeoff.flight_target_walked_rad(
+                    t_s,
+                    jc.retract_s,
+                    jc.land_l0_m,
+                    jc.land_max_lean_ratio,
+                    jc.flight_walk,
+                )
             } else {
                 jc.fall_theta_rad
             };
