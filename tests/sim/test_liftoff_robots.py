@@ -26,8 +26,8 @@ def _figure(sample: int, label: str):
 # sample: worst lift-off latency of the five take-offs, before the wheel's rise was watched in the
 # thrust (ContactConfig::rise_speed_m_s) -> after (bound 0.02 s):
 #    8 (3.0 ms of latency, no pushes): 0.070 s -> 0.014 s  (the force estimate sat at 4-8 N, above 3 N)
-#   10 (5.5 ms, payload 0.79 kg):      0.086 s -> 0.018 s
-@pytest.mark.parametrize("sample", [8, 10])
+#   23 (4.6 ms, no pushes):            0.024 s -> 0.012 s  (all three late take-offs 24 ms)
+@pytest.mark.parametrize("sample", [8, 23])
 def test_a_jumps_take_off_is_seen_within_20_ms(sample: int):
     latency, run = _figure(sample, "lift-off detection latency")
     assert latency.value <= 0.02, f"sample {sample}: lift-off seen after {latency.value_text()} ({run.params})"
