@@ -199,6 +199,25 @@ pub struct ControllerConfig {
     // -- delay (#17): robustness to the robot it is on --
     /// The speed loop's integral on the steady travel error (CoM offset, mass error).
     pub travel_bias: TravelBiasConfig,
+    // -- rest (#17): balancing at rest on the robot it is on --
+    /// The pitch trim's settling after the stand-up, at rest.
+    pub trim_settle: TrimSettleConfig,
+}
+
+/// rest (#17): the pitch trim learns the pitch a robot balances at (CoM offset,
+/// payload) fast for a while after the stand-up, standing still, and slowly from then
+/// on. At its slow rate (`pitch_trim_pid.ki`, 0.5/s) a campaign robot took 2-3 s to
+/// find its balance from the keyframe: a 0.5-1° pitch swing that made s02's pitch RMS
+/// (0.15-0.22° on 22 % of the robots, 0.02-0.09° once settled). Fast all the time it
+/// would wind up in every acceleration and every push (a push at rest needs the same lean as a
+/// CoM offset: only the time tells them apart, the offset is there from the start).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrimSettleConfig {
+    /// The trim's integral gain while settling (1/s).
+    pub ki_per_s: f32,
+    /// How long after the stand-up it settles (s); the first command to do anything but
+    /// stand still (drive, turn, a pitch set point, a jump) ends it.
+    pub settle_s: f32,
 }
 
 /// The robot the mass-dependent PIDs were tuned on (the reference robot), and
@@ -424,6 +443,10 @@ impl ControllerConfig {
             },
             // -- delay (#17) --
             travel_bias: TravelBiasConfig::default(),
+            // -- rest (#17): 8x the trim's rate for 1.5 s: the take-over second and half as much
+            // again, over before s08b's push at 2 s (learnt, it leant against the push: 1.65-1.7° of tip
+            // instead of the LQR's 2.05° that s08b asks for) --
+            trim_settle: TrimSettleConfig { ki_per_s: 4.0, settle_s: 1.5 },
         }
     }
 }

@@ -152,6 +152,8 @@ pub struct Controller {
     split_pid: PidState,
     pitch_trim: PidState,
     travel_bias: TravelBias, // delay (#17): the speed loop's integral
+    /// rest (#17): what is left of the pitch trim's settling (s, config TrimSettleConfig).
+    trim_settle_left_s: f32,
     contact: [LegContact; 2],
     contact_est: [ContactEstimate; 2],
     jump: JumpState,
@@ -203,6 +205,7 @@ impl Controller {
             split_pid: PidState::default(),
             pitch_trim: PidState::default(),
             travel_bias: TravelBias::default(), // delay (#17)
+            trim_settle_left_s: 0.0,            // rest (#17)
             contact: [LegContact::default(); 2],
             contact_est: [ContactEstimate::default(); 2],
             jump: JumpState::Idle,
@@ -737,6 +740,7 @@ impl Controller {
         self.split_pid = PidState::default();
         self.pitch_trim = PidState::default();
         self.travel_bias.reset(); // delay (#17)
+        self.trim_settle_left_s = self.cfg.trim_settle.settle_s; // rest (#17)
         self.governor.reset(0.0); // governor hook
     }
 
@@ -888,8 +892,22 @@ impl Controller {
         // whatever the flight made it (a drop's ~0.5 s nose-up spin wound it to
         // several degrees nose-down, which took 2 s to leak out after landing).
         let on_ground = self.contact_est.iter().all(|e| e.grounded) && !self.jump.in_flight();
+        // rest (#17): settling after the stand-up, standing still, the trim learns fast.
+        // (The clock starts at the stand-up and runs in Balance; the first command to do
+        // anything else ends it: a drive, a turn, a pitch set point, a jump.)
+        let at_rest = self.v_ref_m_s == 0.0
+            && cmd.yaw_rate_rad_s == 0.0
+            && pitch_target == 0.0
+            && !cmd.jump
+            && self.jump == JumpState::Idle;
+        if self.mode == Mode::Balance {
+            self.trim_settle_left_s = if at_rest { (self.trim_settle_left_s - dt_s).max(0.0) } else { 0.0 };
+        }
+        let settling = self.mode == Mode::Balance && at_rest && self.trim_settle_left_s > 0.0;
+        let trim_pid =
+            if settling { Pid { ki: cfg.trim_settle.ki_per_s, ..cfg.pitch_trim_pid } } else { cfg.pitch_trim_pid };
         let trim = if self.mode == Mode::Balance && on_ground {
-            cfg.pitch_trim_pid.update(&mut self.pitch_trim, pitch_target - att.pitch_rad, 0.0, dt_s).out
+            trim_pid.update(&mut self.pitch_trim, pitch_target - att.pitch_rad, 0.0, dt_s).out
         } else if self.mode == Mode::Balance {
             cfg.pitch_trim_pid.update(&mut self.pitch_trim, 0.0, 0.0, dt_s).out
         } else {

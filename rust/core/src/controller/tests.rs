@@ -552,3 +552,34 @@ fn the_law_feeds_back_its_own_last_commands_with_the_history_gains() {
     let t = step(&mut c, &f, &enabled(), 0.5 * DT).1;
     assert_eq!((t.legs[0].t_history_nm, t.legs[1].tp_history_nm), (0.0, 0.0), "not at the design period");
 }
+
+/// rest (#17): how far the pitch reference moves in 0.25 s standing 0.01 rad off its set point.
+fn trim_step_rad(c: &mut Controller, f: &SensorFrame) -> f32 {
+    let mut tilted = *f;
+    tilted.imu.quat_wxyz = [libm::cosf(-0.005), 0.0, libm::sinf(-0.005), 0.0]; // 0.01 rad nose-up
+    let (_, before) = run(c, &tilted, &enabled(), 1);
+    let (_, after) = run(c, &tilted, &enabled(), 125);
+    (after.chassis.pitch_ref_rad - before.chassis.pitch_ref_rad).abs()
+}
+
+#[test]
+fn the_pitch_trim_settles_fast_after_the_stand_up_then_slowly() {
+    let settle = ControllerConfig::default().trim_settle;
+    let slow_ki = ControllerConfig::default().pitch_trim_pid.ki;
+    // 1 s after the stand-up, standing still: the settling rate.
+    let mut c = Controller::default();
+    let f = rolling(&mut c, 0.0);
+    let fast = trim_step_rad(&mut c, &f);
+    assert!((fast - settle.ki_per_s * 0.01 * 0.25).abs() < 0.1 * fast, "settling: {fast} rad in 0.25 s");
+    // Past the settling time: the slow rate.
+    run(&mut c, &f, &enabled(), (settle.settle_s / DT) as usize);
+    let slow = trim_step_rad(&mut c, &f);
+    assert!((slow - slow_ki * 0.01 * 0.25).abs() < 0.1 * slow, "settled: {slow} rad in 0.25 s");
+    // A drive command ends the settling, also when the robot is still again within its time.
+    let mut c = Controller::default();
+    let f = rolling(&mut c, 0.0);
+    run(&mut c, &f, &Command { speed_m_s: 0.5, ..enabled() }, 50);
+    run(&mut c, &f, &enabled(), 250);
+    let after_drive = trim_step_rad(&mut c, &f);
+    assert!((after_drive - slow_ki * 0.01 * 0.25).abs() < 0.1 * after_drive, "after a drive: {after_drive} rad");
+}
