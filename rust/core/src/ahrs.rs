@@ -26,8 +26,9 @@
 //!   when its direction is within [`AhrsConfig::accel_rejection_rad`] of the
 //!   estimated gravity (sustained forward or centripetal acceleration: a
 //!   1.5 m/s² turn tilts the apparent gravity by 8.7°). The bias integral is
-//!   frozen while the accelerometer is not used, so a long turn cannot wind
-//!   it up;
+//!   frozen while the accelerometer is not used, and while the known
+//!   acceleration removed from it (the aid) is larger than the rejection
+//!   angle's worth, so a long turn cannot wind it up;
 //! - if the accelerometer is rejected for [`AhrsConfig::recovery_s`] (net
 //!   of accepted time) the filter assumes it is itself wrong and accepts the
 //!   accelerometer again until the error is below half the rejection angle;
@@ -289,14 +290,20 @@ impl Ahrs {
             *o = g.clamp(-lim, lim) + i;
         }
         self.quat_wxyz = integrate(self.quat_wxyz, omega, dt_s);
-        let aided = if aid_m_s2.iter().all(|v| v.is_finite()) && aid_m_s2.iter().any(|&v| v != 0.0) {
+        let aid_ok = aid_m_s2.iter().all(|v| v.is_finite());
+        let aided = if aid_ok && aid_m_s2.iter().any(|&v| v != 0.0) {
             let known = heading_to_body(self.quat_wxyz, aid_m_s2);
             self.plausible_gravity(sub(accel_m_s2, known))
         } else {
             gravity
         };
+        // An aid that removes more than the rejection angle's worth of acceleration is
+        // trusted for the attitude, not for the bias: its few per cent of error (the
+        // tyres' lateral creep in a 3 rad/s turn, ~0.1 m/s²) learnt as gyro bias kept
+        // the pitch error growing for seconds after the turn (s04b).
+        let learn_bias = !aid_ok || norm3(aid_m_s2) <= self.sin_reject * self.config.gravity_m_s2;
         if let Some(a) = aided {
-            let correction = self.correct(a, dt_s);
+            let correction = self.correct(a, dt_s, learn_bias);
             self.quat_wxyz = integrate(self.quat_wxyz, correction, dt_s);
         }
         self.warmup_left_s = (self.warmup_left_s - dt_s).max(0.0);
@@ -305,9 +312,9 @@ impl Ahrs {
     }
 
     /// The accelerometer correction: decides whether to trust the unit
-    /// gravity `a`, learns the bias and returns the rate to apply for `dt_s`
+    /// gravity `a`, learns the bias (if `learn_bias`) and returns the rate to apply for `dt_s`
     /// on top of the gyro: kp·e plus the change of the integral (rad/s).
-    fn correct(&mut self, a: [f32; 3], dt_s: f32) -> [f32; 3] {
+    fn correct(&mut self, a: [f32; 3], dt_s: f32, learn_bias: bool) -> [f32; 3] {
         let v = gravity_in_body(self.quat_wxyz);
         let e = cross(a, v);
         let sin_err = norm3(e);
@@ -326,7 +333,7 @@ impl Ahrs {
         // The bias is learnt only in normal operation: in the warm-up and in
         // a recovery the error is a state error, integrating it would wind up
         // the bias estimate.
-        if !warming && !self.status.recovering {
+        if !warming && !self.status.recovering && learn_bias {
             let lim = self.config.gyro_bias_max_rad_s;
             let ki = self.config.ki_per_s2;
             for ((i, o), ei) in self.integral_rad_s.iter_mut().zip(omega.iter_mut()).zip(e) {
@@ -647,6 +654,30 @@ mod tests {
         let aided = run([0.0, v * w, 0.0]);
         assert!(unaided > 5.0 * DEG, "unaided: {}°", unaided / DEG); // 8.3°: the recovery trusts it
         assert!(aided < 0.01 * DEG, "aided: {}°", aided / DEG);
+    }
+
+    #[test]
+    fn a_large_aid_is_not_learnt_as_gyro_bias() {
+        // 2 s of a 3 rad/s turn whose aid misses 0.1 m/s² along the heading (the tyres'
+        // lateral creep), then level and still: the miss tilts the estimate while it lasts,
+        // but leaves no gyro bias behind that would keep tilting it after the turn.
+        let (v, w) = (1.0f32, 3.0f32);
+        let mut ahrs = Ahrs::settled(AhrsConfig::DEFAULT, IDENTITY);
+        let step = axis_angle([0.0, 0.0, 1.0], w * DT);
+        let mut truth = IDENTITY;
+        for _ in 0..(2.0 / DT) as usize {
+            truth = normalised(qmul(truth, step)).unwrap();
+            let world = [0.1f32, v * w, 9.81]; // in the heading frame: the body is level
+            ahrs.update_aided([0.0, 0.0, w], world, [0.0, v * w, 0.0], DT);
+        }
+        let bias = ahrs.gyro_bias_rad_s();
+        assert!(norm3(bias) < 1e-6, "learnt {bias:?} rad/s in the turn");
+        let after_turn = tilt_error(ahrs.quat_wxyz(), truth);
+        for _ in 0..(2.0 / DT) as usize {
+            ahrs.update([0.0; 3], [0.0, 0.0, 9.81], DT);
+        }
+        let settled = tilt_error(ahrs.quat_wxyz(), truth);
+        assert!(settled < 0.3 * after_turn, "{}° after the turn, {}° 2 s later", after_turn / DEG, settled / DEG);
     }
 
     #[test]

@@ -6,7 +6,11 @@
 //! (2.25 m/s² centripetal, 12.9° of apparent tilt) then drags roll and pitch ~8° off.
 //! What the wheels say removes most of it: the forward acceleration of the hips
 //! (the derivative of the leg-corrected wheel odometry, filtered as in the velocity
-//! estimator) and the centripetal v·ψ̇. They go to [`crate::ahrs::Ahrs::update_aided`]
+//! estimator) and the centripetal v·ψ̇. The hips (where the IMU sits) are not where the
+//! robot turns about: the turning centre lies on the wheel axles' line and a leg that
+//! leans puts the hips d = L0·sin θ ahead of it, so turning at ψ̇ they also accelerate
+//! −ψ̇²·d along the heading (3 rad/s with a 7° lean: 0.2 m/s², 1.2° of pitch error, the
+//! campaign's worst s04b runs). They go to [`crate::ahrs::Ahrs::update_aided`]
 //! in the level heading frame (forward, left, up), one period late (the filter runs
 //! before the controller).
 
@@ -36,6 +40,9 @@ pub struct AidInput {
     pub v_m_s: f32,
     /// Yaw rate ψ̇ (rad/s).
     pub yaw_rate_rad_s: f32,
+    /// How far the hips are ahead of the wheel axles along the heading (m): the
+    /// legs' mean L0·sin θ.
+    pub hips_ahead_m: f32,
     /// At least one wheel on the ground: the wheels say something about the body.
     pub grounded: bool,
     /// The wheels slip: their acceleration is not the body's.
@@ -48,7 +55,9 @@ pub fn known_acceleration(cfg: &AttitudeAidConfig, input: &AidInput) -> [f32; 3]
     if !cfg.enabled || !input.grounded {
         return [0.0; 3];
     }
-    let forward = if input.slip { 0.0 } else { input.forward_accel_m_s2 };
+    let along = if input.slip { 0.0 } else { input.forward_accel_m_s2 };
+    // the hips circle the turning centre on the axles' line: −ψ̇²·d toward it
+    let forward = along - input.yaw_rate_rad_s * input.yaw_rate_rad_s * input.hips_ahead_m;
     let left = input.v_m_s * input.yaw_rate_rad_s;
     let lim = cfg.max_m_s2;
     let bounded = |v: f32| if v.is_finite() { v.clamp(-lim, lim) } else { 0.0 };
@@ -61,7 +70,14 @@ mod tests {
     use super::*;
 
     fn turning() -> AidInput {
-        AidInput { forward_accel_m_s2: 0.5, v_m_s: 1.5, yaw_rate_rad_s: 1.5, grounded: true, slip: false }
+        AidInput {
+            forward_accel_m_s2: 0.5,
+            v_m_s: 1.5,
+            yaw_rate_rad_s: 1.5,
+            hips_ahead_m: 0.0,
+            grounded: true,
+            slip: false,
+        }
     }
 
     #[test]
@@ -71,6 +87,18 @@ mod tests {
         // Turning right while reversing: v·ψ̇ is again toward the centre (left).
         let back = AidInput { v_m_s: -1.0, yaw_rate_rad_s: -1.0, ..turning() };
         assert_eq!(known_acceleration(&cfg, &back), [0.5, 1.0, 0.0]);
+    }
+
+    #[test]
+    fn hips_ahead_of_the_axles_accelerate_toward_the_turning_centre() {
+        // 3 rad/s with the hips 0.02 m behind the axles: 9 · 0.02 = 0.18 m/s² forward.
+        let cfg = AttitudeAidConfig::default();
+        let behind = AidInput { forward_accel_m_s2: 0.0, yaw_rate_rad_s: 3.0, hips_ahead_m: -0.02, ..turning() };
+        let a = known_acceleration(&cfg, &behind);
+        assert!((a[0] - 0.18).abs() < 1e-6 && (a[1] - 4.0).abs() < 1e-6, "{a:?}");
+        // Either turning direction, and also while the wheels slip (it is kinematics, not odometry).
+        let right = AidInput { yaw_rate_rad_s: -3.0, slip: true, ..behind };
+        assert!((known_acceleration(&cfg, &right)[0] - 0.18).abs() < 1e-6);
     }
 
     #[test]

@@ -321,11 +321,13 @@ impl Controller {
         let mut odometry = 0.0;
         let mut hip_rel = 0.0;
         let mut legs_ok = true;
+        let mut hips_ahead_m = 0.0; // attitude aid: the legs' mean L0·sin θ
         for l in &legs {
             match l {
                 Some(s) => {
                     odometry += 0.5 * (s.wheel_m_s + s.hip_rel_m_s);
                     hip_rel += 0.5 * s.hip_rel_m_s;
+                    hips_ahead_m += 0.5 * s.pose.l0_m * crate::math::sin(s.theta_rad);
                 }
                 None => legs_ok = false,
             }
@@ -350,6 +352,7 @@ impl Controller {
             forward_accel_m_s2: self.velocity.wheel_accel_m_s2,
             v_m_s: v_est,
             yaw_rate_rad_s: att.yaw_rate_rad_s,
+            hips_ahead_m,
             grounded: !airborne && legs_ok,
             slip: self.velocity.slip,
         };
