@@ -155,6 +155,8 @@ pub struct Controller {
     split_pid: PidState,
     pitch_trim: PidState,
     travel_bias: TravelBias, // delay (#17): the speed loop's integral
+    /// rest (#17): what is left of the pitch trim's settling (s, config TrimSettleConfig).
+    trim_settle_left_s: f32,
     contact: [LegContact; 2],
     contact_est: [ContactEstimate; 2],
     jump: JumpState,
@@ -210,6 +212,7 @@ impl Controller {
             split_pid: PidState::default(),
             pitch_trim: PidState::default(),
             travel_bias: TravelBias::default(), // delay (#17)
+            trim_settle_left_s: 0.0,            // rest (#17)
             contact: [LegContact::default(); 2],
             contact_est: [ContactEstimate::default(); 2],
             jump: JumpState::Idle,
@@ -327,11 +330,13 @@ impl Controller {
         let mut odometry = 0.0;
         let mut hip_rel = 0.0;
         let mut legs_ok = true;
+        let mut hips_ahead_m = 0.0; // attitude aid: the legs' mean L0·sin θ
         for l in &legs {
             match l {
                 Some(s) => {
                     odometry += 0.5 * (s.wheel_m_s + s.hip_rel_m_s);
                     hip_rel += 0.5 * s.hip_rel_m_s;
+                    hips_ahead_m += 0.5 * s.pose.l0_m * crate::math::sin(s.theta_rad);
                 }
                 None => legs_ok = false,
             }
@@ -356,6 +361,7 @@ impl Controller {
             forward_accel_m_s2: self.velocity.wheel_accel_m_s2,
             v_m_s: v_est,
             yaw_rate_rad_s: att.yaw_rate_rad_s,
+            hips_ahead_m,
             grounded: !airborne && legs_ok,
             slip: self.velocity.slip,
         };
@@ -772,6 +778,7 @@ impl Controller {
         self.split_pid = PidState::default();
         self.pitch_trim = PidState::default();
         self.travel_bias.reset(); // delay (#17)
+        self.trim_settle_left_s = self.cfg.trim_settle.settle_s; // rest (#17)
         self.governor.reset(0.0); // governor hook
         self.traction.reset(&self.cfg.traction); // bumps (#17)
     }
@@ -962,8 +969,22 @@ impl Controller {
         // whatever the flight made it (a drop's ~0.5 s nose-up spin wound it to
         // several degrees nose-down, which took 2 s to leak out after landing).
         let on_ground = self.contact_est.iter().all(|e| e.grounded) && !self.jump.in_flight();
+        // rest (#17): settling after the stand-up, standing still, the trim learns fast.
+        // (The clock starts at the stand-up and runs in Balance; the first command to do
+        // anything else ends it: a drive, a turn, a pitch set point, a jump.)
+        let at_rest = self.v_ref_m_s == 0.0
+            && cmd.yaw_rate_rad_s == 0.0
+            && pitch_target == 0.0
+            && !cmd.jump
+            && self.jump == JumpState::Idle;
+        if self.mode == Mode::Balance {
+            self.trim_settle_left_s = if at_rest { (self.trim_settle_left_s - dt_s).max(0.0) } else { 0.0 };
+        }
+        let settling = self.mode == Mode::Balance && at_rest && self.trim_settle_left_s > 0.0;
+        let trim_pid =
+            if settling { Pid { ki: cfg.trim_settle.ki_per_s, ..cfg.pitch_trim_pid } } else { cfg.pitch_trim_pid };
         let trim = if self.mode == Mode::Balance && on_ground {
-            cfg.pitch_trim_pid.update(&mut self.pitch_trim, pitch_target - att.pitch_rad, 0.0, dt_s).out
+            trim_pid.update(&mut self.pitch_trim, pitch_target - att.pitch_rad, 0.0, dt_s).out
         } else if self.mode == Mode::Balance {
             cfg.pitch_trim_pid.update(&mut self.pitch_trim, 0.0, 0.0, dt_s).out
         } else {
