@@ -27,7 +27,7 @@ campaign's pushes and set points land on the period they name whatever K.
 period just run — the sensor frame (motor angle, velocity, torque of the six motors in motor
 frames, rad, rad/s, N·m; the IMU quaternion w, x, y, z, gyro rad/s, accelerometer m/s²), the
 seven freshness flags (0/1), the task's command in force (COMMAND_FIELDS, bools as 0/1), and with
-``telemetry=True`` the controller's 116 telemetry values (modes "residual" and "command").
+``telemetry=True`` the controller's 136 telemetry values (modes "residual" and "command").
 ``reset`` runs the first period with the neutral action, so the first observation is a real
 frame; the action of a step acts in the period that step runs, after the frame the policy saw
 (one period later than the shipped controller, which sees the frame of its own period).

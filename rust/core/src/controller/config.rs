@@ -235,6 +235,11 @@ pub struct TrimSettleConfig {
     /// How long after the stand-up it settles (s); the first command to do anything but
     /// stand still (drive, turn, a pitch set point, a jump) ends it.
     pub settle_s: f32,
+    /// It starts this long after the stand-up (s): the law's take-over from the
+    /// stand-up is a transient, not an offset (as `TravelBiasConfig::settle_s`).
+    /// Learnt from the start, it perturbed a drive that began at 0.3 s (s12's 1 m
+    /// drop at 0.5 m/s, seed 1: a bounce after landing declared 90 ms late).
+    pub start_s: f32,
 }
 
 /// The robot the mass-dependent PIDs were tuned on (the reference robot), and
@@ -487,7 +492,7 @@ impl ControllerConfig {
             // -- rest (#17): 8x the trim's rate for 1.5 s: the take-over second and half as much
             // again, over before s08b's push at 2 s (learnt, it leant against the push: 1.65-1.7° of tip
             // instead of the LQR's 2.05° that s08b asks for) --
-            trim_settle: TrimSettleConfig { ki_per_s: 4.0, settle_s: 1.5 },
+            trim_settle: TrimSettleConfig { ki_per_s: 4.0, settle_s: 1.5, start_s: 0.4 },
         }
     }
 }

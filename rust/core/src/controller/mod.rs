@@ -980,7 +980,9 @@ impl Controller {
         if self.mode == Mode::Balance {
             self.trim_settle_left_s = if at_rest { (self.trim_settle_left_s - dt_s).max(0.0) } else { 0.0 };
         }
-        let settling = self.mode == Mode::Balance && at_rest && self.trim_settle_left_s > 0.0;
+        let settle = &cfg.trim_settle;
+        let started = self.trim_settle_left_s <= settle.settle_s - settle.start_s;
+        let settling = self.mode == Mode::Balance && at_rest && self.trim_settle_left_s > 0.0 && started;
         let trim_pid =
             if settling { Pid { ki: cfg.trim_settle.ki_per_s, ..cfg.pitch_trim_pid } } else { cfg.pitch_trim_pid };
         let trim = if self.mode == Mode::Balance && on_ground {
