@@ -63,8 +63,9 @@ def test_first_balance_step_equals_the_reference(qa, qe, pitch_rad, rate_rad_s):
     )  # fmt: skip
     ctrl = wheelleg.Controller()
     torques, t = ctrl.step(frame, wheelleg.Command(enable=True), 0.002)
-    # the enable edge: the balance law runs from this step (a level, upright robot is done at once)
-    assert ctrl.mode == ("Balance" if pitch_rad == 0.0 and qa == qe else "StandUp")
+    # the enable edge: the balance law runs from this step; a robot near its set point, still, with its
+    # legs within the hand-over's reach of vertical (StandUpConfig::done_leg_theta_rad) is done at once
+    assert ctrl.mode == "Balance"
     tel = dict(zip(wheelleg.TELEMETRY_NAMES, t.astype(float)))
     assert tel["tp_split_nm_l"] == 0.0 and tel["t_yaw_nm"] == 0.0 and tel["roll_dl_m"] == 0.0 and tel["turn_df_n"] == 0.0
     legs = ref.step(angle, vel, quat, gyro, _inputs(tel))
