@@ -84,6 +84,9 @@ pub struct Envelope {
     pub spin_leg_exponent: f32,
     /// Largest horizontal acceleration, the friction circle's radius (m/s²).
     pub friction_accel_m_s2: f32,
+    /// The friction circle's radius per unit of floor friction, `friction_fraction`·g
+    /// (m/s²): a floor found more slippery than `friction_coefficient` shrinks it.
+    pub friction_accel_per_mu_m_s2: f32,
     /// Largest speed-ramp acceleration (m/s²).
     pub accel_max_m_s2: f32,
     /// Largest |v·ω| (m/s²).
@@ -123,6 +126,7 @@ impl Envelope {
             standing_l0_m: pos(robot.standing_l0_m),
             spin_leg_exponent: pos(cfg.spin_leg_exponent),
             friction_accel_m_s2: friction,
+            friction_accel_per_mu_m_s2: pos(cfg.friction_fraction * robot.gravity_m_s2),
             accel_max_m_s2: accel,
             lateral_max_m_s2: pos(lateral_accel_limit_m_s2).min(friction),
             yaw_accel_max_rad_s2: pos(by_torque / b),
@@ -156,6 +160,8 @@ pub struct Governed {
     pub accel_max_m_s2: f32,
     /// Yaw rate allowed at the governed speed (rad/s).
     pub yaw_rate_max_rad_s: f32,
+    /// Largest |v·ω| this period (m/s²): the envelope's, or less on a floor found slippery.
+    pub lateral_max_m_s2: f32,
     /// Whether the command was cut (speed, yaw rate or their product).
     pub limited: bool,
 }
@@ -168,19 +174,45 @@ pub struct Governor {
     yaw_rate_rad_s: f32,
     /// Low-passed mean of the measured legs (m).
     leg: LowPass,
+    /// The floor's friction as the wheels found it (dimensionless; ≤ 0 or
+    /// non-finite: not known, the configured `friction_coefficient` holds).
+    floor_mu: f32,
     last: Governed,
 }
 
 impl Governor {
     /// A governor for these limits, at rest.
     pub fn new(envelope: Envelope) -> Governor {
-        Governor { envelope, yaw_rate_rad_s: 0.0, leg: LowPass::default(), last: Governed::default() }
+        let last = Governed { lateral_max_m_s2: envelope.lateral_max_m_s2, ..Governed::default() };
+        Governor { envelope, yaw_rate_rad_s: 0.0, leg: LowPass::default(), floor_mu: 0.0, last }
+    }
+
+    /// The floor's friction as the wheels have found it (traction.rs' μ̂; ≤ 0 or
+    /// non-finite: not known). Below the configured `friction_coefficient` it
+    /// shrinks the friction circle: on a μ 0.4 floor the fixed 0.6 let the
+    /// speed ramp and the turn ask for 1.5× what the tyres hold.
+    pub fn set_floor_friction(&mut self, mu: f32) {
+        self.floor_mu = if mu.is_finite() && mu > 0.0 { mu } else { 0.0 };
+    }
+
+    /// The envelope with the friction circle shrunk to the floor's friction
+    /// where that is known and lower than the configured one.
+    fn on_this_floor(&self) -> Envelope {
+        let mut env = self.envelope;
+        if self.floor_mu > 0.0 {
+            let f = env.friction_accel_per_mu_m_s2 * self.floor_mu;
+            env.friction_accel_m_s2 = env.friction_accel_m_s2.min(f);
+            env.accel_max_m_s2 = env.accel_max_m_s2.min(f);
+            env.lateral_max_m_s2 = env.lateral_max_m_s2.min(f);
+        }
+        env
     }
 
     /// Back to rest, starting from the yaw rate `yaw_rate_rad_s` (rad/s).
     pub fn reset(&mut self, yaw_rate_rad_s: f32) {
         self.yaw_rate_rad_s = if yaw_rate_rad_s.is_finite() { yaw_rate_rad_s } else { 0.0 };
         self.leg = LowPass::default();
+        self.floor_mu = 0.0;
     }
 
     /// The leg length the spin is bounded at (m): the low-passed `measured_leg_m`
@@ -212,7 +244,7 @@ impl Governor {
         legs_m: (f32, f32),
         dt_s: f32,
     ) -> Governed {
-        let mut env = self.envelope;
+        let mut env = if cfg.enabled { self.on_this_floor() } else { self.envelope };
         let leg_m = self.spin_leg_m(cfg, legs_m.0, legs_m.1, dt_s);
         env.yaw_rate_max_rad_s = env.yaw_rate_max_at(leg_m);
         let finite = |x: f32| if x.is_finite() { x } else { 0.0 };
@@ -257,8 +289,14 @@ impl Governor {
         self.yaw_rate_rad_s = w_ref;
         let room = ((env.rim_speed_max_m_s - v.abs()).max(0.0) / half_track_m.max(1e-3)).min(env.yaw_rate_max_rad_s);
         let w_max = if v.abs() > 1e-3 { room.min(env.lateral_max_m_s2 / v.abs()) } else { room };
-        self.last =
-            Governed { speed_m_s: v, yaw_rate_rad_s: w_ref, accel_max_m_s2: accel, yaw_rate_max_rad_s: w_max, limited };
+        self.last = Governed {
+            speed_m_s: v,
+            yaw_rate_rad_s: w_ref,
+            accel_max_m_s2: accel,
+            yaw_rate_max_rad_s: w_max,
+            lateral_max_m_s2: env.lateral_max_m_s2,
+            limited,
+        };
         self.last
     }
 
@@ -268,7 +306,7 @@ impl Governor {
         c.gov_speed_max_m_s = e.speed_max_m_s;
         c.gov_yaw_rate_max_rad_s = self.last.yaw_rate_max_rad_s;
         c.gov_accel_max_m_s2 = self.last.accel_max_m_s2;
-        c.gov_lateral_max_m_s2 = e.lateral_max_m_s2;
+        c.gov_lateral_max_m_s2 = self.last.lateral_max_m_s2;
         c.gov_speed_cmd_m_s = self.last.speed_m_s;
         c.gov_limited = f32::from(u8::from(self.last.limited));
     }
@@ -411,6 +449,35 @@ mod tests {
             out = gov.update(&cfg, b, 0.0, 50.0, 0.0, (leg, l0), dt);
         }
         assert!(out.yaw_rate_rad_s > 0.99 * e.yaw_rate_max_rad_s);
+    }
+
+    #[test]
+    fn a_slippery_floor_shrinks_the_friction_circle() {
+        let (cfg, mut gov, b) = governor(true);
+        let e = gov.envelope;
+        let turn = |gov: &mut Governor| gov.update(&cfg, b, 1.5, 3.0, 1.5, STANDING, 0.002);
+        let before = turn(&mut gov);
+        // not known (0), or better than the configured μ: the envelope as it was
+        for mu in [0.0, f32::NAN, 1.0] {
+            gov.set_floor_friction(mu);
+            assert_eq!(turn(&mut gov).lateral_max_m_s2, e.lateral_max_m_s2, "μ̂ {mu}");
+        }
+        // the wheels found μ 0.4: 0.7·0.4·g of acceleration, v·ω within it
+        gov.set_floor_friction(0.4);
+        let f = cfg.friction_fraction * 0.4 * crate::gains::ROBOT.gravity_m_s2;
+        let out = turn(&mut gov);
+        assert!((out.lateral_max_m_s2 - f).abs() < 1e-4, "{}", out.lateral_max_m_s2);
+        assert!(out.lateral_max_m_s2 < before.lateral_max_m_s2);
+        assert!((out.speed_m_s * out.yaw_rate_rad_s).abs() <= f * 1.0001);
+        assert!(out.accel_max_m_s2 <= f && out.accel_max_m_s2 < e.accel_max_m_s2);
+        // a new stand-up forgets the floor
+        gov.reset(0.0);
+        assert_eq!(turn(&mut gov).lateral_max_m_s2, e.lateral_max_m_s2);
+        // off: the friction found is not used
+        let (off, mut gov, _) = governor(false);
+        gov.set_floor_friction(0.4);
+        let out = gov.update(&off, b, 1.5, 3.0, 1.5, STANDING, 0.002);
+        assert_eq!(out.lateral_max_m_s2, e.lateral_max_m_s2);
     }
 
     #[test]

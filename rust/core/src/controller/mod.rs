@@ -936,7 +936,9 @@ impl Controller {
     /// `legs_m`: the legs' measured mean and commanded length (m), for the governor.
     fn speed_reference(&mut self, cmd: &Command, v_est_m_s: f32, legs_m: (f32, f32), dt_s: f32) -> f32 {
         let cfg = &self.cfg;
-        // governor hook: speed, yaw rate, v·ω and acceleration cut to the envelope (governor.rs).
+        // governor hook: speed, yaw rate, v·ω and acceleration cut to the envelope (governor.rs),
+        // its friction circle to the floor's friction where the wheels found it lower (bumps #17).
+        self.governor.set_floor_friction(self.traction.known_mu(&cfg.traction));
         let gov = self.governor.update(
             &cfg.governor,
             cfg.robot.half_track_m,

@@ -14,9 +14,15 @@
 //!   has (the hips' speed estimate, the leg's swing and the yaw rate times the
 //!   half track);
 //! - **friction estimate** μ̂: when a loaded wheel slips, the torque it was
-//!   given over its load and radius is what the floor holds; μ̂ creeps back up
-//!   while the wheels grip, and above `mu_release` there is no cap at all (the
-//!   nominal robot on its μ = 1 floor never sees one);
+//!   given over its load and radius is what the floor holds — read while the
+//!   spin starts or keeps up, not while it dies down at the cap's own torque
+//!   (that reading ratcheted μ̂ to its floor of 0.3 on every slippery robot),
+//!   and, once known, moved only part of the way to a lower reading (a bump's
+//!   load estimate makes the readings noisy, and the lowest of them is biased
+//!   low); μ̂ creeps back up while the wheels grip, and above `mu_release`
+//!   there is no cap at all (the nominal robot on its μ = 1 floor never sees
+//!   one); below the governor's assumed 0.6 it shrinks the governor's friction
+//!   circle (governor.rs);
 //! - **cap** μ̂·N·r (its own load N: a wheel made light by a bump or a roll
 //!   gets less): the yaw loop's differential gets only what the balance's
 //!   share leaves of it; the balance's share itself is held to it only on a
@@ -61,6 +67,17 @@ pub struct TractionConfig {
     pub mu_recover_per_s: f32,
     /// Above this μ̂ the cap is off (dimensionless): the estimate is "unknown".
     pub mu_release: f32,
+    /// A spin whose slip has fallen below this fraction of its peak is dying
+    /// down and teaches nothing (dimensionless). Not 1 (only new peaks): a wheel
+    /// hopping on a bump zigzags up, its new peaks at the hops where its load
+    /// reads too low to learn from, and it spun up to 2.6 m/s (μ 0.40).
+    pub spin_down_fraction: f32,
+    /// Once μ̂ is known, a slip that reads lower moves it this fraction of the
+    /// way (dimensionless; 1: straight to the lowest reading). The readings are
+    /// noisy (a bump's load estimate swings 5-35 N in 10 ms), and the lowest of
+    /// them read μ 0.30 on a 0.41 floor: the cap then starved the balance and
+    /// the yaw (s07b sample 79 turned 135° and fell forward).
+    pub learn_gain: f32,
 }
 
 impl TractionConfig {
@@ -75,6 +92,8 @@ impl TractionConfig {
         mu_min: 0.3,
         mu_recover_per_s: 0.2,
         mu_release: 2.0,
+        spin_down_fraction: 0.9,
+        learn_gain: 0.5,
     };
 }
 
@@ -107,6 +126,8 @@ pub struct Traction {
     pub spinning: [bool; 2],
     /// How long the robot has balanced on the ground without a break (s).
     active_s: f32,
+    /// Per wheel: the largest |slip| of the spin under way (m/s; 0: gripping).
+    spin_peak_m_s: [f32; 2],
     /// Per wheel: the torques it was given over the last periods (N·m), newest
     /// first: the slip seen now was caused up to the command latency earlier.
     last_nm: [[f32; HISTORY]; 2],
@@ -122,6 +143,7 @@ impl Default for Traction {
             slip_m_s: [0.0; 2],
             spinning: [false; 2],
             active_s: 0.0,
+            spin_peak_m_s: [0.0; 2],
             last_nm: [[0.0; HISTORY]; 2],
         }
     }
@@ -154,29 +176,57 @@ impl Traction {
         self.spinning = [false; 2];
         self.active_s = if active { self.active_s + dt_s } else { 0.0 };
         if !(cfg.enabled && active) {
+            self.spin_peak_m_s = [0.0; 2];
             return;
         }
         let settled = self.active_s >= cfg.settle_s;
-        for (((w, s), hist), spinning) in
-            wheels.iter().zip(self.slip_m_s).zip(self.last_nm).zip(self.spinning.iter_mut())
+        for ((((w, s), hist), spinning), peak) in wheels
+            .iter()
+            .zip(self.slip_m_s)
+            .zip(self.last_nm)
+            .zip(self.spinning.iter_mut())
+            .zip(self.spin_peak_m_s.iter_mut())
         {
             // Spinning the way it was driven (a wheel dragged along by the body
             // slips against its torque: that is no grip it was asked for).
             let t = hist[0];
             *spinning = s.abs() > cfg.slip_m_s && s * t > 0.0;
             let peak_nm = hist.iter().fold(0.0f32, |m, t| m.max(t.abs()));
-            let learn = *spinning
+            // Only while the spin is not dying down (its slip near its peak): a
+            // wheel that spins down at the cap's own torque (0.9·μ̂·N·r) says
+            // nothing of the floor, and learning from it ratcheted μ̂ down by the
+            // margin every period to `mu_min` (on every s07b robot that slipped,
+            // μ 0.40-0.64); one that spins on or up at it needs a lower cap.
+            let growing = *spinning && s.abs() > cfg.spin_down_fraction * *peak;
+            *peak = if *spinning { peak.max(s.abs()) } else { 0.0 };
+            let learn = growing
                 && settled
                 && w.load_n >= cfg.min_load_fraction * 0.5 * weight_n
                 && peak_nm >= cfg.min_learn_torque_nm
                 && radius_m > 0.0;
             if learn {
-                let seen = peak_nm / (w.load_n * radius_m);
-                self.mu = self.mu.min(seen.max(cfg.mu_min));
+                let seen = (peak_nm / (w.load_n * radius_m)).max(cfg.mu_min);
+                self.mu = if self.mu >= cfg.mu_release {
+                    seen // the first slip: the floor was not known at all
+                } else if seen < self.mu {
+                    self.mu - cfg.learn_gain * (self.mu - seen)
+                } else {
+                    self.mu
+                };
             }
         }
         if !self.spinning.iter().any(|s| *s) {
             self.mu = (self.mu + cfg.mu_recover_per_s * dt_s).min(cfg.mu_release);
+        }
+    }
+
+    /// The floor's friction as found (dimensionless), or 0 while it is not known
+    /// (μ̂ at `mu_release`, or traction control off): for the command governor.
+    pub fn known_mu(&self, cfg: &TractionConfig) -> f32 {
+        if cfg.enabled && self.mu < cfg.mu_release {
+            self.mu
+        } else {
+            0.0
         }
     }
 
@@ -265,6 +315,63 @@ mod tests {
         assert!((Traction::wheel_torque(1.0, 3.3, -3.0, cap, false) - 3.3).abs() < 1e-6, "gripping: the balance");
         // a light wheel gets less
         assert!(t.cap_nm(&cfg, 5.0, R) < 0.25 * cap);
+    }
+
+    #[test]
+    fn a_wheel_spinning_down_at_the_cap_teaches_nothing() {
+        let cfg = TractionConfig::DEFAULT;
+        let mut t = settled();
+        // 1 N·m spun the right wheel (22.5 N): μ̂ ≈ 0.89
+        t.record([0.0, 1.0]);
+        t.update(&cfg, &[wheel(0.5, 0.5), wheel(1.0, 0.5)], true, W, R, 0.002);
+        let learnt = t.mu;
+        assert!((learnt - 1.0 / (22.5 * R)).abs() < 1e-4, "{learnt}");
+        // held to the cap, it spins down: still spinning, but gripping more every period
+        let cap = t.cap_nm(&cfg, 22.5, R);
+        for k in 0..20 {
+            t.record([0.0, cap]);
+            let rim = 0.95 - 0.01 * k as f32;
+            t.update(&cfg, &[wheel(0.5, 0.5), wheel(rim, 0.5)], true, W, R, 0.002);
+            assert!(t.spinning[1]);
+            assert_eq!(t.mu, learnt, "period {k}: the cap's own torque taught μ̂ {}", t.mu);
+        }
+        // spinning up again beyond its peak at the cap: the cap was too high, and
+        // μ̂ moves `learn_gain` of the way to what this slip read
+        t.record([0.0, cap]);
+        t.update(&cfg, &[wheel(0.5, 0.5), wheel(1.1, 0.5)], true, W, R, 0.002);
+        let seen = cap / (22.5 * R);
+        assert!((t.mu - (learnt - cfg.learn_gain * (learnt - seen))).abs() < 1e-4, "{}", t.mu);
+    }
+
+    #[test]
+    fn one_low_reading_moves_a_known_estimate_only_part_way() {
+        let cfg = TractionConfig::DEFAULT;
+        let mut t = settled();
+        t.record([1.0, 0.0]); // μ̂ ≈ 0.89 from the first slip (unknown before: taken as read)
+        t.update(&cfg, &[wheel(1.0, 0.5), wheel(0.5, 0.5)], true, W, R, 0.002);
+        let first = t.mu;
+        assert!((first - 1.0 / (22.5 * R)).abs() < 1e-4);
+        for _ in 0..HISTORY {
+            t.record([0.0, 0.0]);
+            t.update(&cfg, &[wheel(0.5, 0.5), wheel(0.5, 0.5)], true, W, R, 0.002);
+            // grips again
+        }
+        // a new spin reads 0.44 (a bump's load estimate): halfway there, not all the way
+        let after_grip = t.mu;
+        t.record([0.5, 0.0]);
+        t.update(&cfg, &[wheel(1.0, 0.5), wheel(0.5, 0.5)], true, W, R, 0.002);
+        let seen = 0.5 / (22.5 * R);
+        assert!((t.mu - (after_grip - cfg.learn_gain * (after_grip - seen))).abs() < 1e-4, "{}", t.mu);
+        assert!(t.mu > seen + 0.1);
+        // a reading above the estimate does not raise it (that is the slow recovery's job)
+        for _ in 0..HISTORY {
+            t.record([0.0, 0.0]);
+            t.update(&cfg, &[wheel(0.5, 0.5), wheel(0.5, 0.5)], true, W, R, 0.002);
+        }
+        let before = t.mu;
+        t.record([3.0, 0.0]);
+        t.update(&cfg, &[wheel(1.0, 0.5), wheel(0.5, 0.5)], true, W, R, 0.002);
+        assert!(t.mu <= before + cfg.mu_recover_per_s * 0.002 + 1e-6);
     }
 
     #[test]
