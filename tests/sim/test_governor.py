@@ -18,7 +18,10 @@ from wheelleg.sim import load_scenario, run_scenario
 
 CASES = (
     ("s22a_governor_speed_step", {"governor": False}, "no fall"),
-    ("s22b_governor_yaw_step", {"governor": False}, "no fall"),
+    # (since traction control's μ̂ stopped ratcheting to its floor, calm #17, the ungoverned 50 rad/s
+    # step no longer falls at seed 0 — it rolls 53 deg and spins a wheel to 56 rad/s; without traction
+    # control too it falls, 64 deg)
+    ("s22b_governor_yaw_step", {"governor": False}, "|roll| through the spin"),
     ("s22c_governor_combined_step", {"governor": False}, "no fall"),
     ("s21a_sitdown_standing", {"sit_down": False}, "body lowered onto its bumper, not dropped (bumper speed)"),
     ("s21a_sitdown_standing", {"sit_down": False}, "peak body acceleration of the sit-down"),
