@@ -269,6 +269,18 @@ pub struct JumpConfig {
     pub thrust_sync_m: f32,
     /// See `thrust_sync_m` (m/s).
     pub thrust_sync_m_s: f32,
+    // ---- landing (#17, session 7): the wheels hold the body's pitch through the flight ----
+    /// In a jump's flight the wheels act as reaction wheels on the body's pitch
+    /// error from the take-off's (N·m per wheel per rad) ...
+    pub flight_pitch_kp_nm_rad: f32,
+    /// ... and on its pitch rate (N·m per wheel per rad/s).
+    pub flight_pitch_kd_nm_s_rad: f32,
+    /// ... once the leg extends no faster than this (m/s): the legs stopping
+    /// after the thrust (braked or at their stop) spin the body against them
+    /// for ~20 ms (up to 500 deg/s), a swap of spin between body and legs that
+    /// the legs' hold to the body undoes; fed to the wheels it spent their
+    /// whole speed range in 10 ms.
+    pub flight_pitch_max_dl0_m_s: f32,
 }
 
 /// What the jump keeps from the settled crouch (at the thrust's start) for the
@@ -435,6 +447,9 @@ impl JumpConfig {
             flight_walk: 0.0,
             thrust_sync_m: 0.02,
             thrust_sync_m_s: 0.5,
+            flight_pitch_kp_nm_rad: 3.0,
+            flight_pitch_kd_nm_s_rad: 0.6,
+            flight_pitch_max_dl0_m_s: 0.3,
         }
     }
 
@@ -500,8 +515,24 @@ impl JumpConfig {
         if !(t_s >= self.air_pitch_start_s) {
             return 0.0;
         }
+        let gains = (self.air_pitch_kp_nm_rad, self.air_pitch_kd_nm_s_rad);
+        self.reaction_torque(gains, pitch_rad, pitch_rate_rad_s, wheel_rad_s)
+    }
+
+    /// Reaction-wheel torque per wheel (N·m) in a jump's flight, from the body's
+    /// pitch error to the take-off's and its pitch rate (rad, rad/s, nose up +)
+    /// and the wheel's rate relative to its leg (forward +); bounded as
+    /// [`JumpConfig::air_pitch_torque`].
+    pub fn flight_pitch_torque(&self, pitch_err_rad: f32, pitch_rate_rad_s: f32, wheel_rad_s: f32) -> f32 {
+        let gains = (self.flight_pitch_kp_nm_rad, self.flight_pitch_kd_nm_s_rad);
+        self.reaction_torque(gains, pitch_err_rad, pitch_rate_rad_s, wheel_rad_s)
+    }
+
+    /// −(kp·pitch + kd·rate) (N·m), none that spins the wheel further past
+    /// `air_wheel_max_rad_s`, 0 for non-finite input.
+    fn reaction_torque(&self, (kp, kd): (f32, f32), pitch_rad: f32, pitch_rate_rad_s: f32, wheel_rad_s: f32) -> f32 {
         // Backward wheel torque turns the body nose-down (reaction).
-        let t = -(self.air_pitch_kp_nm_rad * pitch_rad + self.air_pitch_kd_nm_s_rad * pitch_rate_rad_s);
+        let t = -(kp * pitch_rad + kd * pitch_rate_rad_s);
         let spinning_up = t * wheel_rad_s > 0.0;
         if !t.is_finite() || !wheel_rad_s.is_finite() || (spinning_up && wheel_rad_s.abs() > self.air_wheel_max_rad_s) {
             return 0.0;
@@ -727,6 +758,27 @@ mod tests {
             assert_eq!(c.air_pitch_torque(late_s, 0.0, 0.0, bad), 0.0);
         }
         assert_eq!(c.air_pitch_torque(f32::NAN, 0.3, 0.0, 0.0), 0.0);
+    }
+
+    #[test]
+    #[allow(clippy::float_cmp)] // the zeros are returned, not computed
+    fn in_a_jumps_flight_the_wheels_turn_the_body_back_to_its_take_off_pitch() {
+        let c = JumpConfig::default();
+        // Nose-up of the take-off's pitch and turning further nose-up: backward torque.
+        let t = c.flight_pitch_torque(0.1, 0.5, 0.0);
+        assert!((t + (c.flight_pitch_kp_nm_rad * 0.1 + c.flight_pitch_kd_nm_s_rad * 0.5)).abs() < 1e-6, "{t}");
+        assert!(t < 0.0);
+        assert!(c.flight_pitch_torque(-0.1, -0.5, 0.0) > 0.0);
+        // The wheel's speed range is the bound: no torque past it, torque that slows it is given.
+        assert_eq!(c.flight_pitch_torque(0.1, 0.5, -(c.air_wheel_max_rad_s + 1.0)), 0.0);
+        assert!(c.flight_pitch_torque(-0.1, -0.5, -(c.air_wheel_max_rad_s + 1.0)) > 0.0);
+        for bad in [f32::NAN, f32::INFINITY] {
+            assert_eq!(c.flight_pitch_torque(bad, 0.0, 0.0), 0.0);
+            assert_eq!(c.flight_pitch_torque(0.0, bad, 0.0), 0.0);
+            assert_eq!(c.flight_pitch_torque(0.1, 0.0, bad), 0.0);
+        }
+        assert!(c.flight_pitch_kp_nm_rad > 0.0 && c.flight_pitch_kd_nm_s_rad > 0.0);
+        assert!(c.flight_pitch_max_dl0_m_s > 0.0);
     }
 
     #[test]

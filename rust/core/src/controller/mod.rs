@@ -1124,6 +1124,10 @@ impl Controller {
             // `air_pitch_start_s` after lift-off: the rear bumper clipping the edge's corner at
             // 0.65-0.7 m/s sets the body spinning nose-down (-200 deg/s off 1 m, seed 0).
             cfg.jump.air_pitch_torque(self.edge.flight_s(), att.pitch_rad, att.pitch_rate_rad_s, l.wheel_rel_rad_s)
+        } else if self.jump.in_flight() && l.dl0_m_s <= cfg.jump.flight_pitch_max_dl0_m_s {
+            // landing (#17): the wheels hold the body at its take-off pitch through the flight
+            let err = att.pitch_rad - self.takeoff.pitch_rad;
+            cfg.jump.flight_pitch_torque(err, att.pitch_rate_rad_s, l.wheel_rel_rad_s)
         } else if air {
             0.0
         } else if self.jump == JumpState::Thrust {
