@@ -8,6 +8,7 @@ use super::filters::Pid;
 use super::governor::GovernorConfig;
 use super::io::MotorMap;
 use super::jump::JumpConfig;
+use super::jump_home::JumpHomeConfig; // takeoff (#17)
 use super::sitdown::{device_bit, SitDownConfig};
 use super::traction::TractionConfig; // bumps (#17)
 use crate::devices::{Device, DeviceConfig, MonitorConfig, WarningLevel};
@@ -219,6 +220,9 @@ pub struct ControllerConfig {
     // -- rest (#17): balancing at rest on the robot it is on --
     /// The pitch trim's settling after the stand-up, at rest.
     pub trim_settle: TrimSettleConfig,
+    // -- takeoff (#17): jumps in place --
+    /// The hold point's way back to a jump's take-off point (`jump_home.rs`).
+    pub jump_home: JumpHomeConfig,
 }
 
 /// rest (#17): the pitch trim learns the pitch a robot balances at (CoM offset,
@@ -493,6 +497,7 @@ impl ControllerConfig {
             // again, over before s08b's push at 2 s (learnt, it leant against the push: 1.65-1.7° of tip
             // instead of the LQR's 2.05° that s08b asks for) --
             trim_settle: TrimSettleConfig { ki_per_s: 4.0, settle_s: 1.5, start_s: 0.4 },
+            jump_home: JumpHomeConfig::default(), // takeoff (#17)
         }
     }
 }

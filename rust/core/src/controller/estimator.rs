@@ -138,6 +138,8 @@ pub struct VelocityEstimator {
     agree_time_s: f32,
     prev_odometry_m_s: f32,
     primed: bool,
+    /// takeoff (#17): the estimate was set, not measured ([`VelocityEstimator::hold`]).
+    guessed: bool,
 }
 
 impl VelocityEstimator {
@@ -174,13 +176,41 @@ impl VelocityEstimator {
         } else if self.slip {
             self.agree_time_s += dt_s;
             self.grip_time_s = if innovation.abs() <= cfg.resync_m_s { self.grip_time_s + dt_s } else { 0.0 };
-            self.slip = self.grip_time_s < cfg.grip_s && self.agree_time_s < cfg.max_slip_s;
+            // takeoff (#17): after a flight the estimate is a guess, not a
+            // measurement: the wheels are believed as soon as they roll with the body.
+            let rolling = self.guessed && self.agree_time_s >= cfg.grip_s;
+            self.slip = self.grip_time_s < cfg.grip_s && self.agree_time_s < cfg.max_slip_s && !rolling;
+            self.guessed &= self.slip;
         }
         if !self.slip {
             let gain = self.var / (self.var + cfg.measurement_var);
             self.v_m_s += gain * innovation;
             self.var *= 1.0 - gain;
         }
+        self.v_m_s
+    }
+
+    /// takeoff (#17): one period of a jump's flight, whose speed is known
+    /// (`v_m_s`, the take-off's: the thrust pushes vertically) while the wheels
+    /// say nothing and the accelerometer, integrated through the thrust and the
+    /// legs' extension stop (±100 m/s² for a few periods, partly along the
+    /// heading on a robot whose IMU sits 2° off), ends the thrust 0.1-0.45 m/s off.
+    /// Coasting on that, slip held the error through the flight, and on the
+    /// ground again the odometry (0.3 m/s away) was refused for `max_slip_s`
+    /// while the robot ran off at 0.3 m/s unseen (0.25 m per jump). The
+    /// estimate is set to `v_m_s` and, back on the ground, goes back to the
+    /// wheels once they roll with the body for `grip_s` (see `update`).
+    pub fn hold(&mut self, cfg: &VelocityEstimatorConfig, v_m_s: f32, dt_s: f32) -> f32 {
+        if v_m_s.is_finite() {
+            self.v_m_s = v_m_s;
+            self.prev_odometry_m_s = v_m_s;
+        }
+        self.var += cfg.process_var * dt_s;
+        self.slip = true;
+        self.guessed = true;
+        self.grip_time_s = 0.0;
+        self.agree_time_s = 0.0;
+        self.innovation_m_s = 0.0;
         self.v_m_s
     }
 }
@@ -333,6 +363,42 @@ mod tests {
         }
         assert!(!kf.slip);
         assert!((kf.v_m_s - 1.2).abs() < 0.01, "{}", kf.v_m_s);
+    }
+
+    #[test]
+    fn after_a_flight_the_estimate_goes_back_to_the_wheels_at_once() {
+        // takeoff (#17): a flight held at the take-off speed (0), landing into a 0.35 m/s
+        // run-out the flight could not know of: the wheels (more than `resync_m_s` away)
+        // are believed as soon as they roll with the body, not after `max_slip_s`.
+        let cfg = VelocityEstimatorConfig::default();
+        let dt = 0.002;
+        let mut kf = VelocityEstimator::default();
+        for _ in 0..250 {
+            kf.update(&cfg, 0.0, 0.0, dt);
+        }
+        for _ in 0..200 {
+            assert_eq!(kf.hold(&cfg, 0.0, dt), 0.0);
+        }
+        assert!(kf.slip, "in the air the wheels are not believed");
+        let landed = 0.35;
+        assert!(landed > cfg.resync_m_s);
+        let mut t = 0.0;
+        while (kf.v_m_s - landed).abs() > 0.02 {
+            kf.update(&cfg, 0.0, landed, dt);
+            t += dt;
+            assert!(t < 0.2, "still {:.3} m/s after {t:.2} s on the ground (slip {})", kf.v_m_s, kf.slip);
+        }
+        // ... and a slip on the ground after that is told as before
+        let mut odo = landed;
+        for _ in 0..40 {
+            odo += 50.0 * dt;
+            kf.update(&cfg, 0.0, odo, dt);
+        }
+        assert!(kf.slip);
+        for _ in 0..100 {
+            kf.update(&cfg, 0.0, odo, dt);
+        }
+        assert!(kf.slip, "a steadily spinning wheel is still slipping");
     }
 
     #[test]

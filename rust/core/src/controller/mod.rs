@@ -18,6 +18,7 @@ pub mod governor;
 pub mod input_history; // dlqr hook: the delay-aware law's input history
 pub mod io;
 pub mod jump;
+pub mod jump_home; // takeoff (#17): the way back to the take-off point
 pub mod mode;
 pub mod sitdown;
 pub mod standup; // rise (#17): the stand-up from measured state
@@ -155,6 +156,8 @@ pub struct Controller {
     split_pid: PidState,
     pitch_trim: PidState,
     travel_bias: TravelBias, // delay (#17): the speed loop's integral
+    /// takeoff (#17): the way back to a jump's take-off point.
+    jump_home: jump_home::JumpHome,
     /// rest (#17): what is left of the pitch trim's settling (s, config TrimSettleConfig).
     trim_settle_left_s: f32,
     contact: [LegContact; 2],
@@ -220,6 +223,7 @@ impl Controller {
             jump_left_ground: false,
             prev_jump: false,
             takeoff: jump::Takeoff::default(),
+            jump_home: jump_home::JumpHome::default(),
             edge: EdgeMachine::default(),
             attitude_aid_m_s2: [0.0; 3], // attitude aid
             // governor hook
@@ -326,6 +330,8 @@ impl Controller {
         let att =
             attitude(frame.imu.quat_wxyz, frame.imu.gyro_rad_s, frame.imu.accel_m_s2, self.cfg.robot.gravity_m_s2);
         let legs = [self.leg_state(frame, 0, &att), self.leg_state(frame, 1, &att)];
+        self.update_contact(&att, &legs, dt_s);
+        let airborne = !self.contact_est.iter().any(|e| e.grounded);
         // Velocity: hip velocity from each wheel, fused with the accelerometer.
         let mut odometry = 0.0;
         let mut hip_rel = 0.0;
@@ -341,8 +347,6 @@ impl Controller {
                 None => legs_ok = false,
             }
         }
-        self.update_contact(&att, &legs, dt_s);
-        let airborne = !self.contact_est.iter().any(|e| e.grounded);
         // In the air the wheels say nothing about the body: the estimate coasts
         // (jump #17: in a jump's flight, at the take-off speed, see jump::Takeoff).
         let jump_flight = airborne && self.jump.in_flight();
@@ -353,9 +357,16 @@ impl Controller {
         } else {
             odometry
         };
-        let v_est = self.velocity.update(&self.cfg.estimator, att.accel_forward_m_s2, odometry, dt_s);
-        // jump (#17): a jump's flight travels at the take-off speed (jump::Takeoff).
-        self.x_m += if jump_flight { self.takeoff.speed_m_s } else { v_est - hip_rel } * dt_s;
+        // takeoff (#17): a jump's flight holds the take-off speed (VelocityEstimator::hold)
+        let v_est = if jump_flight {
+            self.velocity.hold(&self.cfg.estimator, self.takeoff.speed_m_s, dt_s)
+        } else {
+            self.velocity.update(&self.cfg.estimator, att.accel_forward_m_s2, odometry, dt_s)
+        };
+        // jump (#17): a jump's flight travels at the take-off speed (jump::Takeoff);
+        // takeoff (#17): x is the wheels' point in the air too (the legs swing
+        // 0.02-0.04 m forward of the hips between lift-off and touchdown).
+        self.x_m += (v_est - hip_rel) * dt_s;
         // attitude aid (attitude_aid.rs): what the wheels say the body's acceleration is
         let aid = attitude_aid::AidInput {
             forward_accel_m_s2: self.velocity.wheel_accel_m_s2,
@@ -755,6 +766,9 @@ impl Controller {
                 let n = legs.iter().flatten().count().max(1) as f32;
                 self.takeoff.thrust_end_rad = legs.iter().flatten().map(|l| l.theta_rad + pitch_rad).sum::<f32>() / n;
             }
+            if next == JumpState::Crouch && self.jump == JumpState::Idle {
+                self.jump_home.begin(self.x_ref_m); // takeoff (#17)
+            }
             if next != self.jump {
                 self.jump = next;
                 self.jump_time_s = 0.0;
@@ -778,6 +792,7 @@ impl Controller {
         self.split_pid = PidState::default();
         self.pitch_trim = PidState::default();
         self.travel_bias.reset(); // delay (#17)
+        self.jump_home.clear(); // takeoff (#17)
         self.trim_settle_left_s = self.cfg.trim_settle.settle_s; // rest (#17)
         self.governor.reset(0.0); // governor hook
         self.traction.reset(&self.cfg.traction); // bumps (#17)
@@ -893,6 +908,12 @@ impl Controller {
             // 0.05-0.1 m/s after the landing cost the nominal robot false lift-offs.)
             self.x_ref_m = self.x_m;
         }
+        // takeoff (#17): once the landing is over the hold point walks back to the take-off's (jump_home.rs)
+        let walking = self.mode == Mode::Balance
+            && self.contact_est.iter().all(|e| e.grounded)
+            && matches!(self.jump, JumpState::Idle | JumpState::Cooldown)
+            && !self.velocity.slip;
+        self.x_ref_m = self.jump_home.walk(&cfg.jump_home, self.x_ref_m, v_est, walking, dt_s);
         Refs {
             x_err_m,
             v_ref_m_s: self.v_ref_m_s - bias, // delay (#17)
@@ -954,6 +975,7 @@ impl Controller {
         if v_cmd.abs() > cfg.law.driving_speed_m_s {
             // Driving: no position error; the hold point is where the command ends.
             self.x_ref_m = self.x_m;
+            self.jump_home.clear(); // takeoff (#17)
         }
         w_cmd
     }
