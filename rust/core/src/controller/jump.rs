@@ -281,6 +281,11 @@ pub struct JumpConfig {
     /// the legs' hold to the body undoes; fed to the wheels it spent their
     /// whole speed range in 10 ms.
     pub flight_pitch_max_dl0_m_s: f32,
+    /// In a jump's flight the legs' angle to the body (θ + φ) is moved by this
+    /// much (rad per rad, dimensionless) against the body's pitch error from
+    /// the take-off's: the body turns back ~0.8 rad per radian the legs swing
+    /// against it (the legs are ~3.5 times its inertia).
+    pub flight_pitch_leg_gain: f32,
 }
 
 /// What the jump keeps from the settled crouch (at the thrust's start) for the
@@ -450,6 +455,7 @@ impl JumpConfig {
             flight_pitch_kp_nm_rad: 3.0,
             flight_pitch_kd_nm_s_rad: 0.6,
             flight_pitch_max_dl0_m_s: 0.3,
+            flight_pitch_leg_gain: 3.0,
         }
     }
 

@@ -1197,8 +1197,11 @@ impl Controller {
             } else {
                 jc.fall_theta_rad
             };
+            // landing (#17): and swung against the body's pitch from the take-off's (JumpConfig::flight_pitch_leg_gain)
+            let g = if self.jump.in_flight() { jc.flight_pitch_leg_gain } else { 0.0 };
+            let theta_air = theta_air - g * (att.pitch_rad - self.takeoff.pitch_rad);
             -k[1][0] * (l.theta_rad + body * att.pitch_rad - theta_air)
-                - k[1][1] * (l.dtheta_rad_s + body * att.pitch_rate_rad_s)
+                - k[1][1] * (l.dtheta_rad_s + body * att.pitch_rate_rad_s + g * att.pitch_rate_rad_s)
         }
     }
 
