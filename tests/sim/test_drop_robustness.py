@@ -69,3 +69,14 @@ def test_a_cell_below_five_of_six_says_what_fails_and_how_close_the_robot_gets()
     assert "- 0.15 m at 0.2 m/s (0/1): fails: no body contact (curb edge or road) 1/1" in text
     assert f"{label} {lo:.3g} s" in text
     assert drop_sweep.parse_markdown(text) == {("015", 0.2): 0}, "the notes do not disturb the table"
+
+
+@pytest.mark.parametrize(("height", "speed_m_s"), [("100", 0.7), ("050", 0.65)])
+def test_a_push_softened_with_the_roll_off_speed_lands_the_long_fast_drops(height, speed_m_s):
+    # edges (#17): with the full push at every speed of its window these cells landed 0/6 (the
+    # push's nose-up spin ran on through the fall to 37-55 deg at touchdown); the push's stiffness
+    # now falls with the roll-off speed toward the speed that clears the edge unaided
+    # (EdgeConfig::push_full_speed_m_s), and they land 5-6/6.
+    sc = drop_sweep.at_speed(drop_sweep.BASES[height], speed_m_s)
+    results = [drop_sweep.run_scenario(sc, seed=s) for s in (0, 1)]
+    assert all(r.passed for r in results), [[f.label for f in r.failures] for r in results]

@@ -178,6 +178,33 @@ pub struct EdgeConfig {
     /// (0.55 s), short enough that a robot lying with its wheels in the air
     /// (a flight the contact estimate never ends) is still seen as fallen.
     pub tip_grace_s: f32,
+    /// The push's hip stiffness is `JumpConfig::push_kp` up to this roll-off
+    /// speed (m/s) and falls linearly from there to nothing at
+    /// `push_clear_speed_m_s`: the push exists to give the robot the forward
+    /// speed it lacks for the rear overhang to pass the edge before the body
+    /// has fallen to it, which it has on its own from ~0.75-0.8 m/s, and the
+    /// nose-up spin the push leaves grows with its strength and has to be
+    /// carried through the whole fall (the reaction wheels take out only part
+    /// of it). With the full push at every speed of the window, off 1 m at
+    /// 0.65 / 0.7 m/s the spin ran on to 37-55 deg nose-up at touchdown (0/6,
+    /// 0/6; off 0.5 m at 0.65 m/s 0/6); a constant softer push (kp 12 instead of
+    /// 40, seeds 0-1) lands 0.7 m/s off 1 m but lets the bumper strike the edge
+    /// at 0.65 m/s. Measured (6 seeds, realistic plant): with this ramp off
+    /// 1 m at 0.6 / 0.65 / 0.7 m/s 6/6, 5/6, 5/6; the 0.5 m/s cells unchanged.
+    pub push_full_speed_m_s: f32,
+    /// See `push_full_speed_m_s` (m/s).
+    pub push_clear_speed_m_s: f32,
+    /// The push's stiffness never falls below this share of `JumpConfig::push_kp`
+    /// (a roll-off read faster than the window's end by the filtered speed while the
+    /// instantaneous one, which decides the push, is inside it).
+    pub push_min_strength: f32,
+    /// The roll-off speed of `push_full_speed_m_s` is the speed estimate on the
+    /// ground low-passed with this time constant (s), held from the lift-off:
+    /// the estimate rises as the wheels tip over the corner (off 0.3 m at
+    /// 0.65 m/s, seeds 0-2: 0.670 / 0.712 / 0.690 m/s at the lift-off against
+    /// 0.664-0.673 m/s 20-60 ms before it and a true 0.662-0.668 m/s), which
+    /// put the 0.65 m/s roll-offs at the 0.7 m/s ones' strength on some seeds.
+    pub push_speed_filter_s: f32,
 }
 
 impl EdgeConfig {
@@ -195,6 +222,10 @@ impl EdgeConfig {
         free_fall_fraction: 0.5,
         free_fall_filter_s: 0.01,
         tip_grace_s: 0.6,
+        push_full_speed_m_s: 0.5,
+        push_clear_speed_m_s: 0.8,
+        push_min_strength: 0.2,
+        push_speed_filter_s: 0.1,
     };
 }
 
@@ -352,12 +383,16 @@ impl EdgeScale {
         }
     }
 
-    /// `cfg` with its safety bounds on time and its corner depth on this scale
-    /// (the pose tolerances are angles, the stillness thresholds stay).
+    /// `cfg` with its safety bounds on time, its corner depth and the push
+    /// strength's speeds and filter on this scale (the pose tolerances are
+    /// angles, the stillness thresholds stay).
     pub fn machine(&self, cfg: EdgeConfig) -> EdgeConfig {
         let height = self.speed * self.time;
         EdgeConfig {
             corner_depth_m: cfg.corner_depth_m * height,
+            push_full_speed_m_s: cfg.push_full_speed_m_s * self.speed,
+            push_clear_speed_m_s: cfg.push_clear_speed_m_s * self.speed,
+            push_speed_filter_s: cfg.push_speed_filter_s * self.time,
             push_max_s: cfg.push_max_s * self.time,
             tuck_max_s: cfg.tuck_max_s * self.time,
             tip_grace_s: cfg.tip_grace_s * self.time,
@@ -414,6 +449,10 @@ pub struct EdgeMachine {
     support_accel_m_s2: f32,
     /// That specific force is below `free_fall_fraction` of g.
     free_fall: bool,
+    /// The forward speed estimate at the flight's lift-off (m/s).
+    liftoff_speed_m_s: f32,
+    /// The speed estimate on the ground, low-passed (m/s).
+    ground_speed_m_s: f32,
 }
 
 impl Default for EdgeMachine {
@@ -427,6 +466,8 @@ impl Default for EdgeMachine {
             fall_m: 0.0,
             support_accel_m_s2: crate::gains::ROBOT.gravity_m_s2,
             free_fall: false,
+            liftoff_speed_m_s: 0.0,
+            ground_speed_m_s: 0.0,
         }
     }
 }
@@ -451,6 +492,26 @@ impl EdgeMachine {
     /// Time since the lift-off (s); 0 on the ground.
     pub fn flight_s(&self) -> f32 {
         self.flight_s
+    }
+
+    /// The forward speed estimate at the current flight's lift-off (m/s).
+    pub fn liftoff_speed_m_s(&self) -> f32 {
+        self.liftoff_speed_m_s
+    }
+
+    /// The push's share of its full hip stiffness for this flight's roll-off
+    /// speed (see [`EdgeConfig::push_full_speed_m_s`]).
+    pub fn push_strength(&self, cfg: &EdgeConfig) -> f32 {
+        let span = cfg.push_clear_speed_m_s - cfg.push_full_speed_m_s;
+        if !(span > 0.0) {
+            return 1.0;
+        }
+        let f = (cfg.push_clear_speed_m_s - self.liftoff_speed_m_s) / span;
+        if f.is_finite() {
+            f.clamp(cfg.push_min_strength, 1.0)
+        } else {
+            1.0
+        }
     }
 
     /// How far the body has fallen since the lift-off (m, down +); 0 on the ground.
@@ -491,6 +552,13 @@ impl EdgeMachine {
         self.still_s = if still && !x.airborne { (self.still_s + dt_s).min(CLOCK_CAP_S) } else { 0.0 };
         self.state_s = (self.state_s + dt_s).min(CLOCK_CAP_S);
         self.update_free_fall(cfg, x, dt_s);
+        if !x.airborne && !self.state.in_flight() {
+            let k = (dt_s / (cfg.push_speed_filter_s + dt_s)).clamp(0.0, 1.0);
+            let v = self.ground_speed_m_s + k * (x.speed_m_s - self.ground_speed_m_s);
+            if v.is_finite() {
+                self.ground_speed_m_s = v;
+            }
+        }
         let event = self.event(cfg, x, push_wanted, push_s);
         if let Some(e) = event {
             let next = self.state.on(e);
@@ -499,6 +567,7 @@ impl EdgeMachine {
                     self.flight_s = 0.0;
                     self.fall_v_m_s = 0.0;
                     self.fall_m = 0.0;
+                    self.liftoff_speed_m_s = self.ground_speed_m_s;
                 }
                 self.state = next;
                 self.state_s = 0.0;
@@ -641,6 +710,7 @@ mod tests {
         assert!(close(c.jump.push_s, 0.15 * t) && close(c.jump.push_max_speed_m_s, 0.74 * 0.75 / t));
         assert!(close(c.jump.air_pitch_kp_nm_rad, 3.0 * 0.5625) && close(c.jump.push_kd, 0.5 * 0.5625 * t));
         assert!(close(c.edge.push_max_s, 0.25 * t) && close(c.edge.corner_depth_m, 0.02 * 0.75));
+        assert!(close(c.edge.push_clear_speed_m_s, 0.8 * 0.75 / t) && close(c.edge.push_speed_filter_s, 0.1 * t));
         // the reference robot's 0.5 m/s roll-off is still inside the smaller robot's window
         assert!(c.jump.push_min_speed_m_s < 0.5 && 0.5 < c.jump.push_max_speed_m_s);
         // bad constants change nothing
@@ -798,6 +868,33 @@ mod tests {
             m.update(&cfg, &air, |_| false, PUSH_S, dt);
         }
         assert!(!m.tip_grace(&cfg), "a flight that never ends (lying, wheels up) is a fall again");
+    }
+
+    #[test]
+    fn the_push_softens_toward_the_speed_that_clears_the_edge_unaided() {
+        let cfg = EdgeConfig::DEFAULT;
+        let dt = 0.002;
+        let strength_at = |v: f32, last_v: f32| {
+            let mut m = EdgeMachine::default();
+            let ground = EdgeInput { speed_m_s: v, ..input() };
+            for _ in 0..((5.0 * cfg.push_speed_filter_s / dt) as usize) {
+                m.update(&cfg, &ground, |_| true, PUSH_S, dt);
+            }
+            // the wheels tipping over the corner: the estimate jumps in the last period
+            m.update(&cfg, &EdgeInput { speed_m_s: last_v, ..ground }, |_| true, PUSH_S, dt);
+            m.update(&cfg, &EdgeInput { airborne: true, speed_m_s: last_v, ..ground }, |_| true, PUSH_S, dt);
+            assert_eq!(m.state(), Push);
+            m.push_strength(&cfg)
+        };
+        assert_eq!(strength_at(0.45, 0.45), 1.0, "slow: the full push");
+        assert_eq!(strength_at(0.5, 0.55), 1.0);
+        let (mid, fast) = (strength_at(0.65, 0.65), strength_at(0.7, 0.7));
+        assert!((mid - 0.5).abs() < 0.02 && (fast - 1.0 / 3.0).abs() < 0.02, "{mid} {fast}");
+        // the lift-off's jump in the estimate (0.65 read as 0.71) is not the roll-off speed
+        assert!((strength_at(0.65, 0.71) - mid).abs() < 0.05);
+        assert_eq!(strength_at(0.9, 0.9), cfg.push_min_strength);
+        let none = EdgeConfig { push_clear_speed_m_s: cfg.push_full_speed_m_s, ..cfg };
+        assert_eq!(EdgeMachine::default().push_strength(&none), 1.0, "no span: the full push");
     }
 
     #[test]

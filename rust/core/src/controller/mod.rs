@@ -1207,9 +1207,11 @@ impl Controller {
         let target =
             if self.edge.state() == EdgeState::Tuck { jc.push_target(self.edge.flight_s()) } else { jc.push_phi_rad };
         let q = [l.pose.phi1_rad, l.pose.phi4_rad];
+        let kp = self.edge.push_strength(&self.cfg.edge) * jc.push_kp;
         let mut t_hip = [0.0f32; 2];
         for (((th, tq), q), w) in t_hip.iter_mut().zip(target).zip(q).zip(l.dphi_rad_s) {
-            *th = jc.push_kp * (tq - q) - jc.push_kd * w;
+            // edges (#17): the stiffness follows the roll-off speed (EdgeMachine::push_strength)
+            *th = kp * (tq - q) - jc.push_kd * w;
         }
         t_hip
     }
