@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import math
 import os
 import shutil
 import sys
@@ -235,11 +236,6 @@ def _platform_height_m(scene: str) -> float | None:
     return int(stem.rsplit("_", 1)[1]) / 100.0
 
 
-def _pitch_inertia_ratio(ref: dict, own: dict) -> float:
-    """This robot's pitch inertia about the axles over the reference robot's, as M·h² (h: hip height)."""
-    return (_total_mass_kg(own) * _hip_height_m(own) ** 2) / (_total_mass_kg(ref) * _hip_height_m(ref) ** 2)
-
-
 def _edge_reasons(scenario: Any, ref: dict, own: dict) -> list[str]:
     """Rolling off a curb or a platform: what of it is sized for the reference robot."""
     height = _platform_height_m(scenario.scene)
@@ -256,21 +252,51 @@ def _edge_reasons(scenario: Any, ref: dict, own: dict) -> list[str]:
             f"({height / h_ref:.0%} of the reference robot's {h_ref:.3f} m, which already touches a curb of "
             f"{0.15 / h_ref:.0%} at 0.2 m/s, s20c): its rear shanks and bumper meet the corner"
         )
-    inertia = _pitch_inertia_ratio(ref, own)
-    if height >= h_ref and 0.45 <= speed < 0.72 and abs(inertia - 1.0) > SIZE_TOLERANCE:
-        # measured on the variants of tests/robot_variants.py (seed 0, off 0.3 / 0.5 / 1 m) with the push
-        # scaled to the robot (edge::EdgeScale): the smaller one lands off 0.3 m and off 0.5 m (there a
-        # bounce after the landing goes unseen by the off-ground detector), falls off 1 m (52 deg); the
-        # bigger one's rear bumper touches the platform's top at the edge for 50 ms (39 deg) at every height
+    if height >= h_ref:
+        out += _platform_reasons(height, speed, h_ref, h_own)
+    return out
+
+
+#: The slowest roll-off speed (m/s) from which the reference robot lands off every platform
+#: (results/drop_sweep.md, 6 seeds: 6/6 off 0.3 / 0.5 m, 5/6 off 1 m at 0.5 m/s; at 0.45 m/s
+#: 0/6 off each: the rear of the body meets the edge's corner for 34-52 ms).
+REF_SLOWEST_ROLL_OFF_M_S = 0.5
+#: The highest platform (m) the reference robot is shown to land from (the sweep's 1.0 m).
+REF_HIGHEST_PLATFORM_M = 1.0
+
+
+def _platform_reasons(height: float, speed: float, h_ref: float, h_own: float) -> list[str]:
+    """Rolling off a platform, compared with the reference robot at the same Froude number: a
+    similar robot makes the same motion at the speed scaled by √(h_own / h_ref) (the fall to the
+    edge's height takes √(2h/g), the overhang to pass it is ∝ h) and off the height scaled by
+    h_own / h_ref (edge::EdgeScale scales the push the same way)."""
+    out = []
+    speed_ref = speed * math.sqrt(h_ref / h_own)
+    height_ref = height * h_ref / h_own
+    if 0.0 < speed_ref < REF_SLOWEST_ROLL_OFF_M_S * (1.0 - 0.01):
+        # measured on the 1.25x variant of tests/robot_variants.py (seeds 0-3, 0.5 m/s): off 0.3 / 0.5 /
+        # 1 m 3/4, 1/4, 0/4 (its rear bumper on the platform's top at the edge); the reference robot at
+        # 0.447 m/s 0/6 off each
         out.append(
-            f"rolling off the {height:.2f} m edge at {speed:.1f} m/s the edge push follows this robot (hip poses from "
-            "its legs; timing, speed window, hip and brace gains scaled by its fall time and M·g·h, edge::EdgeScale), "
-            f"but its landings were tuned on the reference robot's pitch inertia; this robot's is {inertia:.2f}x that "
-            "(M·h²) (measured on the variants of tests/robot_variants.py, seed 0: the smaller one lands off 0.3 m, "
-            "off 0.5 m a bounce after its landing goes unseen by the off-ground detector, off 1 m it lands 52 deg "
-            "nose-up and falls; the bigger one's rear bumper touches the platform's top at the edge for 50 ms)"
+            f"rolling off at {speed:.2f} m/s is, for this robot's hip height {h_own:.3f} m, the reference robot's "
+            f"{speed_ref:.3f} m/s (speed / √(g·h)), slower than the slowest roll-off it lands from "
+            f"({REF_SLOWEST_ROLL_OFF_M_S} m/s; at 0.447 m/s 0/6 off 0.3, 0.5 and 1 m: the rear of the body meets "
+            "the edge's corner before it has passed it)"
+        )
+    if height_ref > REF_HIGHEST_PLATFORM_M * (1.0 + 0.01) and speed_ref < REF_CLEARS_UNAIDED_M_S:
+        # measured on the 0.75x variant (seeds 0-3, 0.5 m/s): off 1 m 0/4 (lands nose-up, the body on the
+        # floor), off 0.3 / 0.5 m 4/4
+        out.append(
+            f"the {height:.2f} m platform is, for this robot's hip height {h_own:.3f} m, a {height_ref:.2f} m drop "
+            f"for the reference robot, higher than the {REF_HIGHEST_PLATFORM_M} m it is shown to land from after "
+            "the edge push: the push's nose-up spin has the longer fall to run on"
         )
     return out
+
+
+#: From this roll-off speed (m/s) the reference robot's rear clears the edge without the push
+#: (results/drop_sweep.md: every platform 6/6 from 0.75 m/s), so the push's spin does not come in.
+REF_CLEARS_UNAIDED_M_S = 0.75
 
 
 #: The support-force scenarios (s11a-c) judge the estimate by its error relative to the static wheel load.

@@ -64,3 +64,21 @@ def test_the_suite_on_a_variant_robot(tmp_path: Path, monkeypatch: pytest.Monkey
     sim = Simulation(seed=0)
     assert Path(sim.scene).parent == path.resolve()
     assert sim.controller.robot["total_mass_kg"] == pytest.approx(robot_dir.RobotDir.open(path).controller_data["robot"]["total_mass_kg"])
+
+
+def test_a_platform_roll_off_is_judged_against_the_reference_robot_at_the_same_froude_number():
+    # edges (#20): the variants' 0.5 m/s drops were BEYOND for their pitch inertia (landing tuning);
+    # with the push scaled to the robot and softened with the roll-off speed the smaller robot lands off
+    # 0.3 and 0.5 m (seeds 0-3: 4/4, 4/4; before 2/4, 1/4). What stays BEYOND is physical: the bigger
+    # robot's 0.5 m/s is the reference robot's 0.447 m/s (which lands 0/6 off every platform), the
+    # smaller robot's 1 m platform the reference robot's 1.33 m.
+    h_ref = 0.23
+    assert robot_dir._platform_reasons(1.0, 0.5, h_ref, h_ref) == []
+    big = robot_dir._platform_reasons(0.3, 0.5, h_ref, 1.25 * h_ref)
+    assert len(big) == 1 and "0.447 m/s" in big[0]
+    assert robot_dir._platform_reasons(1.0, 1.0, h_ref, 1.25 * h_ref) == []
+    small = robot_dir._platform_reasons(1.0, 0.5, h_ref, 0.75 * h_ref)
+    assert len(small) == 1 and "1.33 m drop" in small[0]
+    assert robot_dir._platform_reasons(0.5, 0.5, h_ref, 0.75 * h_ref) == []
+    # fast enough to clear the edge without the push, the higher drop is no reason
+    assert robot_dir._platform_reasons(1.0, 1.0, h_ref, 0.75 * h_ref) == []
