@@ -286,6 +286,9 @@ pub struct JumpConfig {
     /// the take-off's: the body turns back ~0.8 rad per radian the legs swing
     /// against it (the legs are ~3.5 times its inertia).
     pub flight_pitch_leg_gain: f32,
+    /// The pitch (rad) the flight holds is this fraction (0-1) of the take-off's:
+    /// 0 flies the body level, whatever it balanced at.
+    pub flight_pitch_keep: f32,
 }
 
 /// What the jump keeps from the settled crouch (at the thrust's start) for the
@@ -345,6 +348,12 @@ impl Takeoff {
     /// `t_s` ≥ `ramp_s`).
     pub fn flight_target_rad(&self, t_s: f32, ramp_s: f32, land_l0_m: f32, max_ratio: f32) -> f32 {
         self.flight_target_walked_rad(t_s, ramp_s, land_l0_m, max_ratio, 1.0)
+    }
+
+    /// The body pitch (rad) the flight holds: `keep` (0-1, `JumpConfig::flight_pitch_keep`) of the take-off's.
+    pub fn flight_pitch_rad(&self, keep: f32) -> f32 {
+        let keep = if keep.is_finite() { keep.clamp(0.0, 1.0) } else { 1.0 };
+        keep * self.pitch_rad
     }
 
     /// [`Takeoff::flight_target_rad`] that walks only `walk` (0-1) of the way
@@ -456,6 +465,7 @@ impl JumpConfig {
             flight_pitch_kd_nm_s_rad: 0.6,
             flight_pitch_max_dl0_m_s: 0.3,
             flight_pitch_leg_gain: 3.0,
+            flight_pitch_keep: 0.0,
         }
     }
 
@@ -785,6 +795,13 @@ mod tests {
         }
         assert!(c.flight_pitch_kp_nm_rad > 0.0 && c.flight_pitch_kd_nm_s_rad > 0.0);
         assert!(c.flight_pitch_max_dl0_m_s > 0.0);
+        // The pitch held: level by default, the take-off's at keep 1, bad keep as the take-off's.
+        let t = Takeoff::new(&[(0.11, 0.1)], 0.07, 0.0);
+        assert_eq!(t.flight_pitch_rad(c.flight_pitch_keep), c.flight_pitch_keep * 0.07);
+        assert_eq!(t.flight_pitch_rad(1.0), 0.07);
+        assert_eq!(t.flight_pitch_rad(2.0), 0.07);
+        assert_eq!(t.flight_pitch_rad(f32::NAN), 0.07);
+        assert_eq!(t.flight_pitch_rad(0.0), 0.0);
     }
 
     #[test]

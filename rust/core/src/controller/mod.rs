@@ -1126,7 +1126,7 @@ impl Controller {
             cfg.jump.air_pitch_torque(self.edge.flight_s(), att.pitch_rad, att.pitch_rate_rad_s, l.wheel_rel_rad_s)
         } else if self.jump.in_flight() && l.dl0_m_s <= cfg.jump.flight_pitch_max_dl0_m_s {
             // landing (#17): the wheels hold the body at its take-off pitch through the flight
-            let err = att.pitch_rad - self.takeoff.pitch_rad;
+            let err = att.pitch_rad - self.takeoff.flight_pitch_rad(cfg.jump.flight_pitch_keep);
             cfg.jump.flight_pitch_torque(err, att.pitch_rate_rad_s, l.wheel_rel_rad_s)
         } else if air {
             0.0
@@ -1199,7 +1199,7 @@ impl Controller {
             };
             // landing (#17): and swung against the body's pitch from the take-off's (JumpConfig::flight_pitch_leg_gain)
             let g = if self.jump.in_flight() { jc.flight_pitch_leg_gain } else { 0.0 };
-            let theta_air = theta_air - g * (att.pitch_rad - self.takeoff.pitch_rad);
+            let theta_air = theta_air - g * (att.pitch_rad - self.takeoff.flight_pitch_rad(jc.flight_pitch_keep));
             -k[1][0] * (l.theta_rad + body * att.pitch_rad - theta_air)
                 - k[1][1] * (l.dtheta_rad_s + body * att.pitch_rate_rad_s + g * att.pitch_rate_rad_s)
         }
