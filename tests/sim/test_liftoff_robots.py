@@ -17,8 +17,8 @@ from wheelleg.sim import run_scenario
 DEFAULT_CAMPAIGN = Path(__file__).resolve().parent / "campaign_robots_default.toml"
 
 
-def _figure(sample: int, label: str):
-    run = make_run(load_campaign(DEFAULT_CAMPAIGN), sample, "s13_jump_in_place")
+def _figure(sample: int, label: str, scenario: str = "s13_jump_in_place"):
+    run = make_run(load_campaign(DEFAULT_CAMPAIGN), sample, scenario)
     result = run_scenario(run.scenario, seed=run.imu_seed)
     return next(f for f in result.figures if f.label == label), run
 
@@ -39,4 +39,24 @@ def test_a_landing_onto_a_hip_stop_is_no_liftoff():
     unloaded under 144 N of MuJoCo's force (a false lift-off). At a stop a low estimate is no lift-off
     (ContactConfig::stop_margin_rad): none."""
     fp, run = _figure(19, "off-ground false positives")
+    assert fp.value == 0, f"{fp.value} false lift-offs ({run.params})"
+
+
+# sample: worst lift-off latency, before the support estimate took out the hips' friction fitted in the
+# jumps' flights (controller/contact.rs HipFriction) -> after (bound 0.02 s): a wheel lifted after a
+# one-sided landing while its leg extends in the Recover, the friction reading as 3-5 N of support
+#    1 (hip friction 0.167 N·m): 0.046 s -> 0.012 s
+#   22 (hip friction 0.170 N·m): 0.082 s -> 0.014 s
+@pytest.mark.parametrize("sample", [1, 22])
+def test_a_wheel_lifted_in_the_recover_is_seen_within_20_ms_on_a_robot_with_hip_friction(sample: int):
+    latency, run = _figure(sample, "lift-off detection latency")
+    assert latency.value <= 0.02, f"sample {sample}: lift-off seen after {latency.value_text()} ({run.params})"
+
+
+def test_a_load_read_for_a_moment_after_the_start_is_no_measured_load():
+    """Robot 113 on s07a: started from the keyframe the robot rocks, the left wheel bounces off for 46 ms,
+    and its braking leg read 12.5 N for 4 ms in that flight; the loss of that "load" was declared 2 ms
+    after the wheel had landed under 44 N (a false lift-off). A load counts as measured once it held for
+    the touchdown's debounce (ContactConfig::touchdown_debounce_s): none."""
+    fp, run = _figure(113, "off-ground false positives", "s07a_roll_slope")
     assert fp.value == 0, f"{fp.value} false lift-offs ({run.params})"

@@ -188,6 +188,22 @@ def test_liftoff_latency_and_false_positives():
     assert m("false_liftoffs", _contact_log(truth, wrong)) == 1.0
 
 
+def test_a_liftoff_declared_just_before_the_wheel_leaves_is_no_false_positive():
+    # The wheel leaves at 2.0 s. Declared 12 ms before (still loaded then): an early detection, as
+    # 12 ms after would be a timely one; declared 40 ms before, on a wheel that stays loaded 40 ms
+    # more: false. A wheel skipping (loaded 4 ms between flights) is off within the window too.
+    truth = np.where((T >= 2.0) & (T < 2.5), 0.0, 20.0)
+    early = ~((T >= 2.0 - 0.012 - 1e-9) & (T < 2.51))
+    assert m("false_liftoffs", _contact_log(truth, early), early_s=0.02) == 0.0
+    assert m("false_liftoffs", _contact_log(truth, early)) == 1.0  # the default: any loaded wheel
+    too_early = ~((T >= 2.0 - 0.040 - 1e-9) & (T < 2.51))
+    assert m("false_liftoffs", _contact_log(truth, too_early), early_s=0.02) == 1.0
+    skipping = np.where((T >= 2.0) & (T < 2.5) & ~((T >= 2.2) & (T < 2.204)), 0.0, 20.0)
+    declared_in_the_skip = ~((T >= 2.2) & (T < 2.51)) & ~((T >= 2.0) & (T < 2.1))
+    assert m("false_liftoffs", _contact_log(skipping, declared_in_the_skip), early_s=0.02) == 0.0
+    assert m("false_liftoffs", _contact_log(skipping, declared_in_the_skip)) == 1.0
+
+
 def test_liftoff_latency_counts_control_periods():
     # Detected 10 periods (20 ms) after a lift-off at 2 s: the difference of the two float time
     # stamps is 0.020000000000000018 s, which a criterion of <= 0.02 s failed (s12, s13); the

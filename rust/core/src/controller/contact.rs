@@ -76,6 +76,26 @@ pub struct ContactConfig {
     /// runs the rise of a loaded wheel stayed within 0.36 m/s and at 0.6 m/s every
     /// take-off was seen within 16 ms.
     pub rise_speed_m_s: f32,
+    /// Hip speed over which the hips' Coulomb friction reaches its full value in the
+    /// friction model of the estimate (rad/s): sign(φ̇) smoothed, so that a still hip
+    /// (stiction anywhere in ±friction) adds nothing.
+    pub friction_speed_rad_s: f32,
+    /// Memory of the hip-friction fit, in seconds of fitting samples (s): the fit
+    /// forgets a sample's weight over this much further flight.
+    pub friction_memory_s: f32,
+    /// The fit is believed once the friction's leg-space support gain, squared and
+    /// summed over its samples, reaches this ((N per N·m)² · s): about 20 ms of legs
+    /// moving at full friction (gain ~25 N per N·m). Until then the friction is 0.
+    pub friction_min_excitation: f32,
+    /// Upper bound of the hip friction the fit may report (N·m); the campaign's
+    /// robots have 0-0.2 N·m.
+    pub friction_max_nm: f32,
+    /// The fit takes samples of legs moving faster than this (m/s) ...
+    pub friction_fit_min_speed_m_s: f32,
+    /// ... and accelerating less than this (m/s²): offline on 32 campaign runs of
+    /// s13 the first jump's flight so gated fitted the robots' friction with
+    /// correlation 0.85-0.92 and slope 1.0, ungated 0.52-0.62.
+    pub friction_fit_max_accel_m_s2: f32,
 }
 
 impl Default for ContactConfig {
@@ -93,6 +113,12 @@ impl Default for ContactConfig {
             mass_scale: 1.0,
             stop_margin_rad: 0.03,
             rise_speed_m_s: 0.6,
+            friction_speed_rad_s: 1.0,
+            friction_memory_s: 1.0,
+            friction_min_excitation: 12.0,
+            friction_max_nm: 0.5,
+            friction_fit_min_speed_m_s: 0.1,
+            friction_fit_max_accel_m_s2: 15.0,
         }
     }
 }
@@ -127,6 +153,9 @@ pub struct ContactInput {
     /// A lift-off is under way by design (a jump's thrust and retraction): the
     /// wheel's rise over the floor is watched.
     pub takeoff_expected: bool,
+    /// The virtual leg force and torque (N, N·m) that 1 N·m of Coulomb friction at
+    /// each hip adds to the measured ones while the hips move (`friction_unit`).
+    pub friction_unit: (f32, f32),
 }
 
 /// One leg's contact estimate.
@@ -140,6 +169,79 @@ pub struct ContactEstimate {
     pub grounded: bool,
     /// True in the one period where touchdown was declared.
     pub touched_down: bool,
+}
+
+/// The hips' Coulomb friction as the support estimate sees it, fitted in flight.
+///
+/// A hip motor moving its leg supplies the friction's torque on top of the
+/// leg's dynamics, and the torque reading shows it: through the inverse VMC it
+/// reads as leg force. In 32 campaign runs of s13 the estimate of an airborne
+/// leg extending in the jump's Recover read +26.7 N per N·m of hip friction
+/// (correlation 0.79 over the robots' 0-0.2 N·m), one retracting in the flight
+/// −20.2 N per N·m (−0.89): 3-5 N on a 0.15 N·m robot, the 3 N lift-off
+/// threshold's size, so those wheels were declared off 30-150 ms late. The robot
+/// does not know its friction; a body in free fall stands on nothing, so there
+/// the whole support estimate is the friction's (and noise): a least-squares fit
+/// of it against the friction's leg-space gain.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct HipFriction {
+    /// Σ g·g, Σ g·a, Σ a·a over the fit's samples, forgetting (g: the friction's
+    /// gain, N per N·m; a: the leg's length acceleration, m/s²; times s).
+    sum_gg: f32,
+    sum_ga: f32,
+    sum_aa: f32,
+    /// Σ g·r, Σ a·r (r: the residual support, N; times s).
+    sum_gr: f32,
+    sum_ar: f32,
+    /// The fitted friction (N·m), 0 until the fit is believed.
+    friction_nm: f32,
+}
+
+impl HipFriction {
+    /// The fitted hip friction (N·m).
+    pub fn friction_nm(&self) -> f32 {
+        self.friction_nm
+    }
+
+    /// One free-fall sample: `residual_n`, the support read with no friction
+    /// model, is `gain` (N per N·m) times the friction plus the legs' links'
+    /// inertia, which the estimate leaves out, times `ddl0_m_s2` (the hips
+    /// accelerate the thighs: 0.2-0.3 kg of apparent mass offline on the same runs).
+    /// Both are fitted, so that a braking leg's inertia is not taken for friction;
+    /// only the friction is taken out.
+    fn fit(&mut self, cfg: &ContactConfig, gain: f32, ddl0_m_s2: f32, residual_n: f32, dt_s: f32) {
+        let keep = 1.0 - (dt_s / cfg.friction_memory_s).min(1.0);
+        let (g, a, r) = (gain, ddl0_m_s2, residual_n);
+        self.sum_gg = keep * self.sum_gg + g * g * dt_s;
+        self.sum_ga = keep * self.sum_ga + g * a * dt_s;
+        self.sum_aa = keep * self.sum_aa + a * a * dt_s;
+        self.sum_gr = keep * self.sum_gr + g * r * dt_s;
+        self.sum_ar = keep * self.sum_ar + a * r * dt_s;
+        // 2x2 normal equations; the ridge on the inertia (1 (m/s²)² · s) leaves it
+        // out of a fit of legs that never accelerate.
+        let aa = self.sum_aa + 1.0;
+        let det = self.sum_gg * aa - self.sum_ga * self.sum_ga;
+        let fitted = (self.sum_gr * aa - self.sum_ar * self.sum_ga) / det;
+        if self.sum_gg >= cfg.friction_min_excitation && fitted.is_finite() {
+            self.friction_nm = fitted.clamp(0.0, cfg.friction_max_nm);
+        }
+        if !(self.sum_gr.is_finite() && self.sum_gg.is_finite() && self.sum_ar.is_finite() && self.sum_aa.is_finite()) {
+            *self = HipFriction::default();
+        }
+    }
+}
+
+/// The virtual leg force and torque (N, N·m) that 1 N·m of Coulomb friction at
+/// each hip adds to the measured ones: the motors supply it in the direction the
+/// hips turn (smoothed sign over `friction_speed_rad_s`), through the inverse VMC.
+pub fn friction_unit(
+    cfg: &ContactConfig,
+    jacobian: &crate::fivebar::Jacobian,
+    dphi1_rad_s: f32,
+    dphi4_rad_s: f32,
+) -> (f32, f32) {
+    let sign = |w: f32| (w / cfg.friction_speed_rad_s).clamp(-1.0, 1.0);
+    jacobian.virtual_forces(sign(dphi1_rad_s), sign(dphi4_rad_s)).unwrap_or((0.0, 0.0))
 }
 
 /// Support-force estimator and off-ground detector of one leg.
@@ -157,12 +259,16 @@ pub struct LegContact {
     /// The leg's load has been measured (support above `touchdown_n`) since the
     /// state was last set by assumption (`hold_grounded`, start-up).
     load_seen: bool,
+    /// How long the support has stayed above `touchdown_n` while grounded (s).
+    load_time_s: f32,
     /// The wheel's upward speed over the floor since the take-off began (m/s).
     rise_m_s: f32,
     /// Last period's L̇0 cos θ − L0 θ̇ sin θ, the hip's rise over the wheel (m/s).
     prev_hip_rise_m_s: f32,
     /// `takeoff_expected` of the last period.
     watching: bool,
+    /// The hips' friction, fitted in free fall.
+    friction: HipFriction,
 }
 
 impl Default for LegContact {
@@ -178,9 +284,11 @@ impl Default for LegContact {
             support: LowPass::default(),
             primed: false,
             load_seen: false,
+            load_time_s: 0.0,
             rise_m_s: 0.0,
             prev_hip_rise_m_s: 0.0,
             watching: false,
+            friction: HipFriction::default(),
         }
     }
 }
@@ -191,6 +299,11 @@ impl LegContact {
         self.grounded
     }
 
+    /// The hips' friction the estimate takes out (N·m), fitted in flight.
+    pub fn hip_friction_nm(&self) -> f32 {
+        self.friction.friction_nm()
+    }
+
     /// Declares the leg on the ground and restarts the debounce (used while the
     /// motors are not balancing: without hip torque there is no support estimate).
     pub fn hold_grounded(&mut self) {
@@ -198,6 +311,7 @@ impl LegContact {
         self.timer_s = 0.0;
         self.fall_time_s = 0.0;
         self.load_seen = false;
+        self.load_time_s = 0.0;
     }
 
     /// Declares the leg off the ground and restarts the debounce (used while the
@@ -226,6 +340,22 @@ impl LegContact {
             + l0 * ddtheta * s
             + l0 * x.dtheta_rad_s * x.dtheta_rad_s * c;
         let raw = x.force_n * c + x.torque_nm * s / l0 + x.wheel_mass_kg * (x.gravity_m_s2 + wheel_accel);
+        // The support that 1 N·m of hip friction reads as (N per N·m).
+        let friction_gain = x.friction_unit.0 * c + x.friction_unit.1 * s / l0;
+
+        let falling_now = x.body_accel_up_m_s2 < -cfg.free_fall_fraction * x.gravity_m_s2;
+        self.fall_time_s = if falling_now { self.fall_time_s + dt_s } else { 0.0 };
+        // One odd accelerometer sample is not a fall.
+        let falling = self.fall_time_s >= cfg.free_fall_confirm_s;
+        // Off the ground under a body in free fall, the wheel carries nothing: what
+        // the estimate reads is the hips' friction.
+        // Only while the legs move steadily: their acceleration moves links whose
+        // inertia the estimate leaves out (±10 N as a move starts or stops).
+        let steady = x.dl0_m_s.abs() > cfg.friction_fit_min_speed_m_s && ddl0.abs() < cfg.friction_fit_max_accel_m_s2;
+        if !self.grounded && falling && steady && raw.is_finite() && friction_gain.is_finite() {
+            self.friction.fit(cfg, friction_gain, ddl0, raw, dt_s);
+        }
+        let raw = raw - self.friction.friction_nm() * friction_gain;
         let raw = if raw.is_finite() { raw } else { 0.0 };
         let support = self.support.update(raw, cfg.force_tau_s, dt_s);
         let rising = self.update_rise(cfg, x, (s, c), dt_s);
@@ -233,15 +363,18 @@ impl LegContact {
 
         // Debounced, hysteretic state: the condition to leave the state must
         // hold for its debounce time.
-        let falling_now = x.body_accel_up_m_s2 < -cfg.free_fall_fraction * x.gravity_m_s2;
-        self.fall_time_s = if falling_now { self.fall_time_s + dt_s } else { 0.0 };
-        // One odd accelerometer sample is not a fall.
-        let falling = self.fall_time_s >= cfg.free_fall_confirm_s;
         // "On the ground" as assumed (start-up, the end of a stand-up) is no
         // measurement: a load never seen cannot be lost. Without this, a start
         // onto legs whose first torques are still in the command latency's
         // pipeline read as a lift-off just after the wheels touched down.
-        self.load_seen |= self.grounded && support > cfg.touchdown_n;
+        // The load counts as measured once it held as long as a touchdown must: a
+        // start from the keyframe rocks the robot, and a wheel that bounces off at
+        // once read 12 N for 4 ms in its flight (the leg braking, s07a, campaign
+        // robots 113 and 123), then the loss of that "load" was declared 2 ms after
+        // the wheel had landed again under 44 N.
+        let loaded_now = self.grounded && support > cfg.touchdown_n;
+        self.load_time_s = if loaded_now { self.load_time_s + dt_s } else { 0.0 };
+        self.load_seen |= self.load_time_s >= cfg.touchdown_debounce_s;
         let leaving = if self.grounded {
             (self.load_seen && support < cfg.liftoff_n && !at_stop) || rising
         } else {
@@ -343,6 +476,24 @@ mod tests {
     }
 
     #[test]
+    fn a_load_read_for_a_moment_after_a_start_is_not_yet_a_measured_one() {
+        // s07a on campaign robot 113: started from the keyframe, a wheel bounced off at
+        // once; braking its leg read 12.5 N for 4 ms in that flight, then nothing while
+        // it flew on, then it landed under 44 N. A load read that briefly is no measured
+        // load whose loss would be a lift-off; one held for the touchdown's debounce is.
+        let cfg = ContactConfig::default();
+        let run = |loaded_periods: usize| {
+            let mut c = LegContact::default();
+            for _ in 0..loaded_periods {
+                c.update(&cfg, &standing(12.5), 0.002);
+            }
+            (0..10).any(|_| !c.update(&cfg, &standing(-1.8), 0.002).grounded)
+        };
+        assert!(!run(2), "4 ms of load read after a start made its loss a lift-off");
+        assert!(run(5), "a load held 10 ms was not lost as a lift-off");
+    }
+
+    #[test]
     fn a_brief_flight_is_declared_while_it_lasts() {
         // A wheel off a bump's edge for 12 ms (6 periods), then loaded again:
         // the lift-off must be declared within the flight, not after it.
@@ -437,6 +588,90 @@ mod tests {
         assert!((hip_stop_margin_rad(core::f32::consts::PI - stop - 0.5, stop - 0.01, stop) + 0.01).abs() < 1e-6);
     }
 
+    #[test]
+    fn hip_friction_is_fitted_in_flight_and_an_extending_leg_in_the_air_is_seen() {
+        // A robot with 0.15 N·m of hip friction, 25 N per N·m as leg force while the
+        // legs move (+ extending, − retracting). After a landing the leg extends with
+        // its wheel in the air (the other wheel holds the body): the reading of that
+        // leg is the wheel's weight held up plus the friction, 3.75 N, over the 3 N
+        // threshold — without a friction model no lift-off is ever declared. A jump's
+        // flight (free fall, legs retracting) fits the friction, and then the same
+        // airborne extension is declared within 20 ms, while a loaded leg extending
+        // stays on the ground.
+        let cfg = ContactConfig::default();
+        let (friction_nm, unit_n) = (0.15, 25.0);
+        let wheel_weight_n = 0.183 * 9.81;
+        let recover = |c: &mut LegContact| {
+            let landed = ContactInput { friction_unit: (unit_n, 0.0), ..standing(30.0) };
+            for k in 0..100 {
+                // the touchdown's debounce first
+                let grounded = c.update(&cfg, &landed, 0.002).grounded;
+                assert!(grounded || k < 5, "a loaded extending leg declared off");
+            }
+            // the wheel unloads over 20 ms as the body rises off it, then leaves the floor
+            for k in 0..10 {
+                let load_n = 30.0 * (1.0 - (k + 1) as f32 / 10.0);
+                let unloading = ContactInput { other_support_n: 30.0, ..landed };
+                let unloading = ContactInput { force_n: load_n - wheel_weight_n + friction_nm * unit_n, ..unloading };
+                assert!(c.update(&cfg, &unloading, 0.002).grounded || load_n < 3.0, "declared off at {load_n} N");
+            }
+            let air = ContactInput {
+                friction_unit: (unit_n, 0.0),
+                other_support_n: 30.0,
+                ..standing(-wheel_weight_n + friction_nm * unit_n)
+            };
+            (0..50).position(|_| !c.update(&cfg, &air, 0.002).grounded)
+        };
+        let mut c = LegContact::default();
+        for _ in 0..50 {
+            c.update(&cfg, &standing(20.0), 0.002);
+        }
+        assert_eq!(recover(&mut c), None, "without a friction model the airborne leg reads loaded");
+        // The jump: the flight, body in free fall, legs retracting for 100 ms, then still.
+        let mut c = LegContact::default();
+        for _ in 0..50 {
+            c.update(&cfg, &standing(20.0), 0.002);
+        }
+        for k in 0..100 {
+            let (unit, dl0_m_s) = if k < 50 { (-unit_n, -0.3) } else { (0.0, 0.0) };
+            let flight = ContactInput {
+                body_accel_up_m_s2: -9.81,
+                friction_unit: (unit, 0.0),
+                dl0_m_s,
+                ..standing(friction_nm * unit)
+            };
+            c.update(&cfg, &flight, 0.002);
+        }
+        assert!(!c.grounded());
+        assert!((c.hip_friction_nm() - friction_nm).abs() < 0.01, "fitted {}", c.hip_friction_nm());
+        let declared = recover(&mut c);
+        assert!(matches!(declared, Some(k) if k < 10), "the airborne extending leg declared at {declared:?} periods");
+        // Legs still in flight carry no friction: the fit is unchanged by them, and a
+        // loaded, still leg reads its load.
+        let e = c.update(&cfg, &standing(20.0), 0.002);
+        assert!((c.hip_friction_nm() - friction_nm).abs() < 0.01 && e.support_n > 3.0);
+    }
+
+    #[test]
+    fn no_friction_is_fitted_on_the_ground_or_without_leg_motion() {
+        let cfg = ContactConfig::default();
+        let mut c = LegContact::default();
+        for _ in 0..50 {
+            c.update(&cfg, &standing(20.0), 0.002);
+        }
+        // Loaded and moving: a support reading, not friction.
+        for _ in 0..200 {
+            c.update(&cfg, &ContactInput { friction_unit: (25.0, 0.0), dl0_m_s: 0.3, ..standing(20.0) }, 0.002);
+        }
+        assert_eq!(c.hip_friction_nm(), 0.0);
+        // In free fall with the legs still: nothing to fit from.
+        for _ in 0..200 {
+            c.update(&cfg, &ContactInput { body_accel_up_m_s2: -9.81, ..standing(2.0) }, 0.002);
+        }
+        assert!(!c.grounded());
+        assert_eq!(c.hip_friction_nm(), 0.0);
+    }
+
     fn standing(force_n: f32) -> ContactInput {
         ContactInput {
             force_n,
@@ -451,6 +686,7 @@ mod tests {
             other_support_n: 0.0,
             hip_stop_margin_rad: 0.5,
             takeoff_expected: false,
+            friction_unit: (0.0, 0.0),
         }
     }
 

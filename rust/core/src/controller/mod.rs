@@ -404,6 +404,13 @@ impl Controller {
                         self.cfg.motors.hip_stop_rad,
                     ),
                     takeoff_expected,
+                    // estimation (#17): the hips' friction as the torque reading shows it
+                    friction_unit: contact::friction_unit(
+                        &self.cfg.contact,
+                        &l.jacobian,
+                        l.dphi_rad_s[0],
+                        l.dphi_rad_s[1],
+                    ),
                 };
                 *est = c.update(&self.cfg.contact, &input, dt_s);
             }
