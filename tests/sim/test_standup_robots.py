@@ -7,6 +7,13 @@ with 0.55 kg on the rear of the top plate the robot rose in 0.68 s but balances 
 vertical, which the old hand-over test (|theta| < 0.05 rad) waited for until 2.21 s (the default
 campaign's robot 34, legs 9 deg off, never: the stand-up timed out at 4 s and the torque went off).
 Now: balanced in 0.48 / 0.71 s, Balance at 0.66 / 0.49 s.
+
+A robot rising from its rear bumper rolls back (the wheels swing the legs under the body); a heavy,
+rear-loaded one at up to 1.7 m/s, and with the set point at upright the lean that brakes that travel put
+the body 2-3 deg past upright (s01's pitch overshoot, 46 of the default campaign's 200 robots). The
+stand-up now holds the set point toward the side it came from in proportion to the speed
+(standup.rs `Rise::update_hold`): the robot below (CoM 2 cm behind and 0.4 kg on the rear of the top
+plate) overshot 2.3 deg without it, 0.003 deg with it.
 """
 
 from __future__ import annotations
@@ -53,3 +60,16 @@ def test_a_robot_with_its_load_behind_the_axle_stands_up_and_hands_over(tmp_path
     # the hand-over within the stand-up's own 1.5 s (the old test: 2.21 s for the payload, never for the CoM)
     assert t_balance < 1.5, f"{robot}: Balance only at {t_balance:.2f} s"
     assert np.all(mode[reached[0] :] == BALANCE), f"{robot}: left Balance after the hand-over"
+
+
+def test_a_rear_loaded_robot_brakes_its_roll_back_without_leaning_past_upright(tmp_path: Path):
+    keys = (
+        'com_x_m = { dist = "choice", values = [-0.02] }\npayload_kg = { dist = "choice", values = [0.4] }\n'
+        'payload_x_m = { dist = "choice", values = [-0.11] }\n'
+    )
+    result = _stand_up(tmp_path, keys)
+    by_label = {c.label: c for c in result.criteria}
+    overshoot = by_label["pitch overshoot"]
+    assert overshoot.passed, f"past upright by {overshoot.value_text()} (s01 allows 1 deg)"
+    assert by_label["balanced within 1.5 s"].passed, f"balanced after {by_label['balanced within 1.5 s'].value_text()}"
+    assert by_label["standing from 1.5 s on"].passed, "down again after 1.5 s"

@@ -60,6 +60,15 @@ pub struct StandUpConfig {
     pub done_leg_theta_rad: f32,
     /// …and every leg's θ̇ below this (rad/s).
     pub done_leg_rate_rad_s: f32,
+    // ---- standup2 (#17 campaign robots): the rise brakes its own travel (standup.rs) ----
+    /// The set point is held this far toward the side the rise came from per
+    /// m/s of the speed the rise gave the robot (rad per m/s)... A robot rising
+    /// from its rear bumper rolls back (the wheels swing the legs under the
+    /// body): a rear-loaded one at up to 1.7 m/s, and braking that leaned the
+    /// body 2-3 deg past upright (the default campaign's pitch overshoot).
+    pub rise_hold_rad_per_m_s: f32,
+    /// ...at most this (rad).
+    pub rise_hold_max_rad: f32,
 }
 
 /// Protection: when to stop trying.
@@ -384,6 +393,9 @@ impl ControllerConfig {
                 rise_pitch_lead_rad: 0.05,
                 done_leg_theta_rad: 0.35,
                 done_leg_rate_rad_s: 0.3,
+                // standup2 (#17): 0.1 rad per m/s, 0.12 rad at most
+                rise_hold_rad_per_m_s: 0.1,
+                rise_hold_max_rad: 0.12,
             },
             protect: ProtectConfig {
                 max_pitch_rad: 0.7,

@@ -798,6 +798,7 @@ impl Controller {
         if legs.iter().any(|l| l.theta_rad.abs() > su.rise_lying_theta_rad) {
             self.pitch_ref_rad = self.rise.reference(self.pitch_ref_rad, att.pitch_rad, su.rise_pitch_lead_rad);
         }
+        self.rise.update_hold(&su, input.v_est_m_s); // standup2 (#17): the rise brakes its travel
         self.balance(input, LawOutput { hip: &mut *out.hip, wheel: &mut *out.wheel, tel: &mut *out.tel });
         // standup (#17): a leg not yet under the body gets little wheel torque.
         for (w, l) in out.wheel.iter_mut().zip(legs.iter()) {
@@ -963,7 +964,9 @@ impl Controller {
     fn pitch_reference(&mut self, cmd: &Command, att: &Attitude, dt_s: f32) -> f32 {
         let cfg = &self.cfg;
         // Pitch: during the rise the reference walks to the set point.
-        let pitch_target = clamp(cmd.pitch_rad, cfg.law.max_pitch_cmd_rad);
+        // standup2 (#17): in the stand-up, held against the travel of the rise (standup.rs)
+        let hold = if self.mode == Mode::StandUp { self.rise.hold_rad() } else { 0.0 };
+        let pitch_target = clamp(cmd.pitch_rad, cfg.law.max_pitch_cmd_rad) + hold;
         self.pitch_ref_rad = ramp(self.pitch_ref_rad, pitch_target, cfg.standup.rise_pitch_rate_rad_s, dt_s);
         // The trim learns the pitch the body balances at; in the air the pitch is
         // whatever the flight made it (a drop's ~0.5 s nose-up spin wound it to

@@ -14,6 +14,13 @@
 //! - a leg not yet under the body gets little wheel torque (session 5's
 //!   bound; taking it away while the wheel slipped got no low-μ robot of the
 //!   campaign up and cost others overshoot, so it is not done);
+//! - while the robot moves, the set point is held toward the side the rise
+//!   came from, in proportion to the speed (`Rise::update_hold`): rising from
+//!   its rear bumper the robot rolls back (the wheels swing the legs under the
+//!   body), a rear-loaded or heavy one at up to 1.7 m/s, and the lean that
+//!   brakes that travel put the body 2-3 deg past upright at a set point of 0
+//!   (the default campaign's pitch overshoot, 46 of 200 robots); held, the
+//!   legs take the lean and the body arrives at upright as the robot stops;
 //! - the hand-over to balance comes when the body is near its set point and
 //!   still, and the legs are under it and still — wherever the robot's own
 //!   centre of mass puts them (a load behind the axle balances with the legs
@@ -27,12 +34,28 @@ use super::filters::clamp;
 pub struct Rise {
     /// +1 when the set point lies above the pitch the robot started at, −1 below.
     toward: f32,
+    /// The set point's offset while the robot brakes the travel of the rise (rad).
+    hold_rad: f32,
 }
 
 impl Rise {
     /// A rise from `pitch_rad` to `target_rad`.
     pub fn start(pitch_rad: f32, target_rad: f32) -> Self {
-        Rise { toward: if target_rad >= pitch_rad { 1.0 } else { -1.0 } }
+        Rise { toward: if target_rad >= pitch_rad { 1.0 } else { -1.0 }, hold_rad: 0.0 }
+    }
+
+    /// The set point's offset at speed `v_m_s` (forward positive): against the
+    /// speed, as the lean that brakes it, but only toward the side the rise
+    /// came from (it keeps the body from crossing upright; a robot driving the
+    /// other way brakes with a lean on that side, which is no overshoot).
+    pub fn update_hold(&mut self, cfg: &StandUpConfig, v_m_s: f32) {
+        let hold = clamp(-cfg.rise_hold_rad_per_m_s * v_m_s, cfg.rise_hold_max_rad);
+        self.hold_rad = if hold * self.toward > 0.0 { 0.0 } else { hold };
+    }
+
+    /// The offset of the set point the rise walks to (rad; see `update_hold`).
+    pub fn hold_rad(&self) -> f32 {
+        self.hold_rad
     }
 
     /// The pitch reference of the rise (rad): `ref_rad` held to at most
@@ -104,6 +127,32 @@ mod tests {
         assert!((up.reference(0.0, -0.5, 0.03) + 0.47).abs() < 1e-6);
         assert_eq!(up.reference(-0.6, -0.5, 0.03), -0.6);
         assert_eq!(up.reference(0.0, 0.1, 0.03), 0.0);
+    }
+
+    #[test]
+    fn the_set_point_is_held_against_the_travel_on_the_side_the_rise_came_from() {
+        let c = cfg();
+        // Rising from the rear bumper (nose-up, set point below) while rolling back at 0.6 m/s:
+        // the set point is held nose-up, in proportion, up to its bound.
+        let mut down = Rise::start(0.66, 0.0);
+        down.update_hold(&c, -0.6);
+        assert!((down.hold_rad() - 0.6 * c.rise_hold_rad_per_m_s).abs() < 1e-6);
+        down.update_hold(&c, -50.0);
+        assert_eq!(down.hold_rad(), c.rise_hold_max_rad);
+        // Rolling forward would hold it past upright: nothing.
+        down.update_hold(&c, 0.6);
+        assert_eq!(down.hold_rad(), 0.0);
+        // Standing still: nothing; a bad speed gives nothing either.
+        down.update_hold(&c, 0.0);
+        assert_eq!(down.hold_rad(), 0.0);
+        down.update_hold(&c, f32::NAN);
+        assert_eq!(down.hold_rad(), 0.0);
+        // Rising from the front bumper (nose-down) while rolling forward: held nose-down.
+        let mut up = Rise::start(-0.5, 0.0);
+        up.update_hold(&c, 0.6);
+        assert!((up.hold_rad() + 0.6 * c.rise_hold_rad_per_m_s).abs() < 1e-6);
+        up.update_hold(&c, -0.6);
+        assert_eq!(up.hold_rad(), 0.0);
     }
 
     #[test]
