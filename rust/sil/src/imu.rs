@@ -26,6 +26,13 @@ pub const NOISE_COLS: usize = 9;
 /// Random-walk steps per sample: gyro bias (3), accelerometer bias (3), already scaled.
 pub const WALK_COLS: usize = 6;
 
+/// How long [`Imu::settle`]'s robot has stood still with its filter running: 500 samples
+/// 0.04 s apart, 20 s (below the filter's gap limit `AhrsConfig::dt_max_s`, 0.05 s, so that a
+/// reset costs 500 filter updates, not 10 000). The bias loop's slow pole (ωn = 0.45 rad/s,
+/// ζ = 1.1: 0.29 rad/s) leaves 0.3 % of the bias after 20 s.
+const SETTLE_STILL_STEPS: usize = 500;
+const SETTLE_STILL_DT_S: f32 = 0.04;
+
 /// How the IMU departs from the noise-and-constant-bias sensor (`Default`: it does not).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ImuModel {
@@ -133,12 +140,25 @@ impl Imu {
     }
 
     /// Starts the filter where a robot powered and still for a while would have it: at the
-    /// true attitude tilted by the mounting bias (less the firmware's correction), converged.
-    pub fn settle(&mut self, true_quat_wxyz: [f64; 4]) {
+    /// true attitude tilted by the mounting bias (less the firmware's correction), converged,
+    /// its integral holding the gyro's bias: it has been run over 20 s of still samples
+    /// carrying this sensor's gyro bias (`noisy`: as `read_with` with noise adds it), their
+    /// specific force the gravity of that attitude (so the attitude stays where it is put).
+    /// (Started with the bias unlearnt, the filter learnt a 0.1–0.3°/s bias over the first
+    /// ~10 s of every run, and each jump's flight and landing integrated it: 0.2–0.5° of the
+    /// default campaign's s13 attitude errors.)
+    pub fn settle(&mut self, true_quat_wxyz: [f64; 4], noisy: bool) {
         if self.ahrs.is_some() {
             let tilted = quat_mul(true_quat_wxyz, self.quat_bias);
-            let q = if self.model.ideal() { tilted } else { quat_mul(tilted, self.mount) }.map(|v| v as f32);
-            self.ahrs = Some(ImuFrontend::settled(AhrsConfig::DEFAULT, self.correction, q));
+            let sensor = if self.model.ideal() { tilted } else { quat_mul(tilted, self.mount) };
+            let mut frontend = ImuFrontend::settled(AhrsConfig::DEFAULT, self.correction, sensor.map(|v| v as f32));
+            let g = f64::from(AhrsConfig::DEFAULT.gravity_m_s2);
+            let accel = rotate_into(sensor, [0.0, 0.0, g]).map(|v| v as f32);
+            let gyro = if noisy { self.biases.gyro_rad_s.map(|v| v as f32) } else { [0.0; 3] };
+            for _ in 0..SETTLE_STILL_STEPS {
+                frontend.update(gyro, accel, [0.0; 3], SETTLE_STILL_DT_S);
+            }
+            self.ahrs = Some(frontend);
         }
         self.elapsed_s = 0.0;
     }
@@ -247,7 +267,7 @@ mod tests {
     #[test]
     fn a_settled_filter_holds_a_still_attitude_and_resets_its_clock_per_sample() {
         let mut imu = Imu::new(ImuBiases::default(), true);
-        imu.settle([1.0, 0.0, 0.0, 0.0]);
+        imu.settle([1.0, 0.0, 0.0, 0.0], false);
         let s = ImuSample { quat_wxyz: [1.0, 0.0, 0.0, 0.0], gyro_rad_s: [0.0; 3], accel_m_s2: [0.0, 0.0, 9.81] };
         for _ in 0..100 {
             imu.tick(0.002);
@@ -258,12 +278,38 @@ mod tests {
     }
 
     #[test]
+    fn a_settled_filter_has_learnt_the_gyro_bias() {
+        // A robot powered and still for a while with 0.005 rad/s (0.29°/s) of gyro bias:
+        // settled, the filter holds the tilt on the gyro alone for 2 s (unlearnt, it drifts
+        // 0.57°), and it starts where it is put (level).
+        let biases = ImuBiases { gyro_rad_s: [0.005, -0.004, 0.0], accel_m_s2: [0.0; 3], tilt_rad: [0.0; 2] };
+        let mut imu = Imu::new(biases, true);
+        imu.settle([1.0, 0.0, 0.0, 0.0], true);
+        let blind = ImuSample { quat_wxyz: [1.0, 0.0, 0.0, 0.0], gyro_rad_s: [0.0; 3], accel_m_s2: [f64::NAN; 3] };
+        let mut q = [0.0; 4];
+        for _ in 0..1000 {
+            imu.tick(0.002);
+            q = imu.read(blind, Some(&[0.0; NOISE_COLS])).unwrap().0;
+        }
+        let tilt = 2.0 * q[1].hypot(q[2]).atan2(q[0]);
+        assert!(tilt < 0.02f64.to_radians(), "tilt {}° after 2 s on the gyro", tilt.to_degrees());
+        // Without noise the samples carry no bias, and the settled filter learnt none.
+        let mut quiet = Imu::new(biases, true);
+        quiet.settle([1.0, 0.0, 0.0, 0.0], false);
+        for _ in 0..1000 {
+            quiet.tick(0.002);
+            q = quiet.read(blind, None).unwrap().0;
+        }
+        assert!((q[0] - 1.0).abs() < 1e-9, "{q:?}");
+    }
+
+    #[test]
     fn the_controllers_aid_reaches_the_filter() {
         // 15 s of a level turn, 2.25 m/s² to the left: the aided filter stays level, the
         // unaided one is dragged off once its recovery trusts the accelerometer.
         let tilt_after = |aid: [f32; 3]| {
             let mut imu = Imu::new(ImuBiases::default(), true);
-            imu.settle([1.0, 0.0, 0.0, 0.0]);
+            imu.settle([1.0, 0.0, 0.0, 0.0], false);
             let mut q = [1.0, 0.0, 0.0, 0.0];
             for k in 0..7500 {
                 let yaw = 1.5 * 0.002 * f64::from(k + 1);
@@ -309,7 +355,7 @@ mod tests {
         let s = ImuSample { quat_wxyz: [1.0, 0.0, 0.0, 0.0], gyro_rad_s: [0.0; 3], accel_m_s2: [0.0, 0.0, 9.81] };
         for (correction, want) in [(ImuMounting::IDENTITY, 0.02), (ImuMounting::from_rotvec([0.0, 0.02, 0.0]), 0.0)] {
             let mut imu = Imu::with_model(ImuBiases::default(), true, model).with_correction(correction);
-            imu.settle([1.0, 0.0, 0.0, 0.0]);
+            imu.settle([1.0, 0.0, 0.0, 0.0], false);
             let mut q = [0.0; 4];
             for _ in 0..500 {
                 imu.tick(0.002);

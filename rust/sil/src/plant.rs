@@ -519,7 +519,7 @@ impl Plant {
     pub fn reset(&mut self, biases: ImuBiases, command: [f64; COMMAND_LEN]) {
         self.imu = Imu::with_model(biases, self.cfg.ahrs, self.cfg.models.imu).with_correction(self.imu_correction);
         let a = self.imu_adr[0];
-        self.imu.settle(core::array::from_fn(|i| self.p.sensordata(a + i)));
+        self.imu.settle(core::array::from_fn(|i| self.p.sensordata(a + i)), self.cfg.noisy);
         self.readings = Readings { values: [0.0; READINGS], fresh: [true; DEVICES] };
         self.readings.values[IMU_OFFSET] = 1.0;
         self.noise = Blocks::default();
