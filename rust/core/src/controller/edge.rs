@@ -308,7 +308,9 @@ pub mod pose {
 ///   0.15 s is 0.69 t_f). Every phase time scales with t_f.
 /// - Speed: the push is for roll-off speeds at which the rear overhang (∝ h)
 ///   does not pass the edge within t_f on its own: the window scales as h / t_f
-///   (∝ √(g·h), a Froude scaling).
+///   (∝ √(g·h), a Froude scaling), and so do the speeds between which the
+///   push's stiffness falls off (`EdgeConfig::push_full_speed_m_s`); the
+///   low-pass on the roll-off speed scales with t_f.
 /// - Hip stiffness: pushing, the legs hold the body's weight on the corner
 ///   (torque ∝ M·g·h per rad of pose error), and their swing to the tuck pose in
 ///   a time ∝ t_f asks torque ∝ I/t_f² with I ∝ M·h², again ∝ M·g·h: stiffness ∝
