@@ -8,6 +8,7 @@ use super::filters::Pid;
 use super::governor::GovernorConfig;
 use super::io::MotorMap;
 use super::jump::JumpConfig;
+use super::jump_home::JumpHomeConfig; // takeoff (#17)
 use super::sitdown::{device_bit, SitDownConfig};
 use super::traction::TractionConfig; // bumps (#17)
 use crate::devices::{Device, DeviceConfig, MonitorConfig, WarningLevel};
@@ -60,6 +61,15 @@ pub struct StandUpConfig {
     pub done_leg_theta_rad: f32,
     /// …and every leg's θ̇ below this (rad/s).
     pub done_leg_rate_rad_s: f32,
+    // ---- standup2 (#17 campaign robots): the rise brakes its own travel (standup.rs) ----
+    /// The set point is held this far toward the side the rise came from per
+    /// m/s of the speed the rise gave the robot (rad per m/s)... A robot rising
+    /// from its rear bumper rolls back (the wheels swing the legs under the
+    /// body): a rear-loaded one at up to 1.7 m/s, and braking that leaned the
+    /// body 2-3 deg past upright (the default campaign's pitch overshoot).
+    pub rise_hold_rad_per_m_s: f32,
+    /// ...at most this (rad).
+    pub rise_hold_max_rad: f32,
 }
 
 /// Protection: when to stop trying.
@@ -219,6 +229,9 @@ pub struct ControllerConfig {
     // -- rest (#17): balancing at rest on the robot it is on --
     /// The pitch trim's settling after the stand-up, at rest.
     pub trim_settle: TrimSettleConfig,
+    // -- takeoff (#17): jumps in place --
+    /// The hold point's way back to a jump's take-off point (`jump_home.rs`).
+    pub jump_home: JumpHomeConfig,
 }
 
 /// rest (#17): the pitch trim learns the pitch a robot balances at (CoM offset,
@@ -384,6 +397,9 @@ impl ControllerConfig {
                 rise_pitch_lead_rad: 0.05,
                 done_leg_theta_rad: 0.35,
                 done_leg_rate_rad_s: 0.3,
+                // standup2 (#17): 0.1 rad per m/s, 0.12 rad at most
+                rise_hold_rad_per_m_s: 0.1,
+                rise_hold_max_rad: 0.12,
             },
             protect: ProtectConfig {
                 max_pitch_rad: 0.7,
@@ -493,6 +509,7 @@ impl ControllerConfig {
             // again, over before s08b's push at 2 s (learnt, it leant against the push: 1.65-1.7° of tip
             // instead of the LQR's 2.05° that s08b asks for) --
             trim_settle: TrimSettleConfig { ki_per_s: 4.0, settle_s: 1.5, start_s: 0.4 },
+            jump_home: JumpHomeConfig::default(), // takeoff (#17)
         }
     }
 }
