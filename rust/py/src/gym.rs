@@ -2,7 +2,8 @@
 //! Gymnasium environments (python/wheelleg/gym). Each robot is a `wheelleg._native.Plant`
 //! (the one plant of `wheelleg.sim.Simulation`, crate wheelleg-sil) with its numpy random
 //! streams and, in the "residual" and "command" modes, its core controller. The GIL is
-//! released while the robots step, shared by a persistent rayon pool of `threads` workers;
+//! released while the robots step, shared by a persistent rayon pool of `threads` workers
+//! (each robot kept on one worker from call to call, its rows written there);
 //! each robot's period is exactly `Plant::run(1, ..)` (`run_into` a log the stepper keeps),
 //! so a batch gives the trajectories of the same robots stepped one by one. The observations
 //! are written as one float32 array.
@@ -14,7 +15,7 @@ use numpy::{IntoPyArray, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use rayon::prelude::*;
+use std::sync::{Mutex, PoisonError};
 use wheelleg_core::controller::{Controller, Telemetry};
 use wheelleg_sil::layout::{COMMAND_LEN, DEVICES, MOTORS, READINGS, TRUTH_COLS};
 use wheelleg_sil::plant::{command_of, LogRows, PeriodController, Plant, Readings};
@@ -103,8 +104,9 @@ impl PeriodController for ActionController<'_> {
     }
 }
 
-/// One robot's share of a batch step: its period runs into its own log (kept by the
-/// stepper, so nothing is allocated per period).
+/// One robot's share of a batch step: its periods run into its own log (kept by the
+/// stepper, so nothing is allocated per period), then its rows of the call's outputs are
+/// written on the same worker (its log still in cache, no serial pass after the batch).
 struct Job<'a> {
     plant: &'a mut Plant,
     random: PyRandom,
@@ -112,6 +114,7 @@ struct Job<'a> {
     log: &'a mut LogRows,
     /// control periods to run in this call, the action held (0: the robot sits this call out)
     periods: usize,
+    rows: RobotRows<'a>,
     out: Result<(), SilError>,
 }
 
@@ -120,7 +123,46 @@ impl Job<'_> {
         if self.periods > 0 {
             self.out = self.plant.run_into(self.log, &mut self.controller, &mut self.random);
         }
+        self.rows.write(self.log, self.periods, self.controller.telemetry);
+        self.rows.period = self.plant.period();
+        self.rows.diverged = self.plant.diverged();
     }
+}
+
+/// Runs the jobs on the pool's workers, each robot on the same worker call after call: worker
+/// `w` owns the `w`-th contiguous share of the robots and runs them from the front; a worker
+/// done with its own share takes the others' robots from their back (a descheduled worker's
+/// share goes to the other, and only the last robots of a share ever move). A robot that stays
+/// on its worker finds its MuJoCo data and plant state in that core's cache: handed out one at
+/// a time to whichever worker was free, the robots changed cores from one call to the next and
+/// their physics cost ~14 % more per step on 2 threads than on 1 (perf, 64 robots, frame_skip 10).
+fn run_pinned(pool: &rayon::ThreadPool, jobs: &mut [Job<'_>]) {
+    let workers = pool.current_num_threads().max(1);
+    let per = jobs.len().div_ceil(workers).max(1);
+    let shares: Vec<Mutex<&mut [Job<'_>]>> = jobs.chunks_mut(per).map(Mutex::new).collect();
+    let take = |share: &Mutex<&mut [Job<'_>]>, front: bool| -> bool {
+        let job = {
+            let mut left = share.lock().unwrap_or_else(PoisonError::into_inner);
+            let rest = std::mem::take(&mut *left);
+            let split = if front { rest.split_first_mut() } else { rest.split_last_mut() };
+            split.map(|(job, rest)| {
+                *left = rest;
+                job
+            })
+        };
+        job.map(Job::run).is_some()
+    };
+    pool.broadcast(|ctx| {
+        let me = ctx.index();
+        if let Some(own) = shares.get(me) {
+            while take(own, true) {}
+        }
+        for k in 1..shares.len() {
+            if let Some(other) = shares.get((me + k) % shares.len()) {
+                while take(other, false) {}
+            }
+        }
+    });
 }
 
 /// The observation of one robot's period `k` as the gym defines it
@@ -165,16 +207,29 @@ fn observation_len(telemetry: bool) -> usize {
 /// its last row; one that ran none has zeros).
 struct Rows {
     obs: Vec<f32>,
-    finite: Vec<bool>,
     command: Vec<f64>,
     truth: Vec<f64>,
     torque_cmd_nm: Vec<f64>,
     torque_applied_nm: Vec<f64>,
     time_s: Vec<f64>,
-    period: Vec<i64>,
-    diverged: Vec<bool>,
     /// rows per robot in the period blocks (the call's most periods)
     periods: usize,
+}
+
+/// One robot's rows of `Rows` (written by its job), and its flags.
+struct RobotRows<'a> {
+    obs: &'a mut [f32],
+    command: &'a mut [f64],
+    truth: &'a mut [f64],
+    torque_cmd_nm: &'a mut [f64],
+    torque_applied_nm: &'a mut [f64],
+    time_s: &'a mut [f64],
+    /// no element of its periods' observations was replaced
+    finite: bool,
+    /// periods since reset after this call
+    period: i64,
+    /// MuJoCo flagged a bad qacc since reset
+    diverged: bool,
 }
 
 /// Copies a log's rows of `width` into `periods` rows of `out`, the last repeated.
@@ -187,60 +242,99 @@ fn fill(out: &mut [f64], rows: &[f64], n: usize, width: usize) {
     }
 }
 
-impl Rows {
-    fn of(jobs: &[Job<'_>], telemetry: bool) -> Rows {
-        let n = jobs.len();
-        let width = observation_len(telemetry);
-        let periods = jobs.iter().map(|j| j.periods).max().unwrap_or(0);
-        let mut r = Rows {
-            obs: vec![0.0; n * width],
-            finite: vec![true; n],
-            command: vec![0.0; n * periods * COMMAND_LEN],
-            truth: vec![0.0; n * periods * TRUTH_COLS],
-            torque_cmd_nm: vec![0.0; n * periods * MOTORS],
-            torque_applied_nm: vec![0.0; n * periods * MOTORS],
-            time_s: vec![0.0; n * periods],
-            period: Vec::with_capacity(n),
-            diverged: Vec::with_capacity(n),
-            periods,
-        };
-        for (i, (job, obs)) in jobs.iter().zip(r.obs.chunks_exact_mut(width.max(1))).enumerate() {
-            let log = &*job.log;
-            let ran = job.periods;
-            if ran > 0 {
-                r.finite[i] = write_observation(log, ran - 1, telemetry, obs) && earlier_periods_finite(log, telemetry);
-            }
-            let block = |w: usize| i * periods * w..(i + 1) * periods * w;
-            fill(&mut r.command[block(COMMAND_LEN)], &log.command, ran, COMMAND_LEN);
-            fill(&mut r.truth[block(TRUTH_COLS)], &log.truth, ran, TRUTH_COLS);
-            fill(&mut r.torque_cmd_nm[block(MOTORS)], &log.torque_cmd_nm, ran, MOTORS);
-            fill(&mut r.torque_applied_nm[block(MOTORS)], &log.torque_applied_nm, ran, MOTORS);
-            fill(&mut r.time_s[block(1)], &log.time_s, ran, 1);
-            r.period.push(job.plant.period());
-            r.diverged.push(job.plant.diverged());
+impl RobotRows<'_> {
+    /// The rows of the `ran` periods in `log`.
+    fn write(&mut self, log: &LogRows, ran: usize, telemetry: bool) {
+        if ran > 0 {
+            self.finite =
+                write_observation(log, ran - 1, telemetry, self.obs) && earlier_periods_finite(log, telemetry);
         }
-        r
+        fill(self.command, &log.command, ran, COMMAND_LEN);
+        fill(self.truth, &log.truth, ran, TRUTH_COLS);
+        fill(self.torque_cmd_nm, &log.torque_cmd_nm, ran, MOTORS);
+        fill(self.torque_applied_nm, &log.torque_applied_nm, ran, MOTORS);
+        fill(self.time_s, &log.time_s, ran, 1);
+    }
+}
+
+impl Rows {
+    /// Zeroed outputs for `n` robots of `periods` rows each (room for one row at least, so
+    /// every robot has its rows to write; `into_dict` keeps `periods`).
+    fn new(n: usize, periods: usize, telemetry: bool) -> Rows {
+        let k = periods.max(1);
+        Rows {
+            obs: vec![0.0; n * observation_len(telemetry)],
+            command: vec![0.0; n * k * COMMAND_LEN],
+            truth: vec![0.0; n * k * TRUTH_COLS],
+            torque_cmd_nm: vec![0.0; n * k * MOTORS],
+            torque_applied_nm: vec![0.0; n * k * MOTORS],
+            time_s: vec![0.0; n * k],
+            periods,
+        }
     }
 
-    fn into_dict(self, py: Python<'_>, n: usize, width: usize) -> PyResult<Bound<'_, PyDict>> {
+    /// Each robot's rows, in order.
+    fn per_robot(&mut self, telemetry: bool) -> impl Iterator<Item = RobotRows<'_>> {
+        let k = self.periods.max(1);
+        self.obs
+            .chunks_exact_mut(observation_len(telemetry))
+            .zip(self.command.chunks_exact_mut(k * COMMAND_LEN))
+            .zip(self.truth.chunks_exact_mut(k * TRUTH_COLS))
+            .zip(self.torque_cmd_nm.chunks_exact_mut(k * MOTORS))
+            .zip(self.torque_applied_nm.chunks_exact_mut(k * MOTORS))
+            .zip(self.time_s.chunks_exact_mut(k))
+            .map(|(((((obs, command), truth), torque_cmd_nm), torque_applied_nm), time_s)| RobotRows {
+                obs,
+                command,
+                truth,
+                torque_cmd_nm,
+                torque_applied_nm,
+                time_s,
+                finite: true,
+                period: 0,
+                diverged: false,
+            })
+    }
+
+    /// The outputs as the dict `BatchStepper.step` returns, with each robot's flags.
+    fn into_dict<'py>(mut self, py: Python<'py>, width: usize, flags: Flags) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        let k = self.periods;
+        let (n, k) = (flags.period.len(), self.periods);
+        if k == 0 {
+            for block in [
+                &mut self.command,
+                &mut self.truth,
+                &mut self.torque_cmd_nm,
+                &mut self.torque_applied_nm,
+                &mut self.time_s,
+            ] {
+                block.clear();
+            }
+        }
         d.set_item("obs", self.obs.into_pyarray(py).reshape([n, width])?)?;
-        d.set_item("finite", self.finite.into_pyarray(py))?;
+        d.set_item("finite", flags.finite.into_pyarray(py))?;
         d.set_item("command", self.command.into_pyarray(py).reshape([n, k, COMMAND_LEN])?)?;
         d.set_item("truth", self.truth.into_pyarray(py).reshape([n, k, TRUTH_COLS])?)?;
         d.set_item("torque_cmd_nm", self.torque_cmd_nm.into_pyarray(py).reshape([n, k, MOTORS])?)?;
         d.set_item("torque_applied_nm", self.torque_applied_nm.into_pyarray(py).reshape([n, k, MOTORS])?)?;
         d.set_item("time_s", self.time_s.into_pyarray(py).reshape([n, k])?)?;
-        d.set_item("period", self.period.into_pyarray(py))?;
-        d.set_item("diverged", self.diverged.into_pyarray(py))?;
+        d.set_item("period", flags.period.into_pyarray(py))?;
+        d.set_item("diverged", flags.diverged.into_pyarray(py))?;
         Ok(d)
     }
 }
 
+/// Each robot's flags after a batch step (see `RobotRows`).
+#[derive(Default)]
+struct Flags {
+    finite: Vec<bool>,
+    period: Vec<i64>,
+    diverged: Vec<bool>,
+}
+
 /// Steps a batch of robots one control period per call: `threads` persistent worker threads
-/// (a rayon pool made once; 1: the calling thread alone) share the robots dynamically, so a
-/// worker the shared machine has descheduled leaves its robots to the other; each robot's
+/// (a rayon pool made once; 1: the calling thread alone), each robot on the same worker from
+/// call to call unless another worker is free to take it (`run_pinned`); each robot's
 /// period runs into a log kept here between calls.
 #[pyclass(module = "wheelleg._native")]
 pub struct BatchStepper {
@@ -356,9 +450,11 @@ impl BatchStepper {
         }
         let ntel = if telemetry { Telemetry::LEN } else { 0 };
         self.logs.resize_with(n, || LogRows::with_rows(1, ntel));
+        let mut rows = Rows::new(n, periods.iter().copied().max().unwrap_or(0), telemetry);
         let mut jobs = Vec::with_capacity(n);
-        let robots = plant_refs.iter_mut().zip(ctrl_refs.iter_mut()).zip(self.logs.iter_mut());
-        for (i, ((p, c), log)) in robots.enumerate() {
+        let robots =
+            plant_refs.iter_mut().zip(ctrl_refs.iter_mut()).zip(self.logs.iter_mut()).zip(rows.per_robot(telemetry));
+        for (i, (((p, c), log), robot_rows)) in robots.enumerate() {
             let k = periods[i];
             if k > 0 && log.n != k {
                 *log = LogRows::with_rows(k, ntel);
@@ -373,23 +469,26 @@ impl BatchStepper {
                 controller: ActionController { mode, core: c.as_mut().map(|c| &mut c.inner), action, telemetry },
                 log,
                 periods: k,
+                rows: robot_rows,
                 out: Ok(()),
             });
         }
         let pool = &self.pool;
-        let rows = py.allow_threads(|| {
-            match pool {
-                Some(pool) => pool.install(|| jobs.par_iter_mut().with_max_len(1).for_each(Job::run)),
-                None => jobs.iter_mut().for_each(Job::run),
-            }
-            Rows::of(&jobs, telemetry)
+        py.allow_threads(|| match pool {
+            Some(pool) => run_pinned(pool, &mut jobs),
+            None => jobs.iter_mut().for_each(Job::run),
         });
+        let mut flags = Flags::default();
         for job in &mut jobs {
             if let Err(e) = std::mem::replace(&mut job.out, Ok(())) {
                 return Err(job.random.err.take().unwrap_or_else(|| to_py(e)));
             }
+            flags.finite.push(job.rows.finite);
+            flags.period.push(job.rows.period);
+            flags.diverged.push(job.rows.diverged);
         }
-        rows.into_dict(py, n, observation_len(telemetry))
+        drop(jobs);
+        rows.into_dict(py, observation_len(telemetry), flags)
     }
 }
 
