@@ -322,10 +322,10 @@ def test_vector_env_close_ends_its_worker_threads() -> None:
     import time
 
     before = _settled_gym_worker_threads()
-    vec = WheellegVectorEnv(2, threads=2, episode_s=0.1)
+    vec = WheellegVectorEnv(3, threads=3, episode_s=0.1)
     vec.reset(seed=0)
-    vec.step(np.zeros((2, 6), dtype=np.float32))
-    assert _gym_worker_threads() == before + 2
+    vec.step(np.zeros((3, 6), dtype=np.float32))
+    assert _gym_worker_threads() == before + 2  # the calling thread is the third worker
     vec.close()
     deadline = time.monotonic() + 5.0  # a dropped rayon pool's threads end asynchronously
     while _gym_worker_threads() > before and time.monotonic() < deadline:

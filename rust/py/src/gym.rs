@@ -2,8 +2,9 @@
 //! Gymnasium environments (python/wheelleg/gym). Each robot is a `wheelleg._native.Plant`
 //! (the one plant of `wheelleg.sim.Simulation`, crate wheelleg-sil) with its numpy random
 //! streams and, in the "residual" and "command" modes, its core controller. The GIL is
-//! released while the robots step, shared by a persistent rayon pool of `threads` workers
-//! (each robot kept on one worker from call to call, its rows written there);
+//! released while the robots step, shared by `threads` workers (the calling thread and a
+//! persistent rayon pool; each robot kept on one worker from call to call, its rows written
+//! there);
 //! each robot's period is exactly `Plant::run(1, ..)` (`run_into` a log the stepper keeps),
 //! so a batch gives the trajectories of the same robots stepped one by one. The observations
 //! are written as one float32 array.
@@ -129,16 +130,17 @@ impl Job<'_> {
     }
 }
 
-/// Runs the jobs on the pool's workers, each robot on the same worker call after call: worker
-/// `w` owns the `w`-th contiguous share of the robots and runs them from the front; a worker
-/// done with its own share takes the others' robots from their back (a descheduled worker's
-/// share goes to the other, and only the last robots of a share ever move). A robot that stays
-/// on its worker finds its MuJoCo data and plant state in that core's cache: handed out one at
-/// a time to whichever worker was free, the robots changed cores from one call to the next and
-/// their physics cost ~14 % more per step on 2 threads than on 1 (perf, 64 robots, frame_skip 10).
-fn run_pinned(pool: &rayon::ThreadPool, jobs: &mut [Job<'_>]) {
-    let workers = pool.current_num_threads().max(1);
-    let per = jobs.len().div_ceil(workers).max(1);
+/// Runs the jobs on `threads` workers, each robot on the same worker call after call:
+/// worker `w` owns the `w`-th contiguous share of the robots and runs them from the front; a
+/// worker done with its own share takes the others' robots from their back (a descheduled
+/// worker's share goes to the other, and only the last robots of a share ever move). Worker 0
+/// is the calling thread (it starts at once and needs no waking at the end), the others the
+/// pool's threads. A robot that stays on its worker finds its MuJoCo data and plant state in
+/// that core's cache: handed out one at a time to whichever worker was free, the robots changed
+/// cores from one call to the next and their physics cost ~14 % more per step on 2 threads
+/// than on 1 (perf, 64 robots, frame_skip 10).
+fn run_pinned(pool: Option<&rayon::ThreadPool>, threads: usize, jobs: &mut [Job<'_>]) {
+    let per = jobs.len().div_ceil(threads.max(1)).max(1);
     let shares: Vec<Mutex<&mut [Job<'_>]>> = jobs.chunks_mut(per).map(Mutex::new).collect();
     let take = |share: &Mutex<&mut [Job<'_>]>, front: bool| -> bool {
         let job = {
@@ -152,8 +154,7 @@ fn run_pinned(pool: &rayon::ThreadPool, jobs: &mut [Job<'_>]) {
         };
         job.map(Job::run).is_some()
     };
-    pool.broadcast(|ctx| {
-        let me = ctx.index();
+    let work = |me: usize| {
         if let Some(own) = shares.get(me) {
             while take(own, true) {}
         }
@@ -162,7 +163,14 @@ fn run_pinned(pool: &rayon::ThreadPool, jobs: &mut [Job<'_>]) {
                 while take(other, false) {}
             }
         }
-    });
+    };
+    match pool {
+        Some(pool) => pool.in_place_scope(|s| {
+            s.spawn_broadcast(|_, ctx| work(ctx.index() + 1));
+            work(0);
+        }),
+        None => work(0),
+    }
 }
 
 /// The observation of one robot's period `k` as the gym defines it
@@ -332,10 +340,10 @@ struct Flags {
     diverged: Vec<bool>,
 }
 
-/// Steps a batch of robots one control period per call: `threads` persistent worker threads
-/// (a rayon pool made once; 1: the calling thread alone), each robot on the same worker from
-/// call to call unless another worker is free to take it (`run_pinned`); each robot's
-/// period runs into a log kept here between calls.
+/// Steps a batch of robots one control period per call on `threads` workers: the calling
+/// thread and `threads - 1` persistent threads (a rayon pool made once), each robot on the
+/// same worker from call to call unless another worker is free to take it (`run_pinned`);
+/// each robot's period runs into a log kept here between calls.
 #[pyclass(module = "wheelleg._native")]
 pub struct BatchStepper {
     pool: Option<rayon::ThreadPool>,
@@ -351,9 +359,10 @@ impl BatchStepper {
         if threads == 0 {
             return Err(PyValueError::new_err("BatchStepper: threads must be at least 1, got 0"));
         }
+        // the calling thread is the first worker: the pool has the others
         let pool = if threads > 1 {
             let built = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
+                .num_threads(threads - 1)
                 .thread_name(|i| format!("wheelleg-gym-{i}"))
                 .build()
                 .map_err(|e| PyValueError::new_err(format!("BatchStepper: no pool of {threads} threads: {e}")))?;
@@ -474,10 +483,8 @@ impl BatchStepper {
             });
         }
         let pool = &self.pool;
-        py.allow_threads(|| match pool {
-            Some(pool) => run_pinned(pool, &mut jobs),
-            None => jobs.iter_mut().for_each(Job::run),
-        });
+        let threads = self.threads;
+        py.allow_threads(|| run_pinned(pool.as_ref(), threads, &mut jobs));
         let mut flags = Flags::default();
         for job in &mut jobs {
             if let Err(e) = std::mem::replace(&mut job.out, Ok(())) {
