@@ -18,6 +18,7 @@ pub mod governor;
 pub mod input_history; // dlqr hook: the delay-aware law's input history
 pub mod io;
 pub mod jump;
+pub mod jump_home; // takeoff (#17): the way back to the take-off point
 pub mod mode;
 pub mod sitdown;
 pub mod standup; // rise (#17): the stand-up from measured state
@@ -155,6 +156,8 @@ pub struct Controller {
     split_pid: PidState,
     pitch_trim: PidState,
     travel_bias: TravelBias, // delay (#17): the speed loop's integral
+    /// takeoff (#17): the way back to a jump's take-off point.
+    jump_home: jump_home::JumpHome,
     /// rest (#17): what is left of the pitch trim's settling (s, config TrimSettleConfig).
     trim_settle_left_s: f32,
     contact: [LegContact; 2],
@@ -220,6 +223,7 @@ impl Controller {
             jump_left_ground: false,
             prev_jump: false,
             takeoff: jump::Takeoff::default(),
+            jump_home: jump_home::JumpHome::default(),
             edge: EdgeMachine::default(),
             attitude_aid_m_s2: [0.0; 3], // attitude aid
             // governor hook
@@ -326,6 +330,8 @@ impl Controller {
         let att =
             attitude(frame.imu.quat_wxyz, frame.imu.gyro_rad_s, frame.imu.accel_m_s2, self.cfg.robot.gravity_m_s2);
         let legs = [self.leg_state(frame, 0, &att), self.leg_state(frame, 1, &att)];
+        self.update_contact(&att, &legs, dt_s);
+        let airborne = !self.contact_est.iter().any(|e| e.grounded);
         // Velocity: hip velocity from each wheel, fused with the accelerometer.
         let mut odometry = 0.0;
         let mut hip_rel = 0.0;
@@ -341,8 +347,6 @@ impl Controller {
                 None => legs_ok = false,
             }
         }
-        self.update_contact(&att, &legs, dt_s);
-        let airborne = !self.contact_est.iter().any(|e| e.grounded);
         // In the air the wheels say nothing about the body: the estimate coasts
         // (jump #17: in a jump's flight, at the take-off speed, see jump::Takeoff).
         let jump_flight = airborne && self.jump.in_flight();
@@ -353,9 +357,16 @@ impl Controller {
         } else {
             odometry
         };
-        let v_est = self.velocity.update(&self.cfg.estimator, att.accel_forward_m_s2, odometry, dt_s);
-        // jump (#17): a jump's flight travels at the take-off speed (jump::Takeoff).
-        self.x_m += if jump_flight { self.takeoff.speed_m_s } else { v_est - hip_rel } * dt_s;
+        // takeoff (#17): a jump's flight holds the take-off speed (VelocityEstimator::hold)
+        let v_est = if jump_flight {
+            self.velocity.hold(&self.cfg.estimator, self.takeoff.speed_m_s, dt_s)
+        } else {
+            self.velocity.update(&self.cfg.estimator, att.accel_forward_m_s2, odometry, dt_s)
+        };
+        // jump (#17): a jump's flight travels at the take-off speed (jump::Takeoff);
+        // takeoff (#17): x is the wheels' point in the air too (the legs swing
+        // 0.02-0.04 m forward of the hips between lift-off and touchdown).
+        self.x_m += (v_est - hip_rel) * dt_s;
         // attitude aid (attitude_aid.rs): what the wheels say the body's acceleration is
         let aid = attitude_aid::AidInput {
             forward_accel_m_s2: self.velocity.wheel_accel_m_s2,
@@ -404,6 +415,13 @@ impl Controller {
                         self.cfg.motors.hip_stop_rad,
                     ),
                     takeoff_expected,
+                    // estimation (#17): the hips' friction as the torque reading shows it
+                    friction_unit: contact::friction_unit(
+                        &self.cfg.contact,
+                        &l.jacobian,
+                        l.dphi_rad_s[0],
+                        l.dphi_rad_s[1],
+                    ),
                 };
                 *est = c.update(&self.cfg.contact, &input, dt_s);
             }
@@ -755,6 +773,9 @@ impl Controller {
                 let n = legs.iter().flatten().count().max(1) as f32;
                 self.takeoff.thrust_end_rad = legs.iter().flatten().map(|l| l.theta_rad + pitch_rad).sum::<f32>() / n;
             }
+            if next == JumpState::Crouch && self.jump == JumpState::Idle {
+                self.jump_home.begin(self.x_ref_m); // takeoff (#17)
+            }
             if next != self.jump {
                 self.jump = next;
                 self.jump_time_s = 0.0;
@@ -778,6 +799,7 @@ impl Controller {
         self.split_pid = PidState::default();
         self.pitch_trim = PidState::default();
         self.travel_bias.reset(); // delay (#17)
+        self.jump_home.clear(); // takeoff (#17)
         self.trim_settle_left_s = self.cfg.trim_settle.settle_s; // rest (#17)
         self.governor.reset(0.0); // governor hook
         self.traction.reset(&self.cfg.traction); // bumps (#17)
@@ -798,6 +820,7 @@ impl Controller {
         if legs.iter().any(|l| l.theta_rad.abs() > su.rise_lying_theta_rad) {
             self.pitch_ref_rad = self.rise.reference(self.pitch_ref_rad, att.pitch_rad, su.rise_pitch_lead_rad);
         }
+        self.rise.update_hold(&su, input.v_est_m_s); // standup2 (#17): the rise brakes its travel
         self.balance(input, LawOutput { hip: &mut *out.hip, wheel: &mut *out.wheel, tel: &mut *out.tel });
         // standup (#17): a leg not yet under the body gets little wheel torque.
         for (w, l) in out.wheel.iter_mut().zip(legs.iter()) {
@@ -893,6 +916,12 @@ impl Controller {
             // 0.05-0.1 m/s after the landing cost the nominal robot false lift-offs.)
             self.x_ref_m = self.x_m;
         }
+        // takeoff (#17): once the landing is over the hold point walks back to the take-off's (jump_home.rs)
+        let walking = self.mode == Mode::Balance
+            && self.contact_est.iter().all(|e| e.grounded)
+            && matches!(self.jump, JumpState::Idle | JumpState::Cooldown)
+            && !self.velocity.slip;
+        self.x_ref_m = self.jump_home.walk(&cfg.jump_home, self.x_ref_m, v_est, walking, dt_s);
         Refs {
             x_err_m,
             v_ref_m_s: self.v_ref_m_s - bias, // delay (#17)
@@ -956,6 +985,7 @@ impl Controller {
         if v_cmd.abs() > cfg.law.driving_speed_m_s {
             // Driving: no position error; the hold point is where the command ends.
             self.x_ref_m = self.x_m;
+            self.jump_home.clear(); // takeoff (#17)
         }
         w_cmd
     }
@@ -965,7 +995,9 @@ impl Controller {
     fn pitch_reference(&mut self, cmd: &Command, att: &Attitude, dt_s: f32) -> f32 {
         let cfg = &self.cfg;
         // Pitch: during the rise the reference walks to the set point.
-        let pitch_target = clamp(cmd.pitch_rad, cfg.law.max_pitch_cmd_rad);
+        // standup2 (#17): in the stand-up, held against the travel of the rise (standup.rs)
+        let hold = if self.mode == Mode::StandUp { self.rise.hold_rad() } else { 0.0 };
+        let pitch_target = clamp(cmd.pitch_rad, cfg.law.max_pitch_cmd_rad) + hold;
         self.pitch_ref_rad = ramp(self.pitch_ref_rad, pitch_target, cfg.standup.rise_pitch_rate_rad_s, dt_s);
         // The trim learns the pitch the body balances at; in the air the pitch is
         // whatever the flight made it (a drop's ~0.5 s nose-up spin wound it to
@@ -1126,6 +1158,10 @@ impl Controller {
             // `air_pitch_start_s` after lift-off: the rear bumper clipping the edge's corner at
             // 0.65-0.7 m/s sets the body spinning nose-down (-200 deg/s off 1 m, seed 0).
             cfg.jump.air_pitch_torque(self.edge.flight_s(), att.pitch_rad, att.pitch_rate_rad_s, l.wheel_rel_rad_s)
+        } else if self.jump.in_flight() && l.dl0_m_s <= cfg.jump.flight_pitch_max_dl0_m_s {
+            // landing (#17): the wheels hold the body at its take-off pitch through the flight
+            let err = att.pitch_rad - self.takeoff.flight_pitch_rad(cfg.jump.flight_pitch_keep);
+            cfg.jump.flight_pitch_torque(err, att.pitch_rate_rad_s, l.wheel_rel_rad_s)
         } else if air {
             0.0
         } else if self.jump == JumpState::Thrust {
@@ -1195,8 +1231,11 @@ impl Controller {
             } else {
                 jc.fall_theta_rad
             };
+            // landing (#17): and swung against the body's pitch from the take-off's (JumpConfig::flight_pitch_leg_gain)
+            let g = if self.jump.in_flight() { jc.flight_pitch_leg_gain } else { 0.0 };
+            let theta_air = theta_air - g * (att.pitch_rad - self.takeoff.flight_pitch_rad(jc.flight_pitch_keep));
             -k[1][0] * (l.theta_rad + body * att.pitch_rad - theta_air)
-                - k[1][1] * (l.dtheta_rad_s + body * att.pitch_rate_rad_s)
+                - k[1][1] * (l.dtheta_rad_s + body * att.pitch_rate_rad_s + g * att.pitch_rate_rad_s)
         }
     }
 
@@ -1209,9 +1248,11 @@ impl Controller {
         let target =
             if self.edge.state() == EdgeState::Tuck { jc.push_target(self.edge.flight_s()) } else { jc.push_phi_rad };
         let q = [l.pose.phi1_rad, l.pose.phi4_rad];
+        let kp = self.edge.push_strength(&self.cfg.edge) * jc.push_kp;
         let mut t_hip = [0.0f32; 2];
         for (((th, tq), q), w) in t_hip.iter_mut().zip(target).zip(q).zip(l.dphi_rad_s) {
-            *th = jc.push_kp * (tq - q) - jc.push_kd * w;
+            // edges (#17): the stiffness follows the roll-off speed (EdgeMachine::push_strength)
+            *th = kp * (tq - q) - jc.push_kd * w;
         }
         t_hip
     }
