@@ -23,12 +23,10 @@ from robot_variants import VARIANTS, make_variant  # noqa: E402
 pytest.importorskip("casadi")  # robot build runs the design pipeline
 
 #: (variant, scenario) -> why it fails on that robot, not explained by the suite yet.
-KNOWN: dict[tuple[str, str], str] = {
-    # came back with session 6's merges (jump, contact, traction, stand-up, rest): 2 off-ground false
-    # positives at seed 0, every other s13 criterion passes; not yet isolated (on the reference robot's
-    # campaign the remaining false positives come in the jump's Recover, wheels skipping as the legs extend)
-    ("bigger", "s13_jump_in_place"): "2 off-ground false positives at seed 0, not yet isolated",
-}
+KNOWN: dict[tuple[str, str], str] = {}
+# Gone: ("bigger", "s13_jump_in_place") — 2 off-ground false positives at seed 0 since session 6's merges;
+# 0 with session 7's takeoff branch (the velocity estimate held at the take-off speed through the flight and
+# back on the wheels once they roll, estimator::VelocityEstimator::hold; which part of it removed them is not isolated).
 # Gone: ("bigger", "s22b_governor_yaw_step") — the 11.2 rad/s spin grew a rocking on the 1.25x robot
 # (roll 1.59 deg, a wheel at 51.5 rad/s); the governor's spin bound (governor.rs spin_gravity_ratio)
 # holds it to 10.1 rad/s.
