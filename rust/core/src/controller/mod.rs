@@ -415,6 +415,13 @@ impl Controller {
                         self.cfg.motors.hip_stop_rad,
                     ),
                     takeoff_expected,
+                    // estimation (#17): the hips' friction as the torque reading shows it
+                    friction_unit: contact::friction_unit(
+                        &self.cfg.contact,
+                        &l.jacobian,
+                        l.dphi_rad_s[0],
+                        l.dphi_rad_s[1],
+                    ),
                 };
                 *est = c.update(&self.cfg.contact, &input, dt_s);
             }
@@ -813,6 +820,7 @@ impl Controller {
         if legs.iter().any(|l| l.theta_rad.abs() > su.rise_lying_theta_rad) {
             self.pitch_ref_rad = self.rise.reference(self.pitch_ref_rad, att.pitch_rad, su.rise_pitch_lead_rad);
         }
+        self.rise.update_hold(&su, input.v_est_m_s); // standup2 (#17): the rise brakes its travel
         self.balance(input, LawOutput { hip: &mut *out.hip, wheel: &mut *out.wheel, tel: &mut *out.tel });
         // standup (#17): a leg not yet under the body gets little wheel torque.
         for (w, l) in out.wheel.iter_mut().zip(legs.iter()) {
@@ -957,7 +965,9 @@ impl Controller {
     /// `legs_m`: the legs' measured mean and commanded length (m), for the governor.
     fn speed_reference(&mut self, cmd: &Command, v_est_m_s: f32, legs_m: (f32, f32), dt_s: f32) -> f32 {
         let cfg = &self.cfg;
-        // governor hook: speed, yaw rate, v·ω and acceleration cut to the envelope (governor.rs).
+        // governor hook: speed, yaw rate, v·ω and acceleration cut to the envelope (governor.rs),
+        // its friction circle to the floor's friction where the wheels found it lower (bumps #17).
+        self.governor.set_floor_friction(self.traction.known_mu(&cfg.traction));
         let gov = self.governor.update(
             &cfg.governor,
             cfg.robot.half_track_m,
@@ -985,7 +995,9 @@ impl Controller {
     fn pitch_reference(&mut self, cmd: &Command, att: &Attitude, dt_s: f32) -> f32 {
         let cfg = &self.cfg;
         // Pitch: during the rise the reference walks to the set point.
-        let pitch_target = clamp(cmd.pitch_rad, cfg.law.max_pitch_cmd_rad);
+        // standup2 (#17): in the stand-up, held against the travel of the rise (standup.rs)
+        let hold = if self.mode == Mode::StandUp { self.rise.hold_rad() } else { 0.0 };
+        let pitch_target = clamp(cmd.pitch_rad, cfg.law.max_pitch_cmd_rad) + hold;
         self.pitch_ref_rad = ramp(self.pitch_ref_rad, pitch_target, cfg.standup.rise_pitch_rate_rad_s, dt_s);
         // The trim learns the pitch the body balances at; in the air the pitch is
         // whatever the flight made it (a drop's ~0.5 s nose-up spin wound it to
@@ -1146,6 +1158,10 @@ impl Controller {
             // `air_pitch_start_s` after lift-off: the rear bumper clipping the edge's corner at
             // 0.65-0.7 m/s sets the body spinning nose-down (-200 deg/s off 1 m, seed 0).
             cfg.jump.air_pitch_torque(self.edge.flight_s(), att.pitch_rad, att.pitch_rate_rad_s, l.wheel_rel_rad_s)
+        } else if self.jump.in_flight() && l.dl0_m_s <= cfg.jump.flight_pitch_max_dl0_m_s {
+            // landing (#17): the wheels hold the body at its take-off pitch through the flight
+            let err = att.pitch_rad - self.takeoff.flight_pitch_rad(cfg.jump.flight_pitch_keep);
+            cfg.jump.flight_pitch_torque(err, att.pitch_rate_rad_s, l.wheel_rel_rad_s)
         } else if air {
             0.0
         } else if self.jump == JumpState::Thrust {
@@ -1215,8 +1231,11 @@ impl Controller {
             } else {
                 jc.fall_theta_rad
             };
+            // landing (#17): and swung against the body's pitch from the take-off's (JumpConfig::flight_pitch_leg_gain)
+            let g = if self.jump.in_flight() { jc.flight_pitch_leg_gain } else { 0.0 };
+            let theta_air = theta_air - g * (att.pitch_rad - self.takeoff.flight_pitch_rad(jc.flight_pitch_keep));
             -k[1][0] * (l.theta_rad + body * att.pitch_rad - theta_air)
-                - k[1][1] * (l.dtheta_rad_s + body * att.pitch_rate_rad_s)
+                - k[1][1] * (l.dtheta_rad_s + body * att.pitch_rate_rad_s + g * att.pitch_rate_rad_s)
         }
     }
 
@@ -1229,9 +1248,11 @@ impl Controller {
         let target =
             if self.edge.state() == EdgeState::Tuck { jc.push_target(self.edge.flight_s()) } else { jc.push_phi_rad };
         let q = [l.pose.phi1_rad, l.pose.phi4_rad];
+        let kp = self.edge.push_strength(&self.cfg.edge) * jc.push_kp;
         let mut t_hip = [0.0f32; 2];
         for (((th, tq), q), w) in t_hip.iter_mut().zip(target).zip(q).zip(l.dphi_rad_s) {
-            *th = jc.push_kp * (tq - q) - jc.push_kd * w;
+            // edges (#17): the stiffness follows the roll-off speed (EdgeMachine::push_strength)
+            *th = kp * (tq - q) - jc.push_kd * w;
         }
         t_hip
     }
