@@ -28,7 +28,9 @@
 //!   1.5 m/s² turn tilts the apparent gravity by 8.7°). The bias integral is
 //!   frozen while the accelerometer is not used, and while the known
 //!   acceleration removed from it (the aid) is larger than the rejection
-//!   angle's worth, so a long turn cannot wind it up;
+//!   angle's worth, so a long turn cannot wind it up; and the correction gain falls as
+//!   1 / (1 + (|aid| / [`AhrsConfig::aid_halving_m_s2`])²): the aid's few per cent of
+//!   error are a degree of tilt signal at 3 m/s²;
 //! - if the accelerometer is rejected for [`AhrsConfig::recovery_s`] (net
 //!   of accepted time) the filter assumes it is itself wrong and accepts the
 //!   accelerometer again until the error is below half the rejection angle;
@@ -73,6 +75,11 @@ pub struct AhrsConfig {
     /// gap in the data (an IMU outage): the filter starts again from that
     /// sample's gravity, with the warm-up (s).
     pub dt_max_s: f32,
+    /// The known acceleration removed from the accelerometer (the aid) at which its
+    /// correction gain is halved (m/s²): kp / (1 + (|aid| / this)²); 0: never reduced.
+    /// The aid misses a few per cent of what it removes (the tyres' lateral creep, its
+    /// odometry's lag), which at 3 m/s² is a 1° tilt signal for as long as the turn lasts.
+    pub aid_halving_m_s2: f32,
 }
 
 impl AhrsConfig {
@@ -92,11 +99,14 @@ impl AhrsConfig {
         gyro_bias_max_rad_s: 0.05,
         gyro_max_rad_s: 40.0,
         dt_max_s: 0.05,
+        // s04b (3 rad/s at 1 m/s: 3 m/s² of aid, kp / 3.25) on default-campaign robots 0-6:
+        // attitude error median 0.48 -> 0.39 deg; s13 (no aid) unchanged
+        aid_halving_m_s2: 2.0,
     };
 
     /// `Ok` if every field is finite and in its range, else the first bad one.
     pub fn check(&self) -> Result<(), Error> {
-        let fields: [(&'static str, f32, f32, f32); 11] = [
+        let fields: [(&'static str, f32, f32, f32); 12] = [
             ("kp_per_s", self.kp_per_s, 0.0, 100.0),
             ("ki_per_s2", self.ki_per_s2, 0.0, 100.0),
             ("warmup_kp_per_s", self.warmup_kp_per_s, 0.0, 100.0),
@@ -108,6 +118,7 @@ impl AhrsConfig {
             ("gyro_bias_max_rad_s", self.gyro_bias_max_rad_s, 0.0, 10.0),
             ("gyro_max_rad_s", self.gyro_max_rad_s, 0.1, 1000.0),
             ("dt_max_s", self.dt_max_s, 1e-6, 10.0),
+            ("aid_halving_m_s2", self.aid_halving_m_s2, 0.0, 100.0),
         ];
         for (name, value, min, max) in fields {
             if !value.is_finite() {
@@ -301,9 +312,10 @@ impl Ahrs {
         // trusted for the attitude, not for the bias: its few per cent of error (the
         // tyres' lateral creep in a 3 rad/s turn, ~0.1 m/s²) learnt as gyro bias kept
         // the pitch error growing for seconds after the turn (s04b).
-        let learn_bias = !aid_ok || norm3(aid_m_s2) <= self.sin_reject * self.config.gravity_m_s2;
+        let aid_norm = if aid_ok { norm3(aid_m_s2) } else { 0.0 };
+        let learn_bias = aid_norm <= self.sin_reject * self.config.gravity_m_s2;
         if let Some(a) = aided {
-            let correction = self.correct(a, dt_s, learn_bias);
+            let correction = self.correct(a, dt_s, learn_bias, aid_norm);
             self.quat_wxyz = integrate(self.quat_wxyz, correction, dt_s);
         }
         self.warmup_left_s = (self.warmup_left_s - dt_s).max(0.0);
@@ -313,8 +325,9 @@ impl Ahrs {
 
     /// The accelerometer correction: decides whether to trust the unit
     /// gravity `a`, learns the bias (if `learn_bias`) and returns the rate to apply for `dt_s`
-    /// on top of the gyro: kp·e plus the change of the integral (rad/s).
-    fn correct(&mut self, a: [f32; 3], dt_s: f32, learn_bias: bool) -> [f32; 3] {
+    /// on top of the gyro: kp·e plus the change of the integral (rad/s); kp falls with the
+    /// aid `aid_m_s2` removed from the sample ([`AhrsConfig::aid_halving_m_s2`]).
+    fn correct(&mut self, a: [f32; 3], dt_s: f32, learn_bias: bool, aid_m_s2: f32) -> [f32; 3] {
         let v = gravity_in_body(self.quat_wxyz);
         let e = cross(a, v);
         let sin_err = norm3(e);
@@ -328,7 +341,7 @@ impl Ahrs {
             }
             return [0.0; 3];
         }
-        let kp = if warming { self.config.warmup_kp_per_s } else { self.config.kp_per_s };
+        let kp = if warming { self.config.warmup_kp_per_s } else { self.config.kp_per_s * self.aid_trust(aid_m_s2) };
         let mut omega = e.map(|v| kp * v);
         // The bias is learnt only in normal operation: in the warm-up and in
         // a recovery the error is a state error, integrating it would wind up
@@ -352,6 +365,19 @@ impl Ahrs {
         }
         self.status.accel_used = true;
         omega
+    }
+}
+
+impl Ahrs {
+    /// 1 / (1 + (|aid| / aid_halving)²): how far the accelerometer is trusted with `aid_m_s2` removed.
+    fn aid_trust(&self, aid_m_s2: f32) -> f32 {
+        let h = self.config.aid_halving_m_s2;
+        if h > 0.0 {
+            let r = aid_m_s2 / h;
+            1.0 / (1.0 + r * r)
+        } else {
+            1.0
+        }
     }
 }
 
@@ -678,6 +704,31 @@ mod tests {
         }
         let settled = tilt_error(ahrs.quat_wxyz(), truth);
         assert!(settled < 0.3 * after_turn, "{}° after the turn, {}° 2 s later", after_turn / DEG, settled / DEG);
+    }
+
+    #[test]
+    fn a_large_aids_few_per_cent_of_error_tilts_the_estimate_less() {
+        // 0.6 s into a 3 rad/s turn at 1 m/s whose aid misses 0.15 m/s² along the heading (s04b:
+        // the tyres' creep, 0.88° of tilt signal): with kp falling to kp / 3.25 under the 3 m/s²
+        // aid the estimate leans 0.13° (unreduced: 0.35°).
+        let (v, w) = (1.0f32, 3.0f32);
+        let lean = |cfg: AhrsConfig| {
+            let mut ahrs = Ahrs::settled(cfg, IDENTITY);
+            let step = axis_angle([0.0, 0.0, 1.0], w * DT);
+            let mut truth = IDENTITY;
+            for _ in 0..(0.6 / DT) as usize {
+                truth = normalised(qmul(truth, step)).unwrap();
+                ahrs.update_aided([0.0, 0.0, w], [0.15, v * w, 9.81], [0.0, v * w, 0.0], DT);
+            }
+            tilt_error(ahrs.quat_wxyz(), truth)
+        };
+        let reduced = lean(AhrsConfig::DEFAULT);
+        let full = lean(AhrsConfig { aid_halving_m_s2: 0.0, ..AhrsConfig::DEFAULT });
+        assert!(reduced < 0.2 * DEG, "{}°", reduced / DEG);
+        assert!(full > 0.3 * DEG, "{}°", full / DEG);
+        // A small aid (a gentle start, 0.3 m/s²) keeps 98 % of the gain.
+        let ahrs = Ahrs::default();
+        assert!((ahrs.aid_trust(0.3) - 1.0 / 1.0225).abs() < 1e-6 && ahrs.aid_trust(0.0) == 1.0);
     }
 
     #[test]

@@ -35,6 +35,7 @@ impl PyAhrs {
         gyro_bias_max_rad_s=0.05,
         gyro_max_rad_s=40.0,
         dt_max_s=0.05,
+        aid_halving_m_s2=2.0,
         quat_wxyz=None,
         settled=false,
     ))]
@@ -51,6 +52,7 @@ impl PyAhrs {
         gyro_bias_max_rad_s: f32,
         gyro_max_rad_s: f32,
         dt_max_s: f32,
+        aid_halving_m_s2: f32,
         quat_wxyz: Option<Vec<f32>>,
         settled: bool,
     ) -> PyResult<Self> {
@@ -66,6 +68,7 @@ impl PyAhrs {
             gyro_bias_max_rad_s,
             gyro_max_rad_s,
             dt_max_s,
+            aid_halving_m_s2,
         };
         config.check().map_err(to_py)?;
         let inner = match quat_wxyz {
@@ -182,6 +185,7 @@ fn config_dict<'py>(py: Python<'py>, c: &AhrsConfig) -> PyResult<Bound<'py, PyDi
         ("gyro_bias_max_rad_s", c.gyro_bias_max_rad_s),
         ("gyro_max_rad_s", c.gyro_max_rad_s),
         ("dt_max_s", c.dt_max_s),
+        ("aid_halving_m_s2", c.aid_halving_m_s2),
     ] {
         d.set_item(k, v)?;
     }
