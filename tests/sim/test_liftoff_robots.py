@@ -43,11 +43,13 @@ def test_a_landing_onto_a_hip_stop_is_no_liftoff():
 
 
 # sample: worst lift-off latency, before the support estimate took out the hips' friction fitted in the
-# jumps' flights (controller/contact.rs HipFriction) -> after (bound 0.02 s): a wheel lifted after a
-# one-sided landing while its leg extends in the Recover, the friction reading as 3-5 N of support
-#    1 (hip friction 0.167 N·m): 0.046 s -> 0.012 s
-#   22 (hip friction 0.170 N·m): 0.082 s -> 0.014 s
-@pytest.mark.parametrize("sample", [1, 22])
+# jumps' flights (controller/contact.rs HipFriction) and the Recover's threshold was 4 N
+# (ContactConfig::recover_liftoff_n) -> after (bound 0.02 s): a wheel lifted after a one-sided landing
+# while its leg extends in the Recover, friction and the leg's weight reading as 3-8 N of support
+#    1 (hip friction 0.167 N·m): 0.046 s -> 0.014 s
+#   12 (hip friction 0.158 N·m): never (one of 86 ms) -> 0.014 s
+#   22 (hip friction 0.170 N·m): 0.082 s -> 0.010 s
+@pytest.mark.parametrize("sample", [1, 12, 22])
 def test_a_wheel_lifted_in_the_recover_is_seen_within_20_ms_on_a_robot_with_hip_friction(sample: int):
     latency, run = _figure(sample, "lift-off detection latency")
     assert latency.value <= 0.02, f"sample {sample}: lift-off seen after {latency.value_text()} ({run.params})"

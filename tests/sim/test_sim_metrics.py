@@ -188,20 +188,18 @@ def test_liftoff_latency_and_false_positives():
     assert m("false_liftoffs", _contact_log(truth, wrong)) == 1.0
 
 
-def test_a_liftoff_declared_just_before_the_wheel_leaves_is_no_false_positive():
-    # The wheel leaves at 2.0 s. Declared 12 ms before (still loaded then): an early detection, as
-    # 12 ms after would be a timely one; declared 40 ms before, on a wheel that stays loaded 40 ms
-    # more: false. A wheel skipping (loaded 4 ms between flights) is off within the window too.
+def test_a_liftoff_declared_in_a_skip_between_two_flights_is_no_false_positive():
+    # The wheel is in the air 2.0-2.5 s but back on the ground for 8 ms at 2.2 s (a skip); the lift-off
+    # declared in that moment is no false positive with skip_s = 0.02, and one by default. Declared on a
+    # wheel loaded since long, 10 ms before it leaves (a threshold too high), it is false either way.
+    skipping = np.where((T >= 2.0) & (T < 2.5) & ~((T >= 2.2 - 1e-9) & (T < 2.208)), 0.0, 20.0)
+    in_the_skip = ~((T >= 2.204 - 1e-9) & (T < 2.51)) & ~((T >= 2.0) & (T < 2.1))
+    assert m("false_liftoffs", _contact_log(skipping, in_the_skip), skip_s=0.02) == 0.0
+    assert m("false_liftoffs", _contact_log(skipping, in_the_skip)) == 1.0
+    assert m("false_liftoffs", _contact_log(skipping, in_the_skip), skip_s=0.006) == 1.0  # 8 ms is no skip here
     truth = np.where((T >= 2.0) & (T < 2.5), 0.0, 20.0)
-    early = ~((T >= 2.0 - 0.012 - 1e-9) & (T < 2.51))
-    assert m("false_liftoffs", _contact_log(truth, early), early_s=0.02) == 0.0
-    assert m("false_liftoffs", _contact_log(truth, early)) == 1.0  # the default: any loaded wheel
-    too_early = ~((T >= 2.0 - 0.040 - 1e-9) & (T < 2.51))
-    assert m("false_liftoffs", _contact_log(truth, too_early), early_s=0.02) == 1.0
-    skipping = np.where((T >= 2.0) & (T < 2.5) & ~((T >= 2.2) & (T < 2.204)), 0.0, 20.0)
-    declared_in_the_skip = ~((T >= 2.2) & (T < 2.51)) & ~((T >= 2.0) & (T < 2.1))
-    assert m("false_liftoffs", _contact_log(skipping, declared_in_the_skip), early_s=0.02) == 0.0
-    assert m("false_liftoffs", _contact_log(skipping, declared_in_the_skip)) == 1.0
+    early = ~((T >= 2.0 - 0.010 - 1e-9) & (T < 2.51))
+    assert m("false_liftoffs", _contact_log(truth, early), skip_s=0.02) == 1.0
 
 
 def test_liftoff_latency_counts_control_periods():

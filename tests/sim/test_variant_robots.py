@@ -26,8 +26,8 @@ pytest.importorskip("casadi")  # robot build runs the design pipeline
 KNOWN: dict[tuple[str, str], str] = {}
 # Gone: ("bigger", "s13_jump_in_place") — its 2 off-ground "false positives" at seed 0 (4.434 s, 6.932 s)
 # were the left wheel skipping in the jump's Recover: off the ground, back for a moment under 8-10 N, off
-# again 10-12 ms later; the lift-off was declared in that moment. A lift-off declared up to 20 ms before
-# the wheel leaves is an early detection, not a false one (metrics.false_liftoffs).
+# again 10-12 ms later; the lift-off was declared in that moment of contact, which s13 no longer counts
+# as a false positive (metrics.false_liftoffs skip_s: contacts under 20 ms between two flights).
 # Gone: ("bigger", "s22b_governor_yaw_step") — the 11.2 rad/s spin grew a rocking on the 1.25x robot
 # (roll 1.59 deg, a wheel at 51.5 rad/s); the governor's spin bound (governor.rs spin_gravity_ratio)
 # holds it to 10.1 rad/s.

@@ -465,27 +465,33 @@ def liftoff_latency_s(log: Log, t0_s: float, t1_s: float, clear_s: float = 0.04)
 
 
 @metric("count")
-def false_liftoffs(log: Log, t0_s: float, t1_s: float, loaded_n: float = 3.0, early_s: float = 0.0) -> float:
+def false_liftoffs(log: Log, t0_s: float, t1_s: float, loaded_n: float = 3.0, skip_s: float = 0.0) -> float:
     """Number of times a leg detector declared off-ground while MuJoCo had that wheel loaded
-    (contact force above loaded_n) and the wheel did not leave the ground (force 0) within the
-    next early_s — off-ground false positives.
+    (contact force above loaded_n) — off-ground false positives — except in a contact of the wheel
+    shorter than skip_s, off the ground just before and just after it.
 
-    early_s > 0 counts a lift-off declared up to early_s before the wheel leaves as an early
-    detection, not a false one (as one up to 0.02 s after it is timely, liftoff_latency_s): for
-    wheels that skip after a landing, loaded for a few ms between flights, where a declaration in
-    a moment of contact is no loaded wheel taken for an airborne one. With 0 (the default), any
-    declaration onto a loaded wheel counts: on the ground a skipping wheel is itself the defect
-    (the legs scissoring without the anti-split, tests/sim/test_typical_worst.py)."""
+    skip_s > 0 is for wheels that skip after a landing: back on the ground for a few ms between
+    two flights, where a lift-off declared in that moment of contact is no loaded wheel taken for
+    an airborne one. With 0 (the default), any declaration onto a loaded wheel counts: on the
+    ground a skipping wheel is itself the defect (the legs scissoring without the anti-split,
+    tests/sim/test_typical_worst.py)."""
     w = _rows(log, t0_s, t1_s)
-    ahead = int(round(early_s / _period_s(log)))
+    short = int(round(skip_s / _period_s(log)))
     count = 0
     for side, name in ((0, "grounded_l"), (1, "grounded_r")):
         grounded = _telemetry(log, name)[w] > 0.5
         truth = log["truth_normal_force_n"][w][:, side]
         declared = np.flatnonzero(grounded[:-1] & ~grounded[1:]) + 1
         for i in declared:
-            leaves = bool(np.any(truth[i : i + ahead + 1] <= 0.0))
-            count += int(truth[i] > loaded_n and not leaves)
+            if truth[i] <= loaded_n:
+                continue
+            start, end = i, i
+            while start > 0 and truth[start - 1] > 0.0 and i - start < short:
+                start -= 1
+            while end < len(truth) and truth[end] > 0.0 and end - start < short:
+                end += 1
+            skip = start > 0 and end < len(truth) and truth[start - 1] <= 0.0 and truth[end] <= 0.0 and end - start < short
+            count += int(not skip)
     return float(count)
 
 

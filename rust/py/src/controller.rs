@@ -293,6 +293,9 @@ impl PyController {
                     cfg.contact.touchdown_n
                 )));
             }
+            // contact (#17): the threshold after a jump's landing keeps its ratio to this one
+            let after_landing = cfg.contact.recover_liftoff_n / cfg.contact.liftoff_n;
+            cfg.contact.recover_liftoff_n = (f * after_landing).min(cfg.contact.touchdown_n);
             cfg.contact.liftoff_n = f;
         }
         let q = finite("velocity_process_var_scale", velocity_process_var_scale)?;

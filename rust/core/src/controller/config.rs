@@ -398,7 +398,12 @@ impl ControllerConfig {
             // ownrobot (#20): the support-force thresholds as fractions of the wheel load
             contact: {
                 let (c, r) = (ContactConfig::default(), tuned::wheel_load_ratio(&robot));
-                ContactConfig { liftoff_n: c.liftoff_n * r, touchdown_n: c.touchdown_n * r, ..c }
+                ContactConfig {
+                    liftoff_n: c.liftoff_n * r,
+                    recover_liftoff_n: c.recover_liftoff_n * r, // contact (#17)
+                    touchdown_n: c.touchdown_n * r,
+                    ..c
+                }
             },
             // -- ownrobot (#20): the edge push/tuck hip angles from the robot's five-bar --
             jump: {
@@ -567,5 +572,6 @@ mod for_robot_tests {
         assert!(close(s.yaw_pid.kp, 0.75 * 0.75 * 0.75 * 3.0) && close(s.yaw_pid.kd, 0.421875 * 0.4));
         assert!(close(s.yaw_pid.out_limit, 0.75 * 0.75 * 3.0), "the grip bound: M·r");
         assert!(close(s.contact.liftoff_n, 0.75 * 3.0) && close(s.contact.touchdown_n, 0.75 * 12.0));
+        assert!(close(s.contact.recover_liftoff_n, 0.75 * 4.0));
     }
 }

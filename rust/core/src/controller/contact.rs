@@ -19,6 +19,16 @@ use crate::math::{cos, sin};
 pub struct ContactConfig {
     /// Below this support force a leg is off the ground (N) — the seed's 3 N.
     pub liftoff_n: f32,
+    /// `liftoff_n` after a jump's landing (its Recover and Cooldown) (N). The 3 N
+    /// left an airborne wheel 1 N of margin there: with the body carried by the
+    /// other wheel the estimate of an airborne, still leg reads +2.2 N (offline over
+    /// 32 campaign runs of s13; +1.0 N in free fall) — the estimate counts the whole
+    /// leg's mass at the wheel, where the hip bearings carry part of its weight — and
+    /// hip friction not fitted came on top: wheels lifted after a one-sided landing
+    /// hovered at 3-5 N and were declared 30-160 ms late. At 4 N: 7 -> 4 of those 32
+    /// robots late. Not elsewhere: everywhere at 4 N, a 1 m drop at 0.5 m/s
+    /// (s12_drop_100_v05, seed 0) took its edge push's end for a landing and fell.
+    pub recover_liftoff_n: f32,
     /// Above this support force an airborne leg is on the ground again (N);
     /// the gap to `liftoff_n` is the hysteresis.
     pub touchdown_n: f32,
@@ -102,6 +112,7 @@ impl Default for ContactConfig {
     fn default() -> Self {
         ContactConfig {
             liftoff_n: 3.0,
+            recover_liftoff_n: 4.0,
             touchdown_n: 12.0,
             liftoff_debounce_s: 0.004,
             touchdown_debounce_s: 0.008,
@@ -156,6 +167,9 @@ pub struct ContactInput {
     /// The virtual leg force and torque (N, N·m) that 1 N·m of Coulomb friction at
     /// each hip adds to the measured ones while the hips move (`friction_unit`).
     pub friction_unit: (f32, f32),
+    /// A jump has landed and the robot settles (its Recover and Cooldown):
+    /// `recover_liftoff_n` applies.
+    pub after_landing: bool,
 }
 
 /// One leg's contact estimate.
@@ -360,6 +374,7 @@ impl LegContact {
         let support = self.support.update(raw, cfg.force_tau_s, dt_s);
         let rising = self.update_rise(cfg, x, (s, c), dt_s);
         let at_stop = x.hip_stop_margin_rad < cfg.stop_margin_rad;
+        let liftoff_n = if x.after_landing { cfg.recover_liftoff_n } else { cfg.liftoff_n };
 
         // Debounced, hysteretic state: the condition to leave the state must
         // hold for its debounce time.
@@ -376,7 +391,7 @@ impl LegContact {
         self.load_time_s = if loaded_now { self.load_time_s + dt_s } else { 0.0 };
         self.load_seen |= self.load_time_s >= cfg.touchdown_debounce_s;
         let leaving = if self.grounded {
-            (self.load_seen && support < cfg.liftoff_n && !at_stop) || rising
+            (self.load_seen && support < liftoff_n && !at_stop) || rising
         } else {
             support > cfg.touchdown_n && !falling
         };
@@ -590,16 +605,16 @@ mod tests {
 
     #[test]
     fn hip_friction_is_fitted_in_flight_and_an_extending_leg_in_the_air_is_seen() {
-        // A robot with 0.15 N·m of hip friction, 25 N per N·m as leg force while the
+        // A robot with 0.2 N·m of hip friction, 25 N per N·m as leg force while the
         // legs move (+ extending, − retracting). After a landing the leg extends with
         // its wheel in the air (the other wheel holds the body): the reading of that
-        // leg is the wheel's weight held up plus the friction, 3.75 N, over the 3 N
+        // leg is the wheel's weight held up plus the friction, 5 N, over the 3 N
         // threshold — without a friction model no lift-off is ever declared. A jump's
         // flight (free fall, legs retracting) fits the friction, and then the same
         // airborne extension is declared within 20 ms, while a loaded leg extending
         // stays on the ground.
         let cfg = ContactConfig::default();
-        let (friction_nm, unit_n) = (0.15, 25.0);
+        let (friction_nm, unit_n) = (0.2, 25.0);
         let wheel_weight_n = 0.183 * 9.81;
         let recover = |c: &mut LegContact| {
             let landed = ContactInput { friction_unit: (unit_n, 0.0), ..standing(30.0) };
@@ -687,6 +702,7 @@ mod tests {
             hip_stop_margin_rad: 0.5,
             takeoff_expected: false,
             friction_unit: (0.0, 0.0),
+            after_landing: false,
         }
     }
 

@@ -404,6 +404,7 @@ impl Controller {
                         self.cfg.motors.hip_stop_rad,
                     ),
                     takeoff_expected,
+                    after_landing: matches!(self.jump, JumpState::Recover | JumpState::Cooldown),
                     // estimation (#17): the hips' friction as the torque reading shows it
                     friction_unit: contact::friction_unit(
                         &self.cfg.contact,
