@@ -102,9 +102,8 @@ pub struct ContactConfig {
     pub friction_max_nm: f32,
     /// The fit takes samples of legs moving faster than this (m/s) ...
     pub friction_fit_min_speed_m_s: f32,
-    /// ... and accelerating less than this (m/s²): offline on 32 campaign runs of
-    /// s13 the first jump's flight so gated fitted the robots' friction with
-    /// correlation 0.85-0.92 and slope 1.0, ungated 0.52-0.62.
+    /// ... and accelerating less than this (m/s²): a leg starting or stopping a
+    /// move reads ±10 N of its links' inertia for a few ms.
     pub friction_fit_max_accel_m_s2: f32,
 }
 
@@ -195,8 +194,13 @@ pub struct ContactEstimate {
 /// −20.2 N per N·m (−0.89): 3-5 N on a 0.15 N·m robot, the 3 N lift-off
 /// threshold's size, so those wheels were declared off 30-150 ms late. The robot
 /// does not know its friction; a body in free fall stands on nothing, so there
-/// the whole support estimate is the friction's (and noise): a least-squares fit
-/// of it against the friction's leg-space gain.
+/// the whole support estimate is the friction's and the links' inertia's: a
+/// least-squares fit of it against the friction's leg-space gain and the legs'
+/// acceleration. The flights' legs only retract, and other terms (torque-reading
+/// offsets, the leg's weight model) fold into the fit: on campaign robots of
+/// 0.17-0.19 N·m it reads 0.05-0.09 N·m on the left legs and 0.10-0.16 on the
+/// right after the first jump, and ~0 on some: a part of it, in those runs never
+/// more than the robot has.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct HipFriction {
     /// Σ g·g, Σ g·a, Σ a·a over the fit's samples, forgetting (g: the friction's
