@@ -68,12 +68,19 @@ robot, 64 robots past the 4 MB L2) comes back cold, where `mujoco.rollout` runs 
 replay in turn with its data hot (the lockstep row: the same on bare `mj_step`). frame_skip K
 (gymnasium's MuJoCo envs' action repeat; 10 periods = a 50 Hz policy) runs each robot's K periods
 in one go on a worker and pays the env's Python once per K periods: the two costs that keep
-frame_skip 1 near 0.6×. What the batch no longer pays in either: a thread start per call (a
-persistent rayon pool, robots handed out one at a time so a descheduled worker's share goes to the
-other), allocations per robot per period (each robot's log is kept between calls,
-`Plant::run_into`), the observations' concatenation and float32 cast in numpy (Rust writes one
-float32 array), the controller's telemetry when the observation does not carry it. On this shared
-machine a second thread gains little while the other sessions load it (the capacity figures)."""
+frame_skip 1 near 0.6×. On 2 threads (perf, the same 128,000 robot-steps, load ~10-13): with the
+robots handed out one at a time to whichever worker was free, a robot changed cores from one call
+to the next and the vector env's MuJoCo cost 13 % more samples than rollout's (6,743 against
+5,974; on 1 thread 4 % fewer, 4,424 against 4,627 per 96,000), its plant models 13 % more than on
+1 thread; since each worker keeps its share of the robots from call to call (the calling thread
+is one of them, a worker done early takes the other's last robots) 6 % more (6,390 against
+6,005). What the batch no longer pays in either: a thread start per call (a persistent pool), a
+serial pass after the batch (each robot's rows are written by its worker), allocations per robot
+per period (each robot's log is kept between calls, `Plant::run_into`), the observations'
+concatenation and float32 cast in numpy (Rust writes one float32 array), the controller's
+telemetry when the observation does not carry it; the env's Python outside the batch is ~0.5 % of
+a frame_skip-10 step. On this shared machine a second thread gains little while the other
+sessions load it (the capacity figures)."""
 
 
 def vector_run(n: int, k: int, threads: int, frame_skip: int = 1) -> tuple[Callable[[], None], Callable[[], None], WheellegVectorEnv]:
