@@ -685,8 +685,9 @@ class Plant:
 
 @final
 class BatchStepper:
-    """Steps a batch of robots some control periods per call (wheelleg.gym): a persistent pool of
-    ``threads`` workers (1: the calling thread alone) shares the robots, the GIL released."""
+    """Steps a batch of robots some control periods per call (wheelleg.gym) on ``threads`` workers
+    (the calling thread and a persistent pool of ``threads - 1``), each keeping its share of the
+    robots from call to call (a worker done early takes the other's last robots), the GIL released."""
 
     def __new__(cls, threads: int = ...) -> BatchStepper: ...
     @property

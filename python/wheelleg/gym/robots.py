@@ -5,7 +5,7 @@ scenario)`: its robot variant, plant knobs, IMU seed, pushes and set points), bu
 scenario code (`scenario_simulation`, `scenario_events`), so an episode is the run
 `wheelleg run SCENARIO --campaign FILE --sample K` makes. A step applies the scenario
 events due, then `wheelleg._native.BatchStepper.step` runs `frame_skip` periods of every robot
-with its action held (GIL released, a persistent pool of threads across the robots, each
+with its action held (GIL released, the calling thread and a persistent pool sharing the robots, each
 robot's periods in one go) and writes the observations as one float32 array. A scenario event
 due inside a step's periods splits the step there (the events land on the period they name,
 whatever `frame_skip`), and a step never runs past the episode's end.

@@ -1,9 +1,10 @@
 """`WheellegVectorEnv`: N robots of a task stepped in Rust in one call (`gymnasium.vector.VectorEnv`).
 
 One `step` runs `frame_skip` control periods (default 1) of every robot through
-`wheelleg._native.BatchStepper` (GIL released, a persistent pool of `threads` worker threads
-sharing the robots, each robot's periods run in one go so its MuJoCo data stays in cache; the
-observations written by Rust into one float32 array). Autoreset follows gymnasium 1.x's default,
+`wheelleg._native.BatchStepper` (GIL released, `threads` workers: the calling thread and a
+persistent pool, each keeping its share of the robots from call to call and running each robot's
+periods in one go, so its MuJoCo data stays in that core's cache; the observations written by
+Rust into one float32 array). Autoreset follows gymnasium 1.x's default,
 ``AutoresetMode.NEXT_STEP``: the step after a robot's episode ended starts its next episode (a
 new campaign sample from that robot's generator) and returns its first observation, reward 0,
 terminated and truncated False; its action is ignored and it runs that one period alone
