@@ -223,12 +223,13 @@ def main() -> None:
     prep_p, run_p = python_loop_run(n, k)
     nothing = lambda: None  # noqa: E731
     configs: dict[str, tuple[Callable[[], None], Callable[[], None], int]] = {
+        # the goal's pairs back to back (a ratio within a round sees the least of the load's drift)
         f"vector env, frame_skip {fs}, {th} threads": (prep_f, run_f, n * k),
-        f"vector env, frame_skip {fs}, 1 thread": (prep_f1, run_f1, n * k),
-        f"vector env, {th} threads": (prep_v, run_v, n * k),
         f"bare physics: mujoco.rollout, {th} threads": (nothing, bare_threaded, n * k),
-        "vector env, 1 thread": (prep_1, run_1, n * k),
+        f"vector env, frame_skip {fs}, 1 thread": (prep_f1, run_f1, n * k),
         "bare physics: mujoco.rollout, 1 thread": (nothing, bare_one, n * k),
+        f"vector env, {th} threads": (prep_v, run_v, n * k),
+        "vector env, 1 thread": (prep_1, run_1, n * k),
         "bare mj_step from a Python loop": (nothing, bare_python, n * k),
         "bare mj_step from a Python loop, robots in lockstep": (nothing, bare_lockstep, n * k),
         "SIL loop alone: Simulation.run of each robot in turn": (prep_l, run_l, n * k),
@@ -262,7 +263,7 @@ def main() -> None:
         """The median over rounds of a / b measured in the same round (the load moves between rounds)."""
         return float(np.median(np.array(of[a]) / np.array(of[b])))
 
-    vecf, vecf1, vec, bare, vec1, bare1, bare_py, lockstep, sil, stepper, single, singlef, loop = configs
+    vecf, bare, vecf1, bare1, vec, vec1, bare_py, lockstep, sil, stepper, single, singlef, loop = configs
     cap = float(np.median(capacity))
     plant_note = "the plant's own cost per period (readings, AHRS, controller, actuator/sensor/timing models, truth), each robot's run in turn, one thread"
     stepper_note = "one period of all robots per call (the robots interleaved, each robot's log and the observations written per call)"
