@@ -289,6 +289,23 @@ pub struct JumpConfig {
     /// The pitch (rad) the flight holds is this fraction (0-1) of the take-off's:
     /// 0 flies the body level, whatever it balanced at.
     pub flight_pitch_keep: f32,
+    // ---- legstop (#17): the legs leave the ground without the roll of their extension ----
+    /// From the middle of the thrust stroke on, the leg on the centre of
+    /// mass's side (the one the crouch loads more, `Takeoff::load_imbalance`)
+    /// pushes with 1 − this × the imbalance of its thrust (dimensionless), and
+    /// the other leg with all of it (no `thrust_sync`). The legs leave the
+    /// ground extending at the hips' no-load speed alike, and along a line
+    /// that misses a centre of mass off to a side that motion carries roll
+    /// momentum, which their extension stop hands to the whole robot in the
+    /// air (campaign robot 10: +50 deg/s, 20-24 deg of roll at touchdown, made
+    /// in the 10 ms of the stop): the nearer leg easing off sets the body
+    /// rolling the other way on the ground, which cancels it (robot 10: 2 deg).
+    pub thrust_roll_gain: f32,
+    /// ... but at least this share of its thrust (0-1).
+    pub thrust_roll_min_share: f32,
+    /// Time constant (s) of the support estimates' average (`LoadBalance`)
+    /// over the standing and the crouch before a jump.
+    pub load_balance_tau_s: f32,
 }
 
 /// What the jump keeps from the settled crouch (at the thrust's start) for the
@@ -310,6 +327,11 @@ pub struct Takeoff {
     /// vertical, so it is the flight's speed too (the estimate coasting through
     /// the thrust and flight was 0.05-0.09 m/s off, which held as travel).
     pub speed_m_s: f32,
+    /// legstop (#17): how much more of the crouch's weight the left wheel
+    /// carried than the right, (left − right) / (left + right) of the
+    /// support estimates' average over the crouch (dimensionless, see
+    /// `LoadBalance`): the side of the centre of mass.
+    pub load_imbalance: f32,
 }
 
 impl Takeoff {
@@ -318,7 +340,7 @@ impl Takeoff {
         let n = legs.len().max(1) as f32;
         let lean_m = legs.iter().map(|(l0, th)| l0 * sin(*th)).sum::<f32>() / n;
         if lean_m.is_finite() && pitch_rad.is_finite() && speed_m_s.is_finite() {
-            Takeoff { lean_m, pitch_rad, thrust_end_rad: 0.0, speed_m_s }
+            Takeoff { lean_m, pitch_rad, thrust_end_rad: 0.0, speed_m_s, load_imbalance: 0.0 }
         } else {
             Takeoff::default()
         }
@@ -400,6 +422,46 @@ fn in_range(l0_min_m: f32, l0_max_m: f32, fraction: f32) -> f32 {
     l0_min_m + fraction * (l0_max_m - l0_min_m)
 }
 
+/// legstop (#17): the two wheels' support estimates averaged over the crouch
+/// (first-order, `tau_s`), for `Takeoff::load_imbalance`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LoadBalance {
+    avg_n: [f32; 2],
+    started: bool,
+}
+
+impl LoadBalance {
+    /// Forgets the average (a new crouch).
+    pub fn reset(&mut self) {
+        *self = LoadBalance::default();
+    }
+
+    /// One period `dt_s` (s) of the support estimates `support_n` (N, left, right).
+    pub fn update(&mut self, support_n: [f32; 2], dt_s: f32, tau_s: f32) {
+        if !(support_n.iter().all(|s| s.is_finite()) && dt_s.is_finite()) {
+            return;
+        }
+        if !self.started {
+            (self.avg_n, self.started) = (support_n, true);
+            return;
+        }
+        let a = (dt_s / tau_s.max(dt_s).max(1e-6)).clamp(0.0, 1.0);
+        for (avg, s) in self.avg_n.iter_mut().zip(support_n) {
+            *avg += a * (s - *avg);
+        }
+    }
+
+    /// (left − right) / (left + right) of the averages; 0 without a positive load.
+    pub fn imbalance(&self) -> f32 {
+        let [l, r] = self.avg_n;
+        if l + r > 1.0 {
+            ((l - r) / (l + r)).clamp(-1.0, 1.0)
+        } else {
+            0.0
+        }
+    }
+}
+
 impl Default for JumpConfig {
     /// The compiled-in robot's jump ([`JumpConfig::for_leg_range`] over its gain table).
     fn default() -> Self {
@@ -466,6 +528,9 @@ impl JumpConfig {
             flight_pitch_max_dl0_m_s: 0.3,
             flight_pitch_leg_gain: 3.0,
             flight_pitch_keep: 0.0,
+            thrust_roll_gain: 18.0,
+            thrust_roll_min_share: 0.2,
+            load_balance_tau_s: 0.3,
         }
     }
 
@@ -504,6 +569,21 @@ impl JumpConfig {
         } else {
             1.0
         }
+    }
+
+    /// legstop (#17): the share (0-1) of its thrust for leg `index` (0 left,
+    /// 1 right) at length `l0_m` (m) when the crouch loaded the left wheel by
+    /// `load_imbalance` more (see `thrust_roll_gain`); `None` in the stroke's
+    /// first half, where `thrust_sync` holds the legs together.
+    pub fn roll_share(&self, index: usize, l0_m: f32, load_imbalance: f32) -> Option<f32> {
+        if !(l0_m >= 0.5 * (self.crouch_l0_m + self.thrust_end_l0_m)) {
+            return None;
+        }
+        let mine = if index == 0 { load_imbalance } else { -load_imbalance };
+        if !mine.is_finite() {
+            return Some(1.0);
+        }
+        Some((1.0 - self.thrust_roll_gain * mine.max(0.0)).clamp(self.thrust_roll_min_share, 1.0))
     }
 
     /// Whether the crouch has gone as far as it will: the mean leg length

@@ -158,6 +158,7 @@ pub struct Controller {
     travel_bias: TravelBias, // delay (#17): the speed loop's integral
     /// takeoff (#17): the way back to a jump's take-off point.
     jump_home: jump_home::JumpHome,
+    load_balance: jump::LoadBalance, // legstop (#17): the crouch's load on each wheel
     /// rest (#17): what is left of the pitch trim's settling (s, config TrimSettleConfig).
     trim_settle_left_s: f32,
     contact: [LegContact; 2],
@@ -224,6 +225,7 @@ impl Controller {
             prev_jump: false,
             takeoff: jump::Takeoff::default(),
             jump_home: jump_home::JumpHome::default(),
+            load_balance: jump::LoadBalance::default(), // legstop (#17)
             edge: EdgeMachine::default(),
             attitude_aid_m_s2: [0.0; 3], // attitude aid
             // governor hook
@@ -716,6 +718,11 @@ impl Controller {
         let touched = self.contact_est.iter().any(|e| e.grounded);
         let l0 = legs.iter().flatten().map(|l| 0.5 * l.pose.l0_m).sum::<f32>();
         let t = self.jump_time_s;
+        // legstop (#17): the load on each wheel standing and crouching, for the thrust's roll share
+        if grounded && matches!(self.jump, JumpState::Idle | JumpState::Crouch) {
+            let support_n = self.contact_est.map(|e| e.support_n);
+            self.load_balance.update(support_n, dt_s, jc.load_balance_tau_s);
+        }
         // Only a lift-off after the thrust began counts (a fast crouch can
         // unload the wheels for a moment too).
         if !matches!(self.jump, JumpState::Thrust | JumpState::Retract | JumpState::Land) {
@@ -770,6 +777,7 @@ impl Controller {
                 // jump (#17): where the wheels stand under the centre of mass, for the landing
                 let poses = legs.map(|l| l.map_or((1.0, 0.0), |l| (l.pose.l0_m, l.theta_rad)));
                 self.takeoff = jump::Takeoff::new(&poses, pitch_rad, speed_m_s);
+                self.takeoff.load_imbalance = self.load_balance.imbalance(); // legstop (#17)
                 let n = legs.iter().flatten().count().max(1) as f32;
                 self.takeoff.thrust_end_rad = legs.iter().flatten().map(|l| l.theta_rad + pitch_rad).sum::<f32>() / n;
             }
@@ -1116,7 +1124,9 @@ impl Controller {
                 .legs
                 .get(1 - index.min(1))
                 .map_or(1.0, |other| cfg.jump.thrust_sync(l.pose.l0_m - other.pose.l0_m, l.dl0_m_s - other.dl0_m_s));
-            (sync * f, sync * tp)
+            // legstop (#17): the stroke's second half by the crouch's load (JumpConfig::roll_share)
+            let share = cfg.jump.roll_share(index, l.pose.l0_m, self.takeoff.load_imbalance).unwrap_or(sync);
+            (share * f, share * tp)
         } else {
             (0.0, 0.0)
         };
