@@ -300,6 +300,11 @@ pub struct JumpConfig {
     /// air (campaign robot 10: +50 deg/s, 20-24 deg of roll at touchdown, made
     /// in the 10 ms of the stop): the nearer leg easing off sets the body
     /// rolling the other way on the ground, which cancels it (robot 10: 2 deg).
+    /// 12: the support estimates read an imbalance of 0.04-0.13 on the robots
+    /// that rolled, which all wanted most of the near leg's thrust gone (s13
+    /// samples 0-31: landing roll 6.8 -> 3.6 deg median per jump, 12.7 -> 7.8
+    /// deg 90th pct); 18 rolled them no less (3.4 deg) but delayed the lift-off
+    /// detection on 3 more robots (the far wheel pushes on alone).
     pub thrust_roll_gain: f32,
     /// ... but at least this share of its thrust (0-1).
     pub thrust_roll_min_share: f32,
@@ -528,7 +533,7 @@ impl JumpConfig {
             flight_pitch_max_dl0_m_s: 0.3,
             flight_pitch_leg_gain: 3.0,
             flight_pitch_keep: 0.0,
-            thrust_roll_gain: 18.0,
+            thrust_roll_gain: 12.0,
             thrust_roll_min_share: 0.2,
             load_balance_tau_s: 0.3,
         }
