@@ -299,6 +299,8 @@ class Controller:
         governor: bool = True,
         sit_down: bool = True,
         traction: bool = True,
+        flight_pitch_hold: bool = True,
+        one_wheel_odometry: bool = True,
     ) -> Controller:
         """The default configuration, changed by knobs for robustness studies and
         the scenario suite's mutants (tests/sim/test_mutants.py); all default to
@@ -324,7 +326,10 @@ class Controller:
         attitude filter (the unaided AHRS); ``governor=False`` passes commands ungoverned (only the speed ramp
         and the old |v w| bound), ``sit_down=False`` cuts the torque at once on
         disable or a fault instead of sitting down; ``traction=False`` leaves the wheel
-        torques uncapped by the floor's friction found from slipping wheels (traction.rs). Non-finite or out-of-range
+        torques uncapped by the floor's friction found from slipping wheels (traction.rs);
+        ``flight_pitch_hold=False`` takes the jump flight's pitch hold out (no reaction-wheel
+        torque, no leg swing against the pitch); ``one_wheel_odometry=False`` averages both
+        wheels' odometry when only one is on the ground. Non-finite or out-of-range
         values raise ``ValueError``.
         """
     def step(self, sensors: SensorFrame, command: Command, dt: float) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float32]]:

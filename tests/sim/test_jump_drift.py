@@ -40,3 +40,34 @@ def test_a_leaning_robot_jumps_in_place():
     drift = next(c for c in result.criteria if c.label == "jumps in place: drift")
     # 0.68 m before; 0.13-0.16 m now (the scenario's bound: 0.25 m)
     assert drift.passed, f"drift {drift.value_text()} ({run.params})"
+
+
+def test_on_one_wheel_the_odometry_is_the_grounded_wheels():
+    """Robot 8 of the default campaign (side-loaded, no pushes) lands its jumps rolled onto one wheel and
+    stands on it 0.3-0.4 s per jump while the roll recovers; the airborne wheel spins under the balance law's
+    torque (0.2-0.3 m/s of rim speed). The mean of the two wheels took that spin for travel: 0.18 m of
+    odometry lost over the five jumps, which the position hold then rolled the robot through. Now the
+    grounded wheel's speed alone, carried to the centre with the yaw rate (VelocityEstimatorConfig::
+    one_wheel_odometry): 0.004 m."""
+    import wheelleg
+
+    run = make_run(load_campaign(DEFAULT_CAMPAIGN), 8, "s13_jump_in_place")
+    assert not run.pushes, "robot 8 runs without pushes"
+
+    def one_wheel_error_m(one_wheel_odometry: bool) -> tuple[float, float]:
+        ctrl = wheelleg.Controller(one_wheel_odometry=one_wheel_odometry)
+        log = run_scenario(run.scenario, seed=run.imu_seed, controller=ctrl).log
+        grounded = np.stack([log.telemetry("grounded_l"), log.telemetry("grounded_r")]) > 0.5
+        one = (grounded[0] ^ grounded[1])[1:]
+        dt = np.diff(log.time_s)
+        travel = np.diff(log.telemetry("x_m"))
+        truth = log["truth_wheel_forward_vel_m_s"].mean(axis=1)[1:] * dt
+        return float(np.sum(travel[one] - truth[one])), float(np.sum(dt[one]))
+
+    err_m, on_one_s = one_wheel_error_m(True)
+    assert on_one_s > 1.0, f"robot 8 stood on one wheel only {on_one_s:.2f} s: the test no longer sees the case"
+    # 0.004 m now
+    assert abs(err_m) < 0.05, f"odometry lost {err_m:+.3f} m while on one wheel"
+    # the mean of both wheels: 0.18 m (the test can fail)
+    old_m, _ = one_wheel_error_m(False)
+    assert abs(old_m) > 2.0 * abs(err_m) + 0.05, f"the mean of both wheels lost only {old_m:+.3f} m"

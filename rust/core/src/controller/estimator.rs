@@ -97,6 +97,10 @@ pub struct VelocityEstimatorConfig {
     /// After agreeing in acceleration this long the wheels are believed even
     /// if the estimate disagrees: it drifted during a long slip (s).
     pub max_slip_s: f32,
+    /// drift2 (#17): with one wheel on the ground and the other in the air, the
+    /// odometry is the grounded wheel's alone, carried to the centre with the yaw
+    /// rate (false: the mean of both, the airborne one's spin included).
+    pub one_wheel_odometry: bool,
 }
 
 impl Default for VelocityEstimatorConfig {
@@ -109,6 +113,7 @@ impl Default for VelocityEstimatorConfig {
             grip_s: 0.06,
             resync_m_s: 0.3,
             max_slip_s: 0.8,
+            one_wheel_odometry: true,
         }
     }
 }

@@ -347,6 +347,10 @@ impl Controller {
                 None => legs_ok = false,
             }
         }
+        // drift2 (#17): on one wheel, the grounded wheel's alone (VelocityEstimatorConfig::one_wheel_odometry)
+        if let Some(v) = self.one_wheel_odometry(&legs, att.yaw_rate_rad_s) {
+            odometry = v;
+        }
         // In the air the wheels say nothing about the body: the estimate coasts
         // (jump #17: in a jump's flight, at the take-off speed, see jump::Takeoff).
         let jump_flight = airborne && self.jump.in_flight();
@@ -379,6 +383,29 @@ impl Controller {
         self.attitude_aid_m_s2 = attitude_aid::known_acceleration(&self.cfg.attitude_aid, &aid);
         self.update_edge(&att, &legs, airborne, v_est, dt_s);
         Estimate { att, legs, legs_ok, odometry_m_s: odometry, v_est_m_s: v_est, airborne }
+    }
+
+    /// drift2 (#17): the hips' forward speed (m/s) from the one wheel on the ground
+    /// while the other is in the air, its rim speed carried to the centre with the
+    /// yaw rate; None with both or neither down (or the option off). Landing rolled
+    /// onto one wheel (side-loaded campaign robots, 0.1-0.3 s per jump) the airborne
+    /// wheel spins under the balance law's torque, 0.2-0.3 m/s of rim speed that
+    /// the mean of the two took for travel: 0.03-0.04 m of odometry lost per jump,
+    /// which the position hold and the way home then rolled the robot through.
+    fn one_wheel_odometry(&self, legs: &[Option<LegState>; 2], yaw_rate_rad_s: f32) -> Option<f32> {
+        if !self.cfg.estimator.one_wheel_odometry {
+            return None;
+        }
+        let b = self.cfg.robot.half_track_m;
+        let down = [self.contact_est[0].grounded, self.contact_est[1].grounded];
+        let i = match down {
+            [true, false] => 0,
+            [false, true] => 1,
+            _ => return None,
+        };
+        let side = if i == 0 { -1.0 } else { 1.0 }; // as in the law: left −1, right +1
+        let l = legs.get(i)?.as_ref()?;
+        Some(l.wheel_m_s + l.hip_rel_m_s - side * b * yaw_rate_rad_s)
     }
 
     /// Support force and off-ground per leg, from the hip torques.
