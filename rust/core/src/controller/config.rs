@@ -70,6 +70,14 @@ pub struct StandUpConfig {
     pub rise_hold_rad_per_m_s: f32,
     /// ...at most this (rad).
     pub rise_hold_max_rad: f32,
+    // ---- standup3 (#17 campaign robots): the rise extends the legs slowly ----
+    /// The leg-length reference's rate during the stand-up (m/s; balancing:
+    /// `leg_length_rate_m_s`). The legs pushing the body up at 0.4 m/s while
+    /// it turned upright launched a rear-loaded or heavy robot: the hips rose
+    /// at 1.2 m/s, the legs hit their extension stop and the wheels left the
+    /// floor for 0.15 s while the body turned on at -185 deg/s (3-12 deg of
+    /// pitch overshoot).
+    pub rise_leg_rate_m_s: f32,
 }
 
 /// Protection: when to stop trying.
@@ -400,6 +408,8 @@ impl ControllerConfig {
                 // standup2 (#17): 0.1 rad per m/s, 0.12 rad at most
                 rise_hold_rad_per_m_s: 0.1,
                 rise_hold_max_rad: 0.12,
+                // standup3 (#17)
+                rise_leg_rate_m_s: 0.15,
             },
             protect: ProtectConfig {
                 max_pitch_rad: 0.7,

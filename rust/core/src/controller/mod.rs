@@ -1057,6 +1057,8 @@ impl Controller {
             // Falling off an edge: legs long, which steepens the rear shanks so
             // they clear the edge, and gives the landing the most stroke.
             _ if self.contact_est.iter().all(|e| !e.grounded) => (jc.fall_l0_m, law.flight_leg_rate_m_s),
+            // standup3 (#17): the rise extends the legs slowly (StandUpConfig::rise_leg_rate_m_s)
+            _ if self.mode == Mode::StandUp => (cmd.leg_length_m, cfg.standup.rise_leg_rate_m_s),
             _ => (cmd.leg_length_m, law.leg_length_rate_m_s),
         };
         let leg_target = leg_target.clamp(cfg.gains.l0_min_m, cfg.gains.l0_max_m);
