@@ -47,6 +47,11 @@ pub enum EdgeEvent {
     Tucked,
     /// A wheel is on the ground again.
     TouchedDown,
+    /// Landed after an edge push, the body has been in free fall for
+    /// `EdgeConfig::relift_free_fall_s`: the touchdown was none (the rear
+    /// bumper grazing the edge's face in the tuck, and the legs' swing read
+    /// as support).
+    StillFalling,
     /// Body and legs have been still for long enough.
     Settled,
     /// Not balancing: nothing of this applies.
@@ -103,6 +108,8 @@ impl EdgeState {
             // estimate is held airborne there (`EdgeMachine::at_corner`), so a
             // touchdown in Push is a landing below the edge (a curb).
             (S::Push | S::Tuck | S::Brace | S::Fall, E::TouchedDown) => S::Landed,
+            // Back in the air: braced, where support read in free fall is held off.
+            (S::Landed, E::StillFalling) => S::Brace,
             (s, _) => s,
         }
     }
@@ -205,6 +212,18 @@ pub struct EdgeConfig {
     /// 0.664-0.673 m/s 20-60 ms before it and a true 0.662-0.668 m/s), which
     /// put the 0.65 m/s roll-offs at the 0.7 m/s ones' strength on some seeds.
     pub push_speed_filter_s: f32,
+    /// Landed after an edge push, a body in free fall (the low-passed specific
+    /// force of `free_fall_fraction`) this long (s) is still in the air, whatever
+    /// the wheels' support reads: the machine goes back to Brace. Off 1 m at
+    /// 0.5 m/s the rear bumper grazes the edge's face in the tuck (26-36 ms,
+    /// up to +2.3 g on the body) and the legs' swing reads 12-45 N of support
+    /// on a wheel in the air, so the tuck "landed" 0.28 s above the floor on
+    /// every seed, and the balance law, not the brace, flew the fall (body
+    /// specific force -0.2...+0.1 m/s^2 from 50 ms after the graze to the
+    /// touchdown): 4/12 seeds failed. A real landing holds the body up (>= 1 g
+    /// on average, several g at the impact): 30 ms below 0.5 g on the ground
+    /// is a wheel that left it.
+    pub relift_free_fall_s: f32,
 }
 
 impl EdgeConfig {
@@ -226,6 +245,7 @@ impl EdgeConfig {
         push_clear_speed_m_s: 0.8,
         push_min_strength: 0.2,
         push_speed_filter_s: 0.1,
+        relift_free_fall_s: 0.03,
     };
 }
 
@@ -398,6 +418,7 @@ impl EdgeScale {
             push_max_s: cfg.push_max_s * self.time,
             tuck_max_s: cfg.tuck_max_s * self.time,
             tip_grace_s: cfg.tip_grace_s * self.time,
+            relift_free_fall_s: cfg.relift_free_fall_s * self.time,
             ..cfg
         }
     }
@@ -455,6 +476,10 @@ pub struct EdgeMachine {
     liftoff_speed_m_s: f32,
     /// The speed estimate on the ground, low-passed (m/s).
     ground_speed_m_s: f32,
+    /// How long the body's specific force has been below `free_fall_fraction` of g (s).
+    free_fall_s: f32,
+    /// This flight (and its bounces, until settled) began with the edge push.
+    pushed: bool,
 }
 
 impl Default for EdgeMachine {
@@ -470,6 +495,8 @@ impl Default for EdgeMachine {
             free_fall: false,
             liftoff_speed_m_s: 0.0,
             ground_speed_m_s: 0.0,
+            free_fall_s: 0.0,
+            pushed: false,
         }
     }
 }
@@ -564,6 +591,11 @@ impl EdgeMachine {
         let event = self.event(cfg, x, push_wanted, push_s);
         if let Some(e) = event {
             let next = self.state.on(e);
+            self.pushed = match e {
+                EdgeEvent::LiftOffSlow if self.state == EdgeState::Ground => true,
+                EdgeEvent::Settled | EdgeEvent::Abort | EdgeEvent::Jumping => false,
+                _ => self.pushed,
+            };
             if next != self.state {
                 if !self.state.in_flight() && next.in_flight() {
                     self.flight_s = 0.0;
@@ -604,6 +636,7 @@ impl EdgeMachine {
             self.support_accel_m_s2 = a.clamp(-FALL_SPEED_CAP_M_S, FALL_SPEED_CAP_M_S);
         }
         self.free_fall = self.support_accel_m_s2 < cfg.free_fall_fraction * x.gravity_m_s2;
+        self.free_fall_s = if self.free_fall { (self.free_fall_s + dt_s).min(CLOCK_CAP_S) } else { 0.0 };
     }
 
     fn event(
@@ -627,6 +660,7 @@ impl EdgeMachine {
             S::Ground | S::Landed if x.airborne => {
                 Some(if push_wanted(x.speed_m_s) { EdgeEvent::LiftOffSlow } else { EdgeEvent::LiftOff })
             }
+            S::Landed if self.pushed && self.free_fall_s >= cfg.relift_free_fall_s => Some(EdgeEvent::StillFalling),
             S::Landed if self.still_s >= cfg.settle_s => Some(EdgeEvent::Settled),
             S::Push | S::Tuck | S::Brace | S::Fall if !x.airborne => Some(EdgeEvent::TouchedDown),
             S::Push if (x.push_pose_err_rad < cfg.push_reached_rad && flight_s > push_s) || t >= cfg.push_max_s => {
@@ -855,6 +889,53 @@ mod tests {
         m.update(&cfg, &impact, |_| true, PUSH_S, dt);
         assert_eq!(m.state(), Landed);
         assert!(!m.hold_airborne(&cfg), "on the ground nothing is held");
+    }
+
+    #[test]
+    fn a_touchdown_after_a_push_that_keeps_falling_is_back_in_the_air() {
+        let cfg = EdgeConfig::DEFAULT;
+        let dt = 0.002;
+        let g = crate::gains::ROBOT.gravity_m_s2;
+        let air = EdgeInput { airborne: true, accel_up_m_s2: -g, ..input() };
+        // the legs' swing read as support: "grounded", the body still in free fall
+        let false_ground = EdgeInput { airborne: false, ..air };
+        let n_relift = (cfg.relift_free_fall_s / dt) as usize;
+        let mut m = EdgeMachine::default();
+        m.update(&cfg, &air, |_| true, PUSH_S, dt);
+        assert_eq!(m.state(), Push);
+        m.update(&cfg, &false_ground, |_| true, PUSH_S, dt);
+        assert_eq!(m.state(), Landed);
+        // Landed until the body has been in free fall for relift_free_fall_s, then braced
+        let mut periods = 0;
+        while m.state() == Landed && periods < 10 * n_relift {
+            assert!(m.free_fall_s < cfg.relift_free_fall_s);
+            m.update(&cfg, &false_ground, |_| true, PUSH_S, dt);
+            periods += 1;
+        }
+        assert_eq!(m.state(), Brace, "{} s in free fall on the ground: in the air", m.free_fall_s);
+        assert!(periods >= n_relift - 1 && periods <= n_relift + 6, "{periods} periods");
+        assert!(m.hold_airborne(&cfg), "braced in free fall, the support reading is held off");
+        // the real touchdown: the body held up, several g
+        m.update(&cfg, &EdgeInput { accel_up_m_s2: 5.0 * g, ..false_ground }, |_| true, PUSH_S, dt);
+        assert_eq!(m.state(), Landed);
+        // a landing that holds the body up stays a landing however long
+        let standing = EdgeInput { accel_up_m_s2: 0.0, pitch_rate_rad_s: 1.0, ..input() };
+        for _ in 0..(4 * n_relift) {
+            m.update(&cfg, &standing, |_| true, PUSH_S, dt);
+        }
+        assert_eq!(m.state(), Landed);
+        // settled: the push is over, and a later unpushed flight's free fall on the "ground" is
+        // the contact estimate's to judge (no push, no brace)
+        for _ in 0..=((cfg.settle_s / dt) as usize) {
+            m.update(&cfg, &input(), |_| true, PUSH_S, dt);
+        }
+        assert_eq!(m.state(), Ground);
+        m.update(&cfg, &air, |_| false, PUSH_S, dt);
+        assert_eq!(m.state(), Fall);
+        for _ in 0..(2 * n_relift) {
+            m.update(&cfg, &false_ground, |_| false, PUSH_S, dt);
+        }
+        assert_eq!(m.state(), Landed);
     }
 
     #[test]
