@@ -18,6 +18,9 @@ import pytest
 
 from wheelleg.sim import drop_sweep
 
+#: the edge machine's telemetry codes (EdgeState::code, the order of EdgeState::ALL)
+EDGE_CODES = {name: code for code, name in enumerate(("Ground", "Landed", "Push", "Tuck", "Brace", "Fall"))}
+
 #: a cell that lands at this many seeds or more is a claim the sweep holds
 LANDS = drop_sweep.LANDS
 
@@ -80,3 +83,23 @@ def test_a_push_softened_with_the_roll_off_speed_lands_the_long_fast_drops(heigh
     sc = drop_sweep.at_speed(drop_sweep.BASES[height], speed_m_s)
     results = [drop_sweep.run_scenario(sc, seed=s) for s in (0, 1)]
     assert all(r.passed for r in results), [[f.label for f in r.failures] for r in results]
+
+
+@pytest.mark.parametrize("seed", [0, 11])
+def test_a_tuck_that_lands_on_nothing_flies_the_fall_braced(seed):
+    # edges (#17): off 1 m at 0.5 m/s the rear bumper's graze on the edge's face in the tuck and
+    # the legs' swing (12-45 N read as support on wheels in the air) "landed" the tuck 0.28 s
+    # above the floor on every seed, and the balance law flew the rest of the fall: seeds 0, 9,
+    # 11 of 0-11 failed (0: the bumper on the platform's face after the landing for 90 ms;
+    # 11: fell). The body's free fall for EdgeConfig::relift_free_fall_s now puts it back in
+    # the air, braced (EdgeState Landed -> Brace), before the real touchdown.
+    r = drop_sweep.run_scenario("s12_drop_100_v05", seed=seed)
+    assert r.passed, [f.label for f in r.failures]
+    # the flight ends braced: the touchdown comes in Brace, not in a false landing
+    states = r.log.telemetry("edge_state")
+    brace = EDGE_CODES["Brace"]
+    landed = EDGE_CODES["Landed"]
+    touchdown = [i for i in range(1, len(states)) if states[i - 1] == brace and states[i] == landed]
+    assert touchdown, "never braced"
+    z = r.log["truth_pos_m"][:, 2]
+    assert z[touchdown[-1]] < z[0] - 0.6, f"the braced flight ended {z[0] - z[touchdown[-1]]:.2f} m down, not on the floor"

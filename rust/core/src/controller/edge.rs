@@ -224,6 +224,12 @@ pub struct EdgeConfig {
     /// on average, several g at the impact): 30 ms below 0.5 g on the ground
     /// is a wheel that left it.
     pub relift_free_fall_s: f32,
+    /// ... within this long of the touchdown (s): off 1 m the false landing's
+    /// free fall has lasted `relift_free_fall_s` 36-48 ms after it; a curb's
+    /// real landing and the bounce after it (0.10 m at 0.4 m/s, read as a push:
+    /// free fall 134 ms after the touchdown) are the landing's to ride out
+    /// (braced there, 2 of 6 seeds lost it).
+    pub relift_window_s: f32,
 }
 
 impl EdgeConfig {
@@ -246,6 +252,7 @@ impl EdgeConfig {
         push_min_strength: 0.2,
         push_speed_filter_s: 0.1,
         relift_free_fall_s: 0.03,
+        relift_window_s: 0.08,
     };
 }
 
@@ -419,6 +426,7 @@ impl EdgeScale {
             tuck_max_s: cfg.tuck_max_s * self.time,
             tip_grace_s: cfg.tip_grace_s * self.time,
             relift_free_fall_s: cfg.relift_free_fall_s * self.time,
+            relift_window_s: cfg.relift_window_s * self.time,
             ..cfg
         }
     }
@@ -660,7 +668,12 @@ impl EdgeMachine {
             S::Ground | S::Landed if x.airborne => {
                 Some(if push_wanted(x.speed_m_s) { EdgeEvent::LiftOffSlow } else { EdgeEvent::LiftOff })
             }
-            S::Landed if self.pushed && self.free_fall_s >= cfg.relift_free_fall_s => Some(EdgeEvent::StillFalling),
+            // the free fall counted since the touchdown, not the flight's before it
+            S::Landed
+                if self.pushed && self.free_fall_s.min(t) >= cfg.relift_free_fall_s && t < cfg.relift_window_s =>
+            {
+                Some(EdgeEvent::StillFalling)
+            }
             S::Landed if self.still_s >= cfg.settle_s => Some(EdgeEvent::Settled),
             S::Push | S::Tuck | S::Brace | S::Fall if !x.airborne => Some(EdgeEvent::TouchedDown),
             S::Push if (x.push_pose_err_rad < cfg.push_reached_rad && flight_s > push_s) || t >= cfg.push_max_s => {
@@ -922,6 +935,11 @@ mod tests {
         let standing = EdgeInput { accel_up_m_s2: 0.0, pitch_rate_rad_s: 1.0, ..input() };
         for _ in 0..(4 * n_relift) {
             m.update(&cfg, &standing, |_| true, PUSH_S, dt);
+        }
+        assert_eq!(m.state(), Landed);
+        // past relift_window_s of the landing a free fall is the landing's bounce, not a false touchdown
+        for _ in 0..(2 * n_relift) {
+            m.update(&cfg, &false_ground, |_| true, PUSH_S, dt);
         }
         assert_eq!(m.state(), Landed);
         // settled: the push is over, and a later unpushed flight's free fall on the "ground" is
