@@ -567,6 +567,9 @@ class Ahrs:
     from that guess (with the warm-up) instead of the first accelerometer sample;
     with ``settled=True`` as an already converged filter (no warm-up now, but a
     re-start after a gap of more than ``dt_max_s`` in the data warms up again).
+    ``aid_halving_m_s2``: the known acceleration removed from the accelerometer
+    (the aid, m/s^2) at which the correction gain is halved, kp / (1 + (|aid| /
+    this)^2); 0 never reduces it.
     Raises ``ValueError`` for a parameter that is not finite or out of range.
     """
 
@@ -583,6 +586,7 @@ class Ahrs:
         gyro_bias_max_rad_s: float = 0.05,
         gyro_max_rad_s: float = 40.0,
         dt_max_s: float = 0.05,
+        aid_halving_m_s2: float = 2.0,
         quat_wxyz: list[float] | None = None,
         settled: bool = False,
     ) -> Ahrs: ...
