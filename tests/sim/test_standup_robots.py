@@ -78,8 +78,9 @@ def test_a_rear_loaded_robot_brakes_its_roll_back_without_leaning_past_upright(t
 # The default campaign's robots 32, 47 and 78 (rear payloads of 0.3-0.5 kg, μ 0.8-1.1): with the legs'
 # reference extended at the balance rate (0.4 m/s) through the rise, the legs pushed the body up as it
 # turned upright, the hips rose at 1.2 m/s, the legs hit their extension stop and the wheels left the floor
-# for ~0.15 s while the body turned on at -185 deg/s: 6.7 / 3-12 deg past upright. The rise now extends
-# them at `StandUpConfig::rise_leg_rate_m_s` (0.15 m/s): 0 deg on all three.
+# for ~0.15 s while the body turned on at -185 deg/s: 6.7 / 3.8 / 6.2 deg past upright. The rise now extends
+# them at `StandUpConfig::rise_leg_rate_m_s` (0.25 m/s): 0 deg on all three (other robots still hop: 29, 48,
+# 55, 88 of 0-127; at 0.1 m/s the legs lag so far that 40 robots overshoot, so this is a bound, not a cure).
 @pytest.mark.parametrize("sample", [32, 47, 78])
 def test_a_campaign_robot_that_hopped_on_the_rise_stays_on_its_wheels(sample: int):
     campaign = load_campaign(Path(__file__).parents[2] / "campaigns" / "default.toml")

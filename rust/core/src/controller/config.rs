@@ -76,7 +76,8 @@ pub struct StandUpConfig {
     /// it turned upright launched a rear-loaded or heavy robot: the hips rose
     /// at 1.2 m/s, the legs hit their extension stop and the wheels left the
     /// floor for 0.15 s while the body turned on at -185 deg/s (3-12 deg of
-    /// pitch overshoot).
+    /// pitch overshoot). Default-campaign robots 0-127, robots > 1 deg: 0.4 m/s
+    /// 6, 0.3 5, 0.25 5 (worst 5.9 deg), 0.2 6, 0.15 4, 0.1 40 (legs lag).
     pub rise_leg_rate_m_s: f32,
 }
 
@@ -408,8 +409,8 @@ impl ControllerConfig {
                 // standup2 (#17): 0.1 rad per m/s, 0.12 rad at most
                 rise_hold_rad_per_m_s: 0.1,
                 rise_hold_max_rad: 0.12,
-                // standup3 (#17)
-                rise_leg_rate_m_s: 0.15,
+                // standup3 (#17): 0.25 m/s, clear of the 0.1 m/s cliff (see the field)
+                rise_leg_rate_m_s: 0.25,
             },
             protect: ProtectConfig {
                 max_pitch_rad: 0.7,

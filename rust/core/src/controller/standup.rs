@@ -21,6 +21,10 @@
 //!   brakes that travel put the body 2-3 deg past upright at a set point of 0
 //!   (the default campaign's pitch overshoot, 46 of 200 robots); held, the
 //!   legs take the lean and the body arrives at upright as the robot stops;
+//! - the legs' length reference walks at `rise_leg_rate_m_s` (0.25 m/s, not
+//!   the balance's 0.4; `Controller::leg_length_reference`): pushed up at 0.4
+//!   as the body turned upright, a rear-loaded robot hopped off its wheels
+//!   (legs at their extension stop) and turned on past upright;
 //! - the hand-over to balance comes when the body is near its set point and
 //!   still, and the legs are under it and still — wherever the robot's own
 //!   centre of mass puts them (a load behind the axle balances with the legs
