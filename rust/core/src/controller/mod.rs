@@ -158,6 +158,7 @@ pub struct Controller {
     travel_bias: TravelBias, // delay (#17): the speed loop's integral
     /// takeoff (#17): the way back to a jump's take-off point.
     jump_home: jump_home::JumpHome,
+    load_balance: jump::LoadBalance, // legstop (#17): the crouch's load on each wheel
     /// rest (#17): what is left of the pitch trim's settling (s, config TrimSettleConfig).
     trim_settle_left_s: f32,
     contact: [LegContact; 2],
@@ -224,6 +225,7 @@ impl Controller {
             prev_jump: false,
             takeoff: jump::Takeoff::default(),
             jump_home: jump_home::JumpHome::default(),
+            load_balance: jump::LoadBalance::default(), // legstop (#17)
             edge: EdgeMachine::default(),
             attitude_aid_m_s2: [0.0; 3], // attitude aid
             // governor hook
@@ -347,6 +349,10 @@ impl Controller {
                 None => legs_ok = false,
             }
         }
+        // drift2 (#17): on one wheel, the grounded wheel's alone (VelocityEstimatorConfig::one_wheel_odometry)
+        if let Some(v) = self.one_wheel_odometry(&legs, att.yaw_rate_rad_s) {
+            odometry = v;
+        }
         // In the air the wheels say nothing about the body: the estimate coasts
         // (jump #17: in a jump's flight, at the take-off speed, see jump::Takeoff).
         let jump_flight = airborne && self.jump.in_flight();
@@ -379,6 +385,29 @@ impl Controller {
         self.attitude_aid_m_s2 = attitude_aid::known_acceleration(&self.cfg.attitude_aid, &aid);
         self.update_edge(&att, &legs, airborne, v_est, dt_s);
         Estimate { att, legs, legs_ok, odometry_m_s: odometry, v_est_m_s: v_est, airborne }
+    }
+
+    /// drift2 (#17): the hips' forward speed (m/s) from the one wheel on the ground
+    /// while the other is in the air, its rim speed carried to the centre with the
+    /// yaw rate; None with both or neither down (or the option off). Landing rolled
+    /// onto one wheel (side-loaded campaign robots, 0.1-0.3 s per jump) the airborne
+    /// wheel spins under the balance law's torque, 0.2-0.3 m/s of rim speed that
+    /// the mean of the two took for travel: 0.03-0.04 m of odometry lost per jump,
+    /// which the position hold and the way home then rolled the robot through.
+    fn one_wheel_odometry(&self, legs: &[Option<LegState>; 2], yaw_rate_rad_s: f32) -> Option<f32> {
+        if !self.cfg.estimator.one_wheel_odometry {
+            return None;
+        }
+        let b = self.cfg.robot.half_track_m;
+        let down = [self.contact_est[0].grounded, self.contact_est[1].grounded];
+        let i = match down {
+            [true, false] => 0,
+            [false, true] => 1,
+            _ => return None,
+        };
+        let side = if i == 0 { -1.0 } else { 1.0 }; // as in the law: left −1, right +1
+        let l = legs.get(i)?.as_ref()?;
+        Some(l.wheel_m_s + l.hip_rel_m_s - side * b * yaw_rate_rad_s)
     }
 
     /// Support force and off-ground per leg, from the hip torques.
@@ -717,6 +746,11 @@ impl Controller {
         let touched = self.contact_est.iter().any(|e| e.grounded);
         let l0 = legs.iter().flatten().map(|l| 0.5 * l.pose.l0_m).sum::<f32>();
         let t = self.jump_time_s;
+        // legstop (#17): the load on each wheel standing and crouching, for the thrust's roll share
+        if grounded && matches!(self.jump, JumpState::Idle | JumpState::Crouch) {
+            let support_n = self.contact_est.map(|e| e.support_n);
+            self.load_balance.update(support_n, dt_s, jc.load_balance_tau_s);
+        }
         // Only a lift-off after the thrust began counts (a fast crouch can
         // unload the wheels for a moment too).
         if !matches!(self.jump, JumpState::Thrust | JumpState::Retract | JumpState::Land) {
@@ -771,6 +805,7 @@ impl Controller {
                 // jump (#17): where the wheels stand under the centre of mass, for the landing
                 let poses = legs.map(|l| l.map_or((1.0, 0.0), |l| (l.pose.l0_m, l.theta_rad)));
                 self.takeoff = jump::Takeoff::new(&poses, pitch_rad, speed_m_s);
+                self.takeoff.load_imbalance = self.load_balance.imbalance(); // legstop (#17)
                 let n = legs.iter().flatten().count().max(1) as f32;
                 self.takeoff.thrust_end_rad = legs.iter().flatten().map(|l| l.theta_rad + pitch_rad).sum::<f32>() / n;
             }
@@ -1119,7 +1154,9 @@ impl Controller {
                 .legs
                 .get(1 - index.min(1))
                 .map_or(1.0, |other| cfg.jump.thrust_sync(l.pose.l0_m - other.pose.l0_m, l.dl0_m_s - other.dl0_m_s));
-            (sync * f, sync * tp)
+            // legstop (#17): the stroke's second half by the crouch's load (JumpConfig::roll_share)
+            let share = cfg.jump.roll_share(index, l.pose.l0_m, self.takeoff.load_imbalance).unwrap_or(sync);
+            (share * f, share * tp)
         } else {
             (0.0, 0.0)
         };
