@@ -101,6 +101,13 @@ pub struct VelocityEstimatorConfig {
     /// odometry is the grounded wheel's alone, carried to the centre with the yaw
     /// rate (false: the mean of both, the airborne one's spin included).
     pub one_wheel_odometry: bool,
+    /// sliprun (#17): the speed reference follows the estimate through a slip
+    /// ([`SlipFollow`]) only after the reference has sat at the command, slip-free,
+    /// this long (s); a slip sooner (bumps, a hard landing's aftermath) only lets it
+    /// come toward the command. 0: every slip follows (the old rule, no crossing).
+    pub slip_follow_rearm_s: f32,
+    /// sliprun (#17): "at the command" for `slip_follow_rearm_s` is within this (m/s).
+    pub slip_follow_settled_m_s: f32,
 }
 
 impl Default for VelocityEstimatorConfig {
@@ -114,6 +121,8 @@ impl Default for VelocityEstimatorConfig {
             resync_m_s: 0.3,
             max_slip_s: 0.8,
             one_wheel_odometry: true,
+            slip_follow_rearm_s: 0.5,
+            slip_follow_settled_m_s: 0.05,
         }
     }
 }
@@ -217,6 +226,102 @@ impl VelocityEstimator {
         self.agree_time_s = 0.0;
         self.innovation_m_s = 0.0;
         self.v_m_s
+    }
+}
+
+/// sliprun (#17): the speed reference through a slip. While the wheels slip the
+/// old rule set the reference to the estimate ("ask for no more speed change than
+/// the body is making"): a push's slip (one, 60-70 ms) then lets the body give way
+/// (s08a: 0.8 m), but on a bump field the slips come every 0.1-0.5 s and each one
+/// reset the reference to the speed the bumps had pushed the body to, before the
+/// ramp had brought it back: a 0.5 m/s command ratcheted up to 2.05 m/s (s07b,
+/// default campaign robot 37); and after a hard landing (s12_drop_100_v05 seed 0)
+/// the reference followed the body's rebound from 1.6 m/s through the command to
+/// −0.9 m/s for 0.6 s, into the platform's face. Now a slip
+/// - when the reference has sat at the command, slip-free, `slip_follow_rearm_s`
+///   ("armed"): follows the estimate on the side of the command it went to at the
+///   slip's onset, never across the command (there it stays at the command);
+/// - otherwise: the reference ramps to the command as without slip, and takes the
+///   estimate only where that is nearer the command (less speed change asked).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SlipFollow {
+    /// A slip now may follow the estimate away from the command.
+    pub armed: bool,
+    /// The slip under way follows (the armed kind).
+    following: bool,
+    /// Side of the command the followed slip went to (+1/−1; 0: not yet away).
+    side: f32,
+    settled_s: f32,
+    was_slip: bool,
+}
+
+impl SlipFollow {
+    /// One period: the reference (m/s) from the last one `v_ref_m_s`, its ramp
+    /// to the command `ramped_m_s`, the (governed) command `v_cmd_m_s` and the estimate.
+    pub fn update(
+        &mut self,
+        cfg: &VelocityEstimatorConfig,
+        slip: bool,
+        v_ref_m_s: f32,
+        ramped_m_s: f32,
+        v_cmd_m_s: f32,
+        v_est_m_s: f32,
+        dt_s: f32,
+    ) -> f32 {
+        let onset = slip && !self.was_slip;
+        self.was_slip = slip;
+        if !slip {
+            self.following = false;
+            let settled = (ramped_m_s - v_cmd_m_s).abs() <= cfg.slip_follow_settled_m_s;
+            self.settled_s = if settled { self.settled_s + dt_s } else { 0.0 };
+            self.armed |= self.settled_s >= cfg.slip_follow_rearm_s;
+            return ramped_m_s;
+        }
+        self.settled_s = 0.0;
+        if onset {
+            self.following = self.armed || cfg.slip_follow_rearm_s <= 0.0;
+            self.armed = false;
+            // following: the side the body goes to; else the side the reference is on.
+            self.side = sign(if self.following { v_est_m_s - v_cmd_m_s } else { v_ref_m_s - v_cmd_m_s });
+        }
+        if !v_est_m_s.is_finite() {
+            return ramped_m_s;
+        }
+        let away = v_est_m_s - v_cmd_m_s;
+        if self.following {
+            if self.side == 0.0 {
+                self.side = sign(away);
+            }
+            // On the onset's side of the command, never across it.
+            return v_cmd_m_s + self.side * (self.side * away).max(0.0);
+        }
+        // Toward the command only: the estimate where it lies between the ramp and the command.
+        let ramp_away = ramped_m_s - v_cmd_m_s;
+        if away * ramp_away > 0.0 && away.abs() < ramp_away.abs() {
+            v_est_m_s
+        } else {
+            ramped_m_s
+        }
+    }
+
+    /// Armed: the first slip follows.
+    pub fn new() -> Self {
+        SlipFollow { armed: true, ..SlipFollow::default() }
+    }
+
+    /// Forgets the state (a new stand-up): the first slip follows.
+    pub fn reset(&mut self) {
+        *self = SlipFollow::new();
+    }
+}
+
+fn sign(x: f32) -> f32 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
     }
 }
 

@@ -39,7 +39,7 @@ use crate::math::sincos;
 use contact::{ContactEstimate, ContactInput, LegContact};
 use core::f32::consts::FRAC_PI_2;
 use edge::{EdgeInput, EdgeMachine};
-use estimator::{attitude, Attitude, TravelBias, VelocityEstimator};
+use estimator::{attitude, Attitude, SlipFollow, TravelBias, VelocityEstimator};
 use filters::{clamp, ramp, wrap_pi, Pid, PidState};
 use traction::Traction; // bumps (#17)
 
@@ -156,6 +156,7 @@ pub struct Controller {
     split_pid: PidState,
     pitch_trim: PidState,
     travel_bias: TravelBias, // delay (#17): the speed loop's integral
+    slip_follow: SlipFollow, // sliprun (#17): the speed reference through a slip
     /// takeoff (#17): the way back to a jump's take-off point.
     jump_home: jump_home::JumpHome,
     load_balance: jump::LoadBalance, // legstop (#17): the crouch's load on each wheel
@@ -216,6 +217,7 @@ impl Controller {
             split_pid: PidState::default(),
             pitch_trim: PidState::default(),
             travel_bias: TravelBias::default(), // delay (#17)
+            slip_follow: SlipFollow::new(), // sliprun (#17)
             trim_settle_left_s: 0.0,            // rest (#17)
             contact: [LegContact::default(); 2],
             contact_est: [ContactEstimate::default(); 2],
@@ -835,6 +837,7 @@ impl Controller {
         self.split_pid = PidState::default();
         self.pitch_trim = PidState::default();
         self.travel_bias.reset(); // delay (#17)
+        self.slip_follow.reset(); // sliprun (#17)
         self.jump_home.clear(); // takeoff (#17)
         self.trim_settle_left_s = self.cfg.trim_settle.settle_s; // rest (#17)
         self.governor.reset(0.0); // governor hook
@@ -1015,9 +1018,12 @@ impl Controller {
         );
         let (v_cmd, w_cmd) = (gov.speed_m_s, gov.yaw_rate_rad_s);
         // Traction control: while the wheels slip, ask for no more speed change
-        // than the body is actually making.
+        // than the body is actually making — once; slips that recur before the
+        // reference is back at the command only bring it nearer (sliprun #17,
+        // estimator::SlipFollow: the bump field's ratchet and the landing's rebound).
+        let ramped = ramp(self.v_ref_m_s, v_cmd, gov.accel_max_m_s2, dt_s);
         self.v_ref_m_s =
-            if self.velocity.slip { v_est_m_s } else { ramp(self.v_ref_m_s, v_cmd, gov.accel_max_m_s2, dt_s) };
+            self.slip_follow.update(&cfg.estimator, self.velocity.slip, self.v_ref_m_s, ramped, v_cmd, v_est_m_s, dt_s);
         if v_cmd.abs() > cfg.law.driving_speed_m_s {
             // Driving: no position error; the hold point is where the command ends.
             self.x_ref_m = self.x_m;
