@@ -511,6 +511,69 @@ mod tests {
         assert!(kf.slip, "a steadily spinning wheel is still slipping");
     }
 
+    /// The old rule (the reference is the estimate while slipping), for comparison.
+    fn old_rule(slip: bool, ramped: f32, v_est: f32) -> f32 {
+        if slip {
+            v_est
+        } else {
+            ramped
+        }
+    }
+
+    /// sliprun (#17): `n` periods of the speed reference with `slip(t)` and `v_est(t)`;
+    /// returns the references (new rule, old rule).
+    fn run_follow(n: usize, cmd: f32, slip: impl Fn(f32) -> bool, v_est: impl Fn(f32) -> f32) -> (Vec<f32>, Vec<f32>) {
+        let cfg = VelocityEstimatorConfig::default();
+        let (dt, accel) = (0.002, 2.5);
+        let mut f = SlipFollow::new();
+        let (mut v_new, mut v_old) = (cmd, cmd);
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        for i in 0..n {
+            let t = i as f32 * dt;
+            let (s, v) = (slip(t), v_est(t));
+            let r = crate::controller::filters::ramp(v_new, cmd, accel, dt);
+            v_new = f.update(&cfg, s, v_new, r, cmd, v, dt);
+            v_old = old_rule(s, crate::controller::filters::ramp(v_old, cmd, accel, dt), v);
+            a.push(v_new);
+            b.push(v_old);
+        }
+        (a, b)
+    }
+
+    #[test]
+    fn slip_follow_gives_way_to_a_push_once() {
+        // s08a: at rest, one 70 ms slip while a push takes the body to 1 m/s: the
+        // reference follows (the body gives way), then ramps back.
+        let (new, old) = run_follow(1000, 0.0, |t| (0.5..0.57).contains(&t), |t| if t < 0.5 { 0.0 } else { 1.0 });
+        assert!((new[284] - 1.0).abs() < 1e-6, "followed the push: {}", new[284]);
+        assert_eq!(new, old, "a single slip after a calm period is the old rule");
+    }
+
+    #[test]
+    fn slip_follow_does_not_ratchet_on_recurring_slips() {
+        // s07b robot 37: command 0.5 m/s, slips of 60 ms every 0.2 s while the bumps
+        // push the body to 1 m/s: the old rule set the reference to 1 m/s at every
+        // slip; now only the first follows, the rest let the ramp bring it back.
+        let slip = |t: f32| t >= 0.5 && (t - 0.5) % 0.2 < 0.06;
+        let (new, old) = run_follow(1500, 0.5, slip, |t| if t < 0.5 { 0.5 } else { 1.0 });
+        let late = |v: &[f32]| v[600..].iter().copied().fold(f32::MIN, f32::max);
+        assert!(late(&old) > 0.99, "the old rule ratchets: {}", late(&old));
+        assert!(late(&new) < 0.75, "reference still pulled away from the command: {}", late(&new));
+        assert!((new[1499] - 0.5).abs() < 1e-6, "back at the command: {}", new[1499]);
+    }
+
+    #[test]
+    fn slip_follow_does_not_cross_the_command() {
+        // s12_drop_100_v05 seed 0: a hard landing at 1.6 m/s (command 0.5) and the
+        // body rebounds to −0.9 m/s under one long slip: the old rule followed it
+        // back into the platform; now the reference stops at the command.
+        let v = |t: f32| 1.6 - 2.5 * (t * 10.0).min(1.0);
+        let (new, old) = run_follow(300, 0.5, |_| true, v);
+        assert!(old.iter().copied().fold(f32::MAX, f32::min) < -0.8);
+        let min = new.iter().copied().fold(f32::MAX, f32::min);
+        assert!((min - 0.5).abs() < 1e-6, "followed across the command: {min}");
+    }
+
     #[test]
     fn travel_bias_learns_a_steady_offset_and_not_a_ramp() {
         let cfg = TravelBiasConfig::default();
