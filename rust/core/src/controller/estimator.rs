@@ -108,6 +108,12 @@ pub struct VelocityEstimatorConfig {
     pub slip_follow_rearm_s: f32,
     /// sliprun (#17): "at the command" for `slip_follow_rearm_s` is within this (m/s).
     pub slip_follow_settled_m_s: f32,
+    /// sliprun (#17): a followed slip takes the reference across the command by
+    /// at most this (m/s). Infinite: as far as the estimate goes. Measured on
+    /// s12_drop_100_v05 seed 0 (the landing's rebound to −0.8 m/s, command 0.5):
+    /// 0 and 0.3 hold the reference against the rebound and the robot falls back
+    /// over (pitch −1.16 rad) where following it only backs it into the platform.
+    pub slip_follow_cross_m_s: f32,
 }
 
 impl Default for VelocityEstimatorConfig {
@@ -123,6 +129,7 @@ impl Default for VelocityEstimatorConfig {
             one_wheel_odometry: true,
             slip_follow_rearm_s: 0.5,
             slip_follow_settled_m_s: 0.05,
+            slip_follow_cross_m_s: f32::INFINITY,
         }
     }
 }
@@ -242,7 +249,10 @@ impl VelocityEstimator {
 ///   ("armed"): follows the estimate on the side of the command it went to at the
 ///   slip's onset, never across the command (there it stays at the command);
 /// - otherwise: the reference ramps to the command as without slip, and takes the
-///   estimate only where that is nearer the command (less speed change asked).
+///   estimate only where that is nearer the command (less speed change asked);
+/// - that begins off the settled ground (`ground` false: an edge's push, tuck,
+///   brace, fall or the landing after them): follows the estimate as before until
+///   the edge machine is back on settled ground, then as an armed one from there.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SlipFollow {
     /// A slip now may follow the estimate away from the command.
@@ -256,22 +266,24 @@ pub struct SlipFollow {
 }
 
 impl SlipFollow {
-    /// One period: the reference (m/s) from the last one `v_ref_m_s`, its ramp
-    /// to the command `ramped_m_s`, the (governed) command `v_cmd_m_s` and the estimate.
+    /// One period: `refs` = (the reference from the last period, its ramp to the
+    /// command, the governed command) (m/s), the estimate; `ground`: the edge
+    /// machine is on settled ground (EdgeState::Ground). Returns the reference (m/s).
     pub fn update(
         &mut self,
         cfg: &VelocityEstimatorConfig,
         slip: bool,
-        v_ref_m_s: f32,
-        ramped_m_s: f32,
-        v_cmd_m_s: f32,
+        ground: bool,
+        refs: (f32, f32, f32),
         v_est_m_s: f32,
         dt_s: f32,
     ) -> f32 {
+        let (v_ref_m_s, ramped_m_s, v_cmd_m_s) = refs;
         let onset = slip && !self.was_slip;
         self.was_slip = slip;
         if !slip {
             self.following = false;
+            self.side = 0.0;
             let settled = (ramped_m_s - v_cmd_m_s).abs() <= cfg.slip_follow_settled_m_s;
             self.settled_s = if settled { self.settled_s + dt_s } else { 0.0 };
             self.armed |= self.settled_s >= cfg.slip_follow_rearm_s;
@@ -279,21 +291,26 @@ impl SlipFollow {
         }
         self.settled_s = 0.0;
         if onset {
-            self.following = self.armed || cfg.slip_follow_rearm_s <= 0.0;
+            // Off the ground (an edge's flight) the slip follows as before.
+            self.following = self.armed || !ground || cfg.slip_follow_rearm_s <= 0.0;
             self.armed = false;
-            // following: the side the body goes to; else the side the reference is on.
-            self.side = sign(if self.following { v_est_m_s - v_cmd_m_s } else { v_ref_m_s - v_cmd_m_s });
+            self.side = if self.following { 0.0 } else { sign(v_ref_m_s - v_cmd_m_s) };
         }
         if !v_est_m_s.is_finite() {
             return ramped_m_s;
         }
         let away = v_est_m_s - v_cmd_m_s;
         if self.following {
-            if self.side == 0.0 {
+            // The side is the one the body goes to once on the ground (in an
+            // edge's flight the estimate swings through the command and back).
+            if self.side == 0.0 && ground {
                 self.side = sign(away);
             }
-            // On the onset's side of the command, never across it.
-            return v_cmd_m_s + self.side * (self.side * away).max(0.0);
+            if self.side == 0.0 {
+                return v_est_m_s;
+            }
+            // On that side of the command, across it by `slip_follow_cross_m_s` at most.
+            return v_cmd_m_s + self.side * (self.side * away).max(-cfg.slip_follow_cross_m_s.max(0.0));
         }
         // Toward the command only: the estimate where it lies between the ramp and the command.
         let ramp_away = ramped_m_s - v_cmd_m_s;
@@ -523,7 +540,17 @@ mod tests {
     /// sliprun (#17): `n` periods of the speed reference with `slip(t)` and `v_est(t)`;
     /// returns the references (new rule, old rule).
     fn run_follow(n: usize, cmd: f32, slip: impl Fn(f32) -> bool, v_est: impl Fn(f32) -> f32) -> (Vec<f32>, Vec<f32>) {
-        let cfg = VelocityEstimatorConfig::default();
+        run_follow_with(&VelocityEstimatorConfig::default(), n, cmd, slip, v_est)
+    }
+
+    fn run_follow_with(
+        cfg: &VelocityEstimatorConfig,
+        n: usize,
+        cmd: f32,
+        slip: impl Fn(f32) -> bool,
+        v_est: impl Fn(f32) -> f32,
+    ) -> (Vec<f32>, Vec<f32>) {
+        let cfg = *cfg;
         let (dt, accel) = (0.002, 2.5);
         let mut f = SlipFollow::new();
         let (mut v_new, mut v_old) = (cmd, cmd);
@@ -532,7 +559,7 @@ mod tests {
             let t = i as f32 * dt;
             let (s, v) = (slip(t), v_est(t));
             let r = crate::controller::filters::ramp(v_new, cmd, accel, dt);
-            v_new = f.update(&cfg, s, v_new, r, cmd, v, dt);
+            v_new = f.update(&cfg, s, true, (v_new, r, cmd), v, dt);
             v_old = old_rule(s, crate::controller::filters::ramp(v_old, cmd, accel, dt), v);
             a.push(v_new);
             b.push(v_old);
@@ -563,15 +590,31 @@ mod tests {
     }
 
     #[test]
-    fn slip_follow_does_not_cross_the_command() {
-        // s12_drop_100_v05 seed 0: a hard landing at 1.6 m/s (command 0.5) and the
-        // body rebounds to −0.9 m/s under one long slip: the old rule followed it
-        // back into the platform; now the reference stops at the command.
+    fn slip_follow_crosses_the_command_only_as_configured() {
+        // A hard landing at 1.6 m/s (command 0.5) and a rebound to −0.9 m/s under
+        // one long slip: by default the reference follows it (as before: holding it
+        // makes s12_drop_100_v05 seed 0 fall); `slip_follow_cross_m_s` bounds it.
         let v = |t: f32| 1.6 - 2.5 * (t * 10.0).min(1.0);
+        let min = |r: &[f32]| r.iter().copied().fold(f32::MAX, f32::min);
         let (new, old) = run_follow(300, 0.5, |_| true, v);
-        assert!(old.iter().copied().fold(f32::MAX, f32::min) < -0.8);
-        let min = new.iter().copied().fold(f32::MAX, f32::min);
-        assert!((min - 0.5).abs() < 1e-6, "followed across the command: {min}");
+        assert_eq!(new, old);
+        let cfg = VelocityEstimatorConfig { slip_follow_cross_m_s: 0.2, ..VelocityEstimatorConfig::default() };
+        let (bounded, _) = run_follow_with(&cfg, 300, 0.5, |_| true, v);
+        assert!((min(&bounded) - 0.3).abs() < 1e-6, "crossed by more than 0.2 m/s: {}", min(&bounded));
+    }
+
+    #[test]
+    fn slip_follow_follows_an_edge_flight() {
+        // An edge's roll-off: a slip that begins off the ground follows the estimate
+        // wherever it swings (through the command and back) until touchdown.
+        let cfg = VelocityEstimatorConfig::default();
+        let mut f = SlipFollow::new();
+        // a recent slip on the ground disarms it
+        f.update(&cfg, true, true, (0.5, 0.5, 0.5), 0.8, 0.002);
+        f.update(&cfg, false, true, (0.8, 0.79, 0.5), 0.8, 0.002);
+        for v in [0.27, 0.93, 1.7, 0.2] {
+            assert_eq!(f.update(&cfg, true, false, (0.5, 0.5, 0.5), v, 0.002), v);
+        }
     }
 
     #[test]
