@@ -109,10 +109,11 @@ pub struct VelocityEstimatorConfig {
     /// sliprun (#17): "at the command" for `slip_follow_rearm_s` is within this (m/s).
     pub slip_follow_settled_m_s: f32,
     /// sliprun (#17): a followed slip takes the reference across the command by
-    /// at most this (m/s). Infinite: as far as the estimate goes. Measured on
-    /// s12_drop_100_v05 seed 0 (the landing's rebound to −0.8 m/s, command 0.5):
-    /// 0 and 0.3 hold the reference against the rebound and the robot falls back
-    /// over (pitch −1.16 rad) where following it only backs it into the platform.
+    /// at most this (m/s; infinite: as far as the estimate goes, the old rule).
+    /// Measured on s12_drop_100_v05 seed 0 (the landing's rebound to −0.9 m/s,
+    /// command 0.5): unbounded, the reference follows it and the robot backs into
+    /// the platform's face (0.13 s of contact); 0 and 0.3 hold it too hard and the
+    /// robot falls back over (pitch −1.16 rad); 0.5-0.8 land it (0.036 s contact).
     pub slip_follow_cross_m_s: f32,
 }
 
@@ -129,7 +130,7 @@ impl Default for VelocityEstimatorConfig {
             one_wheel_odometry: true,
             slip_follow_rearm_s: 0.5,
             slip_follow_settled_m_s: 0.05,
-            slip_follow_cross_m_s: f32::INFINITY,
+            slip_follow_cross_m_s: 0.5,
         }
     }
 }
@@ -247,12 +248,13 @@ impl VelocityEstimator {
 /// −0.9 m/s for 0.6 s, into the platform's face. Now a slip
 /// - when the reference has sat at the command, slip-free, `slip_follow_rearm_s`
 ///   ("armed"): follows the estimate on the side of the command it went to at the
-///   slip's onset, never across the command (there it stays at the command);
+///   slip's onset, across the command by `slip_follow_cross_m_s` at most;
 /// - otherwise: the reference ramps to the command as without slip, and takes the
 ///   estimate only where that is nearer the command (less speed change asked);
 /// - that begins off the settled ground (`ground` false: an edge's push, tuck,
-///   brace, fall or the landing after them): follows the estimate as before until
-///   the edge machine is back on settled ground, then as an armed one from there.
+///   brace, fall or the landing after them): follows the estimate as before while
+///   in the air; from the landing (`landed`) on, as an armed one (the side is where
+///   the body goes after touchdown, the crossing bounded).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SlipFollow {
     /// A slip now may follow the estimate away from the command.
@@ -268,12 +270,14 @@ pub struct SlipFollow {
 impl SlipFollow {
     /// One period: `refs` = (the reference from the last period, its ramp to the
     /// command, the governed command) (m/s), the estimate; `ground`: the edge
-    /// machine is on settled ground (EdgeState::Ground). Returns the reference (m/s).
+    /// machine is on settled ground (EdgeState::Ground); `landed`: on the ground
+    /// after an edge's flight, not yet settled (EdgeState::Landed). Returns the reference (m/s).
     pub fn update(
         &mut self,
         cfg: &VelocityEstimatorConfig,
         slip: bool,
         ground: bool,
+        landed: bool,
         refs: (f32, f32, f32),
         v_est_m_s: f32,
         dt_s: f32,
@@ -303,7 +307,7 @@ impl SlipFollow {
         if self.following {
             // The side is the one the body goes to once on the ground (in an
             // edge's flight the estimate swings through the command and back).
-            if self.side == 0.0 && ground {
+            if self.side == 0.0 && (ground || landed) {
                 self.side = sign(away);
             }
             if self.side == 0.0 {
@@ -559,7 +563,7 @@ mod tests {
             let t = i as f32 * dt;
             let (s, v) = (slip(t), v_est(t));
             let r = crate::controller::filters::ramp(v_new, cmd, accel, dt);
-            v_new = f.update(&cfg, s, true, (v_new, r, cmd), v, dt);
+            v_new = f.update(&cfg, s, true, false, (v_new, r, cmd), v, dt);
             v_old = old_rule(s, crate::controller::filters::ramp(v_old, cmd, accel, dt), v);
             a.push(v_new);
             b.push(v_old);
@@ -590,17 +594,20 @@ mod tests {
     }
 
     #[test]
-    fn slip_follow_crosses_the_command_only_as_configured() {
-        // A hard landing at 1.6 m/s (command 0.5) and a rebound to −0.9 m/s under
-        // one long slip: by default the reference follows it (as before: holding it
-        // makes s12_drop_100_v05 seed 0 fall); `slip_follow_cross_m_s` bounds it.
+    fn slip_follow_crosses_the_command_by_a_bounded_amount() {
+        // s12_drop_100_v05 seed 0: a hard landing at 1.6 m/s (command 0.5) and a
+        // rebound to −0.9 m/s under one long slip: the old rule followed it back into
+        // the platform's face; now the reference stops `slip_follow_cross_m_s` past
+        // the command (and with it infinite the old rule is back).
+        let cfg = VelocityEstimatorConfig::default();
         let v = |t: f32| 1.6 - 2.5 * (t * 10.0).min(1.0);
         let min = |r: &[f32]| r.iter().copied().fold(f32::MAX, f32::min);
         let (new, old) = run_follow(300, 0.5, |_| true, v);
-        assert_eq!(new, old);
-        let cfg = VelocityEstimatorConfig { slip_follow_cross_m_s: 0.2, ..VelocityEstimatorConfig::default() };
-        let (bounded, _) = run_follow_with(&cfg, 300, 0.5, |_| true, v);
-        assert!((min(&bounded) - 0.3).abs() < 1e-6, "crossed by more than 0.2 m/s: {}", min(&bounded));
+        assert!(min(&old) < -0.8);
+        assert!((min(&new) - (0.5 - cfg.slip_follow_cross_m_s)).abs() < 1e-6, "crossed too far: {}", min(&new));
+        let free = VelocityEstimatorConfig { slip_follow_cross_m_s: f32::INFINITY, ..cfg };
+        let (unbounded, _) = run_follow_with(&free, 300, 0.5, |_| true, v);
+        assert_eq!(unbounded, old);
     }
 
     #[test]
@@ -610,10 +617,10 @@ mod tests {
         let cfg = VelocityEstimatorConfig::default();
         let mut f = SlipFollow::new();
         // a recent slip on the ground disarms it
-        f.update(&cfg, true, true, (0.5, 0.5, 0.5), 0.8, 0.002);
-        f.update(&cfg, false, true, (0.8, 0.79, 0.5), 0.8, 0.002);
+        f.update(&cfg, true, true, false, (0.5, 0.5, 0.5), 0.8, 0.002);
+        f.update(&cfg, false, true, false, (0.8, 0.79, 0.5), 0.8, 0.002);
         for v in [0.27, 0.93, 1.7, 0.2] {
-            assert_eq!(f.update(&cfg, true, false, (0.5, 0.5, 0.5), v, 0.002), v);
+            assert_eq!(f.update(&cfg, true, false, false, (0.5, 0.5, 0.5), v, 0.002), v);
         }
     }
 

@@ -1024,7 +1024,8 @@ impl Controller {
         let ramped = ramp(self.v_ref_m_s, v_cmd, gov.accel_max_m_s2, dt_s);
         let ground = self.edge.state() == EdgeState::Ground; // not an edge's flight nor its landing
         let refs = (self.v_ref_m_s, ramped, v_cmd);
-        self.v_ref_m_s = self.slip_follow.update(&cfg.estimator, self.velocity.slip, ground, refs, v_est_m_s, dt_s);
+        let landed = self.edge.state() == EdgeState::Landed;
+        self.v_ref_m_s = self.slip_follow.update(&cfg.estimator, self.velocity.slip, ground, landed, refs, v_est_m_s, dt_s);
         if v_cmd.abs() > cfg.law.driving_speed_m_s {
             // Driving: no position error; the hold point is where the command ends.
             self.x_ref_m = self.x_m;
