@@ -250,7 +250,9 @@ impl VelocityEstimator {
 ///   ("armed"): follows the estimate on the side of the command it went to at the
 ///   slip's onset, across the command by `slip_follow_cross_m_s` at most;
 /// - otherwise: the reference ramps to the command as without slip, and takes the
-///   estimate only where that is nearer the command (less speed change asked);
+///   estimate only where that is nearer the command or the body is slower than
+///   the command (less asked of the wheels: held at the command 0.1 m/s above a
+///   slower body, campaign robot 13 leaned into a bump and fell over it);
 /// - that begins off the settled ground (`ground` false: an edge's push, tuck,
 ///   brace, fall or the landing after them): follows the estimate as before while
 ///   in the air; from the landing (`landed`) on, as an armed one (the side is where
@@ -318,7 +320,9 @@ impl SlipFollow {
         }
         // Toward the command only: the estimate where it lies between the ramp and the command.
         let ramp_away = ramped_m_s - v_cmd_m_s;
-        if away * ramp_away > 0.0 && away.abs() < ramp_away.abs() {
+        // (and the estimate where the body is slower than the command: less asked of the wheels)
+        let slower = v_est_m_s * v_cmd_m_s >= 0.0 && v_est_m_s.abs() < v_cmd_m_s.abs();
+        if slower || (away * ramp_away > 0.0 && away.abs() < ramp_away.abs()) {
             v_est_m_s
         } else {
             ramped_m_s
