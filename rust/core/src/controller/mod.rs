@@ -217,7 +217,7 @@ impl Controller {
             split_pid: PidState::default(),
             pitch_trim: PidState::default(),
             travel_bias: TravelBias::default(), // delay (#17)
-            slip_follow: SlipFollow::new(), // sliprun (#17)
+            slip_follow: SlipFollow::new(),     // sliprun (#17)
             trim_settle_left_s: 0.0,            // rest (#17)
             contact: [LegContact::default(); 2],
             contact_est: [ContactEstimate::default(); 2],
@@ -1025,7 +1025,8 @@ impl Controller {
         let ground = self.edge.state() == EdgeState::Ground; // not an edge's flight nor its landing
         let refs = (self.v_ref_m_s, ramped, v_cmd);
         let landed = self.edge.state() == EdgeState::Landed;
-        self.v_ref_m_s = self.slip_follow.update(&cfg.estimator, self.velocity.slip, ground, landed, refs, v_est_m_s, dt_s);
+        self.v_ref_m_s =
+            self.slip_follow.update(&cfg.estimator, self.velocity.slip, ground, landed, refs, v_est_m_s, dt_s);
         if v_cmd.abs() > cfg.law.driving_speed_m_s {
             // Driving: no position error; the hold point is where the command ends.
             self.x_ref_m = self.x_m;
