@@ -237,6 +237,17 @@ impl VelocityEstimator {
     }
 }
 
+/// sliprun (#17): where the edge machine has the robot, for [`SlipFollow`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SlipPlace {
+    /// On settled ground (EdgeState::Ground).
+    Ground,
+    /// On the ground after an edge's flight, not yet settled (EdgeState::Landed).
+    Landed,
+    /// An edge's push, tuck, brace or fall.
+    Air,
+}
+
 /// sliprun (#17): the speed reference through a slip. While the wheels slip the
 /// old rule set the reference to the estimate ("ask for no more speed change than
 /// the body is making"): a push's slip (one, 60-70 ms) then lets the body give way
@@ -253,9 +264,9 @@ impl VelocityEstimator {
 ///   estimate only where that is nearer the command or the body is slower than
 ///   the command (less asked of the wheels: held at the command 0.1 m/s above a
 ///   slower body, campaign robot 13 leaned into a bump and fell over it);
-/// - that begins off the settled ground (`ground` false: an edge's push, tuck,
+/// - that begins off the settled ground (`place` not Ground: an edge's push, tuck,
 ///   brace, fall or the landing after them): follows the estimate as before while
-///   in the air; from the landing (`landed`) on, as an armed one (the side is where
+///   in the air; from the landing (`SlipPlace::Landed`) on, as an armed one (the side is where
 ///   the body goes after touchdown, the crossing bounded).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SlipFollow {
@@ -271,20 +282,19 @@ pub struct SlipFollow {
 
 impl SlipFollow {
     /// One period: `refs` = (the reference from the last period, its ramp to the
-    /// command, the governed command) (m/s), the estimate; `ground`: the edge
-    /// machine is on settled ground (EdgeState::Ground); `landed`: on the ground
-    /// after an edge's flight, not yet settled (EdgeState::Landed). Returns the reference (m/s).
+    /// command, the governed command) (m/s), the estimate; `place`: where the edge
+    /// machine has the robot. Returns the reference (m/s).
     pub fn update(
         &mut self,
         cfg: &VelocityEstimatorConfig,
         slip: bool,
-        ground: bool,
-        landed: bool,
+        place: SlipPlace,
         refs: (f32, f32, f32),
         v_est_m_s: f32,
         dt_s: f32,
     ) -> f32 {
         let (v_ref_m_s, ramped_m_s, v_cmd_m_s) = refs;
+        let (ground, landed) = (place == SlipPlace::Ground, place == SlipPlace::Landed);
         let onset = slip && !self.was_slip;
         self.was_slip = slip;
         if !slip {
@@ -567,7 +577,7 @@ mod tests {
             let t = i as f32 * dt;
             let (s, v) = (slip(t), v_est(t));
             let r = crate::controller::filters::ramp(v_new, cmd, accel, dt);
-            v_new = f.update(&cfg, s, true, false, (v_new, r, cmd), v, dt);
+            v_new = f.update(&cfg, s, SlipPlace::Ground, (v_new, r, cmd), v, dt);
             v_old = old_rule(s, crate::controller::filters::ramp(v_old, cmd, accel, dt), v);
             a.push(v_new);
             b.push(v_old);
@@ -621,10 +631,10 @@ mod tests {
         let cfg = VelocityEstimatorConfig::default();
         let mut f = SlipFollow::new();
         // a recent slip on the ground disarms it
-        f.update(&cfg, true, true, false, (0.5, 0.5, 0.5), 0.8, 0.002);
-        f.update(&cfg, false, true, false, (0.8, 0.79, 0.5), 0.8, 0.002);
+        f.update(&cfg, true, SlipPlace::Ground, (0.5, 0.5, 0.5), 0.8, 0.002);
+        f.update(&cfg, false, SlipPlace::Ground, (0.8, 0.79, 0.5), 0.8, 0.002);
         for v in [0.27, 0.93, 1.7, 0.2] {
-            assert_eq!(f.update(&cfg, true, false, false, (0.5, 0.5, 0.5), v, 0.002), v);
+            assert_eq!(f.update(&cfg, true, SlipPlace::Air, (0.5, 0.5, 0.5), v, 0.002), v);
         }
     }
 

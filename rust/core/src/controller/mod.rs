@@ -39,7 +39,7 @@ use crate::math::sincos;
 use contact::{ContactEstimate, ContactInput, LegContact};
 use core::f32::consts::FRAC_PI_2;
 use edge::{EdgeInput, EdgeMachine};
-use estimator::{attitude, Attitude, SlipFollow, TravelBias, VelocityEstimator};
+use estimator::{attitude, Attitude, SlipFollow, SlipPlace, TravelBias, VelocityEstimator};
 use filters::{clamp, ramp, wrap_pi, Pid, PidState};
 use traction::Traction; // bumps (#17)
 
@@ -1022,11 +1022,13 @@ impl Controller {
         // reference is back at the command only bring it nearer (sliprun #17,
         // estimator::SlipFollow: the bump field's ratchet and the landing's rebound).
         let ramped = ramp(self.v_ref_m_s, v_cmd, gov.accel_max_m_s2, dt_s);
-        let ground = self.edge.state() == EdgeState::Ground; // not an edge's flight nor its landing
+        let place = match self.edge.state() {
+            EdgeState::Ground => SlipPlace::Ground,
+            EdgeState::Landed => SlipPlace::Landed,
+            _ => SlipPlace::Air, // an edge's flight: the old rule
+        };
         let refs = (self.v_ref_m_s, ramped, v_cmd);
-        let landed = self.edge.state() == EdgeState::Landed;
-        self.v_ref_m_s =
-            self.slip_follow.update(&cfg.estimator, self.velocity.slip, ground, landed, refs, v_est_m_s, dt_s);
+        self.v_ref_m_s = self.slip_follow.update(&cfg.estimator, self.velocity.slip, place, refs, v_est_m_s, dt_s);
         if v_cmd.abs() > cfg.law.driving_speed_m_s {
             // Driving: no position error; the hold point is where the command ends.
             self.x_ref_m = self.x_m;
