@@ -101,6 +101,20 @@ pub struct VelocityEstimatorConfig {
     /// odometry is the grounded wheel's alone, carried to the centre with the yaw
     /// rate (false: the mean of both, the airborne one's spin included).
     pub one_wheel_odometry: bool,
+    /// sliprun (#17): the speed reference follows the estimate through a slip
+    /// ([`SlipFollow`]) only after the reference has sat at the command, slip-free,
+    /// this long (s); a slip sooner (bumps, a hard landing's aftermath) only lets it
+    /// come toward the command. 0: every slip follows (the old rule, no crossing).
+    pub slip_follow_rearm_s: f32,
+    /// sliprun (#17): "at the command" for `slip_follow_rearm_s` is within this (m/s).
+    pub slip_follow_settled_m_s: f32,
+    /// sliprun (#17): a followed slip takes the reference across the command by
+    /// at most this (m/s; infinite: as far as the estimate goes, the old rule).
+    /// Measured on s12_drop_100_v05 seed 0 (the landing's rebound to −0.9 m/s,
+    /// command 0.5): unbounded, the reference follows it and the robot backs into
+    /// the platform's face (0.13 s of contact); 0 and 0.3 hold it too hard and the
+    /// robot falls back over (pitch −1.16 rad); 0.5-0.8 land it (0.036 s contact).
+    pub slip_follow_cross_m_s: f32,
 }
 
 impl Default for VelocityEstimatorConfig {
@@ -114,6 +128,9 @@ impl Default for VelocityEstimatorConfig {
             resync_m_s: 0.3,
             max_slip_s: 0.8,
             one_wheel_odometry: true,
+            slip_follow_rearm_s: 0.5,
+            slip_follow_settled_m_s: 0.05,
+            slip_follow_cross_m_s: 0.5,
         }
     }
 }
@@ -217,6 +234,129 @@ impl VelocityEstimator {
         self.agree_time_s = 0.0;
         self.innovation_m_s = 0.0;
         self.v_m_s
+    }
+}
+
+/// sliprun (#17): where the edge machine has the robot, for [`SlipFollow`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SlipPlace {
+    /// On settled ground (EdgeState::Ground).
+    Ground,
+    /// On the ground after an edge's flight, not yet settled (EdgeState::Landed).
+    Landed,
+    /// An edge's push, tuck, brace or fall.
+    Air,
+}
+
+/// sliprun (#17): the speed reference through a slip. While the wheels slip the
+/// old rule set the reference to the estimate ("ask for no more speed change than
+/// the body is making"): a push's slip (one, 60-70 ms) then lets the body give way
+/// (s08a: 0.8 m), but on a bump field the slips come every 0.1-0.5 s and each one
+/// reset the reference to the speed the bumps had pushed the body to, before the
+/// ramp had brought it back: a 0.5 m/s command ratcheted up to 2.05 m/s (s07b,
+/// default campaign robot 37); and after a hard landing (s12_drop_100_v05 seed 0)
+/// the reference followed the body's rebound from 1.6 m/s through the command to
+/// −0.9 m/s for 0.6 s, into the platform's face. Now a slip
+/// - when the reference has sat at the command, slip-free, `slip_follow_rearm_s`
+///   ("armed"): follows the estimate on the side of the command it went to at the
+///   slip's onset, across the command by `slip_follow_cross_m_s` at most;
+/// - otherwise: the reference ramps to the command as without slip, and takes the
+///   estimate only where that is nearer the command or the body is slower than
+///   the command (less asked of the wheels: held at the command 0.1 m/s above a
+///   slower body, campaign robot 13 leaned into a bump and fell over it);
+/// - that begins off the settled ground (`place` not Ground: an edge's push, tuck,
+///   brace, fall or the landing after them): follows the estimate as before while
+///   in the air; from the landing (`SlipPlace::Landed`) on, as an armed one (the side is where
+///   the body goes after touchdown, the crossing bounded).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SlipFollow {
+    /// A slip now may follow the estimate away from the command.
+    pub armed: bool,
+    /// The slip under way follows (the armed kind).
+    following: bool,
+    /// Side of the command the followed slip went to (+1/−1; 0: not yet away).
+    side: f32,
+    settled_s: f32,
+    was_slip: bool,
+}
+
+impl SlipFollow {
+    /// One period: `refs` = (the reference from the last period, its ramp to the
+    /// command, the governed command) (m/s), the estimate; `place`: where the edge
+    /// machine has the robot. Returns the reference (m/s).
+    pub fn update(
+        &mut self,
+        cfg: &VelocityEstimatorConfig,
+        slip: bool,
+        place: SlipPlace,
+        refs: (f32, f32, f32),
+        v_est_m_s: f32,
+        dt_s: f32,
+    ) -> f32 {
+        let (v_ref_m_s, ramped_m_s, v_cmd_m_s) = refs;
+        let (ground, landed) = (place == SlipPlace::Ground, place == SlipPlace::Landed);
+        let onset = slip && !self.was_slip;
+        self.was_slip = slip;
+        if !slip {
+            self.following = false;
+            self.side = 0.0;
+            let settled = (ramped_m_s - v_cmd_m_s).abs() <= cfg.slip_follow_settled_m_s;
+            self.settled_s = if settled { self.settled_s + dt_s } else { 0.0 };
+            self.armed |= self.settled_s >= cfg.slip_follow_rearm_s;
+            return ramped_m_s;
+        }
+        self.settled_s = 0.0;
+        if onset {
+            // Off the ground (an edge's flight) the slip follows as before.
+            self.following = self.armed || !ground || cfg.slip_follow_rearm_s <= 0.0;
+            self.armed = false;
+            self.side = if self.following { 0.0 } else { sign(v_ref_m_s - v_cmd_m_s) };
+        }
+        if !v_est_m_s.is_finite() {
+            return ramped_m_s;
+        }
+        let away = v_est_m_s - v_cmd_m_s;
+        if self.following {
+            // The side is the one the body goes to once on the ground (in an
+            // edge's flight the estimate swings through the command and back).
+            if self.side == 0.0 && (ground || landed) {
+                self.side = sign(away);
+            }
+            if self.side == 0.0 {
+                return v_est_m_s;
+            }
+            // On that side of the command, across it by `slip_follow_cross_m_s` at most.
+            return v_cmd_m_s + self.side * (self.side * away).max(-cfg.slip_follow_cross_m_s.max(0.0));
+        }
+        // Toward the command only: the estimate where it lies between the ramp and the command.
+        let ramp_away = ramped_m_s - v_cmd_m_s;
+        // (and the estimate where the body is slower than the command: less asked of the wheels)
+        let slower = v_est_m_s * v_cmd_m_s >= 0.0 && v_est_m_s.abs() < v_cmd_m_s.abs();
+        if slower || (away * ramp_away > 0.0 && away.abs() < ramp_away.abs()) {
+            v_est_m_s
+        } else {
+            ramped_m_s
+        }
+    }
+
+    /// Armed: the first slip follows.
+    pub fn new() -> Self {
+        SlipFollow { armed: true, ..SlipFollow::default() }
+    }
+
+    /// Forgets the state (a new stand-up): the first slip follows.
+    pub fn reset(&mut self) {
+        *self = SlipFollow::new();
+    }
+}
+
+fn sign(x: f32) -> f32 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
     }
 }
 
@@ -404,6 +544,98 @@ mod tests {
             kf.update(&cfg, 0.0, odo, dt);
         }
         assert!(kf.slip, "a steadily spinning wheel is still slipping");
+    }
+
+    /// The old rule (the reference is the estimate while slipping), for comparison.
+    fn old_rule(slip: bool, ramped: f32, v_est: f32) -> f32 {
+        if slip {
+            v_est
+        } else {
+            ramped
+        }
+    }
+
+    /// sliprun (#17): `n` periods of the speed reference with `slip(t)` and `v_est(t)`;
+    /// returns the references (new rule, old rule).
+    fn run_follow(n: usize, cmd: f32, slip: impl Fn(f32) -> bool, v_est: impl Fn(f32) -> f32) -> (Vec<f32>, Vec<f32>) {
+        run_follow_with(&VelocityEstimatorConfig::default(), n, cmd, slip, v_est)
+    }
+
+    fn run_follow_with(
+        cfg: &VelocityEstimatorConfig,
+        n: usize,
+        cmd: f32,
+        slip: impl Fn(f32) -> bool,
+        v_est: impl Fn(f32) -> f32,
+    ) -> (Vec<f32>, Vec<f32>) {
+        let cfg = *cfg;
+        let (dt, accel) = (0.002, 2.5);
+        let mut f = SlipFollow::new();
+        let (mut v_new, mut v_old) = (cmd, cmd);
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        for i in 0..n {
+            let t = i as f32 * dt;
+            let (s, v) = (slip(t), v_est(t));
+            let r = crate::controller::filters::ramp(v_new, cmd, accel, dt);
+            v_new = f.update(&cfg, s, SlipPlace::Ground, (v_new, r, cmd), v, dt);
+            v_old = old_rule(s, crate::controller::filters::ramp(v_old, cmd, accel, dt), v);
+            a.push(v_new);
+            b.push(v_old);
+        }
+        (a, b)
+    }
+
+    #[test]
+    fn slip_follow_gives_way_to_a_push_once() {
+        // s08a: at rest, one 70 ms slip while a push takes the body to 1 m/s: the
+        // reference follows (the body gives way), then ramps back.
+        let (new, old) = run_follow(1000, 0.0, |t| (0.5..0.57).contains(&t), |t| if t < 0.5 { 0.0 } else { 1.0 });
+        assert!((new[284] - 1.0).abs() < 1e-6, "followed the push: {}", new[284]);
+        assert_eq!(new, old, "a single slip after a calm period is the old rule");
+    }
+
+    #[test]
+    fn slip_follow_does_not_ratchet_on_recurring_slips() {
+        // s07b robot 37: command 0.5 m/s, slips of 60 ms every 0.2 s while the bumps
+        // push the body to 1 m/s: the old rule set the reference to 1 m/s at every
+        // slip; now only the first follows, the rest let the ramp bring it back.
+        let slip = |t: f32| t >= 0.5 && (t - 0.5) % 0.2 < 0.06;
+        let (new, old) = run_follow(1500, 0.5, slip, |t| if t < 0.5 { 0.5 } else { 1.0 });
+        let late = |v: &[f32]| v[600..].iter().copied().fold(f32::MIN, f32::max);
+        assert!(late(&old) > 0.99, "the old rule ratchets: {}", late(&old));
+        assert!(late(&new) < 0.75, "reference still pulled away from the command: {}", late(&new));
+        assert!((new[1499] - 0.5).abs() < 1e-6, "back at the command: {}", new[1499]);
+    }
+
+    #[test]
+    fn slip_follow_crosses_the_command_by_a_bounded_amount() {
+        // s12_drop_100_v05 seed 0: a hard landing at 1.6 m/s (command 0.5) and a
+        // rebound to −0.9 m/s under one long slip: the old rule followed it back into
+        // the platform's face; now the reference stops `slip_follow_cross_m_s` past
+        // the command (and with it infinite the old rule is back).
+        let cfg = VelocityEstimatorConfig::default();
+        let v = |t: f32| 1.6 - 2.5 * (t * 10.0).min(1.0);
+        let min = |r: &[f32]| r.iter().copied().fold(f32::MAX, f32::min);
+        let (new, old) = run_follow(300, 0.5, |_| true, v);
+        assert!(min(&old) < -0.8);
+        assert!((min(&new) - (0.5 - cfg.slip_follow_cross_m_s)).abs() < 1e-6, "crossed too far: {}", min(&new));
+        let free = VelocityEstimatorConfig { slip_follow_cross_m_s: f32::INFINITY, ..cfg };
+        let (unbounded, _) = run_follow_with(&free, 300, 0.5, |_| true, v);
+        assert_eq!(unbounded, old);
+    }
+
+    #[test]
+    fn slip_follow_follows_an_edge_flight() {
+        // An edge's roll-off: a slip that begins off the ground follows the estimate
+        // wherever it swings (through the command and back) until touchdown.
+        let cfg = VelocityEstimatorConfig::default();
+        let mut f = SlipFollow::new();
+        // a recent slip on the ground disarms it
+        f.update(&cfg, true, SlipPlace::Ground, (0.5, 0.5, 0.5), 0.8, 0.002);
+        f.update(&cfg, false, SlipPlace::Ground, (0.8, 0.79, 0.5), 0.8, 0.002);
+        for v in [0.27, 0.93, 1.7, 0.2] {
+            assert_eq!(f.update(&cfg, true, SlipPlace::Air, (0.5, 0.5, 0.5), v, 0.002), v);
+        }
     }
 
     #[test]
