@@ -459,7 +459,7 @@ impl TravelBias {
 }
 
 #[cfg(test)]
-#[allow(clippy::float_cmp)]
+#[allow(clippy::float_cmp, clippy::indexing_slicing)]
 mod tests {
     use super::*;
 
