@@ -90,3 +90,21 @@ def test_a_campaign_robot_that_hopped_on_the_rise_stays_on_its_wheels(sample: in
     overshoot = by_label["pitch overshoot"]
     assert overshoot.passed, f"robot {sample}: past upright by {overshoot.value_text()} (s01 allows 1 deg)"
     assert by_label["standing from 1.5 s on"].passed, f"robot {sample}: down again after 1.5 s"
+
+
+# The default campaign's robots 55, 88 and 163 (rear payloads of 0.35-0.77 kg, μ 1.0-1.1): with the wheels of
+# legs still out bounded to 1.5 N·m the legs came under the body late (|θ| < 0.35 rad only after 0.16 s, the
+# LQR asking 9 N·m all the while), and the bound's end released the whole of it at once: the robot ran back at
+# 1.5 m/s, the leg torque saturated braking it and the body turned through upright at -185 deg/s, 2.3 / 5.9 /
+# 4.2 deg past it. At `StandUpConfig::rise_lying_wheel_max_nm` (now 3 N·m) the wheels bring the legs under the
+# body by 0.2 s, when the LQR's own torque has fallen below the bound: 0.05 deg (robot 88).
+@pytest.mark.parametrize("sample", [55, 88, 163])
+def test_a_heavy_rear_loaded_campaign_robot_rises_without_turning_past_upright(sample: int):
+    campaign = load_campaign(Path(__file__).parents[2] / "campaigns" / "default.toml")
+    run = make_run(campaign, sample, "s01_stand_up")
+    result = run_scenario(run.scenario, seed=run.imu_seed)
+    by_label = {c.label: c for c in result.criteria}
+    overshoot = by_label["pitch overshoot"]
+    assert overshoot.passed, f"robot {sample}: past upright by {overshoot.value_text()} (s01 allows 1 deg)"
+    assert by_label["balanced within 1.5 s"].passed, f"robot {sample}: balanced after {by_label['balanced within 1.5 s'].value_text()}"
+    assert by_label["standing from 1.5 s on"].passed, f"robot {sample}: down again after 1.5 s"

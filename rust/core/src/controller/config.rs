@@ -49,6 +49,13 @@ pub struct StandUpConfig {
     /// body within 0.05 s and their θ̇ term cancels it, but legs slowed by hip
     /// friction (≥ 0.12 N·m) or a load behind the axle let the wheels' reaction
     /// tip the body further back, and the robot never got up.
+    /// lowmu (#17): not too little either: at 1.5 N·m the legs of a heavy,
+    /// rear-loaded robot came under the body only after 0.16 s, the LQR still
+    /// asking ~9 N·m, and the bound's end released all of it at once — a
+    /// 1.5 m/s roll-back braked by a saturated leg torque, the body 2-6 deg past
+    /// upright. s01 on 80 default-campaign robots (samples 0-31 and every other
+    /// with μ < 0.6 or a failure on main): 0.5 / 1 / 1.5 / 2 / 2.5 / 3 / 4 / 6 N·m
+    /// pass 2 / 51 / 56 / 60 / 63 / 62 / 63 / 62; 3 is the plateau's middle.
     pub rise_lying_wheel_max_nm: f32,
     // ---- rise (#17 campaign robots): the rise follows the measured body (standup.rs) ----
     /// While a leg is not yet under the body (`rise_lying_theta_rad`) the pitch
@@ -401,7 +408,7 @@ impl ControllerConfig {
                 done_rate_rad_s: 0.3,
                 timeout_s: 4.0,
                 rise_lying_theta_rad: 0.35,
-                rise_lying_wheel_max_nm: 1.5,
+                rise_lying_wheel_max_nm: 3.0, // lowmu (#17): 1.5 before (see the field)
                 // rise (#17)
                 rise_pitch_lead_rad: 0.05,
                 done_leg_theta_rad: 0.35,

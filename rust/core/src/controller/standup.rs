@@ -11,9 +11,25 @@
 //!   axle or hip friction reversed the swing — the legs went forward, the body
 //!   stayed on its bumper (once the legs are under it, the ramp's pace: held
 //!   to the body all the way up, robots that rose anyway overshot more);
-//! - a leg not yet under the body gets little wheel torque (session 5's
+//! - a leg not yet under the body gets a bounded wheel torque (session 5's
 //!   bound; taking it away while the wheel slipped got no low-μ robot of the
-//!   campaign up and cost others overshoot, so it is not done);
+//!   campaign up and cost others overshoot, so it is not done). The bound is
+//!   3 N·m, not 1.5 (lowmu, #17): with 1.5 the legs of a heavy rear-loaded
+//!   robot came under the body late and the bound's end released the LQR's
+//!   whole 6-9 N·m at once (the default campaign's pitch overshoot on robots
+//!   48, 55, 88, 156, 163, 167: 1.1-5.9 deg; now within 1 deg);
+//! - a robot lying on its rear bumper rises only where the floor's friction
+//!   μ reaches d/h, its centre of mass's lean over the wheels (d behind the
+//!   contact, h above it): with the bumper off the ground the wheels' friction
+//!   (≤ μN, h below the CoM) must turn the robot against the normal force's
+//!   moment N·d. Lying, d/h is 0.44 on the nominal robot and up to 0.72 with a
+//!   rear payload; every pose the hips reach with the bumper down is worse
+//!   (they can only lift the body's front, which turns it further nose-up).
+//!   None of these variants rises a robot below the bound (README, Limits):
+//!   the wheels at 0.5-6 N·m, the pitch lead at 0.03 or 0.1 rad (0 on robot
+//!   25), the legs held short while out, or the hips alone swinging the legs
+//!   under the body with the wheels free (robot 25: the reaction tips the body
+//!   over its bumper);
 //! - while the robot moves, the set point is held toward the side the rise
 //!   came from, in proportion to the speed (`Rise::update_hold`): rising from
 //!   its rear bumper the robot rolls back (the wheels swing the legs under the
