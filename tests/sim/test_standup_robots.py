@@ -20,9 +20,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
 
+from wheelleg import model as wm
 from wheelleg.campaign import load_campaign, make_run
 from wheelleg.sim import run_scenario
 
@@ -108,3 +110,40 @@ def test_a_heavy_rear_loaded_campaign_robot_rises_without_turning_past_upright(s
     assert overshoot.passed, f"robot {sample}: past upright by {overshoot.value_text()} (s01 allows 1 deg)"
     assert by_label["balanced within 1.5 s"].passed, f"robot {sample}: balanced after {by_label['balanced within 1.5 s'].value_text()}"
     assert by_label["standing from 1.5 s on"].passed, f"robot {sample}: down again after 1.5 s"
+
+
+def _lying_lean(hip_rad: float, hip_e_rad: float) -> tuple[float, float]:
+    """The nominal robot on its rear bumper with both legs' hips held (rad off the stop), wheels free, on a floor
+    that does not let it slide: (d/h, the wheels' share of the weight), d the CoM's distance behind the wheels'
+    contact and h its height — the floor friction a rise from there needs."""
+    m = wm.load("scene.xml")
+    m.geom_friction[:, 0] = 2.0
+    d = mujoco.MjData(m)
+    robot = wm.Robot(m)
+    robot.reset(d, "lying")
+    for _ in range(int(1.0 / m.opt.timestep)):
+        for side in wm.SIDES:
+            for joint, q in (("hip_a", hip_rad), ("hip_e", hip_e_rad)):
+                name = f"{side}_{joint}"
+                err = q - robot.joint_pos_rad(d, name)
+                robot.set_ctrl(d, name, float(np.clip(60.0 * err - 2.0 * robot.joint_vel_rad_s(d, name), -12.0, 12.0)))
+            robot.set_ctrl(d, f"{side}_wheel", 0.0)
+        mujoco.mj_step(m, d)
+    com = d.subtree_com[m.body("base").id]
+    wheel_x = np.mean([d.xpos[m.body(f"{side}_wheel").id][0] for side in wm.SIDES])
+    share = sum(robot.wheel_normal_force_n(d, side) for side in wm.SIDES) / (m.body_subtreemass[m.body("base").id] * 9.81)
+    return float((wheel_x - com[0]) / com[2]), float(share)
+
+
+def test_no_pose_on_the_rear_bumper_needs_less_floor_friction_than_lying():
+    """README, Limits: lifting the rear bumper, the wheels' friction (at most μN, h below the centre of mass) must
+    turn the robot against their normal force's moment N·d, so a rise needs μ ≥ d/h; the default campaign's
+    robots that never stand are exactly those with μ < d/h − 0.02 of the lying pose (16 of 200). The hips cannot
+    lower d/h with the bumper down: they can only lift the body's front, which turns it further nose-up about
+    the bumper and moves the centre of mass back toward it."""
+    lying, share = _lying_lean(0.0, 0.0)
+    assert 0.40 < lying < 0.48, f"the nominal robot lying: d/h {lying:.3f} (README: 0.44)"
+    assert 0.6 < share < 0.9, f"the wheels carry {share:.2f} of the weight lying"
+    for hips in [(0.0, 0.4), (0.4, 0.0), (0.4, 0.4), (0.8, 0.8)]:
+        lean, _ = _lying_lean(*hips)
+        assert lean > lying, f"hips {hips} rad off the stop: d/h {lean:.3f} <= lying {lying:.3f}"
