@@ -25,11 +25,12 @@
 //!   moment N·d. Lying, d/h is 0.44 on the nominal robot and up to 0.72 with a
 //!   rear payload; every pose the hips reach with the bumper down is worse
 //!   (they can only lift the body's front, which turns it further nose-up).
-//!   None of these variants rises a robot below the bound (README, Limits):
-//!   the wheels at 0.5-6 N·m, the pitch lead at 0.03 or 0.1 rad (0 on robot
-//!   25), the legs held short while out, or the hips alone swinging the legs
-//!   under the body with the wheels free (robot 25: the reaction tips the body
-//!   over its bumper);
+//!   Of these variants only the pitch lead at 0.03 rad rose one robot below
+//!   the bound (robot 28, 0.03 under it), at the cost of others' overshoot
+//!   (README, Limits): the wheels at 0.5-6 N·m, the lead at 0.03 or 0.1 rad
+//!   (0 on robot 25), the legs held short while out, the hips alone swinging
+//!   the legs under the body with the wheels free (robot 25: the reaction
+//!   tips the body over its bumper);
 //! - while the robot moves, the set point is held toward the side the rise
 //!   came from, in proportion to the speed (`Rise::update_hold`): rising from
 //!   its rear bumper the robot rolls back (the wheels swing the legs under the
