@@ -105,6 +105,30 @@ pub struct ContactConfig {
     /// ... and accelerating less than this (m/s²): a leg starting or stopping a
     /// move reads ±10 N of its links' inertia for a few ms.
     pub friction_fit_max_accel_m_s2: f32,
+    // liftoff2 (#17): the friction the fit has not found
+    /// Hip friction a robot may have beyond the fitted one (N·m): while a leg
+    /// retracts, friction the estimate does not know holds part of the load and
+    /// the torque reading shows less; a lift-off then needs the support plus
+    /// that friction's reading under the threshold (not while a take-off is
+    /// expected: the legs retract at full torque there). The fit finds a part of
+    /// the friction at most (a lower bound), so the allowance comes on top of it:
+    /// on 25 campaign robots of s13 it reported 0 N·m on 0.02-0.06 N·m robots and
+    /// 0.05 on a 0.18 N·m one (its free-fall samples only retract, where an
+    /// offset of the airborne reading pulls it down). On the ground at 3-15 N the
+    /// estimate of a retracting leg read 1.85 N low (median; 0.67 × the robot's
+    /// friction × the friction's gain, −1 N), an extending one 0.07 N: 8 of the 12
+    /// s13 runs with off-ground false positives declared a retracting leg that
+    /// still carried 3.4-9 N, 4-20 ms before it left the ground.
+    pub friction_allowance_nm: f32,
+    /// After a landing (a drop's, a jump's: the edge state machine's `Landed`)
+    /// a leg on the ground this long has settled (s): `single_liftoff_debounce_s`
+    /// applies to it beside a loaded wheel, as while rolling. In 25 campaign runs
+    /// of s13 the wheels that bounced off after a landing (flights of 40-540 ms)
+    /// had been on the ground 2-160 ms; the lift-offs 0.37-0.45 s after a touchdown
+    /// were wheels unloading slowly in the Cooldown, and with the 4 ms debounce a
+    /// 4 N threshold declared them 16-20 ms early, onto 4.2-4.5 N (false positives
+    /// of robots 10 and 157; in the crouch, robots 47, 82 and 165, 1.4 s on the ground).
+    pub landed_settle_s: f32,
 }
 
 impl Default for ContactConfig {
@@ -129,6 +153,8 @@ impl Default for ContactConfig {
             friction_max_nm: 0.5,
             friction_fit_min_speed_m_s: 0.1,
             friction_fit_max_accel_m_s2: 15.0,
+            friction_allowance_nm: 0.1,
+            landed_settle_s: 0.25,
         }
     }
 }
@@ -158,6 +184,10 @@ pub struct ContactInput {
     /// The other leg's support estimate of the last period, 0 while it is
     /// declared off the ground (N).
     pub other_support_n: f32,
+    /// The other leg's support estimate of the last period while the robot has
+    /// landed and not yet rolls settled (the edge state `Landed`), 0 otherwise or
+    /// while it is declared off the ground (N): see `landed_settle_s`.
+    pub other_support_landed_n: f32,
     /// Distance of the leg's nearer hip from its mechanical stop, reported angle (rad).
     pub hip_stop_margin_rad: f32,
     /// A lift-off is under way by design (a jump's thrust and retraction): the
@@ -279,6 +309,8 @@ pub struct LegContact {
     load_seen: bool,
     /// How long the support has stayed above `touchdown_n` while grounded (s).
     load_time_s: f32,
+    /// How long the leg has been declared on the ground (s), capped.
+    ground_time_s: f32,
     /// The wheel's upward speed over the floor since the take-off began (m/s).
     rise_m_s: f32,
     /// Last period's L̇0 cos θ − L0 θ̇ sin θ, the hip's rise over the wheel (m/s).
@@ -303,6 +335,7 @@ impl Default for LegContact {
             primed: false,
             load_seen: false,
             load_time_s: 0.0,
+            ground_time_s: 0.0,
             rise_m_s: 0.0,
             prev_hip_rise_m_s: 0.0,
             watching: false,
@@ -330,6 +363,7 @@ impl LegContact {
         self.fall_time_s = 0.0;
         self.load_seen = false;
         self.load_time_s = 0.0;
+        self.ground_time_s = 0.0;
     }
 
     /// Declares the leg off the ground and restarts the debounce (used while the
@@ -394,16 +428,21 @@ impl LegContact {
         let loaded_now = self.grounded && support > cfg.touchdown_n;
         self.load_time_s = if loaded_now { self.load_time_s + dt_s } else { 0.0 };
         self.load_seen |= self.load_time_s >= cfg.touchdown_debounce_s;
+        // liftoff2 (#17): a retracting leg's reading may hide load held by friction
+        // (not in a take-off, where the legs retract at full torque by design)
+        let hidden_n = if x.takeoff_expected { 0.0 } else { cfg.friction_allowance_nm * (-friction_gain).max(0.0) };
         let leaving = if self.grounded {
-            (self.load_seen && support < liftoff_n && !at_stop) || rising
+            (self.load_seen && support + hidden_n < liftoff_n && !at_stop) || rising
         } else {
             support > cfg.touchdown_n && !falling
         };
         self.timer_s = if leaving { self.timer_s + dt_s } else { 0.0 };
         // An unloaded wheel under a body in free fall is off the ground: no need to wait.
+        // liftoff2 (#17): beside a loaded wheel, settled after a landing as while rolling
+        let settled = self.ground_time_s >= cfg.landed_settle_s && x.other_support_landed_n > cfg.touchdown_n;
         let debounce = match (self.grounded, falling || rising) {
             (true, true) => 0.0,
-            (true, false) if x.other_support_n > cfg.touchdown_n => cfg.single_liftoff_debounce_s,
+            (true, false) if x.other_support_n > cfg.touchdown_n || settled => cfg.single_liftoff_debounce_s,
             (true, false) => cfg.liftoff_debounce_s,
             (false, _) => cfg.touchdown_debounce_s,
         };
@@ -411,8 +450,12 @@ impl LegContact {
         if leaving && self.timer_s >= debounce {
             self.grounded = !self.grounded;
             touched_down = self.grounded;
+            self.ground_time_s = 0.0;
             self.load_seen = self.grounded;
             self.timer_s = 0.0;
+        }
+        if self.grounded {
+            self.ground_time_s = (self.ground_time_s + dt_s).min(1.0e3);
         }
         ContactEstimate { support_n: support, wheel_accel_up_m_s2: wheel_accel, grounded: self.grounded, touched_down }
     }
@@ -672,6 +715,59 @@ mod tests {
     }
 
     #[test]
+    fn a_leg_settled_after_a_landing_gets_the_debounce_beside_a_loaded_wheel() {
+        // liftoff2 (#17): campaign robots 10 and 157 of s13, in a jump's Cooldown
+        // (the edge state still `Landed`), 0.35 s after the touchdown: a wheel
+        // unloading slowly beside the loaded other one was declared with the 4 ms
+        // debounce 16-20 ms before it left, onto 4.2-4.5 N. Settled, it gets the
+        // 12 ms of a rolling robot; a wheel bouncing off 50 ms after its touchdown
+        // is declared within 12 ms.
+        let cfg = ContactConfig::default();
+        let run = |cfg: &ContactConfig, on_ground_periods: usize| {
+            let mut c = LegContact::default();
+            c.hold_airborne();
+            let landed = ContactInput { other_support_landed_n: 25.0, ..standing(20.0) };
+            for _ in 0..on_ground_periods {
+                c.update(cfg, &landed, 0.002);
+            }
+            assert!(c.grounded());
+            let dip = ContactInput { other_support_landed_n: 25.0, ..standing(-1.8) };
+            (0..6).any(|_| !c.update(cfg, &dip, 0.002).grounded)
+        };
+        assert!(!run(&cfg, 175), "a leg 0.35 s on the ground after a landing was declared off in 12 ms");
+        assert!(run(&cfg, 25), "a wheel bouncing off 50 ms after its touchdown was not declared within 12 ms");
+        let unsettled = ContactConfig { landed_settle_s: 1.0e9, ..cfg };
+        assert!(run(&unsettled, 175), "without the settle time the 12 ms dip reads as off");
+    }
+
+    #[test]
+    fn a_retracting_leg_whose_friction_holds_load_is_not_declared_off() {
+        // liftoff2 (#17): campaign robot 38 of s13 in a jump's Cooldown. The leg
+        // retracts under a light load; the hips' friction (0.1 N·m, not fitted)
+        // holds part of it, so the support reads 4.5 − 0.1 × 20 = 2.5 N: without an
+        // allowance for the unfitted friction, a lift-off of a loaded wheel. Unloaded,
+        // the same retracting leg reads −2 N and is declared; an extending one (the
+        // friction adds to its reading) gets no allowance.
+        let cfg = ContactConfig::default();
+        let unit_n = -20.0; // retracting: 1 N·m of friction reads as −20 N
+        let wheel_weight_n = 0.183 * 9.81;
+        let run = |cfg: &ContactConfig, load_n: f32, unit_n: f32| {
+            let mut c = LegContact::default();
+            for _ in 0..50 {
+                c.update(cfg, &standing(20.0), 0.002);
+            }
+            let read_n = load_n - wheel_weight_n + 0.1 * unit_n;
+            let leg = ContactInput { friction_unit: (unit_n, 0.0), dl0_m_s: -0.2, ..standing(read_n) };
+            (0..25).any(|_| !c.update(cfg, &leg, 0.002).grounded)
+        };
+        assert!(!run(&cfg, 4.5, unit_n), "a retracting leg carrying 4.5 N was declared off the ground");
+        let no_allowance = ContactConfig { friction_allowance_nm: 0.0, ..cfg };
+        assert!(run(&no_allowance, 4.5, unit_n), "without the allowance the 4.5 N leg reads as off");
+        assert!(run(&cfg, 0.0, unit_n), "an unloaded retracting leg was not declared off");
+        assert!(run(&cfg, 0.0, 20.0), "an unloaded extending leg was not declared off");
+    }
+
+    #[test]
     fn no_friction_is_fitted_on_the_ground_or_without_leg_motion() {
         let cfg = ContactConfig::default();
         let mut c = LegContact::default();
@@ -703,6 +799,7 @@ mod tests {
             wheel_mass_kg: 0.183,
             gravity_m_s2: 9.81,
             other_support_n: 0.0,
+            other_support_landed_n: 0.0,
             hip_stop_margin_rad: 0.5,
             takeoff_expected: false,
             friction_unit: (0.0, 0.0),

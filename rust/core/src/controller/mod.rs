@@ -421,10 +421,15 @@ impl Controller {
             && !matches!(self.jump, JumpState::Thrust | JumpState::Retract | JumpState::Land);
         let load = |e: &ContactEstimate| if e.grounded && rolling { e.support_n } else { 0.0 };
         let other_n = [load(&self.contact_est[1]), load(&self.contact_est[0])];
+        // liftoff2 (#17): after a landing, the other wheel's load for a leg settled on the ground
+        let landed = self.edge.state() == EdgeState::Landed
+            && !matches!(self.jump, JumpState::Thrust | JumpState::Retract | JumpState::Land);
+        let load_landed = |e: &ContactEstimate| if e.grounded && landed { e.support_n } else { 0.0 };
+        let other_landed_n = [load_landed(&self.contact_est[1]), load_landed(&self.contact_est[0])];
         // liftoff (#17): a jump's thrust and retraction are where its lift-off comes
         let takeoff_expected = matches!(self.jump, JumpState::Thrust | JumpState::Retract);
-        for (((c, est), l), other_support_n) in
-            self.contact.iter_mut().zip(&mut self.contact_est).zip(legs).zip(other_n)
+        for ((((c, est), l), other_support_n), other_support_landed_n) in
+            self.contact.iter_mut().zip(&mut self.contact_est).zip(legs).zip(other_n).zip(other_landed_n)
         {
             if let Some(l) = l {
                 let input = ContactInput {
@@ -439,6 +444,7 @@ impl Controller {
                         * (self.cfg.robot.wheel_mass_kg + self.cfg.robot.leg_mass_at_wheel_kg),
                     gravity_m_s2: self.cfg.robot.gravity_m_s2,
                     other_support_n,
+                    other_support_landed_n,
                     // liftoff (#17): the hip stops' unseen load, a jump's take-off
                     hip_stop_margin_rad: contact::hip_stop_margin_rad(
                         l.pose.phi1_rad,
@@ -631,10 +637,17 @@ impl Controller {
         c.sitdown_time_s = self.sitdown.time_s(); // sitdown hook
         c.travel_bias_m_s = self.travel_bias.bias_m_s; // estimation (#17)
         c.traction_mu = self.traction.mu; // bumps (#17)
-        for ((((t, l), h), e), slip) in
-            tel.legs.iter_mut().zip(&est.legs).zip(hip).zip(&self.contact_est).zip(self.traction.slip_m_s)
+        for (((((t, l), h), e), slip), c) in tel
+            .legs
+            .iter_mut()
+            .zip(&est.legs)
+            .zip(hip)
+            .zip(&self.contact_est)
+            .zip(self.traction.slip_m_s)
+            .zip(&self.contact)
         {
             t.wheel_slip_m_s = slip; // bumps (#17)
+            t.hip_friction_nm = c.hip_friction_nm(); // liftoff2 (#17)
             t.support_n = e.support_n;
             t.wheel_accel_up_m_s2 = e.wheel_accel_up_m_s2;
             t.grounded = f32::from(u8::from(e.grounded));

@@ -211,6 +211,9 @@ record! {
         // bumps (#17): traction (traction.rs)
         /// Rim speed − the axle's speed from the body (m/s).
         wheel_slip_m_s,
+        // liftoff2 (#17): the support estimate's friction model (contact.rs)
+        /// The hips' Coulomb friction the support estimate takes out, fitted in flight (N·m).
+        hip_friction_nm,
     }
 }
 
