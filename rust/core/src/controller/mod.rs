@@ -1209,7 +1209,7 @@ impl Controller {
             // `air_pitch_start_s` after lift-off: the rear bumper clipping the edge's corner at
             // 0.65-0.7 m/s sets the body spinning nose-down (-200 deg/s off 1 m, seed 0).
             cfg.jump.air_pitch_torque(self.edge.flight_s(), att.pitch_rad, att.pitch_rate_rad_s, l.wheel_rel_rad_s)
-        } else if self.jump.in_flight() && l.dl0_m_s <= cfg.jump.flight_pitch_max_dl0_m_s {
+        } else if air && self.jump_air_hold() && l.dl0_m_s <= cfg.jump.flight_pitch_max_dl0_m_s {
             // landing (#17): the wheels hold the body at its take-off pitch through the flight
             let err = att.pitch_rad - self.takeoff.flight_pitch_rad(cfg.jump.flight_pitch_keep);
             cfg.jump.flight_pitch_torque(err, att.pitch_rate_rad_s, l.wheel_rel_rad_s)
@@ -1268,9 +1268,12 @@ impl Controller {
             let (target, rate) = jc.push_land_theta(att.pitch_rad, att.pitch_rate_rad_s);
             -k[1][0] * (l.theta_rad - target) - k[1][1] * (l.dtheta_rad_s - rate)
         } else {
-            let body = if self.jump.in_flight() { 1.0 } else { 0.0 };
+            // landpitch (#17): a wheel that leaves the ground in Recover (a bounce, or a loaded
+            // wheel taken for one) keeps the flight's hold, not the edge fall's pose (jump_air_hold)
+            let jump_air = self.jump_air_hold();
+            let body = if jump_air { 1.0 } else { 0.0 };
             // jump (#17): held to the body at the angle that lands at the balanced lean
-            let theta_air = if self.jump.in_flight() {
+            let theta_air = if jump_air {
                 let t_s = if self.jump == JumpState::Retract { self.jump_time_s } else { jc.retract_s };
                 self.takeoff.flight_target_walked_rad(
                     t_s,
@@ -1283,11 +1286,19 @@ impl Controller {
                 jc.fall_theta_rad
             };
             // landing (#17): and swung against the body's pitch from the take-off's (JumpConfig::flight_pitch_leg_gain)
-            let g = if self.jump.in_flight() { jc.flight_pitch_leg_gain } else { 0.0 };
+            let g = if jump_air { jc.flight_pitch_leg_gain } else { 0.0 };
             let theta_air = theta_air - g * (att.pitch_rad - self.takeoff.flight_pitch_rad(jc.flight_pitch_keep));
             -k[1][0] * (l.theta_rad + body * att.pitch_rad - theta_air)
                 - k[1][1] * (l.dtheta_rad_s + body * att.pitch_rate_rad_s + g * att.pitch_rate_rad_s)
         }
+    }
+
+    /// landpitch (#17): whether the legs and wheels in the air hold the jump's flight pose and
+    /// pitch: in the flight, and in Recover, where a wheel off the ground is the landing's
+    /// bounce (or a loaded wheel taken for one), no edge: the edge fall's pose (legs swung to
+    /// `fall_theta_rad`) whipped the body 11 deg within 40 ms (campaign robot 151).
+    fn jump_air_hold(&self) -> bool {
+        self.jump.in_flight() || self.jump == JumpState::Recover
     }
 
     /// Pushing off an edge, then tucking: hip-angle targets, as both poses are

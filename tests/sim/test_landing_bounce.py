@@ -1,0 +1,42 @@
+"""s13's landings where a wheel leaves the ground again in Recover (issue 17, landing |pitch| peak <= 6 deg).
+
+A landing's bounce, or a loaded wheel that the support estimate takes for one during a push, made
+the controller treat the robot as falling off an edge: the legs swung toward `fall_theta_rad`
+(0.6 rad ahead) and the wheels went slack, and the swing's reaction threw the body 7-15 deg within
+40-250 ms of the touchdown. In Recover the legs and wheels now keep the flight's hold (the legs at the
+landing angle to the body, the wheels on the pitch: `Controller::jump_air_hold`). Each case is one
+campaign run, exactly as `wheelleg run s13_jump_in_place --campaign
+tests/sim/campaign_robots_default.toml --sample K` runs it.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from wheelleg.campaign import load_campaign, make_run
+from wheelleg.sim import load_scenario, run_scenario
+
+DEFAULT_CAMPAIGN = Path(__file__).resolve().parent / "campaign_robots_default.toml"  # the default campaign, frozen
+LABEL = "landings: |pitch| peak"
+
+
+# sample: landing |pitch| peak with the edge fall's pose in a Recover bounce -> with the flight's hold
+#   151 (a 12.5 N sideways push in the 2nd thrust, one wheel lands first): 11.5 deg -> 1.5 deg
+#   166 (pushes in the 5th crouch and after its landing):                   14.6 deg -> 3.5 deg
+#   70  (a 14.7 N sideways push in the 4th crouch):                          7.5 deg -> 1.3 deg
+@pytest.mark.parametrize("sample", [151, 166, 70])
+def test_a_wheel_off_the_ground_in_recover_is_no_edge(sample: int):
+    run = make_run(load_campaign(DEFAULT_CAMPAIGN), sample, "s13_jump_in_place")
+    result = run_scenario(run.scenario, seed=run.imu_seed)
+    peak = next(f for f in result.figures if f.label == LABEL)
+    bound = next(c.threshold for c in load_scenario("s13_jump_in_place").criteria if c.label == LABEL)
+    assert isinstance(bound, float)
+    assert peak.value <= bound, f"sample {sample}: landing pitch peak {peak.value_text()} ({run.params})"
+    # the case is what it says: the run has a Recover period with a wheel declared off the ground
+    log = result.log
+    recover = log["tel_jump_state"] == 5
+    off = (log["tel_grounded_l"] < 0.5) | (log["tel_grounded_r"] < 0.5)
+    assert (recover & off).any(), f"sample {sample}: no wheel left the ground in Recover"
+    assert not any(f.label == "never falls" and not f.passed for f in result.figures)
