@@ -284,7 +284,11 @@ pub struct JumpConfig {
     /// In a jump's flight the legs' angle to the body (θ + φ) is moved by this
     /// much (rad per rad, dimensionless) against the body's pitch error from
     /// the take-off's: the body turns back ~0.8 rad per radian the legs swing
-    /// against it (the legs are ~3.5 times its inertia).
+    /// against it (the legs are ~3.5 times its inertia). landpitch (#17): 5 (was 3): s13 on
+    /// 45 default-campaign runs (27 that failed the landing or attitude criterion, 18 others)
+    /// landing |pitch| failures 17 -> 12; on 78 runs that passed the landing (samples 21-110)
+    /// median 2.5 -> 2.3 deg, 90th pct 5.0 -> 4.4 deg, none over 6 deg either way (before the
+    /// Recover hold, `Controller::jump_air_hold`: 3 -> 20 failures, 5 -> 12, 7 -> 17, 10 -> 18).
     pub flight_pitch_leg_gain: f32,
     /// The pitch (rad) the flight holds is this fraction (0-1) of the take-off's:
     /// 0 flies the body level, whatever it balanced at.
@@ -531,7 +535,7 @@ impl JumpConfig {
             flight_pitch_kp_nm_rad: 3.0,
             flight_pitch_kd_nm_s_rad: 0.6,
             flight_pitch_max_dl0_m_s: 0.3,
-            flight_pitch_leg_gain: 3.0,
+            flight_pitch_leg_gain: 5.0,
             flight_pitch_keep: 0.0,
             thrust_roll_gain: 12.0,
             thrust_roll_min_share: 0.2,
