@@ -812,7 +812,8 @@ impl Controller {
                 self.takeoff.thrust_end_rad = legs.iter().flatten().map(|l| l.theta_rad + pitch_rad).sum::<f32>() / n;
             }
             if next == JumpState::Crouch && self.jump == JumpState::Idle {
-                self.jump_home.begin(self.x_ref_m); // takeoff (#17)
+                // takeoff, homehold (#17): the home and the offset the robot stands at
+                self.jump_home.begin(&self.cfg.jump_home, self.x_m, self.x_ref_m);
             }
             if next != self.jump {
                 self.jump = next;
@@ -927,7 +928,9 @@ impl Controller {
         // estimation (#17): and not in a jump (its crouch and landing are no offset to learn)
         // (jump #17: its cooldown is balancing as any other, 0.8 of s13's every 2.5 s)
         let jump_calm = matches!(self.jump, JumpState::Idle | JumpState::Cooldown);
-        let learn = self.mode == Mode::Balance && on_ground && !self.velocity.slip && jump_calm;
+        // homehold (#17): nor on a jump's way home (the landing's run-out and the return are no offset)
+        let going_home = self.jump_home.pending();
+        let learn = self.mode == Mode::Balance && on_ground && !self.velocity.slip && jump_calm && !going_home;
         let bias = self.travel_bias.update(&cfg.travel_bias, v_est - self.v_ref_m_s, self.v_ref_m_s, learn, dt_s);
         let x_err_m = clamp(self.x_m - self.x_ref_m, cfg.law.max_x_error_m);
         // Yaw: hold the integrated heading; differential wheel torque (right +).
@@ -953,14 +956,16 @@ impl Controller {
             // campaign's drift but the way back after a hard landing at 5-6 ms
             // latency more than doubled its falls, 3 -> 7 of 24; walking back at
             // 0.05-0.1 m/s after the landing cost the nominal robot false lift-offs.)
-            self.x_ref_m = self.x_m;
+            // homehold (#17): in a jump, off by the offset the robot stood at (jump_home.rs)
+            self.x_ref_m = self.jump_home.airborne_ref(self.x_m);
         }
-        // takeoff (#17): once the landing is over the hold point walks back to the take-off's (jump_home.rs)
-        let walking = self.mode == Mode::Balance
+        // takeoff, homehold (#17): once the landing has settled the hold point goes back to the
+        // take-off's, through Recover and Cooldown (jump_home.rs)
+        let settled = self.mode == Mode::Balance
             && self.contact_est.iter().all(|e| e.grounded)
-            && matches!(self.jump, JumpState::Idle | JumpState::Cooldown)
+            && matches!(self.jump, JumpState::Recover | JumpState::Cooldown | JumpState::Idle)
             && !self.velocity.slip;
-        self.x_ref_m = self.jump_home.walk(&cfg.jump_home, self.x_ref_m, v_est, walking, dt_s);
+        self.x_ref_m = self.jump_home.hold(&cfg.jump_home, self.x_m, v_est, self.x_ref_m, settled, dt_s);
         Refs {
             x_err_m,
             v_ref_m_s: self.v_ref_m_s - bias, // delay (#17)
