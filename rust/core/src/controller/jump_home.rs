@@ -40,11 +40,14 @@ pub struct JumpHomeConfig {
     /// A way back longer than this (m) is given up (the robot was carried off,
     /// not jumping in place): the hold stays where it is.
     pub max_return_m: f32,
-    /// The way back is over once the hold point is home and the robot rolls
-    /// slower than this (m/s): the speed loop's integral learns again (a robot
-    /// rolling home at 0.08 m/s taught it the roll, which undid the offset it had
-    /// learnt: campaign robot 11, 0.06 m/s of bias lost).
+    /// The way back is over once the hold point is home and the robot has
+    /// rolled slower than this (m/s) for `calm_s` (s): the speed loop's integral
+    /// learns again (a robot rolling home at 0.08 m/s taught it the roll, which
+    /// undid the offset it had learnt: campaign robot 11, 0.06 m/s of bias lost;
+    /// the run-out's turn-around, < 0.02 m/s for ~0.1 s, is no stop: robot 55).
     pub calm_m_s: f32,
+    /// See `calm_m_s` (s).
+    pub calm_s: f32,
 }
 
 impl Default for JumpHomeConfig {
@@ -56,6 +59,7 @@ impl Default for JumpHomeConfig {
             max_offset_m: 0.2,
             max_return_m: 1.0,
             calm_m_s: 0.02,
+            calm_s: 0.3,
         }
     }
 }
@@ -69,6 +73,8 @@ pub struct JumpHome {
     offset_m: f32,
     /// How long the landing has been settled (s).
     settled_s: f32,
+    /// How long the robot has been still with the hold point home (s).
+    still_s: f32,
 }
 
 impl JumpHome {
@@ -81,12 +87,14 @@ impl JumpHome {
             self.offset_m = if x_m.is_finite() { (x_m - x_ref_m).clamp(-max, max) } else { 0.0 };
         }
         self.settled_s = 0.0;
+        self.still_s = 0.0;
     }
 
     /// Forgets the home (driving, a new stand-up, an abandoned jump).
     pub fn clear(&mut self) {
         self.home_m = None;
         self.settled_s = 0.0;
+        self.still_s = 0.0;
     }
 
     /// The hold point while a wheel is in the air (m), for the robot at `x_m`
@@ -124,7 +132,8 @@ impl JumpHome {
         }
         if left == 0.0 {
             // the way back is over once the robot has stopped (until then its roll is no offset to learn)
-            if v_m_s.abs() <= cfg.calm_m_s {
+            self.still_s = if v_m_s.abs() <= cfg.calm_m_s { self.still_s + dt_s } else { 0.0 };
+            if self.still_s >= cfg.calm_s {
                 self.clear();
             }
             return home;
@@ -202,6 +211,12 @@ mod tests {
         }
         assert_eq!(x_ref, 0.0);
         assert!(h.pending());
+        // stopped for a moment only (a run-out's turn-around): not yet over
+        for _ in 0..((0.5 * cfg.calm_s / DT) as usize) {
+            x_ref = h.hold(&cfg, -0.05, 0.0, x_ref, true, DT);
+        }
+        assert!(h.pending());
+        assert_eq!(h.hold(&cfg, -0.05, 2.0 * cfg.calm_m_s, x_ref, true, DT), 0.0);
         // the robot within the pull of home and stopped: home, then forgotten
         let x_ref = held_for(&mut h, &cfg, -0.05, next, 1.0);
         assert_eq!(x_ref, 0.0);
