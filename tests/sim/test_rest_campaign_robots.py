@@ -36,6 +36,19 @@ def test_a_campaign_robot_settles_at_rest_within_the_first_second(sample: int):
     assert rms.passed, f"sample {sample}: pitch RMS about the mean {rms.value_text()} ({run.params})"
 
 
+# sample: s02 drift (from 1 s on) before the wide rest gate while settling (TravelBiasConfig::settle_creep_m_s) -> after
+#   37 (payload 0.77 kg at the plate's front edge, CoM 1.6 cm forward):  0.066 m -> 0.018 m
+#   152 (payload 0.75 kg at its rear edge, CoM 1.6 cm back, 5 ms):       0.057 m -> 0.016 m  (bound 0.02 m)
+@pytest.mark.parametrize("sample", [37, 152])
+def test_a_campaign_robot_that_rolls_fast_to_its_balance_stops_within_the_first_second(sample: int):
+    """From the keyframe these robots roll to the leg tilt their CoM needs at up to 0.32 m/s; the speed loop's
+    integral learnt the creep only below 0.2 m/s, 1.1 s in, and they rolled on 3-6 cm inside s02's judged window.
+    Settling after the stand-up it learns the creep up to 0.4 m/s and they stop within the take-over second."""
+    run = make_run(load_campaign(DEFAULT_CAMPAIGN), sample, "s02_balance_rest")
+    drift, _ = _criterion(run, "drift")
+    assert drift.passed, f"sample {sample}: drift {drift.value_text()} ({run.params})"
+
+
 # sample: s04b AHRS error before the aid's turning term and the bias freeze -> after
 #   81 (floor μ 0.54, payload 0.79 kg, leg leaning ~7° in the turn): 1.04 deg -> 0.61 deg (bound 1 deg)
 def test_the_attitude_estimate_holds_through_a_fast_turn_on_a_leaning_robot():

@@ -390,6 +390,15 @@ pub struct TravelBiasConfig {
     /// 3 s: ~0.5 m/s, s08b), and against a push the lean is the answer, not a
     /// bias (learnt, it tipped s08b's body 2.7° instead of 1.8°).
     pub rest_creep_m_s: f32,
+    /// creep (#17): ... but up to this creep speed (m/s) while the robot settles after
+    /// the stand-up (standing still, within the pitch trim's settling window,
+    /// `TrimSettleConfig`): from the keyframe a robot with its CoM 2-3 cm off the
+    /// model's rolls to its balance at up to 0.32 m/s (s02, default-campaign robots
+    /// 37, 152), which the 0.2 m/s gate refused until it slowed down, 1.1 s in and
+    /// 0.25 m away: it still rolled 3-6 cm after s02's first second. A push's run is
+    /// no offset, but an offset is there from the start: only in the settling window
+    /// is the gate wide (raised everywhere, to 0.3, it broke the stand-up tests).
+    pub settle_creep_m_s: f32,
 }
 
 impl Default for TravelBiasConfig {
@@ -402,6 +411,7 @@ impl Default for TravelBiasConfig {
             limit_m_s: 0.5,
             rest_ki_per_s: 1.0,
             rest_creep_m_s: 0.2,
+            settle_creep_m_s: 0.4,
         }
     }
 }
@@ -428,7 +438,16 @@ pub struct TravelBias {
 impl TravelBias {
     /// One period: `v_err_m_s` = v − v_ref; `learn` false (in the air,
     /// slipping, jumping) holds the bias.
-    pub fn update(&mut self, cfg: &TravelBiasConfig, v_err_m_s: f32, v_ref_m_s: f32, learn: bool, dt_s: f32) -> f32 {
+    /// `settling`: standing still in the settling window after the stand-up.
+    pub fn update(
+        &mut self,
+        cfg: &TravelBiasConfig,
+        v_err_m_s: f32,
+        v_ref_m_s: f32,
+        learn: bool,
+        settling: bool,
+        dt_s: f32,
+    ) -> f32 {
         let ref_accel = (v_ref_m_s - self.prev_v_ref_m_s) / dt_s;
         self.prev_v_ref_m_s = v_ref_m_s;
         let driving = v_ref_m_s.abs() >= cfg.min_speed_m_s;
@@ -438,9 +457,11 @@ impl TravelBias {
         let same_kind = driving == self.was_driving;
         self.was_driving = driving;
         self.steady_s = if steady && same_kind { (self.steady_s + dt_s).min(cfg.settle_s) } else { 0.0 };
+        // creep (#17): settling after the stand-up the creep may be faster (`settle_creep_m_s`)
+        let creep = if settling { cfg.settle_creep_m_s } else { cfg.rest_creep_m_s };
         let ki = if driving {
             cfg.ki_per_s
-        } else if v_err_m_s.abs() <= cfg.rest_creep_m_s {
+        } else if v_err_m_s.abs() <= creep {
             cfg.rest_ki_per_s
         } else {
             0.0
@@ -647,7 +668,7 @@ mod tests {
         let mut tb = TravelBias::default();
         let mut v = 0.0f32;
         for _ in 0..2500 {
-            let b = tb.update(&cfg, v - 1.0, 1.0, true, dt);
+            let b = tb.update(&cfg, v - 1.0, 1.0, true, false, dt);
             v += (1.0 + 0.2 - b - v) * dt / 0.2;
         }
         assert!((v - 1.0).abs() < 0.01, "steady speed {v}");
@@ -656,9 +677,9 @@ mod tests {
         let mut ramp = TravelBias::default();
         let mut held = TravelBias::default();
         for k in 1..500 {
-            still.update(&cfg, 0.3, 0.0, true, dt);
-            ramp.update(&cfg, -0.3, 2.5 * dt * k as f32, true, dt);
-            held.update(&cfg, 0.3, 1.0, false, dt);
+            still.update(&cfg, 0.3, 0.0, true, false, dt);
+            ramp.update(&cfg, -0.3, 2.5 * dt * k as f32, true, false, dt);
+            held.update(&cfg, 0.3, 1.0, false, false, dt);
         }
         assert_eq!((still.bias_m_s, ramp.bias_m_s, held.bias_m_s), (0.0, 0.0, 0.0));
     }
@@ -674,7 +695,7 @@ mod tests {
             let (mut tb, mut x) = (TravelBias::default(), 0.0f32);
             let mut v = 0.0f32;
             for _ in 0..5000 {
-                let b = tb.update(cfg, v, 0.0, true, dt);
+                let b = tb.update(cfg, v, 0.0, true, false, dt);
                 // creeps toward that equilibrium at ≤ 0.1 m/s (1/s per metre left)
                 v = (0.15 - x - b).clamp(-0.1, 0.1);
                 x += v * dt;
@@ -687,8 +708,27 @@ mod tests {
         // A push makes the robot run, not creep: nothing is learnt from it.
         let mut pushed = TravelBias::default();
         for _ in 0..1000 {
-            pushed.update(&cfg, 0.5, 0.0, true, dt);
+            pushed.update(&cfg, 0.5, 0.0, true, false, dt);
         }
         assert_eq!(pushed.bias_m_s, 0.0);
+    }
+
+    #[test]
+    fn travel_bias_learns_the_take_over_creep_while_settling() {
+        // creep (#17): from the keyframe an offset robot rolls to its balance at up to
+        // 0.32 m/s. Settling after the stand-up that creep is learnt; later, at rest,
+        // the same speed is a push's run and is not.
+        let cfg = TravelBiasConfig::default();
+        let dt = 0.002;
+        let creep = 0.3;
+        assert!(creep > cfg.rest_creep_m_s && creep <= cfg.settle_creep_m_s);
+        let (mut settling, mut later) = (TravelBias::default(), TravelBias::default());
+        for _ in 0..500 {
+            settling.update(&cfg, creep, 0.0, true, true, dt);
+            later.update(&cfg, creep, 0.0, true, false, dt);
+        }
+        let learnt = cfg.rest_ki_per_s * creep * (1.0 - cfg.settle_s);
+        assert!((settling.bias_m_s - learnt).abs() < 0.01, "settling: {} m/s, expected {learnt}", settling.bias_m_s);
+        assert_eq!(later.bias_m_s, 0.0);
     }
 }

@@ -162,6 +162,8 @@ pub struct Controller {
     load_balance: jump::LoadBalance, // legstop (#17): the crouch's load on each wheel
     /// rest (#17): what is left of the pitch trim's settling (s, config TrimSettleConfig).
     trim_settle_left_s: f32,
+    /// creep (#17): standing still in the settling window after the stand-up (TravelBias).
+    rest_settling: bool,
     contact: [LegContact; 2],
     contact_est: [ContactEstimate; 2],
     jump: JumpState,
@@ -219,6 +221,7 @@ impl Controller {
             travel_bias: TravelBias::default(), // delay (#17)
             slip_follow: SlipFollow::new(),     // sliprun (#17)
             trim_settle_left_s: 0.0,            // rest (#17)
+            rest_settling: false,               // creep (#17)
             contact: [LegContact::default(); 2],
             contact_est: [ContactEstimate::default(); 2],
             jump: JumpState::Idle,
@@ -928,7 +931,9 @@ impl Controller {
         // (jump #17: its cooldown is balancing as any other, 0.8 of s13's every 2.5 s)
         let jump_calm = matches!(self.jump, JumpState::Idle | JumpState::Cooldown);
         let learn = self.mode == Mode::Balance && on_ground && !self.velocity.slip && jump_calm;
-        let bias = self.travel_bias.update(&cfg.travel_bias, v_est - self.v_ref_m_s, self.v_ref_m_s, learn, dt_s);
+        let settling = self.rest_settling; // creep (#17): the settling after the stand-up (TravelBiasConfig)
+        let bias =
+            self.travel_bias.update(&cfg.travel_bias, v_est - self.v_ref_m_s, self.v_ref_m_s, learn, settling, dt_s);
         let x_err_m = clamp(self.x_m - self.x_ref_m, cfg.law.max_x_error_m);
         // Yaw: hold the integrated heading; differential wheel torque (right +).
         self.yaw_ref_rad = wrap_pi(self.yaw_ref_rad + w_cmd * dt_s);
@@ -1064,6 +1069,7 @@ impl Controller {
         let settle = &cfg.trim_settle;
         let started = self.trim_settle_left_s <= settle.settle_s - settle.start_s;
         let settling = self.mode == Mode::Balance && at_rest && self.trim_settle_left_s > 0.0 && started;
+        self.rest_settling = settling; // creep (#17)
         let trim_pid =
             if settling { Pid { ki: cfg.trim_settle.ki_per_s, ..cfg.pitch_trim_pid } } else { cfg.pitch_trim_pid };
         let trim = if self.mode == Mode::Balance && on_ground {
