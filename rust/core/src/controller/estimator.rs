@@ -397,7 +397,11 @@ pub struct TravelBiasConfig {
     /// 37, 152), which the 0.2 m/s gate refused until it slowed down, 1.1 s in and
     /// 0.25 m away: it still rolled 3-6 cm after s02's first second. A push's run is
     /// no offset, but an offset is there from the start: only in the settling window
-    /// is the gate wide (raised everywhere, to 0.3, it broke the stand-up tests).
+    /// is the gate wide (raised everywhere, to 0.3, it broke the stand-up tests), and
+    /// only while the robot rolls away from its hold point (the caller's `settling`):
+    /// an offset's creep does, the law's own way back does not (after a stand-up from
+    /// lying, the 0.27 m/s roll back to where the rise began, learnt, left campaign
+    /// robots 12 and 35 unbalanced for 2.9 and 3.9 s).
     pub settle_creep_m_s: f32,
 }
 
@@ -438,7 +442,8 @@ pub struct TravelBias {
 impl TravelBias {
     /// One period: `v_err_m_s` = v − v_ref; `learn` false (in the air,
     /// slipping, jumping) holds the bias.
-    /// `settling`: standing still in the settling window after the stand-up.
+    /// `settling`: standing still in the settling window after the stand-up, rolling
+    /// away from the hold point.
     pub fn update(
         &mut self,
         cfg: &TravelBiasConfig,

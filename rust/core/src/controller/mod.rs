@@ -931,7 +931,8 @@ impl Controller {
         // (jump #17: its cooldown is balancing as any other, 0.8 of s13's every 2.5 s)
         let jump_calm = matches!(self.jump, JumpState::Idle | JumpState::Cooldown);
         let learn = self.mode == Mode::Balance && on_ground && !self.velocity.slip && jump_calm;
-        let settling = self.rest_settling; // creep (#17): the settling after the stand-up (TravelBiasConfig)
+        // creep (#17): settling after the stand-up, rolling away from the hold point (TravelBiasConfig::settle_creep_m_s)
+        let settling = self.rest_settling && (self.x_m - self.x_ref_m) * (v_est - self.v_ref_m_s) > 0.0;
         let bias =
             self.travel_bias.update(&cfg.travel_bias, v_est - self.v_ref_m_s, self.v_ref_m_s, learn, settling, dt_s);
         let x_err_m = clamp(self.x_m - self.x_ref_m, cfg.law.max_x_error_m);
