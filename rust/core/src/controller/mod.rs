@@ -162,6 +162,8 @@ pub struct Controller {
     load_balance: jump::LoadBalance, // legstop (#17): the crouch's load on each wheel
     /// rest (#17): what is left of the pitch trim's settling (s, config TrimSettleConfig).
     trim_settle_left_s: f32,
+    /// creep (#17): standing still in the settling window after the stand-up (TravelBias).
+    rest_settling: bool,
     contact: [LegContact; 2],
     contact_est: [ContactEstimate; 2],
     jump: JumpState,
@@ -219,6 +221,7 @@ impl Controller {
             travel_bias: TravelBias::default(), // delay (#17)
             slip_follow: SlipFollow::new(),     // sliprun (#17)
             trim_settle_left_s: 0.0,            // rest (#17)
+            rest_settling: false,               // creep (#17)
             contact: [LegContact::default(); 2],
             contact_est: [ContactEstimate::default(); 2],
             jump: JumpState::Idle,
@@ -944,7 +947,10 @@ impl Controller {
         // homehold (#17): nor on a jump's way home (the landing's run-out and the return are no offset)
         let going_home = self.jump_home.pending();
         let learn = self.mode == Mode::Balance && on_ground && !self.velocity.slip && jump_calm && !going_home;
-        let bias = self.travel_bias.update(&cfg.travel_bias, v_est - self.v_ref_m_s, self.v_ref_m_s, learn, dt_s);
+        // creep (#17): settling after the stand-up, rolling away from the hold point (TravelBiasConfig::settle_creep_m_s)
+        let settling = self.rest_settling && (self.x_m - self.x_ref_m) * (v_est - self.v_ref_m_s) > 0.0;
+        let bias =
+            self.travel_bias.update(&cfg.travel_bias, v_est - self.v_ref_m_s, self.v_ref_m_s, learn, settling, dt_s);
         let x_err_m = clamp(self.x_m - self.x_ref_m, cfg.law.max_x_error_m);
         // Yaw: hold the integrated heading; differential wheel torque (right +).
         self.yaw_ref_rad = wrap_pi(self.yaw_ref_rad + w_cmd * dt_s);
@@ -1082,6 +1088,7 @@ impl Controller {
         let settle = &cfg.trim_settle;
         let started = self.trim_settle_left_s <= settle.settle_s - settle.start_s;
         let settling = self.mode == Mode::Balance && at_rest && self.trim_settle_left_s > 0.0 && started;
+        self.rest_settling = settling; // creep (#17)
         let trim_pid =
             if settling { Pid { ki: cfg.trim_settle.ki_per_s, ..cfg.pitch_trim_pid } } else { cfg.pitch_trim_pid };
         let trim = if self.mode == Mode::Balance && on_ground {
