@@ -104,3 +104,23 @@ def test_a_tuck_that_lands_on_nothing_flies_the_fall_braced(seed):
     assert touchdown, "never braced"
     z = r.log["truth_pos_m"][:, 2]
     assert z[touchdown[-1]] < z[0] - 0.6, f"the braced flight ended {z[0] - z[touchdown[-1]]:.2f} m down, not on the floor"
+
+
+@pytest.mark.parametrize("name", ["s20f_curb_015_v03", "s20g_curb_015_v04"])
+def test_a_slow_roll_off_a_curb_steps_down_without_touching_it(name):
+    # curbstep (#17): below the edge push's window a roll-off is a step down (EdgeMachine::
+    # stepping_down): no push, whatever the speed estimate reads as the wheels tip over the corner
+    # (0.4 m/s read 0.5: pushed, 40 deg nose-up), legs straight down and as long as they go, so the
+    # rear shanks pass above the corner. Before, the 0.15 m curb at 0.3 and 0.4 m/s: 0/6 seeds
+    # without body contact; with the step down 6/6. The controller without it fails the same run.
+    import wheelleg
+
+    r = drop_sweep.run_scenario(name, seed=0)
+    assert r.passed, [f.label for f in r.failures]
+    states = set(r.log.telemetry("edge_state").round().astype(int))
+    assert EDGE_CODES["Fall"] in states and EDGE_CODES["Push"] not in states, states
+    # the legs reached down before the touchdown: within 2 cm of the gain schedule's longest leg
+    l0 = r.log.telemetry("l0_m_l")
+    assert l0.max() >= wheelleg.L0_MAX_M - 0.02, l0.max()
+    broken = drop_sweep.run_scenario(name, seed=0, controller=wheelleg.Controller(step_down=False))
+    assert "no body contact (curb edge or road)" in [f.label for f in broken.failures]

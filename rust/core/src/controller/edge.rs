@@ -230,6 +230,31 @@ pub struct EdgeConfig {
     /// free fall 134 ms after the touchdown) are the landing's to ride out
     /// (braced there, 2 of 6 seeds lost it).
     pub relift_window_s: f32,
+    /// curbstep (#17): slow roll-offs step down ([`EdgeMachine::stepping_down`]);
+    /// off, they fall as the fast ones do (`Fall`, `JumpConfig::fall_theta_rad`
+    /// and `fall_l0_m`), and the instantaneous speed decides the push.
+    pub step_down: bool,
+    /// Stepping down (a roll-off slower than the push's window), the legs' angle target (rad from the
+    /// world vertical, negative = wheels ahead). Rolling off a curb slowly the
+    /// wheels land only 8-9 cm past its face (0.15 m at 0.2-0.3 m/s), and the
+    /// rear shanks, which run from the axles up and back to the rear knees, must
+    /// pass above the corner: legs straight down keep them steepest there.
+    /// `JumpConfig::fall_theta_rad` (-0.6, wheels ahead) swings them flatter:
+    /// 0/6 seeds at 0.3 m/s without body contact. Measured (0.15 m curb, 6
+    /// seeds, with `step_down_l0_fraction` and `step_down_length_gain`): 0.0 →
+    /// 6/6 at 0.3 and 0.4 m/s; -0.2 → 3/6 at 0.3; 0.2 → 5/6 at 0.3.
+    pub step_down_theta_rad: f32,
+    /// Stepping down, the leg length target as a share of the gain schedule's
+    /// range (1 = its longest leg): the longer the legs at touchdown, the
+    /// higher the rear knees stay above the curb's top through the landing's
+    /// 2-4 cm of compression. Measured at 0.3 m/s (θ 0.1): 1.0 → 6/6,
+    /// 0.9375 (the fall's `JumpConfig::fall_l0_m`) → 1/6-4/6, 0.85 → 0/6.
+    pub step_down_l0_fraction: f32,
+    /// Stepping down, the air leg-length loop's gains (`JumpConfig::flight_kp`
+    /// and `flight_kd`) times this: the fall from a curb lasts 0.09-0.1 s, and
+    /// the reach must be done before the touchdown (at 1× the legs reach only
+    /// 0.25 m of the 0.27 m asked).
+    pub step_down_length_gain: f32,
 }
 
 impl EdgeConfig {
@@ -253,6 +278,10 @@ impl EdgeConfig {
         push_speed_filter_s: 0.1,
         relift_free_fall_s: 0.03,
         relift_window_s: 0.08,
+        step_down: true,
+        step_down_theta_rad: 0.0,
+        step_down_l0_fraction: 1.0,
+        step_down_length_gain: 3.0,
     };
 }
 
@@ -457,6 +486,12 @@ pub struct EdgeInput {
     pub leg_rate_rad_s: f32,
     /// Larger of the two legs' |L̇0| (m/s).
     pub leg_length_rate_m_s: f32,
+    /// curbstep (#17): a roll-off whose ground speed (low-passed with
+    /// `EdgeConfig::push_speed_filter_s`) is below this (m/s, the push's window
+    /// starts here) is a step down: no push, whatever the instantaneous
+    /// estimate reads as the wheels tip over the corner (it rises by up to
+    /// 0.13 m/s there: 0.2 → 0.33 m/s), and in the fall the legs reach down.
+    pub step_down_below_m_s: f32,
     /// This period (s).
     pub dt_s: f32,
 }
@@ -488,6 +523,8 @@ pub struct EdgeMachine {
     free_fall_s: f32,
     /// This flight (and its bounces, until settled) began with the edge push.
     pushed: bool,
+    /// This flight began as a slow roll-off from settled ground (a step down).
+    stepping: bool,
 }
 
 impl Default for EdgeMachine {
@@ -505,6 +542,7 @@ impl Default for EdgeMachine {
             ground_speed_m_s: 0.0,
             free_fall_s: 0.0,
             pushed: false,
+            stepping: false,
         }
     }
 }
@@ -551,6 +589,18 @@ impl EdgeMachine {
         }
     }
 
+    /// curbstep (#17): the ground speed is that of a step down (see
+    /// [`EdgeInput::step_down_below_m_s`]); rolling backward, not.
+    fn slow_roll_off(&self, x: &EdgeInput) -> bool {
+        (0.0..x.step_down_below_m_s).contains(&self.ground_speed_m_s)
+    }
+
+    /// curbstep (#17): falling after a slow roll-off from settled ground: the
+    /// legs reach down and forward ([`EdgeConfig::step_down_theta_rad`]).
+    pub fn stepping_down(&self) -> bool {
+        self.state == EdgeState::Fall && self.stepping
+    }
+
     /// How far the body has fallen since the lift-off (m, down +); 0 on the ground.
     pub fn fall_m(&self) -> f32 {
         self.fall_m
@@ -569,7 +619,8 @@ impl EdgeMachine {
     /// in Push or Fall, gently (the legs' spring), and the filter's 8-16 ms to
     /// see it let the body touch the 0.10 m curb at 0.4 m/s (seeds 0-1).
     pub fn hold_airborne(&self, cfg: &EdgeConfig) -> bool {
-        self.at_corner(cfg) || (self.state == EdgeState::Brace && self.free_fall)
+        // curbstep (#17): stepping down, the legs' fast reach reads as support too
+        self.at_corner(cfg) || ((self.state == EdgeState::Brace || self.stepping_down()) && self.free_fall)
     }
 
     /// Advances one period of `dt_s`; `push_wanted` decides the push at an
@@ -603,6 +654,11 @@ impl EdgeMachine {
                 EdgeEvent::LiftOffSlow if self.state == EdgeState::Ground => true,
                 EdgeEvent::Settled | EdgeEvent::Abort | EdgeEvent::Jumping => false,
                 _ => self.pushed,
+            };
+            self.stepping = match e {
+                EdgeEvent::LiftOff if self.state == EdgeState::Ground => self.slow_roll_off(x),
+                EdgeEvent::Settled | EdgeEvent::Abort | EdgeEvent::Jumping | EdgeEvent::LiftOffSlow => false,
+                _ => self.stepping,
             };
             if next != self.state {
                 if !self.state.in_flight() && next.in_flight() {
@@ -665,6 +721,8 @@ impl EdgeMachine {
         // Time since lift-off at the end of this period (the push's schedule runs on it).
         let flight_s = self.flight_s + x.dt_s;
         match self.state {
+            // curbstep (#17): a slow roll-off steps down, whatever the speed reads as the wheels tip
+            S::Ground if x.airborne && self.slow_roll_off(x) => Some(EdgeEvent::LiftOff),
             S::Ground | S::Landed if x.airborne => {
                 Some(if push_wanted(x.speed_m_s) { EdgeEvent::LiftOffSlow } else { EdgeEvent::LiftOff })
             }
@@ -808,8 +866,49 @@ mod tests {
             pitch_rate_rad_s: 0.0,
             leg_rate_rad_s: 0.0,
             leg_length_rate_m_s: 0.0,
+            step_down_below_m_s: 0.0,
             dt_s: 0.002,
         }
+    }
+
+    #[test]
+    fn a_slow_roll_off_steps_down_whatever_the_speed_reads_at_the_corner() {
+        let cfg = EdgeConfig::DEFAULT;
+        let dt = 0.002;
+        let g = crate::gains::ROBOT.gravity_m_s2;
+        let push_window = |v: f32| (0.45..0.74).contains(&v);
+        // rolling settled at `ground_m_s`, then off the edge reading 0.5 m/s (inside the push's window)
+        let roll_off = |ground_m_s: f32| {
+            let mut m = EdgeMachine::default();
+            let rolling = EdgeInput { speed_m_s: ground_m_s, step_down_below_m_s: 0.45, ..input() };
+            for _ in 0..500 {
+                m.update(&cfg, &rolling, push_window, PUSH_S, dt);
+            }
+            let off = EdgeInput { airborne: true, accel_up_m_s2: -g, speed_m_s: 0.5, ..rolling };
+            m.update(&cfg, &off, push_window, PUSH_S, dt);
+            (m, off)
+        };
+        let (mut m, off) = roll_off(0.3);
+        assert_eq!(m.state(), Fall, "0.3 m/s: below the push's window, no push");
+        assert!(m.stepping_down());
+        // falling freely, the legs' fast reach is no touchdown
+        for _ in 0..10 {
+            m.update(&cfg, &off, push_window, PUSH_S, dt);
+        }
+        assert!(m.hold_airborne(&cfg));
+        // the touchdown's impact ends it; landed, nothing is stepping down
+        let impact = EdgeInput { airborne: false, accel_up_m_s2: 10.0 * g, ..off };
+        m.update(&cfg, &impact, push_window, PUSH_S, dt);
+        m.update(&cfg, &impact, push_window, PUSH_S, dt);
+        assert_eq!(m.state(), Landed);
+        assert!(!m.stepping_down() && !m.hold_airborne(&cfg));
+        // rolling off in the window: the push, no step down
+        let (m, _) = roll_off(0.5);
+        assert_eq!(m.state(), Push);
+        assert!(!m.stepping_down());
+        // rolling backward off something: no step down (the legs' reach is for a forward roll-off)
+        let (m, _) = roll_off(-0.3);
+        assert!(!m.stepping_down());
     }
 
     #[test]

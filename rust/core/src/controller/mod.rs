@@ -495,6 +495,8 @@ impl Controller {
             pitch_rate_rad_s: att.pitch_rate_rad_s,
             leg_rate_rad_s: legs_max(|l| l.dtheta_rad_s.abs()),
             leg_length_rate_m_s: legs_max(|l| l.dl0_m_s.abs()),
+            // curbstep (#17): slower than the push's window a roll-off is a step down
+            step_down_below_m_s: if self.cfg.edge.step_down { jc.push_min_speed_m_s } else { 0.0 },
             dt_s,
         };
         let push_wanted = |v: f32| v >= jc.push_min_speed_m_s && v < jc.push_max_speed_m_s;
@@ -1103,6 +1105,11 @@ impl Controller {
             JumpState::Land | JumpState::Recover => (jc.land_l0_m, law.flight_leg_rate_m_s),
             // Falling off an edge: legs long, which steepens the rear shanks so
             // they clear the edge, and gives the landing the most stroke.
+            // curbstep (#17): stepping down a curb, the legs reach down (EdgeConfig::step_down_l0_fraction)
+            _ if self.edge.stepping_down() => (
+                cfg.gains.l0_min_m + cfg.edge.step_down_l0_fraction * (cfg.gains.l0_max_m - cfg.gains.l0_min_m),
+                law.flight_leg_rate_m_s,
+            ),
             _ if self.contact_est.iter().all(|e| !e.grounded) => (jc.fall_l0_m, law.flight_leg_rate_m_s),
             // standup3 (#17): the rise extends the legs slowly (StandUpConfig::rise_leg_rate_m_s)
             _ if self.mode == Mode::StandUp => (cmd.leg_length_m, cfg.standup.rise_leg_rate_m_s),
@@ -1189,7 +1196,11 @@ impl Controller {
             f_thrust
         } else if air {
             *pid = PidState::default();
-            clamp(cfg.jump.flight_kp * (l0_ref - l.pose.l0_m) - cfg.jump.flight_kd * l.dl0_m_s, cfg.limits.leg_force_n)
+            let reach = if self.edge.stepping_down() { cfg.edge.step_down_length_gain } else { 1.0 }; // curbstep (#17)
+            clamp(
+                reach * (cfg.jump.flight_kp * (l0_ref - l.pose.l0_m) - cfg.jump.flight_kd * l.dl0_m_s),
+                cfg.limits.leg_force_n,
+            )
         } else {
             leg_force(cfg, pid, l0_ref, l, side * refs.turn_df_n, input.dt_s, t)
         };
@@ -1279,6 +1290,8 @@ impl Controller {
                     jc.land_max_lean_ratio,
                     jc.flight_walk,
                 )
+            } else if self.edge.stepping_down() {
+                self.cfg.edge.step_down_theta_rad // curbstep (#17)
             } else {
                 jc.fall_theta_rad
             };

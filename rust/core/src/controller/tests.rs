@@ -372,6 +372,9 @@ fn a_bounce_soon_after_a_landing_is_no_edge_to_push_off() {
     // Still on the ground long enough, the next lift-off is an edge again.
     run(&mut c, &f, &enabled(), (ec.settle_s / DT) as usize + 50);
     assert_eq!(c.edge_state(), EdgeState::Ground);
+    // curbstep (#17): long enough at 0.5 m/s for the roll-off speed's low-pass (the rocking's
+    // pitch rate moved the estimate) to read it: slower, the roll-off is a step down, no push
+    run(&mut c, &f, &enabled(), (5.0 * ec.push_speed_filter_s / DT) as usize);
     run(&mut c, &air, &enabled(), 10);
     assert!(c.fall_pushing());
 }
