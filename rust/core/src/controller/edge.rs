@@ -29,7 +29,9 @@ pub enum EdgeState {
     Brace,
     /// Rolled off fast enough to clear the edge (or bounced): legs long and
     /// forward, waiting for touchdown; the wheels as reaction wheels on pitch
-    /// from `JumpConfig::air_pitch_start_s` after lift-off.
+    /// from `JumpConfig::air_pitch_start_s` after lift-off. Rolled off slower
+    /// than the push's window, a step down ([`EdgeMachine::stepping_down`]):
+    /// legs straight down and longest.
     Fall,
 }
 
@@ -234,15 +236,16 @@ pub struct EdgeConfig {
     /// off, they fall as the fast ones do (`Fall`, `JumpConfig::fall_theta_rad`
     /// and `fall_l0_m`), and the instantaneous speed decides the push.
     pub step_down: bool,
-    /// Stepping down (a roll-off slower than the push's window), the legs' angle target (rad from the
-    /// world vertical, negative = wheels ahead). Rolling off a curb slowly the
-    /// wheels land only 8-9 cm past its face (0.15 m at 0.2-0.3 m/s), and the
-    /// rear shanks, which run from the axles up and back to the rear knees, must
-    /// pass above the corner: legs straight down keep them steepest there.
-    /// `JumpConfig::fall_theta_rad` (-0.6, wheels ahead) swings them flatter:
-    /// 0/6 seeds at 0.3 m/s without body contact. Measured (0.15 m curb, 6
-    /// seeds, with `step_down_l0_fraction` and `step_down_length_gain`): 0.0 →
-    /// 6/6 at 0.3 and 0.4 m/s; -0.2 → 3/6 at 0.3; 0.2 → 5/6 at 0.3.
+    /// Stepping down (a roll-off slower than the push's window), the legs'
+    /// angle target (rad from the world vertical, negative = wheels ahead).
+    /// Rolling off a curb slowly the axles land only 7.6-10.4 cm past its face
+    /// (0.15 m at 0.2-0.3 m/s), and the rear shanks, which run from the axles
+    /// up and back to the rear knees, must pass above the corner: legs straight
+    /// down keep them steep; `JumpConfig::fall_theta_rad` (-0.6, wheels ahead)
+    /// swings them flatter (with it and `fall_l0_m`: 0/6 seeds at 0.3 m/s
+    /// without body contact). Measured (0.15 m curb, 6 seeds, with
+    /// `step_down_l0_fraction` and `step_down_length_gain`): 0.0 → 6/6 at 0.3
+    /// and 0.4 m/s; 0.2 → 5/6 at 0.3; -0.2 (legs at 0.26 m) → 3/6.
     pub step_down_theta_rad: f32,
     /// Stepping down, the leg length target as a share of the gain schedule's
     /// range (1 = its longest leg): the longer the legs at touchdown, the
