@@ -60,18 +60,18 @@ def test_slow_roll_offs_drive_long_enough_to_reach_the_edge_at_speed():
 
 
 def test_a_cell_below_five_of_six_says_what_fails_and_how_close_the_robot_gets():
-    # The 0.15 m curb at 0.2 m/s: the rear shanks meet the corner (s20c, a known failure), so
-    # the table's notes name the criterion and the contact time the robot gets down to.
-    cells = drop_sweep.sweep_cells(heights=("015",), speeds_m_s=(0.2,), seeds=(0,))
-    cell = cells["015", 0.2]
+    # The 0.15 m curb at 0.5 m/s: the push spins the body onto the corner (s20b, a known
+    # failure), so the table's notes name the criterion and the contact time the robot gets down to.
+    cells = drop_sweep.sweep_cells(heights=("015",), speeds_m_s=(0.5,), seeds=(0,))
+    cell = cells["015", 0.5]
     assert cell.passed == 0
     assert cell.failed.get("no body contact (curb edge or road)") == 1
     label, unit, lo, hi = cell.figures["body_contact_s"]
     assert unit == "s" and 0.0 < lo <= hi
     text = drop_sweep.markdown(drop_sweep.landed(cells), 1, "test", cells)
-    assert "- 0.15 m at 0.2 m/s (0/1): fails: no body contact (curb edge or road) 1/1" in text
+    assert "- 0.15 m at 0.5 m/s (0/1): fails: no body contact (curb edge or road) 1/1" in text
     assert f"{label} {lo:.3g} s" in text
-    assert drop_sweep.parse_markdown(text) == {("015", 0.2): 0}, "the notes do not disturb the table"
+    assert drop_sweep.parse_markdown(text) == {("015", 0.5): 0}, "the notes do not disturb the table"
 
 
 @pytest.mark.parametrize(("height", "speed_m_s"), [("100", 0.7), ("050", 0.65)])
@@ -106,13 +106,15 @@ def test_a_tuck_that_lands_on_nothing_flies_the_fall_braced(seed):
     assert z[touchdown[-1]] < z[0] - 0.6, f"the braced flight ended {z[0] - z[touchdown[-1]]:.2f} m down, not on the floor"
 
 
-@pytest.mark.parametrize("name", ["s20f_curb_015_v03", "s20g_curb_015_v04"])
+@pytest.mark.parametrize("name", ["s20c_curb_015_v02", "s20f_curb_015_v03", "s20g_curb_015_v04"])
 def test_a_slow_roll_off_a_curb_steps_down_without_touching_it(name):
     # curbstep (#17): below the edge push's window a roll-off is a step down (EdgeMachine::
     # stepping_down): no push, whatever the speed estimate reads as the wheels tip over the corner
     # (0.4 m/s read 0.5: pushed, 40 deg nose-up), legs straight down and as long as they go, so the
-    # rear shanks pass above the corner. Before, the 0.15 m curb at 0.3 and 0.4 m/s: 0/6 seeds
-    # without body contact; with the step down 6/6. The controller without it fails the same run.
+    # rear shanks pass above the corner; the reach starts while the wheels tip over the corner
+    # (EdgeConfig::tip_support_fraction), which lifts the body and throws it forward off it.
+    # Before, the 0.15 m curb at 0.2, 0.3 and 0.4 m/s: 0/6 seeds without body contact; with the
+    # step down 6/6. The controller without it fails the same run.
     import wheelleg
 
     r = drop_sweep.run_scenario(name, seed=0)

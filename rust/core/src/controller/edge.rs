@@ -258,6 +258,38 @@ pub struct EdgeConfig {
     /// the reach must be done before the touchdown (at 1× the legs reach only
     /// 0.25 m of the 0.27 m asked).
     pub step_down_length_gain: f32,
+    /// curbstep (#17): rolling slowly on settled ground (below the push's
+    /// window), both wheels' support below this share of the static wheel load
+    /// is the wheels tipping over an edge's corner: the legs reach down already
+    /// ([`EdgeMachine::reaching_down`]), pressing the wheels on the corner while
+    /// they roll round it, which lifts the body and throws it forward before
+    /// the lift-off (its normal points up and forward there). Off a 0.15 m curb
+    /// at 0.2 m/s the support falls from the static 22 N per wheel over the
+    /// 0.13 s before the lift-off is seen. Measured (6 seeds unless said): 0.5
+    /// (40 ms before the lift-off) → no change (body contact 46-50 ms, seeds
+    /// 0-2); 0.7 → 22-30 ms; 0.8 → 8-30 ms; 0.9 → 5/6 without body contact
+    /// (0/6 without the early reach), with the gates below and `tip_hold_s`
+    /// 6/6 (seeds 6-11: 5/6; 0.3 m/s 3/6 → 6/6 there).
+    pub tip_support_fraction: f32,
+    /// ... and rolling at least this fast (m/s, the low-passed ground speed): a
+    /// robot standing or creeping (a push, a leg-length change unloading the
+    /// wheels) is not rolling over an edge.
+    pub tip_min_speed_m_s: f32,
+    /// ... and both wheels accelerating downward faster than this (m/s², the
+    /// contact estimate's wheel acceleration, up +) ...
+    pub tip_wheel_accel_m_s2: f32,
+    /// ... within this of each other (m/s²): off an edge square to the path
+    /// both wheels fall together (0.15 m curb at 0.2 m/s: −1.0 / −1.0 m/s² as
+    /// the support passes 0.9), over a bump under one wheel that wheel drops
+    /// alone (s07b: −13 m/s² against the other's −1.1 to −1.3 while both
+    /// supports are below 0.9; reaching down there rolled the body 2.6-2.9°
+    /// over the bumps against the scenario's 2°).
+    pub tip_wheel_accel_spread_m_s2: f32,
+    /// Once seen, the tipping holds this long (s) on the ground (the legs'
+    /// reach itself loads the wheels again, which ended it and stalled the
+    /// reach 2-3 times per corner: 3/6 seeds at 0.2 m/s); a lift-off within it
+    /// is the step down.
+    pub tip_hold_s: f32,
 }
 
 impl EdgeConfig {
@@ -285,6 +317,11 @@ impl EdgeConfig {
         step_down_theta_rad: 0.0,
         step_down_l0_fraction: 1.0,
         step_down_length_gain: 3.0,
+        tip_support_fraction: 0.9,
+        tip_min_speed_m_s: 0.1,
+        tip_wheel_accel_m_s2: -0.5,
+        tip_wheel_accel_spread_m_s2: 2.0,
+        tip_hold_s: 0.15,
     };
 }
 
@@ -459,6 +496,8 @@ impl EdgeScale {
             tip_grace_s: cfg.tip_grace_s * self.time,
             relift_free_fall_s: cfg.relift_free_fall_s * self.time,
             relift_window_s: cfg.relift_window_s * self.time,
+            tip_min_speed_m_s: cfg.tip_min_speed_m_s * self.speed,
+            tip_hold_s: cfg.tip_hold_s * self.time,
             ..cfg
         }
     }
@@ -489,6 +528,15 @@ pub struct EdgeInput {
     pub leg_rate_rad_s: f32,
     /// Larger of the two legs' |L̇0| (m/s).
     pub leg_length_rate_m_s: f32,
+    /// curbstep (#17): the larger of the two wheels' support estimates as a
+    /// share of the static wheel load (half the robot's weight); ~0.95 standing.
+    pub support_fraction: f32,
+    /// curbstep (#17): each wheel's vertical acceleration (m/s², up +), the
+    /// contact estimate's.
+    pub wheel_accel_up_m_s2: [f32; 2],
+    /// curbstep (#17): a controlled sit-down (or a gait that lowers the body
+    /// on purpose) is under way: wheels unloading mean nothing of an edge.
+    pub lowering: bool,
     /// curbstep (#17): a roll-off whose ground speed (low-passed with
     /// `EdgeConfig::push_speed_filter_s`) is below this (m/s, the push's window
     /// starts here) is a step down: no push, whatever the instantaneous
@@ -497,6 +545,12 @@ pub struct EdgeInput {
     pub step_down_below_m_s: f32,
     /// This period (s).
     pub dt_s: f32,
+}
+
+/// curbstep (#17): both wheels accelerating down, together (see
+/// [`EdgeConfig::tip_wheel_accel_spread_m_s2`]).
+fn wheels_falling_together(cfg: &EdgeConfig, [a0, a1]: [f32; 2]) -> bool {
+    a0 < cfg.tip_wheel_accel_m_s2 && a1 < cfg.tip_wheel_accel_m_s2 && (a0 - a1).abs() < cfg.tip_wheel_accel_spread_m_s2
 }
 
 /// The edge machine with its clocks: time in the current state and how long
@@ -528,6 +582,11 @@ pub struct EdgeMachine {
     pushed: bool,
     /// This flight began as a slow roll-off from settled ground (a step down).
     stepping: bool,
+    /// On settled ground, rolling slowly, the wheels losing their support (see
+    /// [`EdgeConfig::tip_support_fraction`]).
+    tipping: bool,
+    /// Time since the tipping was seen (s).
+    tip_s: f32,
 }
 
 impl Default for EdgeMachine {
@@ -546,6 +605,8 @@ impl Default for EdgeMachine {
             free_fall_s: 0.0,
             pushed: false,
             stepping: false,
+            tipping: false,
+            tip_s: 0.0,
         }
     }
 }
@@ -596,6 +657,13 @@ impl EdgeMachine {
     /// [`EdgeInput::step_down_below_m_s`]); rolling backward, not.
     fn slow_roll_off(&self, x: &EdgeInput) -> bool {
         (0.0..x.step_down_below_m_s).contains(&self.ground_speed_m_s)
+    }
+
+    /// curbstep (#17): the legs reach down: the wheels tipping over an edge's
+    /// corner at a slow roll ([`EdgeConfig::tip_support_fraction`]), or falling
+    /// from it ([`Self::stepping_down`]).
+    pub fn reaching_down(&self) -> bool {
+        self.tipping || self.stepping_down()
     }
 
     /// curbstep (#17): falling after a slow roll-off from settled ground: the
@@ -650,6 +718,14 @@ impl EdgeMachine {
                 self.ground_speed_m_s = v;
             }
         }
+        let may_tip = self.state == EdgeState::Ground && x.active && !x.jumping && !x.airborne && !x.lowering;
+        let seen = self.slow_roll_off(x)
+            && self.ground_speed_m_s >= cfg.tip_min_speed_m_s
+            && x.support_fraction < cfg.tip_support_fraction
+            && wheels_falling_together(cfg, x.wheel_accel_up_m_s2);
+        let held = self.tipping && self.tip_s < cfg.tip_hold_s;
+        self.tipping = may_tip && ((seen && !self.tipping) || held);
+        self.tip_s = if self.tipping { (self.tip_s + dt_s).min(CLOCK_CAP_S) } else { 0.0 };
         let event = self.event(cfg, x, push_wanted, push_s);
         if let Some(e) = event {
             let next = self.state.on(e);
@@ -870,6 +946,9 @@ mod tests {
             leg_rate_rad_s: 0.0,
             leg_length_rate_m_s: 0.0,
             step_down_below_m_s: 0.0,
+            support_fraction: 1.0,
+            wheel_accel_up_m_s2: [0.0; 2],
+            lowering: false,
             dt_s: 0.002,
         }
     }
@@ -893,6 +972,7 @@ mod tests {
         };
         let (mut m, off) = roll_off(0.3);
         assert_eq!(m.state(), Fall, "0.3 m/s: below the push's window, no push");
+        assert!(m.reaching_down());
         assert!(m.stepping_down());
         // falling freely, the legs' fast reach is no touchdown
         for _ in 0..10 {
@@ -912,6 +992,57 @@ mod tests {
         // rolling backward off something: no step down (the legs' reach is for a forward roll-off)
         let (m, _) = roll_off(-0.3);
         assert!(!m.stepping_down());
+    }
+
+    #[test]
+    fn wheels_losing_their_support_at_a_slow_roll_reach_down_before_the_lift_off() {
+        let cfg = EdgeConfig::DEFAULT;
+        let dt = 0.002;
+        let rolling = |v: f32| EdgeInput { speed_m_s: v, step_down_below_m_s: 0.45, ..input() };
+        let settle = |v: f32| {
+            let mut m = EdgeMachine::default();
+            for _ in 0..500 {
+                m.update(&cfg, &rolling(v), |_| false, PUSH_S, dt);
+            }
+            m
+        };
+        let falling = [2.0 * cfg.tip_wheel_accel_m_s2; 2];
+        let unloading = |v: f32, f: f32| EdgeInput { support_fraction: f, wheel_accel_up_m_s2: falling, ..rolling(v) };
+        let mut m = settle(0.2);
+        assert!(!m.reaching_down(), "standing on its wheels");
+        m.update(&cfg, &unloading(0.2, cfg.tip_support_fraction + 0.05), |_| false, PUSH_S, dt);
+        assert!(!m.reaching_down(), "a small unloading");
+        m.update(&cfg, &unloading(0.2, cfg.tip_support_fraction - 0.05), |_| false, PUSH_S, dt);
+        assert!(m.reaching_down() && m.state() == Ground, "tipping over the corner, still on it");
+        // held for tip_hold_s though the reach loads the wheels again, then over
+        let loaded = rolling(0.2);
+        m.update(&cfg, &loaded, |_| false, PUSH_S, dt);
+        assert!(m.reaching_down(), "held");
+        for _ in 0..((cfg.tip_hold_s / dt) as usize + 1) {
+            m.update(&cfg, &loaded, |_| false, PUSH_S, dt);
+        }
+        assert!(!m.reaching_down(), "loaded again past tip_hold_s");
+        // one wheel dropping off a bump, the other not: no edge; nor while sitting down
+        let bump = [falling[0] - 2.0 * cfg.tip_wheel_accel_spread_m_s2, falling[1]];
+        m.update(&cfg, &EdgeInput { wheel_accel_up_m_s2: bump, ..unloading(0.2, 0.5) }, |_| false, PUSH_S, dt);
+        assert!(!m.reaching_down(), "a bump under one wheel");
+        m.update(&cfg, &EdgeInput { wheel_accel_up_m_s2: [0.0; 2], ..unloading(0.2, 0.5) }, |_| false, PUSH_S, dt);
+        assert!(!m.reaching_down(), "unloaded, the wheels not falling");
+        m.update(&cfg, &EdgeInput { lowering: true, ..unloading(0.2, 0.5) }, |_| false, PUSH_S, dt);
+        assert!(!m.reaching_down(), "sitting down");
+        // not at the push's speeds (the push is for those), not disabled (step_down_below 0), not in a jump
+        let mut creeping = settle(0.5 * cfg.tip_min_speed_m_s);
+        creeping.update(&cfg, &unloading(0.5 * cfg.tip_min_speed_m_s, 0.1), |_| false, PUSH_S, dt);
+        assert!(!creeping.reaching_down(), "standing or creeping: no edge");
+        let mut fast = settle(0.6);
+        fast.update(&cfg, &unloading(0.6, 0.1), |_| false, PUSH_S, dt);
+        assert!(!fast.reaching_down());
+        let mut off = settle(0.2);
+        off.update(&cfg, &EdgeInput { step_down_below_m_s: 0.0, ..unloading(0.2, 0.1) }, |_| false, PUSH_S, dt);
+        assert!(!off.reaching_down());
+        let mut jumping = settle(0.2);
+        jumping.update(&cfg, &EdgeInput { jumping: true, ..unloading(0.2, 0.1) }, |_| false, PUSH_S, dt);
+        assert!(!jumping.reaching_down());
     }
 
     #[test]

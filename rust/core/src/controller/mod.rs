@@ -497,6 +497,10 @@ impl Controller {
             leg_length_rate_m_s: legs_max(|l| l.dl0_m_s.abs()),
             // curbstep (#17): slower than the push's window a roll-off is a step down
             step_down_below_m_s: if self.cfg.edge.step_down { jc.push_min_speed_m_s } else { 0.0 },
+            support_fraction: self.contact_est.iter().fold(f32::NEG_INFINITY, |m, e| m.max(e.support_n))
+                / (0.5 * self.cfg.robot.total_mass_kg * self.cfg.robot.gravity_m_s2),
+            wheel_accel_up_m_s2: self.contact_est.map(|e| e.wheel_accel_up_m_s2),
+            lowering: self.sitdown.state() != sitdown::SitDownState::Idle,
             dt_s,
         };
         let push_wanted = |v: f32| v >= jc.push_min_speed_m_s && v < jc.push_max_speed_m_s;
@@ -1105,8 +1109,9 @@ impl Controller {
             JumpState::Land | JumpState::Recover => (jc.land_l0_m, law.flight_leg_rate_m_s),
             // Falling off an edge: legs long, which steepens the rear shanks so
             // they clear the edge, and gives the landing the most stroke.
-            // curbstep (#17): stepping down a curb, the legs reach down (EdgeConfig::step_down_l0_fraction)
-            _ if self.edge.stepping_down() => (
+            // curbstep (#17): tipping over a curb's corner or stepping down from it, the legs
+            // reach down (EdgeConfig::step_down_l0_fraction)
+            _ if self.edge.reaching_down() => (
                 cfg.gains.l0_min_m + cfg.edge.step_down_l0_fraction * (cfg.gains.l0_max_m - cfg.gains.l0_min_m),
                 law.flight_leg_rate_m_s,
             ),
