@@ -290,6 +290,12 @@ pub struct EdgeConfig {
     /// reach 2-3 times per corner: 3/6 seeds at 0.2 m/s); a lift-off within it
     /// is the step down.
     pub tip_hold_s: f32,
+    /// The tipping is seen once its conditions have held this long (s): over
+    /// bumps the wheels' accelerations swing by ±3-11 m/s² within a few
+    /// periods and met them for single periods (the default campaign's s07b,
+    /// samples 25 and 29: the reach rolled the body 2.08° against 2°); off a
+    /// curb's corner they build up smoothly over ~0.1 s.
+    pub tip_confirm_s: f32,
 }
 
 impl EdgeConfig {
@@ -322,6 +328,7 @@ impl EdgeConfig {
         tip_wheel_accel_m_s2: -0.5,
         tip_wheel_accel_spread_m_s2: 2.0,
         tip_hold_s: 0.15,
+        tip_confirm_s: 0.01,
     };
 }
 
@@ -498,6 +505,7 @@ impl EdgeScale {
             relift_window_s: cfg.relift_window_s * self.time,
             tip_min_speed_m_s: cfg.tip_min_speed_m_s * self.speed,
             tip_hold_s: cfg.tip_hold_s * self.time,
+            tip_confirm_s: cfg.tip_confirm_s * self.time,
             ..cfg
         }
     }
@@ -587,6 +595,8 @@ pub struct EdgeMachine {
     tipping: bool,
     /// Time since the tipping was seen (s).
     tip_s: f32,
+    /// How long the tipping's conditions have held (s).
+    tip_seen_s: f32,
 }
 
 impl Default for EdgeMachine {
@@ -607,6 +617,7 @@ impl Default for EdgeMachine {
             stepping: false,
             tipping: false,
             tip_s: 0.0,
+            tip_seen_s: 0.0,
         }
     }
 }
@@ -723,8 +734,10 @@ impl EdgeMachine {
             && self.ground_speed_m_s >= cfg.tip_min_speed_m_s
             && x.support_fraction < cfg.tip_support_fraction
             && wheels_falling_together(cfg, x.wheel_accel_up_m_s2);
+        self.tip_seen_s = if may_tip && seen { (self.tip_seen_s + dt_s).min(CLOCK_CAP_S) } else { 0.0 };
+        let confirmed = self.tip_seen_s >= cfg.tip_confirm_s;
         let held = self.tipping && self.tip_s < cfg.tip_hold_s;
-        self.tipping = may_tip && ((seen && !self.tipping) || held);
+        self.tipping = may_tip && ((confirmed && !self.tipping) || held);
         self.tip_s = if self.tipping { (self.tip_s + dt_s).min(CLOCK_CAP_S) } else { 0.0 };
         let event = self.event(cfg, x, push_wanted, push_s);
         if let Some(e) = event {
@@ -1013,6 +1026,10 @@ mod tests {
         m.update(&cfg, &unloading(0.2, cfg.tip_support_fraction + 0.05), |_| false, PUSH_S, dt);
         assert!(!m.reaching_down(), "a small unloading");
         m.update(&cfg, &unloading(0.2, cfg.tip_support_fraction - 0.05), |_| false, PUSH_S, dt);
+        assert!(!m.reaching_down(), "a single period of it: a bump's jolt");
+        for _ in 0..((cfg.tip_confirm_s / dt) as usize + 1) {
+            m.update(&cfg, &unloading(0.2, cfg.tip_support_fraction - 0.05), |_| false, PUSH_S, dt);
+        }
         assert!(m.reaching_down() && m.state() == Ground, "tipping over the corner, still on it");
         // held for tip_hold_s though the reach loads the wheels again, then over
         let loaded = rolling(0.2);
