@@ -29,7 +29,9 @@ pub enum EdgeState {
     Brace,
     /// Rolled off fast enough to clear the edge (or bounced): legs long and
     /// forward, waiting for touchdown; the wheels as reaction wheels on pitch
-    /// from `JumpConfig::air_pitch_start_s` after lift-off.
+    /// from `JumpConfig::air_pitch_start_s` after lift-off. Rolled off slower
+    /// than the push's window, a step down ([`EdgeMachine::stepping_down`]):
+    /// legs straight down and longest.
     Fall,
 }
 
@@ -230,6 +232,70 @@ pub struct EdgeConfig {
     /// free fall 134 ms after the touchdown) are the landing's to ride out
     /// (braced there, 2 of 6 seeds lost it).
     pub relift_window_s: f32,
+    /// curbstep (#17): slow roll-offs step down ([`EdgeMachine::stepping_down`]);
+    /// off, they fall as the fast ones do (`Fall`, `JumpConfig::fall_theta_rad`
+    /// and `fall_l0_m`), and the instantaneous speed decides the push.
+    pub step_down: bool,
+    /// Stepping down (a roll-off slower than the push's window), the legs'
+    /// angle target (rad from the world vertical, negative = wheels ahead).
+    /// Rolling off a curb slowly the axles land only 7.6-10.4 cm past its face
+    /// (0.15 m at 0.2-0.3 m/s), and the rear shanks, which run from the axles
+    /// up and back to the rear knees, must pass above the corner: legs straight
+    /// down keep them steep; `JumpConfig::fall_theta_rad` (-0.6, wheels ahead)
+    /// swings them flatter (with it and `fall_l0_m`: 0/6 seeds at 0.3 m/s
+    /// without body contact). Measured (0.15 m curb, 6 seeds, with
+    /// `step_down_l0_fraction` and `step_down_length_gain`): 0.0 → 6/6 at 0.3
+    /// and 0.4 m/s; 0.2 → 5/6 at 0.3; -0.2 (legs at 0.26 m) → 3/6.
+    pub step_down_theta_rad: f32,
+    /// Stepping down, the leg length target as a share of the gain schedule's
+    /// range (1 = its longest leg): the longer the legs at touchdown, the
+    /// higher the rear knees stay above the curb's top through the landing's
+    /// 2-4 cm of compression. Measured at 0.3 m/s (θ 0.1): 1.0 → 6/6,
+    /// 0.9375 (the fall's `JumpConfig::fall_l0_m`) → 1/6-4/6, 0.85 → 0/6.
+    pub step_down_l0_fraction: f32,
+    /// Stepping down, the air leg-length loop's gains (`JumpConfig::flight_kp`
+    /// and `flight_kd`) times this: the fall from a curb lasts 0.09-0.1 s, and
+    /// the reach must be done before the touchdown (at 1× the legs reach only
+    /// 0.25 m of the 0.27 m asked).
+    pub step_down_length_gain: f32,
+    /// curbstep (#17): rolling slowly on settled ground (below the push's
+    /// window), both wheels' support below this share of the static wheel load
+    /// is the wheels tipping over an edge's corner: the legs reach down already
+    /// ([`EdgeMachine::reaching_down`]), pressing the wheels on the corner while
+    /// they roll round it, which lifts the body and throws it forward before
+    /// the lift-off (its normal points up and forward there). Off a 0.15 m curb
+    /// at 0.2 m/s the support falls from the static 22 N per wheel over the
+    /// 0.13 s before the lift-off is seen. Measured (6 seeds unless said): 0.5
+    /// (40 ms before the lift-off) → no change (body contact 46-50 ms, seeds
+    /// 0-2); 0.7 → 22-30 ms; 0.8 → 8-30 ms; 0.9 → 5/6 without body contact
+    /// (0/6 without the early reach), with the gates below and `tip_hold_s`
+    /// 6/6 (seeds 6-11: 5/6; 0.3 m/s 3/6 → 6/6 there).
+    pub tip_support_fraction: f32,
+    /// ... and rolling at least this fast (m/s, the low-passed ground speed): a
+    /// robot standing or creeping (a push, a leg-length change unloading the
+    /// wheels) is not rolling over an edge.
+    pub tip_min_speed_m_s: f32,
+    /// ... and both wheels accelerating downward faster than this (m/s², the
+    /// contact estimate's wheel acceleration, up +) ...
+    pub tip_wheel_accel_m_s2: f32,
+    /// ... within this of each other (m/s²): off an edge square to the path
+    /// both wheels fall together (0.15 m curb at 0.2 m/s: −1.0 / −1.0 m/s² as
+    /// the support passes 0.9), over a bump under one wheel that wheel drops
+    /// alone (s07b: −13 m/s² against the other's −1.1 to −1.3 while both
+    /// supports are below 0.9; reaching down there rolled the body 2.6-2.9°
+    /// over the bumps against the scenario's 2°).
+    pub tip_wheel_accel_spread_m_s2: f32,
+    /// Once seen, the tipping holds this long (s) on the ground (the legs'
+    /// reach itself loads the wheels again, which ended it and stalled the
+    /// reach 2-3 times per corner: 3/6 seeds at 0.2 m/s); a lift-off within it
+    /// is the step down.
+    pub tip_hold_s: f32,
+    /// The tipping is seen once its conditions have held this long (s): over
+    /// bumps the wheels' accelerations swing by ±3-11 m/s² within a few
+    /// periods and met them for single periods (the default campaign's s07b,
+    /// samples 25 and 29: the reach rolled the body 2.08° against 2°); off a
+    /// curb's corner they build up smoothly over ~0.1 s.
+    pub tip_confirm_s: f32,
 }
 
 impl EdgeConfig {
@@ -253,6 +319,16 @@ impl EdgeConfig {
         push_speed_filter_s: 0.1,
         relift_free_fall_s: 0.03,
         relift_window_s: 0.08,
+        step_down: true,
+        step_down_theta_rad: 0.0,
+        step_down_l0_fraction: 1.0,
+        step_down_length_gain: 3.0,
+        tip_support_fraction: 0.9,
+        tip_min_speed_m_s: 0.1,
+        tip_wheel_accel_m_s2: -0.5,
+        tip_wheel_accel_spread_m_s2: 2.0,
+        tip_hold_s: 0.15,
+        tip_confirm_s: 0.01,
     };
 }
 
@@ -427,6 +503,9 @@ impl EdgeScale {
             tip_grace_s: cfg.tip_grace_s * self.time,
             relift_free_fall_s: cfg.relift_free_fall_s * self.time,
             relift_window_s: cfg.relift_window_s * self.time,
+            tip_min_speed_m_s: cfg.tip_min_speed_m_s * self.speed,
+            tip_hold_s: cfg.tip_hold_s * self.time,
+            tip_confirm_s: cfg.tip_confirm_s * self.time,
             ..cfg
         }
     }
@@ -457,8 +536,29 @@ pub struct EdgeInput {
     pub leg_rate_rad_s: f32,
     /// Larger of the two legs' |L̇0| (m/s).
     pub leg_length_rate_m_s: f32,
+    /// curbstep (#17): the larger of the two wheels' support estimates as a
+    /// share of the static wheel load (half the robot's weight); ~0.95 standing.
+    pub support_fraction: f32,
+    /// curbstep (#17): each wheel's vertical acceleration (m/s², up +), the
+    /// contact estimate's.
+    pub wheel_accel_up_m_s2: [f32; 2],
+    /// curbstep (#17): a controlled sit-down (or a gait that lowers the body
+    /// on purpose) is under way: wheels unloading mean nothing of an edge.
+    pub lowering: bool,
+    /// curbstep (#17): a roll-off whose ground speed (low-passed with
+    /// `EdgeConfig::push_speed_filter_s`) is below this (m/s, the push's window
+    /// starts here) is a step down: no push, whatever the instantaneous
+    /// estimate reads as the wheels tip over the corner (it rises by up to
+    /// 0.13 m/s there: 0.2 → 0.33 m/s), and in the fall the legs reach down.
+    pub step_down_below_m_s: f32,
     /// This period (s).
     pub dt_s: f32,
+}
+
+/// curbstep (#17): both wheels accelerating down, together (see
+/// [`EdgeConfig::tip_wheel_accel_spread_m_s2`]).
+fn wheels_falling_together(cfg: &EdgeConfig, [a0, a1]: [f32; 2]) -> bool {
+    a0 < cfg.tip_wheel_accel_m_s2 && a1 < cfg.tip_wheel_accel_m_s2 && (a0 - a1).abs() < cfg.tip_wheel_accel_spread_m_s2
 }
 
 /// The edge machine with its clocks: time in the current state and how long
@@ -488,6 +588,15 @@ pub struct EdgeMachine {
     free_fall_s: f32,
     /// This flight (and its bounces, until settled) began with the edge push.
     pushed: bool,
+    /// This flight began as a slow roll-off from settled ground (a step down).
+    stepping: bool,
+    /// On settled ground, rolling slowly, the wheels losing their support (see
+    /// [`EdgeConfig::tip_support_fraction`]).
+    tipping: bool,
+    /// Time since the tipping was seen (s).
+    tip_s: f32,
+    /// How long the tipping's conditions have held (s).
+    tip_seen_s: f32,
 }
 
 impl Default for EdgeMachine {
@@ -505,6 +614,10 @@ impl Default for EdgeMachine {
             ground_speed_m_s: 0.0,
             free_fall_s: 0.0,
             pushed: false,
+            stepping: false,
+            tipping: false,
+            tip_s: 0.0,
+            tip_seen_s: 0.0,
         }
     }
 }
@@ -551,6 +664,25 @@ impl EdgeMachine {
         }
     }
 
+    /// curbstep (#17): the ground speed is that of a step down (see
+    /// [`EdgeInput::step_down_below_m_s`]); rolling backward, not.
+    fn slow_roll_off(&self, x: &EdgeInput) -> bool {
+        (0.0..x.step_down_below_m_s).contains(&self.ground_speed_m_s)
+    }
+
+    /// curbstep (#17): the legs reach down: the wheels tipping over an edge's
+    /// corner at a slow roll ([`EdgeConfig::tip_support_fraction`]), or falling
+    /// from it ([`Self::stepping_down`]).
+    pub fn reaching_down(&self) -> bool {
+        self.tipping || self.stepping_down()
+    }
+
+    /// curbstep (#17): falling after a slow roll-off from settled ground: the
+    /// legs reach down and forward ([`EdgeConfig::step_down_theta_rad`]).
+    pub fn stepping_down(&self) -> bool {
+        self.state == EdgeState::Fall && self.stepping
+    }
+
     /// How far the body has fallen since the lift-off (m, down +); 0 on the ground.
     pub fn fall_m(&self) -> f32 {
         self.fall_m
@@ -569,7 +701,8 @@ impl EdgeMachine {
     /// in Push or Fall, gently (the legs' spring), and the filter's 8-16 ms to
     /// see it let the body touch the 0.10 m curb at 0.4 m/s (seeds 0-1).
     pub fn hold_airborne(&self, cfg: &EdgeConfig) -> bool {
-        self.at_corner(cfg) || (self.state == EdgeState::Brace && self.free_fall)
+        // curbstep (#17): stepping down, the legs' fast reach reads as support too
+        self.at_corner(cfg) || ((self.state == EdgeState::Brace || self.stepping_down()) && self.free_fall)
     }
 
     /// Advances one period of `dt_s`; `push_wanted` decides the push at an
@@ -596,6 +729,16 @@ impl EdgeMachine {
                 self.ground_speed_m_s = v;
             }
         }
+        let may_tip = self.state == EdgeState::Ground && x.active && !x.jumping && !x.airborne && !x.lowering;
+        let seen = self.slow_roll_off(x)
+            && self.ground_speed_m_s >= cfg.tip_min_speed_m_s
+            && x.support_fraction < cfg.tip_support_fraction
+            && wheels_falling_together(cfg, x.wheel_accel_up_m_s2);
+        self.tip_seen_s = if may_tip && seen { (self.tip_seen_s + dt_s).min(CLOCK_CAP_S) } else { 0.0 };
+        let confirmed = self.tip_seen_s >= cfg.tip_confirm_s;
+        let held = self.tipping && self.tip_s < cfg.tip_hold_s;
+        self.tipping = may_tip && ((confirmed && !self.tipping) || held);
+        self.tip_s = if self.tipping { (self.tip_s + dt_s).min(CLOCK_CAP_S) } else { 0.0 };
         let event = self.event(cfg, x, push_wanted, push_s);
         if let Some(e) = event {
             let next = self.state.on(e);
@@ -603,6 +746,11 @@ impl EdgeMachine {
                 EdgeEvent::LiftOffSlow if self.state == EdgeState::Ground => true,
                 EdgeEvent::Settled | EdgeEvent::Abort | EdgeEvent::Jumping => false,
                 _ => self.pushed,
+            };
+            self.stepping = match e {
+                EdgeEvent::LiftOff if self.state == EdgeState::Ground => self.slow_roll_off(x),
+                EdgeEvent::Settled | EdgeEvent::Abort | EdgeEvent::Jumping | EdgeEvent::LiftOffSlow => false,
+                _ => self.stepping,
             };
             if next != self.state {
                 if !self.state.in_flight() && next.in_flight() {
@@ -665,6 +813,8 @@ impl EdgeMachine {
         // Time since lift-off at the end of this period (the push's schedule runs on it).
         let flight_s = self.flight_s + x.dt_s;
         match self.state {
+            // curbstep (#17): a slow roll-off steps down, whatever the speed reads as the wheels tip
+            S::Ground if x.airborne && self.slow_roll_off(x) => Some(EdgeEvent::LiftOff),
             S::Ground | S::Landed if x.airborne => {
                 Some(if push_wanted(x.speed_m_s) { EdgeEvent::LiftOffSlow } else { EdgeEvent::LiftOff })
             }
@@ -808,8 +958,108 @@ mod tests {
             pitch_rate_rad_s: 0.0,
             leg_rate_rad_s: 0.0,
             leg_length_rate_m_s: 0.0,
+            step_down_below_m_s: 0.0,
+            support_fraction: 1.0,
+            wheel_accel_up_m_s2: [0.0; 2],
+            lowering: false,
             dt_s: 0.002,
         }
+    }
+
+    #[test]
+    fn a_slow_roll_off_steps_down_whatever_the_speed_reads_at_the_corner() {
+        let cfg = EdgeConfig::DEFAULT;
+        let dt = 0.002;
+        let g = crate::gains::ROBOT.gravity_m_s2;
+        let push_window = |v: f32| (0.45..0.74).contains(&v);
+        // rolling settled at `ground_m_s`, then off the edge reading 0.5 m/s (inside the push's window)
+        let roll_off = |ground_m_s: f32| {
+            let mut m = EdgeMachine::default();
+            let rolling = EdgeInput { speed_m_s: ground_m_s, step_down_below_m_s: 0.45, ..input() };
+            for _ in 0..500 {
+                m.update(&cfg, &rolling, push_window, PUSH_S, dt);
+            }
+            let off = EdgeInput { airborne: true, accel_up_m_s2: -g, speed_m_s: 0.5, ..rolling };
+            m.update(&cfg, &off, push_window, PUSH_S, dt);
+            (m, off)
+        };
+        let (mut m, off) = roll_off(0.3);
+        assert_eq!(m.state(), Fall, "0.3 m/s: below the push's window, no push");
+        assert!(m.reaching_down());
+        assert!(m.stepping_down());
+        // falling freely, the legs' fast reach is no touchdown
+        for _ in 0..10 {
+            m.update(&cfg, &off, push_window, PUSH_S, dt);
+        }
+        assert!(m.hold_airborne(&cfg));
+        // the touchdown's impact ends it; landed, nothing is stepping down
+        let impact = EdgeInput { airborne: false, accel_up_m_s2: 10.0 * g, ..off };
+        m.update(&cfg, &impact, push_window, PUSH_S, dt);
+        m.update(&cfg, &impact, push_window, PUSH_S, dt);
+        assert_eq!(m.state(), Landed);
+        assert!(!m.stepping_down() && !m.hold_airborne(&cfg));
+        // rolling off in the window: the push, no step down
+        let (m, _) = roll_off(0.5);
+        assert_eq!(m.state(), Push);
+        assert!(!m.stepping_down());
+        // rolling backward off something: no step down (the legs' reach is for a forward roll-off)
+        let (m, _) = roll_off(-0.3);
+        assert!(!m.stepping_down());
+    }
+
+    #[test]
+    fn wheels_losing_their_support_at_a_slow_roll_reach_down_before_the_lift_off() {
+        let cfg = EdgeConfig::DEFAULT;
+        let dt = 0.002;
+        let rolling = |v: f32| EdgeInput { speed_m_s: v, step_down_below_m_s: 0.45, ..input() };
+        let settle = |v: f32| {
+            let mut m = EdgeMachine::default();
+            for _ in 0..500 {
+                m.update(&cfg, &rolling(v), |_| false, PUSH_S, dt);
+            }
+            m
+        };
+        let falling = [2.0 * cfg.tip_wheel_accel_m_s2; 2];
+        let unloading = |v: f32, f: f32| EdgeInput { support_fraction: f, wheel_accel_up_m_s2: falling, ..rolling(v) };
+        let mut m = settle(0.2);
+        assert!(!m.reaching_down(), "standing on its wheels");
+        m.update(&cfg, &unloading(0.2, cfg.tip_support_fraction + 0.05), |_| false, PUSH_S, dt);
+        assert!(!m.reaching_down(), "a small unloading");
+        m.update(&cfg, &unloading(0.2, cfg.tip_support_fraction - 0.05), |_| false, PUSH_S, dt);
+        assert!(!m.reaching_down(), "a single period of it: a bump's jolt");
+        for _ in 0..((cfg.tip_confirm_s / dt) as usize + 1) {
+            m.update(&cfg, &unloading(0.2, cfg.tip_support_fraction - 0.05), |_| false, PUSH_S, dt);
+        }
+        assert!(m.reaching_down() && m.state() == Ground, "tipping over the corner, still on it");
+        // held for tip_hold_s though the reach loads the wheels again, then over
+        let loaded = rolling(0.2);
+        m.update(&cfg, &loaded, |_| false, PUSH_S, dt);
+        assert!(m.reaching_down(), "held");
+        for _ in 0..((cfg.tip_hold_s / dt) as usize + 1) {
+            m.update(&cfg, &loaded, |_| false, PUSH_S, dt);
+        }
+        assert!(!m.reaching_down(), "loaded again past tip_hold_s");
+        // one wheel dropping off a bump, the other not: no edge; nor while sitting down
+        let bump = [falling[0] - 2.0 * cfg.tip_wheel_accel_spread_m_s2, falling[1]];
+        m.update(&cfg, &EdgeInput { wheel_accel_up_m_s2: bump, ..unloading(0.2, 0.5) }, |_| false, PUSH_S, dt);
+        assert!(!m.reaching_down(), "a bump under one wheel");
+        m.update(&cfg, &EdgeInput { wheel_accel_up_m_s2: [0.0; 2], ..unloading(0.2, 0.5) }, |_| false, PUSH_S, dt);
+        assert!(!m.reaching_down(), "unloaded, the wheels not falling");
+        m.update(&cfg, &EdgeInput { lowering: true, ..unloading(0.2, 0.5) }, |_| false, PUSH_S, dt);
+        assert!(!m.reaching_down(), "sitting down");
+        // not at the push's speeds (the push is for those), not disabled (step_down_below 0), not in a jump
+        let mut creeping = settle(0.5 * cfg.tip_min_speed_m_s);
+        creeping.update(&cfg, &unloading(0.5 * cfg.tip_min_speed_m_s, 0.1), |_| false, PUSH_S, dt);
+        assert!(!creeping.reaching_down(), "standing or creeping: no edge");
+        let mut fast = settle(0.6);
+        fast.update(&cfg, &unloading(0.6, 0.1), |_| false, PUSH_S, dt);
+        assert!(!fast.reaching_down());
+        let mut off = settle(0.2);
+        off.update(&cfg, &EdgeInput { step_down_below_m_s: 0.0, ..unloading(0.2, 0.1) }, |_| false, PUSH_S, dt);
+        assert!(!off.reaching_down());
+        let mut jumping = settle(0.2);
+        jumping.update(&cfg, &EdgeInput { jumping: true, ..unloading(0.2, 0.1) }, |_| false, PUSH_S, dt);
+        assert!(!jumping.reaching_down());
     }
 
     #[test]
