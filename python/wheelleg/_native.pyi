@@ -301,6 +301,7 @@ class Controller:
         traction: bool = True,
         flight_pitch_hold: bool = True,
         one_wheel_odometry: bool = True,
+        flight_odometry: bool = True,
     ) -> Controller:
         """The default configuration, changed by knobs for robustness studies and
         the scenario suite's mutants (tests/sim/test_mutants.py); all default to
@@ -329,7 +330,9 @@ class Controller:
         torques uncapped by the floor's friction found from slipping wheels (traction.rs);
         ``flight_pitch_hold=False`` takes the jump flight's pitch hold out (no reaction-wheel
         torque, no leg swing against the pitch); ``one_wheel_odometry=False`` averages both
-        wheels' odometry when only one is on the ground. Non-finite or out-of-range
+        wheels' odometry when only one is on the ground; ``flight_odometry=False`` holds a jump's
+        flight at the thrust-start speed with the hips for the centre of mass (no take-off push
+        from the wheel torques, no leg swing about the centre of mass). Non-finite or out-of-range
         values raise ``ValueError``.
         """
     def step(self, sensors: SensorFrame, command: Command, dt: float) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float32]]:

@@ -64,7 +64,7 @@ def test_pose_matches_standing_keyframe(robot):
 
 
 def test_generated_robot_constants_are_the_parameter_files(robot):
-    """hip stop, standing leg length and motor peaks reach ROBOT (gains.rs) from params.toml."""
+    """hip stop, standing leg length, motor peaks and the wheel's inertias reach ROBOT (gains.rs) from params.toml."""
     from wheelleg import ROBOT
     from wheelleg import model as wm
 
@@ -74,11 +74,17 @@ def test_generated_robot_constants_are_the_parameter_files(robot):
     assert c.hip_peak_torque_nm == p["motor"]["hip"]["peak_torque_nm"]
     assert c.wheel_peak_torque_nm == p["motor"]["wheel"]["peak_torque_nm"]
     assert c.wheel_no_load_speed_rad_s == pytest.approx(p["motor"]["wheel"]["no_load_speed_rad_s"], rel=1e-8)
+    assert c.wheel_armature_kg_m2 == pytest.approx(p["motor"]["wheel"]["armature_kgm2"], rel=1e-8)
+    # flightodo (#17): the wheel's spin inertia is about its axle: between a ring's m r² and a third of it
+    r, m = p["geometry"]["wheel_radius_m"], p["wheel"]["mass_kg"]
+    assert 0.3 * m * r**2 < c.wheel_inertia_kg_m2 < m * r**2
     for key, value in (
         ("hip_stop_rad", c.hip_stop_rad),
         ("standing_l0_m", c.standing_l0_m),
         ("hip_torque_max_nm", c.hip_peak_torque_nm),
         ("wheel_torque_max_nm", c.wheel_peak_torque_nm),
         ("wheel_no_load_speed_rad_s", c.wheel_no_load_speed_rad_s),
+        ("wheel_inertia_kgm2", c.wheel_inertia_kg_m2),  # flightodo (#17)
+        ("wheel_armature_kgm2", c.wheel_armature_kg_m2),
     ):
         assert ROBOT[key] == pytest.approx(value, rel=1e-7), key

@@ -43,4 +43,10 @@ pub struct RobotParams {
     /// Wheel motor no-load speed at the wheel (rad/s): the command governor's
     /// speed bound; params.toml `[motor.wheel] no_load_speed_rad_s`.
     pub wheel_no_load_speed_rad_s: f32,
+    /// flightodo (#17): one wheel's inertia about its axle (kg·m²), the MJCF wheel
+    /// bodies': the thrust's floor push from the wheel torque (flight_odometry.rs).
+    pub wheel_inertia_kgm2: f32,
+    /// flightodo (#17): the wheel joint's armature, the motor's reflected rotor
+    /// inertia (kg·m²); params.toml `[motor.wheel] armature_kgm2`.
+    pub wheel_armature_kgm2: f32,
 }

@@ -254,7 +254,8 @@ impl PyController {
     #[new]
     #[pyo3(signature = (*, robot=None, gain_scale=1.0, roll_gain_scale=1.0, split_gain_scale=1.0, turn_compensation_scale=1.0,
         gravity_feedforward_scale=1.0, support_mass_scale=1.0, liftoff_n=None, velocity_process_var_scale=1.0,
-        attitude_aid=true, governor=true, sit_down=true, traction=true, flight_pitch_hold=true, one_wheel_odometry=true))]
+        attitude_aid=true, governor=true, sit_down=true, traction=true, flight_pitch_hold=true, one_wheel_odometry=true,
+        flight_odometry=true))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -273,6 +274,7 @@ impl PyController {
         traction: bool,
         flight_pitch_hold: bool,
         one_wheel_odometry: bool,
+        flight_odometry: bool,
     ) -> PyResult<Self> {
         // The robot's constants and gains: a robot folder's (run time), else the compiled-in ones.
         let mut cfg = match robot {
@@ -310,6 +312,7 @@ impl PyController {
         cfg.sitdown.enabled = sit_down;
         cfg.traction.enabled = traction; // bumps (#17): off, wheel torques beyond the floor's grip pass
         cfg.estimator.one_wheel_odometry = one_wheel_odometry; // drift2 (#17): off, the mean of both wheels
+        cfg.estimator.flight_odometry = flight_odometry; // flightodo (#17): off, the thrust-start speed held
         if !flight_pitch_hold {
             // drift2 (#17): off, a jump's flight neither spins the wheels nor swings the legs against the pitch
             cfg.jump.flight_pitch_kp_nm_rad = 0.0;

@@ -33,7 +33,7 @@ fn lqr_gain<'py>(py: Python<'py>, l0: f32, strict: bool) -> PyResult<Bound<'py, 
 }
 
 /// The robot constants as (name, value) pairs, in `ROBOT`'s order.
-fn robot_items(r: &RobotParams) -> [(&'static str, f32); 18] {
+fn robot_items(r: &RobotParams) -> [(&'static str, f32); 20] {
     let fb = r.five_bar;
     [
         ("l1_m", fb.l1_m),
@@ -54,6 +54,8 @@ fn robot_items(r: &RobotParams) -> [(&'static str, f32); 18] {
         ("hip_torque_max_nm", r.hip_torque_max_nm),
         ("wheel_torque_max_nm", r.wheel_torque_max_nm),
         ("wheel_no_load_speed_rad_s", r.wheel_no_load_speed_rad_s),
+        ("wheel_inertia_kgm2", r.wheel_inertia_kgm2),
+        ("wheel_armature_kgm2", r.wheel_armature_kgm2),
     ]
 }
 
@@ -92,6 +94,15 @@ fn positive(source: &str, d: &Bound<'_, PyAny>, key: &str) -> PyResult<f32> {
         Ok(v)
     } else {
         Err(bad(source, key, format!("must be > 0, got {v}")))
+    }
+}
+
+fn non_negative(source: &str, d: &Bound<'_, PyAny>, key: &str) -> PyResult<f32> {
+    let v = number(source, d, key)?;
+    if v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(bad(source, key, format!("must be >= 0, got {v}")))
     }
 }
 
@@ -146,6 +157,8 @@ fn robot_params(source: &str, r: &Bound<'_, PyAny>) -> PyResult<RobotParams> {
         hip_torque_max_nm: p("hip_torque_max_nm")?,
         wheel_torque_max_nm: p("wheel_torque_max_nm")?,
         wheel_no_load_speed_rad_s: p("wheel_no_load_speed_rad_s")?,
+        wheel_inertia_kgm2: p("wheel_inertia_kgm2")?,
+        wheel_armature_kgm2: non_negative(source, r, "wheel_armature_kgm2")?,
     })
 }
 

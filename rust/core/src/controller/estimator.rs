@@ -115,6 +115,11 @@ pub struct VelocityEstimatorConfig {
     /// the platform's face (0.13 s of contact); 0 and 0.3 hold it too hard and the
     /// robot falls back over (pitch −1.16 rad); 0.5-0.8 land it (0.036 s contact).
     pub slip_follow_cross_m_s: f32,
+    /// flightodo (#17): a jump's flight takes off at the thrust-start speed plus
+    /// the floor's push measured by the wheel torques, and the wheels' point
+    /// swings about the ballistic centre of mass (flight_odometry.rs); false:
+    /// the thrust-start speed, the hips taken for the centre of mass.
+    pub flight_odometry: bool,
 }
 
 impl Default for VelocityEstimatorConfig {
@@ -131,6 +136,7 @@ impl Default for VelocityEstimatorConfig {
             slip_follow_rearm_s: 0.5,
             slip_follow_settled_m_s: 0.05,
             slip_follow_cross_m_s: 0.5,
+            flight_odometry: true,
         }
     }
 }

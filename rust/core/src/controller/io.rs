@@ -172,6 +172,12 @@ impl MotorMap {
         self.q(m, &frame.motors.get(m).copied().unwrap_or_default()).1
     }
 
+    /// flightodo (#17): wheel `leg`'s measured torque, forward positive (N·m).
+    pub fn wheel_torque_nm(&self, frame: &SensorFrame, leg: usize) -> f32 {
+        let m = 4 + leg;
+        self.q(m, &frame.motors.get(m).copied().unwrap_or_default()).2
+    }
+
     /// Motor-frame commands from leg-frame torques: per leg (T1, T4) on
     /// (φ1, φ4) and the wheel torque (forward positive).
     pub fn to_motors(&self, hip_nm: [[f32; 2]; 2], wheel_nm: [f32; 2]) -> [f32; MOTORS] {

@@ -14,6 +14,7 @@ pub mod contact;
 pub mod edge;
 pub mod estimator;
 pub mod filters;
+pub mod flight_odometry; // flightodo (#17): the travel through a jump's thrust and flight
 pub mod governor;
 pub mod input_history; // dlqr hook: the delay-aware law's input history
 pub mod io;
@@ -170,6 +171,10 @@ pub struct Controller {
     prev_jump: bool,
     /// jump (#17): the crouch's lean and pitch, kept for the flight and landing (jump.rs).
     takeoff: jump::Takeoff,
+    /// flightodo (#17): the centre of mass's speed through a jump (flight_odometry.rs).
+    jump_odometry: flight_odometry::JumpOdometry,
+    /// flightodo (#17): the wheels' readings of the last estimate, for the thrust's start.
+    wheel_spins: [Option<flight_odometry::WheelSpin>; 2],
     /// Unplanned flight: rolling off an edge or a curb.
     edge: EdgeMachine,
     /// attitude aid: the known body acceleration for the next AHRS update (attitude_aid.rs)
@@ -226,6 +231,8 @@ impl Controller {
             jump_left_ground: false,
             prev_jump: false,
             takeoff: jump::Takeoff::default(),
+            jump_odometry: flight_odometry::JumpOdometry::default(),
+            wheel_spins: [None; 2],
             jump_home: jump_home::JumpHome::default(),
             load_balance: jump::LoadBalance::default(), // legstop (#17)
             edge: EdgeMachine::default(),
@@ -358,6 +365,7 @@ impl Controller {
         // In the air the wheels say nothing about the body: the estimate coasts
         // (jump #17: in a jump's flight, at the take-off speed, see jump::Takeoff).
         let jump_flight = airborne && self.jump.in_flight();
+        let jump_com_m_s = self.update_jump_odometry(frame, &legs, airborne, dt_s); // flightodo (#17)
         let odometry = if jump_flight {
             self.takeoff.speed_m_s
         } else if airborne {
@@ -374,7 +382,14 @@ impl Controller {
         // jump (#17): a jump's flight travels at the take-off speed (jump::Takeoff);
         // takeoff (#17): x is the wheels' point in the air too (the legs swing
         // 0.02-0.04 m forward of the hips between lift-off and touchdown).
-        self.x_m += (v_est - hip_rel) * dt_s;
+        // flightodo (#17): the centre of mass flies at it, the wheels swing about it;
+        // through the thrust too, where the estimate lags the legs' stroke (the centre
+        // of mass's speed from the floor's push, flight_odometry.rs).
+        let wheels_m_s = match jump_com_m_s {
+            Some(com_m_s) => flight_odometry::flight_wheel_speed_m_s(&self.cfg.robot, com_m_s, hip_rel),
+            None => v_est - hip_rel,
+        };
+        self.x_m += wheels_m_s * dt_s;
         // attitude aid (attitude_aid.rs): what the wheels say the body's acceleration is
         let aid = attitude_aid::AidInput {
             forward_accel_m_s2: self.velocity.wheel_accel_m_s2,
@@ -387,6 +402,44 @@ impl Controller {
         self.attitude_aid_m_s2 = attitude_aid::known_acceleration(&self.cfg.attitude_aid, &aid);
         self.update_edge(&att, &legs, airborne, v_est, dt_s);
         Estimate { att, legs, legs_ok, odometry_m_s: odometry, v_est_m_s: v_est, airborne }
+    }
+
+    /// flightodo (#17): the centre of mass's forward speed (m/s) through a jump's
+    /// thrust (from `update_jump`'s start) and flight (flight_odometry.rs);
+    /// at lift-off it is the take-off speed the flight holds. None outside them
+    /// or with `VelocityEstimatorConfig::flight_odometry` off.
+    fn update_jump_odometry(
+        &mut self,
+        frame: &SensorFrame,
+        legs: &[Option<LegState>; 2],
+        airborne: bool,
+        dt_s: f32,
+    ) -> Option<f32> {
+        let r = self.cfg.robot.wheel_radius_m;
+        let torques = [0, 1].map(|i| self.cfg.motors.wheel_torque_nm(frame, i));
+        self.wheel_spins = core::array::from_fn(|i| {
+            let l = legs.get(i).copied().flatten()?;
+            Some(flight_odometry::WheelSpin {
+                torque_nm: torques.get(i).copied().unwrap_or(0.0),
+                rel_rad_s: l.wheel_rel_rad_s,
+                world_rad_s: l.wheel_m_s / r,
+            })
+        });
+        let input = flight_odometry::JumpOdometryInput {
+            jumping: matches!(self.jump, JumpState::Thrust | JumpState::Retract | JumpState::Land),
+            flight: airborne && self.jump.in_flight(),
+        };
+        let was = self.jump_odometry.phase();
+        let com_m_s = self.jump_odometry.update(&self.cfg.robot, self.wheel_spins, input, dt_s)?;
+        if !self.cfg.estimator.flight_odometry {
+            return None;
+        }
+        if was == flight_odometry::OdometryPhase::Thrust
+            && self.jump_odometry.phase() == flight_odometry::OdometryPhase::Flight
+        {
+            self.takeoff.speed_m_s = com_m_s;
+        }
+        Some(com_m_s)
     }
 
     /// drift2 (#17): the hips' forward speed (m/s) from the one wheel on the ground
@@ -810,6 +863,7 @@ impl Controller {
                 self.takeoff.load_imbalance = self.load_balance.imbalance(); // legstop (#17)
                 let n = legs.iter().flatten().count().max(1) as f32;
                 self.takeoff.thrust_end_rad = legs.iter().flatten().map(|l| l.theta_rad + pitch_rad).sum::<f32>() / n;
+                self.jump_odometry.begin(self.wheel_spins, speed_m_s); // flightodo (#17)
             }
             if next == JumpState::Crouch && self.jump == JumpState::Idle {
                 self.jump_home.begin(self.x_ref_m); // takeoff (#17)
@@ -827,6 +881,7 @@ impl Controller {
         self.tip_time_s = 0.0;
         self.x_ref_m = self.x_m;
         self.takeoff = jump::Takeoff::default(); // jump (#17)
+        self.jump_odometry = flight_odometry::JumpOdometry::default(); // flightodo (#17)
         self.v_ref_m_s = 0.0;
         self.yaw_ref_rad = att.yaw_rad;
         self.pitch_ref_rad = att.pitch_rad;
