@@ -7,7 +7,7 @@ torque during the 80 ms stroke pushes the floor and the centre of mass left 0.05
 and the hips were taken for the centre of mass while the legs swing 31 % of the mass about it. Now
 the take-off speed adds the floor's push measured from the wheel torques by momentum, and the wheels
 swing about the ballistic centre of mass (rust/core/src/controller/flight_odometry.rs): 0.5 cm median,
-1.0 cm at the 90th percentile.
+0.9 cm at the 90th percentile.
 """
 
 from __future__ import annotations

@@ -863,7 +863,10 @@ impl Controller {
                 self.takeoff.load_imbalance = self.load_balance.imbalance(); // legstop (#17)
                 let n = legs.iter().flatten().count().max(1) as f32;
                 self.takeoff.thrust_end_rad = legs.iter().flatten().map(|l| l.theta_rad + pitch_rad).sum::<f32>() / n;
-                self.jump_odometry.begin(self.wheel_spins, speed_m_s); // flightodo (#17)
+                // flightodo (#17): the centre of mass's speed, the hips' less the legs' swing
+                let hip_rel = legs.iter().flatten().map(|l| l.hip_rel_m_s).sum::<f32>() / n;
+                let share = flight_odometry::swing_mass_share(&self.cfg.robot);
+                self.jump_odometry.begin(self.wheel_spins, speed_m_s - share * hip_rel);
             }
             if next == JumpState::Crouch && self.jump == JumpState::Idle {
                 self.jump_home.begin(self.x_ref_m); // takeoff (#17)
