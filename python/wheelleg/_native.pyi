@@ -302,6 +302,7 @@ class Controller:
         flight_pitch_hold: bool = True,
         one_wheel_odometry: bool = True,
         step_down: bool = True,
+        flight_odometry: bool = True,
     ) -> Controller:
         """The default configuration, changed by knobs for robustness studies and
         the scenario suite's mutants (tests/sim/test_mutants.py); all default to
@@ -332,7 +333,9 @@ class Controller:
         torque, no leg swing against the pitch); ``one_wheel_odometry=False`` averages both
         wheels' odometry when only one is on the ground; ``step_down=False`` lets a roll-off
         slower than the edge push's window fall as a fast one does (legs forward, no reach) and
-        the instantaneous speed decide the push. Non-finite or out-of-range
+        the instantaneous speed decide the push; ``flight_odometry=False`` holds a jump's
+        flight at the thrust-start speed with the hips for the centre of mass (no take-off push
+        from the wheel torques, no leg swing about the centre of mass). Non-finite or out-of-range
         values raise ``ValueError``.
         """
     def step(self, sensors: SensorFrame, command: Command, dt: float) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float32]]:
