@@ -321,7 +321,8 @@ def test_envelope_check_judges_what_the_controller_asked_for():
     with_env, without_env = _jump_log(True), _jump_log(False)
     assert _applied_beyond_envelope(with_env) == 0
     assert _applied_beyond_envelope(without_env) > 10
-    assert METRICS["envelope_violations"](with_env, 0.0, 1.8) > 10.0
+    # 8 samples since the thrust ends at the take-off speed the clearance needs (jump_height.rs; ~55 to the stop)
+    assert METRICS["envelope_violations"](with_env, 0.0, 1.8) > 0.0
     # and the jump really left the ground both times
     assert METRICS["flight_detected"](with_env, 1.0, 1.8) == 1.0
 

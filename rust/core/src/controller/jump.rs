@@ -311,6 +311,25 @@ pub struct JumpConfig {
     /// Time constant (s) of the support estimates' average (`LoadBalance`)
     /// over the standing and the crouch before a jump.
     pub load_balance_tau_s: f32,
+    // ---- jumpheight (#17): the thrust sized to the clearance asked (jump_height.rs) ----
+    /// The clearance under the wheels the jump is for (m): the 15 cm obstacles
+    /// of the seed, which s13/s14/s15 judge. 0 (or less) runs every thrust to
+    /// the legs' stop at the hips' limit (0.27 m on the reference robot).
+    pub clearance_m: f32,
+    /// What the thrust aims above `clearance_m` (m). The take-off speed comes
+    /// from the parameter file's masses and is read with the robot's latency,
+    /// while the thrust accelerates the body at ~60 m/s²: robots with latency
+    /// rise higher than aimed (~8 mm per ms, default campaign), so the margin
+    /// is sized on those the cut leaves least, light and of low latency
+    /// (robot 4: body ×0.86, 0.7 ms; 0.115 m at a 0.12 m aim, 0.154-0.174 m
+    /// at 0.165 m; s13 samples 0-31 cleared 0.154 m at least, 0.208 m median).
+    pub clearance_margin_m: f32,
+    /// The near leg's easing (`thrust_roll_gain`) also starts once the body
+    /// rises at this fraction (0-1) of the take-off speed (`jump_height`): a
+    /// thrust cut at the take-off speed ends near the stroke's middle, where
+    /// the easing began, and campaign robot 8 (CoM 1.8 cm to the left) landed
+    /// rolled 6.3 deg instead of 3.7 deg.
+    pub roll_share_speed_fraction: f32,
 }
 
 /// What the jump keeps from the settled crouch (at the thrust's start) for the
@@ -536,6 +555,9 @@ impl JumpConfig {
             thrust_roll_gain: 12.0,
             thrust_roll_min_share: 0.2,
             load_balance_tau_s: 0.3,
+            clearance_m: 0.15,
+            clearance_margin_m: 0.015,
+            roll_share_speed_fraction: 0.75,
         }
     }
 

@@ -18,6 +18,7 @@ pub mod governor;
 pub mod input_history; // dlqr hook: the delay-aware law's input history
 pub mod io;
 pub mod jump;
+pub mod jump_height; // jumpheight (#17): the thrust sized to the clearance asked
 pub mod jump_home; // takeoff (#17): the way back to the take-off point
 pub mod mode;
 pub mod sitdown;
@@ -748,7 +749,8 @@ impl Controller {
         let touched = self.contact_est.iter().any(|e| e.grounded);
         let l0 = legs.iter().flatten().map(|l| 0.5 * l.pose.l0_m).sum::<f32>();
         let t = self.jump_time_s;
-        // legstop (#17): the load on each wheel standing and crouching, for the thrust's roll share
+        let rising = legs.map(|l| l.map(|l| (l.pose.l0_m, l.dl0_m_s, l.theta_rad))); // jumpheight (#17)
+                                                                                     // legstop (#17): the load on each wheel standing and crouching, for the thrust's roll share
         if grounded && matches!(self.jump, JumpState::Idle | JumpState::Crouch) {
             let support_n = self.contact_est.map(|e| e.support_n);
             self.load_balance.update(support_n, dt_s, jc.load_balance_tau_s);
@@ -782,6 +784,10 @@ impl Controller {
                     Some(if upright { JumpEvent::Crouched } else { JumpEvent::Abort })
                 }
                 JumpState::Thrust if l0 >= jc.thrust_end_l0_m || t > jc.thrust_timeout_s => Some(JumpEvent::Extended),
+                // jumpheight (#17): or once the body rises as fast as the clearance asked needs
+                JumpState::Thrust if jump_height::fast_enough(&jc, &self.cfg.robot, &rising) => {
+                    Some(JumpEvent::Extended)
+                }
                 // Touchdown counts once the wheels were seen in the air; a jump
                 // that never left the ground ends after a while in Land.
                 // The retraction itself fools the support estimate for a moment
@@ -1166,7 +1172,9 @@ impl Controller {
                 .get(1 - index.min(1))
                 .map_or(1.0, |other| cfg.jump.thrust_sync(l.pose.l0_m - other.pose.l0_m, l.dl0_m_s - other.dl0_m_s));
             // legstop (#17): the stroke's second half by the crouch's load (JumpConfig::roll_share)
-            let share = cfg.jump.roll_share(index, l.pose.l0_m, self.takeoff.load_imbalance).unwrap_or(sync);
+            // jumpheight (#17): ... or from late in a thrust that the take-off speed ends (jump_height.rs)
+            let stroke_l0 = jump_height::roll_share_l0_m(&cfg.jump, &cfg.robot, l.pose.l0_m, l.dl0_m_s, l.theta_rad);
+            let share = cfg.jump.roll_share(index, stroke_l0, self.takeoff.load_imbalance).unwrap_or(sync);
             (share * f, share * tp)
         } else {
             (0.0, 0.0)
