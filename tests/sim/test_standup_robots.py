@@ -20,13 +20,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import mujoco
 import numpy as np
 import pytest
 
 from wheelleg import model as wm
 from wheelleg.campaign import load_campaign, make_run
 from wheelleg.sim import run_scenario
+from wheelleg.sim.rise_bound import lying_lean
 
 BALANCE = 2  # Mode::Balance.code() (rust/core/src/controller/mode.rs)
 
@@ -113,26 +113,10 @@ def test_a_heavy_rear_loaded_campaign_robot_rises_without_turning_past_upright(s
 
 
 def _lying_lean(hip_rad: float, hip_e_rad: float) -> tuple[float, float]:
-    """The nominal robot on its rear bumper with both legs' hips held (rad off the stop), wheels free, on a floor
-    that does not let it slide: (d/h, the wheels' share of the weight), d the CoM's distance behind the wheels'
-    contact and h its height — the floor friction a rise from there needs."""
-    m = wm.load("scene.xml")
-    m.geom_friction[:, 0] = 2.0
-    d = mujoco.MjData(m)
-    robot = wm.Robot(m)
-    robot.reset(d, "lying")
-    for _ in range(int(1.0 / m.opt.timestep)):
-        for side in wm.SIDES:
-            for joint, q in (("hip_a", hip_rad), ("hip_e", hip_e_rad)):
-                name = f"{side}_{joint}"
-                err = q - robot.joint_pos_rad(d, name)
-                robot.set_ctrl(d, name, float(np.clip(60.0 * err - 2.0 * robot.joint_vel_rad_s(d, name), -12.0, 12.0)))
-            robot.set_ctrl(d, f"{side}_wheel", 0.0)
-        mujoco.mj_step(m, d)
-    com = d.subtree_com[m.body("base").id]
-    wheel_x = np.mean([d.xpos[m.body(f"{side}_wheel").id][0] for side in wm.SIDES])
-    share = sum(robot.wheel_normal_force_n(d, side) for side in wm.SIDES) / (m.body_subtreemass[m.body("base").id] * 9.81)
-    return float((wheel_x - com[0]) / com[2]), float(share)
+    """The nominal robot on its rear bumper with both legs' hips held (rad off the stop): (d/h, the wheels'
+    share of the weight), the package's statics (wheelleg.sim.rise_bound)."""
+    lean = lying_lean(wm.load("scene.xml"), hip_rad, hip_e_rad)
+    return lean.d_over_h, lean.wheel_weight_share
 
 
 def test_no_pose_on_the_rear_bumper_needs_less_floor_friction_than_lying():

@@ -20,6 +20,7 @@ import numpy as np
 from wheelleg.campaign.results import CAMPAIGN_FILE, ResultsDir
 from wheelleg.campaign.runner import rerun_command
 from wheelleg.campaign.stats import Separation, separation, stratified_separation, wilson_interval
+from wheelleg.sim.scenario import RISE_MARGIN_METRIC
 
 REPORT_FILE = "report.md"
 #: Disturbance figures ranked with the sampled parameters.
@@ -107,7 +108,30 @@ def _rates(rows: list[dict], folder: Path) -> list[str]:
         out.append(f"| {name} | {len(rs)} | {c['pass']} | {c['fail']} | {c['error']} | {_rate_cells(c['pass'], len(rs))} | {kf or ''} |")
     out += ["", "![success rate per scenario](success_rate.png)", ""]
     _plot_rates(by, folder / "success_rate.png")
-    return out
+    return out + _beyond_floor(rows)
+
+
+def _rise_margin(row: dict) -> float | None:
+    """The run's recorded floor μ − d/h lying (wheelleg.sim.rise_bound), None where it was not measured."""
+    return next((f["value"] for f in row["figures"] or [] if f["metric"] == RISE_MARGIN_METRIC), None)
+
+
+def _beyond_floor(rows: list[dict]) -> list[str]:
+    """The runs whose floor cannot raise their robot, counted apart: their stand-up criteria were recorded."""
+    measured = [(r, m) for r in rows if (m := _rise_margin(r)) is not None]
+    if not measured:
+        return []
+    beyond = [r for r, m in measured if m < 0.0]
+    by = Counter(r["scenario"] for r in beyond)
+    cells = "; ".join(f"{name} {k} of {sum(r['scenario'] == name for r, _ in measured)}" for name, k in sorted(by.items()))
+    samples = ", ".join(str(r["sample"]) for r in beyond)
+    return [
+        f"**Beyond the floor's friction: {len(beyond)}** of the {len(measured)} runs that measured their rise bound "
+        "(floor μ below d/h of the robot lying on its rear bumper, `rise_friction_margin` < 0: the wheels' friction "
+        'cannot turn it up; the criteria marked `below_rise_bound = "recorded"` are recorded, not judged, there)'
+        + (f": {cells} (samples {samples})." if beyond else "."),
+        "",
+    ]
 
 
 def _criteria(rows: list[dict]) -> list[str]:

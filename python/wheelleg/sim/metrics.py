@@ -760,3 +760,16 @@ def max_winding_rise_c(log: Log, t0_s: float, t1_s: float) -> float:
     w = _rows(log, t0_s, t1_s)
     temp = _plant_columns(log, w, ("plant_hip_temperature_c", "plant_wheel_temperature_c"), "max_winding_rise_c")
     return float(np.nanmax(temp - temp[:1]))
+
+
+# -- the run's floor --------------------------------------------------------------------------
+@metric("1")
+def rise_friction_margin(log: Log, t0_s: float, t1_s: float) -> float:
+    """The run's floor μ minus d/h of its robot lying on the rear bumper (wheelleg.sim.rise_bound): < 0, the
+    floor's friction cannot turn the robot up (a property of the run, not of the window)."""
+    if "rise_friction_margin" not in log.meta:
+        raise MetricError("rise_friction_margin: the run did not measure its rise bound (log.meta has no rise_friction_margin)")
+    margin = log.meta["rise_friction_margin"]
+    if not isinstance(margin, (int, float)):
+        raise MetricError(f"rise_friction_margin: log.meta holds {margin!r}, not a number")
+    return float(margin)

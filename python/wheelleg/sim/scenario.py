@@ -96,6 +96,10 @@ File format (SI units; every key not listed here is an error)::
                                                      # undisturbed robot (drift at rest, a steady speed)
                                                      # that a campaign's random pushes make meaningless
                                                      # is recorded, not judged, on a pushed run
+    below_rise_bound = "recorded"                    # optional ("judged" default): a stand-up criterion that
+                                                     # is recorded, not judged, on a run whose floor μ is
+                                                     # below its robot's rise bound d/h lying
+                                                     # (wheelleg.sim.rise_bound: physics forbids the rise)
 
     [[figure]]                                       # measured and reported, not judged
     metric = "settle_time_s"                         # label, window_s, params as for criteria
@@ -125,6 +129,7 @@ from wheelleg.sim.metrics import METRICS, MetricError
 from wheelleg.sim.plant import ATTITUDE_SOURCES, BUS_MODES, CAN_BUSES, MOTOR_JOINTS
 from wheelleg.sim.plant_model import DEFAULT_PRESET, PRESETS, PlantModel, PlantModelError, check_model_value
 from wheelleg.sim.plant_model import RULES as MODEL_RULES
+from wheelleg.sim.rise_bound import rise_friction_margin
 from wheelleg.sim.simulation import (
     BOOL_FIELDS,
     COMMAND_FIELDS,
@@ -183,6 +188,10 @@ class Disturbance:
 
 #: What a campaign run with random pushes does with a criterion (Check.when_pushed).
 WHEN_PUSHED = ("judged", "recorded")
+#: What a run whose floor is below the robot's rise bound does with a criterion (Check.below_rise_bound).
+BELOW_RISE_BOUND = ("judged", "recorded")
+#: The figure every scenario with a `below_rise_bound` criterion records (the run's floor μ − d/h lying).
+RISE_MARGIN_METRIC = "rise_friction_margin"
 
 
 @dataclass(frozen=True)
@@ -199,10 +208,12 @@ class Check:
     loose_because: str | None = None
     #: "judged" or "recorded": what a campaign run with random pushes does with this criterion
     when_pushed: str = "judged"
+    #: "judged" or "recorded": what a run whose floor μ is below the robot's rise bound does with it
+    below_rise_bound: str = "judged"
 
     def recorded(self) -> Check:
         """This criterion as a recorded (unjudged) figure."""
-        return dataclasses.replace(self, op=None, threshold=None, when_pushed="judged")
+        return dataclasses.replace(self, op=None, threshold=None, when_pushed="judged", below_rise_bound="judged")
 
 
 @dataclass(frozen=True)
@@ -629,7 +640,9 @@ def _disturbance(ck: _Checker, t: dict, where: str, duration_s: float, bodies: s
 
 def _check(ck: _Checker, t: dict, where: str, duration_s: float, judged: bool) -> Check:
     required = {"metric", "op", "threshold"} if judged else {"metric"}
-    ck.keys(t, where, required, {"window_s", "params", "label"} | ({"loose_because", "when_pushed"} if judged else set()))
+    ck.keys(
+        t, where, required, {"window_s", "params", "label"} | ({"loose_because", "when_pushed", "below_rise_bound"} if judged else set())
+    )
     name = t["metric"]
     if name not in METRICS:
         raise ck.fail(f"{where}metric", f"unknown metric; known: {', '.join(sorted(METRICS))}", name)
@@ -669,7 +682,10 @@ def _check(ck: _Checker, t: dict, where: str, duration_s: float, judged: bool) -
     when_pushed = ck.string(t.get("when_pushed", "judged"), f"{where}when_pushed")
     if when_pushed not in WHEN_PUSHED:
         raise ck.fail(f"{where}when_pushed", f"must be one of {', '.join(WHEN_PUSHED)}", when_pushed)
-    return Check(name, (t0, t1), dict(params), label, op, threshold, loose, when_pushed)
+    below = ck.string(t.get("below_rise_bound", "judged"), f"{where}below_rise_bound")
+    if below not in BELOW_RISE_BOUND:
+        raise ck.fail(f"{where}below_rise_bound", f"must be one of {', '.join(BELOW_RISE_BOUND)}", below)
+    return Check(name, (t0, t1), dict(params), label, op, threshold, loose, when_pushed, below)
 
 
 def scenario_paths() -> list[Path]:
@@ -804,11 +820,27 @@ def run_scenario(
     advance_to(end)
     log = Log.concat(logs)
     log.meta["scenario"] = sc.name
+    # the floor's rise bound (wheelleg.sim.rise_bound), where the scenario asks for it
+    if any(c.metric == RISE_MARGIN_METRIC for c in sc.criteria + sc.figures) or any(c.below_rise_bound == "recorded" for c in sc.criteria):
+        margin = rise_friction_margin(sim.model)
+        log.meta[RISE_MARGIN_METRIC] = margin
+        sc = beyond_rise_bound(sc, margin)
     if sc.robot is not None:
         log.meta["robot"] = json.dumps(sc.robot.to_dict())  # the variant, so a video shows the robot that ran
     result = evaluate(sc, log, seed)
     result.wall_time_s = time.perf_counter() - wall0
     return result
+
+
+def beyond_rise_bound(sc: Scenario, margin: float) -> Scenario:
+    """`sc` as judged on a floor `margin` (μ − d/h) from its robot's rise bound: below it (margin < 0), the
+    criteria marked below_rise_bound = "recorded" become recorded figures."""
+    if margin >= 0.0:
+        return sc
+    recorded = tuple(c.recorded() for c in sc.criteria if c.below_rise_bound == "recorded")
+    return dataclasses.replace(
+        sc, criteria=tuple(c for c in sc.criteria if c.below_rise_bound != "recorded"), figures=sc.figures + recorded
+    )
 
 
 def scenario_simulation(sc: Scenario, seed: int = 0, controller: Any = None, robot_dir: Any = None) -> Simulation:
