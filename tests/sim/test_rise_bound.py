@@ -25,6 +25,9 @@ ROOT = Path(__file__).resolve().parents[2]
 STAND_UP = "s01_stand_up"
 
 
+GAVE_UP = "stand-up ended (stood or gave up)"
+
+
 def _stand_up_labels() -> set[str]:
     return {c.label for c in load_scenario(STAND_UP).criteria if c.below_rise_bound == "recorded"}
 
@@ -38,6 +41,7 @@ def test_s01_marks_its_stand_up_criteria_and_keeps_the_false_positives_judged():
     labels = _stand_up_labels()
     assert {"balanced within 1.5 s", "standing from 1.5 s on", "pitch overshoot"} <= labels
     assert "off-ground false positives" not in labels
+    assert {c.label for c in load_scenario(STAND_UP).criteria if c.below_rise_bound == "only"} == {GAVE_UP}
 
 
 def test_a_robot_on_a_floor_below_its_rise_bound_is_recorded_not_judged():
@@ -53,6 +57,8 @@ def test_a_robot_on_a_floor_below_its_rise_bound_is_recorded_not_judged():
         assert by_label[label].passed is None, f"{label}: judged on a floor below the rise bound"
     assert by_label["standing from 1.5 s on"].value, "the robot rose on a floor below its rise bound: the bound is wrong"
     assert by_label["off-ground false positives"].passed is not None
+    # judged instead: the stand-up gave up (Fallen, torques off) rather than spin the wheels on
+    assert by_label[GAVE_UP].passed is True and by_label[GAVE_UP].value <= 4.5
     assert result.passed
 
 
@@ -62,12 +68,14 @@ def test_a_robot_on_a_floor_above_its_rise_bound_stays_judged():
     assert margin.value > 0
     judged = {f.label for f in result.criteria}
     assert _stand_up_labels() <= judged
+    assert GAVE_UP not in judged and any(f.label == GAVE_UP and f.passed is None for f in result.figures)
     assert result.passed, result.report()
 
 
 def test_beyond_rise_bound_moves_only_the_marked_criteria():
     sc = load_scenario(STAND_UP)
-    assert beyond_rise_bound(sc, 0.01) == sc
+    above = beyond_rise_bound(sc, 0.01)
+    assert {c.label for c in above.criteria} == {c.label for c in sc.criteria} - {GAVE_UP}
     below = beyond_rise_bound(sc, -0.01)
     assert {c.label for c in below.criteria} == {c.label for c in sc.criteria} - _stand_up_labels()
     assert {c.label for c in below.figures if c.op is None} >= _stand_up_labels()

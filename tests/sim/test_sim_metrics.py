@@ -160,6 +160,15 @@ def test_mode_reach_time():
         m("mode_reach_time_s", log, mode="Dancing")
 
 
+def test_standup_end_time_counts_a_give_up_and_a_stand_but_not_a_stand_up_still_driving():
+    stood = synthetic_log(T, tel_mode=np.where(T < 0.6, 1.0, 2.0).astype(np.float32))
+    gave_up = synthetic_log(T, tel_mode=np.where(T < 0.7, 1.0, 3.0).astype(np.float32))
+    driving = synthetic_log(T, tel_mode=np.ones_like(T, dtype=np.float32))
+    assert m("standup_end_time_s", stood) == pytest.approx(0.6, abs=0.002)
+    assert m("standup_end_time_s", gave_up) == pytest.approx(0.7, abs=0.002)
+    assert m("standup_end_time_s", driving) == math.inf
+
+
 def _contact_log(truth_left: np.ndarray, grounded_left: np.ndarray, support_left: np.ndarray | None = None):
     """Left wheel as given, right wheel loaded and detected on the ground throughout."""
     truth = np.stack([truth_left, np.full(N, 20.0)], axis=1)

@@ -361,6 +361,16 @@ def mode_reach_time_s(log: Log, t0_s: float, t1_s: float, mode: str = "Balance")
     return math.inf if hit.size == 0 else float(log.time_s[w][hit[0]] - t0_s)
 
 
+@metric("s")
+def standup_end_time_s(log: Log, t0_s: float, t1_s: float) -> float:
+    """Time from t0 until the stand-up has ended either way: the controller reports Balance (it stood) or
+    Fallen (it gave up: torques off); inf if it is still driving the motors at t1."""
+    w = _rows(log, t0_s, t1_s)
+    mode = np.round(_telemetry(log, "mode")[w])
+    hit = np.flatnonzero((mode == MODE_CODES["Balance"]) | (mode == MODE_CODES["Fallen"]))
+    return math.inf if hit.size == 0 else float(log.time_s[w][hit[0]] - t0_s)
+
+
 # -- model health -----------------------------------------------------------------------------
 @metric("m")
 def max_loop_gap_m(log: Log, t0_s: float, t1_s: float) -> float:

@@ -99,7 +99,9 @@ File format (SI units; every key not listed here is an error)::
     below_rise_bound = "recorded"                    # optional ("judged" default): a stand-up criterion that
                                                      # is recorded, not judged, on a run whose floor μ is
                                                      # below its robot's rise bound d/h lying
-                                                     # (wheelleg.sim.rise_bound: physics forbids the rise)
+                                                     # (wheelleg.sim.rise_bound: physics forbids the rise);
+                                                     # "only": judged on such a run only (how the
+                                                     # stand-up gives up), recorded on the others
 
     [[figure]]                                       # measured and reported, not judged
     metric = "settle_time_s"                         # label, window_s, params as for criteria
@@ -189,7 +191,7 @@ class Disturbance:
 #: What a campaign run with random pushes does with a criterion (Check.when_pushed).
 WHEN_PUSHED = ("judged", "recorded")
 #: What a run whose floor is below the robot's rise bound does with a criterion (Check.below_rise_bound).
-BELOW_RISE_BOUND = ("judged", "recorded")
+BELOW_RISE_BOUND = ("judged", "recorded", "only")
 #: The figure every scenario with a `below_rise_bound` criterion records (the run's floor μ − d/h lying).
 RISE_MARGIN_METRIC = "rise_friction_margin"
 
@@ -821,7 +823,7 @@ def run_scenario(
     log = Log.concat(logs)
     log.meta["scenario"] = sc.name
     # the floor's rise bound (wheelleg.sim.rise_bound), where the scenario asks for it
-    if any(c.metric == RISE_MARGIN_METRIC for c in sc.criteria + sc.figures) or any(c.below_rise_bound == "recorded" for c in sc.criteria):
+    if any(c.metric == RISE_MARGIN_METRIC for c in sc.criteria + sc.figures) or any(c.below_rise_bound != "judged" for c in sc.criteria):
         margin = rise_friction_margin(sim.model)
         log.meta[RISE_MARGIN_METRIC] = margin
         sc = beyond_rise_bound(sc, margin)
@@ -834,13 +836,12 @@ def run_scenario(
 
 def beyond_rise_bound(sc: Scenario, margin: float) -> Scenario:
     """`sc` as judged on a floor `margin` (μ − d/h) from its robot's rise bound: below it (margin < 0), the
-    criteria marked below_rise_bound = "recorded" become recorded figures."""
-    if margin >= 0.0:
+    criteria marked below_rise_bound = "recorded" become recorded figures; at or above it, those marked "only"."""
+    unjudged = "recorded" if margin < 0.0 else "only"
+    recorded = tuple(c.recorded() for c in sc.criteria if c.below_rise_bound == unjudged)
+    if not recorded:
         return sc
-    recorded = tuple(c.recorded() for c in sc.criteria if c.below_rise_bound == "recorded")
-    return dataclasses.replace(
-        sc, criteria=tuple(c for c in sc.criteria if c.below_rise_bound != "recorded"), figures=sc.figures + recorded
-    )
+    return dataclasses.replace(sc, criteria=tuple(c for c in sc.criteria if c.below_rise_bound != unjudged), figures=sc.figures + recorded)
 
 
 def scenario_simulation(sc: Scenario, seed: int = 0, controller: Any = None, robot_dir: Any = None) -> Simulation:
