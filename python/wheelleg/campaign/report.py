@@ -128,8 +128,8 @@ def _beyond_floor(rows: list[dict]) -> list[str]:
     return [
         f"**Beyond the floor's friction: {len(beyond)}** of the {len(measured)} runs that measured their rise bound "
         "(floor μ below d/h of the robot lying on its rear bumper, `rise_friction_margin` < 0: the wheels' friction "
-        'cannot turn it up; the criteria marked `below_rise_bound = "recorded"` are recorded, not judged, there)'
-        + (f": {cells} (samples {samples})." if beyond else "."),
+        'cannot turn it up; the criteria marked `below_rise_bound = "recorded"` are recorded, not judged, there, and those '
+        'marked `below_rise_bound = "only"` are judged there alone)' + (f": {cells} (samples {samples})." if beyond else "."),
         "",
     ]
 
