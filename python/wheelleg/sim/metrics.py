@@ -361,6 +361,16 @@ def mode_reach_time_s(log: Log, t0_s: float, t1_s: float, mode: str = "Balance")
     return math.inf if hit.size == 0 else float(log.time_s[w][hit[0]] - t0_s)
 
 
+@metric("s")
+def standup_end_time_s(log: Log, t0_s: float, t1_s: float) -> float:
+    """Time from t0 until the stand-up has ended either way: the controller reports Balance (it stood) or
+    Fallen (it gave up: torques off); inf if it is still driving the motors at t1."""
+    w = _rows(log, t0_s, t1_s)
+    mode = np.round(_telemetry(log, "mode")[w])
+    hit = np.flatnonzero((mode == MODE_CODES["Balance"]) | (mode == MODE_CODES["Fallen"]))
+    return math.inf if hit.size == 0 else float(log.time_s[w][hit[0]] - t0_s)
+
+
 # -- model health -----------------------------------------------------------------------------
 @metric("m")
 def max_loop_gap_m(log: Log, t0_s: float, t1_s: float) -> float:
@@ -760,3 +770,16 @@ def max_winding_rise_c(log: Log, t0_s: float, t1_s: float) -> float:
     w = _rows(log, t0_s, t1_s)
     temp = _plant_columns(log, w, ("plant_hip_temperature_c", "plant_wheel_temperature_c"), "max_winding_rise_c")
     return float(np.nanmax(temp - temp[:1]))
+
+
+# -- the run's floor --------------------------------------------------------------------------
+@metric("1")
+def rise_friction_margin(log: Log, t0_s: float, t1_s: float) -> float:
+    """The run's floor μ minus d/h of its robot lying on the rear bumper (wheelleg.sim.rise_bound): < 0, the
+    floor's friction cannot turn the robot up (a property of the run, not of the window)."""
+    if "rise_friction_margin" not in log.meta:
+        raise MetricError("rise_friction_margin: the run did not measure its rise bound (log.meta has no rise_friction_margin)")
+    margin = log.meta["rise_friction_margin"]
+    if not isinstance(margin, (int, float)):
+        raise MetricError(f"rise_friction_margin: log.meta holds {margin!r}, not a number")
+    return float(margin)
