@@ -70,6 +70,7 @@ def robot_values(robot, leg_at_wheel_kg: float) -> dict[str, float]:
         "hip_torque_max_nm": robot.hip_peak_torque_nm,
         "wheel_torque_max_nm": robot.wheel_peak_torque_nm,
         "wheel_no_load_speed_rad_s": robot.wheel_no_load_speed_rad_s,
+        "hip_inertia_kgm2": robot.hip_inertia_kg_m2,
     }
 
 

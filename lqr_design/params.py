@@ -39,6 +39,7 @@ class RobotConstants:
     wheel_inertia_kg_m2: float  # one wheel about its axle
     wheel_armature_kg_m2: float
     hip_armature_kg_m2: float  # one hip joint
+    hip_inertia_kg_m2: float  # one hip: its armature and the links it swings (see _hip_inertia)
     wheel_damping_nm_s: float
     hip_damping_nm_s: float
     thigh_stop_rad: float  # a at hip qpos 0
@@ -251,6 +252,7 @@ class MjcfRobot:
             wheel_inertia_kg_m2=float(i_w[1, 1]),
             wheel_armature_kg_m2=float(m.dof_armature[m.jnt_dofadr[wj]]),
             hip_armature_kg_m2=float(m.dof_armature[m.jnt_dofadr[hip]]),
+            hip_inertia_kg_m2=self._hip_inertia(side, float(l1), float(m.dof_armature[m.jnt_dofadr[hip]])),
             wheel_damping_nm_s=float(m.dof_damping[m.jnt_dofadr[wj]]),
             hip_damping_nm_s=float(m.dof_damping[m.jnt_dofadr[hip]]),
             thigh_stop_rad=float(a_lo),
@@ -262,6 +264,17 @@ class MjcfRobot:
             wheel_peak_torque_nm=self._peak_torque(("wheel",)),
             wheel_no_load_speed_rad_s=self._numeric_value("wheel_no_load_speed_rad_s"),
         )
+
+    def _hip_inertia(self, side: str, l1_m: float, armature_kg_m2: float) -> float:
+        """What one hip motor turns besides the leg's load (kg·m²): its rotor, the thigh
+        (a rod about its hip end) and half the shank's mass at the knee. The support
+        estimate takes a take-off's hip acceleration times this out (liftoff3, #17)."""
+        m = self.model
+        # the front shank's body: the rear one also carries the wheel motor at the axle,
+        # which the estimate's wheel mass holds
+        thigh = float(m.body_mass[_id(m, mujoco.mjtObj.mjOBJ_BODY, f"{side}_thigh_a")])
+        shank = float(m.body_mass[_id(m, mujoco.mjtObj.mjOBJ_BODY, f"{side}_shank_d")])
+        return armature_kg_m2 + (thigh / 3.0 + shank / 2.0) * l1_m**2
 
     def _numeric_value(self, name: str) -> float:
         """A <custom><numeric> constant with nothing in the model to check it against."""

@@ -188,7 +188,7 @@ GAIN_PERIOD_S: float
 ROBOT: dict[str, float]
 """Robot constants read from the MJCF: l1_m..l5_m, wheel_radius_m, half_track_m,
 body_mass_kg, leg_mass_kg, wheel_mass_kg, leg_mass_at_wheel_kg, total_mass_kg, gravity_m_s2,
-hip_stop_rad, standing_l0_m, hip_torque_max_nm, wheel_torque_max_nm."""
+hip_stop_rad, standing_l0_m, hip_torque_max_nm, wheel_torque_max_nm, hip_inertia_kgm2."""
 ROBOT_DATA_FILE: str
 """Name of a robot folder's data file (``robot.json``): the gains and robot constants
 ``python -m lqr_design --data`` writes and ``Controller(robot=DIR)`` loads."""

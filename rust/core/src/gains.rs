@@ -64,4 +64,5 @@ pub const ROBOT: RobotParams = RobotParams {
     hip_torque_max_nm: 12.0,
     wheel_torque_max_nm: 6.0,
     wheel_no_load_speed_rad_s: 50.474922,
+    hip_inertia_kgm2: 0.0021175763,
 };

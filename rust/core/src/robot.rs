@@ -43,4 +43,8 @@ pub struct RobotParams {
     /// Wheel motor no-load speed at the wheel (rad/s): the command governor's
     /// speed bound; params.toml `[motor.wheel] no_load_speed_rad_s`.
     pub wheel_no_load_speed_rad_s: f32,
+    /// What one hip motor turns besides the leg's load (kg·m²): its rotor
+    /// (`[motor.hip] armature_kgm2`), the thigh as a rod about the hip and half the
+    /// shank's mass at the knee (lqr_design's `_hip_inertia`).
+    pub hip_inertia_kgm2: f32,
 }

@@ -33,7 +33,7 @@ fn lqr_gain<'py>(py: Python<'py>, l0: f32, strict: bool) -> PyResult<Bound<'py, 
 }
 
 /// The robot constants as (name, value) pairs, in `ROBOT`'s order.
-fn robot_items(r: &RobotParams) -> [(&'static str, f32); 18] {
+fn robot_items(r: &RobotParams) -> [(&'static str, f32); 19] {
     let fb = r.five_bar;
     [
         ("l1_m", fb.l1_m),
@@ -53,6 +53,7 @@ fn robot_items(r: &RobotParams) -> [(&'static str, f32); 18] {
         ("standing_l0_m", r.standing_l0_m),
         ("hip_torque_max_nm", r.hip_torque_max_nm),
         ("wheel_torque_max_nm", r.wheel_torque_max_nm),
+        ("hip_inertia_kgm2", r.hip_inertia_kgm2),
         ("wheel_no_load_speed_rad_s", r.wheel_no_load_speed_rad_s),
     ]
 }
@@ -146,6 +147,7 @@ fn robot_params(source: &str, r: &Bound<'_, PyAny>) -> PyResult<RobotParams> {
         hip_torque_max_nm: p("hip_torque_max_nm")?,
         wheel_torque_max_nm: p("wheel_torque_max_nm")?,
         wheel_no_load_speed_rad_s: p("wheel_no_load_speed_rad_s")?,
+        hip_inertia_kgm2: p("hip_inertia_kgm2")?,
     })
 }
 

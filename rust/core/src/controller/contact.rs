@@ -199,6 +199,15 @@ pub struct ContactInput {
     /// A jump has landed and the robot settles (its Recover and Cooldown):
     /// `recover_liftoff_n` applies.
     pub after_landing: bool,
+    // liftoff3 (#17): the hips' own inertia in a take-off
+    /// Hip speeds (φ̇1, φ̇4) (rad/s).
+    pub dphi_rad_s: (f32, f32),
+    /// The virtual leg force and torque (N, N·m) that 1 N·m at hip 1 alone and at
+    /// hip 4 alone adds to the measured ones (the inverse VMC's columns).
+    pub hip_unit: [(f32, f32); 2],
+    /// Rotational inertia each hip motor turns besides the leg's load (kg·m²):
+    /// its rotor (armature) and the links it swings (`RobotParams::hip_inertia_kgm2`).
+    pub hip_inertia_kgm2: f32,
 }
 
 /// One leg's contact estimate.
@@ -319,6 +328,9 @@ pub struct LegContact {
     watching: bool,
     /// The hips' friction, fitted in free fall.
     friction: HipFriction,
+    /// liftoff3 (#17): last period's hip speeds and their filtered derivatives (rad/s, rad/s²).
+    prev_dphi: (f32, f32),
+    ddphi: [LowPass; 2],
 }
 
 impl Default for LegContact {
@@ -340,6 +352,8 @@ impl Default for LegContact {
             prev_hip_rise_m_s: 0.0,
             watching: false,
             friction: HipFriction::default(),
+            prev_dphi: (0.0, 0.0),
+            ddphi: [LowPass::default(); 2],
         }
     }
 }
@@ -378,6 +392,7 @@ impl LegContact {
         if !self.primed {
             self.prev_dl0 = x.dl0_m_s;
             self.prev_dtheta = x.dtheta_rad_s;
+            self.prev_dphi = x.dphi_rad_s;
             self.primed = true;
         }
         let ddl0 = self.ddl0.update((x.dl0_m_s - self.prev_dl0) / dt_s, cfg.accel_tau_s, dt_s);
@@ -408,6 +423,9 @@ impl LegContact {
             self.friction.fit(cfg, friction_gain, ddl0, raw, dt_s);
         }
         let raw = raw - self.friction.friction_nm() * friction_gain;
+        // liftoff3 (#17): in a take-off, what accelerates the hips' own rotors and links
+        let inertia_n = self.hip_inertia_support_n(cfg, x, (s, c), l0, dt_s);
+        let raw = if x.takeoff_expected { raw - inertia_n } else { raw };
         let raw = if raw.is_finite() { raw } else { 0.0 };
         let support = self.support.update(raw, cfg.force_tau_s, dt_s);
         let rising = self.update_rise(cfg, x, (s, c), dt_s);
@@ -458,6 +476,33 @@ impl LegContact {
             self.ground_time_s = (self.ground_time_s + dt_s).min(1.0e3);
         }
         ContactEstimate { support_n: support, wheel_accel_up_m_s2: wheel_accel, grounded: self.grounded, touched_down }
+    }
+
+    /// The support the hips' own inertia reads as (N): each hip's torque
+    /// `hip_inertia_kgm2` × φ̈ through the inverse VMC. In a jump's thrust a leg
+    /// whose share of the thrust is cut (the roll share, jump::LoadBalance: 24 N
+    /// beside 120 N) leaves the floor while it still extends, and its hips spend
+    /// their 1.5-1.8 N·m speeding up from 17 to 30 rad/s: 17-37 N of support read
+    /// on a wheel in the air (s13, campaign robots 10, 21, 53 ...).
+    fn hip_inertia_support_n(
+        &mut self,
+        cfg: &ContactConfig,
+        x: &ContactInput,
+        sc: (f32, f32),
+        l0: f32,
+        dt_s: f32,
+    ) -> f32 {
+        let (s, c) = sc;
+        let d1 = self.ddphi[0].update((x.dphi_rad_s.0 - self.prev_dphi.0) / dt_s, cfg.accel_tau_s, dt_s);
+        let d4 = self.ddphi[1].update((x.dphi_rad_s.1 - self.prev_dphi.1) / dt_s, cfg.accel_tau_s, dt_s);
+        self.prev_dphi = x.dphi_rad_s;
+        let gain = |u: (f32, f32)| u.0 * c + u.1 * s / l0;
+        let n = x.hip_inertia_kgm2 * (d1 * gain(x.hip_unit[0]) + d4 * gain(x.hip_unit[1]));
+        if n.is_finite() {
+            n
+        } else {
+            0.0
+        }
     }
 
     /// Integrates the wheel's rise over the floor while a take-off is expected
@@ -625,6 +670,41 @@ mod tests {
         };
         assert_eq!(run(true), Some(0), "the wheel rising at 1 m/s was not a lift-off at once");
         assert_eq!(run(false), None, "without a take-off expected the rise alone declared a lift-off");
+    }
+
+    #[test]
+    fn a_thrust_leg_whose_hips_only_speed_up_is_off_the_ground() {
+        // s13 on campaign robot 10: a leg the roll share cut to ~24 N leaves the floor
+        // while it still extends; its hips spend 1.5 N·m speeding up (550 rad/s²),
+        // which through the inverse VMC reads as ~24 N of support. With the hips'
+        // inertia taken out it is a lift-off within the 20 ms the scenario allows.
+        let cfg = ContactConfig::default();
+        let inertia_kgm2 = crate::gains::ROBOT.hip_inertia_kgm2;
+        let unit_n_per_nm = 16.0; // virtual leg force of 1 N·m at one hip (θ = 0)
+        let accel_rad_s2 = 550.0;
+        let run = |inertia: f32| {
+            let mut c = LegContact::default();
+            for _ in 0..50 {
+                c.update(&cfg, &standing(60.0), 0.002);
+            }
+            let mut w = 17.0;
+            (0..10).position(|_| {
+                w += accel_rad_s2 * 0.002;
+                let hover = ContactInput {
+                    takeoff_expected: true,
+                    dphi_rad_s: (w, -w),
+                    hip_unit: [(unit_n_per_nm, 0.0), (-unit_n_per_nm, 0.0)],
+                    hip_inertia_kgm2: inertia,
+                    other_support_n: 0.0,
+                    ..standing(2.0 * inertia_kgm2 * accel_rad_s2 * unit_n_per_nm - 0.183 * 9.81)
+                };
+                !c.update(&cfg, &hover, 0.002).grounded
+            })
+        };
+        let declared = run(inertia_kgm2);
+        assert!(declared.is_some_and(|k| k < 10), "the hovering leg was not declared off: {declared:?}");
+        assert_eq!(run(0.0), None, "without the hips' inertia the test does not show the reading");
+        // Not outside a take-off: a leg whose hips accelerate on the ground keeps its reading.
     }
 
     #[test]
@@ -804,6 +884,9 @@ mod tests {
             takeoff_expected: false,
             friction_unit: (0.0, 0.0),
             after_landing: false,
+            dphi_rad_s: (0.0, 0.0),
+            hip_unit: [(0.0, 0.0); 2],
+            hip_inertia_kgm2: 0.0,
         }
     }
 

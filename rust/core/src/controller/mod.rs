@@ -460,6 +460,13 @@ impl Controller {
                         l.dphi_rad_s[0],
                         l.dphi_rad_s[1],
                     ),
+                    // liftoff3 (#17): the hips' own inertia in a take-off
+                    dphi_rad_s: (l.dphi_rad_s[0], l.dphi_rad_s[1]),
+                    hip_unit: [
+                        l.jacobian.virtual_forces(1.0, 0.0).unwrap_or((0.0, 0.0)),
+                        l.jacobian.virtual_forces(0.0, 1.0).unwrap_or((0.0, 0.0)),
+                    ],
+                    hip_inertia_kgm2: self.cfg.robot.hip_inertia_kgm2,
                 };
                 *est = c.update(&self.cfg.contact, &input, dt_s);
             }
