@@ -74,11 +74,16 @@ def test_generated_robot_constants_are_the_parameter_files(robot):
     assert c.hip_peak_torque_nm == p["motor"]["hip"]["peak_torque_nm"]
     assert c.wheel_peak_torque_nm == p["motor"]["wheel"]["peak_torque_nm"]
     assert c.wheel_no_load_speed_rad_s == pytest.approx(p["motor"]["wheel"]["no_load_speed_rad_s"], rel=1e-8)
+    # liftoff3 (#17): the hip's rotor, thigh and half a shank, from the parameter file
+    leg, l1 = p["leg"], c.five_bar_m[0]
+    hip_inertia = p["motor"]["hip"]["armature_kgm2"] + (leg["thigh_mass_kg"] / 3 + leg["shank_mass_kg"] / 2) * l1**2
+    assert c.hip_inertia_kg_m2 == pytest.approx(hip_inertia, rel=1e-6)
     for key, value in (
         ("hip_stop_rad", c.hip_stop_rad),
         ("standing_l0_m", c.standing_l0_m),
         ("hip_torque_max_nm", c.hip_peak_torque_nm),
         ("wheel_torque_max_nm", c.wheel_peak_torque_nm),
         ("wheel_no_load_speed_rad_s", c.wheel_no_load_speed_rad_s),
+        ("hip_inertia_kgm2", c.hip_inertia_kg_m2),
     ):
         assert ROBOT[key] == pytest.approx(value, rel=1e-7), key

@@ -682,7 +682,7 @@ mod tests {
         let inertia_kgm2 = crate::gains::ROBOT.hip_inertia_kgm2;
         let unit_n_per_nm = 16.0; // virtual leg force of 1 N·m at one hip (θ = 0)
         let accel_rad_s2 = 550.0;
-        let run = |inertia: f32| {
+        let run = |inertia: f32, takeoff_expected: bool| {
             let mut c = LegContact::default();
             for _ in 0..50 {
                 c.update(&cfg, &standing(60.0), 0.002);
@@ -691,7 +691,7 @@ mod tests {
             (0..10).position(|_| {
                 w += accel_rad_s2 * 0.002;
                 let hover = ContactInput {
-                    takeoff_expected: true,
+                    takeoff_expected,
                     dphi_rad_s: (w, -w),
                     hip_unit: [(unit_n_per_nm, 0.0), (-unit_n_per_nm, 0.0)],
                     hip_inertia_kgm2: inertia,
@@ -701,10 +701,11 @@ mod tests {
                 !c.update(&cfg, &hover, 0.002).grounded
             })
         };
-        let declared = run(inertia_kgm2);
+        let declared = run(inertia_kgm2, true);
         assert!(declared.is_some_and(|k| k < 10), "the hovering leg was not declared off: {declared:?}");
-        assert_eq!(run(0.0), None, "without the hips' inertia the test does not show the reading");
-        // Not outside a take-off: a leg whose hips accelerate on the ground keeps its reading.
+        assert_eq!(run(0.0, true), None, "without the hips' inertia the test does not show the reading");
+        // Only in a take-off: elsewhere the reading is left as it was.
+        assert_eq!(run(inertia_kgm2, false), None, "the hips' inertia was taken out outside a take-off");
     }
 
     #[test]
