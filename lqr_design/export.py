@@ -72,6 +72,7 @@ def robot_values(robot, leg_at_wheel_kg: float) -> dict[str, float]:
         "wheel_no_load_speed_rad_s": robot.wheel_no_load_speed_rad_s,
         "wheel_inertia_kgm2": robot.wheel_inertia_kg_m2,
         "wheel_armature_kgm2": robot.wheel_armature_kg_m2,
+        "hip_inertia_kgm2": robot.hip_inertia_kg_m2,
     }
 
 

@@ -78,6 +78,10 @@ def test_generated_robot_constants_are_the_parameter_files(robot):
     # flightodo (#17): the wheel's spin inertia is about its axle: between a ring's m r² and a third of it
     r, m = p["geometry"]["wheel_radius_m"], p["wheel"]["mass_kg"]
     assert 0.3 * m * r**2 < c.wheel_inertia_kg_m2 < m * r**2
+    # liftoff3 (#17): the hip's rotor, thigh and half a shank, from the parameter file
+    leg, l1 = p["leg"], c.five_bar_m[0]
+    hip_inertia = p["motor"]["hip"]["armature_kgm2"] + (leg["thigh_mass_kg"] / 3 + leg["shank_mass_kg"] / 2) * l1**2
+    assert c.hip_inertia_kg_m2 == pytest.approx(hip_inertia, rel=1e-6)
     for key, value in (
         ("hip_stop_rad", c.hip_stop_rad),
         ("standing_l0_m", c.standing_l0_m),
@@ -86,5 +90,6 @@ def test_generated_robot_constants_are_the_parameter_files(robot):
         ("wheel_no_load_speed_rad_s", c.wheel_no_load_speed_rad_s),
         ("wheel_inertia_kgm2", c.wheel_inertia_kg_m2),  # flightodo (#17)
         ("wheel_armature_kgm2", c.wheel_armature_kg_m2),
+        ("hip_inertia_kgm2", c.hip_inertia_kg_m2),
     ):
         assert ROBOT[key] == pytest.approx(value, rel=1e-7), key

@@ -66,4 +66,5 @@ pub const ROBOT: RobotParams = RobotParams {
     wheel_no_load_speed_rad_s: 50.474922,
     wheel_inertia_kgm2: 0.00022875,
     wheel_armature_kgm2: 0.0007,
+    hip_inertia_kgm2: 0.0021175763,
 };

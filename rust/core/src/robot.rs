@@ -49,4 +49,8 @@ pub struct RobotParams {
     /// flightodo (#17): the wheel joint's armature, the motor's reflected rotor
     /// inertia (kg·m²); params.toml `[motor.wheel] armature_kgm2`.
     pub wheel_armature_kgm2: f32,
+    /// What one hip motor turns besides the leg's load (kg·m²): its rotor
+    /// (`[motor.hip] armature_kgm2`), the thigh as a rod about the hip and half the
+    /// shank's mass at the knee (lqr_design's `_hip_inertia`).
+    pub hip_inertia_kgm2: f32,
 }

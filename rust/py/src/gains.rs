@@ -33,7 +33,7 @@ fn lqr_gain<'py>(py: Python<'py>, l0: f32, strict: bool) -> PyResult<Bound<'py, 
 }
 
 /// The robot constants as (name, value) pairs, in `ROBOT`'s order.
-fn robot_items(r: &RobotParams) -> [(&'static str, f32); 20] {
+fn robot_items(r: &RobotParams) -> [(&'static str, f32); 21] {
     let fb = r.five_bar;
     [
         ("l1_m", fb.l1_m),
@@ -53,6 +53,7 @@ fn robot_items(r: &RobotParams) -> [(&'static str, f32); 20] {
         ("standing_l0_m", r.standing_l0_m),
         ("hip_torque_max_nm", r.hip_torque_max_nm),
         ("wheel_torque_max_nm", r.wheel_torque_max_nm),
+        ("hip_inertia_kgm2", r.hip_inertia_kgm2),
         ("wheel_no_load_speed_rad_s", r.wheel_no_load_speed_rad_s),
         ("wheel_inertia_kgm2", r.wheel_inertia_kgm2),
         ("wheel_armature_kgm2", r.wheel_armature_kgm2),
@@ -159,6 +160,7 @@ fn robot_params(source: &str, r: &Bound<'_, PyAny>) -> PyResult<RobotParams> {
         wheel_no_load_speed_rad_s: p("wheel_no_load_speed_rad_s")?,
         wheel_inertia_kgm2: p("wheel_inertia_kgm2")?,
         wheel_armature_kgm2: non_negative(source, r, "wheel_armature_kgm2")?,
+        hip_inertia_kgm2: p("hip_inertia_kgm2")?,
     })
 }
 
