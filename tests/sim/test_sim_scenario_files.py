@@ -99,8 +99,15 @@ def test_shipped_scenarios_load_and_cover_the_issue():
         # curbs (issue 17): down without the body touching anything, and up again
         **{
             n: {("body_contact_s", "<=", 0.0), ("fell", "==", False), ("recovered", "==", True)}
-            for n in ("s20a_curb_010_v05", "s20b_curb_015_v05", "s20c_curb_015_v02", "s20d_curb_015_v15", "s20e_curb_010_v02",
-                      "s20f_curb_015_v03", "s20g_curb_015_v04")
+            for n in (
+                "s20a_curb_010_v05",
+                "s20b_curb_015_v05",
+                "s20c_curb_015_v02",
+                "s20d_curb_015_v15",
+                "s20e_curb_010_v02",
+                "s20f_curb_015_v03",
+                "s20g_curb_015_v04",
+            )
         },  # fmt: skip
     }
     # issue 17, aided attitude: pitch/roll estimate error <= 1 deg through circles and
