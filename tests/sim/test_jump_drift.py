@@ -52,7 +52,8 @@ def test_on_one_wheel_the_odometry_is_the_grounded_wheels():
     the centre with the yaw rate (VelocityEstimatorConfig::one_wheel_odometry): 0.011 m. (Robot 8, where
     this was found, lands level since the thrust's roll share, jump::LoadBalance; robot 7 rolls 3-5 deg and
     stands on one wheel 0.78 s since the thrust ends at the take-off speed, jump_height.rs: robot 14, 6-9 deg
-    and 1.15 s on one wheel, lost 0.072 m with the mean of both wheels, 0.006 m with the grounded one's.)"""
+    and 1.15 s on one wheel, lost 0.072 m with the mean of both wheels, 0.006 m with the grounded one's; since
+    session 8's landings and flight odometry, 1.27 s on one wheel, 0.048 m against 0.005 m.)"""
     import wheelleg
 
     run = make_run(load_campaign(DEFAULT_CAMPAIGN), 14, "s13_jump_in_place")
@@ -70,8 +71,8 @@ def test_on_one_wheel_the_odometry_is_the_grounded_wheels():
 
     err_m, on_one_s = one_wheel_error_m(True)
     assert on_one_s > 1.0, f"robot 14 stood on one wheel only {on_one_s:.2f} s: the test no longer sees the case"
-    # 0.006 m now
-    assert abs(err_m) < 0.05, f"odometry lost {err_m:+.3f} m while on one wheel"
-    # the mean of both wheels: 0.072 m (the test can fail)
+    # 0.005 m now
+    assert abs(err_m) < 0.02, f"odometry lost {err_m:+.3f} m while on one wheel"
+    # the mean of both wheels: 0.048 m (the test can fail)
     old_m, _ = one_wheel_error_m(False)
-    assert abs(old_m) > 2.0 * abs(err_m) + 0.05, f"the mean of both wheels lost only {old_m:+.3f} m"
+    assert abs(old_m) > 3.0 * abs(err_m) + 0.02, f"the mean of both wheels lost only {old_m:+.3f} m"

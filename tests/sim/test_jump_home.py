@@ -24,8 +24,9 @@ RECOVER, COOLDOWN = 5, 6  # JumpState::code() of Recover and Cooldown (rust/core
 
 
 def _travel_after_landings_m(robot: int) -> tuple[float, float]:
-    """Robot `robot`'s forward travel (truth, along its first heading) summed over the five jumps'
-    Recover and Cooldown phases (m), and the scenario's drift (m)."""
+    """How far robot `robot` rolled away from where it started (truth, along its first heading) through
+    the five jumps' Recover and Cooldown phases, summed (m; rolling back toward it counts nothing), and the
+    scenario's drift (m)."""
     run = make_run(load_campaign(DEFAULT_CAMPAIGN), robot, "s13_jump_in_place")
     assert not run.pushes, f"robot {robot} runs without pushes"
     result = run_scenario(run.scenario, seed=run.imu_seed)
@@ -36,17 +37,18 @@ def _travel_after_landings_m(robot: int) -> tuple[float, float]:
     assert len(landings) == 5, f"{len(landings)} landings"
     yaw0 = float(log["truth_yaw_rad"][0])
     forward = log["truth_pos_m"][:, :2] @ np.array([np.cos(yaw0), np.sin(yaw0)])
-    step = np.diff(forward, prepend=forward[0])
+    ends = np.flatnonzero(after[:-1] & ~after[1:])
+    away = sum(max(0.0, abs(forward[e] - forward[0]) - abs(forward[s] - forward[0])) for s, e in zip(landings, ends))
     drift = next(c for c in result.criteria if c.label == "jumps in place: drift")
-    return float(np.sum(step[after])), float(drift.value)
+    return float(away), float(drift.value)
 
 
-# robot 34: a 0.56 kg payload, stands 0.2 m off its hold point; ran out 1.17 m in all (drift 2.07 m),
-# now 0.42 m (drift 1.0 m: what is left is the crouch's, the flight's and the odometry's).
-# robot 115: a 0.09 kg payload, 5.8 ms of latency; ran out 0.29 m (drift 0.40 m), now +0.10 m back
-# toward where it took off (drift 0.30 m).
-@pytest.mark.parametrize(("robot", "travel_max_m", "drift_max_m"), [(34, 0.6, 1.4), (115, 0.15, 0.36)])
+# robot 34: a 0.56 kg payload, stands 0.2 m off its hold point; ran out 1.17 m in all (drift 2.07 m);
+# robot 115: a 0.09 kg payload, 5.8 ms of latency; ran out 0.29 m away (drift 0.40 m). Since session 8's
+# merges (the hold point lands off the robot, the flight's odometry, the thrust sized to the clearance)
+# 0.025 m and 0 m away (the landings roll them back toward where they started), drift 0.41 m and 0.18 m.
+@pytest.mark.parametrize(("robot", "travel_max_m", "drift_max_m"), [(34, 0.1, 0.8), (115, 0.1, 0.36)])
 def test_the_landings_hold_their_place(robot: int, travel_max_m: float, drift_max_m: float):
     travel_m, drift_m = _travel_after_landings_m(robot)
-    assert abs(travel_m) < travel_max_m, f"robot {robot} rolled {travel_m:+.3f} m after its landings"
+    assert travel_m < travel_max_m, f"robot {robot} rolled {travel_m:.3f} m away after its landings"
     assert drift_m < drift_max_m, f"robot {robot} drifted {drift_m:.3f} m"
