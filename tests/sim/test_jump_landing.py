@@ -28,13 +28,19 @@ LABEL = "landings: |pitch| peak"
 #   22 (0.76 kg payload, 6 pushes, 3.2 ms latency): 10.1 deg -> 8.7 deg -> 3.9 deg (the wheels run out of speed)
 @pytest.mark.parametrize("sample", [13, 12, 22])
 def test_a_campaign_robot_lands_level(sample: int):
+    result = lands_within_the_bound(sample)
+    # the jumps still clear the floor by the scenario's bound
+    for f in result.figures:
+        if f.label.endswith("wheel clearance"):
+            assert f.passed, f"sample {sample}: {f.label} {f.value_text()}"
+
+
+def lands_within_the_bound(sample: int):
+    """Campaign robot `sample`'s s13 run, asserted to land within s13's landing-pitch bound."""
     run = make_run(load_campaign(DEFAULT_CAMPAIGN), sample, "s13_jump_in_place")
     result = run_scenario(run.scenario, seed=run.imu_seed)
     peak = next(f for f in result.figures if f.label == LABEL)
     bound = next(c.threshold for c in load_scenario("s13_jump_in_place").criteria if c.label == LABEL)
     assert isinstance(bound, float)
     assert peak.value <= bound, f"sample {sample}: landing pitch peak {peak.value_text()} ({run.params})"
-    # the jumps still clear the floor by the scenario's bound
-    for f in result.figures:
-        if f.label.endswith("wheel clearance"):
-            assert f.passed, f"sample {sample}: {f.label} {f.value_text()}"
+    return result

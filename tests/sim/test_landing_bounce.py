@@ -16,9 +16,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-
-from wheelleg.campaign import load_campaign, make_run
-from wheelleg.sim import load_scenario, run_scenario
+from test_jump_landing import lands_within_the_bound
 
 DEFAULT_CAMPAIGN = Path(__file__).resolve().parent / "campaign_robots_default.toml"  # the default campaign, frozen
 LABEL = "landings: |pitch| peak"
@@ -30,7 +28,7 @@ LABEL = "landings: |pitch| peak"
 #   70  (a 14.7 N sideways push after the 4th landing):                      7.5 deg -> 1.3 deg
 @pytest.mark.parametrize("sample", [151, 166, 70])
 def test_a_wheel_off_the_ground_in_recover_is_no_edge(sample: int):
-    result = _lands_within_the_bound(sample)
+    result = lands_within_the_bound(sample)
     # the case is what it says: the run has a Recover period with a wheel declared off the ground
     log = result.log
     recover = log["tel_jump_state"] == 5
@@ -59,14 +57,4 @@ def test_a_wheel_off_the_ground_in_recover_is_no_edge(sample: int):
     ],
 )
 def test_the_legs_turn_the_body_level_in_the_flight(sample: int):
-    _lands_within_the_bound(sample)
-
-
-def _lands_within_the_bound(sample: int):
-    run = make_run(load_campaign(DEFAULT_CAMPAIGN), sample, "s13_jump_in_place")
-    result = run_scenario(run.scenario, seed=run.imu_seed)
-    peak = next(f for f in result.figures if f.label == LABEL)
-    bound = next(c.threshold for c in load_scenario("s13_jump_in_place").criteria if c.label == LABEL)
-    assert isinstance(bound, float)
-    assert peak.value <= bound, f"sample {sample}: landing pitch peak {peak.value_text()} ({run.params})"
-    return result
+    lands_within_the_bound(sample)

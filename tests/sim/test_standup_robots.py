@@ -77,6 +77,13 @@ def test_a_rear_loaded_robot_brakes_its_roll_back_without_leaning_past_upright(t
     assert by_label["standing from 1.5 s on"].passed, "down again after 1.5 s"
 
 
+def _s01_criteria(sample: int) -> dict:
+    """The criteria of the default campaign's robot `sample` standing up (s01), by label."""
+    campaign = load_campaign(Path(__file__).parents[2] / "campaigns" / "default.toml")
+    run = make_run(campaign, sample, "s01_stand_up")
+    return {c.label: c for c in run_scenario(run.scenario, seed=run.imu_seed).criteria}
+
+
 # The default campaign's robots 32, 47 and 78 (rear payloads of 0.3-0.5 kg, μ 0.8-1.1): with the legs'
 # reference extended at the balance rate (0.4 m/s) through the rise, the legs pushed the body up as it
 # turned upright, the hips rose at 1.2 m/s, the legs hit their extension stop and the wheels left the floor
@@ -85,10 +92,7 @@ def test_a_rear_loaded_robot_brakes_its_roll_back_without_leaning_past_upright(t
 # 55, 88 of 0-127; at 0.1 m/s the legs lag so far that 40 robots overshoot, so this is a bound, not a cure).
 @pytest.mark.parametrize("sample", [32, 47, 78])
 def test_a_campaign_robot_that_hopped_on_the_rise_stays_on_its_wheels(sample: int):
-    campaign = load_campaign(Path(__file__).parents[2] / "campaigns" / "default.toml")
-    run = make_run(campaign, sample, "s01_stand_up")
-    result = run_scenario(run.scenario, seed=run.imu_seed)
-    by_label = {c.label: c for c in result.criteria}
+    by_label = _s01_criteria(sample)
     overshoot = by_label["pitch overshoot"]
     assert overshoot.passed, f"robot {sample}: past upright by {overshoot.value_text()} (s01 allows 1 deg)"
     assert by_label["standing from 1.5 s on"].passed, f"robot {sample}: down again after 1.5 s"
@@ -102,10 +106,7 @@ def test_a_campaign_robot_that_hopped_on_the_rise_stays_on_its_wheels(sample: in
 # body by 0.2 s, when the LQR's own torque has fallen below the bound: 0.05 deg (robot 88).
 @pytest.mark.parametrize("sample", [55, 88, 163])
 def test_a_heavy_rear_loaded_campaign_robot_rises_without_turning_past_upright(sample: int):
-    campaign = load_campaign(Path(__file__).parents[2] / "campaigns" / "default.toml")
-    run = make_run(campaign, sample, "s01_stand_up")
-    result = run_scenario(run.scenario, seed=run.imu_seed)
-    by_label = {c.label: c for c in result.criteria}
+    by_label = _s01_criteria(sample)
     overshoot = by_label["pitch overshoot"]
     assert overshoot.passed, f"robot {sample}: past upright by {overshoot.value_text()} (s01 allows 1 deg)"
     assert by_label["balanced within 1.5 s"].passed, f"robot {sample}: balanced after {by_label['balanced within 1.5 s'].value_text()}"
