@@ -296,6 +296,15 @@ pub struct EdgeConfig {
     /// samples 25 and 29: the reach rolled the body 2.08° against 2°); off a
     /// curb's corner they build up smoothly over ~0.1 s.
     pub tip_confirm_s: f32,
+    /// stragglers (#17): ... and the two legs' lengths within this of each other
+    /// (m): off an edge square to the path both wheels stand level (|ΔL0| at the
+    /// tipping 0.3-1.8 mm, s20b/c/e/f/g seeds 0-2), on the flat ≤ 1.3 mm (s07b
+    /// campaign robots 10 59 162 178 188); over a bump under one wheel the roll
+    /// loop holds the body level on legs that differ by the bump's height (s07b
+    /// sample 188: 18 mm, its wheels falling −1.6/−0.4 m/s² on a light robot's
+    /// supports of 0.85: the reach rolled the body 2.67° against 2° and unloaded
+    /// a wheel into an off-ground false positive).
+    pub tip_leg_spread_m: f32,
 }
 
 impl EdgeConfig {
@@ -329,6 +338,7 @@ impl EdgeConfig {
         tip_wheel_accel_spread_m_s2: 2.0,
         tip_hold_s: 0.15,
         tip_confirm_s: 0.01,
+        tip_leg_spread_m: 0.006, // stragglers (#17)
     };
 }
 
@@ -545,6 +555,8 @@ pub struct EdgeInput {
     /// curbstep (#17): a controlled sit-down (or a gait that lowers the body
     /// on purpose) is under way: wheels unloading mean nothing of an edge.
     pub lowering: bool,
+    /// stragglers (#17): |L0 left − L0 right| (m).
+    pub leg_length_spread_m: f32,
     /// curbstep (#17): a roll-off whose ground speed (low-passed with
     /// `EdgeConfig::push_speed_filter_s`) is below this (m/s, the push's window
     /// starts here) is a step down: no push, whatever the instantaneous
@@ -733,7 +745,8 @@ impl EdgeMachine {
         let seen = self.slow_roll_off(x)
             && self.ground_speed_m_s >= cfg.tip_min_speed_m_s
             && x.support_fraction < cfg.tip_support_fraction
-            && wheels_falling_together(cfg, x.wheel_accel_up_m_s2);
+            && wheels_falling_together(cfg, x.wheel_accel_up_m_s2)
+            && x.leg_length_spread_m < cfg.tip_leg_spread_m; // stragglers (#17)
         self.tip_seen_s = if may_tip && seen { (self.tip_seen_s + dt_s).min(CLOCK_CAP_S) } else { 0.0 };
         let confirmed = self.tip_seen_s >= cfg.tip_confirm_s;
         let held = self.tipping && self.tip_s < cfg.tip_hold_s;
@@ -962,6 +975,7 @@ mod tests {
             support_fraction: 1.0,
             wheel_accel_up_m_s2: [0.0; 2],
             lowering: false,
+            leg_length_spread_m: 0.0,
             dt_s: 0.002,
         }
     }
@@ -1043,6 +1057,11 @@ mod tests {
         let bump = [falling[0] - 2.0 * cfg.tip_wheel_accel_spread_m_s2, falling[1]];
         m.update(&cfg, &EdgeInput { wheel_accel_up_m_s2: bump, ..unloading(0.2, 0.5) }, |_| false, PUSH_S, dt);
         assert!(!m.reaching_down(), "a bump under one wheel");
+        let uneven = EdgeInput { leg_length_spread_m: 2.0 * cfg.tip_leg_spread_m, ..unloading(0.2, 0.5) };
+        for _ in 0..((cfg.tip_confirm_s / dt) as usize + 2) {
+            m.update(&cfg, &uneven, |_| false, PUSH_S, dt);
+        }
+        assert!(!m.reaching_down(), "a bump under one wheel: the legs at different lengths");
         m.update(&cfg, &EdgeInput { wheel_accel_up_m_s2: [0.0; 2], ..unloading(0.2, 0.5) }, |_| false, PUSH_S, dt);
         assert!(!m.reaching_down(), "unloaded, the wheels not falling");
         m.update(&cfg, &EdgeInput { lowering: true, ..unloading(0.2, 0.5) }, |_| false, PUSH_S, dt);

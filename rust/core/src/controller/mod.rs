@@ -571,6 +571,11 @@ impl Controller {
                 / (0.5 * self.cfg.robot.total_mass_kg * self.cfg.robot.gravity_m_s2),
             wheel_accel_up_m_s2: self.contact_est.map(|e| e.wheel_accel_up_m_s2),
             lowering: self.sitdown.state() != sitdown::SitDownState::Idle,
+            // stragglers (#17): a bump under one wheel, not an edge (EdgeConfig::tip_leg_spread_m)
+            leg_length_spread_m: match legs {
+                [Some(l), Some(r)] => (l.pose.l0_m - r.pose.l0_m).abs(),
+                _ => f32::INFINITY,
+            },
             dt_s,
         };
         let push_wanted = |v: f32| v >= jc.push_min_speed_m_s && v < jc.push_max_speed_m_s;
