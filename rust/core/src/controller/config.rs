@@ -86,6 +86,13 @@ pub struct StandUpConfig {
     /// pitch overshoot). Default-campaign robots 0-127, robots > 1 deg: 0.4 m/s
     /// 6, 0.3 5, 0.25 5 (worst 5.9 deg), 0.2 6, 0.15 4, 0.1 40 (legs lag).
     pub rise_leg_rate_m_s: f32,
+    // ---- stragglers (#17 campaign robot 29): the hand-over waits for the rise's travel to end ----
+    /// The hand-over also needs the set point's hold (`rise_hold_rad_per_m_s`)
+    /// below this (rad), i.e. the robot nearly stopped: the balance has no hold,
+    /// so handing over while it still braked the rise's travel dropped the
+    /// braking lean at once and the body crossed upright (robot 29: handed over
+    /// at −0.68 m/s with 4.1° of hold, 1.06° of overshoot against 1°).
+    pub done_hold_rad: f32,
 }
 
 /// Protection: when to stop trying.
@@ -418,6 +425,7 @@ impl ControllerConfig {
                 rise_hold_max_rad: 0.12,
                 // standup3 (#17): 0.25 m/s, clear of the 0.1 m/s cliff (see the field)
                 rise_leg_rate_m_s: 0.25,
+                done_hold_rad: 0.02, // stragglers (#17): the robot below 0.2 m/s
             },
             protect: ProtectConfig {
                 max_pitch_rad: 0.7,

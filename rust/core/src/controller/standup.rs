@@ -113,11 +113,16 @@ pub struct RiseState {
     pub theta_rad: [f32; 2],
     /// See `theta_rad`.
     pub dtheta_rad_s: [f32; 2],
+    /// The set point's hold against the rise's travel (rad, `Rise::hold_rad`).
+    pub hold_rad: f32,
 }
 
-/// Stood up: the body near its set point and still, the legs under it and still.
+/// Stood up: the body near its set point and still, the legs under it and
+/// still, and the rise's travel braked (the hold nearly gone: the balance
+/// has none).
 pub fn stood_up(cfg: &StandUpConfig, s: &RiseState) -> bool {
-    s.pitch_err_rad.abs() < cfg.done_angle_rad
+    s.hold_rad.abs() < cfg.done_hold_rad
+        && s.pitch_err_rad.abs() < cfg.done_angle_rad
         && s.pitch_rate_rad_s.abs() < cfg.done_rate_rad_s
         && s.theta_rad.iter().all(|t| t.abs() < cfg.done_leg_theta_rad)
         && s.dtheta_rad_s.iter().all(|r| r.abs() < cfg.done_leg_rate_rad_s)
@@ -196,8 +201,12 @@ mod tests {
             pitch_rate_rad_s: 0.05,
             theta_rad: [0.16, 0.16],
             dtheta_rad_s: [0.02, -0.02],
+            hold_rad: 0.0,
         };
         assert!(stood_up(&c, &still));
+        // Still braking the rise's travel (robot 29: 0.07 rad of hold at 0.68 m/s): not yet.
+        assert!(!stood_up(&c, &RiseState { hold_rad: 2.0 * c.done_hold_rad, ..still }));
+        assert!(stood_up(&c, &RiseState { hold_rad: 0.5 * c.done_hold_rad, ..still }));
         assert!(!stood_up(&c, &RiseState { pitch_rate_rad_s: 2.0 * c.done_rate_rad_s, ..still }));
         assert!(!stood_up(&c, &RiseState { pitch_err_rad: 2.0 * c.done_angle_rad, ..still }));
         assert!(!stood_up(&c, &RiseState { dtheta_rad_s: [0.0, 2.0 * c.done_leg_rate_rad_s], ..still }));
