@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 
+import wheelleg._native
 from wheelleg.campaign import load_campaign, make_run
 from wheelleg.sim import load_scenario, metrics, run_scenario
 
@@ -66,6 +67,29 @@ def test_bounces_on_bumps_are_no_liftoffs():
     result = run_scenario(run.scenario, seed=run.imu_seed)
     fp = next(f for f in result.figures if f.label == "off-ground false positives")
     assert fp.value == 0, f"{fp.value} false lift-offs ({run.params})"
+
+
+def test_a_bump_under_one_wheel_is_no_curb_corner():
+    """Robot 188 (body mass x0.86, 5 ms of latency, no pushes) on the bumps: on a bump's back under the left
+    wheel both wheels' supports read below 0.9 of the nominal static load and both accelerate downward
+    (-1.6 / -0.4 m/s^2), which the edge machine took for the wheels tipping over a curb's corner: both legs
+    reached down to 0.27 m, the body rolled 2.67 deg (bound 2) and the unloaded left wheel was declared off
+    the ground while loaded. Off a corner square to the path the legs stand at one length (|dL0| <= 1.8 mm
+    in s20b/c/e/f/g), over the bump they differ by it (18 mm): the tipping needs them within
+    `EdgeConfig::tip_leg_spread_m`. Now no reach, 1.11 deg, no false positive."""
+    run = make_run(load_campaign(DEFAULT_CAMPAIGN), 188, "s07b_roll_bumps")
+    assert not run.pushes
+    result = run_scenario(run.scenario, seed=run.imu_seed)
+    by_label = {c.label: c for c in result.criteria}
+    assert by_label["body roll over the bumps"].passed, f"rolled {by_label['body roll over the bumps'].value_text()}"
+    assert by_label["off-ground false positives"].passed, f"{by_label['off-ground false positives'].value_text()}"
+    # the step down reaches for the gain schedule's longest leg (EdgeConfig::step_down_l0_fraction 1);
+    # over the bumps the references stay below 0.2 m, 55 % up the range
+    lo, hi = wheelleg._native.L0_MIN_M, wheelleg._native.L0_MAX_M
+    reach_m = lo + 0.75 * (hi - lo)
+    for side in ("l", "r"):
+        l0_ref = result.log.telemetry(f"l0_ref_m_{side}")
+        assert l0_ref.max() < reach_m, f"the legs reached down to {l0_ref.max():.3f} m on the bumps"
 
 
 # sample: s01 before the stand-up's wheel bound while lying (StandUpConfig::rise_lying_*) -> after

@@ -132,3 +132,15 @@ def test_no_pose_on_the_rear_bumper_needs_less_floor_friction_than_lying():
     for hips in [(0.0, 0.4), (0.4, 0.0), (0.4, 0.4), (0.8, 0.8)]:
         lean, _ = _lying_lean(*hips)
         assert lean > lying, f"hips {hips} rad off the stop: d/h {lean:.3f} <= lying {lying:.3f}"
+
+
+def test_the_hand_over_waits_for_the_roll_back_to_be_braked():
+    """The default campaign's robot 29 (μ 0.49, 0.01 above its rise bound; hips at 0.87 strength) rose rolling
+    back at 1.1 m/s and met the hand-over's tests at -0.68 m/s with the set point still held 4.1 deg toward
+    the side it came from (`Rise::update_hold`); `Balance` has no hold, so the braking lean went at once and
+    the body crossed upright by 1.06 deg. The hand-over now waits for the hold to fall below
+    `StandUpConfig::done_hold_rad` (the robot under 0.2 m/s): 0 deg, balanced at 0.66 s (0.86 s before)."""
+    by_label = _s01_criteria(29)
+    overshoot = by_label["pitch overshoot"]
+    assert overshoot.passed, f"robot 29: past upright by {overshoot.value_text()} (s01 allows 1 deg)"
+    assert by_label["standing from 1.5 s on"].passed, "robot 29: down again after 1.5 s"
