@@ -91,7 +91,8 @@ pub struct StandUpConfig {
     /// below this (rad), i.e. the robot nearly stopped: the balance has no hold,
     /// so handing over while it still braked the rise's travel dropped the
     /// braking lean at once and the body crossed upright (robot 29: handed over
-    /// at −0.68 m/s with 4.1° of hold, 1.06° of overshoot against 1°).
+    /// at −0.68 m/s with 4.1° of hold, 1.06° of overshoot against 1°). Only for
+    /// a rise from lying (`Rise::travel_hold_rad`).
     pub done_hold_rad: f32,
 }
 

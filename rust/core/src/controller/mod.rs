@@ -969,7 +969,7 @@ impl Controller {
             pitch_rate_rad_s: att.pitch_rate_rad_s,
             theta_rad: legs.map(|l| l.theta_rad),
             dtheta_rad_s: legs.map(|l| l.dtheta_rad_s),
-            hold_rad: self.rise.hold_rad(), // stragglers (#17)
+            hold_rad: self.rise.travel_hold_rad(&su), // stragglers (#17)
         };
         if standup::stood_up(&su, &rise) {
             self.mode = self.mode.on(Event::StoodUp);

@@ -57,12 +57,18 @@ pub struct Rise {
     toward: f32,
     /// The set point's offset while the robot brakes the travel of the rise (rad).
     hold_rad: f32,
+    /// |set point − pitch| when the rise started (rad).
+    start_err_rad: f32,
 }
 
 impl Rise {
     /// A rise from `pitch_rad` to `target_rad`.
     pub fn start(pitch_rad: f32, target_rad: f32) -> Self {
-        Rise { toward: if target_rad >= pitch_rad { 1.0 } else { -1.0 }, hold_rad: 0.0 }
+        Rise {
+            toward: if target_rad >= pitch_rad { 1.0 } else { -1.0 },
+            hold_rad: 0.0,
+            start_err_rad: (target_rad - pitch_rad).abs(),
+        }
     }
 
     /// The set point's offset at speed `v_m_s` (forward positive): against the
@@ -77,6 +83,19 @@ impl Rise {
     /// The offset of the set point the rise walks to (rad; see `update_hold`).
     pub fn hold_rad(&self) -> f32 {
         self.hold_rad
+    }
+
+    /// The hold the hand-over waits out (rad, `StandUpConfig::done_hold_rad`):
+    /// the rise's own, when it started from lying. A rise that started within
+    /// the hand-over's angle of its set point (enabled standing) has no travel
+    /// of its own to brake: a speed the robot has then came from elsewhere
+    /// (rolling when enabled), and the hand-over does not wait for it.
+    pub fn travel_hold_rad(&self, cfg: &StandUpConfig) -> f32 {
+        if self.start_err_rad > cfg.done_angle_rad {
+            self.hold_rad
+        } else {
+            0.0
+        }
     }
 
     /// The pitch reference of the rise (rad): `ref_rad` held to at most
@@ -113,7 +132,7 @@ pub struct RiseState {
     pub theta_rad: [f32; 2],
     /// See `theta_rad`.
     pub dtheta_rad_s: [f32; 2],
-    /// The set point's hold against the rise's travel (rad, `Rise::hold_rad`).
+    /// The set point's hold against the rise's travel (rad, `Rise::travel_hold_rad`).
     pub hold_rad: f32,
 }
 
@@ -177,8 +196,14 @@ mod tests {
         let mut up = Rise::start(-0.5, 0.0);
         up.update_hold(&c, 0.6);
         assert!((up.hold_rad() + 0.6 * c.rise_hold_rad_per_m_s).abs() < 1e-6);
+        assert_eq!(up.travel_hold_rad(&c), up.hold_rad(), "from lying the hand-over waits it out");
         up.update_hold(&c, -0.6);
         assert_eq!(up.hold_rad(), 0.0);
+        // Enabled standing and rolling: a hold, but no travel of the rise's own to wait for.
+        let mut standing = Rise::start(0.5 * c.done_angle_rad, 0.0);
+        standing.update_hold(&c, -0.6);
+        assert!(standing.hold_rad() > 0.0);
+        assert_eq!(standing.travel_hold_rad(&c), 0.0);
     }
 
     #[test]
