@@ -71,7 +71,21 @@ def test_a_cell_below_five_of_six_says_what_fails_and_how_close_the_robot_gets()
     text = drop_sweep.markdown(drop_sweep.landed(cells), 1, "test", cells)
     assert "- 0.15 m at 0.5 m/s (0/1): fails: no body contact (curb edge or road) 1/1" in text
     assert f"{label} {lo:.3g} s" in text
+    assert f"first body contact (seed 0): {drop_sweep.REAR_GEOM} " in text, "the notes name the mechanism"
     assert drop_sweep.parse_markdown(text) == {("015", 0.5): 0}, "the notes do not disturb the table"
+
+
+def test_a_slow_roll_off_names_its_first_body_contact_and_a_clean_one_has_none():
+    # Off 0.3 m at 0.3 m/s the rear bumper (the overhang 0.17 m behind the hips) falls onto the
+    # platform's top before it has passed the edge: MuJoCo's first non-wheel contact says so.
+    touch = drop_sweep.first_contact("030", 0.3, 0)
+    assert touch is not None and touch.geom == drop_sweep.REAR_GEOM
+    assert touch.from_edge_m < -drop_sweep.EDGE_BAND_M and abs(touch.below_top_m) < drop_sweep.EDGE_BAND_M, touch
+    assert 0.1 < touch.after_liftoff_s < 0.4 and 0.25 < touch.liftoff_speed_m_s < 0.45, touch
+    assert 0.1 < touch.rear_behind_edge_m < 0.2 and 0.15 < touch.rear_above_top_m < 0.3, touch
+    assert "on the top" in touch.describe() and "before the edge" in touch.describe()
+    # the 0.15 m curb at 1 m/s lands cleanly (its cell 6/6): nothing touches within the probe's second
+    assert drop_sweep.first_contact("015", 1.0, 0) is None
 
 
 @pytest.mark.parametrize(("height", "speed_m_s"), [("100", 0.7), ("050", 0.65)])
