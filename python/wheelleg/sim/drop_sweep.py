@@ -10,6 +10,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from wheelleg import model as wm
 from wheelleg.sim.scenario import (
     Check,
     CommandEvent,
@@ -137,7 +138,7 @@ def first_contact(height: str, speed_m_s: float, seed: int, controller: object =
     rear = m.geom(REAR_GEOM).id
     rear_r = float(m.geom_size[rear][0])
     scene = {g for g in range(m.ngeom) if m.geom_bodyid[g] == 0}
-    wheels = {m.geom(f"{side}_wheel").id for side in ("left", "right")}
+    wheels = {m.geom(f"{side}_wheel").id for side in wm.SIDES}
     static_n = 0.5 * float(np.sum(m.body_mass)) * float(-m.opt.gravity[2])
     drive_s = min(c.t_s for c in sc.commands if c.fields.get("speed_m_s", 0.0) != 0.0)
     hz = sc.control_hz
