@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 import wheelleg
 from wheelleg.sim import ScenarioError, load_scenario, run_scenario
@@ -36,7 +37,8 @@ def _tilt_rad(rotvec) -> np.ndarray:
 
 def test_the_calibration_recovers_the_robots_offsets_to_its_residuals():
     """The routines never see the plant's offsets; what they find differs from them by the backlash
-    and stop compliance (hips, < 0.3°) and the accelerometer's bias at that power-up (IMU, < 0.5°)."""
+    and stop compliance (hips, < 0.3°) and the accelerometer's bias at that power-up (IMU, < 0.5°;
+    its yaw from the second pose)."""
     cal = calibrate(None, _plant(), seed=FACTORY_SEED)
     found = np.array(cal.hip_zero_rad) - MOTOR_ZERO_RAD[:4]
     err = found - np.array(OFFSETS_RAD)
@@ -46,6 +48,12 @@ def test_the_calibration_recovers_the_robots_offsets_to_its_residuals():
     angle = math.acos(np.clip(np.dot(_tilt_rad(MISALIGNMENT_RAD), _tilt_rad(cal.imu_rotvec_rad)), -1, 1))
     print(f"IMU tilt residual {math.degrees(angle):.3f} deg, accelerometer spread {cal.accel_std_m_s2:.3f} m/s²")
     assert math.degrees(angle) < 0.5
+    # the whole rotation, yaw included (the second pose, lying on a bumper): what is left is the
+    # yaw pose's bias and walk residual, not the 0.57° of the board's yaw
+    whole = Rotation.from_rotvec(cal.imu_rotvec_rad).inv() * Rotation.from_rotvec(MISALIGNMENT_RAD)
+    yaw = whole.as_rotvec()[2]
+    print(f"IMU rotation residual {math.degrees(whole.magnitude()):.3f} deg, yaw {math.degrees(yaw):+.3f} deg")
+    assert math.degrees(whole.magnitude()) < 0.5 and abs(yaw) < 0.2 * MISALIGNMENT_RAD[2]
     stored = wheelleg._native.decode_config_record(cal.record)
     assert stored["hips_calibrated"] and stored["imu_calibrated"]
     assert np.allclose(stored["hip_zero_rad"], cal.hip_zero_rad) and np.allclose(stored["imu_rotvec_rad"], cal.imu_rotvec_rad)

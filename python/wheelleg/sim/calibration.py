@@ -1,5 +1,6 @@
 """The factory calibration of a robot in the SIL: hip zeros on the mechanical stops and the IMU
-mounting on a level stand, run through the emulated robot by the core's own routines.
+mounting on a level stand and lying on a bumper, run through the emulated robot by the core's own
+routines.
 
 A real robot is calibrated once after assembly (rust/core/src/calibration.rs: the hips pushed onto
 their "lying" stops; rust/core/src/imu_mounting.rs: the accelerometer averaged with the body
@@ -8,7 +9,9 @@ the same to a simulated robot: the robot variant and plant model of a scenario (
 encoder offsets, backlash, stop compliance, IMU misalignment, noise, biases and bias walk), with
 the chassis disabled — first lying on a flat floor (its weight folds the legs, the routine pushes
 the hips onto their stops), then lifted onto a level stand (two blocks under its front and rear
-bumpers, the legs hanging free); the bench (`_Bench`) holds the remote's gestures and hands the
+bumpers, the legs hanging free: the mounting's tilt), then laid on the floor again (lying on its
+wheels and rear bumper, pitched ~38° about its level y axis: the same routine's second pose gives the
+board's yaw, which gravity along z cannot show); the bench (`_Bench`) holds the remote's gestures and hands the
 routines what the firmware would: the hips' motor-frame readings, the IMU's samples. It never reads the
 plant's true offsets: what is left (noise, the accelerometer's bias at that power-up, bias walk,
 the stop's compliance under the push, backlash) is the calibration's residual.
@@ -54,6 +57,9 @@ LEVEL_GESTURE = {"switch_left": "down", "switch_right": "down", "left_x": -1.0, 
 #: Longest the bench waits for each routine, s (the hips: 2 s gesture + ≤ 3 s push; the level: 2 s + ≤ 8 s).
 HIP_TIMEOUT_S = 6.0
 LEVEL_TIMEOUT_S = 11.0
+#: Between the stand and the second (yaw) pose: the robot lifted off the stand and laid on the floor,
+#: the IMU powered on (its bias walks on), s.
+HANDLING_S = 5.0
 #: Blocks of the stand: half-length along x and half-width (inside the bumpers' ±0.09 m), m.
 STAND_HALF_X_M = 0.025
 STAND_HALF_Y_M = 0.08
@@ -82,11 +88,14 @@ class _Bench:
 
     telemetry_names: tuple[str, ...] = ()
 
-    def __init__(self, routine: str) -> None:
+    def __init__(self, routine: str, current_rotvec_rad: tuple[float, float, float] = (0.0, 0.0, 0.0), start_s: float = 0.0) -> None:
         self.routine = routine
         self.hips = wheelleg._native.HipCalibration([float(s) for s in MOTOR_SIGN[:4]], set_zero=False)
-        self.level = wheelleg._native.LevelCalibration()
+        # the samples come corrected by the mounting already stored (the sim loads it, as the firmware)
+        self.level = wheelleg._native.LevelCalibration(list(current_rotvec_rad))
         self.result: list[float] | None = None
+        self.start_s = start_s  # the gesture is given from this time on (before: hands on the robot)
+        self._t_s = 0.0
 
     def reset(self) -> None:
         pass
@@ -94,6 +103,9 @@ class _Bench:
     def step(self, frame: Any, command: Any, dt: float) -> tuple[np.ndarray, np.ndarray]:
         torques = np.zeros(6)
         fresh = [bool(f) for f in frame.fresh]
+        self._t_s += dt
+        if self._t_s < self.start_s:
+            return torques, np.zeros(0, dtype=np.float32)
         if self.result is None and self.routine == "hips":
             angle = [float(a) for a in frame.hip_angle_rad]
             speed = [float(v) for v in frame.hip_velocity_rad_s]
@@ -129,8 +141,9 @@ def calibrate(
     noise: bool = True,
 ) -> RobotCalibration:
     """Calibrate one robot (variant `robot`, plant `plant`; None: nominal, ideal): the hips with it
-    lying on a flat floor (the body's weight folds the legs onto their stops), the IMU with it on
-    its level stand; CalibrationFailed when a routine refuses it."""
+    lying on a flat floor (the body's weight folds the legs onto their stops), the IMU's tilt with it
+    on its level stand, the IMU's yaw with it lying on the floor again (the level routine's second
+    pose, HANDLING_S after the stand); CalibrationFailed when a routine refuses it."""
     folder = rdir.active(robot_dir)
     kw: dict[str, Any] = {"control_hz": control_hz, "seed": seed, "noise": noise, "robot": robot, "plant": plant, "robot_dir": folder}
     hips = _Bench("hips")
@@ -146,12 +159,26 @@ def calibrate(
     _run_until(sim, level, LEVEL_TIMEOUT_S)
     assert hips.result is not None and level.result is not None
     zero = (hips.result[0], hips.result[1], hips.result[2], hips.result[3])
-    rotvec = (level.result[0], level.result[1], level.result[2])
-    record = wheelleg._native.encode_config_record(
-        hip_zero_rad=list(zero), hips_calibrated=True, imu_rotvec_rad=list(rotvec), imu_calibrated=True, control_hz=round(control_hz)
-    )
+    tilt = (level.result[0], level.result[1], level.result[2])
+    # the second pose: the firmware corrects the samples by the tilt just stored
+    yaw = _Bench("level", tilt, start_s=HANDLING_S)
+    sim = Simulation("scene.xml", controller=yaw, calibration=_record(zero, tilt, control_hz), **kw)
+    sim.reset("lying")
+    _run_until(sim, yaw, HANDLING_S + LEVEL_TIMEOUT_S)
+    assert yaw.result is not None
+    rotvec = (yaw.result[0], yaw.result[1], yaw.result[2])
+    record = _record(zero, rotvec, control_hz)
     average = level.level.average
     return RobotCalibration(zero, rotvec, bytes(record), seed, float(average[3]) if average else float("nan"))
+
+
+def _record(zero: tuple[float, ...], rotvec: tuple[float, ...], control_hz: float) -> bytes:
+    """The flash record of hip zeros `zero` and IMU mounting `rotvec`."""
+    return bytes(
+        wheelleg._native.encode_config_record(
+            hip_zero_rad=list(zero), hips_calibrated=True, imu_rotvec_rad=list(rotvec), imu_calibrated=True, control_hz=round(control_hz)
+        )
+    )
 
 
 def _run_until(sim: Simulation, bench: _Bench, limit_s: float, slice_s: float = 0.25) -> None:

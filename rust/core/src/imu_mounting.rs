@@ -24,11 +24,24 @@
 //! with the mounting in force when the routine started (the samples it sees are
 //! already corrected by it, so a recalibration refines the stored one).
 //!
-//! Limits: gravity shows the tilt only (roll and pitch of the mounting); a rotation of
-//! the board about the body's z axis is not observable at rest and stays (it mixes the
-//! pitch and roll rates by its sine: 3.5 % at 2°). The accelerometer's bias at the time
-//! is read as tilt (0.03 m/s² ≈ 0.18°), and so is the floor's slope.
-
+//! **Second pose: the board's yaw.** Gravity along the body's z axis cannot show a
+//! rotation of the board about that axis; gravity in the body's x–z plane can. After
+//! the level pose, lay the robot down on its wheels and one bumper on the level floor
+//! (the pose of the hip calibration: the body pitched ~38°, both wheels and the bumper
+//! on the floor, so the body's y axis is level) and give the same gesture again. An
+//! average tilted between `yaw_pose_min_tilt_rad` and `yaw_pose_max_tilt_rad` is read
+//! as this pose: the horizontal part of gravity must lie along the body's ±x axis, and
+//! the angle it makes with it in the corrected samples is the board's yaw (refused as
+//! [`LevelError::NotSquare`] beyond `max_yaw_rad`: the robot lies twisted or on its
+//! side). The new mounting is that rotation about z after the one in force: its tilt
+//! stays. The level pose comes first — a tilt residual r reads as a yaw of r / tan 38°
+//! here — and a later level calibration keeps the yaw.
+//!
+//! Limits: the accelerometer's bias at the time is read as tilt (0.03 m/s² ≈ 0.18°),
+//! and so is the floor's slope; in the second pose a roll of the floor δ reads as a
+//! yaw of δ / tan 38° ≈ 1.3 δ, the bias as at most b·tan 19° / g (0.06°). An
+//! uncorrected yaw ε reads a body roll φ as a pitch error ε·φ (2° of yaw, a 30°
+//! landing roll: 1°).
 use crate::math;
 use crate::protocol::dbus::{RemoteState, Switch};
 
@@ -112,6 +125,12 @@ pub struct LevelConfig {
     pub max_tilt_rad: f32,
     /// Longest the routine may take after the gesture (s).
     pub timeout_s: f32,
+    /// An average tilted at least this far is the second (yaw) pose (rad).
+    pub yaw_pose_min_tilt_rad: f32,
+    /// ... and at most this far (rad).
+    pub yaw_pose_max_tilt_rad: f32,
+    /// Largest yaw accepted from the second pose (rad).
+    pub max_yaw_rad: f32,
     /// `Done` / `Failed` are shown at least this long (s), then until the gesture is released.
     pub show_result_s: f32,
 }
@@ -119,6 +138,8 @@ pub struct LevelConfig {
 impl LevelConfig {
     /// Defaults: 2 s gesture, 0.5 s to settle, 2 s average of samples within 0.05 rad/s,
     /// spread ≤ 0.1 m/s², gravity within 0.5 m/s², tilt ≤ 0.1 rad (5.7°), 8 s in all. BMI088 noise is ~0.03 m/s² per sample: 1000 samples leave ~1 mm/s² (0.006°).
+    /// The yaw pose: tilted 20–60° (the robot lying on a bumper is at ~38°; 20° stays well
+    /// clear of the level pose's 5.7° bound), yaw ≤ 0.1 rad like the tilt.
     pub const DEFAULT: LevelConfig = LevelConfig {
         hold_s: 2.0,
         corner: 0.9,
@@ -130,6 +151,9 @@ impl LevelConfig {
         max_tilt_rad: 0.1,
         timeout_s: 8.0,
         show_result_s: 3.0,
+        yaw_pose_min_tilt_rad: 0.349,
+        yaw_pose_max_tilt_rad: 1.047,
+        max_yaw_rad: 0.1,
     };
 }
 
@@ -152,6 +176,9 @@ pub enum LevelError {
     Gravity(f32),
     /// The tilt is beyond `max_tilt_rad` (rad): not lying level, or a board far off.
     NotLevel(f32),
+    /// In the yaw pose, the horizontal part of gravity is this far (rad) from the
+    /// body's x axis, beyond `max_yaw_rad`: not lying square on a bumper.
+    NotSquare(f32),
     /// The IMU gave no sample.
     NoData,
 }
@@ -338,7 +365,12 @@ impl LevelCalibration {
         if !((g - STANDARD_GRAVITY_M_S2).abs() <= c.gravity_tol_m_s2) {
             return Err(LevelError::Gravity(g));
         }
-        let residual = ImuMounting::from_rotvec(tilt_to_z(a.accel_m_s2.map(|v| v / g)));
+        let u = a.accel_m_s2.map(|v| v / g);
+        let tilt = math::acos(u[2].clamp(-1.0, 1.0));
+        if (c.yaw_pose_min_tilt_rad..=c.yaw_pose_max_tilt_rad).contains(&tilt) {
+            return self.judge_yaw_pose(u);
+        }
+        let residual = ImuMounting::from_rotvec(tilt_to_z(u));
         let tilt = residual.tilt_rad();
         if !(tilt <= c.max_tilt_rad) {
             return Err(LevelError::NotLevel(tilt));
@@ -349,6 +381,17 @@ impl LevelCalibration {
             return Err(LevelError::NotLevel(total));
         }
         Ok(mounting)
+    }
+
+    /// The second pose (the body pitched about its level y axis): the yaw that turns the
+    /// horizontal part of unit gravity `u` onto the body's ±x axis, after the mounting in force.
+    fn judge_yaw_pose(&self, u: [f32; 3]) -> Result<ImuMounting, LevelError> {
+        let s = if u[0] < 0.0 { -1.0 } else { 1.0 };
+        let yaw = math::atan2(-s * u[1], s * u[0]);
+        if !(yaw.abs() <= self.cfg.max_yaw_rad) {
+            return Err(LevelError::NotSquare(yaw));
+        }
+        Ok(ImuMounting::from_rotvec([0.0, 0.0, yaw]).after(&self.current))
     }
 }
 

@@ -25,6 +25,26 @@ fn reading_at_rest(m: ImuMounting) -> [f32; 3] {
     [r[2][0] * G, r[2][1] * G, r[2][2] * G]
 }
 
+/// What a sensor mounted with rotation `m` reads on a body at rest pitched `pitch_rad` about
+/// its (level) y axis — the robot lying on a bumper: Rᵀ g_body, g_body = g (−sin θ, 0, cos θ).
+fn reading_pitched(m: ImuMounting, pitch_rad: f32) -> [f32; 3] {
+    let r = m.matrix;
+    let v = [-math::sin(pitch_rad) * G, 0.0, math::cos(pitch_rad) * G];
+    [0, 1, 2].map(|i| r[0][i] * v[0] + r[1][i] * v[1] + r[2][i] * v[2])
+}
+
+/// The two poses one after the other on a board mounted `truth`, the body pitched `pitch_rad` in
+/// the second, each sample with the routine's own correction (as the frontend gives them).
+fn two_poses(truth: ImuMounting, pitch_rad: f32) -> (ImuMounting, ImuMounting) {
+    let level = reading_at_rest(truth);
+    let mut cal = LevelCalibration::new(LevelConfig::DEFAULT, ImuMounting::IDENTITY);
+    let first = run(&mut cal, 2300, |_| ([0.0; 3], level)).expect("level pose");
+    let lying = first.to_body(reading_pitched(truth, pitch_rad));
+    let mut cal = LevelCalibration::new(LevelConfig::DEFAULT, first);
+    let second = run(&mut cal, 2300, |_| ([0.0; 3], lying)).expect("yaw pose");
+    (first, second)
+}
+
 /// Deterministic pseudo-noise in [−a, a] (an LCG: the core has no RNG).
 struct Noise(u32);
 impl Noise {
@@ -130,6 +150,69 @@ fn implausible_gravity_and_tilt_are_refused() {
 }
 
 #[test]
+fn the_second_pose_finds_the_boards_yaw() {
+    // Level on the stand, then lying on a bumper (38° nose up, the SIL's "lying" pose): the
+    // first pose leaves the yaw, the second finds it and keeps the tilt.
+    let truth = ImuMounting::from_rotvec([0.02, -0.015, 0.03]);
+    let (first, second) = two_poses(truth, -0.66);
+    assert!(first.rotvec_rad[2].abs() < 1e-6, "{:?}", first.rotvec_rad);
+    assert!(
+        second.rotvec_rad.iter().zip(truth.rotvec_rad).all(|(a, b)| (a - b).abs() < 2e-4),
+        "{:?}",
+        second.rotvec_rad
+    );
+    for pitch in [0.0, -0.66] {
+        let b = second.to_body(reading_pitched(truth, pitch));
+        assert!(b[1].abs() < 2e-3 && (b[0] + math::sin(pitch) * G).abs() < 2e-3, "{pitch}: {b:?}");
+    }
+    // Nose down on the other bumper: the same yaw.
+    let (_, other) = two_poses(truth, 0.66);
+    assert!((other.rotvec_rad[2] - 0.03).abs() < 2e-4, "{:?}", other.rotvec_rad);
+    // Repeated, the second pose changes nothing; a level pose after it keeps the yaw.
+    let again = second.to_body(reading_pitched(truth, -0.66));
+    let mut cal = LevelCalibration::new(LevelConfig::DEFAULT, second);
+    let third = run(&mut cal, 2300, |_| ([0.0; 3], again)).expect("yaw pose again");
+    assert!(
+        third.rotvec_rad.iter().zip(second.rotvec_rad).all(|(a, b)| (a - b).abs() < 1e-5),
+        "{:?}",
+        third.rotvec_rad
+    );
+    let level = second.to_body(reading_at_rest(truth));
+    let mut cal = LevelCalibration::new(LevelConfig::DEFAULT, second);
+    let fourth = run(&mut cal, 2300, |_| ([0.0; 3], level)).expect("level again");
+    assert!((fourth.rotvec_rad[2] - 0.03).abs() < 2e-4, "{:?}", fourth.rotvec_rad);
+}
+
+#[test]
+fn a_robot_lying_twisted_or_on_its_side_is_refused_in_the_second_pose() {
+    // Lying on a bumper but turned 0.2 rad about its own z (a wheel off the floor, a twisted
+    // support): the horizontal gravity is 0.2 rad off the x axis: NotSquare, nothing stored.
+    let h = math::sin(0.66) * G;
+    let a = [h * math::cos(0.2), h * math::sin(0.2), math::cos(0.66) * G];
+    let mut cal = LevelCalibration::new(LevelConfig::DEFAULT, ImuMounting::IDENTITY);
+    assert_eq!(run(&mut cal, 3000, |_| ([0.0; 3], a)), None);
+    assert!(
+        matches!(cal.state(), LevelState::Failed(LevelError::NotSquare(y)) if (y.abs() - 0.2).abs() < 1e-3),
+        "{:?}",
+        cal.state()
+    );
+    // On its side (rolled 38°): all of the horizontal gravity is along y.
+    let side = [0.0, math::sin(0.66) * G, math::cos(0.66) * G];
+    let mut cal = LevelCalibration::new(LevelConfig::DEFAULT, ImuMounting::IDENTITY);
+    assert_eq!(run(&mut cal, 3000, |_| ([0.0; 3], side)), None);
+    assert!(matches!(cal.state(), LevelState::Failed(LevelError::NotSquare(_))), "{:?}", cal.state());
+    // Tilted beyond the second pose's 60° (standing on its nose): NotLevel as before.
+    let nose = reading_pitched(ImuMounting::IDENTITY, 1.2);
+    let mut cal = LevelCalibration::new(LevelConfig::DEFAULT, ImuMounting::IDENTITY);
+    assert_eq!(run(&mut cal, 3000, |_| ([0.0; 3], nose)), None);
+    assert!(
+        matches!(cal.state(), LevelState::Failed(LevelError::NotLevel(t)) if (t - 1.2).abs() < 1e-3),
+        "{:?}",
+        cal.state()
+    );
+}
+
+#[test]
 fn the_gesture_must_be_held_with_the_chassis_disabled_and_the_switch_aborts() {
     let g = gesture();
     assert!(level_gesture(&g, 0.9));
@@ -190,5 +273,15 @@ proptest! {
         let m = m.unwrap();
         let b = m.to_body(a);
         prop_assert!(math::hypot(b[0], b[1]) / b[2] < 2e-5, "{:?} → {:?}", truth.rotvec_rad, b);
+    }
+
+    #[test]
+    fn any_mounting_within_the_bounds_is_recovered_from_the_two_poses(
+        rx in -0.06f32..0.06, ry in -0.06f32..0.06, rz in -0.08f32..0.08, pitch in 0.45f32..0.9, nose_up: bool,
+    ) {
+        let truth = ImuMounting::from_rotvec([rx, ry, rz]);
+        let (_, m) = two_poses(truth, if nose_up { -pitch } else { pitch });
+        let err = m.rotvec_rad.iter().zip(truth.rotvec_rad).fold(0.0f32, |e, (a, b)| e.max((a - b).abs()));
+        prop_assert!(err < 3e-4, "{:?} → {:?}", truth.rotvec_rad, m.rotvec_rad);
     }
 }
