@@ -119,3 +119,28 @@ def test_a_board_mounted_far_off_is_refused():
     plant = dataclasses.replace(PlantModel.typical(), imu_misalignment_rad=(0.0, 0.15, 0.0))
     with pytest.raises(CalibrationFailed, match=r"level calibration: NotLevel\(0\.1[45]\d*\)"):
         calibrate(None, plant)
+
+
+def test_the_second_pose_keeps_a_pitched_body_s_roll_estimate_level():
+    """A board turned 2° about the vertical reads a pitched body's pitch θ partly as roll (ε·θ):
+    lying pitched 38° (as after a fall, s13 robot 153), the tilt-only mounting leaves 1.8° of roll
+    error (ε·θ = 1.3° and the run's accelerometer bias against the calibration's); with the second
+    pose's yaw 0.28° (the bias alone)."""
+    from wheelleg.sim import calibration as calib
+    from wheelleg.sim.metrics import _roll_pitch_of
+    from wheelleg.sim.simulation import Simulation
+
+    plant = dataclasses.replace(PlantModel.typical(), imu_misalignment_rad=(0.01, -0.01, 0.035))
+    cal = calibrate(None, plant)
+    tilt_only = (cal.imu_rotvec_rad[0], cal.imu_rotvec_rad[1], 0.0)
+    err = {}
+    for name, rotvec in (("with yaw", cal.imu_rotvec_rad), ("tilt only", tilt_only)):
+        bench = calib._Bench("hips", start_s=math.inf)  # limp: the robot lies as it fell
+        sim = Simulation("scene.xml", controller=bench, plant=plant, calibration=calib._record(cal.hip_zero_rad, rotvec, 500.0))
+        sim.reset("lying")
+        log = sim.run(4.0)
+        late = log["time_s"] >= 3.0
+        roll, _ = _roll_pitch_of(log["sensor_imu_quat_wxyz"][late])
+        err[name] = math.degrees(float(np.max(np.abs(roll - log["truth_roll_rad"][late]))))
+    print({k: f"{v:.3f} deg" for k, v in err.items()})
+    assert err["tilt only"] > 1.0 and err["with yaw"] < 0.5
