@@ -46,13 +46,7 @@ def test_a_wheel_off_the_ground_in_recover_is_no_edge(sample: int):
     "sample",
     [
         116,
-        pytest.param(
-            0,
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="since session 8's merges sample 0 lands at 9.8 deg after a late take-off (22 ms): open, #17",
-            ),
-        ),
+        0,  # 9.8 deg after a late take-off since session 8's merges; 3.8 deg with the IMU's yaw calibrated (session 9)
         98,
     ],
 )
