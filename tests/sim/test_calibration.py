@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 import wheelleg
 from wheelleg.sim import ScenarioError, load_scenario, run_scenario
@@ -36,7 +37,8 @@ def _tilt_rad(rotvec) -> np.ndarray:
 
 def test_the_calibration_recovers_the_robots_offsets_to_its_residuals():
     """The routines never see the plant's offsets; what they find differs from them by the backlash
-    and stop compliance (hips, < 0.3°) and the accelerometer's bias at that power-up (IMU, < 0.5°)."""
+    and stop compliance (hips, < 0.3°) and the accelerometer's bias at that power-up (IMU, < 0.5°;
+    its yaw from the second pose)."""
     cal = calibrate(None, _plant(), seed=FACTORY_SEED)
     found = np.array(cal.hip_zero_rad) - MOTOR_ZERO_RAD[:4]
     err = found - np.array(OFFSETS_RAD)
@@ -46,6 +48,12 @@ def test_the_calibration_recovers_the_robots_offsets_to_its_residuals():
     angle = math.acos(np.clip(np.dot(_tilt_rad(MISALIGNMENT_RAD), _tilt_rad(cal.imu_rotvec_rad)), -1, 1))
     print(f"IMU tilt residual {math.degrees(angle):.3f} deg, accelerometer spread {cal.accel_std_m_s2:.3f} m/s²")
     assert math.degrees(angle) < 0.5
+    # the whole rotation, yaw included (the second pose, lying on a bumper): what is left is the
+    # yaw pose's bias and walk residual, not the 0.57° of the board's yaw
+    whole = Rotation.from_rotvec(cal.imu_rotvec_rad).inv() * Rotation.from_rotvec(MISALIGNMENT_RAD)
+    yaw = whole.as_rotvec()[2]
+    print(f"IMU rotation residual {math.degrees(whole.magnitude()):.3f} deg, yaw {math.degrees(yaw):+.3f} deg")
+    assert math.degrees(whole.magnitude()) < 0.5 and abs(yaw) < 0.2 * MISALIGNMENT_RAD[2]
     stored = wheelleg._native.decode_config_record(cal.record)
     assert stored["hips_calibrated"] and stored["imu_calibrated"]
     assert np.allclose(stored["hip_zero_rad"], cal.hip_zero_rad) and np.allclose(stored["imu_rotvec_rad"], cal.imu_rotvec_rad)
@@ -111,3 +119,28 @@ def test_a_board_mounted_far_off_is_refused():
     plant = dataclasses.replace(PlantModel.typical(), imu_misalignment_rad=(0.0, 0.15, 0.0))
     with pytest.raises(CalibrationFailed, match=r"level calibration: NotLevel\(0\.1[45]\d*\)"):
         calibrate(None, plant)
+
+
+def test_the_second_pose_keeps_a_pitched_body_s_roll_estimate_level():
+    """A board turned 2° about the vertical reads a pitched body's pitch θ partly as roll (ε·θ):
+    lying pitched 38° (as after a fall, s13 robot 153), the tilt-only mounting leaves 1.8° of roll
+    error (ε·θ = 1.3° and the run's accelerometer bias against the calibration's); with the second
+    pose's yaw 0.28° (the bias alone)."""
+    from wheelleg.sim import calibration as calib
+    from wheelleg.sim.metrics import _roll_pitch_of
+    from wheelleg.sim.simulation import Simulation
+
+    plant = dataclasses.replace(PlantModel.typical(), imu_misalignment_rad=(0.01, -0.01, 0.035))
+    cal = calibrate(None, plant)
+    tilt_only = (cal.imu_rotvec_rad[0], cal.imu_rotvec_rad[1], 0.0)
+    err = {}
+    for name, rotvec in (("with yaw", cal.imu_rotvec_rad), ("tilt only", tilt_only)):
+        bench = calib._Bench("hips", start_s=math.inf)  # limp: the robot lies as it fell
+        sim = Simulation("scene.xml", controller=bench, plant=plant, calibration=calib._record(cal.hip_zero_rad, rotvec, 500.0))
+        sim.reset("lying")
+        log = sim.run(4.0)
+        late = log["time_s"] >= 3.0
+        roll, _ = _roll_pitch_of(log["sensor_imu_quat_wxyz"][late])
+        err[name] = math.degrees(float(np.max(np.abs(roll - log["truth_roll_rad"][late]))))
+    print({k: f"{v:.3f} deg" for k, v in err.items()})
+    assert err["tilt only"] > 1.0 and err["with yaw"] < 0.5
