@@ -248,6 +248,9 @@ pub struct ControllerConfig {
     // -- takeoff (#17): jumps in place --
     /// The hold point's way back to a jump's take-off point (`jump_home.rs`).
     pub jump_home: JumpHomeConfig,
+    // -- startroll (#17): the lean a robot balances at --
+    /// The leg lean learnt at rest as the θ term's reference (`balance_lean.rs`).
+    pub balance_lean: crate::controller::balance_lean::BalanceLeanConfig,
 }
 
 /// rest (#17): the pitch trim learns the pitch a robot balances at (CoM offset,
@@ -533,6 +536,7 @@ impl ControllerConfig {
             // instead of the LQR's 2.05° that s08b asks for) --
             trim_settle: TrimSettleConfig { ki_per_s: 4.0, settle_s: 1.5, start_s: 0.4 },
             jump_home: JumpHomeConfig::default(), // takeoff (#17)
+            balance_lean: crate::controller::balance_lean::BalanceLeanConfig::DEFAULT, // startroll (#17)
         }
     }
 }

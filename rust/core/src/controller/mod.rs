@@ -9,6 +9,7 @@
 //! anti-split and turning terms, VMC) → limits → motor frames.
 
 pub mod attitude_aid;
+pub mod balance_lean; // startroll (#17): the leg lean the robot balances at
 pub mod config;
 pub mod contact;
 pub mod edge;
@@ -107,6 +108,8 @@ struct Estimate {
 #[derive(Clone, Copy, Debug, Default)]
 struct Refs {
     x_err_m: f32,
+    /// startroll (#17): the leg lean the robot balances at (balance_lean.rs).
+    lean: balance_lean::BalanceLean,
     v_ref_m_s: f32,
     v_est_m_s: f32,
     pitch_ref_rad: f32,
@@ -158,6 +161,8 @@ pub struct Controller {
     split_pid: PidState,
     pitch_trim: PidState,
     travel_bias: TravelBias, // delay (#17): the speed loop's integral
+    /// startroll (#17): the lean the θ term holds (balance_lean.rs).
+    balance_lean: balance_lean::BalanceLean,
     slip_follow: SlipFollow, // sliprun (#17): the speed reference through a slip
     /// takeoff (#17): the way back to a jump's take-off point.
     jump_home: jump_home::JumpHome,
@@ -230,6 +235,8 @@ impl Controller {
             rest_settling: false,               // creep (#17)
             contact: [LegContact::default(); 2],
             contact_est: [ContactEstimate::default(); 2],
+            // startroll (#17)
+            balance_lean: balance_lean::BalanceLean::default(),
             jump: JumpState::Idle,
             jump_time_s: 0.0,
             jump_left_ground: false,
@@ -706,6 +713,7 @@ impl Controller {
         c.sitdown_state = f32::from(self.sitdown.state().code()); // sitdown hook
         c.sitdown_time_s = self.sitdown.time_s(); // sitdown hook
         c.travel_bias_m_s = self.travel_bias.bias_m_s; // estimation (#17)
+        c.balance_lean_m = self.balance_lean.offset_m; // startroll (#17)
         c.traction_mu = self.traction.mu; // bumps (#17)
         for (((((t, l), h), e), slip), c) in tel
             .legs
@@ -931,6 +939,7 @@ impl Controller {
         self.split_pid = PidState::default();
         self.pitch_trim = PidState::default();
         self.travel_bias.reset(); // delay (#17)
+        self.balance_lean.reset(); // startroll (#17)
         self.slip_follow.reset(); // sliprun (#17)
         self.jump_home.clear(); // takeoff (#17)
         self.trim_settle_left_s = self.cfg.trim_settle.settle_s; // rest (#17)
@@ -1028,6 +1037,7 @@ impl Controller {
         let settling = self.rest_settling && (self.x_m - self.x_ref_m) * (v_est - self.v_ref_m_s) > 0.0;
         let bias =
             self.travel_bias.update(&cfg.travel_bias, v_est - self.v_ref_m_s, self.v_ref_m_s, learn, settling, dt_s);
+        self.learn_lean(learn, input); // startroll (#17)
         let x_err_m = clamp(self.x_m - self.x_ref_m, cfg.law.max_x_error_m);
         // Yaw: hold the integrated heading; differential wheel torque (right +).
         self.yaw_ref_rad = wrap_pi(self.yaw_ref_rad + w_cmd * dt_s);
@@ -1073,7 +1083,40 @@ impl Controller {
             roll_dl_m: roll_dl,
             turn_df_n: turn_df,
             split_nm: split,
+            // startroll (#17)
+            lean: self.balance_lean,
         }
+    }
+
+    /// startroll (#17): the lean learns standing still, on the ground, between jumps
+    /// (`learn`: the speed bias's own gate), from the pose in its settling window (balance_lean.rs).
+    fn learn_lean(&mut self, learn: bool, input: &LawInput<'_>) {
+        use balance_lean::LeanPhase;
+        let LawInput { cmd, att, legs, v_est_m_s, dt_s } = *input;
+        let asked_rest = cmd.speed_m_s == 0.0
+            && cmd.yaw_rate_rad_s == 0.0
+            && cmd.pitch_rad == 0.0
+            && !cmd.jump
+            && self.jump == JumpState::Idle;
+        let phase = if !asked_rest {
+            LeanPhase::Commanded
+        } else if learn && self.v_ref_m_s == 0.0 {
+            LeanPhase::Rest
+        } else {
+            LeanPhase::Hold
+        };
+        let l0_m = 0.5 * (legs[0].pose.l0_m + legs[1].pose.l0_m);
+        let g = self.cfg.gains.eval(l0_m);
+        let inp = balance_lean::LeanInput {
+            theta_rad: 0.5 * (legs[0].theta_rad + legs[1].theta_rad),
+            pitch_rate_rad_s: att.pitch_rate_rad_s,
+            l0_m,
+            accel_m_s2: att.accel_forward_m_s2,
+            x_err_m: self.x_m - self.x_ref_m,
+            v_m_s: v_est_m_s,
+        };
+        let (cfg, robot) = (&self.cfg.balance_lean, &self.cfg.robot);
+        self.x_ref_m += self.balance_lean.update(cfg, robot, phase, &inp, (g.k[0][0], g.k[0][2]), dt_s);
     }
 
     /// bumps (#17): each wheel's rim speed against its axle's speed from the body, and
@@ -1238,8 +1281,10 @@ impl Controller {
         let air = !on_ground || self.jump.in_flight();
         let g = cfg.gains.eval(l.pose.l0_m);
         let thrust = self.jump == JumpState::Thrust;
+        // startroll (#17): not in the thrust, which pushes from the crouch's pose as it is
+        let lean_rad = if thrust { 0.0 } else { refs.lean.theta_rad(l.pose.l0_m) };
         let e = [
-            l.theta_rad,
+            l.theta_rad - lean_rad, // startroll (#17): the lean it balances at (balance_lean.rs)
             l.dtheta_rad_s,
             refs.x_err_m,
             (refs.v_est_m_s - l.hip_rel_m_s) - refs.v_ref_m_s,

@@ -109,6 +109,8 @@ record! {
         // bumps (#17): traction (traction.rs)
         /// The floor's friction as the slipping wheels found it (≥ `TractionConfig::mu_release`: unknown).
         traction_mu,
+        /// startroll (#17): the lean the θ term holds, as the wheels' horizontal offset from the hips (`balance_lean.rs`, m).
+        balance_lean_m,
     }
 }
 
