@@ -145,6 +145,8 @@ class Inputs:
     pitch_ref_rad: float = 0.0
     l0_ref_m: tuple[float, float] = (0.18, 0.18)
     f_integral_n: tuple[float, float] = (0.0, 0.0)
+    #: the lean the θ term holds, as the wheels' offset from the hips (m, controller/balance_lean.rs)
+    lean_m: float = 0.0
 
 
 @dataclass
@@ -188,9 +190,10 @@ def step_leg(
     theta = pose.phi0 - pitch - 0.5 * math.pi
     dtheta = dphi0 - pitch_rate
     hip_rel = dl0 * math.sin(theta) + pose.l0 * dtheta * math.cos(theta)
+    lean = math.asin(min(max(inputs.lean_m / pose.l0, -0.6), 0.6))
     e = np.array(
         [
-            theta,
+            theta - lean,
             dtheta,
             inputs.x_err_m,
             (inputs.v_est_m_s - hip_rel) - inputs.v_ref_m_s,

@@ -32,6 +32,7 @@ def _inputs(tel: dict) -> ref.Inputs:
         pitch_ref_rad=tel["pitch_ref_rad"],
         l0_ref_m=(tel["l0_ref_m_l"], tel["l0_ref_m_r"]),
         f_integral_n=(tel["f_i_l"], tel["f_i_r"]),
+        lean_m=tel["balance_lean_m"],
     )
 
 
