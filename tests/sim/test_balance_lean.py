@@ -26,8 +26,8 @@ def _forward_m(log, t_s: float) -> float:
 
 # robot 90: 0.62 kg of payload at the plate's rear edge (-0.126 m) and its CoM 1.5 cm back: it balances with its
 # legs leaning 11°. Before the lean was learnt (the LQR held it with a position error of 0.30 m) it rolled 0.216 m
-# back in the first second and 0.62 m over s13's five jumps (drift 0.69 m, bound 0.25 m); now 0.06 m and
-# ~0.03 m (drift 0.20 m, the rest sideways).
+# back in the first second and 0.62 m over s13's five jumps (drift 0.69 m, bound 0.25 m); now 0.04 m and
+# 0.01 m (drift 0.12 m, the rest sideways).
 def test_an_offset_robot_finds_its_lean_without_rolling_far():
     """From the keyframe (legs vertical) the robot accelerates to hold its pose; the acceleration and the legs'
     angle read the lean within ~0.1 s (balance_lean::static_offset_m), so the wheels go under the centre of mass

@@ -44,6 +44,11 @@ pub struct BalanceLeanConfig {
     /// The estimate is read only while the body's pitch rate is below this (rad/s): a robot
     /// rocking (6 ms of latency: ±1 N·m of wheel torque at 20 Hz) is no quasi-static pose.
     pub quiet_pitch_rate_rad_s: f32,
+    /// A lean is taken up only once its estimate exceeds this (m; 1° at 0.18 m), and the rest's
+    /// transfer runs only on a robot that took one up: the reference robot (0.5 mm from the
+    /// keyframe's take-over) stays the tuned one to the bit (the 0.5 m/s edge drives, s12_*_v05,
+    /// are that sensitive: a 0.5 mm lean turned seed 0 of the 0.3 m drop into a fall).
+    pub deadband_m: f32,
 }
 
 impl BalanceLeanConfig {
@@ -57,6 +62,7 @@ impl BalanceLeanConfig {
         settle_start_s: 0.05,
         settle_end_s: 1.5,
         quiet_pitch_rate_rad_s: 0.15,
+        deadband_m: 0.003,
     };
 }
 
@@ -86,6 +92,8 @@ pub struct BalanceLean {
     pub offset_m: f32,
     /// Time learning standing still since the stand-up (s; infinite once anything else was asked).
     rest_s: f32,
+    /// The settling's estimate (m), taken up as the offset beyond `deadband_m`.
+    estimate_m: f32,
 }
 
 /// What the lean's quasi-static estimate reads (see `static_offset_m`).
@@ -163,11 +171,15 @@ impl BalanceLean {
                 let quiet = inp.pitch_rate_rad_s.abs() < cfg.quiet_pitch_rate_rad_s;
                 if quiet && target.is_finite() && cfg.settle_tau_s > 0.0 {
                     let a = (dt_s / cfg.settle_tau_s).clamp(0.0, 1.0);
-                    self.offset_m = (self.offset_m + a * (target - self.offset_m)).clamp(-limit, limit);
+                    self.estimate_m = (self.estimate_m + a * (target - self.estimate_m)).clamp(-limit, limit);
                 }
+                if self.offset_m == 0.0 && self.estimate_m.abs() <= cfg.deadband_m {
+                    return 0.0;
+                }
+                self.offset_m = self.estimate_m;
                 cfg.settle_follow_per_s * x_err_m * dt_s
             }
-            LeanPhase::Rest if v_m_s.abs() <= cfg.still_m_s => {
+            LeanPhase::Rest if v_m_s.abs() <= cfg.still_m_s && self.offset_m != 0.0 => {
                 self.transfer(cfg.transfer_per_s * x_err_m * dt_s, per_rad * k_x / k_theta, limit)
             }
             LeanPhase::Rest => 0.0,
@@ -188,7 +200,7 @@ impl BalanceLean {
     /// A lean past its settling window (tests).
     #[cfg(test)]
     fn settled() -> Self {
-        BalanceLean { offset_m: 0.0, rest_s: f32::INFINITY }
+        BalanceLean { offset_m: 1e-4, rest_s: f32::INFINITY, estimate_m: 0.0 }
     }
 
     /// Forgets the lean (a new stand-up).
@@ -219,9 +231,9 @@ mod tests {
         let mut lean = BalanceLean::settled();
         let (theta, x_err) = (0.19f32, -0.3f32);
         let torque = |lean: f32, x_err: f32| -K.0 * (theta - lean) - K.1 * x_err;
-        let before = torque(0.0, x_err);
+        let before = torque(lean.theta_rad(L0), x_err);
         let shift = lean.update(&cfg, &robot(), LeanPhase::Rest, &rest(x_err, 0.0), K, 0.002);
-        assert!(shift < 0.0 && lean.offset_m > 0.0, "{shift} {}", lean.offset_m);
+        assert!(shift < 0.0 && lean.offset_m > 1e-4, "{shift} {}", lean.offset_m);
         assert!((torque(lean.theta_rad(L0), x_err - shift) - before).abs() < 1e-4);
     }
 
@@ -244,7 +256,16 @@ mod tests {
         assert_eq!(lean.update(&cfg, &robot(), LeanPhase::Rest, &rest(-0.3, 0.2), K, 0.002), 0.0);
         assert_eq!(lean.update(&cfg, &robot(), LeanPhase::Hold, &rest(-0.3, 0.0), K, 0.002), 0.0);
         assert_eq!(lean.update(&cfg, &robot(), LeanPhase::Rest, &rest(-0.3, f32::NAN), K, 0.002), 0.0);
-        assert_eq!(lean.offset_m, 0.0);
+        assert_eq!(lean.offset_m, 1e-4);
+        // a robot that took up no lean is left alone
+        let mut plain = BalanceLean { offset_m: 0.0, ..BalanceLean::settled() };
+        assert_eq!(plain.update(&cfg, &robot(), LeanPhase::Rest, &rest(-0.3, 0.0), K, 0.002), 0.0);
+        let mut start = BalanceLean::default();
+        let small = LeanInput { theta_rad: 0.01, ..rest(0.01, 0.0) }; // 1.8 mm
+        for _ in 0..200 {
+            assert_eq!(start.update(&cfg, &robot(), LeanPhase::Rest, &small, K, 0.002), 0.0);
+        }
+        assert_eq!(start.offset_m, 0.0);
     }
 
     #[test]
@@ -283,7 +304,7 @@ mod tests {
 
     #[test]
     fn the_angle_follows_the_leg_length_at_a_fixed_offset() {
-        let lean = BalanceLean { offset_m: 0.03, rest_s: 0.0 };
+        let lean = BalanceLean { offset_m: 0.03, rest_s: 0.0, estimate_m: 0.03 };
         assert!(lean.theta_rad(0.13) > 1.3 * lean.theta_rad(0.18));
         assert_eq!(lean.theta_rad(0.0), 0.0);
     }
