@@ -8,6 +8,7 @@ use super::filters::Pid;
 use super::governor::GovernorConfig;
 use super::io::MotorMap;
 use super::jump::JumpConfig;
+use super::jump_gate::JumpGateConfig; // pushjump (#17)
 use super::jump_home::JumpHomeConfig; // takeoff (#17)
 use super::sitdown::{device_bit, SitDownConfig};
 use super::traction::TractionConfig; // bumps (#17)
@@ -248,6 +249,9 @@ pub struct ControllerConfig {
     // -- takeoff (#17): jumps in place --
     /// The hold point's way back to a jump's take-off point (`jump_home.rs`).
     pub jump_home: JumpHomeConfig,
+    // -- pushjump (#17): jumps asked for in a push --
+    /// A jump request held until the robot is calm (`jump_gate.rs`).
+    pub jump_gate: JumpGateConfig,
 }
 
 /// rest (#17): the pitch trim learns the pitch a robot balances at (CoM offset,
@@ -533,6 +537,7 @@ impl ControllerConfig {
             // instead of the LQR's 2.05° that s08b asks for) --
             trim_settle: TrimSettleConfig { ki_per_s: 4.0, settle_s: 1.5, start_s: 0.4 },
             jump_home: JumpHomeConfig::default(), // takeoff (#17)
+            jump_gate: JumpGateConfig::default(), // pushjump (#17)
         }
     }
 }

@@ -19,6 +19,7 @@ pub mod governor;
 pub mod input_history; // dlqr hook: the delay-aware law's input history
 pub mod io;
 pub mod jump;
+pub mod jump_gate; // pushjump (#17): a jump asked for in a push waits for it to be over
 pub mod jump_height; // jumpheight (#17): the thrust sized to the clearance asked
 pub mod jump_home; // takeoff (#17): the way back to the take-off point
 pub mod mode;
@@ -162,6 +163,7 @@ pub struct Controller {
     /// takeoff (#17): the way back to a jump's take-off point.
     jump_home: jump_home::JumpHome,
     load_balance: jump::LoadBalance, // legstop (#17): the crouch's load on each wheel
+    jump_gate: jump_gate::JumpGate,  // pushjump (#17): the request held through a push
     /// rest (#17): what is left of the pitch trim's settling (s, config TrimSettleConfig).
     trim_settle_left_s: f32,
     /// creep (#17): standing still in the settling window after the stand-up (TravelBias).
@@ -239,6 +241,7 @@ impl Controller {
             wheel_spins: [None; 2],
             jump_home: jump_home::JumpHome::default(),
             load_balance: jump::LoadBalance::default(), // legstop (#17)
+            jump_gate: jump_gate::JumpGate::default(),  // pushjump (#17)
             edge: EdgeMachine::default(),
             attitude_aid_m_s2: [0.0; 3], // attitude aid
             // governor hook
@@ -604,7 +607,17 @@ impl Controller {
             self.mode = self.mode.on(Event::Tipped);
         }
         let motion = (est.att.pitch_rad, est.att.pitch_rate_rad_s, est.v_est_m_s);
-        self.update_jump(cmd.jump, &est.legs, motion, dt_s);
+        // pushjump (#17): a request waits for the robot to be calm (jump_gate.rs)
+        let gate = jump_gate::Motion {
+            speed_err_m_s: est.v_est_m_s - self.v_ref_m_s,
+            pitch_rate_rad_s: est.att.pitch_rate_rad_s,
+            roll_rate_rad_s: est.att.roll_rate_rad_s,
+            grounded: self.contact_est.iter().all(|e| e.grounded),
+        };
+        let edge = cmd.jump && !self.prev_jump && gate.grounded && self.jump == JumpState::Idle;
+        let idle = self.mode == Mode::Balance && self.jump == JumpState::Idle;
+        let start = self.jump_gate.update(&self.cfg.jump_gate, edge, idle, &gate, dt_s);
+        self.update_jump(cmd.jump, start, &est.legs, motion, dt_s);
     }
 
     /// sitdown hook: leaving StandUp/Balance for Disabled or a Fault that leaves
@@ -821,10 +834,17 @@ impl Controller {
     /// Advances the jump machine: a request is honoured only when balancing
     /// with both wheels down; leaving balance aborts the jump.
     /// `motion`: body pitch (rad), pitch rate (rad/s) and forward speed estimate (m/s).
-    fn update_jump(&mut self, request: bool, legs: &[Option<LegState>; 2], motion: (f32, f32, f32), dt_s: f32) {
+    /// `start`: the request, held through a push, may start the jump now (jump_gate.rs).
+    fn update_jump(
+        &mut self,
+        request: bool,
+        start: bool,
+        legs: &[Option<LegState>; 2],
+        motion: (f32, f32, f32),
+        dt_s: f32,
+    ) {
         let (pitch_rad, pitch_rate_rad_s, speed_m_s) = motion;
-        let edge = request && !self.prev_jump;
-        self.prev_jump = request;
+        self.prev_jump = request; // pushjump (#17): the rising edge is the gate's (jump_gate.rs)
         let (jc, law) = (self.cfg.jump, self.cfg.law);
         self.jump_time_s += dt_s;
         let grounded = self.contact_est.iter().all(|e| e.grounded);
@@ -848,7 +868,7 @@ impl Controller {
             Some(JumpEvent::Abort)
         } else {
             match self.jump {
-                JumpState::Idle if edge && grounded => Some(JumpEvent::Requested),
+                JumpState::Idle if start && grounded => Some(JumpEvent::Requested),
                 // Thrust only from a settled crouch: with ~300 N through the legs,
                 // a leg angle of 0.03 rad is enough to tumble the robot in flight.
                 JumpState::Crouch
@@ -933,6 +953,7 @@ impl Controller {
         self.travel_bias.reset(); // delay (#17)
         self.slip_follow.reset(); // sliprun (#17)
         self.jump_home.clear(); // takeoff (#17)
+        self.jump_gate.clear(); // pushjump (#17)
         self.trim_settle_left_s = self.cfg.trim_settle.settle_s; // rest (#17)
         self.governor.reset(0.0); // governor hook
         self.traction.reset(&self.cfg.traction); // bumps (#17)
