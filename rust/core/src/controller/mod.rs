@@ -609,7 +609,7 @@ impl Controller {
         let motion = (est.att.pitch_rad, est.att.pitch_rate_rad_s, est.v_est_m_s);
         // pushjump (#17): a request waits for the robot to be calm (jump_gate.rs)
         let gate = jump_gate::Motion {
-            speed_err_m_s: est.v_est_m_s - self.v_ref_m_s,
+            speed_m_s: est.v_est_m_s,
             pitch_rate_rad_s: est.att.pitch_rate_rad_s,
             roll_rate_rad_s: est.att.roll_rate_rad_s,
             grounded: self.contact_est.iter().all(|e| e.grounded),
