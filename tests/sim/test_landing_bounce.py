@@ -40,21 +40,9 @@ def test_a_wheel_off_the_ground_in_recover_is_no_edge(sample: int):
 # sample: landing |pitch| peak with the legs' flight gain 3 -> 5 (both with the Recover hold), made at
 # touchdown by the rotation the robot takes into the air
 #   116 (unpushed, 0.46 kg payload 10 cm back, 5.2 ms latency): 6.9 deg -> 3.9 deg
-#   0   (unpushed, CoM 1.5 cm ahead, 5.9 ms latency):          6.2 deg -> 4.6 deg
+#   0   (unpushed, CoM 1.5 cm ahead, 5.9 ms latency):          6.2 deg -> 4.6 deg (9.8 deg after session 8's
+#       merges, a late take-off; 5.0 deg with the flight's legs held near the landing lean, landing_lean.rs)
 #   98  (CoM 1.8 cm ahead, 6 pushes, one in the 3rd flight):    6.1 deg -> 4.9 deg
-@pytest.mark.parametrize(
-    "sample",
-    [
-        116,
-        pytest.param(
-            0,
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="since session 8's merges sample 0 lands at 9.8 deg after a late take-off (22 ms): open, #17",
-            ),
-        ),
-        98,
-    ],
-)
+@pytest.mark.parametrize("sample", [116, 0, 98])
 def test_the_legs_turn_the_body_level_in_the_flight(sample: int):
     lands_within_the_bound(sample)

@@ -10,6 +10,7 @@ use super::io::MotorMap;
 use super::jump::JumpConfig;
 use super::jump_gate::JumpGateConfig; // pushjump (#17)
 use super::jump_home::JumpHomeConfig; // takeoff (#17)
+use super::landing_lean::LandingLeanConfig; // pushjump (#17)
 use super::sitdown::{device_bit, SitDownConfig};
 use super::traction::TractionConfig; // bumps (#17)
 use crate::devices::{Device, DeviceConfig, MonitorConfig, WarningLevel};
@@ -252,6 +253,8 @@ pub struct ControllerConfig {
     // -- pushjump (#17): jumps asked for in a push --
     /// A jump request held until the robot is calm (`jump_gate.rs`).
     pub jump_gate: JumpGateConfig,
+    /// The flight's legs held near the landing lean (`landing_lean.rs`).
+    pub landing_lean: LandingLeanConfig,
 }
 
 /// rest (#17): the pitch trim learns the pitch a robot balances at (CoM offset,
@@ -536,8 +539,9 @@ impl ControllerConfig {
             // again, over before s08b's push at 2 s (learnt, it leant against the push: 1.65-1.7° of tip
             // instead of the LQR's 2.05° that s08b asks for) --
             trim_settle: TrimSettleConfig { ki_per_s: 4.0, settle_s: 1.5, start_s: 0.4 },
-            jump_home: JumpHomeConfig::default(), // takeoff (#17)
-            jump_gate: JumpGateConfig::default(), // pushjump (#17)
+            jump_home: JumpHomeConfig::default(),       // takeoff (#17)
+            jump_gate: JumpGateConfig::default(),       // pushjump (#17)
+            landing_lean: LandingLeanConfig::default(), // pushjump (#17)
         }
     }
 }

@@ -22,6 +22,7 @@ pub mod jump;
 pub mod jump_gate; // pushjump (#17): a jump asked for in a push waits for it to be over
 pub mod jump_height; // jumpheight (#17): the thrust sized to the clearance asked
 pub mod jump_home; // takeoff (#17): the way back to the take-off point
+pub mod landing_lean; // pushjump (#17): the flight's legs near the landing lean
 pub mod mode;
 pub mod sitdown;
 pub mod standup; // rise (#17): the stand-up from measured state
@@ -1425,6 +1426,13 @@ impl Controller {
             // landing (#17): and swung against the body's pitch from the take-off's (JumpConfig::flight_pitch_leg_gain)
             let g = if jump_air { jc.flight_pitch_leg_gain } else { 0.0 };
             let theta_air = theta_air - g * (att.pitch_rad - self.takeoff.flight_pitch_rad(jc.flight_pitch_keep));
+            // pushjump (#17): but the wheels no further than a bound from the landing lean (landing_lean.rs)
+            let theta_air = if jump_air {
+                let land = self.takeoff.theta_at(jc.land_l0_m, jc.land_max_lean_ratio);
+                self.cfg.landing_lean.bound(theta_air, att.pitch_rad, land)
+            } else {
+                theta_air
+            };
             -k[1][0] * (l.theta_rad + body * att.pitch_rad - theta_air)
                 - k[1][1] * (l.dtheta_rad_s + body * att.pitch_rate_rad_s + g * att.pitch_rate_rad_s)
         }
