@@ -8,7 +8,9 @@ use super::filters::Pid;
 use super::governor::GovernorConfig;
 use super::io::MotorMap;
 use super::jump::JumpConfig;
+use super::jump_gate::JumpGateConfig; // pushjump (#17)
 use super::jump_home::JumpHomeConfig; // takeoff (#17)
+use super::landing_lean::LandingLeanConfig; // pushjump (#17)
 use super::sitdown::{device_bit, SitDownConfig};
 use super::traction::TractionConfig; // bumps (#17)
 use crate::devices::{Device, DeviceConfig, MonitorConfig, WarningLevel};
@@ -259,6 +261,11 @@ pub struct ControllerConfig {
     // -- startroll (#17): the lean a robot balances at --
     /// The leg lean learnt at rest as the θ term's reference (`balance_lean.rs`).
     pub balance_lean: crate::controller::balance_lean::BalanceLeanConfig,
+    // -- pushjump (#17): jumps asked for in a push --
+    /// A jump request held until the robot is calm (`jump_gate.rs`).
+    pub jump_gate: JumpGateConfig,
+    /// The flight's legs held near the landing lean (`landing_lean.rs`).
+    pub landing_lean: LandingLeanConfig,
 }
 
 /// rest (#17): the pitch trim learns the pitch a robot balances at (CoM offset,
@@ -546,6 +553,8 @@ impl ControllerConfig {
             trim_settle: TrimSettleConfig { ki_per_s: 4.0, settle_s: 1.5, start_s: 0.4 },
             jump_home: JumpHomeConfig::default(), // takeoff (#17)
             balance_lean: crate::controller::balance_lean::BalanceLeanConfig::DEFAULT, // startroll (#17)
+            jump_gate: JumpGateConfig::default(), // pushjump (#17)
+            landing_lean: LandingLeanConfig::default(), // pushjump (#17)
         }
     }
 }
