@@ -334,6 +334,28 @@ pub struct JumpConfig {
     /// the easing began, and campaign robot 8 (CoM 1.8 cm to the left) landed
     /// rolled 6.3 deg instead of 3.7 deg.
     pub roll_share_speed_fraction: f32,
+    // ---- clearance (#17): the thrust sized by the robot's own flights (jump_height::HeightLearner) ----
+    /// What the thrust aims above `clearance_m` (m) once a flight has been
+    /// timed (`clearance_margin_m` is for the first jump, sized by the
+    /// prediction alone), on top of what the lower wheel loses to the body's
+    /// roll: the spread that is left is the jump-to-jump one (a push, the
+    /// battery), not the robot-to-robot one. The flight read from the contact
+    /// estimate rises ~0.01 m less than the wheels clear (s13, robots 1, 14).
+    pub learned_margin_m: f32,
+    /// How much (0-1) of the miss one flight shows the next cut corrects.
+    pub learn_gain: f32,
+    /// ... by at most this factor on the take-off speed per flight (≥ 1): a
+    /// pushed jump teaches a little, and the cut's timing makes one flight's
+    /// reading noisy (at 1.08 a robot alternated 0.176 / 0.214 m, s13 sample 9).
+    pub learn_max_step: f32,
+    /// Lower bound on the learned take-off speed scale (dimensionless).
+    pub learn_scale_min: f32,
+    /// Upper bound on it (dimensionless).
+    pub learn_scale_max: f32,
+    /// A flight shorter than this (s) teaches nothing (a jump that barely left).
+    pub learn_min_flight_s: f32,
+    /// The roll at the flight's top (rad) the aim makes up for at most.
+    pub learn_max_roll_rad: f32,
 }
 
 /// What the jump keeps from the settled crouch (at the thrust's start) for the
@@ -562,6 +584,13 @@ impl JumpConfig {
             clearance_m: 0.15,
             clearance_margin_m: 0.015,
             roll_share_speed_fraction: 0.75,
+            learned_margin_m: 0.015,
+            learn_gain: 0.5,
+            learn_max_step: 1.03,
+            learn_scale_min: 0.8,
+            learn_scale_max: 1.3,
+            learn_min_flight_s: 0.15,
+            learn_max_roll_rad: 0.35,
         }
     }
 

@@ -176,6 +176,8 @@ pub struct Controller {
     takeoff: jump::Takeoff,
     /// flightodo (#17): the centre of mass's speed through a jump (flight_odometry.rs).
     jump_odometry: flight_odometry::JumpOdometry,
+    /// clearance (#17): the thrust's aim learned from the robot's own flights (jump_height.rs).
+    jump_height: jump_height::HeightLearner,
     /// flightodo (#17): the wheels' readings of the last estimate, for the thrust's start.
     wheel_spins: [Option<flight_odometry::WheelSpin>; 2],
     /// Unplanned flight: rolling off an edge or a curb.
@@ -236,6 +238,7 @@ impl Controller {
             prev_jump: false,
             takeoff: jump::Takeoff::default(),
             jump_odometry: flight_odometry::JumpOdometry::default(),
+            jump_height: jump_height::HeightLearner::default(),
             wheel_spins: [None; 2],
             jump_home: jump_home::JumpHome::default(),
             load_balance: jump::LoadBalance::default(), // legstop (#17)
@@ -605,6 +608,11 @@ impl Controller {
         }
         let motion = (est.att.pitch_rad, est.att.pitch_rate_rad_s, est.v_est_m_s);
         self.update_jump(cmd.jump, &est.legs, motion, dt_s);
+        // clearance (#17): each flight timed for the next thrust's aim
+        let rising = est.legs.map(|l| l.map(|l| (l.pose.l0_m, l.dl0_m_s, l.theta_rad)));
+        let (state, airborne, roll_rad) = (self.jump, est.airborne, est.att.roll_rad);
+        let period = jump_height::Period { state, legs: &rising, airborne, roll_rad, dt_s };
+        self.jump_height.observe(&self.cfg.jump, &self.cfg.robot, &period);
     }
 
     /// sitdown hook: leaving StandUp/Balance for Disabled or a Fault that leaves
@@ -867,7 +875,9 @@ impl Controller {
                 }
                 JumpState::Thrust if l0 >= jc.thrust_end_l0_m || t > jc.thrust_timeout_s => Some(JumpEvent::Extended),
                 // jumpheight (#17): or once the body rises as fast as the clearance asked needs
-                JumpState::Thrust if jump_height::fast_enough(&jc, &self.cfg.robot, &rising) => {
+                JumpState::Thrust
+                    if jump_height::fast_enough(&jc, &self.cfg.robot, &self.jump_height.aim(&jc), &rising) =>
+                {
                     Some(JumpEvent::Extended)
                 }
                 // Touchdown counts once the wheels were seen in the air; a jump
@@ -1275,7 +1285,9 @@ impl Controller {
                 .map_or(1.0, |other| cfg.jump.thrust_sync(l.pose.l0_m - other.pose.l0_m, l.dl0_m_s - other.dl0_m_s));
             // legstop (#17): the stroke's second half by the crouch's load (JumpConfig::roll_share)
             // jumpheight (#17): ... or from late in a thrust that the take-off speed ends (jump_height.rs)
-            let stroke_l0 = jump_height::roll_share_l0_m(&cfg.jump, &cfg.robot, l.pose.l0_m, l.dl0_m_s, l.theta_rad);
+            let aim = self.jump_height.aim(&cfg.jump); // clearance (#17)
+            let stroke_l0 =
+                jump_height::roll_share_l0_m(&cfg.jump, &cfg.robot, &aim, l.pose.l0_m, l.dl0_m_s, l.theta_rad);
             let share = cfg.jump.roll_share(index, stroke_l0, self.takeoff.load_imbalance).unwrap_or(sync);
             (share * f, share * tp)
         } else {
