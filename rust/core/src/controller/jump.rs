@@ -348,6 +348,8 @@ pub struct JumpConfig {
     /// pushed jump teaches a little, and the cut's timing makes one flight's
     /// reading noisy (at 1.08 a robot alternated 0.176 / 0.214 m, s13 sample 9).
     pub learn_max_step: f32,
+    /// The same bound on the first flight (≥ 1), all of whose miss is taken.
+    pub learn_first_max_step: f32,
     /// Lower bound on the learned take-off speed scale (dimensionless).
     pub learn_scale_min: f32,
     /// Upper bound on it (dimensionless).
@@ -587,6 +589,7 @@ impl JumpConfig {
             learned_margin_m: 0.015,
             learn_gain: 0.5,
             learn_max_step: 1.03,
+            learn_first_max_step: 1.08,
             learn_scale_min: 0.8,
             learn_scale_max: 1.3,
             learn_min_flight_s: 0.15,

@@ -234,7 +234,13 @@ impl HeightLearner {
         let com_m_s = 0.5 * g * t_s - ratio * (f.cut_height_m - td_height_m) / t_s;
         let rose_m = com_m_s * com_m_s / (2.0 * g);
         let asked_m = jc.clearance_m + f.aim.margin_m + ratio * (jc.retract_l0_m - f.cut_l0_m).max(0.0);
-        let step = powf(rose_m / asked_m, 0.5 * jc.learn_gain).clamp(1.0 / jc.learn_max_step, jc.learn_max_step);
+        // The first flight shows the robot's own miss (its latency, its masses):
+        // all of it is taken; later ones differ by the jump's noise: part of it.
+        let (gain, max_step) = match self.learned {
+            None => (1.0, jc.learn_first_max_step),
+            Some(_) => (jc.learn_gain, jc.learn_max_step),
+        };
+        let step = powf(rose_m / asked_m, 0.5 * gain).clamp(1.0 / max_step, max_step);
         let scale = (f.aim.speed_scale * step).clamp(jc.learn_scale_min, jc.learn_scale_max);
         let roll_top_rad = (f.roll_dt_rad_s / t_s).abs().min(jc.learn_max_roll_rad);
         let margin_m = jc.learned_margin_m + robot.half_track_m * sin(roll_top_rad);
@@ -393,7 +399,8 @@ mod tests {
         // The robot left 4 % faster than predicted (its latency): 8 % higher.
         fly(&mut h, &jc, &r, cut, flight_s(&r, 1.04 * ratio * cut), 0.0);
         let aim = h.aim(&jc);
-        assert!(aim.speed_scale > 1.01 && aim.speed_scale <= jc.learn_max_step, "{aim:?}");
+        // The first flight's miss is taken whole (within learn_first_max_step).
+        assert!((aim.speed_scale - 1.04).abs() < 0.005, "{aim:?}");
         assert!((aim.margin_m - jc.learned_margin_m).abs() < 1e-4, "{aim:?}");
         // Repeated, the scale settles where the flight rises what the cut asked.
         for _ in 0..30 {
