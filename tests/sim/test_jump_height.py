@@ -6,7 +6,8 @@ pitches more. The thrust now ends once the legs' extension speed gives the take-
 clearance asked needs (`JumpConfig::clearance_m` + `clearance_margin_m`, controller/jump_height.rs);
 a robot too weak to reach it thrusts to the stop as before. The margin is sized on the robots the
 cut leaves least: light, strong and of low latency (the thrust's cut arrives soonest, and the
-take-off speed comes from the parameter file's masses).
+take-off speed comes from the parameter file's masses). From the second jump on, the cut is sized by
+the robot's own flights (clearance, #17: `jump_height::HeightLearner`).
 """
 
 from __future__ import annotations
@@ -44,3 +45,14 @@ def test_the_robots_the_cut_leaves_least_still_clear_the_height():
         run = make_run(campaign, sample, "s13_jump_in_place")
         clear = _clearances(run_scenario(run.scenario, seed=run.imu_seed))
         assert min(clear) >= CLEARANCE_ASKED_M, f"robot {sample}: clearances {clear} ({run.params})"
+
+
+def test_a_robot_that_rises_higher_than_aimed_learns_to_jump_lower():
+    # robot 11: 0.24 m at each of its five jumps when every cut came from the parameter file's
+    # prediction (main before clearance, #17: 0.241 0.235 0.234 0.236 0.235); timed flights bring the
+    # later jumps down toward the 0.165 m aimed at (0.241 0.212 0.184 0.182 0.182)
+    campaign = load_campaign(DEFAULT_CAMPAIGN)
+    run = make_run(campaign, 11, "s13_jump_in_place")
+    clear = _clearances(run_scenario(run.scenario, seed=run.imu_seed))
+    assert min(clear) >= CLEARANCE_ASKED_M, f"clearances {clear}"
+    assert max(clear[3:]) <= clear[0] - 0.03, f"clearances {clear}: the later jumps were not sized lower"
