@@ -51,6 +51,8 @@ def test_the_travel_through_a_jump_is_the_wheels(robot: int):
     five jumps); now under 2 mm each."""
     err = jump_travel_errors_m(robot, True)
     assert np.max(np.abs(err)) < 0.01, f"robot {robot}: travel lost per jump {np.round(err, 4)} m"
-    # the thrust-start speed held, the hips for the centre of mass: 2.9-5.0 cm (the test can fail)
+    # the thrust-start speed held, the hips for the centre of mass: 2.9-5.0 cm (the test can fail); since
+    # the later jumps are sized by the robot's flights (clearance, #17) their flights are shorter and carry
+    # the speed error for less time: robot 115 1.7-2.1 cm
     old = jump_travel_errors_m(robot, False)
-    assert np.median(np.abs(old)) > 0.02, f"robot {robot}: without the fix only {np.round(old, 4)} m"
+    assert np.median(np.abs(old)) > 0.015, f"robot {robot}: without the fix only {np.round(old, 4)} m"

@@ -70,9 +70,10 @@ def test_on_one_wheel_the_odometry_is_the_grounded_wheels():
         return float(np.sum(travel[one] - truth[one])), float(np.sum(dt[one]))
 
     err_m, on_one_s = one_wheel_error_m(True)
-    assert on_one_s > 1.0, f"robot 14 stood on one wheel only {on_one_s:.2f} s: the test no longer sees the case"
-    # 0.005 m now
+    # 0.81 s since the later thrusts are sized by the robot's flights (clearance, #17): lower, they land less rolled
+    assert on_one_s > 0.7, f"robot 14 stood on one wheel only {on_one_s:.2f} s: the test no longer sees the case"
+    # 0.005 m now (0.002 m on 0.81 s)
     assert abs(err_m) < 0.02, f"odometry lost {err_m:+.3f} m while on one wheel"
-    # the mean of both wheels: 0.048 m (the test can fail)
+    # the mean of both wheels: 0.048 m (the test can fail); 0.027 m on the 0.81 s the lower jumps leave
     old_m, _ = one_wheel_error_m(False)
-    assert abs(old_m) > 3.0 * abs(err_m) + 0.02, f"the mean of both wheels lost only {old_m:+.3f} m"
+    assert abs(old_m) > 3.0 * abs(err_m) + 0.015, f"the mean of both wheels lost only {old_m:+.3f} m"

@@ -46,13 +46,9 @@ def test_a_wheel_off_the_ground_in_recover_is_no_edge(sample: int):
     "sample",
     [
         116,
-        pytest.param(
-            0,
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="since session 8's merges sample 0 lands at 9.8 deg after a late take-off (22 ms): open, #17",
-            ),
-        ),
+        # landed at 9.8 deg after a late take-off (22 ms) since session 8's merges, a strict xfail; within
+        # the bound since the later thrusts are sized by its flights (clearance, #17, jump_height.rs)
+        0,
         98,
     ],
 )

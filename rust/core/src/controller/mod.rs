@@ -1285,7 +1285,9 @@ impl Controller {
                 .map_or(1.0, |other| cfg.jump.thrust_sync(l.pose.l0_m - other.pose.l0_m, l.dl0_m_s - other.dl0_m_s));
             // legstop (#17): the stroke's second half by the crouch's load (JumpConfig::roll_share)
             // jumpheight (#17): ... or from late in a thrust that the take-off speed ends (jump_height.rs)
-            let aim = self.jump_height.aim(&cfg.jump); // clearance (#17)
+            // clearance (#17): from the prediction's take-off speed, not the learned cut's (with
+            // it, campaign robot 8 left a jump rolling at 17 deg/s and landed rolled 9.3 deg)
+            let aim = jump_height::Aim::first(&cfg.jump);
             let stroke_l0 =
                 jump_height::roll_share_l0_m(&cfg.jump, &cfg.robot, &aim, l.pose.l0_m, l.dl0_m_s, l.theta_rad);
             let share = cfg.jump.roll_share(index, stroke_l0, self.takeoff.load_imbalance).unwrap_or(sync);
