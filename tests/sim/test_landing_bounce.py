@@ -46,9 +46,7 @@ def test_a_wheel_off_the_ground_in_recover_is_no_edge(sample: int):
     "sample",
     [
         116,
-        # landed at 9.8 deg after a late take-off (22 ms) since session 8's merges, a strict xfail; within
-        # the bound since the later thrusts are sized by its flights (clearance, #17, jump_height.rs)
-        0,
+        0,  # 9.8 deg after a late take-off since session 8's merges; 3.8 deg with the IMU's yaw calibrated (session 9)
         98,
     ],
 )

@@ -57,12 +57,18 @@ pub struct Rise {
     toward: f32,
     /// The set point's offset while the robot brakes the travel of the rise (rad).
     hold_rad: f32,
+    /// |set point − pitch| when the rise started (rad).
+    start_err_rad: f32,
 }
 
 impl Rise {
     /// A rise from `pitch_rad` to `target_rad`.
     pub fn start(pitch_rad: f32, target_rad: f32) -> Self {
-        Rise { toward: if target_rad >= pitch_rad { 1.0 } else { -1.0 }, hold_rad: 0.0 }
+        Rise {
+            toward: if target_rad >= pitch_rad { 1.0 } else { -1.0 },
+            hold_rad: 0.0,
+            start_err_rad: (target_rad - pitch_rad).abs(),
+        }
     }
 
     /// The set point's offset at speed `v_m_s` (forward positive): against the
@@ -77,6 +83,19 @@ impl Rise {
     /// The offset of the set point the rise walks to (rad; see `update_hold`).
     pub fn hold_rad(&self) -> f32 {
         self.hold_rad
+    }
+
+    /// The hold the hand-over waits out (rad, `StandUpConfig::done_hold_rad`):
+    /// the rise's own, when it started from lying. A rise that started within
+    /// the hand-over's angle of its set point (enabled standing) has no travel
+    /// of its own to brake: a speed the robot has then came from elsewhere
+    /// (rolling when enabled), and the hand-over does not wait for it.
+    pub fn travel_hold_rad(&self, cfg: &StandUpConfig) -> f32 {
+        if self.start_err_rad > cfg.done_angle_rad {
+            self.hold_rad
+        } else {
+            0.0
+        }
     }
 
     /// The pitch reference of the rise (rad): `ref_rad` held to at most
@@ -113,11 +132,16 @@ pub struct RiseState {
     pub theta_rad: [f32; 2],
     /// See `theta_rad`.
     pub dtheta_rad_s: [f32; 2],
+    /// The set point's hold against the rise's travel (rad, `Rise::travel_hold_rad`).
+    pub hold_rad: f32,
 }
 
-/// Stood up: the body near its set point and still, the legs under it and still.
+/// Stood up: the body near its set point and still, the legs under it and
+/// still, and the rise's travel braked (the hold nearly gone: the balance
+/// has none).
 pub fn stood_up(cfg: &StandUpConfig, s: &RiseState) -> bool {
-    s.pitch_err_rad.abs() < cfg.done_angle_rad
+    s.hold_rad.abs() < cfg.done_hold_rad
+        && s.pitch_err_rad.abs() < cfg.done_angle_rad
         && s.pitch_rate_rad_s.abs() < cfg.done_rate_rad_s
         && s.theta_rad.iter().all(|t| t.abs() < cfg.done_leg_theta_rad)
         && s.dtheta_rad_s.iter().all(|r| r.abs() < cfg.done_leg_rate_rad_s)
@@ -172,8 +196,14 @@ mod tests {
         let mut up = Rise::start(-0.5, 0.0);
         up.update_hold(&c, 0.6);
         assert!((up.hold_rad() + 0.6 * c.rise_hold_rad_per_m_s).abs() < 1e-6);
+        assert_eq!(up.travel_hold_rad(&c), up.hold_rad(), "from lying the hand-over waits it out");
         up.update_hold(&c, -0.6);
         assert_eq!(up.hold_rad(), 0.0);
+        // Enabled standing and rolling: a hold, but no travel of the rise's own to wait for.
+        let mut standing = Rise::start(0.5 * c.done_angle_rad, 0.0);
+        standing.update_hold(&c, -0.6);
+        assert!(standing.hold_rad() > 0.0);
+        assert_eq!(standing.travel_hold_rad(&c), 0.0);
     }
 
     #[test]
@@ -196,8 +226,12 @@ mod tests {
             pitch_rate_rad_s: 0.05,
             theta_rad: [0.16, 0.16],
             dtheta_rad_s: [0.02, -0.02],
+            hold_rad: 0.0,
         };
         assert!(stood_up(&c, &still));
+        // Still braking the rise's travel (robot 29: 0.07 rad of hold at 0.68 m/s): not yet.
+        assert!(!stood_up(&c, &RiseState { hold_rad: 2.0 * c.done_hold_rad, ..still }));
+        assert!(stood_up(&c, &RiseState { hold_rad: 0.5 * c.done_hold_rad, ..still }));
         assert!(!stood_up(&c, &RiseState { pitch_rate_rad_s: 2.0 * c.done_rate_rad_s, ..still }));
         assert!(!stood_up(&c, &RiseState { pitch_err_rad: 2.0 * c.done_angle_rad, ..still }));
         assert!(!stood_up(&c, &RiseState { dtheta_rad_s: [0.0, 2.0 * c.done_leg_rate_rad_s], ..still }));
