@@ -184,6 +184,8 @@ pub struct Controller {
     takeoff: jump::Takeoff,
     /// flightodo (#17): the centre of mass's speed through a jump (flight_odometry.rs).
     jump_odometry: flight_odometry::JumpOdometry,
+    /// clearance (#17): the thrust's aim learned from the robot's own flights (jump_height.rs).
+    jump_height: jump_height::HeightLearner,
     /// flightodo (#17): the wheels' readings of the last estimate, for the thrust's start.
     wheel_spins: [Option<flight_odometry::WheelSpin>; 2],
     /// Unplanned flight: rolling off an edge or a curb.
@@ -246,6 +248,7 @@ impl Controller {
             prev_jump: false,
             takeoff: jump::Takeoff::default(),
             jump_odometry: flight_odometry::JumpOdometry::default(),
+            jump_height: jump_height::HeightLearner::default(),
             wheel_spins: [None; 2],
             jump_home: jump_home::JumpHome::default(),
             load_balance: jump::LoadBalance::default(), // legstop (#17)
@@ -631,6 +634,11 @@ impl Controller {
         let idle = self.mode == Mode::Balance && self.jump == JumpState::Idle;
         let start = self.jump_gate.update(&self.cfg.jump_gate, edge, idle, &gate, dt_s);
         self.update_jump(cmd.jump, start, &est.legs, motion, dt_s);
+        // clearance (#17): each flight timed for the next thrust's aim
+        let rising = est.legs.map(|l| l.map(|l| (l.pose.l0_m, l.dl0_m_s, l.theta_rad)));
+        let (state, airborne, roll_rad) = (self.jump, est.airborne, est.att.roll_rad);
+        let period = jump_height::Period { state, legs: &rising, airborne, roll_rad, dt_s };
+        self.jump_height.observe(&self.cfg.jump, &self.cfg.robot, &period);
     }
 
     /// sitdown hook: leaving StandUp/Balance for Disabled or a Fault that leaves
@@ -901,7 +909,9 @@ impl Controller {
                 }
                 JumpState::Thrust if l0 >= jc.thrust_end_l0_m || t > jc.thrust_timeout_s => Some(JumpEvent::Extended),
                 // jumpheight (#17): or once the body rises as fast as the clearance asked needs
-                JumpState::Thrust if jump_height::fast_enough(&jc, &self.cfg.robot, &rising) => {
+                JumpState::Thrust
+                    if jump_height::fast_enough(&jc, &self.cfg.robot, &self.jump_height.aim(&jc), &rising) =>
+                {
                     Some(JumpEvent::Extended)
                 }
                 // Touchdown counts once the wheels were seen in the air; a jump
@@ -1348,7 +1358,11 @@ impl Controller {
                 .map_or(1.0, |other| cfg.jump.thrust_sync(l.pose.l0_m - other.pose.l0_m, l.dl0_m_s - other.dl0_m_s));
             // legstop (#17): the stroke's second half by the crouch's load (JumpConfig::roll_share)
             // jumpheight (#17): ... or from late in a thrust that the take-off speed ends (jump_height.rs)
-            let stroke_l0 = jump_height::roll_share_l0_m(&cfg.jump, &cfg.robot, l.pose.l0_m, l.dl0_m_s, l.theta_rad);
+            // clearance (#17): from the prediction's take-off speed, not the learned cut's (with
+            // it, campaign robot 8 left a jump rolling at 17 deg/s and landed rolled 9.3 deg)
+            let aim = jump_height::Aim::first(&cfg.jump);
+            let stroke_l0 =
+                jump_height::roll_share_l0_m(&cfg.jump, &cfg.robot, &aim, l.pose.l0_m, l.dl0_m_s, l.theta_rad);
             let share = cfg.jump.roll_share(index, stroke_l0, self.takeoff.load_imbalance).unwrap_or(sync);
             (share * f, share * tp)
         } else {
