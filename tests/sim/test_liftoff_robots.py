@@ -62,3 +62,17 @@ def test_a_load_read_for_a_moment_after_the_start_is_no_measured_load():
     the touchdown's debounce (ContactConfig::touchdown_debounce_s): none."""
     fp, run = _figure(113, "off-ground false positives", "s07a_roll_slope")
     assert fp.value == 0, f"{fp.value} false lift-offs ({run.params})"
+
+
+def test_a_light_robot_over_the_bumps_takes_no_curb_reach():
+    """Robot 188 on s07b (4.43 kg against the parameters' 4.64, hip friction 0.14 N·m): its larger wheel
+    support read 18-21 N over the bumps, under 0.9 of the nominal 22.7 N, so a bump that dropped both
+    wheels for 10 ms took the curb reach (edge.rs, tip_support_fraction): both legs to full length, which
+    threw the left wheel off for 20 ms with its leg extending at 0.9 m/s (declared as it landed under
+    52 N: a false lift-off) and rolled the body 2.7 deg (bound 2). The fraction is of the wheel load
+    measured standing (contact::StaticLoad, ~19.5 N there): no reach, none, 1.25 deg."""
+    run = make_run(load_campaign(DEFAULT_CAMPAIGN), 188, "s07b_roll_bumps")
+    result = run_scenario(run.scenario, seed=run.imu_seed)
+    judged = {c.label: c for c in result.criteria}
+    fp, roll = judged["off-ground false positives"], judged["body roll over the bumps"]
+    assert fp.value == 0 and roll.passed, f"{fp.value} false lift-offs, roll {roll.value_text()} ({run.params})"

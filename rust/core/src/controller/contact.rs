@@ -129,6 +129,11 @@ pub struct ContactConfig {
     /// 4 N threshold declared them 16-20 ms early, onto 4.2-4.5 N (false positives
     /// of robots 10 and 157; in the crouch, robots 47, 82 and 165, 1.4 s on the ground).
     pub landed_settle_s: f32,
+    // liftlat (#17): the wheel load the robot stands on, measured
+    /// Time constant of the measured static wheel load ([`StaticLoad`]) (s): long
+    /// against a bump's or a push's unloading (0.05-0.3 s), so that it holds the
+    /// robot's weight while a curb's corner unloads both wheels over 0.13 s.
+    pub static_load_tau_s: f32,
 }
 
 impl Default for ContactConfig {
@@ -155,6 +160,7 @@ impl Default for ContactConfig {
             friction_fit_max_accel_m_s2: 15.0,
             friction_allowance_nm: 0.1,
             landed_settle_s: 0.25,
+            static_load_tau_s: 1.0,
         }
     }
 }
@@ -299,6 +305,49 @@ pub fn friction_unit(
 ) -> (f32, f32) {
     let sign = |w: f32| (w / cfg.friction_speed_rad_s).clamp(-1.0, 1.0);
     jacobian.virtual_forces(sign(dphi1_rad_s), sign(dphi4_rad_s)).unwrap_or((0.0, 0.0))
+}
+
+/// liftlat (#17): the static wheel load (half the robot's weight) as the support
+/// estimate reads it, measured while the robot rolls settled on both wheels: the
+/// mean of the two legs' support, low-passed over `static_load_tau_s`. A robot
+/// lighter than its parameters (campaign bodies ×0.85-1.15, payloads 0-0.8 kg) or
+/// whose estimate reads low stands on less than the nominal load: on the default
+/// campaign's robot 188 of s07b (4.43 kg of 4.64 nominal) the larger support read
+/// 18-21 N rolling over the bumps, under 0.9 of the nominal 22.7 N, so every bump
+/// that dropped both wheels for 10 ms took the curb reach (legs to full length),
+/// which threw a wheel off the floor (a late lift-off, an off-ground false
+/// positive) and rolled the body 2.7°. The measured load there is ~19.5 N.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StaticLoad {
+    load_n: f32,
+    nominal_n: f32,
+}
+
+impl StaticLoad {
+    /// Starts at the robot's nominal static wheel load (N).
+    pub fn new(nominal_n: f32) -> Self {
+        StaticLoad { load_n: nominal_n, nominal_n }
+    }
+
+    /// The measured static wheel load (N).
+    pub fn load_n(&self) -> f32 {
+        self.load_n
+    }
+
+    /// One period: `settled` while both legs are on the ground and the robot rolls
+    /// (no jump, no edge flight or landing); otherwise the load is held.
+    pub fn update(&mut self, cfg: &ContactConfig, supports_n: [f32; 2], settled: bool, dt_s: f32) {
+        if !settled {
+            return;
+        }
+        let mean = 0.5 * (supports_n[0] + supports_n[1]);
+        let k = (dt_s / (cfg.static_load_tau_s + dt_s)).clamp(0.0, 1.0);
+        let v = self.load_n + k * (mean - self.load_n);
+        // bounded: a stuck or wild torque reading does not move the reference far
+        if v.is_finite() {
+            self.load_n = v.clamp(0.5 * self.nominal_n, 1.5 * self.nominal_n);
+        }
+    }
 }
 
 /// Support-force estimator and off-ground detector of one leg.
@@ -866,6 +915,43 @@ mod tests {
         }
         assert!(!c.grounded());
         assert_eq!(c.hip_friction_nm(), 0.0);
+    }
+
+    #[test]
+    fn the_static_load_is_measured_rolling_settled_and_held_otherwise() {
+        // liftlat (#17): a robot 4 % lighter than its parameters whose estimate reads
+        // 19.5 N a wheel: the reference follows it while settled on both wheels and
+        // holds through a flight or a landing; a wild reading moves it only so far.
+        let cfg = ContactConfig::default();
+        let nominal_n = 22.7;
+        let mut s = StaticLoad::new(nominal_n);
+        assert_eq!(s.load_n(), nominal_n);
+        for _ in 0..2500 {
+            s.update(&cfg, [18.5, 20.5], true, 0.002);
+        }
+        assert!((s.load_n() - 19.5).abs() < 0.1, "{}", s.load_n());
+        for _ in 0..500 {
+            s.update(&cfg, [0.0, 0.0], false, 0.002);
+        }
+        assert!((s.load_n() - 19.5).abs() < 0.1, "not held: {}", s.load_n());
+        for _ in 0..5000 {
+            s.update(&cfg, [1.0e3, f32::NAN], true, 0.002);
+            s.update(&cfg, [1.0e3, 1.0e3], true, 0.002);
+        }
+        assert!(s.load_n().is_finite() && s.load_n() <= 1.5 * nominal_n + 1e-3);
+        // a curb's corner unloads both wheels over 0.13 s: the support passes 0.9 of
+        // the measured load within a period of passing 0.9 of a fixed one
+        let mut c = StaticLoad::new(nominal_n);
+        let passed = |fixed: bool, c: &mut StaticLoad| {
+            (0..65).position(|k| {
+                let f = nominal_n * (1.0 - 0.5 * k as f32 / 65.0);
+                let reference = if fixed { nominal_n } else { c.load_n() };
+                c.update(&cfg, [f, f], true, 0.002);
+                f < 0.9 * reference
+            })
+        };
+        let (measured, fixed) = (passed(false, &mut c), passed(true, &mut StaticLoad::new(nominal_n)));
+        assert!(matches!((measured, fixed), (Some(m), Some(f)) if m <= f + 1), "{measured:?} vs {fixed:?}");
     }
 
     fn standing(force_n: f32) -> ContactInput {

@@ -192,6 +192,8 @@ pub struct Controller {
     traction: Traction,
     /// rise (#17): the stand-up's direction (standup.rs).
     rise: standup::Rise,
+    /// liftlat (#17): the wheel load the robot stands on, measured (contact.rs).
+    static_load: contact::StaticLoad,
 }
 
 impl Default for Controller {
@@ -230,6 +232,7 @@ impl Controller {
             rest_settling: false,               // creep (#17)
             contact: [LegContact::default(); 2],
             contact_est: [ContactEstimate::default(); 2],
+            static_load: contact::StaticLoad::new(0.5 * cfg.robot.total_mass_kg * cfg.robot.gravity_m_s2), // liftlat (#17)
             jump: JumpState::Idle,
             jump_time_s: 0.0,
             jump_left_ground: false,
@@ -540,6 +543,10 @@ impl Controller {
                 est.grounded = false;
             }
         }
+        // liftlat (#17): the static wheel load, measured rolling settled on both wheels
+        let settled = rolling && self.mode == Mode::Balance && self.jump == JumpState::Idle;
+        let both_down = self.contact_est.iter().all(|e| e.grounded);
+        self.static_load.update(&self.cfg.contact, self.contact_est.map(|e| e.support_n), settled && both_down, dt_s);
     }
 
     /// Unplanned flight (rolling off an edge or a curb): the edge machine, from
@@ -567,8 +574,9 @@ impl Controller {
             leg_length_rate_m_s: legs_max(|l| l.dl0_m_s.abs()),
             // curbstep (#17): slower than the push's window a roll-off is a step down
             step_down_below_m_s: if self.cfg.edge.step_down { jc.push_min_speed_m_s } else { 0.0 },
+            // liftlat (#17): of the load measured standing, not the nominal robot's
             support_fraction: self.contact_est.iter().fold(f32::NEG_INFINITY, |m, e| m.max(e.support_n))
-                / (0.5 * self.cfg.robot.total_mass_kg * self.cfg.robot.gravity_m_s2),
+                / self.static_load.load_n(),
             wheel_accel_up_m_s2: self.contact_est.map(|e| e.wheel_accel_up_m_s2),
             lowering: self.sitdown.state() != sitdown::SitDownState::Idle,
             dt_s,
