@@ -19,6 +19,8 @@
 //!   the lean by −s·K_x/K_θ, the wheel torque unchanged (the hip torque row has nearly
 //!   the same ratio; the pitch trim takes the rest).
 
+use crate::math;
+
 /// The lean's learning (see the module doc).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BalanceLeanConfig {
@@ -125,7 +127,7 @@ pub fn static_offset_m(robot: &crate::robot::RobotParams, inp: &LeanInput) -> f3
     let moving = robot.body_mass_kg + 0.5 * 2.0 * robot.leg_mass_kg;
     let share = if moving > 0.0 { robot.total_mass_kg / moving } else { 1.0 };
     let lever_m = inp.l0_m + robot.wheel_radius_m * share;
-    inp.l0_m * libm::sinf(inp.theta_rad) - lever_m * inp.accel_m_s2 / robot.gravity_m_s2.max(1.0)
+    inp.l0_m * math::sin(inp.theta_rad) - lever_m * inp.accel_m_s2 / robot.gravity_m_s2.max(1.0)
 }
 
 impl BalanceLean {
@@ -134,7 +136,7 @@ impl BalanceLean {
         if !(l0_m > 1e-3) || !self.offset_m.is_finite() {
             return 0.0;
         }
-        libm::asinf((self.offset_m / l0_m).clamp(-0.6, 0.6))
+        math::asin((self.offset_m / l0_m).clamp(-0.6, 0.6))
     }
 
     /// One period (`k_theta`, `k_x`: the wheel row's θ and x gains at the present length).
@@ -162,8 +164,8 @@ impl BalanceLean {
         }
         let theta = self.theta_rad(l0_m);
         // d(offset)/dθ at the present lean
-        let per_rad = l0_m * libm::cosf(theta);
-        let limit = l0_m * libm::sinf(cfg.limit_rad.clamp(0.0, 0.6));
+        let per_rad = l0_m * math::cos(theta);
+        let limit = l0_m * math::sin(cfg.limit_rad.clamp(0.0, 0.6));
         match phase {
             LeanPhase::Commanded | LeanPhase::Hold => 0.0,
             LeanPhase::Rest if settling => {
