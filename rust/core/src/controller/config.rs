@@ -9,6 +9,7 @@ use super::governor::GovernorConfig;
 use super::io::MotorMap;
 use super::jump::JumpConfig;
 use super::jump_home::JumpHomeConfig; // takeoff (#17)
+use super::jump_roll::JumpRollConfig; // sidedrift (#17)
 use super::sitdown::{device_bit, SitDownConfig};
 use super::traction::TractionConfig; // bumps (#17)
 use crate::devices::{Device, DeviceConfig, MonitorConfig, WarningLevel};
@@ -248,6 +249,9 @@ pub struct ControllerConfig {
     // -- takeoff (#17): jumps in place --
     /// The hold point's way back to a jump's take-off point (`jump_home.rs`).
     pub jump_home: JumpHomeConfig,
+    // -- sidedrift (#17): the rolled crouch (`jump_roll.rs`) --
+    /// The crouch's roll against the wheels' load imbalance.
+    pub jump_roll: JumpRollConfig,
 }
 
 /// rest (#17): the pitch trim learns the pitch a robot balances at (CoM offset,
@@ -533,6 +537,7 @@ impl ControllerConfig {
             // instead of the LQR's 2.05° that s08b asks for) --
             trim_settle: TrimSettleConfig { ki_per_s: 4.0, settle_s: 1.5, start_s: 0.4 },
             jump_home: JumpHomeConfig::default(), // takeoff (#17)
+            jump_roll: JumpRollConfig::default(), // sidedrift (#17)
         }
     }
 }

@@ -21,6 +21,7 @@ pub mod io;
 pub mod jump;
 pub mod jump_height; // jumpheight (#17): the thrust sized to the clearance asked
 pub mod jump_home; // takeoff (#17): the way back to the take-off point
+pub mod jump_roll; // sidedrift (#17): the rolled crouch, a take-off without a sideways throw
 pub mod mode;
 pub mod sitdown;
 pub mod standup; // rise (#17): the stand-up from measured state
@@ -162,6 +163,7 @@ pub struct Controller {
     /// takeoff (#17): the way back to a jump's take-off point.
     jump_home: jump_home::JumpHome,
     load_balance: jump::LoadBalance, // legstop (#17): the crouch's load on each wheel
+    jump_roll: jump_roll::JumpRoll,  // sidedrift (#17)
     /// rest (#17): what is left of the pitch trim's settling (s, config TrimSettleConfig).
     trim_settle_left_s: f32,
     /// creep (#17): standing still in the settling window after the stand-up (TravelBias).
@@ -239,6 +241,7 @@ impl Controller {
             wheel_spins: [None; 2],
             jump_home: jump_home::JumpHome::default(),
             load_balance: jump::LoadBalance::default(), // legstop (#17)
+            jump_roll: jump_roll::JumpRoll::default(),  // sidedrift (#17)
             edge: EdgeMachine::default(),
             attitude_aid_m_s2: [0.0; 3], // attitude aid
             // governor hook
@@ -895,7 +898,8 @@ impl Controller {
                 // jump (#17): where the wheels stand under the centre of mass, for the landing
                 let poses = legs.map(|l| l.map_or((1.0, 0.0), |l| (l.pose.l0_m, l.theta_rad)));
                 self.takeoff = jump::Takeoff::new(&poses, pitch_rad, speed_m_s);
-                self.takeoff.load_imbalance = self.load_balance.imbalance(); // legstop (#17)
+                self.takeoff.load_imbalance = self.jump_roll.imbalance(); // legstop (#17), as it stood (sidedrift)
+                self.jump_roll.thrust_begins(legs.map(|l| l.map_or(0.0, |l| l.pose.l0_m))); // sidedrift (#17)
                 let n = legs.iter().flatten().count().max(1) as f32;
                 self.takeoff.thrust_end_rad = legs.iter().flatten().map(|l| l.theta_rad + pitch_rad).sum::<f32>() / n;
                 // flightodo (#17): the centre of mass's speed, the hips' less the legs' swing
@@ -906,6 +910,7 @@ impl Controller {
             if next == JumpState::Crouch && self.jump == JumpState::Idle {
                 // takeoff, homehold (#17): the home and the offset the robot stands at
                 self.jump_home.begin(&self.cfg.jump_home, self.x_m, self.x_ref_m);
+                self.jump_roll.begin(self.load_balance.imbalance()); // sidedrift (#17): the load it stands with
             }
             if next != self.jump {
                 self.jump = next;
@@ -1035,6 +1040,7 @@ impl Controller {
         let t_yaw = cfg.yaw_pid.update(&mut self.yaw_pid, yaw_err, w_cmd - att.yaw_rate_rad_s, dt_s).out;
         // Roll: leg-length differential (right +), from roll and roll rate.
         let roll_ref = clamp(cmd.roll_rad, cfg.law.max_roll_cmd_rad);
+        let roll_ref = self.jump_roll.roll_ref_rad(&cfg.jump_roll, self.jump, roll_ref); // sidedrift (#17): the rolled crouch
         let roll_dl = cfg.roll_pid.update(&mut self.roll_pid, att.roll_rad - roll_ref, att.roll_rate_rad_s, dt_s).out;
         // Turning: the outer leg carries M·v·ω·h / (2·b) more.
         let h = 0.5 * (legs[0].pose.l0_m + legs[1].pose.l0_m) + cfg.robot.wheel_radius_m;
@@ -1272,10 +1278,14 @@ impl Controller {
             let sync = input
                 .legs
                 .get(1 - index.min(1))
-                .map_or(1.0, |other| cfg.jump.thrust_sync(l.pose.l0_m - other.pose.l0_m, l.dl0_m_s - other.dl0_m_s));
+                .map_or(1.0, |other| {
+                    let lead_m = self.jump_roll.sync_lead_m(index, l.pose.l0_m - other.pose.l0_m); // sidedrift (#17)
+                    cfg.jump.thrust_sync(lead_m, l.dl0_m_s - other.dl0_m_s)
+                });
             // legstop (#17): the stroke's second half by the crouch's load (JumpConfig::roll_share)
             // jumpheight (#17): ... or from late in a thrust that the take-off speed ends (jump_height.rs)
-            let stroke_l0 = jump_height::roll_share_l0_m(&cfg.jump, &cfg.robot, l.pose.l0_m, l.dl0_m_s, l.theta_rad);
+            let level_l0 = self.jump_roll.level_l0_m(index, l.pose.l0_m); // sidedrift (#17): as in a level thrust
+            let stroke_l0 = jump_height::roll_share_l0_m(&cfg.jump, &cfg.robot, level_l0, l.dl0_m_s, l.theta_rad);
             let share = cfg.jump.roll_share(index, stroke_l0, self.takeoff.load_imbalance).unwrap_or(sync);
             (share * f, share * tp)
         } else {

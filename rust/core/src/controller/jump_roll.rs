@@ -1,0 +1,142 @@
+//! sidedrift (#17): a take-off that does not throw the robot sideways.
+//!
+//! A robot whose centre of mass is off to a side of its wheels jumps with roll
+//! momentum it cannot keep: the wheels and shanks, still on the ground while
+//! the rest rises, move relative to a centre of mass that is not between them
+//! (≈ m_wheels · offset · extension speed). The legs' extension stop, in the air,
+//! hands that momentum to the whole robot (20-24 deg of roll at touchdown
+//! before legstop). legstop (`JumpConfig::thrust_roll_gain`) cancels it on the
+//! ground: the leg on the centre of mass's side eases off late in the stroke, so
+//! the body rolls toward that side at lift-off (−50 deg/s on campaign robot 8)
+//! against the legs' momentum. But on the ground the wheels cannot slide
+//! sideways, so a body rolling at ω with its centre of mass H above them moves
+//! sideways at H·ω (truth, robot 8: 0.05 → 0.23 m/s in the last 12 ms, the far
+//! wheel pushing alone): 6-7.5 cm per jump that no wheel can roll back.
+//!
+//! Pinned wheels and legs along the body's z axis put the centre of mass at
+//! y_w − H·sin φ over the wheels, so at lift-off it moves sideways at
+//! −Ḣ·φ − H·ω: a body rolled by φ = −H·ω/Ḣ the other way pushes along its tilted
+//! legs just as much sideways the other way, and the take-off is straight up
+//! with the roll momentum legstop needs. The crouch therefore rolls the body
+//! toward the light side (the heavy side's leg longer) by an angle in
+//! proportion to the load imbalance it stood with, the thrust extends both legs
+//! from those lengths together, and the body flies (and lands) rolled by about
+//! that angle: the landing rights it over the wheels, the way back of the
+//! sideways offset the crouch's roll made.
+
+use super::jump::JumpState;
+
+/// Tuning of the rolled crouch.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JumpRollConfig {
+    /// The crouch's roll reference per unit of load imbalance (rad; the
+    /// imbalance is (left − right) / (left + right) of the wheels' support
+    /// standing, positive when the left carries more, and a positive roll
+    /// lifts the left side). 0 crouches level.
+    pub roll_per_imbalance_rad: f32,
+    /// The crouch's roll reference is at most this (rad).
+    pub max_roll_rad: f32,
+}
+
+impl Default for JumpRollConfig {
+    fn default() -> Self {
+        JumpRollConfig { roll_per_imbalance_rad: 0.8, max_roll_rad: 0.08 }
+    }
+}
+
+/// What the jump keeps for the rolled crouch and thrust.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct JumpRoll {
+    /// The load imbalance standing, when the jump was asked for (dimensionless).
+    imbalance: f32,
+    /// Right leg's length minus the left's when the thrust began (m).
+    thrust_dl_m: f32,
+}
+
+impl JumpRoll {
+    /// A jump was asked for: the wheels' load `imbalance` standing (see `JumpRollConfig`).
+    pub fn begin(&mut self, imbalance: f32) {
+        let imbalance = if imbalance.is_finite() { imbalance.clamp(-1.0, 1.0) } else { 0.0 };
+        *self = JumpRoll { imbalance, thrust_dl_m: 0.0 };
+    }
+
+    /// The load imbalance the robot stood with before the crouch rolled it (dimensionless).
+    pub fn imbalance(&self) -> f32 {
+        self.imbalance
+    }
+
+    /// The thrust begins with legs of lengths `l0_m` (m, left, right).
+    pub fn thrust_begins(&mut self, l0_m: [f32; 2]) {
+        let dl = l0_m[1] - l0_m[0];
+        self.thrust_dl_m = if dl.is_finite() { dl } else { 0.0 };
+    }
+
+    /// The roll reference (rad) in jump state `state`, from the operator's `cmd_rad`.
+    pub fn roll_ref_rad(&self, cfg: &JumpRollConfig, state: JumpState, cmd_rad: f32) -> f32 {
+        if !matches!(state, JumpState::Crouch | JumpState::Thrust) {
+            return cmd_rad;
+        }
+        let limit = if cfg.max_roll_rad.is_finite() { cfg.max_roll_rad.abs() } else { 0.0 };
+        let roll = (cfg.roll_per_imbalance_rad * self.imbalance).clamp(-limit, limit);
+        cmd_rad + if roll.is_finite() { roll } else { 0.0 }
+    }
+
+    /// Leg `index`'s (0 left, 1 right) length `l0_m` (m) less its half of the
+    /// difference the thrust began with: where it would be in a level thrust,
+    /// for the stroke's stages (`JumpConfig::roll_share`): the longer leg of a
+    /// rolled crouch reaches the stroke's middle early, and easing off from
+    /// there rolled campaign robot 36 at −150 deg/s (0.48 m/s sideways).
+    pub fn level_l0_m(&self, index: usize, l0_m: f32) -> f32 {
+        let half = 0.5 * self.thrust_dl_m;
+        if index == 0 {
+            l0_m + half
+        } else {
+            l0_m - half
+        }
+    }
+
+    /// How much longer (m) leg `index` (0 left, 1 right) is than the other
+    /// beyond the difference the thrust began with, from its plain lead `lead_m`:
+    /// the thrust's sync (`JumpConfig::thrust_sync`) keeps the crouch's roll.
+    pub fn sync_lead_m(&self, index: usize, lead_m: f32) -> f32 {
+        let mine = if index == 0 { -self.thrust_dl_m } else { self.thrust_dl_m };
+        lead_m - mine
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::float_cmp)] // copies and exact sums
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_crouch_rolls_the_heavy_side_up_by_the_imbalance_and_only_in_the_crouch_and_thrust() {
+        let c = JumpRollConfig::default();
+        let mut r = JumpRoll::default();
+        r.begin(0.1);
+        let crouch = r.roll_ref_rad(&c, JumpState::Crouch, 0.0);
+        assert!((crouch - c.roll_per_imbalance_rad * 0.1).abs() < 1e-6 && crouch > 0.0);
+        assert_eq!(r.roll_ref_rad(&c, JumpState::Thrust, 0.01), crouch + 0.01);
+        for s in [JumpState::Idle, JumpState::Retract, JumpState::Land, JumpState::Recover, JumpState::Cooldown] {
+            assert_eq!(r.roll_ref_rad(&c, s, 0.02), 0.02, "{}", s.name());
+        }
+        r.begin(-1.0);
+        assert_eq!(r.roll_ref_rad(&c, JumpState::Crouch, 0.0), -c.max_roll_rad);
+        r.begin(f32::NAN);
+        assert_eq!((r.imbalance(), r.roll_ref_rad(&c, JumpState::Crouch, 0.0)), (0.0, 0.0));
+    }
+
+    #[test]
+    fn the_thrust_keeps_the_length_difference_it_began_with() {
+        let mut r = JumpRoll::default();
+        r.thrust_begins([0.12, 0.14]);
+        // The right leg 2 cm longer as it began: no lead for either.
+        assert!(r.sync_lead_m(1, 0.02).abs() < 1e-6 && r.sync_lead_m(0, -0.02).abs() < 1e-6);
+        // The left catching up by 1 cm is a 1 cm lead of the left's.
+        assert!((r.sync_lead_m(0, -0.01) - 0.01).abs() < 1e-6);
+        // Both legs at the mean's stage of the stroke.
+        assert!((r.level_l0_m(0, 0.12) - 0.13).abs() < 1e-6 && (r.level_l0_m(1, 0.14) - 0.13).abs() < 1e-6);
+        r.thrust_begins([0.12, f32::NAN]);
+        assert_eq!(r.sync_lead_m(0, 0.005), 0.005);
+    }
+}
