@@ -40,7 +40,7 @@ pub struct JumpRollConfig {
 
 impl Default for JumpRollConfig {
     fn default() -> Self {
-        JumpRollConfig { roll_per_imbalance_rad: 0.8, max_roll_rad: 0.08 }
+        JumpRollConfig { roll_per_imbalance_rad: 0.5, max_roll_rad: 0.06 }
     }
 }
 
