@@ -1275,13 +1275,10 @@ impl Controller {
                 cfg.law.thrust_torque_margin,
             );
             // jump (#17): the legs extend together (JumpConfig::thrust_sync)
-            let sync = input
-                .legs
-                .get(1 - index.min(1))
-                .map_or(1.0, |other| {
-                    let lead_m = self.jump_roll.sync_lead_m(index, l.pose.l0_m - other.pose.l0_m); // sidedrift (#17)
-                    cfg.jump.thrust_sync(lead_m, l.dl0_m_s - other.dl0_m_s)
-                });
+            let sync = input.legs.get(1 - index.min(1)).map_or(1.0, |other| {
+                let lead_m = self.jump_roll.sync_lead_m(index, l.pose.l0_m - other.pose.l0_m); // sidedrift (#17)
+                cfg.jump.thrust_sync(lead_m, l.dl0_m_s - other.dl0_m_s)
+            });
             // legstop (#17): the stroke's second half by the crouch's load (JumpConfig::roll_share)
             // jumpheight (#17): ... or from late in a thrust that the take-off speed ends (jump_height.rs)
             let level_l0 = self.jump_roll.level_l0_m(index, l.pose.l0_m); // sidedrift (#17): as in a level thrust
