@@ -76,3 +76,34 @@ def test_on_one_wheel_the_odometry_is_the_grounded_wheels():
     # the mean of both wheels: 0.048 m (the test can fail)
     old_m, _ = one_wheel_error_m(False)
     assert abs(old_m) > 3.0 * abs(err_m) + 0.02, f"the mean of both wheels lost only {old_m:+.3f} m"
+
+
+def _lateral_drift_m(log) -> float:
+    """The body's sideways travel (m) from the start to the end, in the start's heading frame (truth)."""
+    d = log["truth_pos_m"][-1, :2] - log["truth_pos_m"][0, :2]
+    yaw0 = float(log["truth_yaw_rad"][0])
+    return float(-d[0] * np.sin(yaw0) + d[1] * np.cos(yaw0))
+
+
+def test_a_robot_loaded_to_one_side_jumps_without_drifting_sideways():
+    """Robot 8 of the default campaign (CoM 1.8 cm and a 0.08 m payload offset to the left, no pushes) left
+    each thrust at 0.23 m/s sideways: the near leg's easing (JumpConfig::roll_share) rolls the body at
+    ~50 deg/s against the legs' roll momentum while the wheels, pinned by friction, cannot slide, so its
+    centre of mass, ~0.3 m above them, moved sideways at H·ω; five jumps drifted 0.36 m to the left. The
+    crouch now rolls the body toward the light side by 0.5 rad per unit of the load imbalance it stood with
+    (jump_roll.rs): the push along the tilted legs cancels that sideways speed (0.01-0.05 m/s)."""
+    import wheelleg
+
+    run = make_run(load_campaign(DEFAULT_CAMPAIGN), 8, "s13_jump_in_place")
+    assert not run.pushes, "robot 8 runs without pushes"
+
+    def lateral_m(rolled_crouch: bool) -> float:
+        ctrl = wheelleg.Controller(rolled_crouch=rolled_crouch)
+        return _lateral_drift_m(run_scenario(run.scenario, seed=run.imu_seed, controller=ctrl).log)
+
+    rolled = lateral_m(True)
+    # LATERAL_ROLLED m now
+    assert abs(rolled) < 0.1, f"rolled crouch: {rolled:+.3f} m sideways"
+    # a level crouch: LATERAL_LEVEL m to the left (the test can fail)
+    level = lateral_m(False)
+    assert level > 0.25, f"level crouch: only {level:+.3f} m sideways"

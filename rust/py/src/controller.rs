@@ -256,7 +256,7 @@ impl PyController {
         gravity_feedforward_scale=1.0, support_mass_scale=1.0, liftoff_n=None, velocity_process_var_scale=1.0,
         attitude_aid=true, governor=true, sit_down=true, traction=true, flight_pitch_hold=true, one_wheel_odometry=true,
         step_down=true,
-        flight_odometry=true))]
+        flight_odometry=true, rolled_crouch=true))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -277,6 +277,7 @@ impl PyController {
         one_wheel_odometry: bool,
         step_down: bool,
         flight_odometry: bool,
+        rolled_crouch: bool,
     ) -> PyResult<Self> {
         // The robot's constants and gains: a robot folder's (run time), else the compiled-in ones.
         let mut cfg = match robot {
@@ -316,6 +317,9 @@ impl PyController {
         cfg.estimator.one_wheel_odometry = one_wheel_odometry; // drift2 (#17): off, the mean of both wheels
         cfg.edge.step_down = step_down; // curbstep (#17): off, a slow roll-off falls as a fast one
         cfg.estimator.flight_odometry = flight_odometry; // flightodo (#17): off, the thrust-start speed held
+        if !rolled_crouch {
+            cfg.jump_roll.roll_per_imbalance_rad = 0.0; // sidedrift (#17): off, the crouch is level
+        }
         if !flight_pitch_hold {
             // drift2 (#17): off, a jump's flight neither spins the wheels nor swings the legs against the pitch
             cfg.jump.flight_pitch_kp_nm_rad = 0.0;
