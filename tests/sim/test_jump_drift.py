@@ -60,7 +60,9 @@ def test_on_one_wheel_the_odometry_is_the_grounded_wheels():
     assert not run.pushes, "robot 14 runs without pushes"
 
     def one_wheel_error_m(one_wheel_odometry: bool) -> tuple[float, float]:
-        ctrl = wheelleg.Controller(one_wheel_odometry=one_wheel_odometry)
+        # sidedrift (#17): with the rolled crouch robot 14 stands on one wheel 0.45 s only; crouched level
+        # it still lands on one wheel long enough to see the odometry's case
+        ctrl = wheelleg.Controller(one_wheel_odometry=one_wheel_odometry, rolled_crouch=False)
         log = run_scenario(run.scenario, seed=run.imu_seed, controller=ctrl).log
         grounded = np.stack([log.telemetry("grounded_l"), log.telemetry("grounded_r")]) > 0.5
         one = (grounded[0] ^ grounded[1])[1:]
@@ -91,7 +93,8 @@ def test_a_robot_loaded_to_one_side_jumps_without_drifting_sideways():
     ~50 deg/s against the legs' roll momentum while the wheels, pinned by friction, cannot slide, so its
     centre of mass, ~0.3 m above them, moved sideways at H·ω; five jumps drifted 0.36 m to the left. The
     crouch now rolls the body toward the light side by 0.5 rad per unit of the load imbalance it stood with
-    (jump_roll.rs): the push along the tilted legs cancels that sideways speed (0.01-0.05 m/s)."""
+    (jump_roll.rs): the push along the tilted legs takes half that sideways speed out (0.12 m/s; 0.01 m/s
+    at 0.8 rad, which costs other robots more than it gains, see JumpRollConfig)."""
     import wheelleg
 
     run = make_run(load_campaign(DEFAULT_CAMPAIGN), 8, "s13_jump_in_place")
@@ -102,8 +105,8 @@ def test_a_robot_loaded_to_one_side_jumps_without_drifting_sideways():
         return _lateral_drift_m(run_scenario(run.scenario, seed=run.imu_seed, controller=ctrl).log)
 
     rolled = lateral_m(True)
-    # LATERAL_ROLLED m now
-    assert abs(rolled) < 0.1, f"rolled crouch: {rolled:+.3f} m sideways"
-    # a level crouch: LATERAL_LEVEL m to the left (the test can fail)
+    # 0.135 m now
+    assert abs(rolled) < 0.2, f"rolled crouch: {rolled:+.3f} m sideways"
+    # a level crouch: 0.335 m to the left (the test can fail)
     level = lateral_m(False)
     assert level > 0.25, f"level crouch: only {level:+.3f} m sideways"

@@ -32,9 +32,18 @@ pub struct JumpRollConfig {
     /// The crouch's roll reference per unit of load imbalance (rad; the
     /// imbalance is (left − right) / (left + right) of the wheels' support
     /// standing, positive when the left carries more, and a positive roll
-    /// lifts the left side). 0 crouches level.
+    /// lifts the left side). 0 crouches level. 0.5: s13 on default-campaign
+    /// samples 0-111 (62 unpushed, 50 pushed) passed 95 of 112 runs (79 level;
+    /// drift failures 24 -> 7), at 0.65: 90 (8), at 0.8 (samples 0-47 and 8
+    /// more): as 0.5 on the drift, more of the pushed runs' landings and
+    /// lift-off detection failed. Robot 8 (imbalance ~0.08) wants ~0.8 to leave
+    /// with no sideways speed at all (0.8: 0.01 m/s, 0.5: 0.12 m/s, level: 0.23), but a rolled
+    /// crouch has legs of unequal length whose per-leg balance leans them
+    /// unequally (robot 0: θ −0.22 / −0.13 rad, a slow yaw, crouches that time out).
     pub roll_per_imbalance_rad: f32,
-    /// The crouch's roll reference is at most this (rad).
+    /// The crouch's roll reference is at most this (rad): 0.06 rad over the
+    /// 0.32 m track is 2 cm of leg-length difference, which the longer leg's
+    /// stroke gives up (robot 36 at 6.4 deg reached its extension stop at lift-off).
     pub max_roll_rad: f32,
 }
 
