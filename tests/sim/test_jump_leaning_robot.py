@@ -54,7 +54,11 @@ def test_a_robot_loaded_to_one_side_extends_both_legs_together():
     assert not run.pushes, "robot 8 runs without pushes"
     log = run_scenario(run.scenario, seed=run.imu_seed).log
     thrust = log.telemetry("jump_state") == THRUST
-    lead = np.abs(log.telemetry("l0_m_l") - log.telemetry("l0_m_r"))[thrust]
+    apart = log.telemetry("l0_m_l") - log.telemetry("l0_m_r")
+    # sidedrift (#17): the crouch is rolled (jump_roll.rs), so the legs keep the difference the thrust began with
+    starts = np.flatnonzero(thrust[1:] & ~thrust[:-1]) + 1
+    began = apart[starts[np.searchsorted(starts, np.flatnonzero(thrust), side="right") - 1]]
+    lead = np.abs(apart[thrust] - began)
     # both legs at the limit alike: 18 mm apart at the stroke's end; synchronised: 5-6 mm
     assert np.max(lead) < 0.01, f"legs {np.max(lead) * 1000:.1f} mm apart in the thrust"
     xy = log["truth_pos_m"][:, :2]
