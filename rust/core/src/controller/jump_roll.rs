@@ -104,6 +104,23 @@ impl JumpRoll {
         }
     }
 
+    /// What leg `index` (0 left, 1 right) adds to the common leg length in jump
+    /// state `state` (m): in the flight its half of the difference the thrust
+    /// began with, so that the wheels meet the ground together under a body
+    /// that flies rolled (otherwise the light side's wheel lands first and the
+    /// robot rolls onto it); 0 otherwise.
+    pub fn flight_offset_m(&self, index: usize, state: JumpState) -> f32 {
+        if !state.in_flight() {
+            return 0.0;
+        }
+        let half = 0.5 * self.thrust_dl_m;
+        if index == 0 {
+            -half
+        } else {
+            half
+        }
+    }
+
     /// How much longer (m) leg `index` (0 left, 1 right) is than the other
     /// beyond the difference the thrust began with, from its plain lead `lead_m`:
     /// the thrust's sync (`JumpConfig::thrust_sync`) keeps the crouch's roll.
@@ -145,6 +162,10 @@ mod tests {
         assert!((r.sync_lead_m(0, -0.01) - 0.01).abs() < 1e-6);
         // Both legs at the mean's stage of the stroke.
         assert!((r.level_l0_m(0, 0.12) - 0.13).abs() < 1e-6 && (r.level_l0_m(1, 0.14) - 0.13).abs() < 1e-6);
+        // In the flight the legs keep it: left 1 cm short of the mean, right 1 cm long.
+        assert!((r.flight_offset_m(0, JumpState::Land) + 0.01).abs() < 1e-6);
+        assert!((r.flight_offset_m(1, JumpState::Retract) - 0.01).abs() < 1e-6);
+        assert_eq!(r.flight_offset_m(1, JumpState::Recover), 0.0);
         r.thrust_begins([0.12, f32::NAN]);
         assert_eq!(r.sync_lead_m(0, 0.005), 0.005);
     }

@@ -1298,7 +1298,9 @@ impl Controller {
         };
         let tp = clamp(tp_lqr + tp_split, cfg.limits.leg_torque_nm);
         let l0_ref = if air {
-            self.l0_ref_m
+            // sidedrift (#17): a jump's flight keeps the rolled crouch's length difference (jump_roll.rs)
+            (self.l0_ref_m + self.jump_roll.flight_offset_m(index, self.jump))
+                .clamp(cfg.gains.l0_min_m, cfg.gains.l0_max_m)
         } else {
             (self.l0_ref_m + side * refs.roll_dl_m).clamp(cfg.gains.l0_min_m, cfg.gains.l0_max_m)
         };
