@@ -105,8 +105,8 @@ def test_a_robot_loaded_to_one_side_jumps_without_drifting_sideways():
         return _lateral_drift_m(run_scenario(run.scenario, seed=run.imu_seed, controller=ctrl).log)
 
     rolled = lateral_m(True)
-    # 0.135 m now
+    # 0.142 m now
     assert abs(rolled) < 0.2, f"rolled crouch: {rolled:+.3f} m sideways"
-    # a level crouch: 0.335 m to the left (the test can fail)
+    # a level crouch: 0.331 m to the left (the test can fail)
     level = lateral_m(False)
     assert level > 0.25, f"level crouch: only {level:+.3f} m sideways"

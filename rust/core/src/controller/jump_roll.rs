@@ -20,9 +20,10 @@
 //! with the roll momentum legstop needs. The crouch therefore rolls the body
 //! toward the light side (the heavy side's leg longer) by an angle in
 //! proportion to the load imbalance it stood with, the thrust extends both legs
-//! from those lengths together, and the body flies (and lands) rolled by about
-//! that angle: the landing rights it over the wheels, the way back of the
-//! sideways offset the crouch's roll made.
+//! from those lengths together, and the flight keeps them, so that the body
+//! flies rolled by about that angle with both wheels level under it: the
+//! landing rights it over the wheels, the way back of the sideways offset the
+//! crouch's roll made.
 
 use super::jump::JumpState;
 
@@ -34,7 +35,8 @@ pub struct JumpRollConfig {
     /// standing, positive when the left carries more, and a positive roll
     /// lifts the left side). 0 crouches level. 0.5: s13 on default-campaign
     /// samples 0-111 (62 unpushed, 50 pushed) passed 95 of 112 runs (79 level;
-    /// drift failures 24 -> 7), at 0.65: 90 (8), at 0.8 (samples 0-47 and 8
+    /// drift failures 24 -> 7; 96 and 8 with `flight_offset_m`), at 0.65: 90
+    /// (8), at 0.8 (samples 0-47 and 8
     /// more): as 0.5 on the drift, more of the pushed runs' landings and
     /// lift-off detection failed. Robot 8 (imbalance ~0.08) wants ~0.8 to leave
     /// with no sideways speed at all (0.8: 0.01 m/s, 0.5: 0.12 m/s, level: 0.23), but a rolled
