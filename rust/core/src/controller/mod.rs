@@ -24,6 +24,7 @@ pub mod jump_gate; // pushjump (#17): a jump asked for in a push waits for it to
 pub mod jump_height; // jumpheight (#17): the thrust sized to the clearance asked
 pub mod jump_home; // takeoff (#17): the way back to the take-off point
 pub mod landing_lean; // pushjump (#17): the flight's legs near the landing lean
+pub mod jump_roll; // sidedrift (#17): the rolled crouch, a take-off without a sideways throw
 pub mod mode;
 pub mod sitdown;
 pub mod standup; // rise (#17): the stand-up from measured state
@@ -170,6 +171,7 @@ pub struct Controller {
     jump_home: jump_home::JumpHome,
     load_balance: jump::LoadBalance, // legstop (#17): the crouch's load on each wheel
     jump_gate: jump_gate::JumpGate,  // pushjump (#17): the request held through a push
+    jump_roll: jump_roll::JumpRoll,  // sidedrift (#17)
     /// rest (#17): what is left of the pitch trim's settling (s, config TrimSettleConfig).
     trim_settle_left_s: f32,
     /// creep (#17): standing still in the settling window after the stand-up (TravelBias).
@@ -256,6 +258,7 @@ impl Controller {
             jump_home: jump_home::JumpHome::default(),
             load_balance: jump::LoadBalance::default(), // legstop (#17)
             jump_gate: jump_gate::JumpGate::default(),  // pushjump (#17)
+            jump_roll: jump_roll::JumpRoll::default(),  // sidedrift (#17)
             edge: EdgeMachine::default(),
             attitude_aid_m_s2: [0.0; 3], // attitude aid
             // governor hook
@@ -947,7 +950,8 @@ impl Controller {
                 // jump (#17): where the wheels stand under the centre of mass, for the landing
                 let poses = legs.map(|l| l.map_or((1.0, 0.0), |l| (l.pose.l0_m, l.theta_rad)));
                 self.takeoff = jump::Takeoff::new(&poses, pitch_rad, speed_m_s);
-                self.takeoff.load_imbalance = self.load_balance.imbalance(); // legstop (#17)
+                self.takeoff.load_imbalance = self.jump_roll.imbalance(); // legstop (#17), as it stood (sidedrift)
+                self.jump_roll.thrust_begins(legs.map(|l| l.map_or(0.0, |l| l.pose.l0_m))); // sidedrift (#17)
                 let n = legs.iter().flatten().count().max(1) as f32;
                 self.takeoff.thrust_end_rad = legs.iter().flatten().map(|l| l.theta_rad + pitch_rad).sum::<f32>() / n;
                 // flightodo (#17): the centre of mass's speed, the hips' less the legs' swing
@@ -958,6 +962,7 @@ impl Controller {
             if next == JumpState::Crouch && self.jump == JumpState::Idle {
                 // takeoff, homehold (#17): the home and the offset the robot stands at
                 self.jump_home.begin(&self.cfg.jump_home, self.x_m, self.x_ref_m);
+                self.jump_roll.begin(self.load_balance.imbalance()); // sidedrift (#17): the load it stands with
             }
             if next != self.jump {
                 self.jump = next;
@@ -1091,6 +1096,7 @@ impl Controller {
         let t_yaw = cfg.yaw_pid.update(&mut self.yaw_pid, yaw_err, w_cmd - att.yaw_rate_rad_s, dt_s).out;
         // Roll: leg-length differential (right +), from roll and roll rate.
         let roll_ref = clamp(cmd.roll_rad, cfg.law.max_roll_cmd_rad);
+        let roll_ref = self.jump_roll.roll_ref_rad(&cfg.jump_roll, self.jump, roll_ref); // sidedrift (#17): the rolled crouch
         let roll_dl = cfg.roll_pid.update(&mut self.roll_pid, att.roll_rad - roll_ref, att.roll_rate_rad_s, dt_s).out;
         // Turning: the outer leg carries M·v·ω·h / (2·b) more.
         let h = 0.5 * (legs[0].pose.l0_m + legs[1].pose.l0_m) + cfg.robot.wheel_radius_m;
@@ -1360,17 +1366,18 @@ impl Controller {
                 cfg.law.thrust_torque_margin,
             );
             // jump (#17): the legs extend together (JumpConfig::thrust_sync)
-            let sync = input
-                .legs
-                .get(1 - index.min(1))
-                .map_or(1.0, |other| cfg.jump.thrust_sync(l.pose.l0_m - other.pose.l0_m, l.dl0_m_s - other.dl0_m_s));
+            let sync = input.legs.get(1 - index.min(1)).map_or(1.0, |other| {
+                let lead_m = self.jump_roll.sync_lead_m(index, l.pose.l0_m - other.pose.l0_m); // sidedrift (#17)
+                cfg.jump.thrust_sync(lead_m, l.dl0_m_s - other.dl0_m_s)
+            });
             // legstop (#17): the stroke's second half by the crouch's load (JumpConfig::roll_share)
             // jumpheight (#17): ... or from late in a thrust that the take-off speed ends (jump_height.rs)
             // clearance (#17): from the prediction's take-off speed, not the learned cut's (with
             // it, campaign robot 8 left a jump rolling at 17 deg/s and landed rolled 9.3 deg)
             let aim = jump_height::Aim::first(&cfg.jump);
+            let level_l0 = self.jump_roll.level_l0_m(index, l.pose.l0_m); // sidedrift (#17): as in a level thrust
             let stroke_l0 =
-                jump_height::roll_share_l0_m(&cfg.jump, &cfg.robot, &aim, l.pose.l0_m, l.dl0_m_s, l.theta_rad);
+                jump_height::roll_share_l0_m(&cfg.jump, &cfg.robot, &aim, level_l0, l.dl0_m_s, l.theta_rad);
             let share = cfg.jump.roll_share(index, stroke_l0, self.takeoff.load_imbalance).unwrap_or(sync);
             (share * f, share * tp)
         } else {
@@ -1386,7 +1393,9 @@ impl Controller {
         };
         let tp = clamp(tp_lqr + tp_split, cfg.limits.leg_torque_nm);
         let l0_ref = if air {
-            self.l0_ref_m
+            // sidedrift (#17): a jump's flight keeps the rolled crouch's length difference (jump_roll.rs)
+            (self.l0_ref_m + self.jump_roll.flight_offset_m(index, self.jump))
+                .clamp(cfg.gains.l0_min_m, cfg.gains.l0_max_m)
         } else {
             (self.l0_ref_m + side * refs.roll_dl_m).clamp(cfg.gains.l0_min_m, cfg.gains.l0_max_m)
         };
