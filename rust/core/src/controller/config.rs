@@ -10,8 +10,8 @@ use super::io::MotorMap;
 use super::jump::JumpConfig;
 use super::jump_gate::JumpGateConfig; // pushjump (#17)
 use super::jump_home::JumpHomeConfig; // takeoff (#17)
-use super::landing_lean::LandingLeanConfig; // pushjump (#17)
 use super::jump_roll::JumpRollConfig; // sidedrift (#17)
+use super::landing_lean::LandingLeanConfig; // pushjump (#17)
 use super::sitdown::{device_bit, SitDownConfig};
 use super::traction::TractionConfig; // bumps (#17)
 use crate::devices::{Device, DeviceConfig, MonitorConfig, WarningLevel};

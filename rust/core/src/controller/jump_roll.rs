@@ -47,11 +47,16 @@ pub struct JumpRollConfig {
     /// 0.32 m track is 2 cm of leg-length difference, which the longer leg's
     /// stroke gives up (robot 36 at 6.4 deg reached its extension stop at lift-off).
     pub max_roll_rad: f32,
+    /// The crouch's roll reference walks to its value at this rate (rad/s): stepped
+    /// at the crouch's start, the roll loop drove the light side's leg down alone, at
+    /// 0.8 m/s, to the bottom of its stroke (campaign robot 34: the legs split, θ rates
+    /// −1.65 / +0.23 rad/s, and the crouch yawed the robot 0.12 rad).
+    pub roll_rate_rad_s: f32,
 }
 
 impl Default for JumpRollConfig {
     fn default() -> Self {
-        JumpRollConfig { roll_per_imbalance_rad: 0.5, max_roll_rad: 0.06 }
+        JumpRollConfig { roll_per_imbalance_rad: 0.5, max_roll_rad: 0.06, roll_rate_rad_s: 0.3 }
     }
 }
 
@@ -62,13 +67,27 @@ pub struct JumpRoll {
     imbalance: f32,
     /// Right leg's length minus the left's when the thrust began (m).
     thrust_dl_m: f32,
+    /// The crouch's roll reference so far (rad), walking to its value (`JumpRollConfig::roll_rate_rad_s`).
+    roll_rad: f32,
 }
 
 impl JumpRoll {
     /// A jump was asked for: the wheels' load `imbalance` standing (see `JumpRollConfig`).
     pub fn begin(&mut self, imbalance: f32) {
         let imbalance = if imbalance.is_finite() { imbalance.clamp(-1.0, 1.0) } else { 0.0 };
-        *self = JumpRoll { imbalance, thrust_dl_m: 0.0 };
+        *self = JumpRoll { imbalance, thrust_dl_m: 0.0, roll_rad: 0.0 };
+    }
+
+    /// Whether the crouch rolls the body now. Its light side's leg ends on the bottom
+    /// of its stroke ~20 ms before the other (campaign robot 34: at 0.127 m, 1.4 cm
+    /// short of the other): there the split's hip torque cannot bring the legs' angles
+    /// together (0.156 / 0.226 rad), and each wheel's balance terms on its own leg's
+    /// angle drove the wheels apart: the crouch yawed the robot 0.1 rad, the flight
+    /// spun it back 0.2 rad and the travel estimate lost 5-6 cm a jump, which the
+    /// landings rolled home (robots 34 and 115: 0.26-0.74 m). In a rolled crouch the
+    /// wheels balance on the legs' mean.
+    pub fn rolled(&self) -> bool {
+        self.roll_rad != 0.0
     }
 
     /// The load imbalance the robot stood with before the crouch rolled it (dimensionless).
@@ -82,14 +101,52 @@ impl JumpRoll {
         self.thrust_dl_m = if dl.is_finite() { dl } else { 0.0 };
     }
 
+    /// The crouch's roll (rad): in proportion to the imbalance, bounded.
+    fn target_rad(&self, cfg: &JumpRollConfig) -> f32 {
+        let limit = if cfg.max_roll_rad.is_finite() { cfg.max_roll_rad.abs() } else { 0.0 };
+        let roll = (cfg.roll_per_imbalance_rad * self.imbalance).clamp(-limit, limit);
+        if roll.is_finite() {
+            roll
+        } else {
+            0.0
+        }
+    }
+
+    /// One period `dt_s` (s) in jump state `state`: the roll walks to its value in the
+    /// crouch and thrust, else it is 0.
+    pub fn advance(&mut self, cfg: &JumpRollConfig, state: JumpState, dt_s: f32) {
+        if !matches!(state, JumpState::Crouch | JumpState::Thrust) {
+            self.roll_rad = 0.0;
+            return;
+        }
+        let target = self.target_rad(cfg);
+        let step = cfg.roll_rate_rad_s * dt_s;
+        self.roll_rad = if step.is_finite() && step >= 0.0 {
+            target.clamp(self.roll_rad - step, self.roll_rad + step)
+        } else {
+            target
+        };
+    }
+
     /// The roll reference (rad) in jump state `state`, from the operator's `cmd_rad`.
-    pub fn roll_ref_rad(&self, cfg: &JumpRollConfig, state: JumpState, cmd_rad: f32) -> f32 {
+    pub fn roll_ref_rad(&self, state: JumpState, cmd_rad: f32) -> f32 {
         if !matches!(state, JumpState::Crouch | JumpState::Thrust) {
             return cmd_rad;
         }
-        let limit = if cfg.max_roll_rad.is_finite() { cfg.max_roll_rad.abs() } else { 0.0 };
-        let roll = (cfg.roll_per_imbalance_rad * self.imbalance).clamp(-limit, limit);
-        cmd_rad + if roll.is_finite() { roll } else { 0.0 }
+        cmd_rad + self.roll_rad
+    }
+
+    /// How far (m) the crouch's mean leg length stays above the crouch length, for
+    /// a robot whose legs are `half_track_m` (m) from its middle: half the rolled
+    /// crouch's length difference, so that the shorter leg, not the mean, ends at
+    /// the crouch length.
+    pub fn crouch_lift_m(&self, cfg: &JumpRollConfig, half_track_m: f32) -> f32 {
+        let lift = half_track_m * self.target_rad(cfg).abs();
+        if lift.is_finite() {
+            lift
+        } else {
+            0.0
+        }
     }
 
     /// Leg `index`'s (0 left, 1 right) length `l0_m` (m) less its half of the
@@ -142,16 +199,35 @@ mod tests {
         let c = JumpRollConfig::default();
         let mut r = JumpRoll::default();
         r.begin(0.1);
-        let crouch = r.roll_ref_rad(&c, JumpState::Crouch, 0.0);
+        // it walks there at the configured rate
+        r.advance(&c, JumpState::Crouch, 0.01);
+        assert!((r.roll_ref_rad(JumpState::Crouch, 0.0) - c.roll_rate_rad_s * 0.01).abs() < 1e-6);
+        r.advance(&c, JumpState::Crouch, 10.0);
+        let crouch = r.roll_ref_rad(JumpState::Crouch, 0.0);
         assert!((crouch - c.roll_per_imbalance_rad * 0.1).abs() < 1e-6 && crouch > 0.0);
-        assert_eq!(r.roll_ref_rad(&c, JumpState::Thrust, 0.01), crouch + 0.01);
+        assert_eq!(r.roll_ref_rad(JumpState::Thrust, 0.01), crouch + 0.01);
         for s in [JumpState::Idle, JumpState::Retract, JumpState::Land, JumpState::Recover, JumpState::Cooldown] {
-            assert_eq!(r.roll_ref_rad(&c, s, 0.02), 0.02, "{}", s.name());
+            assert_eq!(r.roll_ref_rad(s, 0.02), 0.02, "{}", s.name());
         }
+        r.advance(&c, JumpState::Land, 0.002);
         r.begin(-1.0);
-        assert_eq!(r.roll_ref_rad(&c, JumpState::Crouch, 0.0), -c.max_roll_rad);
+        r.advance(&c, JumpState::Crouch, 10.0);
+        assert_eq!(r.roll_ref_rad(JumpState::Crouch, 0.0), -c.max_roll_rad);
         r.begin(f32::NAN);
-        assert_eq!((r.imbalance(), r.roll_ref_rad(&c, JumpState::Crouch, 0.0)), (0.0, 0.0));
+        r.advance(&c, JumpState::Crouch, 10.0);
+        assert_eq!((r.imbalance(), r.roll_ref_rad(JumpState::Crouch, 0.0)), (0.0, 0.0));
+    }
+
+    #[test]
+    fn the_crouch_stays_up_by_half_the_length_difference_its_roll_makes() {
+        let c = JumpRollConfig::default();
+        let mut r = JumpRoll::default();
+        r.begin(-0.1);
+        assert!((r.crouch_lift_m(&c, 0.16) - 0.16 * c.roll_per_imbalance_rad * 0.1).abs() < 1e-6);
+        r.begin(0.0);
+        assert_eq!(r.crouch_lift_m(&c, 0.16), 0.0);
+        r.begin(1.0);
+        assert_eq!(r.crouch_lift_m(&c, f32::NAN), 0.0);
     }
 
     #[test]

@@ -23,8 +23,8 @@ pub mod jump;
 pub mod jump_gate; // pushjump (#17): a jump asked for in a push waits for it to be over
 pub mod jump_height; // jumpheight (#17): the thrust sized to the clearance asked
 pub mod jump_home; // takeoff (#17): the way back to the take-off point
-pub mod landing_lean; // pushjump (#17): the flight's legs near the landing lean
 pub mod jump_roll; // sidedrift (#17): the rolled crouch, a take-off without a sideways throw
+pub mod landing_lean; // pushjump (#17): the flight's legs near the landing lean
 pub mod mode;
 pub mod sitdown;
 pub mod standup; // rise (#17): the stand-up from measured state
@@ -905,7 +905,7 @@ impl Controller {
                 // Thrust only from a settled crouch: with ~300 N through the legs,
                 // a leg angle of 0.03 rad is enough to tumble the robot in flight.
                 JumpState::Crouch
-                    if (jc.crouch_done(l0, law.crouch_done_tol_m, &legs.map(|l| l.map_or(0.0, |l| l.dl0_m_s)))
+                    if (jc.crouch_done(l0 - self.crouch_lift_m(), law.crouch_done_tol_m, &legs.map(|l| l.map_or(0.0, |l| l.dl0_m_s)))
                         && settled(legs, jc.settle_theta_rad, law.settle_horizon_s, jc.settle_max_lean_rad)
                         && (speed_m_s - self.v_ref_m_s).abs() < jc.settle_speed_m_s
                         && pitch_rate_rad_s.abs() < jc.settle_pitch_rate_rad_s) // jump (#17)
@@ -1096,7 +1096,8 @@ impl Controller {
         let t_yaw = cfg.yaw_pid.update(&mut self.yaw_pid, yaw_err, w_cmd - att.yaw_rate_rad_s, dt_s).out;
         // Roll: leg-length differential (right +), from roll and roll rate.
         let roll_ref = clamp(cmd.roll_rad, cfg.law.max_roll_cmd_rad);
-        let roll_ref = self.jump_roll.roll_ref_rad(&cfg.jump_roll, self.jump, roll_ref); // sidedrift (#17): the rolled crouch
+        self.jump_roll.advance(&cfg.jump_roll, self.jump, dt_s); // sidedrift (#17): the rolled crouch
+        let roll_ref = self.jump_roll.roll_ref_rad(self.jump, roll_ref);
         let roll_dl = cfg.roll_pid.update(&mut self.roll_pid, att.roll_rad - roll_ref, att.roll_rate_rad_s, dt_s).out;
         // Turning: the outer leg carries M·v·ω·h / (2·b) more.
         let h = 0.5 * (legs[0].pose.l0_m + legs[1].pose.l0_m) + cfg.robot.wheel_radius_m;
@@ -1273,6 +1274,11 @@ impl Controller {
         self.pitch_ref_rad + trim
     }
 
+    /// sidedrift (#17): how far (m) the rolled crouch keeps the mean leg length above the crouch length.
+    fn crouch_lift_m(&self) -> f32 {
+        self.jump_roll.crouch_lift_m(&self.cfg.jump_roll, self.cfg.robot.half_track_m)
+    }
+
     /// Anti-split: PD on θ_L − θ_R into the hip torques (N·m), its gains scaled
     /// with the legs' swing inertia (∝ L0²) below the length they were tuned at.
     fn split_torque(&mut self, legs: &[LegState; 2], dt_s: f32) -> f32 {
@@ -1295,7 +1301,8 @@ impl Controller {
         let cfg = &self.cfg;
         let (jc, law) = (cfg.jump, cfg.law);
         let (leg_target, leg_rate) = match self.jump {
-            JumpState::Crouch => (jc.crouch_l0_m, law.crouch_leg_rate_m_s),
+            // sidedrift (#17): the rolled crouch's shorter leg ends at the crouch length (jump_roll.rs)
+            JumpState::Crouch => (jc.crouch_l0_m + self.crouch_lift_m(), law.crouch_leg_rate_m_s),
             JumpState::Retract => (jc.retract_l0_m, law.flight_leg_rate_m_s),
             JumpState::Land | JumpState::Recover => (jc.land_l0_m, law.flight_leg_rate_m_s),
             // Falling off an edge: legs long, which steepens the rear shanks so
@@ -1333,13 +1340,25 @@ impl Controller {
         let air = !on_ground || self.jump.in_flight();
         let g = cfg.gains.eval(l.pose.l0_m);
         let thrust = self.jump == JumpState::Thrust;
-        // startroll (#17): not in the thrust, which pushes from the crouch's pose as it is
-        let lean_rad = if thrust { 0.0 } else { refs.lean.theta_rad(l.pose.l0_m) };
+        // startroll (#17): not in the thrust, which pushes from the crouch's pose as it is;
+        // sidedrift (#17): one angle for both legs, at their mean length (see `mean_l0_m`)
+        let lean_rad = if thrust { 0.0 } else { refs.lean.theta_rad(mean_l0_m(input.legs)) };
+        // sidedrift (#17): a rolled crouch balances on the legs' mean (see `JumpRoll::common_legs`)
+        let (theta_rad, dtheta_rad_s, hip_rel_m_s) = if self.jump == JumpState::Crouch && self.jump_roll.rolled() {
+            let [a, b] = input.legs;
+            (
+                0.5 * (a.theta_rad + b.theta_rad),
+                0.5 * (a.dtheta_rad_s + b.dtheta_rad_s),
+                0.5 * (a.hip_rel_m_s + b.hip_rel_m_s),
+            )
+        } else {
+            (l.theta_rad, l.dtheta_rad_s, l.hip_rel_m_s)
+        };
         let e = [
-            l.theta_rad - lean_rad, // startroll (#17): the lean it balances at (balance_lean.rs)
-            l.dtheta_rad_s,
+            theta_rad - lean_rad, // startroll (#17): the lean it balances at (balance_lean.rs)
+            dtheta_rad_s,
             refs.x_err_m,
-            (refs.v_est_m_s - l.hip_rel_m_s) - refs.v_ref_m_s,
+            (refs.v_est_m_s - hip_rel_m_s) - refs.v_ref_m_s,
             att.pitch_rad - refs.pitch_ref_rad,
             att.pitch_rate_rad_s,
         ];
@@ -1376,8 +1395,7 @@ impl Controller {
             // it, campaign robot 8 left a jump rolling at 17 deg/s and landed rolled 9.3 deg)
             let aim = jump_height::Aim::first(&cfg.jump);
             let level_l0 = self.jump_roll.level_l0_m(index, l.pose.l0_m); // sidedrift (#17): as in a level thrust
-            let stroke_l0 =
-                jump_height::roll_share_l0_m(&cfg.jump, &cfg.robot, &aim, level_l0, l.dl0_m_s, l.theta_rad);
+            let stroke_l0 = jump_height::roll_share_l0_m(&cfg.jump, &cfg.robot, &aim, level_l0, l.dl0_m_s, l.theta_rad);
             let share = cfg.jump.roll_share(index, stroke_l0, self.takeoff.load_imbalance).unwrap_or(sync);
             (share * f, share * tp)
         } else {
@@ -1593,6 +1611,14 @@ fn sanitise_command(c: &Command) -> (Command, bool) {
     let (pitch_rad, b4) = pick(c.pitch_rad, 0.0);
     let (roll_rad, b5) = pick(c.roll_rad, 0.0);
     (Command { speed_m_s, yaw_rate_rad_s, leg_length_m, pitch_rad, roll_rad, ..*c }, b1 || b2 || b3 || b4 || b5)
+}
+
+/// The legs' mean length (m), at which the balance lean's angle is taken for both
+/// legs (sidedrift, #17): per leg, the lengths of a rolled crouch (up to 2 cm apart)
+/// gave the legs θ references 0.016 rad apart (campaign robot 34: 0.222 / 0.206 rad)
+/// that the anti-split, holding θ_L = θ_R, cannot meet.
+fn mean_l0_m(legs: &[LegState; 2]) -> f32 {
+    0.5 * (legs[0].pose.l0_m + legs[1].pose.l0_m)
 }
 
 /// The anti-split gains' scale at mean leg length `l0_m` (m): (L0 / ref)², at most 1
