@@ -51,14 +51,16 @@ def jump_travel_errors_m(robot: int, flight_odometry: bool, rolled_crouch: bool 
 def test_the_travel_through_a_jump_is_the_wheels(robot: int):
     """Robots 44 and 115 lost 3-5 cm a jump (44: a 0.6 kg payload; 115: the issue's sample, 12 cm after
     five jumps); now under 2 mm each."""
-    # sidedrift (#17): since the crouch is rolled (jump_roll.rs) robot 44 loses 1.0-1.1 cm a jump, 0.1 cm
-    # crouched level (its legs of unequal length; open), robot 115 0.04-0.22 cm
+    # sidedrift (#17): crouched rolled (jump_roll.rs) robot 44 loses 0.2-0.4 cm a jump, 115 0-0.23 cm;
+    # crouched level 0.02-0.1 cm and 0.07-0.29 cm
     err = jump_travel_errors_m(robot, True)
-    assert np.max(np.abs(err)) < 0.015, f"robot {robot}: travel lost per jump {np.round(err, 4)} m"
+    assert np.max(np.abs(err)) < 0.01, f"robot {robot}: travel lost per jump {np.round(err, 4)} m"
     level = jump_travel_errors_m(robot, True, rolled_crouch=False)
     assert np.max(np.abs(level)) < 0.01, f"robot {robot}, crouched level: travel lost per jump {np.round(level, 4)} m"
     # the thrust-start speed held, the hips for the centre of mass, crouched level: 2.9-5.0 cm (the test can
-    # fail); since the later jumps are sized by the robot's flights (clearance, #17) their flights are shorter
-    # and carry the speed error for less time: robot 115 1.7-2.1 cm
+    # fail); since session 9's merges (main alone too; the later jumps sized by the robot's flights are
+    # shorter and carry the speed error for less time) robot 44 0.4-0.7 cm (median 0.62, 10x the fix's),
+    # robot 115 0.7-2.7 cm (median 1.2, 5x)
     old = jump_travel_errors_m(robot, False, rolled_crouch=False)
-    assert np.median(np.abs(old)) > 0.015, f"robot {robot}: without the fix only {np.round(old, 4)} m"
+    old_m, fixed_m = float(np.median(np.abs(old))), float(np.median(np.abs(level)))
+    assert old_m > max(0.004, 3.0 * fixed_m), f"robot {robot}: without the fix only {np.round(old, 4)} m"
