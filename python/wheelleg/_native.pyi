@@ -303,7 +303,7 @@ class Controller:
         one_wheel_odometry: bool = True,
         step_down: bool = True,
         flight_odometry: bool = True,
-        rolled_crouch: bool = True,
+        rolled_crouch: bool | None = None,
     ) -> Controller:
         """The default configuration, changed by knobs for robustness studies and
         the scenario suite's mutants (tests/sim/test_mutants.py); all default to
@@ -336,8 +336,9 @@ class Controller:
         slower than the edge push's window fall as a fast one does (legs forward, no reach) and
         the instantaneous speed decide the push; ``flight_odometry=False`` holds a jump's
         flight at the thrust-start speed with the hips for the centre of mass (no take-off push
-        from the wheel torques, no leg swing about the centre of mass); ``rolled_crouch=False`` crouches
-        level for a jump (no roll toward the light side, jump_roll.rs). Non-finite or out-of-range
+        from the wheel torques, no leg swing about the centre of mass); ``rolled_crouch=True`` rolls a
+        jump's crouch toward the light side (jump_roll.rs), ``False`` crouches level, ``None`` keeps the
+        default (level). Non-finite or out-of-range
         values raise ``ValueError``.
         """
     def step(self, sensors: SensorFrame, command: Command, dt: float) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float32]]:

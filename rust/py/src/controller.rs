@@ -256,7 +256,7 @@ impl PyController {
         gravity_feedforward_scale=1.0, support_mass_scale=1.0, liftoff_n=None, velocity_process_var_scale=1.0,
         attitude_aid=true, governor=true, sit_down=true, traction=true, flight_pitch_hold=true, one_wheel_odometry=true,
         step_down=true,
-        flight_odometry=true, rolled_crouch=true))]
+        flight_odometry=true, rolled_crouch=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -277,7 +277,7 @@ impl PyController {
         one_wheel_odometry: bool,
         step_down: bool,
         flight_odometry: bool,
-        rolled_crouch: bool,
+        rolled_crouch: Option<bool>,
     ) -> PyResult<Self> {
         // The robot's constants and gains: a robot folder's (run time), else the compiled-in ones.
         let mut cfg = match robot {
@@ -317,8 +317,12 @@ impl PyController {
         cfg.estimator.one_wheel_odometry = one_wheel_odometry; // drift2 (#17): off, the mean of both wheels
         cfg.edge.step_down = step_down; // curbstep (#17): off, a slow roll-off falls as a fast one
         cfg.estimator.flight_odometry = flight_odometry; // flightodo (#17): off, the thrust-start speed held
-        if !rolled_crouch {
-            cfg.jump_roll.roll_per_imbalance_rad = 0.0; // sidedrift (#17): off, the crouch is level
+                                                         // sidedrift (#17): True rolls the crouch toward the light side (jump_roll.rs), False crouches level;
+                                                         // None keeps the configuration's (level, see JumpRollConfig's Default)
+        match rolled_crouch {
+            Some(true) => cfg.jump_roll = wheelleg_core::controller::jump_roll::JumpRollConfig::ROLLED,
+            Some(false) => cfg.jump_roll.roll_per_imbalance_rad = 0.0,
+            None => {}
         }
         if !flight_pitch_hold {
             // drift2 (#17): off, a jump's flight neither spins the wheels nor swings the legs against the pitch

@@ -54,9 +54,19 @@ pub struct JumpRollConfig {
     pub roll_rate_rad_s: f32,
 }
 
+impl JumpRollConfig {
+    /// The rolled crouch's tuning (`Controller(rolled_crouch=True)`).
+    pub const ROLLED: JumpRollConfig =
+        JumpRollConfig { roll_per_imbalance_rad: 0.5, max_roll_rad: 0.06, roll_rate_rad_s: 0.3 };
+}
+
+/// Off by default (sidedrift, #17): on main's controller (the balance lean, the learnt thrust cut,
+/// the jump gate) the rolled crouch took s13's drift failures on default-campaign samples 0-127
+/// from 16 to 3 (runs passing 100 -> 112), but campaign robot 0 (`test_landing_bounce`) landed at
+/// 9.1 deg of pitch (5.0 deg crouched level) and drifted 0.66 m: left for the lead to decide.
 impl Default for JumpRollConfig {
     fn default() -> Self {
-        JumpRollConfig { roll_per_imbalance_rad: 0.5, max_roll_rad: 0.06, roll_rate_rad_s: 0.3 }
+        JumpRollConfig { roll_per_imbalance_rad: 0.0, ..Self::ROLLED }
     }
 }
 
@@ -196,7 +206,7 @@ mod tests {
 
     #[test]
     fn the_crouch_rolls_the_heavy_side_up_by_the_imbalance_and_only_in_the_crouch_and_thrust() {
-        let c = JumpRollConfig::default();
+        let c = JumpRollConfig::ROLLED;
         let mut r = JumpRoll::default();
         r.begin(0.1);
         // it walks there at the configured rate
@@ -220,7 +230,7 @@ mod tests {
 
     #[test]
     fn the_crouch_stays_up_by_half_the_length_difference_its_roll_makes() {
-        let c = JumpRollConfig::default();
+        let c = JumpRollConfig::ROLLED;
         let mut r = JumpRoll::default();
         r.begin(-0.1);
         assert!((r.crouch_lift_m(&c, 0.16) - 0.16 * c.roll_per_imbalance_rad * 0.1).abs() < 1e-6);

@@ -950,8 +950,13 @@ impl Controller {
                 // jump (#17): where the wheels stand under the centre of mass, for the landing
                 let poses = legs.map(|l| l.map_or((1.0, 0.0), |l| (l.pose.l0_m, l.theta_rad)));
                 self.takeoff = jump::Takeoff::new(&poses, pitch_rad, speed_m_s);
-                self.takeoff.load_imbalance = self.jump_roll.imbalance(); // legstop (#17), as it stood (sidedrift)
-                self.jump_roll.thrust_begins(legs.map(|l| l.map_or(0.0, |l| l.pose.l0_m))); // sidedrift (#17)
+                // legstop (#17); sidedrift (#17): a rolled crouch's as it stood, and its length difference
+                if self.jump_roll.rolled() {
+                    self.takeoff.load_imbalance = self.jump_roll.imbalance();
+                    self.jump_roll.thrust_begins(legs.map(|l| l.map_or(0.0, |l| l.pose.l0_m)));
+                } else {
+                    self.takeoff.load_imbalance = self.load_balance.imbalance();
+                }
                 let n = legs.iter().flatten().count().max(1) as f32;
                 self.takeoff.thrust_end_rad = legs.iter().flatten().map(|l| l.theta_rad + pitch_rad).sum::<f32>() / n;
                 // flightodo (#17): the centre of mass's speed, the hips' less the legs' swing
@@ -1340,20 +1345,22 @@ impl Controller {
         let air = !on_ground || self.jump.in_flight();
         let g = cfg.gains.eval(l.pose.l0_m);
         let thrust = self.jump == JumpState::Thrust;
-        // startroll (#17): not in the thrust, which pushes from the crouch's pose as it is;
-        // sidedrift (#17): one angle for both legs, at their mean length (see `mean_l0_m`)
-        let lean_rad = if thrust { 0.0 } else { refs.lean.theta_rad(mean_l0_m(input.legs)) };
-        // sidedrift (#17): a rolled crouch balances on the legs' mean (see `JumpRoll::common_legs`)
-        let (theta_rad, dtheta_rad_s, hip_rel_m_s) = if self.jump == JumpState::Crouch && self.jump_roll.rolled() {
+        // sidedrift (#17): a rolled crouch balances on the legs' mean (`JumpRoll::rolled`): their
+        // mean angle and, for the lean's angle, their mean length (see `mean_l0_m`)
+        let common = self.jump == JumpState::Crouch && self.jump_roll.rolled();
+        let (theta_rad, dtheta_rad_s, hip_rel_m_s, lean_l0_m) = if common {
             let [a, b] = input.legs;
             (
                 0.5 * (a.theta_rad + b.theta_rad),
                 0.5 * (a.dtheta_rad_s + b.dtheta_rad_s),
                 0.5 * (a.hip_rel_m_s + b.hip_rel_m_s),
+                mean_l0_m(input.legs),
             )
         } else {
-            (l.theta_rad, l.dtheta_rad_s, l.hip_rel_m_s)
+            (l.theta_rad, l.dtheta_rad_s, l.hip_rel_m_s, l.pose.l0_m)
         };
+        // startroll (#17): not in the thrust, which pushes from the crouch's pose as it is
+        let lean_rad = if thrust { 0.0 } else { refs.lean.theta_rad(lean_l0_m) };
         let e = [
             theta_rad - lean_rad, // startroll (#17): the lean it balances at (balance_lean.rs)
             dtheta_rad_s,
