@@ -10,6 +10,7 @@ use super::io::MotorMap;
 use super::jump::JumpConfig;
 use super::jump_gate::JumpGateConfig; // pushjump (#17)
 use super::jump_home::JumpHomeConfig; // takeoff (#17)
+use super::jump_roll::JumpRollConfig; // sidedrift (#17)
 use super::landing_lean::LandingLeanConfig; // pushjump (#17)
 use super::sitdown::{device_bit, SitDownConfig};
 use super::traction::TractionConfig; // bumps (#17)
@@ -266,6 +267,9 @@ pub struct ControllerConfig {
     pub jump_gate: JumpGateConfig,
     /// The flight's legs held near the landing lean (`landing_lean.rs`).
     pub landing_lean: LandingLeanConfig,
+    // -- sidedrift (#17): the rolled crouch (`jump_roll.rs`) --
+    /// The crouch's roll against the wheels' load imbalance.
+    pub jump_roll: JumpRollConfig,
 }
 
 /// rest (#17): the pitch trim learns the pitch a robot balances at (CoM offset,
@@ -555,6 +559,7 @@ impl ControllerConfig {
             balance_lean: crate::controller::balance_lean::BalanceLeanConfig::DEFAULT, // startroll (#17)
             jump_gate: JumpGateConfig::default(), // pushjump (#17)
             landing_lean: LandingLeanConfig::default(), // pushjump (#17)
+            jump_roll: JumpRollConfig::default(), // sidedrift (#17)
         }
     }
 }

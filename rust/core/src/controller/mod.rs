@@ -23,6 +23,7 @@ pub mod jump;
 pub mod jump_gate; // pushjump (#17): a jump asked for in a push waits for it to be over
 pub mod jump_height; // jumpheight (#17): the thrust sized to the clearance asked
 pub mod jump_home; // takeoff (#17): the way back to the take-off point
+pub mod jump_roll; // sidedrift (#17): the rolled crouch, a take-off without a sideways throw
 pub mod landing_lean; // pushjump (#17): the flight's legs near the landing lean
 pub mod mode;
 pub mod sitdown;
@@ -170,6 +171,7 @@ pub struct Controller {
     jump_home: jump_home::JumpHome,
     load_balance: jump::LoadBalance, // legstop (#17): the crouch's load on each wheel
     jump_gate: jump_gate::JumpGate,  // pushjump (#17): the request held through a push
+    jump_roll: jump_roll::JumpRoll,  // sidedrift (#17)
     /// rest (#17): what is left of the pitch trim's settling (s, config TrimSettleConfig).
     trim_settle_left_s: f32,
     /// creep (#17): standing still in the settling window after the stand-up (TravelBias).
@@ -256,6 +258,7 @@ impl Controller {
             jump_home: jump_home::JumpHome::default(),
             load_balance: jump::LoadBalance::default(), // legstop (#17)
             jump_gate: jump_gate::JumpGate::default(),  // pushjump (#17)
+            jump_roll: jump_roll::JumpRoll::default(),  // sidedrift (#17)
             edge: EdgeMachine::default(),
             attitude_aid_m_s2: [0.0; 3], // attitude aid
             // governor hook
@@ -902,7 +905,7 @@ impl Controller {
                 // Thrust only from a settled crouch: with ~300 N through the legs,
                 // a leg angle of 0.03 rad is enough to tumble the robot in flight.
                 JumpState::Crouch
-                    if (jc.crouch_done(l0, law.crouch_done_tol_m, &legs.map(|l| l.map_or(0.0, |l| l.dl0_m_s)))
+                    if (jc.crouch_done(l0 - self.crouch_lift_m(), law.crouch_done_tol_m, &legs.map(|l| l.map_or(0.0, |l| l.dl0_m_s)))
                         && settled(legs, jc.settle_theta_rad, law.settle_horizon_s, jc.settle_max_lean_rad)
                         && (speed_m_s - self.v_ref_m_s).abs() < jc.settle_speed_m_s
                         && pitch_rate_rad_s.abs() < jc.settle_pitch_rate_rad_s) // jump (#17)
@@ -947,7 +950,13 @@ impl Controller {
                 // jump (#17): where the wheels stand under the centre of mass, for the landing
                 let poses = legs.map(|l| l.map_or((1.0, 0.0), |l| (l.pose.l0_m, l.theta_rad)));
                 self.takeoff = jump::Takeoff::new(&poses, pitch_rad, speed_m_s);
-                self.takeoff.load_imbalance = self.load_balance.imbalance(); // legstop (#17)
+                // legstop (#17); sidedrift (#17): a rolled crouch's as it stood, and its length difference
+                if self.jump_roll.rolled() {
+                    self.takeoff.load_imbalance = self.jump_roll.imbalance();
+                    self.jump_roll.thrust_begins(legs.map(|l| l.map_or(0.0, |l| l.pose.l0_m)));
+                } else {
+                    self.takeoff.load_imbalance = self.load_balance.imbalance();
+                }
                 let n = legs.iter().flatten().count().max(1) as f32;
                 self.takeoff.thrust_end_rad = legs.iter().flatten().map(|l| l.theta_rad + pitch_rad).sum::<f32>() / n;
                 // flightodo (#17): the centre of mass's speed, the hips' less the legs' swing
@@ -958,6 +967,7 @@ impl Controller {
             if next == JumpState::Crouch && self.jump == JumpState::Idle {
                 // takeoff, homehold (#17): the home and the offset the robot stands at
                 self.jump_home.begin(&self.cfg.jump_home, self.x_m, self.x_ref_m);
+                self.jump_roll.begin(self.load_balance.imbalance()); // sidedrift (#17): the load it stands with
             }
             if next != self.jump {
                 self.jump = next;
@@ -1091,6 +1101,8 @@ impl Controller {
         let t_yaw = cfg.yaw_pid.update(&mut self.yaw_pid, yaw_err, w_cmd - att.yaw_rate_rad_s, dt_s).out;
         // Roll: leg-length differential (right +), from roll and roll rate.
         let roll_ref = clamp(cmd.roll_rad, cfg.law.max_roll_cmd_rad);
+        self.jump_roll.advance(&cfg.jump_roll, self.jump, dt_s); // sidedrift (#17): the rolled crouch
+        let roll_ref = self.jump_roll.roll_ref_rad(self.jump, roll_ref);
         let roll_dl = cfg.roll_pid.update(&mut self.roll_pid, att.roll_rad - roll_ref, att.roll_rate_rad_s, dt_s).out;
         // Turning: the outer leg carries M·v·ω·h / (2·b) more.
         let h = 0.5 * (legs[0].pose.l0_m + legs[1].pose.l0_m) + cfg.robot.wheel_radius_m;
@@ -1267,6 +1279,11 @@ impl Controller {
         self.pitch_ref_rad + trim
     }
 
+    /// sidedrift (#17): how far (m) the rolled crouch keeps the mean leg length above the crouch length.
+    fn crouch_lift_m(&self) -> f32 {
+        self.jump_roll.crouch_lift_m(&self.cfg.jump_roll, self.cfg.robot.half_track_m)
+    }
+
     /// Anti-split: PD on θ_L − θ_R into the hip torques (N·m), its gains scaled
     /// with the legs' swing inertia (∝ L0²) below the length they were tuned at.
     fn split_torque(&mut self, legs: &[LegState; 2], dt_s: f32) -> f32 {
@@ -1289,7 +1306,8 @@ impl Controller {
         let cfg = &self.cfg;
         let (jc, law) = (cfg.jump, cfg.law);
         let (leg_target, leg_rate) = match self.jump {
-            JumpState::Crouch => (jc.crouch_l0_m, law.crouch_leg_rate_m_s),
+            // sidedrift (#17): the rolled crouch's shorter leg ends at the crouch length (jump_roll.rs)
+            JumpState::Crouch => (jc.crouch_l0_m + self.crouch_lift_m(), law.crouch_leg_rate_m_s),
             JumpState::Retract => (jc.retract_l0_m, law.flight_leg_rate_m_s),
             JumpState::Land | JumpState::Recover => (jc.land_l0_m, law.flight_leg_rate_m_s),
             // Falling off an edge: legs long, which steepens the rear shanks so
@@ -1327,13 +1345,27 @@ impl Controller {
         let air = !on_ground || self.jump.in_flight();
         let g = cfg.gains.eval(l.pose.l0_m);
         let thrust = self.jump == JumpState::Thrust;
+        // sidedrift (#17): a rolled crouch balances on the legs' mean (`JumpRoll::rolled`): their
+        // mean angle and, for the lean's angle, their mean length (see `mean_l0_m`)
+        let common = self.jump == JumpState::Crouch && self.jump_roll.rolled();
+        let (theta_rad, dtheta_rad_s, hip_rel_m_s, lean_l0_m) = if common {
+            let [a, b] = input.legs;
+            (
+                0.5 * (a.theta_rad + b.theta_rad),
+                0.5 * (a.dtheta_rad_s + b.dtheta_rad_s),
+                0.5 * (a.hip_rel_m_s + b.hip_rel_m_s),
+                mean_l0_m(input.legs),
+            )
+        } else {
+            (l.theta_rad, l.dtheta_rad_s, l.hip_rel_m_s, l.pose.l0_m)
+        };
         // startroll (#17): not in the thrust, which pushes from the crouch's pose as it is
-        let lean_rad = if thrust { 0.0 } else { refs.lean.theta_rad(l.pose.l0_m) };
+        let lean_rad = if thrust { 0.0 } else { refs.lean.theta_rad(lean_l0_m) };
         let e = [
-            l.theta_rad - lean_rad, // startroll (#17): the lean it balances at (balance_lean.rs)
-            l.dtheta_rad_s,
+            theta_rad - lean_rad, // startroll (#17): the lean it balances at (balance_lean.rs)
+            dtheta_rad_s,
             refs.x_err_m,
-            (refs.v_est_m_s - l.hip_rel_m_s) - refs.v_ref_m_s,
+            (refs.v_est_m_s - hip_rel_m_s) - refs.v_ref_m_s,
             att.pitch_rad - refs.pitch_ref_rad,
             att.pitch_rate_rad_s,
         ];
@@ -1360,17 +1392,17 @@ impl Controller {
                 cfg.law.thrust_torque_margin,
             );
             // jump (#17): the legs extend together (JumpConfig::thrust_sync)
-            let sync = input
-                .legs
-                .get(1 - index.min(1))
-                .map_or(1.0, |other| cfg.jump.thrust_sync(l.pose.l0_m - other.pose.l0_m, l.dl0_m_s - other.dl0_m_s));
+            let sync = input.legs.get(1 - index.min(1)).map_or(1.0, |other| {
+                let lead_m = self.jump_roll.sync_lead_m(index, l.pose.l0_m - other.pose.l0_m); // sidedrift (#17)
+                cfg.jump.thrust_sync(lead_m, l.dl0_m_s - other.dl0_m_s)
+            });
             // legstop (#17): the stroke's second half by the crouch's load (JumpConfig::roll_share)
             // jumpheight (#17): ... or from late in a thrust that the take-off speed ends (jump_height.rs)
             // clearance (#17): from the prediction's take-off speed, not the learned cut's (with
             // it, campaign robot 8 left a jump rolling at 17 deg/s and landed rolled 9.3 deg)
             let aim = jump_height::Aim::first(&cfg.jump);
-            let stroke_l0 =
-                jump_height::roll_share_l0_m(&cfg.jump, &cfg.robot, &aim, l.pose.l0_m, l.dl0_m_s, l.theta_rad);
+            let level_l0 = self.jump_roll.level_l0_m(index, l.pose.l0_m); // sidedrift (#17): as in a level thrust
+            let stroke_l0 = jump_height::roll_share_l0_m(&cfg.jump, &cfg.robot, &aim, level_l0, l.dl0_m_s, l.theta_rad);
             let share = cfg.jump.roll_share(index, stroke_l0, self.takeoff.load_imbalance).unwrap_or(sync);
             (share * f, share * tp)
         } else {
@@ -1386,7 +1418,9 @@ impl Controller {
         };
         let tp = clamp(tp_lqr + tp_split, cfg.limits.leg_torque_nm);
         let l0_ref = if air {
-            self.l0_ref_m
+            // sidedrift (#17): a jump's flight keeps the rolled crouch's length difference (jump_roll.rs)
+            (self.l0_ref_m + self.jump_roll.flight_offset_m(index, self.jump))
+                .clamp(cfg.gains.l0_min_m, cfg.gains.l0_max_m)
         } else {
             (self.l0_ref_m + side * refs.roll_dl_m).clamp(cfg.gains.l0_min_m, cfg.gains.l0_max_m)
         };
@@ -1584,6 +1618,14 @@ fn sanitise_command(c: &Command) -> (Command, bool) {
     let (pitch_rad, b4) = pick(c.pitch_rad, 0.0);
     let (roll_rad, b5) = pick(c.roll_rad, 0.0);
     (Command { speed_m_s, yaw_rate_rad_s, leg_length_m, pitch_rad, roll_rad, ..*c }, b1 || b2 || b3 || b4 || b5)
+}
+
+/// The legs' mean length (m), at which the balance lean's angle is taken for both
+/// legs (sidedrift, #17): per leg, the lengths of a rolled crouch (up to 2 cm apart)
+/// gave the legs θ references 0.016 rad apart (campaign robot 34: 0.222 / 0.206 rad)
+/// that the anti-split, holding θ_L = θ_R, cannot meet.
+fn mean_l0_m(legs: &[LegState; 2]) -> f32 {
+    0.5 * (legs[0].pose.l0_m + legs[1].pose.l0_m)
 }
 
 /// The anti-split gains' scale at mean leg length `l0_m` (m): (L0 / ref)², at most 1
