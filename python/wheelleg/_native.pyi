@@ -338,7 +338,7 @@ class Controller:
         flight at the thrust-start speed with the hips for the centre of mass (no take-off push
         from the wheel torques, no leg swing about the centre of mass); ``rolled_crouch=True`` rolls a
         jump's crouch toward the light side (jump_roll.rs), ``False`` crouches level, ``None`` keeps the
-        default (level). Non-finite or out-of-range
+        default (rolled). Non-finite or out-of-range
         values raise ``ValueError``.
         """
     def step(self, sensors: SensorFrame, command: Command, dt: float) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float32]]:

@@ -318,7 +318,7 @@ impl PyController {
         cfg.edge.step_down = step_down; // curbstep (#17): off, a slow roll-off falls as a fast one
         cfg.estimator.flight_odometry = flight_odometry; // flightodo (#17): off, the thrust-start speed held
                                                          // sidedrift (#17): True rolls the crouch toward the light side (jump_roll.rs), False crouches level;
-                                                         // None keeps the configuration's (level, see JumpRollConfig's Default)
+                                                         // None keeps the configuration's (rolled, see JumpRollConfig's Default)
         match rolled_crouch {
             Some(true) => cfg.jump_roll = wheelleg_core::controller::jump_roll::JumpRollConfig::ROLLED,
             Some(false) => cfg.jump_roll.roll_per_imbalance_rad = 0.0,

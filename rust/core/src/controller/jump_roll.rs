@@ -55,18 +55,19 @@ pub struct JumpRollConfig {
 }
 
 impl JumpRollConfig {
-    /// The rolled crouch's tuning (`Controller(rolled_crouch=True)`).
+    /// The rolled crouch's tuning (the default; `Controller(rolled_crouch=False)` crouches level).
     pub const ROLLED: JumpRollConfig =
         JumpRollConfig { roll_per_imbalance_rad: 0.5, max_roll_rad: 0.06, roll_rate_rad_s: 0.3 };
 }
 
-/// Off by default (sidedrift, #17): on main's controller (the balance lean, the learnt thrust cut,
-/// the jump gate) the rolled crouch took s13's drift failures on default-campaign samples 0-127
-/// from 16 to 3 (runs passing 100 -> 112), but campaign robot 0 (`test_landing_bounce`) landed at
-/// 9.1 deg of pitch (5.0 deg crouched level) and drifted 0.66 m: left for the lead to decide.
+/// On by default (#17): on the default campaign's 200 robots (s13 alone, same build otherwise)
+/// the rolled crouch takes s13 from 161 to 175 passing runs (unpushed 82 -> 99 of 105, drift
+/// failures 20 -> 3; pushed 79 -> 76 of 95). Two campaign robots are worse and carry strict
+/// xfails: robot 0 (`test_landing_bounce`) lands at 9.1 deg of pitch (5.0 deg crouched level),
+/// robot 115 (`test_jump_home`) rolls 0.175 m away after its landings (< 0.1 m level).
 impl Default for JumpRollConfig {
     fn default() -> Self {
-        JumpRollConfig { roll_per_imbalance_rad: 0.0, ..Self::ROLLED }
+        Self::ROLLED
     }
 }
 
