@@ -144,3 +144,21 @@ def test_the_hand_over_waits_for_the_roll_back_to_be_braked():
     overshoot = by_label["pitch overshoot"]
     assert overshoot.passed, f"robot 29: past upright by {overshoot.value_text()} (s01 allows 1 deg)"
     assert by_label["standing from 1.5 s on"].passed, "robot 29: down again after 1.5 s"
+
+
+# The default campaign's robots 16, 112, 56 (balanced only at 1.70 / 1.58 / 1.51 s) and 96 (1.27 deg past
+# upright): the balance lean (rust/core/src/controller/balance_lean.rs) settled from the hand-over on, while
+# the robot was still driving its rise's travel back to the stand-up's hold point (0.2-0.4 m/s): robot 16
+# (0.96 m rolled back) had its hold point follow it at 4/s, the law's error (clamped at 0.4 m) swept to 0 in
+# ~0.25 s and the pitch rate reached 24 deg/s at 1.68 s; robot 96 took up its -20 mm lean in 0.2 s at 0.4 m/s.
+# The settling is for a robot enabled standing (at its hold point, its roll not yet begun): after a rise from
+# lying there is none, and at rest the position error that holds the lean is moved onto it without a torque
+# step (`BalanceLean::after_rise`, the rest's transfer): 0.67 / 0.63 / 0.94 s, 0.42 deg.
+@pytest.mark.parametrize("sample", [16, 112, 56, 96])
+def test_a_robot_that_rolled_back_on_its_rise_settles_its_lean_only_once_back_at_rest(sample: int):
+    by_label = _s01_criteria(sample)
+    settle = by_label["balanced within 1.5 s"]
+    assert settle.passed, f"robot {sample}: balanced after {settle.value_text()}"
+    overshoot = by_label["pitch overshoot"]
+    assert overshoot.passed, f"robot {sample}: past upright by {overshoot.value_text()} (s01 allows 1 deg)"
+    assert by_label["standing from 1.5 s on"].passed, f"robot {sample}: down again after 1.5 s"

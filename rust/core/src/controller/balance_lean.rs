@@ -96,6 +96,9 @@ pub struct BalanceLean {
     rest_s: f32,
     /// The settling's estimate (m), taken up as the offset beyond `deadband_m`.
     estimate_m: f32,
+    /// s01lean (#17): after a rise from lying (`after_rise`): no settling, the rest's transfer
+    /// runs on a lean of 0 too.
+    after_rise: bool,
 }
 
 /// What the lean's quasi-static estimate reads (see `static_offset_m`).
@@ -181,7 +184,7 @@ impl BalanceLean {
                 self.offset_m = self.estimate_m;
                 cfg.settle_follow_per_s * x_err_m * dt_s
             }
-            LeanPhase::Rest if v_m_s.abs() <= cfg.still_m_s && self.offset_m != 0.0 => {
+            LeanPhase::Rest if v_m_s.abs() <= cfg.still_m_s && (self.offset_m != 0.0 || self.after_rise) => {
                 self.transfer(cfg.transfer_per_s * x_err_m * dt_s, per_rad * k_x / k_theta, limit)
             }
             LeanPhase::Rest => 0.0,
@@ -202,12 +205,26 @@ impl BalanceLean {
     /// A lean past its settling window (tests).
     #[cfg(test)]
     fn settled() -> Self {
-        BalanceLean { offset_m: 1e-4, rest_s: f32::INFINITY, estimate_m: 0.0 }
+        BalanceLean { offset_m: 1e-4, rest_s: f32::INFINITY, estimate_m: 0.0, after_rise: false }
     }
 
     /// Forgets the lean (a new stand-up).
     pub fn reset(&mut self) {
         *self = BalanceLean::default();
+    }
+
+    /// s01lean (#17): the stand-up is a rise from lying. The settling is for a robot enabled
+    /// standing, at its hold point: its roll has not begun and the estimate reads its lean at once.
+    /// A robot rising from lying reaches Balance still driving its rise's travel back to the hold
+    /// point (robot 16: 0.96 m rolled back, 0.2-0.3 m/s) and comes to rest with its lean held by
+    /// the position error (robot 15: 0.28 m past it). Settling then, the lean stepped to the
+    /// estimate (robot 96: -20 mm in 0.2 s at 0.4 m/s, 1.27 deg past upright) and the hold point
+    /// followed at `settle_follow_per_s` (robot 16: the law's error, clamped at 0.4 m, swept to 0
+    /// in ~0.25 s, 24 deg/s of pitch rate at 1.68 s). After a rise the rest's transfer moves the
+    /// position error onto the lean without a torque step instead.
+    pub fn after_rise(&mut self, cfg: &BalanceLeanConfig) {
+        self.rest_s = self.rest_s.max(cfg.settle_end_s);
+        self.after_rise = true;
     }
 }
 
@@ -306,7 +323,7 @@ mod tests {
 
     #[test]
     fn the_angle_follows_the_leg_length_at_a_fixed_offset() {
-        let lean = BalanceLean { offset_m: 0.03, rest_s: 0.0, estimate_m: 0.03 };
+        let lean = BalanceLean { offset_m: 0.03, rest_s: 0.0, estimate_m: 0.03, after_rise: false };
         assert!(lean.theta_rad(0.13) > 1.3 * lean.theta_rad(0.18));
         assert_eq!(lean.theta_rad(0.0), 0.0);
     }

@@ -629,6 +629,9 @@ impl Controller {
             self.enter_standup(&est.att, l0);
             self.rise = standup::Rise::start(est.att.pitch_rad, clamp(cmd.pitch_rad, self.cfg.law.max_pitch_cmd_rad));
             // rise (#17)
+            if self.rise.from_lying(&self.cfg.standup) {
+                self.balance_lean.after_rise(&self.cfg.balance_lean); // s01lean (#17)
+            }
         }
         if self.update_tip(&est.att, &est.legs, dt_s) {
             self.mode = self.mode.on(Event::Tipped);

@@ -91,11 +91,17 @@ impl Rise {
     /// of its own to brake: a speed the robot has then came from elsewhere
     /// (rolling when enabled), and the hand-over does not wait for it.
     pub fn travel_hold_rad(&self, cfg: &StandUpConfig) -> f32 {
-        if self.start_err_rad > cfg.done_angle_rad {
+        if self.from_lying(cfg) {
             self.hold_rad
         } else {
             0.0
         }
+    }
+
+    /// The rise started beyond the hand-over's angle of its set point (from lying, not
+    /// enabled standing): it has a travel of its own (`travel_hold_rad`).
+    pub fn from_lying(&self, cfg: &StandUpConfig) -> bool {
+        self.start_err_rad > cfg.done_angle_rad
     }
 
     /// The pitch reference of the rise (rad): `ref_rad` held to at most
