@@ -544,6 +544,11 @@ impl ControllerConfig {
                 // …and stopped: a tenth of the tip rate.
                 seated_rate_rad_s: 0.1,
                 settle_s: 0.15,
+                // 1.5 m/s of roll braked with 1.5 N·m (a wheel's grip under its ~30 N on the
+                // bumper: ~2 N·m at 0.06-0.075 m of radius). variantfix: 1.25x robot's s16b,
+                // the live wheel at torque-off 21 -> ~13 rad/s, 13.2 -> 2.0 rad/s from 3.1 s; at
+                // 1.5 its re-arm took 1.22 s (bound 1.2: slip flagged at the rise's start), 1.18 s at 1.0.
+                settle_brake_nm_s_m: 1.0,
                 // Issue 17: torque off within 1.5 s; 0.1 s of that is left for the
                 // command latency and the motors' current loops.
                 max_s: 1.4,

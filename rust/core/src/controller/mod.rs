@@ -1042,6 +1042,9 @@ impl Controller {
             let j = &l.jacobian;
             (*h, *w) =
                 self.sitdown.tip_torques(&cfg.sitdown, &cfg.robot, j, att.pitch_rad, att.pitch_rate_rad_s, l.pose.l0_m);
+            if self.sitdown.state() == sitdown::SitDownState::Settle {
+                *w -= cfg.sitdown.settle_brake_nm_s_m * l.wheel_m_s; // variantfix: goes limp stopped
+            }
         }
     }
 

@@ -126,6 +126,10 @@ pub struct SitDownConfig {
     pub seated_rate_rad_s: f32,
     /// Hold on the bumper this long before going limp (s).
     pub settle_s: f32,
+    /// Settling, each wheel brakes its axle's roll with this torque per m/s (N·m·s/m): the
+    /// robot on its bumper goes limp stopped, not rolling (variantfix: one wheel lost, the
+    /// other pivots the robot while it tips and coasted on at 20 rad/s after the torque went off).
+    pub settle_brake_nm_s_m: f32,
     /// Torque off at the latest this long after the sit-down began (s).
     pub max_s: f32,
 }
