@@ -546,7 +546,7 @@ impl ControllerConfig {
                 settle_s: 0.15,
                 // 1.5 m/s of roll braked with 1.5 N·m (a wheel's grip under its ~30 N on the
                 // bumper: ~2 N·m at 0.06-0.075 m of radius). variantfix: 1.25x robot's s16b,
-                // the live wheel at torque-off 21 -> ~13 rad/s, 13.2 -> 2.0 rad/s from 3.1 s; at
+                // the live wheel at torque-off 25.5 -> 14.5 rad/s, 13.2 -> 2.0 rad/s from 3.1 s; at
                 // 1.5 its re-arm took 1.22 s (bound 1.2: slip flagged at the rise's start), 1.18 s at 1.0.
                 settle_brake_nm_s_m: 1.0,
                 // Issue 17: torque off within 1.5 s; 0.1 s of that is left for the
