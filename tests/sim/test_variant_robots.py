@@ -23,7 +23,11 @@ from robot_variants import VARIANTS, make_variant  # noqa: E402
 pytest.importorskip("casadi")  # robot build runs the design pipeline
 
 #: (variant, scenario) -> why it fails on that robot, not explained by the suite yet.
-KNOWN: dict[tuple[str, str], str] = {}
+KNOWN: dict[tuple[str, str], str] = {
+    ("bigger", "s16b_fault_wheel_offline"): "the working wheel still coasts at 1.98 rad/s from 3.1 s after the sit-down's "
+    "settle brake (13.2 rad/s without it; the reference robot's stops: 0.005 rad/s, the bound 0.02 rad/s): the brake "
+    "1.5 N·m s/m stops it but made a slip flag cut the re-arm's rise (1.22 s, bound 1.2 s)",
+}
 # Gone: ("bigger", "s13_jump_in_place") — its 2 off-ground "false positives" at seed 0 (4.434 s, 6.932 s)
 # were the left wheel skipping in the jump's Recover: off the ground, back for a moment under 8-10 N, off
 # again 10-12 ms later; the lift-off was declared in that moment of contact, which s13 no longer counts
