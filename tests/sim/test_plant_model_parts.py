@@ -110,10 +110,16 @@ def test_the_can_buses_report_their_load_and_drop_past_capacity():
     sim, log = _run({"can_timing": True})
     assert sim.plant.bus_load == pytest.approx([0.3375, 0.64], abs=0.005)
     assert log["plant_can_load"][-1] == pytest.approx([0.3375, 0.64], abs=0.005)
-    assert sum(sim.plant.frames_dropped) == 0
+    assert sum(sim.plant.frames_dropped) == 0 and sim.plant.hip_divider == 1
+    # 1 kHz on the firmware's schedule: the hips take turns, each fresh every other period
     fast, flog = _run({"can_timing": True}, 0.3, control_hz=1000.0)
-    assert fast.plant.bus_load[1] > 0.95 and sum(fast.plant.frames_dropped[:4]) > 100
-    assert np.mean(flog["sensor_fresh"][:, :4]) < 0.9
+    assert fast.plant.hip_divider == 2 and sum(fast.plant.frames_dropped) == 0
+    assert fast.plant.bus_load == pytest.approx([0.405, 0.64], abs=0.005)
+    assert np.mean(flog["sensor_fresh"][2:, :4]) == 0.5 and np.all(flog["sensor_fresh"][:, 4:])
+    # every hip every period: 128 % of CAN2, frames drop
+    every, elog = _run({"can_timing": True, "can_hip_divider": 1}, 0.3, control_hz=1000.0)
+    assert every.plant.bus_load[1] > 0.95 and sum(every.plant.frames_dropped[:4]) > 100
+    assert np.mean(elog["sensor_fresh"][:, :4]) < 0.9
     # the frames' expected stuff bits instead of the worst case: 15 % less bus time
     avg, _ = _run({"can_timing": True, "can_expected_stuffing": True})
     assert avg.plant.bus_load == pytest.approx([0.3375 * 114.27 / 135.0, 0.64 * 134.93 / 160.0], abs=0.005)

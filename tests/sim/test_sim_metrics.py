@@ -231,3 +231,17 @@ def test_support_error_is_relative_to_the_static_wheel_load():
     log = _contact_log(truth, np.ones(N, bool), support_left=truth + 0.1 * load)
     # left wheel 10 % off, right wheel exact: RMS over both legs is 10 %/sqrt(2)
     assert m("support_rms_err_frac", log) == pytest.approx(0.1 / math.sqrt(2), rel=1e-6)
+
+
+def test_can_load_is_the_measured_load_at_the_windows_end():
+    # the plant's load since reset: bus time over time covered (here rising to 0.64 on CAN2)
+    load = np.column_stack([np.full(N, 0.4), np.linspace(0.5, 0.64, N)])
+    log = synthetic_log(T, plant_can_load=load)
+    assert m("can_load_frac", log) == pytest.approx(0.64)
+    assert m("can_load_frac", log, 0.0, 5.0) == pytest.approx(0.57, abs=1e-3)
+    assert m("can_load_frac", log, bus=1) == pytest.approx(0.4)
+    with pytest.raises(MetricError, match="bus must be 1 or 2"):
+        m("can_load_frac", log, bus=3)
+    # no bus timing in the plant: its columns are NaN
+    with pytest.raises(MetricError, match="can_timing"):
+        m("can_load_frac", synthetic_log(T, plant_can_load=np.full((N, 2), np.nan)))

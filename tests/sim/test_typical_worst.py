@@ -50,3 +50,13 @@ def test_a_broken_controller_fails_a_typical_worst_scenario(scenario, knobs, cri
     assert any(c.label == criterion for c in sc.criteria)
     result = run_scenario(sc, seed=0, controller=wheelleg.Controller(**knobs))
     assert criterion in {f.label for f in result.failures}, [f"{f.label}={f.value_text()}" for f in result.figures]
+
+
+def test_every_hip_every_period_at_1_khz_fails_the_can_scenario():
+    # s40j runs the firmware's 1 kHz schedule (hips in turns); the schedule the firmware does
+    # not run, every hip every period, overloads CAN2 and the robot falls
+    sc = load_scenario("s40j_can_over_capacity")
+    every = dataclasses.replace(sc, plant_model=dataclasses.replace(sc.plant_model, can_hip_divider=1))
+    result = run_scenario(every, seed=0)
+    failed = {f.label for f in result.failures}
+    assert {"no fall", "CAN2 load, measured"} <= failed, [f"{f.label}={f.value_text()}" for f in result.figures]

@@ -406,6 +406,20 @@ def hip_torque_chatter_nm(log: Log, t0_s: float, t1_s: float) -> float:
     return float(np.sqrt(np.mean(np.diff(tau, axis=0) ** 2)))
 
 
+@metric("1")
+def can_load_frac(log: Log, t0_s: float, t1_s: float, bus: int = 2) -> float:
+    """Measured load of CAN `bus` (1: the wheels' C620s, 2: the hips' CyberGears) from reset to
+    the window's end: the time the plant's bus timing spent sending over the time covered
+    (``plant_can_load``; worst-case frame lengths unless can_expected_stuffing)."""
+    if bus not in (1, 2):
+        raise MetricError(f"can_load_frac: bus must be 1 or 2, not {bus!r}")
+    w = _rows(log, t0_s, t1_s)
+    load = float(log["plant_can_load"][w][-1, bus - 1])
+    if not math.isfinite(load):
+        raise MetricError("can_load_frac needs the plant's bus timing (plant key can_timing = true)")
+    return load
+
+
 # -- ground contact (issue: support force, off-ground detection, drops, jumps) --------------------
 def _robot(log: Log) -> dict[str, float]:
     """The constants of the robot that ran: its robot folder's (the Log's `robot_dir`), else the

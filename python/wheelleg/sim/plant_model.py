@@ -70,6 +70,10 @@ can_timing                false    the CAN frames serialised at 1 Mbit/s (worst-
 can_expected_stuffing     false    frame lengths with the stuff bits expected of random data (one
                                    per 30 stuffed bits: 114 / 135 bits standard / extended) instead
                                    of the worst case (135 / 160; the typical and typical-worst)
+can_hip_divider           none     each hip commanded (and answering) every this many periods on
+                                   CAN2; none: the firmware's schedule for the control rate (core
+                                   protocol::bus_load ChassisBuses::scheduled: 1 at 500 Hz, 2 at
+                                   1 kHz, the hips taking turns); 1: every hip every period
 ========================  =======  ===============================================================
 
 The state of the modelled parts is in the Log as ``plant_*`` columns (`PLANT_COLUMNS`: battery
@@ -149,6 +153,7 @@ RULES: dict[str, Spec] = {
     "imu_sample_jitter_s": Rule(0.0, 0.002, "IMU sample-time jitter (sample age), s"),
     "can_timing": Rule(0.0, 1.0, "CAN frames serialised at the bus bit rate (true/false)", boolean=True),
     "can_expected_stuffing": Rule(0.0, 1.0, "CAN frames with the expected, not the worst-case, stuff bits (true/false)", boolean=True),
+    "can_hip_divider": Spec("int", lo=1, hi=N_HIPS, optional=True, doc="hips commanded every this many periods (none: the firmware's)"),
 }
 
 #: The motors' rated voltage, V: their envelopes in models/params.toml hold there (CyberGear
@@ -203,6 +208,7 @@ class PlantModel:
     imu_sample_jitter_s: float = 0.0
     can_timing: bool = False
     can_expected_stuffing: bool = False
+    can_hip_divider: int | None = None
 
     def __post_init__(self) -> None:
         for key in RULES:
@@ -285,6 +291,7 @@ class PlantModel:
             "imu_jitter_s": self.imu_sample_jitter_s,
             "can_timing": self.can_timing,
             "can_expected_stuffing": self.can_expected_stuffing,
+            "can_hip_divider": self.can_hip_divider,
         }
 
     @property

@@ -56,7 +56,7 @@ use wheelleg_core::imu_frame::ImuFrontend;
 use wheelleg_core::imu_mounting::{ImuMounting, LevelCalibration, LevelConfig, LevelState};
 use wheelleg_core::indicator::{self, BuzzerTone};
 use wheelleg_core::protocol::bmi088::{self, Bmi088Error, Chip, ImuSample, InitOp};
-use wheelleg_core::protocol::bus_load::ChassisBuses;
+use wheelleg_core::protocol::bus_load::{ChassisBuses, MAX_LOAD_PERMILLE};
 use wheelleg_core::protocol::cybergear::{self, CyberGearCommand, CyberGearFeedback, MotionCommand, MotorMode};
 use wheelleg_core::protocol::{c620, dbus, CanFrame, CanId};
 use wheelleg_core::remote_map::RemoteMapper;
@@ -88,15 +88,13 @@ const CONTROL_HZ: u32 = 500;
 /// Control rate (Hz): 500, or 1000 with the `control-1khz` feature.
 #[cfg(feature = "control-1khz")]
 const CONTROL_HZ: u32 = 1000;
-/// Each hip motor is commanded every `HIP_DIVIDER` periods. Four CyberGears
-/// commanded (and answering) every period at 1 kHz would need 128 % of CAN2
-/// in the worst case (`bus_load`); at 1 kHz they take turns, each at 500 Hz.
-const HIP_DIVIDER: u32 = if CONTROL_HZ > 500 { 2 } else { 1 };
-/// The traffic of this configuration (worst-case stuffing).
-const BUSES: ChassisBuses =
-    ChassisBuses { control_hz: CONTROL_HZ, wheel_escs: 2, hip_motors: 4, hip_divider: HIP_DIVIDER };
+/// The traffic of this configuration (worst-case stuffing) on the core's
+/// schedule, the one the SIL plant runs too: four CyberGears commanded (and
+/// answering) every period at 1 kHz would need 128 % of CAN2, so at 1 kHz
+/// they take turns, each at 500 Hz (`ChassisBuses::scheduled`).
+const BUSES: ChassisBuses = ChassisBuses::scheduled(CONTROL_HZ, 2, 4);
 // 500 Hz: CAN1 33.7 %, CAN2 64.0 %; 1 kHz: CAN1 40.5 %, CAN2 64.0 %.
-const _: () = assert!(BUSES.fits(800), "a CAN bus above 80 % load at this control rate");
+const _: () = assert!(BUSES.fits(MAX_LOAD_PERMILLE), "a CAN bus above 80 % load at this control rate");
 /// Control period (s).
 const DT_S: f32 = 1.0 / CONTROL_HZ as f32;
 

@@ -102,6 +102,7 @@ fn models_of(config: &Bound<'_, PyDict>) -> PyResult<PlantModels> {
         imu_jitter_s: get_or(config, "imu_jitter_s", 0.0)?,
         can_timing: get_or(config, "can_timing", false)?,
         expected_stuffing: get_or(config, "can_expected_stuffing", false)?,
+        hip_divider: get_or(config, "can_hip_divider", None)?,
     };
     let imu = ImuModel {
         misalignment_rad: get_or(config, "imu_misalignment_rad", [0.0; 3])?,
@@ -309,7 +310,7 @@ impl PyPlant {
     /// rotor_inertia_kgm2), latency_s, imu_misalignment_rad, gyro_scale_error,
     /// accel_scale_error, imu_bias_walk, voltage_scale, battery (cells, open_circuit_v,
     /// resistance_ohm, capacity_ah, rated_v), hip_thermal and wheel_thermal (start_c, ambient_c),
-    /// control_jitter_s, imu_jitter_s, can_timing, can_expected_stuffing);
+    /// control_jitter_s, imu_jitter_s, can_timing, can_expected_stuffing, can_hip_divider);
     /// `biases`: gyro (3), accel (3), tilt (2).
     #[new]
     fn new(
@@ -507,6 +508,13 @@ impl PyPlant {
     #[getter]
     fn frames_dropped(&self) -> Vec<u64> {
         self.inner.frames_dropped().to_vec()
+    }
+
+    /// Each hip is commanded every this many periods (bus timing: the firmware's schedule
+    /// unless the plant model's can_hip_divider sets it).
+    #[getter]
+    fn hip_divider(&self) -> u32 {
+        self.inner.hip_divider()
     }
 
     /// Measured load of CAN1 and CAN2 since reset, 0..1 (0 without bus timing).

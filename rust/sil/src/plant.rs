@@ -35,7 +35,7 @@ use crate::mujoco::Physics;
 use crate::mujoco_sys::mjtObj;
 use crate::remote::{link_code, RemoteLink};
 use crate::thermal::{ThermalModel, Winding, CYBERGEAR, M3508};
-use crate::timing::{jitters_s, CanSchedule, TimingModel, TIMING_COLS};
+use crate::timing::{firmware_hip_divider, jitters_s, CanSchedule, TimingModel, TIMING_COLS};
 use crate::truth::TruthIds;
 use wheelleg_core::imu_mounting::ImuMounting;
 
@@ -540,7 +540,7 @@ impl Plant {
         self.windings = core::array::from_fn(|m| {
             self.cfg.models.thermal(m).map_or(Winding::at(&CYBERGEAR, 25.0), |(net, t)| Winding::at(net, t.start_c))
         });
-        self.can = CanSchedule::new(self.cfg.models.timing.expected_stuffing);
+        self.can = CanSchedule::new(self.cfg.models.timing.expected_stuffing, self.hip_divider());
         self.late_feedback = [false; MOTORS];
         self.control_jitter_s = 0.0;
         self.imu_jitter_s = 0.0;
@@ -971,6 +971,13 @@ impl Plant {
         out.copy_from_slice(&v);
     }
 
+    /// Each hip is commanded every this many periods on CAN2: the timing model's, else the
+    /// firmware's schedule at this control rate (bus timing only).
+    pub fn hip_divider(&self) -> u32 {
+        let control_hz = (1.0 / self.period_s).round() as u32;
+        self.cfg.models.timing.hip_divider.unwrap_or_else(|| firmware_hip_divider(control_hz))
+    }
+
     /// Frames the bus dropped for want of time, since reset (bus::FRAMES order).
     pub fn frames_dropped(&self) -> [u64; FRAMES] {
         self.can.dropped
@@ -1029,10 +1036,12 @@ impl Plant {
         }
         let tick_s = self.period as f64 * self.period_s;
         let frames = self.can.period(tick_s, self.period_s, self.control_jitter_s);
-        self.late_feedback.copy_from_slice(&frames.dropped[..MOTORS]);
         for motor in 0..MOTORS {
+            // a hip off its turn gets no command and sends no reply
+            let off_turn = motor < HIPS && !frames.hip_scheduled[motor];
+            self.late_feedback[motor] = frames.dropped[motor] || off_turn;
             let f = motor.min(HIPS); // both wheels share the C620 frame
-            if frames.dropped[MOTORS + f] {
+            if frames.dropped[MOTORS + f] || off_turn {
                 continue;
             }
             let mut one = [f64::NAN; MOTORS];

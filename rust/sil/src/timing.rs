@@ -8,7 +8,9 @@
 //! compile-time bus check uses too; or, as an option, the stuff bits expected of random
 //! data (one per 30 stuffed bits, below), the length an average frame has.
 
-use wheelleg_core::protocol::bus_load::{frame_bits_nominal, frame_bits_worst_case, BITRATE_BIT_S, C620_FEEDBACK_HZ};
+use wheelleg_core::protocol::bus_load::{
+    frame_bits_nominal, frame_bits_worst_case, ChassisBuses, BITRATE_BIT_S, C620_FEEDBACK_HZ,
+};
 
 use crate::bus::FRAMES;
 use crate::layout::{HIPS, MOTORS};
@@ -27,6 +29,9 @@ pub struct TimingModel {
     pub can_timing: bool,
     /// Frame lengths with the stuff bits expected of random data instead of the worst case.
     pub expected_stuffing: bool,
+    /// Each hip is commanded every this many periods (None: the firmware's schedule for the
+    /// control rate, [`firmware_hip_divider`]; Some(1): every hip every period).
+    pub hip_divider: Option<u32>,
 }
 
 impl TimingModel {
@@ -34,6 +39,12 @@ impl TimingModel {
     pub fn jittery(&self) -> bool {
         self.control_jitter_s > 0.0 || self.imu_jitter_s > 0.0
     }
+}
+
+/// The firmware's hip turns at `control_hz` (`ChassisBuses::scheduled`: 1 at 500 Hz, 2 at
+/// 1 kHz), for this plant's motors.
+pub fn firmware_hip_divider(control_hz: u32) -> u32 {
+    ChassisBuses::scheduled(control_hz, (MOTORS - HIPS) as u32, HIPS as u32).hip_divider
 }
 
 /// The jitters of one period, s, from two uniforms in [0, 1).
@@ -68,11 +79,16 @@ pub struct PeriodFrames {
     /// Per frame (bus::FRAMES order): not delivered in time (a late feedback frame misses
     /// the next period; a command that could not start before the next tick is replaced).
     pub dropped: [bool; FRAMES],
+    /// Per hip: the schedule commands it this period (else it gets no command and sends no
+    /// reply; its motor keeps the last command).
+    pub hip_scheduled: [bool; HIPS],
 }
 
 /// The two buses' schedules: each bus sends one frame at a time, in the order the frames
 /// are queued (commands right after the controller, each hip's reply after its command, the
-/// C620s' 1 kHz feedback at each millisecond), carrying the backlog over periods.
+/// C620s' 1 kHz feedback at each millisecond), carrying the backlog over periods. The hips
+/// are commanded on the firmware's turns (`ChassisBuses::hip_due`, periods counted from 1
+/// as the firmware's loop does).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct CanSchedule {
     /// When each bus (index 0: CAN1, 1: CAN2) is free, s since reset.
@@ -85,12 +101,24 @@ pub struct CanSchedule {
     pub dropped: [u64; FRAMES],
     /// Frame lengths with the expected stuffing (else the worst case).
     pub expected_stuffing: bool,
+    /// Each hip is commanded every this many periods (0 or 1: every period).
+    pub hip_divider: u32,
+    /// Periods scheduled so far.
+    periods: u32,
 }
 
 impl CanSchedule {
-    /// An idle schedule with the frame lengths of `expected_stuffing` (see [`frame_time_s`]).
-    pub fn new(expected_stuffing: bool) -> CanSchedule {
-        CanSchedule { expected_stuffing, ..CanSchedule::default() }
+    /// An idle schedule with the frame lengths of `expected_stuffing` (see [`frame_time_s`]),
+    /// each hip commanded every `hip_divider` periods.
+    pub fn new(expected_stuffing: bool, hip_divider: u32) -> CanSchedule {
+        CanSchedule { expected_stuffing, hip_divider, ..CanSchedule::default() }
+    }
+
+    /// Whether hip `m` is commanded in period `period` (the core's rule, the firmware's loop).
+    fn hip_due(&self, m: usize, period: u32) -> bool {
+        let hips =
+            ChassisBuses { control_hz: 0, wheel_escs: 0, hip_motors: HIPS as u32, hip_divider: self.hip_divider };
+        hips.hip_due(m as u32, period)
     }
 
     /// Sends `len_s` on `bus` from `ready_s` unless it could not start before `deadline_s`;
@@ -109,6 +137,7 @@ impl CanSchedule {
     /// the tick.
     pub fn period(&mut self, tick_s: f64, period_s: f64, send_at_s: f64) -> PeriodFrames {
         let next = tick_s + period_s;
+        self.periods = self.periods.wrapping_add(1);
         let (std, ext) = (frame_time_s(false, self.expected_stuffing), frame_time_s(true, self.expected_stuffing));
         let mut out = PeriodFrames::default();
         // CAN1: the C620s answer at 1 kHz whatever the loop; the command frame in between
@@ -134,8 +163,12 @@ impl CanSchedule {
         }
         out.dropped[HIPS] = wheel_fb_late;
         out.dropped[HIPS + 1] = wheel_fb_late;
-        // CAN2: each hip's motion command, then its type-2 reply
+        // CAN2: each due hip's motion command, then its type-2 reply
         for m in 0..HIPS {
+            out.hip_scheduled[m] = self.hip_due(m, self.periods);
+            if !out.hip_scheduled[m] {
+                continue;
+            }
             match self.send(1, cmd_ready, ext, next) {
                 Some(end) => {
                     out.command_done_s[m] = end - tick_s;
@@ -221,7 +254,7 @@ mod tests {
         assert!((frame_time_s(true, true) * 1e6 - (131.0 + 118.0 / 30.0)).abs() < 1e-9);
         assert!((frame_time_s(true, false) * 1e6 - 160.0).abs() < 1e-9);
         let load = |expected: bool, period: f64| {
-            let mut s = CanSchedule::new(expected);
+            let mut s = CanSchedule::new(expected, 1);
             let mut dropped = 0;
             for k in 0..1000 {
                 dropped += s.period(f64::from(k) * period, period, 0.0).dropped.iter().filter(|&&d| d).count();
@@ -239,8 +272,35 @@ mod tests {
     }
 
     #[test]
+    fn at_1_khz_the_hips_take_the_firmwares_turns_and_fit() {
+        assert_eq!(firmware_hip_divider(500), 1);
+        assert_eq!(firmware_hip_divider(1000), 2);
+        let mut s = CanSchedule::new(false, firmware_hip_divider(1000));
+        let period = 0.001;
+        let mut commanded = [0u32; HIPS];
+        for k in 0..1000 {
+            let p = s.period(f64::from(k) * period, period, 0.0);
+            assert!(!p.dropped.iter().any(|&d| d), "period {k}: {p:?}");
+            // two hips a period, each every other period: A joints in one, E joints in the next
+            assert_eq!(p.hip_scheduled.iter().filter(|&&x| x).count(), 2, "period {k}");
+            assert_eq!(
+                p.hip_scheduled,
+                if k % 2 == 0 { [false, true, false, true] } else { [true, false, true, false] }
+            );
+            for (c, &x) in commanded.iter_mut().zip(&p.hip_scheduled) {
+                *c += u32::from(x);
+            }
+        }
+        assert_eq!(commanded, [500; HIPS]);
+        let core = ChassisBuses::scheduled(1000, 2, 4);
+        let load = s.load();
+        assert!((load[0] * 1000.0 - f64::from(core.can1_load_permille())).abs() < 1.0, "{load:?}");
+        assert!((load[1] * 1000.0 - f64::from(core.can2_load_permille())).abs() < 1.0, "{load:?}");
+    }
+
+    #[test]
     fn past_capacity_the_bus_drops_frames() {
-        // at 1 kHz four hips need 4 × 2 × 160 µs = 1.28 ms of every 1 ms: 128 % of CAN2
+        // every hip every period (a schedule the firmware does not run): at 1 kHz four hips need 4 × 2 × 160 µs = 1.28 ms of every 1 ms: 128 % of CAN2
         let mut s = CanSchedule::default();
         let period = 0.001;
         let mut dropped = 0;

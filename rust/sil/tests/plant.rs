@@ -341,7 +341,7 @@ fn hip_backlash_holds_the_first_torque_in_its_dead_band() {
 }
 
 #[test]
-fn the_loaded_can_bus_delays_commands_and_past_capacity_drops_feedback() {
+fn the_loaded_can_bus_delays_commands_and_the_1_khz_schedule_fits() {
     let can =
         PlantModels { timing: TimingModel { can_timing: true, ..TimingModel::default() }, ..PlantModels::default() };
     // 500 Hz: everything fits; the last hip's frame ends 1.12 ms after the tick
@@ -358,9 +358,25 @@ fn the_loaded_can_bus_delays_commands_and_past_capacity_drops_feedback() {
     assert!((applied(&ideal, 4, 0) - 1.0).abs() < 1e-3);
     assert!((applied(&log, 4, 0) - 1.0).abs() > 0.5, "logged at the first step: not yet there");
     assert!((applied(&log, 5, 0) - 1.0).abs() < 1e-3);
-    // 1 kHz: 128 % of CAN2, hip replies miss their tick
-    let fast = open_loop(PlantConfig { substeps: 1, models: can, ..config() }, 200);
-    let stale = (0..200 * wheelleg_sil::layout::DEVICES).filter(|&i| fast.fresh[i] == 0.0).count();
+    // 1 kHz on the firmware's schedule: the hips take turns, each answers every other
+    // period, nothing is dropped and CAN2 carries what it does at 500 Hz
+    let devices = wheelleg_sil::layout::DEVICES;
+    let fast = open_loop(PlantConfig { substeps: 1, models: can.clone(), ..config() }, 200);
+    for k in 2..200 {
+        let fresh = &fast.fresh[k * devices..(k + 1) * devices];
+        assert_eq!(fresh[..4].iter().filter(|&&f| f == 1.0).count(), 2, "period {k}: {fresh:?}");
+        assert!(fresh[4..].iter().all(|&f| f == 1.0), "period {k}: {fresh:?}");
+    }
+    assert!((plant_col(&fast, 199, "can_load", 1) - 0.64).abs() < 0.01);
+    // each hip's command still arrives on its turn and holds between turns
+    for k in 10..200 {
+        assert!((0..4).all(|m| (applied(&fast, k, m) - 1.0).abs() < 1e-3), "period {k}");
+    }
+    // every hip every period (not the firmware's schedule): 128 % of CAN2, replies miss their tick
+    let mut every = can;
+    every.timing.hip_divider = Some(1);
+    let fast = open_loop(PlantConfig { substeps: 1, models: every, ..config() }, 200);
+    let stale = (0..200 * devices).filter(|&i| fast.fresh[i] == 0.0).count();
     assert!(stale > 100, "{stale} stale readings");
     assert!(plant_col(&fast, 199, "can_load", 1) > 0.95);
 }

@@ -15,6 +15,9 @@
 pub const BITRATE_BIT_S: u32 = 1_000_000;
 /// Rate of each C620's feedback frame (Hz), independent of the loop.
 pub const C620_FEEDBACK_HZ: u32 = 1_000;
+/// Most a bus carries in the firmware's schedule, per mille (worst-case stuffing): the rest
+/// is margin for retransmissions and the occasional set-zero frame.
+pub const MAX_LOAD_PERMILLE: u32 = 800;
 
 /// Bits on the wire of one classic data frame in the worst case, including
 /// the 3-bit interframe space: 8n + 47 (standard) or 8n + 67 (extended)
@@ -54,6 +57,17 @@ pub struct ChassisBuses {
 }
 
 impl ChassisBuses {
+    /// The firmware's schedule at `control_hz`: every hip every period if CAN2 carries that
+    /// within [`MAX_LOAD_PERMILLE`], else the hips take turns over the fewest periods that
+    /// fit (at 1 kHz: two, each hip at 500 Hz). The SIL plant runs the same schedule.
+    pub const fn scheduled(control_hz: u32, wheel_escs: u32, hip_motors: u32) -> ChassisBuses {
+        let mut b = ChassisBuses { control_hz, wheel_escs, hip_motors, hip_divider: 1 };
+        while b.can2_load_permille() > MAX_LOAD_PERMILLE && b.hip_divider < hip_motors {
+            b.hip_divider += 1;
+        }
+        b
+    }
+
     /// CAN1 bits per second, worst-case stuffing.
     pub const fn can1_bit_s(&self) -> u32 {
         let frame = frame_bits_worst_case(false, 8);
@@ -180,6 +194,22 @@ mod tests {
                 assert_eq!((0..4).filter(|&m| b.hip_due(m, p)).count() as u32, 4 / divider);
             }
         }
+    }
+
+    #[test]
+    fn the_schedule_takes_turns_only_past_the_margin() {
+        let at = |hz| ChassisBuses::scheduled(hz, 2, 4);
+        assert_eq!(at(500), robot(500, 1));
+        assert_eq!(at(1000), robot(1000, 2));
+        assert_eq!(at(2000).hip_divider, 4);
+        for hz in [250, 500, 1000, 2000] {
+            assert!(at(hz).fits(MAX_LOAD_PERMILLE), "{hz} Hz");
+            // the fewest turns: one fewer would not fit
+            let fewer = ChassisBuses { hip_divider: at(hz).hip_divider - 1, ..at(hz) };
+            assert!(fewer.hip_divider == 0 || !fewer.fits(MAX_LOAD_PERMILLE), "{hz} Hz");
+        }
+        // a bus no schedule can fit stops at one hip per period
+        assert_eq!(at(10_000).hip_divider, 4);
     }
 
     #[test]
