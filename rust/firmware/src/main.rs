@@ -655,7 +655,14 @@ async fn main(spawner: Spawner) {
         let remote = if report.is_offline(Device::Remote) { None } else { inputs.remote };
         let mut out = control_step(
             &mut chassis,
-            &ControlInputs { hips: &inputs.hips, wheels: &inputs.wheels, fresh: inputs.fresh, remote, imu: imu_reading, dt_s: DT_S },
+            &ControlInputs {
+                hips: &inputs.hips,
+                wheels: &inputs.wheels,
+                fresh: inputs.fresh,
+                remote,
+                imu: imu_reading,
+                dt_s: DT_S,
+            },
         );
         // Hip zero calibration (chassis disabled only): it drives the hips,
         // sends the set-zero frames, and stores the verified offsets.
