@@ -20,8 +20,8 @@ cargo test --workspace
 step "core builds for the MCU (thumbv7em-none-eabihf, release)"
 cargo build -p wheelleg-core --target thumbv7em-none-eabihf --release --quiet
 
-step "example firmware for the STM32F407: clippy and release build (rust/firmware)"
-(cd rust/firmware && cargo clippy --release --quiet -- -D warnings && cargo build --release --quiet)
+step "example firmware for the STM32F407: fmt, clippy and release build (rust/firmware)"
+(cd rust/firmware && cargo fmt --check && cargo clippy --release --quiet -- -D warnings && cargo build --release --quiet)
 fw=rust/firmware/target/thumbv7em-none-eabihf/release/wheelleg-firmware
 if command -v arm-none-eabi-size >/dev/null; then
   arm-none-eabi-size "$fw" || true
