@@ -73,6 +73,8 @@ def robot_values(robot, leg_at_wheel_kg: float) -> dict[str, float]:
         "wheel_inertia_kgm2": robot.wheel_inertia_kg_m2,
         "wheel_armature_kgm2": robot.wheel_armature_kg_m2,
         "hip_inertia_kgm2": robot.hip_inertia_kg_m2,
+        "thigh_mass_kg": robot.thigh_mass_kg,
+        "shank_mass_kg": robot.shank_mass_kg,
     }
 
 

@@ -40,6 +40,8 @@ class RobotConstants:
     wheel_armature_kg_m2: float
     hip_armature_kg_m2: float  # one hip joint
     hip_inertia_kg_m2: float  # one hip: its armature and the links it swings (see _hip_inertia)
+    thigh_mass_kg: float  # supportrms (#17): one thigh body (a uniform rod, L1 or L4)
+    shank_mass_kg: float  # one front shank body (a uniform rod; the rear one also carries the wheel motor)
     wheel_damping_nm_s: float
     hip_damping_nm_s: float
     thigh_stop_rad: float  # a at hip qpos 0
@@ -253,6 +255,8 @@ class MjcfRobot:
             wheel_armature_kg_m2=float(m.dof_armature[m.jnt_dofadr[wj]]),
             hip_armature_kg_m2=float(m.dof_armature[m.jnt_dofadr[hip]]),
             hip_inertia_kg_m2=self._hip_inertia(side, float(l1), float(m.dof_armature[m.jnt_dofadr[hip]])),
+            thigh_mass_kg=float(m.body_mass[_id(m, mujoco.mjtObj.mjOBJ_BODY, f"{side}_thigh_a")]),
+            shank_mass_kg=float(m.body_mass[_id(m, mujoco.mjtObj.mjOBJ_BODY, f"{side}_shank_d")]),
             wheel_damping_nm_s=float(m.dof_damping[m.jnt_dofadr[wj]]),
             hip_damping_nm_s=float(m.dof_damping[m.jnt_dofadr[hip]]),
             thigh_stop_rad=float(a_lo),

@@ -82,6 +82,8 @@ def test_generated_robot_constants_are_the_parameter_files(robot):
     leg, l1 = p["leg"], c.five_bar_m[0]
     hip_inertia = p["motor"]["hip"]["armature_kgm2"] + (leg["thigh_mass_kg"] / 3 + leg["shank_mass_kg"] / 2) * l1**2
     assert c.hip_inertia_kg_m2 == pytest.approx(hip_inertia, rel=1e-6)
+    # supportrms (#17): the links' masses of the five-bar's statics (controller/leg_weight.rs)
+    assert (c.thigh_mass_kg, c.shank_mass_kg) == pytest.approx((leg["thigh_mass_kg"], leg["shank_mass_kg"]), rel=1e-8)
     for key, value in (
         ("hip_stop_rad", c.hip_stop_rad),
         ("standing_l0_m", c.standing_l0_m),
@@ -91,5 +93,7 @@ def test_generated_robot_constants_are_the_parameter_files(robot):
         ("wheel_inertia_kgm2", c.wheel_inertia_kg_m2),  # flightodo (#17)
         ("wheel_armature_kgm2", c.wheel_armature_kg_m2),
         ("hip_inertia_kgm2", c.hip_inertia_kg_m2),
+        ("thigh_mass_kg", c.thigh_mass_kg),
+        ("shank_mass_kg", c.shank_mass_kg),
     ):
         assert ROBOT[key] == pytest.approx(value, rel=1e-7), key

@@ -67,4 +67,6 @@ pub const ROBOT: RobotParams = RobotParams {
     wheel_inertia_kgm2: 0.00022875,
     wheel_armature_kgm2: 0.0007,
     hip_inertia_kgm2: 0.0021175763,
+    thigh_mass_kg: 0.07,
+    shank_mass_kg: 0.105,
 };

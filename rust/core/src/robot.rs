@@ -24,7 +24,8 @@ pub struct RobotParams {
     pub wheel_mass_kg: f32,
     /// The part of one leg's mass the wheel carries (lever rule about the leg's
     /// centre of mass, at the middle of the leg-length range) (kg). Together
-    /// with the wheel it is the mass below the virtual leg force.
+    /// with the wheel it is the mass below the virtual leg force (the support
+    /// estimate's weight of it is the statics', controller::leg_weight).
     pub leg_mass_at_wheel_kg: f32,
     /// Whole robot (kg).
     pub total_mass_kg: f32,
@@ -53,4 +54,10 @@ pub struct RobotParams {
     /// (`[motor.hip] armature_kgm2`), the thigh as a rod about the hip and half the
     /// shank's mass at the knee (lqr_design's `_hip_inertia`).
     pub hip_inertia_kgm2: f32,
+    // supportrms (#17): the links' weight as the hips carry it (controller::leg_weight)
+    /// One thigh (L1 or L4), a uniform rod (kg); params.toml `[leg] thigh_mass_kg`.
+    pub thigh_mass_kg: f32,
+    /// One shank (L2 or L3), a uniform rod (kg); params.toml `[leg] shank_mass_kg`. The
+    /// rest of `leg_mass_kg` (the wheel motor) sits at the axle.
+    pub shank_mass_kg: f32,
 }

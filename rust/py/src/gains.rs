@@ -33,7 +33,7 @@ fn lqr_gain<'py>(py: Python<'py>, l0: f32, strict: bool) -> PyResult<Bound<'py, 
 }
 
 /// The robot constants as (name, value) pairs, in `ROBOT`'s order.
-fn robot_items(r: &RobotParams) -> [(&'static str, f32); 21] {
+fn robot_items(r: &RobotParams) -> [(&'static str, f32); 23] {
     let fb = r.five_bar;
     [
         ("l1_m", fb.l1_m),
@@ -57,6 +57,8 @@ fn robot_items(r: &RobotParams) -> [(&'static str, f32); 21] {
         ("wheel_no_load_speed_rad_s", r.wheel_no_load_speed_rad_s),
         ("wheel_inertia_kgm2", r.wheel_inertia_kgm2),
         ("wheel_armature_kgm2", r.wheel_armature_kgm2),
+        ("thigh_mass_kg", r.thigh_mass_kg), // supportrms (#17)
+        ("shank_mass_kg", r.shank_mass_kg),
     ]
 }
 
@@ -161,6 +163,8 @@ fn robot_params(source: &str, r: &Bound<'_, PyAny>) -> PyResult<RobotParams> {
         wheel_inertia_kgm2: p("wheel_inertia_kgm2")?,
         wheel_armature_kgm2: non_negative(source, r, "wheel_armature_kgm2")?,
         hip_inertia_kgm2: p("hip_inertia_kgm2")?,
+        thigh_mass_kg: p("thigh_mass_kg")?, // supportrms (#17)
+        shank_mass_kg: p("shank_mass_kg")?,
     })
 }
 

@@ -4,6 +4,8 @@
 //! F_N = F cos θ + Tp sin θ / L0 + m_w g + m_w z̈_w (the seed's formula), with
 //! (F, Tp) from the measured hip torques through the inverse VMC and
 //! z̈_w = z̈_M − L̈0 cos θ + 2 L̇0 θ̇ sin θ + L0 θ̈ sin θ + L0 θ̇² cos θ.
+//! supportrms (#17): m_w g is the leg's weight as the five-bar's statics puts it
+//! on the wheel at the pose (`leg_weight`, `ContactInput::weight_below_n`).
 //! The sign of the Tp term is the seed's; against MuJoCo's contact force under
 //! a sustained push (|θ| > 0.2 rad) it gives 4.7 N RMS error where the opposite
 //! sign, which a massless-leg force balance suggests, gives 10.4 N: the leg's
@@ -187,6 +189,12 @@ pub struct ContactInput {
     pub wheel_mass_kg: f32,
     /// g (m/s²).
     pub gravity_m_s2: f32,
+    // supportrms (#17): the five-bar's statics
+    /// The support the weight of the leg and its wheel reads as at this pose (N),
+    /// `leg_weight::weight_below_n`: it replaces `wheel_mass_kg` × g and scales with
+    /// the body's vertical acceleration (g + z̈_M)/g; `wheel_mass_kg` stays for the
+    /// wheel's acceleration relative to the body.
+    pub weight_below_n: f32,
     /// The other leg's support estimate of the last period, 0 while it is
     /// declared off the ground (N).
     pub other_support_n: f32,
@@ -455,7 +463,14 @@ impl LegContact {
             + 2.0 * x.dl0_m_s * x.dtheta_rad_s * s
             + l0 * ddtheta * s
             + l0 * x.dtheta_rad_s * x.dtheta_rad_s * c;
-        let raw = x.force_n * c + x.torque_nm * s / l0 + x.wheel_mass_kg * (x.gravity_m_s2 + wheel_accel);
+        // supportrms (#17): the body's own acceleration moves the leg as gravity does (a
+        // body in free fall carries no weight of its leg: 0, as before the statics' weight
+        // came in); the leg's motion in the body moves the mass at the wheel.
+        let body_share = if x.gravity_m_s2 > 0.0 { x.body_accel_up_m_s2 / x.gravity_m_s2 } else { 0.0 };
+        let raw = x.force_n * c
+            + x.torque_nm * s / l0
+            + x.weight_below_n * (1.0 + body_share)
+            + x.wheel_mass_kg * (wheel_accel - x.body_accel_up_m_s2);
         // The support that 1 N·m of hip friction reads as (N per N·m).
         let friction_gain = x.friction_unit.0 * c + x.friction_unit.1 * s / l0;
 
@@ -965,6 +980,7 @@ mod tests {
             body_accel_up_m_s2: 0.0,
             wheel_mass_kg: 0.183,
             gravity_m_s2: 9.81,
+            weight_below_n: 0.183 * 9.81,
             other_support_n: 0.0,
             other_support_landed_n: 0.0,
             hip_stop_margin_rad: 0.5,
@@ -987,6 +1003,22 @@ mod tests {
         }
         assert!((e.support_n - (20.0 + 0.183 * 9.81)).abs() < 1e-3, "{}", e.support_n);
         assert!(e.grounded);
+    }
+
+    #[test]
+    fn the_statics_weight_is_read_standing_and_none_of_it_in_free_fall() {
+        // supportrms (#17): the five-bar's weight below the leg (7.37 N at 0.18 m) with the
+        // lever rule's mass at the wheel (0.715 kg) for the wheel's own acceleration
+        let cfg = ContactConfig::default();
+        let leg = |x: ContactInput| ContactInput { weight_below_n: 7.37, wheel_mass_kg: 0.715, ..x };
+        let settle = |x: ContactInput| {
+            let mut c = LegContact::default();
+            (0..50).fold(ContactEstimate::default(), |_, _| c.update(&cfg, &x, 0.002))
+        };
+        let standing_n = settle(leg(standing(20.0))).support_n;
+        assert!((standing_n - 27.37).abs() < 1e-3, "{standing_n}");
+        let falling_n = settle(leg(ContactInput { body_accel_up_m_s2: -9.81, ..standing(0.0) })).support_n;
+        assert!(falling_n.abs() < 1e-3, "a leg in free fall read {falling_n} N");
     }
 
     #[test]

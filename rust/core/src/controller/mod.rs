@@ -25,6 +25,7 @@ pub mod jump_height; // jumpheight (#17): the thrust sized to the clearance aske
 pub mod jump_home; // takeoff (#17): the way back to the take-off point
 pub mod jump_roll; // sidedrift (#17): the rolled crouch, a take-off without a sideways throw
 pub mod landing_lean; // pushjump (#17): the flight's legs near the landing lean
+pub mod leg_weight; // supportrms (#17): the links' weight below the virtual leg force
 pub mod mode;
 pub mod sitdown;
 pub mod standup; // rise (#17): the stand-up from measured state
@@ -520,6 +521,9 @@ impl Controller {
                     wheel_mass_kg: self.cfg.contact.mass_scale
                         * (self.cfg.robot.wheel_mass_kg + self.cfg.robot.leg_mass_at_wheel_kg),
                     gravity_m_s2: self.cfg.robot.gravity_m_s2,
+                    // supportrms (#17): the links' weight as the hips carry it at this pose
+                    weight_below_n: self.cfg.contact.mass_scale
+                        * leg_weight::weight_below_n(&self.cfg.robot, &l.pose, &l.jacobian, att.pitch_rad),
                     other_support_n,
                     other_support_landed_n,
                     // liftoff (#17): the hip stops' unseen load, a jump's take-off
