@@ -60,6 +60,7 @@ __all__ = [
     "CONFIG_RECORD_LEN",
     "HipCalibration",
     "LevelCalibration",
+    "TurnCalibration",
     "decode_config_record",
     "encode_config_record",
 ]
@@ -664,6 +665,8 @@ class Plant:
     def set_imu_stuck(self, stuck: bool) -> None: ...
     def set_imu_correction(self, rotvec_rad: list[float]) -> None:
         """The firmware's IMU mounting correction (rotation vector, rad), from the next ``reset``."""
+    def set_gyro_scale(self, z_error: float) -> None:
+        """The firmware's gyro scale correction (body-z scale error), from the next ``reset``."""
     def set_can_loss(self, probability: float, bus: str) -> None: ...
     def set_remote(self, state: dict[str, object]) -> None: ...
     def set_remote_online(self, online: bool) -> None: ...
@@ -787,11 +790,41 @@ class LevelCalibration:
         """(samples, mean specific force (3) m/s², mean rate (3) rad/s, largest accelerometer std
         m/s²) once done."""
 
+@final
+class TurnCalibration:
+    """The gyro's body-z scale on a turntable (rust/core/src/gyro_scale.rs); the samples are
+    corrected by the stored mounting, not by a stored scale."""
+
+    def __new__(cls) -> TurnCalibration: ...
+    def update(
+        self,
+        remote: dict[str, object] | None,
+        gyro_rad_s: list[float] | None,
+        accel_m_s2: list[float] | None,
+        chassis_idle: bool,
+        dt_s: float,
+    ) -> float | None:
+        """One period: the body-z scale error once, when accepted, else None."""
+    @property
+    def state(self) -> str:
+        """idle, armed, bias, turning, done or failed."""
+    @property
+    def error(self) -> str | None:
+        """Why it failed, or None."""
+
 def encode_config_record(
-    *, hip_zero_rad: list[float], hips_calibrated: bool, imu_rotvec_rad: list[float], imu_calibrated: bool, control_hz: int = 500
+    *,
+    hip_zero_rad: list[float],
+    hips_calibrated: bool,
+    imu_rotvec_rad: list[float],
+    imu_calibrated: bool,
+    control_hz: int = 500,
+    gyro_scale_error: float | None = None,
 ) -> bytes:
-    """The flash record (``config_store::encode``) of a calibration."""
+    """The flash record (``config_store::encode``) of a calibration (gyro_scale_error None: the
+    gyro's scale never calibrated)."""
 
 def decode_config_record(record: bytes) -> dict[str, object]:
     """The config in a record as the firmware loads it: hip_zero_rad, hips_calibrated,
-    imu_rotvec_rad, imu_calibrated, control_hz; ValueError for a rejected record."""
+    imu_rotvec_rad, imu_calibrated, control_hz, gyro_scale_error (None: never calibrated);
+    ValueError for a rejected record."""

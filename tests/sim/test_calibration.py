@@ -144,3 +144,37 @@ def test_the_second_pose_keeps_a_pitched_body_s_roll_estimate_level():
         err[name] = math.degrees(float(np.max(np.abs(roll - log["truth_roll_rad"][late]))))
     print({k: f"{v:.3f} deg" for k, v in err.items()})
     assert err["tilt only"] > 1.0 and err["with yaw"] < 0.5
+
+
+def test_the_turntable_finds_the_gyros_scale():
+    """jumpyaw (#17): the gyro's scale about z, which no pose at rest shows, from one whole turn on the
+    turntable: what is left is the bias the still average leaves and its walk over the turn (< 5e-4,
+    0.1° on s15's 229°; the typical gyro's 0.4 % left that turn 0.9° short)."""
+    for e in (0.004, -0.01):
+        cal = calibrate(None, dataclasses.replace(PlantModel.typical(), gyro_scale_error=e))
+        print(f"gyro scale error {e:+.4f}: found {cal.gyro_scale_error:+.5f}")
+        assert abs(cal.gyro_scale_error - e) < 5e-4
+        stored = wheelleg._native.decode_config_record(cal.record)
+        assert stored["gyro_scale_error"] == pytest.approx(cal.gyro_scale_error)
+    # a record written before the turntable holds no scale: the gyro is not corrected
+    old = wheelleg._native.encode_config_record(hip_zero_rad=[0.0] * 4, hips_calibrated=True, imu_rotvec_rad=[0.0] * 3, imu_calibrated=True)
+    assert wheelleg._native.decode_config_record(old)["gyro_scale_error"] is None
+
+
+def test_without_the_gyros_scale_the_jump_turn_falls_short(monkeypatch: pytest.MonkeyPatch):
+    """jumpyaw (#17): s15 (1 rad/s for 4 s through a jump, within 0.8° of 229.2°) on the typical plant at
+    seed 0: the factory record's gyro scale passes it (0.48°), the same record without it fails (1.45°)."""
+    from wheelleg.sim import calibration as calib
+    from wheelleg.sim import scenario as scen
+
+    sc = load_scenario("s15_jump_turning")
+    cal = scen.scenario_calibration(sc)
+    assert cal is not None
+    no_scale = dataclasses.replace(cal, record=calib._record(cal.hip_zero_rad, cal.imu_rotvec_rad, sc.control_hz))
+    err = {}
+    for name, c in (("with scale", cal), ("without", no_scale)):
+        monkeypatch.setattr(scen, "scenario_calibration", lambda *_a, c=c, **_k: c)
+        r = run_scenario(sc, seed=0)
+        err[name] = next(f for f in r.criteria if f.check.metric == "yaw_error_deg")
+    print({k: f.value_text() for k, f in err.items()})
+    assert err["with scale"].passed and not err["without"].passed

@@ -11,7 +11,9 @@ the chassis disabled — first lying on a flat floor (its weight folds the legs,
 the hips onto their stops), then lifted onto a level stand (two blocks under its front and rear
 bumpers, the legs hanging free: the mounting's tilt), then laid on the floor again (lying on its
 wheels and rear bumper, pitched ~38° about its level y axis: the same routine's second pose gives the
-board's yaw, which gravity along z cannot show); the bench (`_Bench`) holds the remote's gestures and hands the
+board's yaw, which gravity along z cannot show), then held level on a turntable that turns it by one whole turn
+(rust/core/src/gyro_scale.rs: the gyro's scale about z, which no pose at rest can show; jumpyaw #17: the
+typical gyro's 0.4 % left s15's 229° turn 0.9° short); the bench (`_Bench`) holds the remote's gestures and hands the
 routines what the firmware would: the hips' motor-frame readings, the IMU's samples. It never reads the
 plant's true offsets: what is left (noise, the accelerometer's bias at that power-up, bias walk,
 the stop's compliance under the push, backlash) is the calibration's residual.
@@ -54,6 +56,14 @@ FACTORY_SEED = 0xCA1B
 #: The DT7 gestures the bench holds (rust/core calibration::start_gesture, imu_mounting::level_gesture).
 HIP_GESTURE = {"switch_left": "down", "switch_right": "down", "left_x": 1.0, "left_y": -1.0, "right_x": -1.0, "right_y": -1.0}
 LEVEL_GESTURE = {"switch_left": "down", "switch_right": "down", "left_x": -1.0, "left_y": -1.0, "right_x": 1.0, "right_y": -1.0}
+#: The turntable's gesture (rust/core gyro_scale::turn_gesture): sticks to their upper outer corners.
+TURN_GESTURE = {"switch_left": "down", "switch_right": "down", "left_x": -1.0, "left_y": 1.0, "right_x": 1.0, "right_y": 1.0}
+#: The turntable: it starts turning this long after the gesture began (2 s gesture + 2 s bias average), turns
+#: the robot by one whole turn in TURN_S (a smooth 1 − cos rate, peak 2·2π/TURN_S ≈ 2.1 rad/s) and stops on its
+#: index; the routine ends 1 s after, within TURN_TIMEOUT_S.
+TURN_START_S = 5.0
+TURN_S = 6.0
+TURN_TIMEOUT_S = 16.0
 #: Longest the bench waits for each routine, s (the hips: 2 s gesture + ≤ 3 s push; the level: 2 s + ≤ 8 s).
 HIP_TIMEOUT_S = 6.0
 LEVEL_TIMEOUT_S = 11.0
@@ -77,6 +87,7 @@ class RobotCalibration:
 
     hip_zero_rad: tuple[float, float, float, float]  # motor frames: the reading on the "lying" stop
     imu_rotvec_rad: tuple[float, float, float]  # the IMU mounting (sensor → body rotation vector)
+    gyro_scale_error: float  # the gyro's body-z scale error (gyro_scale::TurnCalibration)
     record: bytes  # config_store's record, as the firmware writes it to flash
     seed: int  # the calibration's IMU seed
     accel_std_m_s2: float  # the accelerometer's spread over the level average
@@ -93,6 +104,9 @@ class _Bench:
         self.hips = wheelleg._native.HipCalibration([float(s) for s in MOTOR_SIGN[:4]], set_zero=False)
         # the samples come corrected by the mounting already stored (the sim loads it, as the firmware)
         self.level = wheelleg._native.LevelCalibration(list(current_rotvec_rad))
+        self.turn = wheelleg._native.TurnCalibration()
+        #: the turntable (routine "turn"): the simulation whose mocap table it turns, and the robot's pose on it
+        self.table: Any = None
         self.result: list[float] | None = None
         self.start_s = start_s  # the gesture is given from this time on (before: hands on the robot)
         self._t_s = 0.0
@@ -113,6 +127,13 @@ class _Bench:
             if hip_t is not None:
                 torques[:4] = hip_t
             self.result = None if done is None else [float(z) for z in done]
+        elif self.result is None and self.routine == "turn":
+            self._turn_table()
+            imu = fresh[6]
+            gyro = [float(v) for v in frame.imu_gyro_rad_s] if imu else None
+            accel = [float(v) for v in frame.imu_accel_m_s2] if imu else None
+            done_scale = self.turn.update(TURN_GESTURE, gyro, accel, True, dt)
+            self.result = None if done_scale is None else [float(done_scale)]
         elif self.result is None:
             imu = fresh[6]
             gyro = [float(v) for v in frame.imu_gyro_rad_s] if imu else None
@@ -121,13 +142,25 @@ class _Bench:
             self.result = None if done is None else [float(r) for r in done]
         return torques, np.zeros(0, dtype=np.float32)
 
+    def _turn_table(self) -> None:
+        """The table's angle at this period: at rest, one smooth whole turn from TURN_START_S, at rest on its index."""
+        data, q0 = self.table
+        t = min(max(self._t_s - TURN_START_S, 0.0), TURN_S)
+        angle = 2.0 * np.pi * (t / TURN_S - np.sin(2.0 * np.pi * t / TURN_S) / (2.0 * np.pi))
+        turn = np.array([np.cos(angle / 2.0), 0.0, 0.0, np.sin(angle / 2.0)])
+        mujoco.mju_mulQuat(data.mocap_quat[0], turn, q0)
+
+    @property
+    def _routine(self) -> Any:
+        return {"hips": self.hips, "turn": self.turn}.get(self.routine, self.level)
+
     @property
     def failed(self) -> bool:
-        return (self.hips if self.routine == "hips" else self.level).state == "failed"
+        return self._routine.state == "failed"
 
     @property
     def error(self) -> str:
-        r = self.hips if self.routine == "hips" else self.level
+        r = self._routine
         return str(r.error or r.state)
 
 
@@ -167,16 +200,38 @@ def calibrate(
     _run_until(sim, yaw, HANDLING_S + LEVEL_TIMEOUT_S)
     assert yaw.result is not None
     rotvec = (yaw.result[0], yaw.result[1], yaw.result[2])
-    record = _record(zero, rotvec, control_hz)
+    scale = _turntable(kw, folder, _record(zero, rotvec, control_hz))
+    record = _record(zero, rotvec, control_hz, scale)
     average = level.level.average
-    return RobotCalibration(zero, rotvec, bytes(record), seed, float(average[3]) if average else float("nan"))
+    return RobotCalibration(zero, rotvec, scale, bytes(record), seed, float(average[3]) if average else float("nan"))
 
 
-def _record(zero: tuple[float, ...], rotvec: tuple[float, ...], control_hz: float) -> bytes:
-    """The flash record of hip zeros `zero` and IMU mounting `rotvec`."""
+def _turntable(kw: dict[str, Any], folder: rdir.RobotDir | None, record: bytes) -> float:
+    """The gyro's body-z scale error: the robot (its mounting stored) held level on the turntable, turned by one turn."""
+    turn = _Bench("turn")
+    with tempfile.TemporaryDirectory(prefix="wheelleg-turntable-") as tmp:
+        sim = Simulation(_turntable_scene(Path(tmp), folder), controller=turn, calibration=record, **kw)
+    sim.reset("standing")
+    sim.data.qpos[2] += STAND_LIFT_M  # held clear of the floor, level, by the table's clamp
+    sim.data.mocap_pos[0] = sim.data.qpos[:3]
+    sim.data.mocap_quat[0] = sim.data.qpos[3:7]
+    mujoco.mj_forward(sim.model, sim.data)
+    turn.table = (sim.data, sim.data.qpos[3:7].copy())
+    _run_until(sim, turn, TURN_TIMEOUT_S)
+    assert turn.result is not None
+    return turn.result[0]
+
+
+def _record(zero: tuple[float, ...], rotvec: tuple[float, ...], control_hz: float, gyro_scale_error: float | None = None) -> bytes:
+    """The flash record of hip zeros `zero`, IMU mounting `rotvec` and (if calibrated) the gyro's scale."""
     return bytes(
         wheelleg._native.encode_config_record(
-            hip_zero_rad=list(zero), hips_calibrated=True, imu_rotvec_rad=list(rotvec), imu_calibrated=True, control_hz=round(control_hz)
+            hip_zero_rad=list(zero),
+            hips_calibrated=True,
+            imu_rotvec_rad=list(rotvec),
+            imu_calibrated=True,
+            control_hz=round(control_hz),
+            gyro_scale_error=gyro_scale_error,
         )
     )
 
@@ -227,5 +282,20 @@ def _stand_scene(tmp: Path, robot_folder: rdir.RobotDir | None) -> Path:
         f'    <geom name="floor" type="plane" size="0 0 0.05" pos="0 0 0"/>\n    ' + "\n    ".join(blocks) + "\n  </worldbody>\n</mujoco>\n"
     )
     path = tmp / "scene_stand.xml"
+    path.write_text(text)
+    return path
+
+
+def _turntable_scene(tmp: Path, robot_folder: rdir.RobotDir | None) -> Path:
+    """A scene file in `tmp`: the robot over a flat floor, its base clamped (a stiff weld) to the turntable's
+    mocap frame, which the bench turns about the vertical."""
+    robot_xml = robot_folder.scene("wheelleg.xml") if robot_folder is not None else wm.model_path("wheelleg.xml")
+    text = (
+        f'<mujoco model="wheelleg calibration turntable">\n  <include file="{robot_xml}"/>\n  <worldbody>\n'
+        '    <geom name="floor" type="plane" size="0 0 0.05" pos="0 0 0"/>\n'
+        '    <body name="turntable" mocap="true"/>\n  </worldbody>\n'
+        '  <equality>\n    <weld body1="turntable" body2="base" relpose="0 0 0 1 0 0 0" solref="0.05 1"/>\n  </equality>\n</mujoco>\n'
+    )
+    path = tmp / "scene_turntable.xml"
     path.write_text(text)
     return path

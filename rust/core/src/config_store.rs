@@ -5,7 +5,8 @@
 //! hip zero offsets (rad, motor frames: the reading at the "lying" stop,
 //! `MotorMap::zero_rad`), `u16` control rate the record was written at (Hz),
 //! `u8` flags (bit 0: hips calibrated, bit 1: IMU mounting calibrated), one
-//! zero byte, four zero bytes, three `f32` of the IMU mounting (rotation
+//! zero byte, the gyro's body-z scale error (`f32`, `gyro_scale::GyroScale`; zero and
+//! flag bit 2 clear where never calibrated: the four zero bytes of before), three `f32` of the IMU mounting (rotation
 //! vector, rad, `imu_mounting::ImuMounting`), two zero bytes — then the CRC-32
 //! (ISO-HDLC, the zlib one) of everything before it. A version-1 record (the
 //! same without the mounting, 24-byte payload) still loads: hips as stored,
@@ -17,6 +18,7 @@
 //! and the corrupt-configuration reminder plays (`indicator`).
 
 use crate::controller::io::MotorMap;
+use crate::gyro_scale::{GyroScale, MAX_GYRO_SCALE_ERROR};
 use crate::imu_mounting::ImuMounting;
 use crc::{Crc, CRC_32_ISO_HDLC};
 
@@ -49,6 +51,10 @@ pub struct StoredConfig {
     pub imu_mounting: ImuMounting,
     /// The IMU mounting was calibrated on a level floor.
     pub imu_calibrated: bool,
+    /// jumpyaw (#17): the gyro's body-z scale (`gyro_scale::TurnCalibration`), none if never calibrated.
+    pub gyro_scale: GyroScale,
+    /// The gyro's scale was calibrated on a turntable.
+    pub gyro_calibrated: bool,
 }
 
 impl Default for StoredConfig {
@@ -61,6 +67,8 @@ impl Default for StoredConfig {
             control_hz: 500,
             imu_mounting: ImuMounting::IDENTITY,
             imu_calibrated: false,
+            gyro_scale: GyroScale::NONE,
+            gyro_calibrated: false,
         }
     }
 }
@@ -94,7 +102,8 @@ pub enum StoreError {
         computed: u32,
     },
     /// A zero offset is not finite or beyond [`MAX_ZERO_RAD`] (hip index), or
-    /// (index 4 + axis) an IMU mounting axis not finite or beyond [`MAX_MOUNTING_RAD`].
+    /// (index 4 + axis) an IMU mounting axis not finite or beyond [`MAX_MOUNTING_RAD`],
+    /// (index 7) the gyro scale error not finite or beyond `gyro_scale::MAX_GYRO_SCALE_ERROR`.
     Value(usize),
 }
 
@@ -120,8 +129,11 @@ pub fn encode(config: &StoredConfig) -> [u8; RECORD_LEN] {
         w.put(&z.to_le_bytes());
     }
     w.put(&config.control_hz.to_le_bytes());
-    let flags = u8::from(config.hips_calibrated) | (u8::from(config.imu_calibrated) << 1);
-    w.put(&[flags, 0, 0, 0, 0, 0]);
+    let flags = u8::from(config.hips_calibrated)
+        | (u8::from(config.imu_calibrated) << 1)
+        | (u8::from(config.gyro_calibrated) << 2);
+    w.put(&[flags, 0]);
+    w.put(&config.gyro_scale.z_error.to_le_bytes());
     for r in config.imu_mounting.rotvec_rad {
         w.put(&r.to_le_bytes());
     }
@@ -171,12 +183,19 @@ pub fn decode(bytes: &[u8]) -> Result<StoredConfig, StoreError> {
         }
     }
     let flags = byte(rec, 26);
+    let gyro_calibrated = version == VERSION && flags & 4 != 0;
+    let gyro_error = if gyro_calibrated { f32::from_bits(u32_at(28)) } else { 0.0 };
+    if !(gyro_error.abs() <= MAX_GYRO_SCALE_ERROR) {
+        return Err(StoreError::Value(7));
+    }
     Ok(StoredConfig {
         hip_zero_rad,
         control_hz: u16_at(24),
         hips_calibrated: flags & 1 != 0,
         imu_mounting: ImuMounting::from_rotvec(rotvec),
         imu_calibrated: version == VERSION && flags & 2 != 0,
+        gyro_scale: GyroScale::new(gyro_error),
+        gyro_calibrated,
     })
 }
 
@@ -201,6 +220,11 @@ pub fn calibrated(previous: &StoredConfig, readings_at_stop_rad: [f32; 4], contr
 /// The record of a level calibration: `previous` with the new IMU mounting.
 pub fn level_calibrated(previous: &StoredConfig, mounting: ImuMounting, control_hz: u16) -> StoredConfig {
     StoredConfig { imu_mounting: mounting, imu_calibrated: true, control_hz, ..*previous }
+}
+
+/// The record of a turntable calibration: `previous` with the gyro's new scale.
+pub fn turn_calibrated(previous: &StoredConfig, scale: GyroScale, control_hz: u16) -> StoredConfig {
+    StoredConfig { gyro_scale: scale, gyro_calibrated: true, control_hz, ..*previous }
 }
 
 fn byte(b: &[u8], i: usize) -> u8 {
@@ -236,6 +260,8 @@ mod tests {
             control_hz: 1000,
             imu_mounting: ImuMounting::from_rotvec([0.02, -0.03, 0.001]),
             imu_calibrated: true,
+            gyro_scale: GyroScale::new(0.004),
+            gyro_calibrated: true,
         }
     }
 
@@ -280,6 +306,24 @@ mod tests {
         // A mounting beyond what the level calibration accepts (a corrupted record).
         let far = encode(&StoredConfig { imu_mounting: ImuMounting::from_rotvec([0.0, 0.6, 0.0]), ..sample() });
         assert_eq!(decode(&far), Err(StoreError::Value(5)));
+        // jumpyaw (#17): a gyro scale beyond what the turntable routine accepts.
+        let big = encode(&StoredConfig { gyro_scale: GyroScale { z_error: 0.3 }, ..sample() });
+        assert_eq!(decode(&big), Err(StoreError::Value(7)));
+    }
+
+    #[test]
+    fn the_gyro_scale_rides_in_the_reserved_bytes_and_an_older_record_has_none() {
+        // jumpyaw (#17): a record written before the turntable routine (bit 2 clear, zeros
+        // where the scale is) loads with the gyro uncorrected, the rest as it was.
+        let old = StoredConfig { gyro_scale: GyroScale::NONE, gyro_calibrated: false, ..sample() };
+        let rec = encode(&old);
+        assert_eq!(&rec[27..32], &[0u8; 5]);
+        assert_eq!(decode(&rec), Ok(old));
+        let c = turn_calibrated(&old, GyroScale::new(-0.008), 500);
+        let back = decode(&encode(&c)).unwrap();
+        assert!(back.gyro_calibrated && back.imu_calibrated && back.hips_calibrated);
+        assert_eq!(back.gyro_scale.z_error, -0.008);
+        assert_eq!(back.imu_mounting, sample().imu_mounting);
     }
 
     #[test]

@@ -11,6 +11,7 @@
 
 use crate::ahrs::{Ahrs, AhrsConfig};
 use crate::controller::ImuReading;
+use crate::gyro_scale::GyroScale;
 use crate::imu_mounting::ImuMounting;
 
 /// The on-board IMU pipeline: the mounting correction, the attitude filter and what it
@@ -19,20 +20,33 @@ use crate::imu_mounting::ImuMounting;
 pub struct ImuFrontend {
     ahrs: Ahrs,
     mounting: ImuMounting,
+    /// jumpyaw (#17): the turntable's body-z scale correction (none until calibrated).
+    gyro_scale: GyroScale,
 }
 
 impl ImuFrontend {
     /// A filter waiting for its first plausible accelerometer sample (power-up), for an
     /// IMU mounted as `mounting` (`ImuMounting::IDENTITY`: uncalibrated).
     pub fn new(config: AhrsConfig, mounting: ImuMounting) -> Self {
-        ImuFrontend { ahrs: Ahrs::new(config), mounting }
+        ImuFrontend { ahrs: Ahrs::new(config), mounting, gyro_scale: GyroScale::NONE }
+    }
+
+    /// This frontend with the gyro's body-z rate corrected by `scale` (the flash record's).
+    pub fn with_gyro_scale(self, scale: GyroScale) -> Self {
+        ImuFrontend { gyro_scale: scale, ..self }
+    }
+
+    /// The gyro scale correction applied to every sample.
+    pub fn gyro_scale(&self) -> GyroScale {
+        self.gyro_scale
     }
 
     /// A filter already converged: a robot that was powered and still for a while, its
     /// sensor at attitude `sensor_quat_wxyz` (sensor → world, w x y z); the filter holds
     /// the body attitude the mounting makes of it.
     pub fn settled(config: AhrsConfig, mounting: ImuMounting, sensor_quat_wxyz: [f32; 4]) -> Self {
-        ImuFrontend { ahrs: Ahrs::settled(config, mounting.body_attitude(sensor_quat_wxyz)), mounting }
+        let ahrs = Ahrs::settled(config, mounting.body_attitude(sensor_quat_wxyz));
+        ImuFrontend { ahrs, mounting, gyro_scale: GyroScale::NONE }
     }
 
     /// The mounting correction applied to every sample.
@@ -57,7 +71,8 @@ impl ImuFrontend {
         aid_m_s2: [f32; 3],
         dt_s: f32,
     ) -> Option<ImuReading> {
-        let (gyro_rad_s, accel_m_s2) = (self.mounting.to_body(gyro_rad_s), self.mounting.to_body(accel_m_s2));
+        let gyro_rad_s = self.gyro_scale.correct(self.mounting.to_body(gyro_rad_s));
+        let accel_m_s2 = self.mounting.to_body(accel_m_s2);
         let quat_wxyz = self.ahrs.update_aided(gyro_rad_s, accel_m_s2, aid_m_s2, dt_s);
         if !self.ahrs.status().initialised {
             return None;
@@ -70,7 +85,7 @@ impl ImuFrontend {
 }
 
 #[cfg(test)]
-#[allow(clippy::unwrap_used, clippy::expect_used, clippy::float_cmp)]
+#[allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, clippy::float_cmp)]
 mod tests {
     use super::*;
 
@@ -100,6 +115,28 @@ mod tests {
         assert_eq!(r.gyro_rad_s[0], 0.01 - f.ahrs().gyro_bias_rad_s()[0]);
         assert_eq!(r.quat_wxyz, f.ahrs().quat_wxyz());
         assert!((r.quat_wxyz[0] - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn the_gyro_scale_corrects_the_heading_rate() {
+        // jumpyaw (#17): a gyro reading 0.4 % high about z, turning at 1 rad/s for 4 s: the
+        // uncorrected heading turns 0.016 rad more than the body, the corrected one as much.
+        let yaw = |f: &ImuFrontend| {
+            let q = f.ahrs().quat_wxyz();
+            libm::atan2f(2.0 * (q[0] * q[3] + q[1] * q[2]), 1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]))
+        };
+        let mut read = [0.0f32; 2];
+        for (k, scale) in [GyroScale::NONE, GyroScale::new(0.004)].into_iter().enumerate() {
+            let mut f = ImuFrontend::settled(AhrsConfig::DEFAULT, ImuMounting::IDENTITY, [1.0, 0.0, 0.0, 0.0])
+                .with_gyro_scale(scale);
+            for _ in 0..(4.0 / DT) as usize {
+                f.update([0.0, 0.0, 1.004], [0.0, 0.0, 9.81], [0.0; 3], DT);
+            }
+            read[k] = yaw(&f) - (4.0 - core::f32::consts::TAU);
+        }
+        // (the filter's integral takes a little of either: the difference is the correction's)
+        assert!((read[0] - read[1] - 0.016).abs() < 1e-3, "{read:?} rad past the 4 rad turned");
+        assert!(read[1].abs() < 0.25 * read[0].abs(), "{read:?} rad past the 4 rad turned");
     }
 
     #[test]

@@ -53,6 +53,7 @@ use wheelleg_core::controller::io::IMU_DEVICE;
 use wheelleg_core::controller::{Controller, ControllerConfig, ImuReading, Mode, SensorFrame, MOTORS};
 use wheelleg_core::devices::{Device, DeviceMonitor, MonitorConfig, WarningLevel};
 use wheelleg_core::imu_frame::ImuFrontend;
+use wheelleg_core::gyro_scale::{TurnCalibration, TurnConfig};
 use wheelleg_core::imu_mounting::{ImuMounting, LevelCalibration, LevelConfig, LevelState};
 use wheelleg_core::indicator::{self, BuzzerTone};
 use wheelleg_core::protocol::bmi088::{self, Bmi088Error, Chip, ImuSample, InitOp};
@@ -634,8 +635,9 @@ async fn main(spawner: Spawner) {
     };
     let sign = ControllerConfig::default().motors.sign;
     let mut calibration = HipCalibration::new(CalibrationConfig::DEFAULT, [sign[0], sign[1], sign[2], sign[3]]);
-    imu.frontend = ImuFrontend::new(AhrsConfig::DEFAULT, stored.imu_mounting);
+    imu.frontend = ImuFrontend::new(AhrsConfig::DEFAULT, stored.imu_mounting).with_gyro_scale(stored.gyro_scale);
     let mut level = LevelCalibration::new(LevelConfig::DEFAULT, stored.imu_mounting);
+    let mut turn = TurnCalibration::new(TurnConfig::DEFAULT); // jumpyaw (#17)
     let mut buzzer_hz = BEEP_HZ;
     let mut ticker = Ticker::every(Duration::from_hz(u64::from(CONTROL_HZ)));
     let mut period: u32 = 0;
@@ -690,7 +692,20 @@ async fn main(spawner: Spawner) {
         if let Some(mounting) = level.update(remote.as_ref(), sample, idle, DT_S) {
             stored = config_store::level_calibrated(&stored, mounting, CONTROL_HZ as u16);
             store_status = if store_config(&mut flash, &stored) {
-                imu.frontend = ImuFrontend::new(AhrsConfig::DEFAULT, mounting);
+                imu.frontend = ImuFrontend::new(AhrsConfig::DEFAULT, mounting).with_gyro_scale(stored.gyro_scale);
+                StoreStatus::Loaded
+            } else {
+                StoreStatus::Corrupt(config_store::StoreError::Crc { stored: 0, computed: 0 })
+            };
+        }
+
+        // jumpyaw (#17): the gyro's turntable calibration (chassis disabled, lying level on the
+        // table): the samples come corrected by the stored scale, the routine's is the residual.
+        if let Some(residual) = turn.update(remote.as_ref(), sample, idle, DT_S) {
+            let scale = stored.gyro_scale.then(residual);
+            stored = config_store::turn_calibrated(&stored, scale, CONTROL_HZ as u16);
+            store_status = if store_config(&mut flash, &stored) {
+                imu.frontend = ImuFrontend::new(AhrsConfig::DEFAULT, stored.imu_mounting).with_gyro_scale(scale);
                 StoreStatus::Loaded
             } else {
                 StoreStatus::Corrupt(config_store::StoreError::Crc { stored: 0, computed: 0 })

@@ -1,6 +1,7 @@
 //! The core's calibration routines and the flash record for Python: `HipCalibration`
 //! (hip zeros on the mechanical stops), `LevelCalibration` (the IMU mounting on a level
-//! floor), `encode_config_record` / `decode_config_record` (`config_store`). The SIL's
+//! floor), `TurnCalibration` (the gyro's scale on a turntable), `encode_config_record` /
+//! `decode_config_record` (`config_store`). The SIL's
 //! factory calibration (`wheelleg.sim.calibration`) drives them period by period
 //! through the emulated robot, as the firmware does on the real one.
 
@@ -9,6 +10,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 use wheelleg_core::calibration::{self, CalibrationConfig, CalibrationState, HipReading};
 use wheelleg_core::config_store::{self, StoreStatus, StoredConfig};
+use wheelleg_core::gyro_scale::{self, GyroScale, TurnConfig, TurnState};
 use wheelleg_core::imu_mounting::{self, ImuMounting, LevelConfig, LevelState};
 
 use crate::protocol::state_from_dicts;
@@ -153,9 +155,63 @@ impl PyLevelCalibration {
     }
 }
 
+/// jumpyaw (#17): the gyro's body-z scale on a turntable (rust/core/src/gyro_scale.rs).
+#[pyclass(name = "TurnCalibration", module = "wheelleg._native")]
+pub struct PyTurnCalibration {
+    inner: gyro_scale::TurnCalibration,
+}
+
+#[pymethods]
+impl PyTurnCalibration {
+    #[new]
+    fn new() -> Self {
+        PyTurnCalibration { inner: gyro_scale::TurnCalibration::new(TurnConfig::DEFAULT) }
+    }
+
+    /// One period: the remote (dict or None), this period's IMU sample (gyro (3) rad/s and
+    /// specific force (3) m/s², body frame as the frontend's mounting makes it, before the
+    /// scale correction; None: no sample), the chassis disabled, the period (s). Returns the
+    /// body-z scale error once, when accepted, else None.
+    #[pyo3(signature = (remote, gyro_rad_s, accel_m_s2, chassis_idle, dt_s))]
+    fn update(
+        &mut self,
+        remote: Option<&Bound<'_, PyDict>>,
+        gyro_rad_s: Option<[f32; 3]>,
+        accel_m_s2: Option<[f32; 3]>,
+        chassis_idle: bool,
+        dt_s: f32,
+    ) -> PyResult<Option<f32>> {
+        let remote = remote_of(remote)?;
+        let sample = gyro_rad_s.zip(accel_m_s2);
+        Ok(self.inner.update(remote.as_ref(), sample, chassis_idle, dt_s).map(|s| s.z_error))
+    }
+
+    /// Where the routine is: idle, armed, bias, turning, done, failed.
+    #[getter]
+    fn state(&self) -> &'static str {
+        match self.inner.state() {
+            TurnState::Idle => "idle",
+            TurnState::Armed { .. } => "armed",
+            TurnState::Bias { .. } => "bias",
+            TurnState::Turning { .. } => "turning",
+            TurnState::Done(_) => "done",
+            TurnState::Failed(_) => "failed",
+        }
+    }
+
+    /// Why it failed (the core's error, as text), or None.
+    #[getter]
+    fn error(&self) -> Option<String> {
+        match self.inner.state() {
+            TurnState::Failed(e) => Some(format!("{e:?}")),
+            _ => None,
+        }
+    }
+}
+
 /// The flash record (`config_store::encode`) of a calibration.
 #[pyfunction]
-#[pyo3(signature = (*, hip_zero_rad, hips_calibrated, imu_rotvec_rad, imu_calibrated, control_hz=500))]
+#[pyo3(signature = (*, hip_zero_rad, hips_calibrated, imu_rotvec_rad, imu_calibrated, control_hz=500, gyro_scale_error=None))]
 fn encode_config_record<'py>(
     py: Python<'py>,
     hip_zero_rad: [f32; 4],
@@ -163,6 +219,7 @@ fn encode_config_record<'py>(
     imu_rotvec_rad: [f32; 3],
     imu_calibrated: bool,
     control_hz: u16,
+    gyro_scale_error: Option<f32>,
 ) -> Bound<'py, PyBytes> {
     let stored = StoredConfig {
         hip_zero_rad,
@@ -170,12 +227,15 @@ fn encode_config_record<'py>(
         control_hz,
         imu_mounting: ImuMounting::from_rotvec(imu_rotvec_rad),
         imu_calibrated,
+        gyro_scale: gyro_scale_error.map_or(GyroScale::NONE, GyroScale::new),
+        gyro_calibrated: gyro_scale_error.is_some(),
     };
     PyBytes::new(py, &config_store::encode(&stored))
 }
 
 /// The config a record holds, as the firmware loads it at boot: a dict of hip_zero_rad,
-/// hips_calibrated, imu_rotvec_rad, imu_calibrated, control_hz. ValueError naming the
+/// hips_calibrated, imu_rotvec_rad, imu_calibrated, control_hz, gyro_scale_error (None: never
+/// calibrated). ValueError naming the
 /// reason for a record the firmware would reject.
 pub(crate) fn load_record(record: &[u8]) -> PyResult<StoredConfig> {
     match config_store::load(record) {
@@ -195,12 +255,14 @@ fn decode_config_record<'py>(py: Python<'py>, record: &[u8]) -> PyResult<Bound<'
     d.set_item("imu_rotvec_rad", c.imu_mounting.rotvec_rad)?;
     d.set_item("imu_calibrated", c.imu_calibrated)?;
     d.set_item("control_hz", c.control_hz)?;
+    d.set_item("gyro_scale_error", c.gyro_calibrated.then_some(c.gyro_scale.z_error))?;
     Ok(d)
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyHipCalibration>()?;
     m.add_class::<PyLevelCalibration>()?;
+    m.add_class::<PyTurnCalibration>()?;
     m.add_function(wrap_pyfunction!(encode_config_record, m)?)?;
     m.add_function(wrap_pyfunction!(decode_config_record, m)?)?;
     m.add("CONFIG_RECORD_LEN", config_store::RECORD_LEN)?;

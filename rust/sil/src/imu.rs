@@ -6,6 +6,7 @@
 //! errors and a bias random walk (its steps drawn by the caller's seeded stream too).
 
 use wheelleg_core::ahrs::AhrsConfig;
+use wheelleg_core::gyro_scale::GyroScale;
 use wheelleg_core::imu_frame::ImuFrontend;
 use wheelleg_core::imu_mounting::ImuMounting;
 
@@ -107,6 +108,8 @@ pub struct Imu {
     elapsed_s: f64,
     /// the firmware's stored mounting correction (its level calibration), applied in the frontend
     correction: ImuMounting,
+    /// jumpyaw (#17): the firmware's stored gyro scale (its turntable calibration), in the frontend
+    gyro_scale: GyroScale,
 }
 
 impl Imu {
@@ -129,13 +132,22 @@ impl Imu {
             ahrs: ahrs.then(|| ImuFrontend::new(AhrsConfig::DEFAULT, ImuMounting::IDENTITY)),
             elapsed_s: 0.0,
             correction: ImuMounting::IDENTITY,
+            gyro_scale: GyroScale::NONE,
         }
     }
 
     /// This IMU with the firmware's mounting correction `correction` (its calibration record).
     pub fn with_correction(mut self, correction: ImuMounting) -> Imu {
         self.correction = correction;
-        self.ahrs = self.ahrs.map(|_| ImuFrontend::new(AhrsConfig::DEFAULT, correction));
+        self.ahrs =
+            self.ahrs.map(|_| ImuFrontend::new(AhrsConfig::DEFAULT, correction).with_gyro_scale(self.gyro_scale));
+        self
+    }
+
+    /// This IMU with the firmware's gyro scale correction `scale` (its calibration record).
+    pub fn with_gyro_scale(mut self, scale: GyroScale) -> Imu {
+        self.gyro_scale = scale;
+        self.ahrs = self.ahrs.map(|f| f.with_gyro_scale(scale));
         self
     }
 
@@ -151,7 +163,8 @@ impl Imu {
         if self.ahrs.is_some() {
             let tilted = quat_mul(true_quat_wxyz, self.quat_bias);
             let sensor = if self.model.ideal() { tilted } else { quat_mul(tilted, self.mount) };
-            let mut frontend = ImuFrontend::settled(AhrsConfig::DEFAULT, self.correction, sensor.map(|v| v as f32));
+            let mut frontend = ImuFrontend::settled(AhrsConfig::DEFAULT, self.correction, sensor.map(|v| v as f32))
+                .with_gyro_scale(self.gyro_scale);
             let g = f64::from(AhrsConfig::DEFAULT.gravity_m_s2);
             let accel = rotate_into(sensor, [0.0, 0.0, g]).map(|v| v as f32);
             let gyro = if noisy { self.biases.gyro_rad_s.map(|v| v as f32) } else { [0.0; 3] };

@@ -37,6 +37,7 @@ use crate::remote::{link_code, RemoteLink};
 use crate::thermal::{ThermalModel, Winding, CYBERGEAR, M3508};
 use crate::timing::{jitters_s, CanSchedule, TimingModel, TIMING_COLS};
 use crate::truth::TruthIds;
+use wheelleg_core::gyro_scale::GyroScale;
 use wheelleg_core::imu_mounting::ImuMounting;
 
 /// The readings of one period as the controller gets them.
@@ -385,6 +386,8 @@ pub struct Plant {
     codec: Option<CodecBus>,
     /// the firmware's IMU mounting correction (its calibration record), from the next reset
     imu_correction: ImuMounting,
+    /// jumpyaw (#17): the firmware's stored gyro scale (`set_gyro_scale`)
+    gyro_scale: GyroScale,
     // -- state since reset
     readings: Readings,
     imu: Imu,
@@ -459,6 +462,7 @@ impl Plant {
             readings: Readings { values: [0.0; READINGS], fresh: [true; DEVICES] },
             imu: Imu::new(biases, cfg.ahrs),
             imu_correction: ImuMounting::IDENTITY,
+            gyro_scale: GyroScale::NONE,
             timed: TimedLine::default(),
             current: [CurrentLoop::default(); MOTORS],
             motors_ideal: !cfg.models.actuators_modelled(),
@@ -517,7 +521,9 @@ impl Plant {
     /// reset mjData to a keyframe): actuator path and latency zero, new IMU biases, the
     /// AHRS settled at the true attitude, no faults, no disturbances, `command`.
     pub fn reset(&mut self, biases: ImuBiases, command: [f64; COMMAND_LEN]) {
-        self.imu = Imu::with_model(biases, self.cfg.ahrs, self.cfg.models.imu).with_correction(self.imu_correction);
+        self.imu = Imu::with_model(biases, self.cfg.ahrs, self.cfg.models.imu)
+            .with_correction(self.imu_correction)
+            .with_gyro_scale(self.gyro_scale);
         let a = self.imu_adr[0];
         self.imu.settle(core::array::from_fn(|i| self.p.sensordata(a + i)), self.cfg.noisy);
         self.readings = Readings { values: [0.0; READINGS], fresh: [true; DEVICES] };
@@ -652,6 +658,12 @@ impl Plant {
     /// in force from the next `reset` (the firmware reads its record at power-up).
     pub fn set_imu_correction(&mut self, correction: ImuMounting) {
         self.imu_correction = correction;
+    }
+
+    /// jumpyaw (#17): the firmware's gyro scale correction (the turntable calibration in its
+    /// flash record), in force from the next `reset`.
+    pub fn set_gyro_scale(&mut self, scale: GyroScale) {
+        self.gyro_scale = scale;
     }
 
     /// The IMU repeats its last reading while reporting fresh data.
