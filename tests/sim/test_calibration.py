@@ -163,7 +163,7 @@ def test_the_turntable_finds_the_gyros_scale():
 
 def test_without_the_gyros_scale_the_jump_turn_falls_short(monkeypatch: pytest.MonkeyPatch):
     """jumpyaw (#17): s15 (1 rad/s for 4 s through a jump, within 0.8° of 229.2°) on the typical plant at
-    seed 0: the factory record's gyro scale passes it (0.48°), the same record without it fails (1.45°)."""
+    seed 0: the factory record's gyro scale passes it (0.54°), the same record without it fails (1.45°)."""
     from wheelleg.sim import calibration as calib
     from wheelleg.sim import scenario as scen
 

@@ -59,11 +59,12 @@ LEVEL_GESTURE = {"switch_left": "down", "switch_right": "down", "left_x": -1.0, 
 #: The turntable's gesture (rust/core gyro_scale::turn_gesture): sticks to their upper outer corners.
 TURN_GESTURE = {"switch_left": "down", "switch_right": "down", "left_x": -1.0, "left_y": 1.0, "right_x": 1.0, "right_y": 1.0}
 #: The turntable: it starts turning this long after the gesture began (2 s gesture + 2 s bias average), turns
-#: the robot by one whole turn in TURN_S (a smooth 1 − cos rate, peak 2·2π/TURN_S ≈ 2.1 rad/s) and stops on its
-#: index; the routine ends 1 s after, within TURN_TIMEOUT_S.
-TURN_START_S = 5.0
-TURN_S = 6.0
-TURN_TIMEOUT_S = 16.0
+#: the robot by one whole turn in TURN_S (a smooth 1 − cos rate, peak 2·2π/TURN_S ≈ 4.2 rad/s) and stops on its
+#: index; the routine ends after 1 s of rest and its second 2 s bias average, within TURN_TIMEOUT_S. A short
+#: turn is a short integral of the bias walk (a 6 s one left 4e-4 of scale rms over six robots, 3 s 2.5e-4).
+TURN_START_S = 4.2
+TURN_S = 3.0
+TURN_TIMEOUT_S = 18.0
 #: Longest the bench waits for each routine, s (the hips: 2 s gesture + ≤ 3 s push; the level: 2 s + ≤ 8 s).
 HIP_TIMEOUT_S = 6.0
 LEVEL_TIMEOUT_S = 11.0

@@ -266,8 +266,9 @@ class Simulation:
             return
         stored = wheelleg._native.decode_config_record(record)
         self.plant.set_imu_correction(cast("list[float]", stored["imu_rotvec_rad"]))
-        if stored.get("gyro_scale_error") is not None:  # jumpyaw (#17): the turntable's gyro scale
-            self.plant.set_gyro_scale(float(stored["gyro_scale_error"]))
+        scale = stored.get("gyro_scale_error")
+        if scale is not None:  # jumpyaw (#17): the turntable's gyro scale
+            self.plant.set_gyro_scale(float(cast("float", scale)))
         apply = getattr(self.controller, "apply_config_record", None)
         if apply is not None:
             apply(record)

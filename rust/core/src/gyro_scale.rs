@@ -17,13 +17,15 @@
 //!    that is not restarts it): the gyro's rate about the measured vertical (the mean
 //!    specific force's direction) at rest is its bias;
 //! 2. *Turning*: turn the table by whole turns back onto its stop; the routine integrates
-//!    the bias-corrected rate about that vertical;
-//! 3. once the integral passed half a turn and the robot has been still for `settle_s`,
-//!    the angle read over the whole turns it made is the scale: e = |∫| / (2π·n) − 1,
-//!    refused beyond `max_error` (not a whole turn, or not a gyro).
+//!    the rate about that vertical;
+//! 3. once the integral passed half a turn and the robot has been still for `settle_s`
+//!    and then `bias_s` (a second average), the bias over the turn is interpolated
+//!    between the two averages (a bias that walks linearly cancels), and the angle read
+//!    over the whole turns it made is the scale: e = |∫| / (2π·n) − 1, refused beyond
+//!    `max_error` (not a whole turn, or not a gyro).
 //!
-//! Limits: the bias left after the average (noise over `bias_s`, its walk during the turn)
-//! reads as scale (3e-4 rad/s over a 6 s turn: 3e-4 of scale, 0.07° on 229°); a tilt of
+//! Limits: the bias left after the averages (their noise, the walk's departure from a line
+//! over the turn) reads as scale (SIL, the typical plant's walk: ~2e-4, 0.05° on 229°); a tilt of
 //! the table α reads as 1 − cos α (2°: 6e-4). The scale is measured about the body's z
 //! axis, and only that axis is corrected: the heading is what it sets.
 use crate::math;
@@ -78,7 +80,7 @@ pub struct TurnConfig {
     pub bias_s: f32,
     /// Largest |rate| of a still sample (rad/s).
     pub still_rate_rad_s: f32,
-    /// Still this long after the turn ends it (s).
+    /// Still time after the turn before the second bias average (`bias_s` long) begins (s).
     pub settle_s: f32,
     /// Largest |scale error| accepted (of 1).
     pub max_error: f32,
@@ -88,7 +90,7 @@ pub struct TurnConfig {
 
 impl TurnConfig {
     /// Defaults: 2 s gesture, 2 s still average within 0.05 rad/s (the level routine's), a turn
-    /// ended by 1 s of rest, scale within ±5 %, 60 s in all.
+    /// ended by 1 s of rest and a second 2 s average, scale within ±5 %, 60 s in all.
     pub const DEFAULT: TurnConfig = TurnConfig {
         hold_s: 2.0,
         corner: 0.9,
@@ -146,12 +148,16 @@ pub enum TurnState {
         elapsed_s: f32,
         /// The vertical (unit, body frame).
         up: [f32; 3],
-        /// The bias about it (rad/s).
+        /// The bias about it before the turn (rad/s).
         bias_rad_s: f32,
-        /// The angle turned so far (rad).
-        angle_rad: f32,
+        /// The rate about it integrated since the bias average, bias not removed (rad).
+        raw_rad: f32,
+        /// Time integrated (s).
+        turn_s: f32,
         /// Still time since the last moving sample (s).
         still_s: f32,
+        /// The rate integrated over that still time (rad): the bias after the turn.
+        still_rad: f32,
     },
     /// Calibrated.
     Done(GyroScale),
@@ -242,25 +248,43 @@ impl TurnCalibration {
                 let norm = math::sqrt(dot(accel_m_s2, accel_m_s2)).max(1e-6);
                 let up = [accel_m_s2[0] / norm, accel_m_s2[1] / norm, accel_m_s2[2] / norm];
                 let bias_rad_s = dot(gyro_rad_s, up);
-                Turning { elapsed_s: elapsed_s + dt, up, bias_rad_s, angle_rad: 0.0, still_s: 0.0 }
+                Turning {
+                    elapsed_s: elapsed_s + dt,
+                    up,
+                    bias_rad_s,
+                    raw_rad: 0.0,
+                    turn_s: 0.0,
+                    still_s: 0.0,
+                    still_rad: 0.0,
+                }
             }
             (Bias { elapsed_s, .. }, _) => {
                 // a moving sample (or none) restarts the average
                 Bias { elapsed_s: elapsed_s + dt, still_s: 0.0, gyro_rad_s: [0.0; 3], accel_m_s2: [0.0; 3], n: 0 }
             }
-            (Turning { elapsed_s, up, bias_rad_s, angle_rad, still_s }, sample) => {
-                let (angle_rad, still_s) = match sample {
-                    Some((g, _)) => {
-                        let moved = !still(g);
-                        (angle_rad + (dot(g, up) - bias_rad_s) * dt, if moved { 0.0 } else { still_s + dt })
-                    }
-                    None => (angle_rad, 0.0),
+            (Turning { elapsed_s, up, bias_rad_s, raw_rad, turn_s, still_s, still_rad }, Some((g, _))) => {
+                let rate = dot(g, up);
+                let (raw_rad, turn_s) = (raw_rad + rate * dt, turn_s + dt);
+                // the second average: the still time's after its first settle_s (the turn's slow tail)
+                let (still_s, still_rad) = match still(g) {
+                    true if still_s + dt > self.cfg.settle_s => (still_s + dt, still_rad + rate * dt),
+                    true => (still_s + dt, 0.0),
+                    false => (0.0, 0.0),
                 };
-                let turned = angle_rad.abs() > core::f32::consts::PI;
-                if turned && still_s >= self.cfg.settle_s {
-                    return self.result(angle_rad);
+                let turned = (raw_rad - bias_rad_s * turn_s).abs() > core::f32::consts::PI;
+                if turned && still_s >= self.cfg.settle_s + self.cfg.bias_s {
+                    // the bias between the averages before and after, at the integral's middle (their
+                    // centres are turn_s apart, the first bias_s / 2 before its start): a linear walk cancels
+                    let after = still_rad / (still_s - self.cfg.settle_s).max(dt);
+                    let w = ((turn_s + self.cfg.bias_s) / (2.0 * turn_s)).min(1.0);
+                    let bias = bias_rad_s + (after - bias_rad_s) * w;
+                    return self.result(raw_rad - bias * turn_s);
                 }
-                Turning { elapsed_s: elapsed_s + dt, up, bias_rad_s, angle_rad, still_s }
+                Turning { elapsed_s: elapsed_s + dt, up, bias_rad_s, raw_rad, turn_s, still_s, still_rad }
+            }
+            (Turning { elapsed_s, up, bias_rad_s, raw_rad, turn_s, .. }, None) => {
+                // a gap: the rate is unknown, the angle is not integrated and the still time restarts
+                Turning { elapsed_s: elapsed_s + dt, up, bias_rad_s, raw_rad, turn_s, still_s: 0.0, still_rad: 0.0 }
             }
             (s, _) => s,
         }
@@ -301,9 +325,19 @@ mod tests {
         }
     }
 
-    /// Runs the routine through `hold + rest, a turn of `angle_rad` in `turn_s` at scale
-    /// (1 + e) with gyro bias `bias`, then rest; the scale it returns.
+    /// Runs the routine through the gesture and rest, a turn of `angle_rad` in 6 s at scale
+    /// (1 + e) with gyro bias `bias` (its z part walking by `drift` rad/s per s), then rest.
     fn run(angle_rad: f32, e: f32, bias: [f32; 3], tilt_rad: f32) -> (Option<GyroScale>, TurnState) {
+        run_drifting(angle_rad, e, bias, tilt_rad, 0.0)
+    }
+
+    fn run_drifting(
+        angle_rad: f32,
+        e: f32,
+        bias: [f32; 3],
+        tilt_rad: f32,
+        drift: f32,
+    ) -> (Option<GyroScale>, TurnState) {
         let mut c = TurnCalibration::new(TurnConfig::DEFAULT);
         let r = gesture();
         // the body tilted about x: the vertical in the body frame
@@ -319,7 +353,8 @@ mod tests {
             } else {
                 0.0
             };
-            let g = [bias[0], bias[1] + (1.0 + e) * rate * up[1], bias[2] + (1.0 + e) * rate * up[2]];
+            let bz = bias[2] + drift * k as f32 * DT;
+            let g = [bias[0], bias[1] + (1.0 + e) * rate * up[1], bz + (1.0 + e) * rate * up[2]];
             if let Some(s) = c.update(Some(&r), Some((g, accel)), true, DT) {
                 assert!(out.is_none(), "the result comes once");
                 out = Some(s);
@@ -335,6 +370,15 @@ mod tests {
             let s = s.expect("calibrated");
             assert!((s.z_error - e).abs() < 2e-4, "e {e}: read {}", s.z_error);
         }
+    }
+
+    #[test]
+    fn a_bias_walking_linearly_over_the_turn_cancels() {
+        // 1e-4 rad/s per s: the bias before the turn alone reads 6e-4 rad/s less than its mean
+        // over it (8 s on), 6e-4·6 s / 2π ≈ 6e-4 of scale; the mean of before and after does not.
+        let (s, _) = run_drifting(core::f32::consts::TAU, 0.004, [0.0, 0.0, 0.002], 0.0, 1e-4);
+        let s = s.expect("calibrated");
+        assert!((s.z_error - 0.004).abs() < 1e-4, "read {}", s.z_error);
     }
 
     #[test]
