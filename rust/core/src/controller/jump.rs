@@ -358,6 +358,17 @@ pub struct JumpConfig {
     pub learn_min_flight_s: f32,
     /// The roll at the flight's top (rad) the aim makes up for at most.
     pub learn_max_roll_rad: f32,
+    // ---- pushland (#17): the take-off's spin ----
+    /// The share (0-1) of the balance's wheel torque (its leg-angle and pitch terms) the
+    /// wheels give in the thrust. Their torque is a horizontal force at the ground, below
+    /// the centre of mass: at the full share, ±2-5 N·m swung the whole robot's pitch
+    /// momentum by ±0.08 N·m·s within the 60 ms of the thrust (6 ms latency), and the
+    /// lift-off caught it wherever it was (s13 robot 0: 0.086 N·m·s, robot 181: 0.11; both
+    /// wheels from rest to `air_wheel_max_rad_s` take up 0.084), which the flight cannot
+    /// hold (landing peaks 6-12 deg; 181 fell after a push in the flight added 0.08). 0.75: s13 robots 0, 64, 102, 159, 174, 181 and 182 land within 6 deg; 0.5
+    /// made landing false positives (s13 robots 4, 22); 0.25 gave up too much of the
+    /// balance (pushed robots 19, 89, 182 fell).
+    pub thrust_wheel_scale: f32,
 }
 
 /// What the jump keeps from the settled crouch (at the thrust's start) for the
@@ -594,6 +605,7 @@ impl JumpConfig {
             learn_scale_max: 1.3,
             learn_min_flight_s: 0.15,
             learn_max_roll_rad: 0.35,
+            thrust_wheel_scale: 0.75,
         }
     }
 

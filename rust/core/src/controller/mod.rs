@@ -1348,7 +1348,10 @@ impl Controller {
         let att = input.att;
         // In the air only the leg-angle terms act (the leg is set for landing)
         // and the wheel is off; the thrust replaces the length loop.
-        let air = !on_ground || self.jump.in_flight();
+        // pushland (#17): but not in a jump's crouch, whose drop unloads the wheels for a few
+        // tens of ms (a push then unloads them both): the air law's edge-fall pose there swung
+        // the legs and whipped the body 8 deg nose-down within 50 ms (s13 robot 47, jump 2)
+        let air = (!on_ground && self.jump != JumpState::Crouch) || self.jump.in_flight();
         let g = cfg.gains.eval(l.pose.l0_m);
         let thrust = self.jump == JumpState::Thrust;
         // sidedrift (#17): a rolled crouch balances on the legs' mean (`JumpRoll::rolled`): their
@@ -1472,7 +1475,8 @@ impl Controller {
             // spinning nose-down (25-35 deg/s: 13-22 deg at touchdown, then a
             // run at up to 1.2 m/s to catch it). 60 ms of thrust is no time to
             // correct travel anyway; the landing holds where it lands.
-            t_lqr - terms[0][2] - terms[0][3] + side * refs.t_yaw_nm
+            // pushland (#17): scaled (JumpConfig::thrust_wheel_scale)
+            cfg.jump.thrust_wheel_scale * (t_lqr - terms[0][2] - terms[0][3]) + side * refs.t_yaw_nm
         } else {
             // bumps (#17): within the grip this wheel's load allows, the balance first (traction.rs)
             let scale = if self.velocity.slip { cfg.slip_torque_scale } else { 1.0 };

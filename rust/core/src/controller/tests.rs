@@ -424,10 +424,13 @@ fn thrusting_the_wheels_ignore_travel_and_speed() {
         t = step(&mut c, &f, &enabled(), DT).1;
     }
     assert_eq!(c.jump_state(), JumpState::Thrust);
+    // pushland (#17): and only `thrust_wheel_scale` of them (JumpConfig::thrust_wheel_scale)
+    let share = c.config().jump.thrust_wheel_scale;
+    assert!(share > 0.0 && share < 1.0, "{share}");
     for (leg, side) in t.legs.iter().zip([-1.0f32, 1.0]) {
         assert!(leg.t_dx.abs() > 0.1, "the speed term would act: {}", leg.t_dx);
-        let attitude_only =
-            leg.t_theta + leg.t_dtheta + leg.t_phi + leg.t_dphi + leg.t_history_nm + side * t.chassis.t_yaw_nm;
+        let attitude = leg.t_theta + leg.t_dtheta + leg.t_phi + leg.t_dphi + leg.t_history_nm;
+        let attitude_only = share * attitude + side * t.chassis.t_yaw_nm;
         assert!((leg.t_wheel_nm - attitude_only).abs() < 1e-4, "{} vs {}", leg.t_wheel_nm, attitude_only);
     }
 }
