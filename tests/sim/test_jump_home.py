@@ -51,17 +51,9 @@ def _travel_after_landings_m(robot: int) -> tuple[float, float]:
     ("robot", "travel_max_m", "drift_max_m"),
     [
         (34, 0.1, 0.8),
-        pytest.param(
-            115,
-            0.1,
-            0.36,
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="the rolled crouch (jump_roll.rs, on by default: s13 161 -> 175 of the default campaign's "
-                "200 runs) rolls this robot 0.175 m away after its landings (< 0.1 m crouched level): the flight "
-                "still yaws it (-0.18 rad) and the travel estimate loses cm per jump, not yet solved",
-            ),
-        ),
+        # (0.175 m away with the rolled crouch; back under 0.1 m with the thrust's wheels at 0.75 of the
+        # balance's, JumpConfig::thrust_wheel_scale, which take-off spins less)
+        (115, 0.1, 0.36),
     ],
 )
 def test_the_landings_hold_their_place(robot: int, travel_max_m: float, drift_max_m: float):
