@@ -51,7 +51,7 @@ def _travel_after_landings_m(robot: int) -> tuple[float, float]:
     ("robot", "travel_max_m", "drift_max_m"),
     [
         (34, 0.1, 0.8),
-        # (0.175 m away with the rolled crouch; back under 0.1 m with the thrust's wheels at 0.75 of the
+        # (0.175 m away with the rolled crouch; back under 0.1 m with the thrust's wheels at 0.65 of the
         # balance's, JumpConfig::thrust_wheel_scale, which take-off spins less)
         (115, 0.1, 0.36),
     ],

@@ -42,7 +42,7 @@ def test_a_wheel_off_the_ground_in_recover_is_no_edge(sample: int):
 #   116 (unpushed, 0.46 kg payload 10 cm back, 5.2 ms latency): 6.9 deg -> 3.9 deg
 #   0   (unpushed, CoM 1.5 cm ahead, 5.9 ms latency):          6.2 deg -> 4.6 deg (9.8 deg after session 8's
 #       merges, a late take-off; 5.0 deg with the flight's legs held near the landing lean, landing_lean.rs;
-#       9.1 deg with the rolled crouch; 1.9 deg with the thrust's wheels at 0.75, JumpConfig::thrust_wheel_scale)
+#       9.1 deg with the rolled crouch; 1.9 deg with the thrust's wheels at 0.65, JumpConfig::thrust_wheel_scale)
 #   98  (CoM 1.8 cm ahead, 6 pushes, one in the 3rd flight):    6.1 deg -> 4.9 deg
 @pytest.mark.parametrize("sample", [116, 0, 98])
 def test_the_legs_turn_the_body_level_in_the_flight(sample: int):

@@ -365,9 +365,11 @@ pub struct JumpConfig {
     /// momentum by ±0.08 N·m·s within the 60 ms of the thrust (6 ms latency), and the
     /// lift-off caught it wherever it was (s13 robot 0: 0.086 N·m·s, robot 181: 0.11; both
     /// wheels from rest to `air_wheel_max_rad_s` take up 0.084), which the flight cannot
-    /// hold (landing peaks 6-12 deg; 181 fell after a push in the flight added 0.08). 0.75: s13 robots 0, 64, 102, 159, 174, 181 and 182 land within 6 deg; 0.5
-    /// made landing false positives (s13 robots 4, 22); 0.25 gave up too much of the
-    /// balance (pushed robots 19, 89, 182 fell).
+    /// hold (landing peaks 6-12 deg; 181 fell after a push in the flight added 0.08). 0.65:
+    /// s13 robots 0, 64, 102, 159, 174, 181, 182 and 188 land within 6 deg (samples 0-47:
+    /// landing peak 90th pct 5.0 -> 4.3 deg, max 9.1 -> 6.1); 0.75 the same but 188 still
+    /// fell; 0.5 made landing false positives (s13 robots 4, 22); 0.25 gave up too much of
+    /// the balance (pushed robots 19, 89, 182 fell).
     pub thrust_wheel_scale: f32,
 }
 
@@ -605,7 +607,7 @@ impl JumpConfig {
             learn_scale_max: 1.3,
             learn_min_flight_s: 0.15,
             learn_max_roll_rad: 0.35,
-            thrust_wheel_scale: 0.75,
+            thrust_wheel_scale: 0.65,
         }
     }
 
