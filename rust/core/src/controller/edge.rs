@@ -49,6 +49,9 @@ pub enum EdgeEvent {
     Tucked,
     /// A wheel is on the ground again.
     TouchedDown,
+    /// pushguard: pushing at the corner, the body rose ([`EdgeConfig::push_guard_rise_m`]):
+    /// the wheels never left the ground, the flight was none (and no push).
+    FalseLiftOff,
     /// Landed after an edge push, the body has been in free fall for
     /// `EdgeConfig::relift_free_fall_s`: the touchdown was none (the rear
     /// bumper grazing the edge's face in the tuck, and the legs' swing read
@@ -110,6 +113,7 @@ impl EdgeState {
             // estimate is held airborne there (`EdgeMachine::at_corner`), so a
             // touchdown in Push is a landing below the edge (a curb).
             (S::Push | S::Tuck | S::Brace | S::Fall, E::TouchedDown) => S::Landed,
+            (S::Push, E::FalseLiftOff) => S::Landed,
             // Back in the air: braced, where support read in free fall is held off.
             (S::Landed, E::StillFalling) => S::Brace,
             (s, _) => s,
@@ -305,6 +309,16 @@ pub struct EdgeConfig {
     /// supports of 0.85: the reach rolled the body 2.67° against 2° and unloaded
     /// a wheel into an off-ground false positive).
     pub tip_leg_spread_m: f32,
+    /// pushguard: pushing at the corner (the contact estimate held airborne), a
+    /// body risen this far (m) above its height at the lift-off stands on the
+    /// ground: the lift-off was false and the push ends as a touchdown. Over a
+    /// bump the push's legs, swinging back with the wheels still on the floor,
+    /// lift the body (s07b sample 152 of the default campaign, lift-off read
+    /// below 9 N: 10 mm up 40 ms after the false lift-off, 22 mm at 60 ms, the
+    /// push ran its 0.156 s, the touchdown came late and the robot fell); off
+    /// an edge's corner it falls (0.3-1 m at 0.5 m/s: 5 mm down at 20-40 ms,
+    /// 11 mm at 60 ms, truth).
+    pub push_guard_rise_m: f32,
 }
 
 impl EdgeConfig {
@@ -339,6 +353,7 @@ impl EdgeConfig {
         tip_hold_s: 0.15,
         tip_confirm_s: 0.01,
         tip_leg_spread_m: 0.006, // stragglers (#17)
+        push_guard_rise_m: 0.01,
     };
 }
 
@@ -516,6 +531,7 @@ impl EdgeScale {
             tip_min_speed_m_s: cfg.tip_min_speed_m_s * self.speed,
             tip_hold_s: cfg.tip_hold_s * self.time,
             tip_confirm_s: cfg.tip_confirm_s * self.time,
+            push_guard_rise_m: cfg.push_guard_rise_m * height,
             ..cfg
         }
     }
@@ -757,7 +773,7 @@ impl EdgeMachine {
             let next = self.state.on(e);
             self.pushed = match e {
                 EdgeEvent::LiftOffSlow if self.state == EdgeState::Ground => true,
-                EdgeEvent::Settled | EdgeEvent::Abort | EdgeEvent::Jumping => false,
+                EdgeEvent::Settled | EdgeEvent::Abort | EdgeEvent::Jumping | EdgeEvent::FalseLiftOff => false,
                 _ => self.pushed,
             };
             self.stepping = match e {
@@ -839,6 +855,8 @@ impl EdgeMachine {
             }
             S::Landed if self.still_s >= cfg.settle_s => Some(EdgeEvent::Settled),
             S::Push | S::Tuck | S::Brace | S::Fall if !x.airborne => Some(EdgeEvent::TouchedDown),
+            // pushguard: the body rising at the corner stands on the ground: the lift-off was false
+            S::Push if self.at_corner(cfg) && self.fall_m <= -cfg.push_guard_rise_m => Some(EdgeEvent::FalseLiftOff),
             S::Push if (x.push_pose_err_rad < cfg.push_reached_rad && flight_s > push_s) || t >= cfg.push_max_s => {
                 Some(EdgeEvent::Pushed)
             }
@@ -946,6 +964,8 @@ mod tests {
     fn events_out_of_order_change_nothing() {
         assert_eq!(Push.on(TouchedDown), Landed, "a curb's landing ends the push");
         assert_eq!(Ground.on(TouchedDown), Ground);
+        assert_eq!(Push.on(FalseLiftOff), Landed);
+        assert_eq!(Fall.on(FalseLiftOff), Fall);
         assert_eq!(Ground.on(Settled), Ground);
         assert_eq!(Fall.on(Tucked), Fall);
         assert_eq!(Brace.on(LiftOffSlow), Brace);
@@ -1286,5 +1306,52 @@ mod tests {
         // Not balancing any more: back to Ground, whatever the phase.
         m.update(&cfg, &EdgeInput { active: false, ..air }, |_| true, PUSH_S, dt);
         assert_eq!(m.state(), Ground);
+    }
+
+    #[test]
+    fn a_push_that_lifts_the_body_stands_on_the_ground_the_lift_off_was_false() {
+        let cfg = EdgeConfig::DEFAULT;
+        let dt = 0.002;
+        let g = crate::gains::ROBOT.gravity_m_s2;
+        // a bump read as a lift-off: the push's legs, swinging back on the floor, lift the body
+        let lifted = EdgeInput { airborne: true, accel_up_m_s2: 0.5 * g, ..input() };
+        let mut m = EdgeMachine::default();
+        m.update(&cfg, &lifted, |_| true, PUSH_S, dt);
+        assert_eq!(m.state(), Push);
+        let mut periods = 1;
+        while m.state() == Push && periods < 200 {
+            m.update(&cfg, &lifted, |_| true, PUSH_S, dt);
+            periods += 1;
+        }
+        assert_eq!(m.state(), Landed, "the wheels never left the ground: no push");
+        // fall_m = -a t^2 / 2 reaches -push_guard_rise_m at t = sqrt(2 r / a)
+        let t = sqrt(2.0 * cfg.push_guard_rise_m / (0.5 * g));
+        assert!((periods as f32 * dt - t).abs() <= 2.0 * dt, "{periods} periods against {t} s");
+        assert!(!m.hold_airborne(&cfg));
+        // no push was made: the landing's free fall is not a push's false touchdown (no Brace)
+        let still_airborne = EdgeInput { accel_up_m_s2: -g, ..input() };
+        for _ in 0..((cfg.relift_window_s / dt) as usize) {
+            m.update(&cfg, &still_airborne, |_| true, PUSH_S, dt);
+            assert_eq!(m.state(), Landed);
+        }
+        // off a real edge's corner the body falls: the push goes on, past the corner too
+        let mut m = EdgeMachine::default();
+        let fall = EdgeInput { airborne: true, accel_up_m_s2: -g, ..input() };
+        for _ in 0..50 {
+            m.update(&cfg, &fall, |_| true, PUSH_S, dt);
+        }
+        assert_eq!(m.state(), Push);
+        // a body the kick throws up by half of push_guard_rise_m (then falling) pushes on
+        let kick = EdgeInput { accel_up_m_s2: g, ..fall };
+        let mut m = EdgeMachine::default();
+        let n_kick = (sqrt(0.5 * cfg.push_guard_rise_m / g) / dt) as usize; // r/4 in the kick, r/4 after
+        for _ in 0..n_kick {
+            m.update(&cfg, &kick, |_| true, PUSH_S, dt);
+        }
+        for _ in 0..100 {
+            m.update(&cfg, &fall, |_| true, PUSH_S, dt);
+            assert_eq!(m.state(), Push, "fallen {} m", m.fall_m());
+        }
+        assert!(m.fall_m() > 0.0 && !m.at_corner(&cfg));
     }
 }
