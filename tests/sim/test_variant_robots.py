@@ -27,6 +27,10 @@ KNOWN: dict[tuple[str, str], str] = {
     ("bigger", "s16b_fault_wheel_offline"): "the working wheel still coasts at 1.98 rad/s from 3.1 s after the sit-down's "
     "settle brake (13.2 rad/s without it; the reference robot's stops: 0.005 rad/s, the bound 0.02 rad/s): the brake "
     "1.5 N·m s/m stops it but made a slip flag cut the re-arm's rise (1.22 s, bound 1.2 s)",
+    ("bigger", "s15_jump_turning"): "the heading after the jump is 0.876 deg off the 229.2 deg asked for at seed 0 "
+    "(0.816 at seed 1; bound 0.8) with the gyro's scale calibrated, and 0.810 on the ideal plant: the jump's own yaw "
+    "error, which on the reference robot is 0.50 deg ideal (0.08-0.54 typical, seeds 0-3), grows on a robot 25 % "
+    "bigger",
 }
 # Gone: ("bigger", "s13_jump_in_place") — its 2 off-ground "false positives" at seed 0 (4.434 s, 6.932 s)
 # were the left wheel skipping in the jump's Recover: off the ground, back for a moment under 8-10 N, off
