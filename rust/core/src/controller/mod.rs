@@ -2,35 +2,39 @@
 //! per control period turns a [`SensorFrame`] and a [`Command`] into motor
 //! torques and a [`Telemetry`] record.
 //!
-//! Per period: sanitise the inputs and track device freshness → attitude and
-//! leg state (five-bar forward kinematics, Jacobian rates) → velocity estimate
-//! → mode events → the law of the current mode (stand-up or balance: LQR with
-//! the scheduled K, leg-length PID with gravity feed-forward, roll, yaw,
-//! anti-split and turning terms, VMC) → limits → motor frames.
+//! Per period: sanitise the inputs and track device freshness → estimate
+//! (attitude, leg state from five-bar forward kinematics and Jacobian rates,
+//! support and off-ground, velocity and travel, unplanned flight) → mode
+//! events and the jump's schedule (`jump_schedule.rs`) → the references
+//! shared by both legs → the per-leg law of the current mode (stand-up or
+//! balance: LQR with the scheduled K, leg-length PID with gravity
+//! feed-forward, roll, yaw, anti-split and turning terms, VMC) → limits and
+//! the motor mapping.
 
 pub mod attitude_aid;
-pub mod balance_lean; // startroll (#17): the leg lean the robot balances at
+pub mod balance_lean; // the leg lean the robot balances at
 pub mod config;
 pub mod contact;
 pub mod edge;
 pub mod estimator;
 pub mod filters;
-pub mod flight_odometry; // flightodo (#17): the travel through a jump's thrust and flight
+pub mod flight_odometry; // the travel through a jump's thrust and flight
 pub mod governor;
-pub mod input_history; // dlqr hook: the delay-aware law's input history
+pub mod input_history; // the delay-aware law's input history
 pub mod io;
 pub mod jump;
-pub mod jump_gate; // pushjump (#17): a jump asked for in a push waits for it to be over
-pub mod jump_height; // jumpheight (#17): the thrust sized to the clearance asked
-pub mod jump_home; // takeoff (#17): the way back to the take-off point
-pub mod jump_roll; // sidedrift (#17): the rolled crouch, a take-off without a sideways throw
-pub mod landing_lean; // pushjump (#17): the flight's legs near the landing lean
-pub mod leg_weight; // supportrms (#17): the links' weight below the virtual leg force
+pub mod jump_gate; // a jump asked for in a push waits for it to be over
+pub mod jump_height; // the thrust sized to the clearance asked
+pub mod jump_home; // the way back to the take-off point
+pub mod jump_roll; // the rolled crouch, a take-off without a sideways throw
+mod jump_schedule; // the jump machine's hooks of each period
+pub mod landing_lean; // the flight's legs near the landing lean
+pub mod leg_weight; // the links' weight below the virtual leg force
 pub mod mode;
 pub mod sitdown;
-pub mod standup; // rise (#17): the stand-up from measured state
+pub mod standup; // the stand-up from measured state
 pub mod telemetry;
-pub mod traction; // bumps (#17): wheel torque within the floor's grip
+pub mod traction; // wheel torque within the floor's grip
 
 pub use config::ControllerConfig;
 pub use edge::{EdgeConfig, EdgeEvent, EdgeState};
@@ -48,7 +52,7 @@ use core::f32::consts::FRAC_PI_2;
 use edge::{EdgeInput, EdgeMachine};
 use estimator::{attitude, Attitude, SlipFollow, SlipPlace, TravelBias, VelocityEstimator};
 use filters::{clamp, ramp, wrap_pi, Pid, PidState};
-use traction::Traction; // bumps (#17)
+use traction::Traction;
 
 /// Largest accepted control period (s); anything longer is a stalled loop.
 pub const MAX_DT_S: f32 = 0.1;
@@ -108,11 +112,42 @@ struct Estimate {
     airborne: bool,
 }
 
+/// The legs' mean wheel odometry of one period.
+#[derive(Clone, Copy, Debug)]
+struct WheelOdometry {
+    /// The hips' forward speed from the wheels (m/s).
+    speed_m_s: f32,
+    /// The hips' forward speed relative to the wheel axles (m/s).
+    hip_rel_m_s: f32,
+    /// The legs' mean L0·sin θ (m), for the attitude aid.
+    hips_ahead_m: f32,
+    /// Both legs' poses are known.
+    legs_ok: bool,
+}
+
+impl WheelOdometry {
+    /// Each known leg counts half (the hips' speed from each wheel).
+    fn of(legs: &[Option<LegState>; 2]) -> Self {
+        let mut w = WheelOdometry { speed_m_s: 0.0, hip_rel_m_s: 0.0, hips_ahead_m: 0.0, legs_ok: true };
+        for l in legs {
+            match l {
+                Some(s) => {
+                    w.speed_m_s += 0.5 * (s.wheel_m_s + s.hip_rel_m_s);
+                    w.hip_rel_m_s += 0.5 * s.hip_rel_m_s;
+                    w.hips_ahead_m += 0.5 * s.pose.l0_m * crate::math::sin(s.theta_rad);
+                }
+                None => w.legs_ok = false,
+            }
+        }
+        w
+    }
+}
+
 /// References shared by both legs in one balance step.
 #[derive(Clone, Copy, Debug, Default)]
 struct Refs {
     x_err_m: f32,
-    /// startroll (#17): the leg lean the robot balances at (balance_lean.rs).
+    /// The leg lean the robot balances at (balance_lean.rs).
     lean: balance_lean::BalanceLean,
     v_ref_m_s: f32,
     v_est_m_s: f32,
@@ -134,7 +169,7 @@ struct Refs {
 #[derive(Clone, Copy, Debug)]
 struct LegSide<'a> {
     leg: &'a LegState,
-    /// 0 left, 1 right (dlqr hook: the leg's input history).
+    /// 0 left, 1 right (the leg's input history).
     index: usize,
     /// −1 left, +1 right.
     side: f32,
@@ -164,18 +199,23 @@ pub struct Controller {
     yaw_pid: PidState,
     split_pid: PidState,
     pitch_trim: PidState,
-    travel_bias: TravelBias, // delay (#17): the speed loop's integral
-    /// startroll (#17): the lean the θ term holds (balance_lean.rs).
+    /// The speed loop's integral.
+    travel_bias: TravelBias,
+    /// The lean the θ term holds (balance_lean.rs).
     balance_lean: balance_lean::BalanceLean,
-    slip_follow: SlipFollow, // sliprun (#17): the speed reference through a slip
-    /// takeoff (#17): the way back to a jump's take-off point.
+    /// The speed reference through a slip.
+    slip_follow: SlipFollow,
+    /// The way back to a jump's take-off point.
     jump_home: jump_home::JumpHome,
-    load_balance: jump::LoadBalance, // legstop (#17): the crouch's load on each wheel
-    jump_gate: jump_gate::JumpGate,  // pushjump (#17): the request held through a push
-    jump_roll: jump_roll::JumpRoll,  // sidedrift (#17)
-    /// rest (#17): what is left of the pitch trim's settling (s, config TrimSettleConfig).
+    /// The crouch's load on each wheel.
+    load_balance: jump::LoadBalance,
+    /// The request held through a push.
+    jump_gate: jump_gate::JumpGate,
+    /// The rolled crouch (jump_roll.rs).
+    jump_roll: jump_roll::JumpRoll,
+    /// What is left of the pitch trim's settling (s, config TrimSettleConfig).
     trim_settle_left_s: f32,
-    /// creep (#17): standing still in the settling window after the stand-up (TravelBias).
+    /// Standing still in the settling window after the stand-up (TravelBias).
     rest_settling: bool,
     contact: [LegContact; 2],
     contact_est: [ContactEstimate; 2],
@@ -183,29 +223,29 @@ pub struct Controller {
     jump_time_s: f32,
     jump_left_ground: bool,
     prev_jump: bool,
-    /// jump (#17): the crouch's lean and pitch, kept for the flight and landing (jump.rs).
+    /// The crouch's lean and pitch, kept for the flight and landing (jump.rs).
     takeoff: jump::Takeoff,
-    /// flightodo (#17): the centre of mass's speed through a jump (flight_odometry.rs).
+    /// The centre of mass's speed through a jump (flight_odometry.rs).
     jump_odometry: flight_odometry::JumpOdometry,
-    /// clearance (#17): the thrust's aim learned from the robot's own flights (jump_height.rs).
+    /// The thrust's aim learned from the robot's own flights (jump_height.rs).
     jump_height: jump_height::HeightLearner,
-    /// flightodo (#17): the wheels' readings of the last estimate, for the thrust's start.
+    /// The wheels' readings of the last estimate, for the thrust's start.
     wheel_spins: [Option<flight_odometry::WheelSpin>; 2],
     /// Unplanned flight: rolling off an edge or a curb.
     edge: EdgeMachine,
-    /// attitude aid: the known body acceleration for the next AHRS update (attitude_aid.rs)
+    /// The known body acceleration for the next AHRS update (attitude_aid.rs).
     attitude_aid_m_s2: [f32; 3],
-    /// governor hook: the command governor (governor.rs).
+    /// The command governor (governor.rs).
     governor: governor::Governor,
-    /// sitdown hook: the controlled sit-down (sitdown.rs).
+    /// The controlled sit-down (sitdown.rs).
     sitdown: sitdown::SitDown,
-    /// dlqr hook: the commands of the last periods, the delay-aware LQR's state (input_history.rs).
+    /// The commands of the last periods, the delay-aware LQR's state (input_history.rs).
     input_history: input_history::InputHistory,
-    /// bumps (#17): each wheel's slip and the floor's friction as found (traction.rs).
+    /// Each wheel's slip and the floor's friction as found (traction.rs).
     traction: Traction,
-    /// rise (#17): the stand-up's direction (standup.rs).
+    /// The stand-up's direction (standup.rs).
     rise: standup::Rise,
-    /// liftlat (#17): the wheel load the robot stands on, measured (contact.rs).
+    /// The wheel load the robot stands on, measured (contact.rs).
     static_load: contact::StaticLoad,
 }
 
@@ -239,15 +279,14 @@ impl Controller {
             yaw_pid: PidState::default(),
             split_pid: PidState::default(),
             pitch_trim: PidState::default(),
-            travel_bias: TravelBias::default(), // delay (#17)
-            slip_follow: SlipFollow::new(),     // sliprun (#17)
-            trim_settle_left_s: 0.0,            // rest (#17)
-            rest_settling: false,               // creep (#17)
+            travel_bias: TravelBias::default(),
+            slip_follow: SlipFollow::new(),
+            trim_settle_left_s: 0.0,
+            rest_settling: false,
             contact: [LegContact::default(); 2],
             contact_est: [ContactEstimate::default(); 2],
-            // startroll (#17)
             balance_lean: balance_lean::BalanceLean::default(),
-            static_load: contact::StaticLoad::new(0.5 * cfg.robot.total_mass_kg * cfg.robot.gravity_m_s2), // liftlat (#17)
+            static_load: contact::StaticLoad::new(0.5 * cfg.robot.total_mass_kg * cfg.robot.gravity_m_s2),
             jump: JumpState::Idle,
             jump_time_s: 0.0,
             jump_left_ground: false,
@@ -257,12 +296,11 @@ impl Controller {
             jump_height: jump_height::HeightLearner::default(),
             wheel_spins: [None; 2],
             jump_home: jump_home::JumpHome::default(),
-            load_balance: jump::LoadBalance::default(), // legstop (#17)
-            jump_gate: jump_gate::JumpGate::default(),  // pushjump (#17)
-            jump_roll: jump_roll::JumpRoll::default(),  // sidedrift (#17)
+            load_balance: jump::LoadBalance::default(),
+            jump_gate: jump_gate::JumpGate::default(),
+            jump_roll: jump_roll::JumpRoll::default(),
             edge: EdgeMachine::default(),
-            attitude_aid_m_s2: [0.0; 3], // attitude aid
-            // governor hook
+            attitude_aid_m_s2: [0.0; 3],
             governor: governor::Governor::new(governor::Envelope::new(
                 &cfg.governor,
                 &cfg.robot,
@@ -270,10 +308,10 @@ impl Controller {
                 cfg.accel_limit_m_s2,
                 cfg.lateral_accel_limit_m_s2,
             )),
-            sitdown: sitdown::SitDown::default(),                  // sitdown hook
-            input_history: input_history::InputHistory::default(), // dlqr hook
-            traction: Traction::new(&cfg.traction),                // bumps (#17)
-            rise: standup::Rise::default(),                        // rise (#17)
+            sitdown: sitdown::SitDown::default(),
+            input_history: input_history::InputHistory::default(),
+            traction: Traction::new(&cfg.traction),
+            rise: standup::Rise::default(),
         }
     }
 
@@ -314,7 +352,7 @@ impl Controller {
         self.attitude_aid_m_s2
     }
 
-    /// The current sit-down phase (sitdown hook).
+    /// The current sit-down phase.
     pub fn sitdown_state(&self) -> sitdown::SitDownState {
         self.sitdown.state()
     }
@@ -331,8 +369,9 @@ impl Controller {
     /// telemetry (`bad_input`); non-finite device data are replaced by the
     /// device's last good data and the device counts as not fresh.
     ///
-    /// The period reads: sanitise → estimate → mode events → references and
-    /// the per-leg law of the mode → limits and motor mapping → telemetry.
+    /// The period reads: sanitise → estimate → mode events and the jump's
+    /// schedule → the law of the mode (references, then the per-leg law) →
+    /// limits and motor mapping → telemetry.
     pub fn step(&mut self, frame: &SensorFrame, command: &Command, dt_s: f32) -> (ActuatorCommand, Telemetry) {
         let mut tel = Telemetry::default();
         if !(dt_s > 0.0 && dt_s <= MAX_DT_S) {
@@ -349,10 +388,11 @@ impl Controller {
         let est = self.estimate(&frame, dt_s);
         let before = self.mode;
         self.update_mode(&cmd, &est, offline.highest_level, dt_s);
+        self.schedule_jump(&cmd, &est, dt_s);
         let cmd = self.update_sitdown(before, &cmd, &est, &offline, dt_s);
         let (hip, wheel) = self.law(&cmd, &est, dt_s, &mut tel);
         let (hip, torque_nm) = self.limit_and_map(hip, wheel);
-        // dlqr hook: what was commanded is next period's input history (input_history.rs)
+        // What was commanded is the delay-aware law's input history next period.
         let jacobians = est.legs.each_ref().map(|l| l.as_ref().map(|l| &l.jacobian));
         self.input_history.record(jacobians, &hip, &wheel, self.cfg.limits.wheel_torque_nm);
 
@@ -368,29 +408,40 @@ impl Controller {
         let legs = [self.leg_state(frame, 0, &att), self.leg_state(frame, 1, &att)];
         self.update_contact(&att, &legs, dt_s);
         let airborne = !self.contact_est.iter().any(|e| e.grounded);
-        // Velocity: hip velocity from each wheel, fused with the accelerometer.
-        let mut odometry = 0.0;
-        let mut hip_rel = 0.0;
-        let mut legs_ok = true;
-        let mut hips_ahead_m = 0.0; // attitude aid: the legs' mean L0·sin θ
-        for l in &legs {
-            match l {
-                Some(s) => {
-                    odometry += 0.5 * (s.wheel_m_s + s.hip_rel_m_s);
-                    hip_rel += 0.5 * s.hip_rel_m_s;
-                    hips_ahead_m += 0.5 * s.pose.l0_m * crate::math::sin(s.theta_rad);
-                }
-                None => legs_ok = false,
-            }
-        }
-        // drift2 (#17): on one wheel, the grounded wheel's alone (VelocityEstimatorConfig::one_wheel_odometry)
-        if let Some(v) = self.one_wheel_odometry(&legs, att.yaw_rate_rad_s) {
-            odometry = v;
-        }
-        // In the air the wheels say nothing about the body: the estimate coasts
-        // (jump #17: in a jump's flight, at the take-off speed, see jump::Takeoff).
+        let wheels = WheelOdometry::of(&legs);
+        let (odometry, v_est) = self.update_velocity(frame, &att, &legs, &wheels, airborne, dt_s);
+        // What the wheels say the body's acceleration is, for the next attitude update.
+        let aid = attitude_aid::AidInput {
+            forward_accel_m_s2: self.velocity.wheel_accel_m_s2,
+            v_m_s: v_est,
+            yaw_rate_rad_s: att.yaw_rate_rad_s,
+            hips_ahead_m: wheels.hips_ahead_m,
+            grounded: !airborne && wheels.legs_ok,
+            slip: self.velocity.slip,
+        };
+        self.attitude_aid_m_s2 = attitude_aid::known_acceleration(&self.cfg.attitude_aid, &aid);
+        self.update_edge(&att, &legs, airborne, v_est, dt_s);
+        Estimate { att, legs, legs_ok: wheels.legs_ok, odometry_m_s: odometry, v_est_m_s: v_est, airborne }
+    }
+
+    /// The body's speed: the wheels' odometry fused with the accelerometer, and
+    /// the travel `x_m` it integrates. Returns the odometry the estimator was fed
+    /// and the speed estimate (m/s).
+    fn update_velocity(
+        &mut self,
+        frame: &SensorFrame,
+        att: &Attitude,
+        legs: &[Option<LegState>; 2],
+        wheels: &WheelOdometry,
+        airborne: bool,
+        dt_s: f32,
+    ) -> (f32, f32) {
+        // On one wheel the airborne one spins free: the grounded wheel's alone.
+        let odometry = self.one_wheel_odometry(legs, att.yaw_rate_rad_s).unwrap_or(wheels.speed_m_s);
+        // In the air the wheels say nothing about the body: the estimate coasts,
+        // in a jump's flight at the take-off speed (jump::Takeoff).
         let jump_flight = airborne && self.jump.in_flight();
-        let jump_com_m_s = self.update_jump_odometry(frame, &legs, airborne, dt_s); // flightodo (#17)
+        let jump_com_m_s = self.update_jump_odometry(frame, legs, airborne, dt_s);
         let odometry = if jump_flight {
             self.takeoff.speed_m_s
         } else if airborne {
@@ -398,38 +449,23 @@ impl Controller {
         } else {
             odometry
         };
-        // takeoff (#17): a jump's flight holds the take-off speed (VelocityEstimator::hold)
         let v_est = if jump_flight {
             self.velocity.hold(&self.cfg.estimator, self.takeoff.speed_m_s, dt_s)
         } else {
             self.velocity.update(&self.cfg.estimator, att.accel_forward_m_s2, odometry, dt_s)
         };
-        // jump (#17): a jump's flight travels at the take-off speed (jump::Takeoff);
-        // takeoff (#17): x is the wheels' point in the air too (the legs swing
-        // 0.02-0.04 m forward of the hips between lift-off and touchdown).
-        // flightodo (#17): the centre of mass flies at it, the wheels swing about it;
-        // through the thrust too, where the estimate lags the legs' stroke (the centre
-        // of mass's speed from the floor's push, flight_odometry.rs).
+        // x is the wheels' point, in the air too. Through a jump's thrust and flight
+        // the centre of mass moves at its own speed and the wheels swing about it
+        // (the estimate lags the legs' stroke there, flight_odometry.rs).
         let wheels_m_s = match jump_com_m_s {
-            Some(com_m_s) => flight_odometry::flight_wheel_speed_m_s(&self.cfg.robot, com_m_s, hip_rel),
-            None => v_est - hip_rel,
+            Some(com_m_s) => flight_odometry::flight_wheel_speed_m_s(&self.cfg.robot, com_m_s, wheels.hip_rel_m_s),
+            None => v_est - wheels.hip_rel_m_s,
         };
         self.x_m += wheels_m_s * dt_s;
-        // attitude aid (attitude_aid.rs): what the wheels say the body's acceleration is
-        let aid = attitude_aid::AidInput {
-            forward_accel_m_s2: self.velocity.wheel_accel_m_s2,
-            v_m_s: v_est,
-            yaw_rate_rad_s: att.yaw_rate_rad_s,
-            hips_ahead_m,
-            grounded: !airborne && legs_ok,
-            slip: self.velocity.slip,
-        };
-        self.attitude_aid_m_s2 = attitude_aid::known_acceleration(&self.cfg.attitude_aid, &aid);
-        self.update_edge(&att, &legs, airborne, v_est, dt_s);
-        Estimate { att, legs, legs_ok, odometry_m_s: odometry, v_est_m_s: v_est, airborne }
+        (odometry, v_est)
     }
 
-    /// flightodo (#17): the centre of mass's forward speed (m/s) through a jump's
+    /// The centre of mass's forward speed (m/s) through a jump's
     /// thrust (from `update_jump`'s start) and flight (flight_odometry.rs);
     /// at lift-off it is the take-off speed the flight holds. None outside them
     /// or with `VelocityEstimatorConfig::flight_odometry` off.
@@ -467,13 +503,10 @@ impl Controller {
         Some(com_m_s)
     }
 
-    /// drift2 (#17): the hips' forward speed (m/s) from the one wheel on the ground
+    /// The hips' forward speed (m/s) from the one wheel on the ground
     /// while the other is in the air, its rim speed carried to the centre with the
-    /// yaw rate; None with both or neither down (or the option off). Landing rolled
-    /// onto one wheel (side-loaded campaign robots, 0.1-0.3 s per jump) the airborne
-    /// wheel spins under the balance law's torque, 0.2-0.3 m/s of rim speed that
-    /// the mean of the two took for travel: 0.03-0.04 m of odometry lost per jump,
-    /// which the position hold and the way home then rolled the robot through.
+    /// yaw rate; None with both or neither down (or the option off). The airborne
+    /// wheel spins under the balance law's torque: its rim speed is no travel.
     fn one_wheel_odometry(&self, legs: &[Option<LegState>; 2], yaw_rate_rad_s: f32) -> Option<f32> {
         if !self.cfg.estimator.one_wheel_odometry {
             return None;
@@ -593,14 +626,14 @@ impl Controller {
             pitch_rate_rad_s: att.pitch_rate_rad_s,
             leg_rate_rad_s: legs_max(|l| l.dtheta_rad_s.abs()),
             leg_length_rate_m_s: legs_max(|l| l.dl0_m_s.abs()),
-            // curbstep (#17): slower than the push's window a roll-off is a step down
+            // Slower than the push's window a roll-off is a step down
             step_down_below_m_s: if self.cfg.edge.step_down { jc.push_min_speed_m_s } else { 0.0 },
-            // liftlat (#17): of the load measured standing, not the nominal robot's
+            // Of the load measured standing, not the nominal robot's
             support_fraction: self.contact_est.iter().fold(f32::NEG_INFINITY, |m, e| m.max(e.support_n))
                 / self.static_load.load_n(),
             wheel_accel_up_m_s2: self.contact_est.map(|e| e.wheel_accel_up_m_s2),
             lowering: self.sitdown.state() != sitdown::SitDownState::Idle,
-            // stragglers (#17): a bump under one wheel, not an edge (EdgeConfig::tip_leg_spread_m)
+            // A bump under one wheel, not an edge (EdgeConfig::tip_leg_spread_m)
             leg_length_spread_m: match legs {
                 [Some(l), Some(r)] => (l.pose.l0_m - r.pose.l0_m).abs(),
                 _ => f32::INFINITY,
@@ -611,7 +644,7 @@ impl Controller {
         self.edge.update(&self.cfg.edge, &input, push_wanted, jc.push_s, dt_s);
     }
 
-    /// Mode events, most severe last so it wins, then the jump machine.
+    /// Mode events, most severe last so it wins.
     ///
     /// Enable held in Disabled starts the stand-up once every device reports:
     /// Disabled with enable held happens only when the devices were not all
@@ -632,34 +665,17 @@ impl Controller {
             let l0 = est.legs.iter().flatten().map(|l| 0.5 * l.pose.l0_m).sum::<f32>();
             self.enter_standup(&est.att, l0);
             self.rise = standup::Rise::start(est.att.pitch_rad, clamp(cmd.pitch_rad, self.cfg.law.max_pitch_cmd_rad));
-            // rise (#17)
+            // From lying, the rest's lean takes the position error over without a torque step.
             if self.rise.from_lying(&self.cfg.standup) {
-                self.balance_lean.after_rise(&self.cfg.balance_lean); // s01lean (#17)
+                self.balance_lean.after_rise(&self.cfg.balance_lean);
             }
         }
         if self.update_tip(&est.att, &est.legs, dt_s) {
             self.mode = self.mode.on(Event::Tipped);
         }
-        let motion = (est.att.pitch_rad, est.att.pitch_rate_rad_s, est.v_est_m_s);
-        // pushjump (#17): a request waits for the robot to be calm (jump_gate.rs)
-        let gate = jump_gate::Motion {
-            speed_m_s: est.v_est_m_s,
-            pitch_rate_rad_s: est.att.pitch_rate_rad_s,
-            roll_rate_rad_s: est.att.roll_rate_rad_s,
-            grounded: self.contact_est.iter().all(|e| e.grounded),
-        };
-        let edge = cmd.jump && !self.prev_jump && gate.grounded && self.jump == JumpState::Idle;
-        let idle = self.mode == Mode::Balance && self.jump == JumpState::Idle;
-        let start = self.jump_gate.update(&self.cfg.jump_gate, edge, idle, &gate, dt_s);
-        self.update_jump(cmd.jump, start, &est.legs, motion, dt_s);
-        // clearance (#17): each flight timed for the next thrust's aim
-        let rising = est.legs.map(|l| l.map(|l| (l.pose.l0_m, l.dl0_m_s, l.theta_rad)));
-        let (state, airborne, roll_rad) = (self.jump, est.airborne, est.att.roll_rad);
-        let period = jump_height::Period { state, legs: &rising, airborne, roll_rad, dt_s };
-        self.jump_height.observe(&self.cfg.jump, &self.cfg.robot, &period);
     }
 
-    /// sitdown hook: leaving StandUp/Balance for Disabled or a Fault that leaves
+    /// Leaving StandUp/Balance for Disabled or a Fault that leaves
     /// what it needs, the robot sits down before the torque goes off (sitdown.rs).
     /// Returns the command the law follows (the sit-down's while it runs).
     fn update_sitdown(
@@ -699,7 +715,7 @@ impl Controller {
             let out = LawOutput { hip: &mut hip, wheel: &mut wheel, tel };
             match self.mode {
                 Mode::StandUp => self.standup(&input, out),
-                _ if self.sitdown.tipping() => self.sitdown_tip(&input, out), // sitdown hook
+                _ if self.sitdown.tipping() => self.sitdown_tip(&input, out),
                 _ => self.balance(&input, out),
             }
         }
@@ -754,12 +770,12 @@ impl Controller {
         c.jump_state = f32::from(self.jump.code());
         c.airborne = f32::from(u8::from(est.airborne));
         c.edge_state = f32::from(self.edge.state().code());
-        self.governor.write_telemetry(c); // governor hook
-        c.sitdown_state = f32::from(self.sitdown.state().code()); // sitdown hook
-        c.sitdown_time_s = self.sitdown.time_s(); // sitdown hook
-        c.travel_bias_m_s = self.travel_bias.bias_m_s; // estimation (#17)
-        c.balance_lean_m = self.balance_lean.offset_m; // startroll (#17)
-        c.traction_mu = self.traction.mu; // bumps (#17)
+        self.governor.write_telemetry(c);
+        c.sitdown_state = f32::from(self.sitdown.state().code());
+        c.sitdown_time_s = self.sitdown.time_s();
+        c.travel_bias_m_s = self.travel_bias.bias_m_s;
+        c.balance_lean_m = self.balance_lean.offset_m;
+        c.traction_mu = self.traction.mu;
         for (((((t, l), h), e), slip), c) in tel
             .legs
             .iter_mut()
@@ -769,8 +785,8 @@ impl Controller {
             .zip(self.traction.slip_m_s)
             .zip(&self.contact)
         {
-            t.wheel_slip_m_s = slip; // bumps (#17)
-            t.hip_friction_nm = c.hip_friction_nm(); // liftoff2 (#17)
+            t.wheel_slip_m_s = slip;
+            t.hip_friction_nm = c.hip_friction_nm();
             t.support_n = e.support_n;
             t.wheel_accel_up_m_s2 = e.wheel_accel_up_m_s2;
             t.grounded = f32::from(u8::from(e.grounded));
@@ -862,7 +878,7 @@ impl Controller {
             || legs.iter().flatten().any(|l| !(l.theta_rad.abs() <= p.max_theta_rad));
         // Lying down is where the stand-up starts: there only the time limit counts.
         let standing_up = self.mode == Mode::StandUp;
-        // edges (#17): in an edge's flight the pitch is no fall yet (off 1 m at 0.7 m/s the body
+        // In an edge's flight the pitch is no fall yet (off 1 m at 0.7 m/s the body
         // passes 40 deg nose-up for > 0.1 s in the air and was declared Fallen before it landed);
         // the landing decides: from touchdown (`EdgeState::Landed`) the count runs again.
         let flying = self.edge.tip_grace(&self.cfg.edge);
@@ -871,125 +887,13 @@ impl Controller {
         self.tip_time_s >= p.debounce_s || timed_out
     }
 
-    /// Advances the jump machine: a request is honoured only when balancing
-    /// with both wheels down; leaving balance aborts the jump.
-    /// `motion`: body pitch (rad), pitch rate (rad/s) and forward speed estimate (m/s).
-    /// `start`: the request, held through a push, may start the jump now (jump_gate.rs).
-    fn update_jump(
-        &mut self,
-        request: bool,
-        start: bool,
-        legs: &[Option<LegState>; 2],
-        motion: (f32, f32, f32),
-        dt_s: f32,
-    ) {
-        let (pitch_rad, pitch_rate_rad_s, speed_m_s) = motion;
-        self.prev_jump = request; // pushjump (#17): the rising edge is the gate's (jump_gate.rs)
-        let (jc, law) = (self.cfg.jump, self.cfg.law);
-        self.jump_time_s += dt_s;
-        let grounded = self.contact_est.iter().all(|e| e.grounded);
-        let touched = self.contact_est.iter().any(|e| e.grounded);
-        let l0 = legs.iter().flatten().map(|l| 0.5 * l.pose.l0_m).sum::<f32>();
-        let t = self.jump_time_s;
-        let rising = legs.map(|l| l.map(|l| (l.pose.l0_m, l.dl0_m_s, l.theta_rad))); // jumpheight (#17)
-                                                                                     // legstop (#17): the load on each wheel standing and crouching, for the thrust's roll share
-        if grounded && matches!(self.jump, JumpState::Idle | JumpState::Crouch) {
-            let support_n = self.contact_est.map(|e| e.support_n);
-            self.load_balance.update(support_n, dt_s, jc.load_balance_tau_s);
-        }
-        // Only a lift-off after the thrust began counts (a fast crouch can
-        // unload the wheels for a moment too).
-        if !matches!(self.jump, JumpState::Thrust | JumpState::Retract | JumpState::Land) {
-            self.jump_left_ground = false;
-        } else if !touched {
-            self.jump_left_ground = true;
-        }
-        let event = if self.mode != Mode::Balance {
-            Some(JumpEvent::Abort)
-        } else {
-            match self.jump {
-                JumpState::Idle if start && grounded => Some(JumpEvent::Requested),
-                // Thrust only from a settled crouch: with ~300 N through the legs,
-                // a leg angle of 0.03 rad is enough to tumble the robot in flight.
-                JumpState::Crouch
-                    if (jc.crouch_done(l0 - self.crouch_lift_m(), law.crouch_done_tol_m, &legs.map(|l| l.map_or(0.0, |l| l.dl0_m_s)))
-                        && settled(legs, jc.settle_theta_rad, law.settle_horizon_s, jc.settle_max_lean_rad)
-                        && (speed_m_s - self.v_ref_m_s).abs() < jc.settle_speed_m_s
-                        && pitch_rate_rad_s.abs() < jc.settle_pitch_rate_rad_s) // jump (#17)
-                        || t > jc.crouch_timeout_s =>
-                {
-                    // jump (#17): a crouch that timed out thrusts only from a pose
-                    // it can push vertically from; else the jump is dropped (a
-                    // campaign robot still rocking at -38 deg thrust into a fall).
-                    let upright = pitch_rad.abs() < jc.settle_max_lean_rad
-                        && legs.iter().all(|l| l.is_some_and(|l| l.theta_rad.abs() < jc.settle_max_lean_rad));
-                    Some(if upright { JumpEvent::Crouched } else { JumpEvent::Abort })
-                }
-                JumpState::Thrust if l0 >= jc.thrust_end_l0_m || t > jc.thrust_timeout_s => Some(JumpEvent::Extended),
-                // jumpheight (#17): or once the body rises as fast as the clearance asked needs
-                JumpState::Thrust
-                    if jump_height::fast_enough(&jc, &self.cfg.robot, &self.jump_height.aim(&jc), &rising) =>
-                {
-                    Some(JumpEvent::Extended)
-                }
-                // Touchdown counts once the wheels were seen in the air; a jump
-                // that never left the ground ends after a while in Land.
-                // The retraction itself fools the support estimate for a moment
-                // (the wheel is yanked up): touchdown is looked for in Land only.
-                JumpState::Land if touched && self.jump_left_ground => Some(JumpEvent::TouchedDown),
-                JumpState::Land if (!self.jump_left_ground && t > law.land_no_liftoff_s) || t > jc.land_timeout_s => {
-                    Some(JumpEvent::TouchedDown)
-                }
-                JumpState::Retract if t > jc.retract_s => Some(JumpEvent::Retracted),
-                JumpState::Recover if t > jc.recover_s => Some(JumpEvent::Elapsed),
-                JumpState::Cooldown if t > jc.cooldown_s => Some(JumpEvent::Elapsed),
-                _ => None,
-            }
-        };
-        // jump (#17): the legs' angle to the body at lift-off, before the extension stop's jolt
-        if self.jump == JumpState::Thrust && l0 < jc.thrust_end_l0_m - jc.liftoff_margin_m {
-            let n = legs.iter().flatten().count().max(1) as f32;
-            self.takeoff.thrust_end_rad = legs.iter().flatten().map(|l| l.theta_rad + pitch_rad).sum::<f32>() / n;
-        }
-        if let Some(e) = event {
-            let next = self.jump.on(e);
-            if next == JumpState::Thrust && self.jump != JumpState::Thrust {
-                // jump (#17): where the wheels stand under the centre of mass, for the landing
-                let poses = legs.map(|l| l.map_or((1.0, 0.0), |l| (l.pose.l0_m, l.theta_rad)));
-                self.takeoff = jump::Takeoff::new(&poses, pitch_rad, speed_m_s);
-                // legstop (#17); sidedrift (#17): a rolled crouch's as it stood, and its length difference
-                if self.jump_roll.rolled() {
-                    self.takeoff.load_imbalance = self.jump_roll.imbalance();
-                    self.jump_roll.thrust_begins(legs.map(|l| l.map_or(0.0, |l| l.pose.l0_m)));
-                } else {
-                    self.takeoff.load_imbalance = self.load_balance.imbalance();
-                }
-                let n = legs.iter().flatten().count().max(1) as f32;
-                self.takeoff.thrust_end_rad = legs.iter().flatten().map(|l| l.theta_rad + pitch_rad).sum::<f32>() / n;
-                // flightodo (#17): the centre of mass's speed, the hips' less the legs' swing
-                let hip_rel = legs.iter().flatten().map(|l| l.hip_rel_m_s).sum::<f32>() / n;
-                let share = flight_odometry::swing_mass_share(&self.cfg.robot);
-                self.jump_odometry.begin(self.wheel_spins, speed_m_s - share * hip_rel);
-            }
-            if next == JumpState::Crouch && self.jump == JumpState::Idle {
-                // takeoff, homehold (#17): the home and the offset the robot stands at
-                self.jump_home.begin(&self.cfg.jump_home, self.x_m, self.x_ref_m);
-                self.jump_roll.begin(self.load_balance.imbalance()); // sidedrift (#17): the load it stands with
-            }
-            if next != self.jump {
-                self.jump = next;
-                self.jump_time_s = 0.0;
-            }
-        }
-    }
-
     /// Resets the references to where the robot is (`l0_m`: mean leg length).
     fn enter_standup(&mut self, att: &Attitude, l0_m: f32) {
         self.standup_time_s = 0.0;
         self.tip_time_s = 0.0;
         self.x_ref_m = self.x_m;
-        self.takeoff = jump::Takeoff::default(); // jump (#17)
-        self.jump_odometry = flight_odometry::JumpOdometry::default(); // flightodo (#17)
+        self.takeoff = jump::Takeoff::default();
+        self.jump_odometry = flight_odometry::JumpOdometry::default();
         self.v_ref_m_s = 0.0;
         self.yaw_ref_rad = att.yaw_rad;
         self.pitch_ref_rad = att.pitch_rad;
@@ -999,14 +903,14 @@ impl Controller {
         self.yaw_pid = PidState::default();
         self.split_pid = PidState::default();
         self.pitch_trim = PidState::default();
-        self.travel_bias.reset(); // delay (#17)
-        self.balance_lean.reset(); // startroll (#17)
-        self.slip_follow.reset(); // sliprun (#17)
-        self.jump_home.clear(); // takeoff (#17)
-        self.jump_gate.clear(); // pushjump (#17)
-        self.trim_settle_left_s = self.cfg.trim_settle.settle_s; // rest (#17)
-        self.governor.reset(0.0); // governor hook
-        self.traction.reset(&self.cfg.traction); // bumps (#17)
+        self.travel_bias.reset();
+        self.balance_lean.reset();
+        self.slip_follow.reset();
+        self.jump_home.clear();
+        self.jump_gate.clear();
+        self.trim_settle_left_s = self.cfg.trim_settle.settle_s;
+        self.governor.reset(0.0);
+        self.traction.reset(&self.cfg.traction);
     }
 
     /// Stand-up from any pose (lying: legs folded, body on its bumper): the
@@ -1019,14 +923,14 @@ impl Controller {
         let su = self.cfg.standup;
         let LawInput { cmd, att, legs, dt_s, .. } = *input;
         self.standup_time_s += dt_s;
-        // rise (#17): while a leg is not yet under the body the reference follows the
+        // While a leg is not yet under the body the reference follows the
         // measured body, not a clock (under the body the legs carry it: the ramp's pace).
         if legs.iter().any(|l| l.theta_rad.abs() > su.rise_lying_theta_rad) {
             self.pitch_ref_rad = self.rise.reference(self.pitch_ref_rad, att.pitch_rad, su.rise_pitch_lead_rad);
         }
-        self.rise.update_hold(&su, input.v_est_m_s); // standup2 (#17): the rise brakes its travel
+        self.rise.update_hold(&su, input.v_est_m_s); // the rise brakes its travel
         self.balance(input, LawOutput { hip: &mut *out.hip, wheel: &mut *out.wheel, tel: &mut *out.tel });
-        // standup (#17): a leg not yet under the body gets little wheel torque.
+        // A leg not yet under the body gets little wheel torque.
         for (w, l) in out.wheel.iter_mut().zip(legs.iter()) {
             *w = standup::bound_wheel(&su, *w, l.theta_rad);
         }
@@ -1035,14 +939,14 @@ impl Controller {
             pitch_rate_rad_s: att.pitch_rate_rad_s,
             theta_rad: legs.map(|l| l.theta_rad),
             dtheta_rad_s: legs.map(|l| l.dtheta_rad_s),
-            hold_rad: self.rise.travel_hold_rad(&su), // stragglers (#17)
+            hold_rad: self.rise.travel_hold_rad(&su),
         };
         if standup::stood_up(&su, &rise) {
             self.mode = self.mode.on(Event::StoodUp);
         }
     }
 
-    /// sitdown hook: the sit-down's tip onto the rear bumper (the law: `SitDown::tip_torques`).
+    /// The sit-down's tip onto the rear bumper (the law: `SitDown::tip_torques`).
     fn sitdown_tip(&mut self, input: &LawInput<'_>, out: LawOutput<'_>) {
         let (cfg, att) = (&self.cfg, input.att);
         for ((l, h), w) in input.legs.iter().zip(out.hip.iter_mut()).zip(out.wheel.iter_mut()) {
@@ -1050,7 +954,7 @@ impl Controller {
             (*h, *w) =
                 self.sitdown.tip_torques(&cfg.sitdown, &cfg.robot, j, att.pitch_rad, att.pitch_rate_rad_s, l.pose.l0_m);
             if self.sitdown.state() == sitdown::SitDownState::Settle {
-                *w -= cfg.sitdown.settle_brake_nm_s_m * l.wheel_m_s; // variantfix: goes limp stopped
+                *w -= cfg.sitdown.settle_brake_nm_s_m * l.wheel_m_s; // stopped, it goes limp
             }
         }
     }
@@ -1060,7 +964,7 @@ impl Controller {
     /// terms, through VMC.
     fn balance(&mut self, input: &LawInput<'_>, out: LawOutput<'_>) {
         let refs = self.references(input);
-        self.update_traction(input); // bumps (#17): slip and the floor's grip (traction.rs)
+        self.update_traction(input); // slip and the floor's grip (traction.rs)
         let LawOutput { hip, wheel, tel } = out;
         let grounded = self.contact_est.map(|e| e.grounded);
         let mut pids = self.leg_pid;
@@ -1072,7 +976,7 @@ impl Controller {
             }
         }
         self.leg_pid = pids;
-        self.traction.record(*wheel); // bumps (#17)
+        self.traction.record(*wheel);
         let c = &mut tel.chassis;
         c.yaw_rate_ref_rad_s = refs.yaw_rate_ref_rad_s;
         c.pitch_ref_rad = refs.pitch_ref_rad;
@@ -1087,23 +991,22 @@ impl Controller {
     fn references(&mut self, input: &LawInput<'_>) -> Refs {
         let cfg = self.cfg;
         let LawInput { cmd, att, legs, v_est_m_s: v_est, dt_s } = *input;
-        // governor hook: the spin's bound at the legs' mean length, or the commanded one if longer.
+        // The spin's bound at the legs' mean length, or the commanded one if longer.
         let legs_m = (0.5 * (legs[0].pose.l0_m + legs[1].pose.l0_m), cmd.leg_length_m.min(cfg.gains.l0_max_m));
         let w_cmd = self.speed_reference(cmd, v_est, legs_m, dt_s);
         let pitch_ref_rad = self.pitch_reference(cmd, att, dt_s);
-        // delay (#17): the speed loop's integral (estimator::TravelBias) — learns on the ground only.
+        // The speed loop's integral (estimator::TravelBias) learns on the ground only,
+        // not in a jump (its crouch and landing are no offset; its cooldown balances as
+        // any other period) and not on a jump's way home (the run-out is no offset either).
         let on_ground = self.contact_est.iter().all(|e| e.grounded) && !self.jump.in_flight();
-        // estimation (#17): and not in a jump (its crouch and landing are no offset to learn)
-        // (jump #17: its cooldown is balancing as any other, 0.8 of s13's every 2.5 s)
         let jump_calm = matches!(self.jump, JumpState::Idle | JumpState::Cooldown);
-        // homehold (#17): nor on a jump's way home (the landing's run-out and the return are no offset)
         let going_home = self.jump_home.pending();
         let learn = self.mode == Mode::Balance && on_ground && !self.velocity.slip && jump_calm && !going_home;
-        // creep (#17): settling after the stand-up, rolling away from the hold point (TravelBiasConfig::settle_creep_m_s)
+        // Settling after the stand-up, rolling away from the hold point (TravelBiasConfig::settle_creep_m_s)
         let settling = self.rest_settling && (self.x_m - self.x_ref_m) * (v_est - self.v_ref_m_s) > 0.0;
         let bias =
             self.travel_bias.update(&cfg.travel_bias, v_est - self.v_ref_m_s, self.v_ref_m_s, learn, settling, dt_s);
-        self.learn_lean(learn, input); // startroll (#17)
+        self.learn_lean(learn, input);
         let x_err_m = clamp(self.x_m - self.x_ref_m, cfg.law.max_x_error_m);
         // Yaw: hold the integrated heading; differential wheel torque (right +).
         self.yaw_ref_rad = wrap_pi(self.yaw_ref_rad + w_cmd * dt_s);
@@ -1111,7 +1014,7 @@ impl Controller {
         let t_yaw = cfg.yaw_pid.update(&mut self.yaw_pid, yaw_err, w_cmd - att.yaw_rate_rad_s, dt_s).out;
         // Roll: leg-length differential (right +), from roll and roll rate.
         let roll_ref = clamp(cmd.roll_rad, cfg.law.max_roll_cmd_rad);
-        self.jump_roll.advance(&cfg.jump_roll, self.jump, dt_s); // sidedrift (#17): the rolled crouch
+        self.jump_roll.advance(&cfg.jump_roll, self.jump, dt_s); // the rolled crouch
         let roll_ref = self.jump_roll.roll_ref_rad(self.jump, roll_ref);
         let roll_dl = cfg.roll_pid.update(&mut self.roll_pid, att.roll_rad - roll_ref, att.roll_rate_rad_s, dt_s).out;
         // Turning: the outer leg carries M·v·ω·h / (2·b) more.
@@ -1125,16 +1028,13 @@ impl Controller {
         let split = self.split_torque(legs, dt_s);
         self.leg_length_reference(cmd, dt_s);
         if !self.contact_est.iter().all(|e| e.grounded) {
-            // A wheel in the air: travel is meaningless, hold where we land.
-            // (jump #17: holding the take-off's point through a jump halved the
-            // campaign's drift but the way back after a hard landing at 5-6 ms
-            // latency more than doubled its falls, 3 -> 7 of 24; walking back at
-            // 0.05-0.1 m/s after the landing cost the nominal robot false lift-offs.)
-            // homehold (#17): in a jump, off by the offset the robot stood at (jump_home.rs)
+            // A wheel in the air: travel is meaningless, hold where we land (a way
+            // back at once after a hard landing makes falls); in a jump, off by the
+            // offset the robot stood at (jump_home.rs).
             self.x_ref_m = self.jump_home.airborne_ref(self.x_m);
         }
-        // takeoff, homehold (#17): once the landing has settled the hold point goes back to the
-        // take-off's, through Recover and Cooldown (jump_home.rs)
+        // Once the landing has settled, the hold point walks back to the take-off's
+        // through Recover and Cooldown (jump_home.rs).
         let settled = self.mode == Mode::Balance
             && self.contact_est.iter().all(|e| e.grounded)
             && matches!(self.jump, JumpState::Recover | JumpState::Cooldown | JumpState::Idle)
@@ -1142,7 +1042,7 @@ impl Controller {
         self.x_ref_m = self.jump_home.hold(&cfg.jump_home, self.x_m, v_est, self.x_ref_m, settled, dt_s);
         Refs {
             x_err_m,
-            v_ref_m_s: self.v_ref_m_s - bias, // delay (#17)
+            v_ref_m_s: self.v_ref_m_s - bias,
             v_est_m_s: v_est,
             pitch_ref_rad,
             yaw_rate_ref_rad_s: w_cmd,
@@ -1151,12 +1051,11 @@ impl Controller {
             roll_dl_m: roll_dl,
             turn_df_n: turn_df,
             split_nm: split,
-            // startroll (#17)
             lean: self.balance_lean,
         }
     }
 
-    /// startroll (#17): the lean learns standing still, on the ground, between jumps
+    /// The lean learns standing still, on the ground, between jumps
     /// (`learn`: the speed bias's own gate), from the pose in its settling window (balance_lean.rs).
     fn learn_lean(&mut self, learn: bool, input: &LawInput<'_>) {
         use balance_lean::LeanPhase;
@@ -1187,7 +1086,7 @@ impl Controller {
         self.x_ref_m += self.balance_lean.update(cfg, robot, phase, &inp, (g.k[0][0], g.k[0][2]), dt_s);
     }
 
-    /// bumps (#17): each wheel's rim speed against its axle's speed from the body, and
+    /// Each wheel's rim speed against its axle's speed from the body, and
     /// the floor's friction from a loaded wheel that slipped (traction.rs). Learns only
     /// while balancing with both wheels settled on the ground.
     fn update_traction(&mut self, input: &LawInput<'_>) {
@@ -1216,8 +1115,8 @@ impl Controller {
     /// `legs_m`: the legs' measured mean and commanded length (m), for the governor.
     fn speed_reference(&mut self, cmd: &Command, v_est_m_s: f32, legs_m: (f32, f32), dt_s: f32) -> f32 {
         let cfg = &self.cfg;
-        // governor hook: speed, yaw rate, v·ω and acceleration cut to the envelope (governor.rs),
-        // its friction circle to the floor's friction where the wheels found it lower (bumps #17).
+        // Speed, yaw rate, v·ω and acceleration cut to the envelope (governor.rs),
+        // its friction circle to the floor's friction where the wheels found it lower.
         self.governor.set_floor_friction(self.traction.known_mu(&cfg.traction));
         let gov = self.governor.update(
             &cfg.governor,
@@ -1231,8 +1130,8 @@ impl Controller {
         let (v_cmd, w_cmd) = (gov.speed_m_s, gov.yaw_rate_rad_s);
         // Traction control: while the wheels slip, ask for no more speed change
         // than the body is actually making — once; slips that recur before the
-        // reference is back at the command only bring it nearer (sliprun #17,
-        // estimator::SlipFollow: the bump field's ratchet and the landing's rebound).
+        // reference is back at the command only bring it nearer
+        // (estimator::SlipFollow: the bump field's ratchet and the landing's rebound).
         let ramped = ramp(self.v_ref_m_s, v_cmd, gov.accel_max_m_s2, dt_s);
         let place = match self.edge.state() {
             EdgeState::Ground => SlipPlace::Ground,
@@ -1244,7 +1143,7 @@ impl Controller {
         if v_cmd.abs() > cfg.law.driving_speed_m_s {
             // Driving: no position error; the hold point is where the command ends.
             self.x_ref_m = self.x_m;
-            self.jump_home.clear(); // takeoff (#17)
+            self.jump_home.clear();
         }
         w_cmd
     }
@@ -1254,7 +1153,7 @@ impl Controller {
     fn pitch_reference(&mut self, cmd: &Command, att: &Attitude, dt_s: f32) -> f32 {
         let cfg = &self.cfg;
         // Pitch: during the rise the reference walks to the set point.
-        // standup2 (#17): in the stand-up, held against the travel of the rise (standup.rs)
+        // In the stand-up, held against the travel of the rise (standup.rs)
         let hold = if self.mode == Mode::StandUp { self.rise.hold_rad() } else { 0.0 };
         let pitch_target = clamp(cmd.pitch_rad, cfg.law.max_pitch_cmd_rad) + hold;
         self.pitch_ref_rad = ramp(self.pitch_ref_rad, pitch_target, cfg.standup.rise_pitch_rate_rad_s, dt_s);
@@ -1262,7 +1161,7 @@ impl Controller {
         // whatever the flight made it (a drop's ~0.5 s nose-up spin wound it to
         // several degrees nose-down, which took 2 s to leak out after landing).
         let on_ground = self.contact_est.iter().all(|e| e.grounded) && !self.jump.in_flight();
-        // rest (#17): settling after the stand-up, standing still, the trim learns fast.
+        // Settling after the stand-up, standing still, the trim learns fast.
         // (The clock starts at the stand-up and runs in Balance; the first command to do
         // anything else ends it: a drive, a turn, a pitch set point, a jump.)
         let at_rest = self.v_ref_m_s == 0.0
@@ -1276,7 +1175,7 @@ impl Controller {
         let settle = &cfg.trim_settle;
         let started = self.trim_settle_left_s <= settle.settle_s - settle.start_s;
         let settling = self.mode == Mode::Balance && at_rest && self.trim_settle_left_s > 0.0 && started;
-        self.rest_settling = settling; // creep (#17)
+        self.rest_settling = settling;
         let trim_pid =
             if settling { Pid { ki: cfg.trim_settle.ki_per_s, ..cfg.pitch_trim_pid } } else { cfg.pitch_trim_pid };
         let trim = if self.mode == Mode::Balance && on_ground {
@@ -1287,11 +1186,6 @@ impl Controller {
             0.0
         };
         self.pitch_ref_rad + trim
-    }
-
-    /// sidedrift (#17): how far (m) the rolled crouch keeps the mean leg length above the crouch length.
-    fn crouch_lift_m(&self) -> f32 {
-        self.jump_roll.crouch_lift_m(&self.cfg.jump_roll, self.cfg.robot.half_track_m)
     }
 
     /// Anti-split: PD on θ_L − θ_R into the hip torques (N·m), its gains scaled
@@ -1316,20 +1210,20 @@ impl Controller {
         let cfg = &self.cfg;
         let (jc, law) = (cfg.jump, cfg.law);
         let (leg_target, leg_rate) = match self.jump {
-            // sidedrift (#17): the rolled crouch's shorter leg ends at the crouch length (jump_roll.rs)
+            // The rolled crouch's shorter leg ends at the crouch length (jump_roll.rs)
             JumpState::Crouch => (jc.crouch_l0_m + self.crouch_lift_m(), law.crouch_leg_rate_m_s),
             JumpState::Retract => (jc.retract_l0_m, law.flight_leg_rate_m_s),
             JumpState::Land | JumpState::Recover => (jc.land_l0_m, law.flight_leg_rate_m_s),
             // Falling off an edge: legs long, which steepens the rear shanks so
             // they clear the edge, and gives the landing the most stroke.
-            // curbstep (#17): tipping over a curb's corner or stepping down from it, the legs
+            // Tipping over a curb's corner or stepping down from it, the legs
             // reach down (EdgeConfig::step_down_l0_fraction)
             _ if self.edge.reaching_down() => (
                 cfg.gains.l0_min_m + cfg.edge.step_down_l0_fraction * (cfg.gains.l0_max_m - cfg.gains.l0_min_m),
                 law.flight_leg_rate_m_s,
             ),
             _ if self.contact_est.iter().all(|e| !e.grounded) => (jc.fall_l0_m, law.flight_leg_rate_m_s),
-            // standup3 (#17): the rise extends the legs slowly (StandUpConfig::rise_leg_rate_m_s)
+            // The rise extends the legs slowly (StandUpConfig::rise_leg_rate_m_s)
             _ if self.mode == Mode::StandUp => (cmd.leg_length_m, cfg.standup.rise_leg_rate_m_s),
             _ => (cmd.leg_length_m, law.leg_length_rate_m_s),
         };
@@ -1352,13 +1246,12 @@ impl Controller {
         let att = input.att;
         // In the air only the leg-angle terms act (the leg is set for landing)
         // and the wheel is off; the thrust replaces the length loop.
-        // pushland (#17): but not in a jump's crouch, whose drop unloads the wheels for a few
-        // tens of ms (a push then unloads them both): the air law's edge-fall pose there swung
-        // the legs and whipped the body 8 deg nose-down within 50 ms (s13 robot 47, jump 2)
+        // Not in a jump's crouch, though: its drop unloads the wheels for a few tens of ms,
+        // and the air law's edge-fall pose there swings the legs and whips the body.
         let air = (!on_ground && self.jump != JumpState::Crouch) || self.jump.in_flight();
         let g = cfg.gains.eval(l.pose.l0_m);
         let thrust = self.jump == JumpState::Thrust;
-        // sidedrift (#17): a rolled crouch balances on the legs' mean (`JumpRoll::rolled`): their
+        // A rolled crouch balances on the legs' mean (`JumpRoll::rolled`): their
         // mean angle and, for the lean's angle, their mean length (see `mean_l0_m`)
         let common = self.jump == JumpState::Crouch && self.jump_roll.rolled();
         let (theta_rad, dtheta_rad_s, hip_rel_m_s, lean_l0_m) = if common {
@@ -1372,10 +1265,10 @@ impl Controller {
         } else {
             (l.theta_rad, l.dtheta_rad_s, l.hip_rel_m_s, l.pose.l0_m)
         };
-        // startroll (#17): not in the thrust, which pushes from the crouch's pose as it is
+        // Not in the thrust, which pushes from the crouch's pose as it is
         let lean_rad = if thrust { 0.0 } else { refs.lean.theta_rad(lean_l0_m) };
         let e = [
-            theta_rad - lean_rad, // startroll (#17): the lean it balances at (balance_lean.rs)
+            theta_rad - lean_rad, // the lean it balances at (balance_lean.rs)
             dtheta_rad_s,
             refs.x_err_m,
             (refs.v_est_m_s - hip_rel_m_s) - refs.v_ref_m_s,
@@ -1388,13 +1281,13 @@ impl Controller {
                 *c = -k * ej;
             }
         }
-        // dlqr hook: the terms on this leg's own past commands (the latency's state, input_history.rs)
+        // The terms on this leg's own past commands (the latency's state, input_history.rs)
         let period_ok = input_history::InputHistory::period_matches(input.dt_s, cfg.gains.period_s);
         let [t_hist, tp_hist] = self.input_history.feedback(index, &g, period_ok);
         let t_lqr: f32 = terms[0].iter().sum::<f32>() + t_hist;
         let tp_split = side * refs.split_nm; // left: −split, right: +split
 
-        // jump (#17): the thrust pushes the ground vertically (jump::JumpConfig::thrust)
+        // The thrust pushes the ground vertically (jump::JumpConfig::thrust)
         // on top of the leg-angle and pitch terms (the travel terms left out, as for the wheel).
         let (f_thrust, tp_thrust) = if thrust {
             let (f, tp) = cfg.jump.thrust(
@@ -1404,17 +1297,16 @@ impl Controller {
                 cfg.limits.hip_torque_nm,
                 cfg.law.thrust_torque_margin,
             );
-            // jump (#17): the legs extend together (JumpConfig::thrust_sync)
+            // The legs extend together (JumpConfig::thrust_sync)
             let sync = input.legs.get(1 - index.min(1)).map_or(1.0, |other| {
-                let lead_m = self.jump_roll.sync_lead_m(index, l.pose.l0_m - other.pose.l0_m); // sidedrift (#17)
+                let lead_m = self.jump_roll.sync_lead_m(index, l.pose.l0_m - other.pose.l0_m);
                 cfg.jump.thrust_sync(lead_m, l.dl0_m_s - other.dl0_m_s)
             });
-            // legstop (#17): the stroke's second half by the crouch's load (JumpConfig::roll_share)
-            // jumpheight (#17): ... or from late in a thrust that the take-off speed ends (jump_height.rs)
-            // clearance (#17): from the prediction's take-off speed, not the learned cut's (with
-            // it, campaign robot 8 left a jump rolling at 17 deg/s and landed rolled 9.3 deg)
+            // The stroke's second half shared by the crouch's load (JumpConfig::roll_share),
+            // or the late part of a thrust the take-off speed ends (jump_height.rs), taken
+            // from the prediction's take-off speed: the learned cut's left jumps rolling.
             let aim = jump_height::Aim::first(&cfg.jump);
-            let level_l0 = self.jump_roll.level_l0_m(index, l.pose.l0_m); // sidedrift (#17): as in a level thrust
+            let level_l0 = self.jump_roll.level_l0_m(index, l.pose.l0_m); // as in a level thrust
             let stroke_l0 = jump_height::roll_share_l0_m(&cfg.jump, &cfg.robot, &aim, level_l0, l.dl0_m_s, l.theta_rad);
             let share = cfg.jump.roll_share(index, stroke_l0, self.takeoff.load_imbalance).unwrap_or(sync);
             (share * f, share * tp)
@@ -1431,7 +1323,7 @@ impl Controller {
         };
         let tp = clamp(tp_lqr + tp_split, cfg.limits.leg_torque_nm);
         let l0_ref = if air {
-            // sidedrift (#17): a jump's flight keeps the rolled crouch's length difference (jump_roll.rs)
+            // A jump's flight keeps the rolled crouch's length difference (jump_roll.rs)
             (self.l0_ref_m + self.jump_roll.flight_offset_m(index, self.jump))
                 .clamp(cfg.gains.l0_min_m, cfg.gains.l0_max_m)
         } else {
@@ -1441,7 +1333,7 @@ impl Controller {
             f_thrust
         } else if air {
             *pid = PidState::default();
-            let reach = if self.edge.stepping_down() { cfg.edge.step_down_length_gain } else { 1.0 }; // curbstep (#17)
+            let reach = if self.edge.stepping_down() { cfg.edge.step_down_length_gain } else { 1.0 };
             clamp(
                 reach * (cfg.jump.flight_kp * (l0_ref - l.pose.l0_m) - cfg.jump.flight_kd * l.dl0_m_s),
                 cfg.limits.leg_force_n,
@@ -1461,12 +1353,12 @@ impl Controller {
                 l.wheel_rel_rad_s,
             )
         } else if air && self.edge.state() == EdgeState::Fall && !self.jump.in_flight() {
-            // edges (#17): falling off an edge without the push, the same reaction wheels from
-            // `air_pitch_start_s` after lift-off: the rear bumper clipping the edge's corner at
-            // 0.65-0.7 m/s sets the body spinning nose-down (-200 deg/s off 1 m, seed 0).
+            // Falling off an edge without the push, the same reaction wheels from
+            // `air_pitch_start_s` after lift-off: the rear bumper clipping the edge's corner
+            // sets the body spinning nose-down.
             cfg.jump.air_pitch_torque(self.edge.flight_s(), att.pitch_rad, att.pitch_rate_rad_s, l.wheel_rel_rad_s)
         } else if air && self.jump_air_hold() && l.dl0_m_s <= cfg.jump.flight_pitch_max_dl0_m_s {
-            // landing (#17): the wheels hold the body at its take-off pitch through the flight
+            // The wheels hold the body at its take-off pitch through the flight
             let err = att.pitch_rad - self.takeoff.flight_pitch_rad(cfg.jump.flight_pitch_keep);
             cfg.jump.flight_pitch_torque(err, att.pitch_rate_rad_s, l.wheel_rel_rad_s)
         } else if air {
@@ -1479,10 +1371,11 @@ impl Controller {
             // spinning nose-down (25-35 deg/s: 13-22 deg at touchdown, then a
             // run at up to 1.2 m/s to catch it). 60 ms of thrust is no time to
             // correct travel anyway; the landing holds where it lands.
-            // pushland (#17): scaled (JumpConfig::thrust_wheel_scale)
+            // At a share of them: at the full one the take-off caught a pitch momentum the
+            // flight cannot hold (JumpConfig::thrust_wheel_scale).
             cfg.jump.thrust_wheel_scale * (t_lqr - terms[0][2] - terms[0][3]) + side * refs.t_yaw_nm
         } else {
-            // bumps (#17): within the grip this wheel's load allows, the balance first (traction.rs)
+            // Within the grip this wheel's load allows, the balance first (traction.rs)
             let scale = if self.velocity.slip { cfg.slip_torque_scale } else { 1.0 };
             let load_n = self.contact_est.get(index).map_or(0.0, |e| e.support_n);
             let cap_nm = self.traction.cap_nm(&cfg.traction, load_n, cfg.robot.wheel_radius_m);
@@ -1491,7 +1384,7 @@ impl Controller {
         };
 
         t.l0_ref_m = l0_ref;
-        (t.t_history_nm, t.tp_history_nm) = (t_hist, if air { 0.0 } else { tp_hist }); // dlqr hook
+        (t.t_history_nm, t.tp_history_nm) = (t_hist, if air { 0.0 } else { tp_hist });
         t.k_clamped = f32::from(u8::from(g.clamped));
         t.t_wheel_nm = wheel;
         t.tp_nm = tp;
@@ -1525,11 +1418,11 @@ impl Controller {
             let (target, rate) = jc.push_land_theta(att.pitch_rad, att.pitch_rate_rad_s);
             -k[1][0] * (l.theta_rad - target) - k[1][1] * (l.dtheta_rad_s - rate)
         } else {
-            // landpitch (#17): a wheel that leaves the ground in Recover (a bounce, or a loaded
+            // A wheel that leaves the ground in Recover (a bounce, or a loaded
             // wheel taken for one) keeps the flight's hold, not the edge fall's pose (jump_air_hold)
             let jump_air = self.jump_air_hold();
             let body = if jump_air { 1.0 } else { 0.0 };
-            // jump (#17): held to the body at the angle that lands at the balanced lean
+            // Held to the body at the angle that lands at the balanced lean
             let theta_air = if jump_air {
                 let t_s = if self.jump == JumpState::Retract { self.jump_time_s } else { jc.retract_s };
                 self.takeoff.flight_target_walked_rad(
@@ -1540,14 +1433,14 @@ impl Controller {
                     jc.flight_walk,
                 )
             } else if self.edge.stepping_down() {
-                self.cfg.edge.step_down_theta_rad // curbstep (#17)
+                self.cfg.edge.step_down_theta_rad
             } else {
                 jc.fall_theta_rad
             };
-            // landing (#17): and swung against the body's pitch from the take-off's (JumpConfig::flight_pitch_leg_gain)
+            // And swung against the body's pitch from the take-off's (JumpConfig::flight_pitch_leg_gain)
             let g = if jump_air { jc.flight_pitch_leg_gain } else { 0.0 };
             let theta_air = theta_air - g * (att.pitch_rad - self.takeoff.flight_pitch_rad(jc.flight_pitch_keep));
-            // pushjump (#17): but the wheels no further than a bound from the landing lean (landing_lean.rs)
+            // But the wheels no further than a bound from the landing lean (landing_lean.rs)
             let theta_air = if jump_air {
                 let land = self.takeoff.theta_at(jc.land_l0_m, jc.land_max_lean_ratio);
                 self.cfg.landing_lean.bound(theta_air, att.pitch_rad, land)
@@ -1559,10 +1452,10 @@ impl Controller {
         }
     }
 
-    /// landpitch (#17): whether the legs and wheels in the air hold the jump's flight pose and
+    /// Whether the legs and wheels in the air hold the jump's flight pose and
     /// pitch: in the flight, and in Recover, where a wheel off the ground is the landing's
     /// bounce (or a loaded wheel taken for one), no edge: the edge fall's pose (legs swung to
-    /// `fall_theta_rad`) whipped the body 11 deg within 40 ms (campaign robot 151).
+    /// `fall_theta_rad`) would whip the body.
     fn jump_air_hold(&self) -> bool {
         self.jump.in_flight() || self.jump == JumpState::Recover
     }
@@ -1579,7 +1472,7 @@ impl Controller {
         let kp = self.edge.push_strength(&self.cfg.edge) * jc.push_kp;
         let mut t_hip = [0.0f32; 2];
         for (((th, tq), q), w) in t_hip.iter_mut().zip(target).zip(q).zip(l.dphi_rad_s) {
-            // edges (#17): the stiffness follows the roll-off speed (EdgeMachine::push_strength)
+            // The stiffness follows the roll-off speed (EdgeMachine::push_strength)
             *th = kp * (tq - q) - jc.push_kd * w;
         }
         t_hip
@@ -1606,14 +1499,6 @@ fn leg_force(
     clamp(terms.out + ff + extra_n, cfg.limits.leg_force_n)
 }
 
-/// Both legs still (|θ̇|·`horizon_s` below `tol_rad`) and leaning less than
-/// `max_lean_rad` (jump #17: a leaning robot balances leaning; the thrust
-/// pushes vertically from there).
-fn settled(legs: &[Option<LegState>; 2], tol_rad: f32, horizon_s: f32, max_lean_rad: f32) -> bool {
-    legs.iter()
-        .all(|l| l.is_some_and(|l| l.theta_rad.abs() < max_lean_rad && (horizon_s * l.dtheta_rad_s).abs() < tol_rad))
-}
-
 /// (T1, T4) = Jᵀ (F, Tp); zero for a non-finite force or torque rather than anything wild.
 fn vmc(j: &Jacobian, force_n: f32, torque_nm: f32) -> [f32; 2] {
     match j.joint_torques(force_n, torque_nm) {
@@ -1635,9 +1520,8 @@ fn sanitise_command(c: &Command) -> (Command, bool) {
 }
 
 /// The legs' mean length (m), at which the balance lean's angle is taken for both
-/// legs (sidedrift, #17): per leg, the lengths of a rolled crouch (up to 2 cm apart)
-/// gave the legs θ references 0.016 rad apart (campaign robot 34: 0.222 / 0.206 rad)
-/// that the anti-split, holding θ_L = θ_R, cannot meet.
+/// legs: per leg, the lengths of a rolled crouch (up to 2 cm apart) give the legs
+/// θ references apart that the anti-split, holding θ_L = θ_R, cannot meet.
 fn mean_l0_m(legs: &[LegState; 2]) -> f32 {
     0.5 * (legs[0].pose.l0_m + legs[1].pose.l0_m)
 }
