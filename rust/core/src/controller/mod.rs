@@ -995,18 +995,7 @@ impl Controller {
         let legs_m = (0.5 * (legs[0].pose.l0_m + legs[1].pose.l0_m), cmd.leg_length_m.min(cfg.gains.l0_max_m));
         let w_cmd = self.speed_reference(cmd, v_est, legs_m, dt_s);
         let pitch_ref_rad = self.pitch_reference(cmd, att, dt_s);
-        // The speed loop's integral (estimator::TravelBias) learns on the ground only,
-        // not in a jump (its crouch and landing are no offset; its cooldown balances as
-        // any other period) and not on a jump's way home (the run-out is no offset either).
-        let on_ground = self.contact_est.iter().all(|e| e.grounded) && !self.jump.in_flight();
-        let jump_calm = matches!(self.jump, JumpState::Idle | JumpState::Cooldown);
-        let going_home = self.jump_home.pending();
-        let learn = self.mode == Mode::Balance && on_ground && !self.velocity.slip && jump_calm && !going_home;
-        // Settling after the stand-up, rolling away from the hold point (TravelBiasConfig::settle_creep_m_s)
-        let settling = self.rest_settling && (self.x_m - self.x_ref_m) * (v_est - self.v_ref_m_s) > 0.0;
-        let bias =
-            self.travel_bias.update(&cfg.travel_bias, v_est - self.v_ref_m_s, self.v_ref_m_s, learn, settling, dt_s);
-        self.learn_lean(learn, input);
+        let bias = self.learn_offsets(input);
         let x_err_m = clamp(self.x_m - self.x_ref_m, cfg.law.max_x_error_m);
         // Yaw: hold the integrated heading; differential wheel torque (right +).
         self.yaw_ref_rad = wrap_pi(self.yaw_ref_rad + w_cmd * dt_s);
@@ -1027,19 +1016,7 @@ impl Controller {
         };
         let split = self.split_torque(legs, dt_s);
         self.leg_length_reference(cmd, dt_s);
-        if !self.contact_est.iter().all(|e| e.grounded) {
-            // A wheel in the air: travel is meaningless, hold where we land (a way
-            // back at once after a hard landing makes falls); in a jump, off by the
-            // offset the robot stood at (jump_home.rs).
-            self.x_ref_m = self.jump_home.airborne_ref(self.x_m);
-        }
-        // Once the landing has settled, the hold point walks back to the take-off's
-        // through Recover and Cooldown (jump_home.rs).
-        let settled = self.mode == Mode::Balance
-            && self.contact_est.iter().all(|e| e.grounded)
-            && matches!(self.jump, JumpState::Recover | JumpState::Cooldown | JumpState::Idle)
-            && !self.velocity.slip;
-        self.x_ref_m = self.jump_home.hold(&cfg.jump_home, self.x_m, v_est, self.x_ref_m, settled, dt_s);
+        self.update_hold_point(v_est, dt_s);
         Refs {
             x_err_m,
             v_ref_m_s: self.v_ref_m_s - bias,
@@ -1053,6 +1030,43 @@ impl Controller {
             split_nm: split,
             lean: self.balance_lean,
         }
+    }
+
+    /// The offsets the robot learns while balancing calmly: the speed loop's
+    /// integral (returned, m/s) and the lean it balances at.
+    fn learn_offsets(&mut self, input: &LawInput<'_>) -> f32 {
+        let cfg = &self.cfg;
+        let LawInput { v_est_m_s: v_est, dt_s, .. } = *input;
+        // The speed loop's integral (estimator::TravelBias) learns on the ground only,
+        // not in a jump (its crouch and landing are no offset; its cooldown balances as
+        // any other period) and not on a jump's way home (the run-out is no offset either).
+        let on_ground = self.contact_est.iter().all(|e| e.grounded) && !self.jump.in_flight();
+        let jump_calm = matches!(self.jump, JumpState::Idle | JumpState::Cooldown);
+        let going_home = self.jump_home.pending();
+        let learn = self.mode == Mode::Balance && on_ground && !self.velocity.slip && jump_calm && !going_home;
+        // Settling after the stand-up, rolling away from the hold point (TravelBiasConfig::settle_creep_m_s)
+        let settling = self.rest_settling && (self.x_m - self.x_ref_m) * (v_est - self.v_ref_m_s) > 0.0;
+        let bias =
+            self.travel_bias.update(&cfg.travel_bias, v_est - self.v_ref_m_s, self.v_ref_m_s, learn, settling, dt_s);
+        self.learn_lean(learn, input);
+        bias
+    }
+
+    /// The position hold point `x_ref_m` through a jump or a wheel in the air.
+    fn update_hold_point(&mut self, v_est_m_s: f32, dt_s: f32) {
+        if !self.contact_est.iter().all(|e| e.grounded) {
+            // A wheel in the air: travel is meaningless, hold where we land (a way
+            // back at once after a hard landing makes falls); in a jump, off by the
+            // offset the robot stood at (jump_home.rs).
+            self.x_ref_m = self.jump_home.airborne_ref(self.x_m);
+        }
+        // Once the landing has settled, the hold point walks back to the take-off's
+        // through Recover and Cooldown (jump_home.rs).
+        let settled = self.mode == Mode::Balance
+            && self.contact_est.iter().all(|e| e.grounded)
+            && matches!(self.jump, JumpState::Recover | JumpState::Cooldown | JumpState::Idle)
+            && !self.velocity.slip;
+        self.x_ref_m = self.jump_home.hold(&self.cfg.jump_home, self.x_m, v_est_m_s, self.x_ref_m, settled, dt_s);
     }
 
     /// The lean learns standing still, on the ground, between jumps
@@ -1243,7 +1257,6 @@ impl Controller {
     ) -> ([f32; 2], f32) {
         let cfg = &self.cfg;
         let LegSide { leg: l, index, side, on_ground } = leg;
-        let att = input.att;
         // In the air only the leg-angle terms act (the leg is set for landing)
         // and the wheel is off; the thrust replaces the length loop.
         // Not in a jump's crouch, though: its drop unloads the wheels for a few tens of ms,
@@ -1251,70 +1264,15 @@ impl Controller {
         let air = (!on_ground && self.jump != JumpState::Crouch) || self.jump.in_flight();
         let g = cfg.gains.eval(l.pose.l0_m);
         let thrust = self.jump == JumpState::Thrust;
-        // A rolled crouch balances on the legs' mean (`JumpRoll::rolled`): their
-        // mean angle and, for the lean's angle, their mean length (see `mean_l0_m`)
-        let common = self.jump == JumpState::Crouch && self.jump_roll.rolled();
-        let (theta_rad, dtheta_rad_s, hip_rel_m_s, lean_l0_m) = if common {
-            let [a, b] = input.legs;
-            (
-                0.5 * (a.theta_rad + b.theta_rad),
-                0.5 * (a.dtheta_rad_s + b.dtheta_rad_s),
-                0.5 * (a.hip_rel_m_s + b.hip_rel_m_s),
-                mean_l0_m(input.legs),
-            )
-        } else {
-            (l.theta_rad, l.dtheta_rad_s, l.hip_rel_m_s, l.pose.l0_m)
-        };
-        // Not in the thrust, which pushes from the crouch's pose as it is
-        let lean_rad = if thrust { 0.0 } else { refs.lean.theta_rad(lean_l0_m) };
-        let e = [
-            theta_rad - lean_rad, // the lean it balances at (balance_lean.rs)
-            dtheta_rad_s,
-            refs.x_err_m,
-            (refs.v_est_m_s - hip_rel_m_s) - refs.v_ref_m_s,
-            att.pitch_rad - refs.pitch_ref_rad,
-            att.pitch_rate_rad_s,
-        ];
-        let mut terms = [[0.0f32; 6]; 2];
-        for (row, krow) in terms.iter_mut().zip(&g.k) {
-            for ((c, k), ej) in row.iter_mut().zip(krow).zip(e) {
-                *c = -k * ej;
-            }
-        }
+        let terms = self.lqr_terms(input, refs, l, &g.k);
         // The terms on this leg's own past commands (the latency's state, input_history.rs)
         let period_ok = input_history::InputHistory::period_matches(input.dt_s, cfg.gains.period_s);
         let [t_hist, tp_hist] = self.input_history.feedback(index, &g, period_ok);
         let t_lqr: f32 = terms[0].iter().sum::<f32>() + t_hist;
         let tp_split = side * refs.split_nm; // left: −split, right: +split
-
-        // The thrust pushes the ground vertically (jump::JumpConfig::thrust)
-        // on top of the leg-angle and pitch terms (the travel terms left out, as for the wheel).
-        let (f_thrust, tp_thrust) = if thrust {
-            let (f, tp) = cfg.jump.thrust(
-                &l.jacobian,
-                l.pose.l0_m,
-                l.theta_rad,
-                cfg.limits.hip_torque_nm,
-                cfg.law.thrust_torque_margin,
-            );
-            // The legs extend together (JumpConfig::thrust_sync)
-            let sync = input.legs.get(1 - index.min(1)).map_or(1.0, |other| {
-                let lead_m = self.jump_roll.sync_lead_m(index, l.pose.l0_m - other.pose.l0_m);
-                cfg.jump.thrust_sync(lead_m, l.dl0_m_s - other.dl0_m_s)
-            });
-            // The stroke's second half shared by the crouch's load (JumpConfig::roll_share),
-            // or the late part of a thrust the take-off speed ends (jump_height.rs), taken
-            // from the prediction's take-off speed: the learned cut's left jumps rolling.
-            let aim = jump_height::Aim::first(&cfg.jump);
-            let level_l0 = self.jump_roll.level_l0_m(index, l.pose.l0_m); // as in a level thrust
-            let stroke_l0 = jump_height::roll_share_l0_m(&cfg.jump, &cfg.robot, &aim, level_l0, l.dl0_m_s, l.theta_rad);
-            let share = cfg.jump.roll_share(index, stroke_l0, self.takeoff.load_imbalance).unwrap_or(sync);
-            (share * f, share * tp)
-        } else {
-            (0.0, 0.0)
-        };
+        let (f_thrust, tp_thrust) = if thrust { self.thrust_push(input, l, index) } else { (0.0, 0.0) };
         let tp_lqr = if air {
-            self.air_leg_torque(l, att, &g.k)
+            self.air_leg_torque(l, input.att, &g.k)
         } else if thrust {
             // no history term: the thrust replaces the LQR's leg torque, whose past it describes
             tp_thrust + terms[1].iter().sum::<f32>() - terms[1][2] - terms[1][3]
@@ -1343,36 +1301,14 @@ impl Controller {
         };
         let hip =
             if air && self.edge.state().hip_targets() { self.edge_hip_torques(l) } else { vmc(&l.jacobian, f, tp) };
-        let wheel = if air && self.edge.state() == EdgeState::Brace {
-            // Tucked after an edge push: the wheels as reaction wheels on pitch
-            // (Brace is the phase after the tuck: its time gate is passed).
-            cfg.jump.air_pitch_torque(
-                cfg.jump.air_pitch_start_s,
-                att.pitch_rad,
-                att.pitch_rate_rad_s,
-                l.wheel_rel_rad_s,
-            )
-        } else if air && self.edge.state() == EdgeState::Fall && !self.jump.in_flight() {
-            // Falling off an edge without the push, the same reaction wheels from
-            // `air_pitch_start_s` after lift-off: the rear bumper clipping the edge's corner
-            // sets the body spinning nose-down.
-            cfg.jump.air_pitch_torque(self.edge.flight_s(), att.pitch_rad, att.pitch_rate_rad_s, l.wheel_rel_rad_s)
-        } else if air && self.jump_air_hold() && l.dl0_m_s <= cfg.jump.flight_pitch_max_dl0_m_s {
-            // The wheels hold the body at its take-off pitch through the flight
-            let err = att.pitch_rad - self.takeoff.flight_pitch_rad(cfg.jump.flight_pitch_keep);
-            cfg.jump.flight_pitch_torque(err, att.pitch_rate_rad_s, l.wheel_rel_rad_s)
-        } else if air {
-            0.0
-        } else if self.jump == JumpState::Thrust {
-            // Thrusting, the wheels only keep the robot from spinning (the
-            // leg-angle and pitch terms): the travel terms (x, v; the estimate
-            // 0.1-0.2 m/s off while the legs extend) gave 0.4-3 N·m, which as
-            // friction at the contact below the centre of mass set the robot
-            // spinning nose-down (25-35 deg/s: 13-22 deg at touchdown, then a
-            // run at up to 1.2 m/s to catch it). 60 ms of thrust is no time to
-            // correct travel anyway; the landing holds where it lands.
-            // At a share of them: at the full one the take-off caught a pitch momentum the
-            // flight cannot hold (JumpConfig::thrust_wheel_scale).
+        let wheel = if air {
+            self.air_wheel_torque(l, input.att)
+        } else if thrust {
+            // Thrusting, the wheels only keep the robot from spinning (the leg-angle
+            // and pitch terms, at a share: JumpConfig::thrust_wheel_scale): the travel
+            // terms, with the estimate off while the legs extend, push at the contact
+            // below the centre of mass and set the robot spinning; 60 ms of thrust is no
+            // time to correct travel anyway, the landing holds where it lands.
             cfg.jump.thrust_wheel_scale * (t_lqr - terms[0][2] - terms[0][3]) + side * refs.t_yaw_nm
         } else {
             // Within the grip this wheel's load allows, the balance first (traction.rs)
@@ -1395,6 +1331,93 @@ impl Controller {
         [t.k_t_theta, t.k_t_dtheta, t.k_t_x, t.k_t_dx, t.k_t_phi, t.k_t_dphi] = g.k[0];
         [t.k_tp_theta, t.k_tp_dtheta, t.k_tp_x, t.k_tp_dx, t.k_tp_phi, t.k_tp_dphi] = g.k[1];
         (hip, wheel)
+    }
+
+    /// The LQR's terms −K·e (rows: wheel torque, leg torque; N·m) on leg `l`'s
+    /// state error against the references.
+    fn lqr_terms(&self, input: &LawInput<'_>, refs: &Refs, l: &LegState, k: &[[f32; 6]; 2]) -> [[f32; 6]; 2] {
+        let att = input.att;
+        // A rolled crouch balances on the legs' mean (`JumpRoll::rolled`): their
+        // mean angle and, for the lean's angle, their mean length (see `mean_l0_m`)
+        let common = self.jump == JumpState::Crouch && self.jump_roll.rolled();
+        let (theta_rad, dtheta_rad_s, hip_rel_m_s, lean_l0_m) = if common {
+            let [a, b] = input.legs;
+            (
+                0.5 * (a.theta_rad + b.theta_rad),
+                0.5 * (a.dtheta_rad_s + b.dtheta_rad_s),
+                0.5 * (a.hip_rel_m_s + b.hip_rel_m_s),
+                mean_l0_m(input.legs),
+            )
+        } else {
+            (l.theta_rad, l.dtheta_rad_s, l.hip_rel_m_s, l.pose.l0_m)
+        };
+        // The lean it balances at (balance_lean.rs); not in the thrust, which
+        // pushes from the crouch's pose as it is.
+        let lean_rad = if self.jump == JumpState::Thrust { 0.0 } else { refs.lean.theta_rad(lean_l0_m) };
+        let e = [
+            theta_rad - lean_rad,
+            dtheta_rad_s,
+            refs.x_err_m,
+            (refs.v_est_m_s - hip_rel_m_s) - refs.v_ref_m_s,
+            att.pitch_rad - refs.pitch_ref_rad,
+            att.pitch_rate_rad_s,
+        ];
+        let mut terms = [[0.0f32; 6]; 2];
+        for (row, krow) in terms.iter_mut().zip(k) {
+            for ((c, k), ej) in row.iter_mut().zip(krow).zip(e) {
+                *c = -k * ej;
+            }
+        }
+        terms
+    }
+
+    /// The thrust's virtual force (N) and leg torque (N·m) on leg `l`: it pushes the
+    /// ground vertically (jump::JumpConfig::thrust), on top of the leg-angle and pitch
+    /// terms (the travel terms left out, as for the wheel).
+    fn thrust_push(&self, input: &LawInput<'_>, l: &LegState, index: usize) -> (f32, f32) {
+        let cfg = &self.cfg;
+        let (f, tp) = cfg.jump.thrust(
+            &l.jacobian,
+            l.pose.l0_m,
+            l.theta_rad,
+            cfg.limits.hip_torque_nm,
+            cfg.law.thrust_torque_margin,
+        );
+        // The legs extend together (JumpConfig::thrust_sync)
+        let sync = input.legs.get(1 - index.min(1)).map_or(1.0, |other| {
+            let lead_m = self.jump_roll.sync_lead_m(index, l.pose.l0_m - other.pose.l0_m);
+            cfg.jump.thrust_sync(lead_m, l.dl0_m_s - other.dl0_m_s)
+        });
+        // The stroke's second half shared by the crouch's load (JumpConfig::roll_share),
+        // or the late part of a thrust the take-off speed ends (jump_height.rs), taken
+        // from the prediction's take-off speed: the learned cut's left jumps rolling.
+        let aim = jump_height::Aim::first(&cfg.jump);
+        let level_l0 = self.jump_roll.level_l0_m(index, l.pose.l0_m); // as in a level thrust
+        let stroke_l0 = jump_height::roll_share_l0_m(&cfg.jump, &cfg.robot, &aim, level_l0, l.dl0_m_s, l.theta_rad);
+        let share = cfg.jump.roll_share(index, stroke_l0, self.takeoff.load_imbalance).unwrap_or(sync);
+        (share * f, share * tp)
+    }
+
+    /// The wheel torque in the air (N·m): reaction wheels on the body's pitch where
+    /// the flight needs them, else none.
+    fn air_wheel_torque(&self, l: &LegState, att: &Attitude) -> f32 {
+        let jc = &self.cfg.jump;
+        if self.edge.state() == EdgeState::Brace {
+            // Tucked after an edge push: the wheels as reaction wheels on pitch
+            // (Brace is the phase after the tuck: its time gate is passed).
+            jc.air_pitch_torque(jc.air_pitch_start_s, att.pitch_rad, att.pitch_rate_rad_s, l.wheel_rel_rad_s)
+        } else if self.edge.state() == EdgeState::Fall && !self.jump.in_flight() {
+            // Falling off an edge without the push, the same reaction wheels from
+            // `air_pitch_start_s` after lift-off: the rear bumper clipping the edge's corner
+            // sets the body spinning nose-down.
+            jc.air_pitch_torque(self.edge.flight_s(), att.pitch_rad, att.pitch_rate_rad_s, l.wheel_rel_rad_s)
+        } else if self.jump_air_hold() && l.dl0_m_s <= jc.flight_pitch_max_dl0_m_s {
+            // The wheels hold the body at its take-off pitch through the flight
+            let err = att.pitch_rad - self.takeoff.flight_pitch_rad(jc.flight_pitch_keep);
+            jc.flight_pitch_torque(err, att.pitch_rate_rad_s, l.wheel_rel_rad_s)
+        } else {
+            0.0
+        }
     }
 
     /// The virtual leg torque in the air (N·m): only the leg-angle terms act
