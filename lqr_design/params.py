@@ -40,7 +40,7 @@ class RobotConstants:
     wheel_armature_kg_m2: float
     hip_armature_kg_m2: float  # one hip joint
     hip_inertia_kg_m2: float  # one hip: its armature and the links it swings (see _hip_inertia)
-    thigh_mass_kg: float  # supportrms (#17): one thigh body (a uniform rod, L1 or L4)
+    thigh_mass_kg: float  # one thigh body (a uniform rod, L1 or L4)
     shank_mass_kg: float  # one front shank body (a uniform rod; the rear one also carries the wheel motor)
     wheel_damping_nm_s: float
     hip_damping_nm_s: float

@@ -82,7 +82,7 @@ def test_generated_robot_constants_are_the_parameter_files(robot):
     leg, l1 = p["leg"], c.five_bar_m[0]
     hip_inertia = p["motor"]["hip"]["armature_kgm2"] + (leg["thigh_mass_kg"] / 3 + leg["shank_mass_kg"] / 2) * l1**2
     assert c.hip_inertia_kg_m2 == pytest.approx(hip_inertia, rel=1e-6)
-    # supportrms (#17): the links' masses of the five-bar's statics (controller/leg_weight.rs)
+    # the links' masses of the five-bar's statics (controller/leg_weight.rs)
     assert (c.thigh_mass_kg, c.shank_mass_kg) == pytest.approx((leg["thigh_mass_kg"], leg["shank_mass_kg"]), rel=1e-8)
     for key, value in (
         ("hip_stop_rad", c.hip_stop_rad),

@@ -147,7 +147,7 @@ def test_the_second_pose_keeps_a_pitched_body_s_roll_estimate_level():
 
 
 def test_the_turntable_finds_the_gyros_scale():
-    """jumpyaw (#17): the gyro's scale about z, which no pose at rest shows, from one whole turn on the
+    """the gyro's scale about z, which no pose at rest shows, from one whole turn on the
     turntable: what is left is the bias the still average leaves and its walk over the turn (< 5e-4,
     0.1° on s15's 229°; the typical gyro's 0.4 % left that turn 0.9° short)."""
     for e in (0.004, -0.01):
@@ -162,7 +162,7 @@ def test_the_turntable_finds_the_gyros_scale():
 
 
 def test_without_the_gyros_scale_the_jump_turn_falls_short(monkeypatch: pytest.MonkeyPatch):
-    """jumpyaw (#17): s15 (1 rad/s for 4 s through a jump, within 0.8° of 229.2°) on the typical plant at
+    """s15 (1 rad/s for 4 s through a jump, within 0.8° of 229.2°) on the typical plant at
     seed 0: the factory record's gyro scale passes it (0.54°), the same record without it fails (1.45°)."""
     from wheelleg.sim import calibration as calib
     from wheelleg.sim import scenario as scen

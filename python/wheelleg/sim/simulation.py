@@ -267,7 +267,7 @@ class Simulation:
         stored = wheelleg._native.decode_config_record(record)
         self.plant.set_imu_correction(cast("list[float]", stored["imu_rotvec_rad"]))
         scale = stored.get("gyro_scale_error")
-        if scale is not None:  # jumpyaw (#17): the turntable's gyro scale
+        if scale is not None:  # the turntable's gyro scale
             self.plant.set_gyro_scale(float(cast("float", scale)))
         apply = getattr(self.controller, "apply_config_record", None)
         if apply is not None:

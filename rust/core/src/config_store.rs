@@ -51,7 +51,7 @@ pub struct StoredConfig {
     pub imu_mounting: ImuMounting,
     /// The IMU mounting was calibrated on a level floor.
     pub imu_calibrated: bool,
-    /// jumpyaw (#17): the gyro's body-z scale (`gyro_scale::TurnCalibration`), none if never calibrated.
+    /// the gyro's body-z scale (`gyro_scale::TurnCalibration`), none if never calibrated.
     pub gyro_scale: GyroScale,
     /// The gyro's scale was calibrated on a turntable.
     pub gyro_calibrated: bool,
@@ -306,14 +306,14 @@ mod tests {
         // A mounting beyond what the level calibration accepts (a corrupted record).
         let far = encode(&StoredConfig { imu_mounting: ImuMounting::from_rotvec([0.0, 0.6, 0.0]), ..sample() });
         assert_eq!(decode(&far), Err(StoreError::Value(5)));
-        // jumpyaw (#17): a gyro scale beyond what the turntable routine accepts.
+        // a gyro scale beyond what the turntable routine accepts.
         let big = encode(&StoredConfig { gyro_scale: GyroScale { z_error: 0.3 }, ..sample() });
         assert_eq!(decode(&big), Err(StoreError::Value(7)));
     }
 
     #[test]
     fn the_gyro_scale_rides_in_the_reserved_bytes_and_an_older_record_has_none() {
-        // jumpyaw (#17): a record written before the turntable routine (bit 2 clear, zeros
+        // a record written before the turntable routine (bit 2 clear, zeros
         // where the scale is) loads with the gyro uncorrected, the rest as it was.
         let old = StoredConfig { gyro_scale: GyroScale::NONE, gyro_calibrated: false, ..sample() };
         let rec = encode(&old);

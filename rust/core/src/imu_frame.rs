@@ -20,7 +20,7 @@ use crate::imu_mounting::ImuMounting;
 pub struct ImuFrontend {
     ahrs: Ahrs,
     mounting: ImuMounting,
-    /// jumpyaw (#17): the turntable's body-z scale correction (none until calibrated).
+    /// the turntable's body-z scale correction (none until calibrated).
     gyro_scale: GyroScale,
 }
 
@@ -119,7 +119,7 @@ mod tests {
 
     #[test]
     fn the_gyro_scale_corrects_the_heading_rate() {
-        // jumpyaw (#17): a gyro reading 0.4 % high about z, turning at 1 rad/s for 4 s: the
+        // a gyro reading 0.4 % high about z, turning at 1 rad/s for 4 s: the
         // uncorrected heading turns 0.016 rad more than the body, the corrected one as much.
         let yaw = |f: &ImuFrontend| {
             let q = f.ahrs().quat_wxyz();

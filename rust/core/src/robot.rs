@@ -54,7 +54,7 @@ pub struct RobotParams {
     /// (`[motor.hip] armature_kgm2`), the thigh as a rod about the hip and half the
     /// shank's mass at the knee (lqr_design's `_hip_inertia`).
     pub hip_inertia_kgm2: f32,
-    // supportrms (#17): the links' weight as the hips carry it (controller::leg_weight)
+    // the links' weight as the hips carry it (controller::leg_weight)
     /// One thigh (L1 or L4), a uniform rod (kg); params.toml `[leg] thigh_mass_kg`.
     pub thigh_mass_kg: f32,
     /// One shank (L2 or L3), a uniform rod (kg); params.toml `[leg] shank_mass_kg`. The

@@ -635,7 +635,7 @@ async fn main(spawner: Spawner) {
     let mut calibration = HipCalibration::new(CalibrationConfig::DEFAULT, [sign[0], sign[1], sign[2], sign[3]]);
     imu.frontend = ImuFrontend::new(AhrsConfig::DEFAULT, stored.imu_mounting).with_gyro_scale(stored.gyro_scale);
     let mut level = LevelCalibration::new(LevelConfig::DEFAULT, stored.imu_mounting);
-    let mut turn = TurnCalibration::new(TurnConfig::DEFAULT); // jumpyaw (#17)
+    let mut turn = TurnCalibration::new(TurnConfig::DEFAULT);
     let mut buzzer_hz = BEEP_HZ;
     let mut ticker = Ticker::every(Duration::from_hz(u64::from(CONTROL_HZ)));
     let mut period: u32 = 0;
@@ -704,7 +704,7 @@ async fn main(spawner: Spawner) {
             };
         }
 
-        // jumpyaw (#17): the gyro's turntable calibration (chassis disabled, lying level on the
+        // the gyro's turntable calibration (chassis disabled, lying level on the
         // table): the samples come corrected by the stored scale, the routine's is the residual.
         if let Some(residual) = turn.update(remote.as_ref(), sample, idle, DT_S) {
             let scale = stored.gyro_scale.then(residual);

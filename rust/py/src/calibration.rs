@@ -155,7 +155,7 @@ impl PyLevelCalibration {
     }
 }
 
-/// jumpyaw (#17): the gyro's body-z scale on a turntable (rust/core/src/gyro_scale.rs).
+/// the gyro's body-z scale on a turntable (rust/core/src/gyro_scale.rs).
 #[pyclass(name = "TurnCalibration", module = "wheelleg._native")]
 pub struct PyTurnCalibration {
     inner: gyro_scale::TurnCalibration,

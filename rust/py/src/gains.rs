@@ -57,7 +57,7 @@ fn robot_items(r: &RobotParams) -> [(&'static str, f32); 23] {
         ("wheel_no_load_speed_rad_s", r.wheel_no_load_speed_rad_s),
         ("wheel_inertia_kgm2", r.wheel_inertia_kgm2),
         ("wheel_armature_kgm2", r.wheel_armature_kgm2),
-        ("thigh_mass_kg", r.thigh_mass_kg), // supportrms (#17)
+        ("thigh_mass_kg", r.thigh_mass_kg),
         ("shank_mass_kg", r.shank_mass_kg),
     ]
 }
@@ -163,7 +163,7 @@ fn robot_params(source: &str, r: &Bound<'_, PyAny>) -> PyResult<RobotParams> {
         wheel_inertia_kgm2: p("wheel_inertia_kgm2")?,
         wheel_armature_kgm2: non_negative(source, r, "wheel_armature_kgm2")?,
         hip_inertia_kgm2: p("hip_inertia_kgm2")?,
-        thigh_mass_kg: p("thigh_mass_kg")?, // supportrms (#17)
+        thigh_mass_kg: p("thigh_mass_kg")?,
         shank_mass_kg: p("shank_mass_kg")?,
     })
 }

@@ -399,7 +399,7 @@ impl PyPlant {
         self.inner.set_imu_correction(wheelleg_core::imu_mounting::ImuMounting::from_rotvec(rotvec_rad));
     }
 
-    /// jumpyaw (#17): the firmware's gyro scale correction (the body-z scale error of the
+    /// the firmware's gyro scale correction (the body-z scale error of the
     /// turntable calibration in its config record), in force from the next `reset`.
     fn set_gyro_scale(&mut self, z_error: f32) {
         self.inner.set_gyro_scale(wheelleg_core::gyro_scale::GyroScale::new(z_error));

@@ -108,7 +108,7 @@ pub struct Imu {
     elapsed_s: f64,
     /// the firmware's stored mounting correction (its level calibration), applied in the frontend
     correction: ImuMounting,
-    /// jumpyaw (#17): the firmware's stored gyro scale (its turntable calibration), in the frontend
+    /// the firmware's stored gyro scale (its turntable calibration), in the frontend
     gyro_scale: GyroScale,
 }
 

@@ -386,7 +386,7 @@ pub struct Plant {
     codec: Option<CodecBus>,
     /// the firmware's IMU mounting correction (its calibration record), from the next reset
     imu_correction: ImuMounting,
-    /// jumpyaw (#17): the firmware's stored gyro scale (`set_gyro_scale`)
+    /// the firmware's stored gyro scale (`set_gyro_scale`)
     gyro_scale: GyroScale,
     // -- state since reset
     readings: Readings,
@@ -660,7 +660,7 @@ impl Plant {
         self.imu_correction = correction;
     }
 
-    /// jumpyaw (#17): the firmware's gyro scale correction (the turntable calibration in its
+    /// the firmware's gyro scale correction (the turntable calibration in its
     /// flash record), in force from the next `reset`.
     pub fn set_gyro_scale(&mut self, scale: GyroScale) {
         self.gyro_scale = scale;

@@ -4,7 +4,7 @@
 //! F_N = F cos θ + Tp sin θ / L0 + m_w g + m_w z̈_w (the seed's formula), with
 //! (F, Tp) from the measured hip torques through the inverse VMC and
 //! z̈_w = z̈_M − L̈0 cos θ + 2 L̇0 θ̇ sin θ + L0 θ̈ sin θ + L0 θ̇² cos θ.
-//! supportrms (#17): m_w g is the leg's weight as the five-bar's statics puts it
+//! m_w g is the leg's weight as the five-bar's statics puts it
 //! on the wheel at the pose (`leg_weight`, `ContactInput::weight_below_n`).
 //! The sign of the Tp term is the seed's; against MuJoCo's contact force under
 //! a sustained push (|θ| > 0.2 rad) it gives 4.7 N RMS error where the opposite
@@ -189,7 +189,7 @@ pub struct ContactInput {
     pub wheel_mass_kg: f32,
     /// g (m/s²).
     pub gravity_m_s2: f32,
-    // supportrms (#17): the five-bar's statics
+    // the five-bar's statics
     /// The support the weight of the leg and its wheel reads as at this pose (N),
     /// `leg_weight::weight_below_n`: it replaces `wheel_mass_kg` × g and scales with
     /// the body's vertical acceleration (g + z̈_M)/g; `wheel_mass_kg` stays for the
@@ -463,7 +463,7 @@ impl LegContact {
             + 2.0 * x.dl0_m_s * x.dtheta_rad_s * s
             + l0 * ddtheta * s
             + l0 * x.dtheta_rad_s * x.dtheta_rad_s * c;
-        // supportrms (#17): the body's own acceleration moves the leg as gravity does (a
+        // the body's own acceleration moves the leg as gravity does (a
         // body in free fall carries no weight of its leg: 0, as before the statics' weight
         // came in); the leg's motion in the body moves the mass at the wheel.
         let body_share = if x.gravity_m_s2 > 0.0 { x.body_accel_up_m_s2 / x.gravity_m_s2 } else { 0.0 };
@@ -1007,7 +1007,7 @@ mod tests {
 
     #[test]
     fn the_statics_weight_is_read_standing_and_none_of_it_in_free_fall() {
-        // supportrms (#17): the five-bar's weight below the leg (7.37 N at 0.18 m) with the
+        // the five-bar's weight below the leg (7.37 N at 0.18 m) with the
         // lever rule's mass at the wheel (0.715 kg) for the wheel's own acceleration
         let cfg = ContactConfig::default();
         let leg = |x: ContactInput| ContactInput { weight_below_n: 7.37, wheel_mass_kg: 0.715, ..x };

@@ -358,7 +358,7 @@ pub struct JumpConfig {
     pub learn_min_flight_s: f32,
     /// The roll at the flight's top (rad) the aim makes up for at most.
     pub learn_max_roll_rad: f32,
-    // ---- pushland (#17): the take-off's spin ----
+    // ---- the take-off's spin ----
     /// The share (0-1) of the balance's wheel torque (its leg-angle and pitch terms) the
     /// wheels give in the thrust. Their torque is a horizontal force at the ground, below
     /// the centre of mass: at the full share, ±2-5 N·m swung the whole robot's pitch

@@ -1,4 +1,4 @@
-//! supportrms (#17): the weight below the virtual leg force as the support
+//! the weight below the virtual leg force as the support
 //! estimate reads it, from the five-bar's statics.
 //!
 //! The hips hold the links up as well as the body: part of each link's weight

@@ -554,7 +554,7 @@ impl Controller {
                     wheel_mass_kg: self.cfg.contact.mass_scale
                         * (self.cfg.robot.wheel_mass_kg + self.cfg.robot.leg_mass_at_wheel_kg),
                     gravity_m_s2: self.cfg.robot.gravity_m_s2,
-                    // supportrms (#17): the links' weight as the hips carry it at this pose
+                    // the links' weight as the hips carry it at this pose
                     weight_below_n: self.cfg.contact.mass_scale
                         * leg_weight::weight_below_n(&self.cfg.robot, &l.pose, &l.jacobian, att.pitch_rad),
                     other_support_n,

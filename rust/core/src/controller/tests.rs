@@ -424,7 +424,7 @@ fn thrusting_the_wheels_ignore_travel_and_speed() {
         t = step(&mut c, &f, &enabled(), DT).1;
     }
     assert_eq!(c.jump_state(), JumpState::Thrust);
-    // pushland (#17): and only `thrust_wheel_scale` of them (JumpConfig::thrust_wheel_scale)
+    // and only `thrust_wheel_scale` of them (JumpConfig::thrust_wheel_scale)
     let share = c.config().jump.thrust_wheel_scale;
     assert!(share > 0.0 && share < 1.0, "{share}");
     for (leg, side) in t.legs.iter().zip([-1.0f32, 1.0]) {
